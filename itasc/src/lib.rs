@@ -1,0 +1,30 @@
+//! iTaSC for position-controlled, backdrivable robots (the paper's method, `equations.md`).
+//!
+//! Pure code: no clock, no transport. Inputs and `dt` in, joint velocities out.
+//!
+//! - [`model`]: the arm as a serial chain (from URDF), FK of the tool frame, geometric Jacobian.
+//! - [`pr2`]: the project's own PR2 arm descriptions.
+//! - [`angles`]: Z-Y-X minimal angles and their rate matrix `E` (eq. 3).
+//! - [`features`]: feature coordinates `chi` and the loop Jacobians (equations.md §3).
+//! - [`loops`]: loops a/b/c as data: selection, gain, weight.
+//! - [`solver`]: weighted, damped least squares (eq. 12, weights squared as in eq. 19).
+//! - [`wrench`]: operational stiffness `Ko` (eq. 18) and the joint controller's tool wrench.
+//! - [`controller`]: one iTaSC step for one station.
+//! - [`sim_robot`]: the simulated robot, an integrator with limits.
+
+pub mod angles;
+pub mod controller;
+pub mod features;
+pub mod loops;
+pub mod model;
+pub mod pose;
+pub mod pr2;
+pub mod sim_robot;
+pub mod solver;
+pub mod wrench;
+
+
+
+pub use model::{ArmModel, ModelError};
+pub use pose::{Pose, Twist};
+

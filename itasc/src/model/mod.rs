@@ -1,0 +1,178 @@
+//! The arm as a serial chain: joint frames, FK of the tool frame, the geometric Jacobian, and
+//! the rigid-body data the arm simulator needs. Built from a URDF in [`urdf`] (the only module
+//! that sees urdf-rs types).
+
+mod urdf;
+
+use crate::pose::Pose;
+use nalgebra::{DMatrix, DVector, Matrix3, Rotation3, Vector3};
+
+/// Why a model could not be built. Each names the input that was wrong.
+#[derive(Debug, thiserror::Error)]
+pub enum ModelError {
+    #[error("URDF {source_name}: cannot parse: {message}")]
+    Parse { source_name: String, message: String },
+    #[error("URDF {source_name}: cannot read file: {message}")]
+    Read { source_name: String, message: String },
+    #[error("URDF {source_name}: no link named '{link}'")]
+    NoSuchLink { source_name: String, link: String },
+    #[error("URDF {source_name}: link '{tip}' does not descend from '{base}' through a chain of joints")]
+    NoChain { source_name: String, base: String, tip: String },
+    #[error("URDF {source_name}: joint '{joint}' of type {kind} is not supported in a serial arm chain (revolute, continuous, prismatic and fixed are)")]
+    UnsupportedJoint { source_name: String, joint: String, kind: String },
+    #[error("URDF {source_name}: joint '{joint}': {problem}")]
+    BadJoint { source_name: String, joint: String, problem: String },
+    #[error("URDF {source_name}: link '{link}': {problem}")]
+    BadLink { source_name: String, link: String, problem: String },
+    #[error("URDF {source_name}: the chain from '{base}' to '{tip}' has no moving joint")]
+    NoDof { source_name: String, base: String, tip: String },
+    #[error("joint vector has {got} entries, the model '{model}' has {expected} joints")]
+    WrongDof { model: String, expected: usize, got: usize },
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JointKind {
+    Revolute,
+    Prismatic,
+}
+
+/// One moving joint. `origin` places the joint frame (at q = 0) in the previous moving joint's
+/// frame (or the base), with any fixed joints in between folded in.
+#[derive(Debug, Clone)]
+pub struct Joint {
+    pub name: String,
+    pub kind: JointKind,
+    pub origin: Pose,
+    /// Unit axis in the joint frame.
+    pub axis: Vector3<f64>,
+    /// Position limits; infinite for a continuous joint.
+    pub lower: f64,
+    pub upper: f64,
+    /// Velocity limit (rad/s or m/s) and effort limit (N·m or N).
+    pub velocity: f64,
+    pub effort: f64,
+    /// Viscous damping (N·m·s/rad) and Coulomb friction from the URDF.
+    pub damping: f64,
+    pub friction: f64,
+}
+
+/// Rigid body moved by one joint: every link rigidly attached to that joint's frame, merged.
+#[derive(Debug, Clone)]
+pub struct Body {
+    pub mass: f64,
+    /// Centre of mass in the joint frame.
+    pub com: Vector3<f64>,
+    /// Inertia about the centre of mass, joint-frame axes.
+    pub inertia: Matrix3<f64>,
+}
+
+/// A serial chain from `base` to `tip`.
+#[derive(Debug, Clone)]
+pub struct ArmModel {
+    pub name: String,
+    pub base: String,
+    pub tip: String,
+    pub joints: Vec<Joint>,
+    pub bodies: Vec<Body>,
+    /// The tip frame in the last joint's frame.
+    pub tip_offset: Pose,
+}
+
+impl ArmModel {
+    /// Parse a URDF document and extract the chain `base` → `tip`.
+    pub fn from_urdf_str(source_name: &str, text: &str, base: &str, tip: &str) -> Result<Self, ModelError> {
+        urdf::chain_from_str(source_name, text, base, tip)
+    }
+
+    pub fn from_urdf_file(path: &std::path::Path, base: &str, tip: &str) -> Result<Self, ModelError> {
+        let source_name = path.display().to_string();
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| ModelError::Read { source_name: source_name.clone(), message: e.to_string() })?;
+        Self::from_urdf_str(&source_name, &text, base, tip)
+    }
+
+    pub fn dof(&self) -> usize {
+        self.joints.len()
+    }
+
+    pub fn check_dof(&self, q: &DVector<f64>) -> Result<(), ModelError> {
+        if q.len() != self.dof() {
+            return Err(ModelError::WrongDof { model: self.name.clone(), expected: self.dof(), got: q.len() });
+        }
+        Ok(())
+    }
+
+    /// Local motion of joint `i` at position `qi`.
+    pub fn joint_motion(&self, i: usize, qi: f64) -> Pose {
+        let j = &self.joints[i];
+        match j.kind {
+            JointKind::Revolute => Pose::new(
+                Vector3::zeros(),
+                Rotation3::from_scaled_axis(j.axis * qi),
+            ),
+            JointKind::Prismatic => Pose::from_translation(j.axis * qi),
+        }
+    }
+
+    /// World (base) pose of every joint frame, after the joint's own motion.
+    pub fn joint_frames(&self, q: &DVector<f64>) -> Vec<Pose> {
+        let mut t = Pose::identity();
+        let mut frames = Vec::with_capacity(self.dof());
+        for (i, j) in self.joints.iter().enumerate() {
+            t = t.compose(&j.origin).compose(&self.joint_motion(i, q[i]));
+            frames.push(t);
+        }
+        frames
+    }
+
+    /// Pose of the tip (tool) frame in the base.
+    pub fn fk(&self, q: &DVector<f64>) -> Pose {
+        let frames = self.joint_frames(q);
+        frames.last().map_or(Pose::identity(), |t| t.compose(&self.tip_offset))
+    }
+
+    /// Tool pose and geometric Jacobian (6 x n, rows `[v; w]` in the base frame, `v` the linear
+    /// velocity of the tool frame's origin).
+    pub fn fk_jacobian(&self, q: &DVector<f64>) -> (Pose, DMatrix<f64>) {
+        let frames = self.joint_frames(q);
+        let tool = frames.last().map_or(Pose::identity(), |t| t.compose(&self.tip_offset));
+        let mut jac = DMatrix::zeros(6, self.dof());
+        for (i, (j, f)) in self.joints.iter().zip(&frames).enumerate() {
+            let z = f.r * j.axis;
+            let (v, w) = match j.kind {
+                JointKind::Revolute => (z.cross(&(tool.p - f.p)), z),
+                JointKind::Prismatic => (z, Vector3::zeros()),
+            };
+            jac.fixed_view_mut::<3, 1>(0, i).copy_from(&v);
+            jac.fixed_view_mut::<3, 1>(3, i).copy_from(&w);
+        }
+        (tool, jac)
+    }
+
+    pub fn jacobian(&self, q: &DVector<f64>) -> DMatrix<f64> {
+        self.fk_jacobian(q).1
+    }
+
+    pub fn lower_limits(&self) -> DVector<f64> {
+        DVector::from_iterator(self.dof(), self.joints.iter().map(|j| j.lower))
+    }
+
+    pub fn upper_limits(&self) -> DVector<f64> {
+        DVector::from_iterator(self.dof(), self.joints.iter().map(|j| j.upper))
+    }
+
+    pub fn velocity_limits(&self) -> DVector<f64> {
+        DVector::from_iterator(self.dof(), self.joints.iter().map(|j| j.velocity))
+    }
+
+    pub fn effort_limits(&self) -> DVector<f64> {
+        DVector::from_iterator(self.dof(), self.joints.iter().map(|j| j.effort))
+    }
+
+    pub fn joint_names(&self) -> Vec<String> {
+        self.joints.iter().map(|j| j.name.clone()).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests;
