@@ -28,3 +28,7 @@ pub mod wrench;
 pub use model::{ArmModel, ModelError};
 pub use pose::{Pose, Twist};
 
+pub use controller::{Controller, ControllerInput, ControllerOutput, LoopReport};
+pub use loops::{Gain, LoopSpec, Selection, Source, WrenchEstimate};
+pub use sim_robot::SimRobot;
+pub use solver::SolverConfig;
