@@ -1,0 +1,286 @@
+//! One simulated PR2 arm: rigid-body dynamics at the physics rate, the joint position
+//! controller `tau = Kq (q_set - qr) - Kd qr_dot` (D off by default) with effort limits, URDF
+//! joint damping, joint stops, and the world's wrenches. Measurements (`qr`, `qr_dot`, the
+//! controller torque) are sampled at the joint-interface rate. Time is an input: `advance_to(t)`.
+
+use crate::dynamics::Dynamics;
+use crate::world::{World, WorldWrench};
+use itasc::model::ArmModel;
+use itasc::pose::{Pose, Twist};
+use nalgebra::{DVector, Vector3};
+use serde::{Deserialize, Serialize};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Gravity {
+    /// Gravity switched off for the arm links, as in PR2's own Gazebo model (the real arm is
+    /// held up by a spring counterbalance the URDF does not model).
+    Off,
+    /// Gravity on, cancelled by an exact `g(qr)` feed-forward in the joint controller.
+    Compensated,
+}
+
+/// Joint controller and simulation settings of one arm.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ArmConfig {
+    /// Joint position gains `Kq`, N·m/rad (Table I: the PR2 controllers' p / 10).
+    pub kq: Vec<f64>,
+    /// Joint velocity gains, N·m·s/rad. Zero: the D term is off, as in the paper.
+    pub kd: Vec<f64>,
+    /// Internal physics rate, Hz.
+    pub physics_hz: f64,
+    /// Joint-interface rate (measurements out), Hz. Must divide `physics_hz`.
+    pub interface_hz: f64,
+    pub gravity: Gravity,
+    /// Apply the URDF's joint damping.
+    pub urdf_damping: bool,
+    /// Stiffness (N·m/rad) and damping of the joint stops at the URDF position limits.
+    pub stop_stiffness: f64,
+    pub stop_damping: f64,
+}
+
+impl Default for ArmConfig {
+    fn default() -> Self {
+        Self {
+            kq: vec![240.0, 120.0, 100.0, 70.0, 30.0, 30.0, 30.0],
+            kd: vec![0.0; 7],
+            physics_hz: 1000.0,
+            interface_hz: 100.0,
+            gravity: Gravity::Off,
+            urdf_damping: true,
+            stop_stiffness: 200.0,
+            stop_damping: 2.0,
+        }
+    }
+}
+
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum ArmError {
+    #[error("arm config: {field} has {got} entries, the arm '{model}' has {expected} joints")]
+    WrongLength { field: &'static str, got: usize, expected: usize, model: String },
+    #[error("arm config: {0}")]
+    Invalid(String),
+}
+
+impl ArmConfig {
+    pub fn validate(&self, dof: usize, model: &str) -> Result<(), ArmError> {
+        for (field, v) in [("kq", &self.kq), ("kd", &self.kd)] {
+            if v.len() != dof {
+                return Err(ArmError::WrongLength { field, got: v.len(), expected: dof, model: model.into() });
+            }
+            if v.iter().any(|x| !x.is_finite() || *x < 0.0) {
+                return Err(ArmError::Invalid(format!("{field} entries must be finite and >= 0, got {v:?}")));
+            }
+        }
+        if self.kq.iter().any(|k| *k <= 0.0) {
+            return Err(ArmError::Invalid(format!("kq entries must be > 0 (the arm is position controlled), got {:?}", self.kq)));
+        }
+        if !(self.interface_hz > 0.0 && self.physics_hz >= self.interface_hz && self.physics_hz.is_finite()) {
+            return Err(ArmError::Invalid(format!(
+                "rates: need 0 < interface_hz <= physics_hz, got interface_hz={} physics_hz={}",
+                self.interface_hz, self.physics_hz
+            )));
+        }
+        let ratio = self.physics_hz / self.interface_hz;
+        if (ratio - ratio.round()).abs() > 1e-9 {
+            return Err(ArmError::Invalid(format!(
+                "physics_hz ({}) must be an integer multiple of interface_hz ({})",
+                self.physics_hz, self.interface_hz
+            )));
+        }
+        if !(self.stop_stiffness >= 0.0 && self.stop_damping >= 0.0) {
+            return Err(ArmError::Invalid("stop_stiffness and stop_damping must be >= 0".into()));
+        }
+        Ok(())
+    }
+}
+
+/// One joint-interface sample.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Measurement {
+    pub t: f64,
+    pub qr: DVector<f64>,
+    pub qr_dot: DVector<f64>,
+    /// The joint controller's torque (after effort limits), N·m.
+    pub tau: DVector<f64>,
+}
+
+#[derive(Debug, Clone)]
+pub struct ArmSim {
+    pub model: ArmModel,
+    dynamics: Dynamics,
+    cfg: ArmConfig,
+    kq: DVector<f64>,
+    kd: DVector<f64>,
+    damping: DVector<f64>,
+    effort: DVector<f64>,
+    pub world: World,
+    q: DVector<f64>,
+    qd: DVector<f64>,
+    q_set: DVector<f64>,
+    steps: u64,
+    steps_per_sample: u64,
+    latest: Measurement,
+    last_wrench: WorldWrench,
+    /// Physics steps where `M(q)` failed to factorise (never seen; counted, not hidden).
+    pub faults: u64,
+}
+
+impl ArmSim {
+    /// An arm at rest at `q0`, its setpoint at `q0`.
+    pub fn new(model: ArmModel, cfg: ArmConfig, q0: DVector<f64>, world: World) -> Result<Self, ArmError> {
+        let n = model.dof();
+        cfg.validate(n, &model.name)?;
+        if q0.len() != n {
+            return Err(ArmError::WrongLength { field: "q0", got: q0.len(), expected: n, model: model.name.clone() });
+        }
+        let g = match cfg.gravity {
+            Gravity::Off => Vector3::zeros(),
+            Gravity::Compensated => Vector3::new(0.0, 0.0, -9.81),
+        };
+        let dynamics = Dynamics::new(&model, g);
+        let damping = if cfg.urdf_damping {
+            DVector::from_iterator(n, model.joints.iter().map(|j| j.damping))
+        } else {
+            DVector::zeros(n)
+        };
+        let mut sim = Self {
+            dynamics,
+            kq: DVector::from_vec(cfg.kq.clone()),
+            kd: DVector::from_vec(cfg.kd.clone()),
+            damping,
+            effort: model.effort_limits(),
+            steps_per_sample: (cfg.physics_hz / cfg.interface_hz).round() as u64,
+            cfg,
+            world,
+            q_set: q0.clone(),
+            qd: DVector::zeros(n),
+            latest: Measurement { t: 0.0, qr: q0.clone(), qr_dot: DVector::zeros(n), tau: DVector::zeros(n) },
+            q: q0,
+            steps: 0,
+            last_wrench: WorldWrench::default(),
+            faults: 0,
+            model,
+        };
+        sim.latest = sim.sample();
+        Ok(sim)
+    }
+
+    /// Set the joint velocities directly (tests, initial conditions).
+    pub fn set_velocity(&mut self, qd: DVector<f64>) {
+        self.qd = qd;
+        self.latest = self.sample();
+    }
+
+    pub fn config(&self) -> &ArmConfig {
+        &self.cfg
+    }
+
+    pub fn time(&self) -> f64 {
+        self.steps as f64 / self.cfg.physics_hz
+    }
+
+    /// A new joint setpoint for the position controller; applied from the next physics step.
+    pub fn set_setpoint(&mut self, q_set: &DVector<f64>) {
+        if q_set.len() == self.q_set.len() && q_set.iter().all(|v| v.is_finite()) {
+            self.q_set.copy_from(q_set);
+        }
+    }
+
+    pub fn setpoint(&self) -> &DVector<f64> {
+        &self.q_set
+    }
+
+    /// The newest joint-interface sample.
+    pub fn measurement(&self) -> &Measurement {
+        &self.latest
+    }
+
+    /// True state (not rate-limited like the measurement).
+    pub fn state(&self) -> (&DVector<f64>, &DVector<f64>) {
+        (&self.q, &self.qd)
+    }
+
+    pub fn tool(&self) -> (Pose, Twist) {
+        let (p, j) = self.model.fk_jacobian(&self.q);
+        let t = &j * &self.qd;
+        (p, Twist { v: Vector3::new(t[0], t[1], t[2]), w: Vector3::new(t[3], t[4], t[5]) })
+    }
+
+    /// The world's wrench on the tool at the last physics step.
+    pub fn world_wrench(&self) -> WorldWrench {
+        self.last_wrench
+    }
+
+    pub fn kinetic_energy(&self) -> f64 {
+        self.dynamics.kinetic_energy(&self.q, &self.qd)
+    }
+
+    pub fn mass_matrix(&self) -> nalgebra::DMatrix<f64> {
+        self.dynamics.mass_matrix(&self.q)
+    }
+
+    /// The joint controller's torque at the current state.
+    fn control_torque(&self) -> DVector<f64> {
+        let mut tau = (&self.q_set - &self.q).component_mul(&self.kq) - self.qd.component_mul(&self.kd);
+        for (t, e) in tau.iter_mut().zip(self.effort.iter()) {
+            *t = t.clamp(-e, *e);
+        }
+        tau
+    }
+
+    fn sample(&self) -> Measurement {
+        Measurement { t: self.time(), qr: self.q.clone(), qr_dot: self.qd.clone(), tau: self.control_torque() }
+    }
+
+    fn physics_step(&mut self) {
+        let dt = 1.0 / self.cfg.physics_hz;
+        let n = self.q.len();
+        let mut tau = self.control_torque() - self.qd.component_mul(&self.damping);
+        if self.cfg.gravity == Gravity::Compensated {
+            tau += self.dynamics.gravity_torque(&self.q);
+        }
+        for i in 0..n {
+            let j = &self.model.joints[i];
+            let (q, v) = (self.q[i], self.qd[i]);
+            if q < j.lower {
+                tau[i] += self.cfg.stop_stiffness * (j.lower - q) - self.cfg.stop_damping * v.min(0.0);
+            } else if q > j.upper {
+                tau[i] += self.cfg.stop_stiffness * (j.upper - q) - self.cfg.stop_damping * v.max(0.0);
+            }
+        }
+        if !self.world.is_empty() {
+            let (pose, jac) = self.model.fk_jacobian(&self.q);
+            let tw = &jac * &self.qd;
+            let twist = Twist { v: Vector3::new(tw[0], tw[1], tw[2]), w: Vector3::new(tw[3], tw[4], tw[5]) };
+            self.last_wrench = self.world.wrench(self.time(), &pose, &twist);
+            let w = self.last_wrench.total();
+            tau += jac.transpose() * DVector::from_column_slice(w.as_slice());
+        }
+        match self.dynamics.forward(&self.q, &self.qd, &tau) {
+            Some(qdd) => {
+                self.qd += qdd * dt;
+                self.q += &self.qd * dt;
+            }
+            None => self.faults += 1,
+        }
+        self.steps += 1;
+        if self.steps % self.steps_per_sample == 0 {
+            self.latest = self.sample();
+        }
+    }
+
+    /// Run the physics up to time `t` (seconds since start). Returns true if a new
+    /// joint-interface sample was taken.
+    pub fn advance_to(&mut self, t: f64) -> bool {
+        let before = self.latest.t;
+        while (self.steps + 1) as f64 / self.cfg.physics_hz <= t + 1e-9 {
+            self.physics_step();
+        }
+        self.latest.t != before
+    }
+}
+
+#[cfg(test)]
+mod tests;

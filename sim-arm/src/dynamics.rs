@@ -1,0 +1,246 @@
+//! Rigid-body dynamics of a serial arm from its URDF inertias: the recursive Newton-Euler
+//! algorithm (inverse dynamics, bias forces) and the composite-rigid-body algorithm (joint-space
+//! inertia `M(q)`), then forward dynamics `qdd = M⁻¹ (tau - h(q, qd))`.
+
+use itasc::model::{ArmModel, JointKind};
+use itasc::pose::Pose;
+use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Vector3, Vector6};
+
+/// Per-joint constants, in the joint's own frame.
+#[derive(Debug, Clone)]
+struct Link {
+    kind: JointKind,
+    origin: Pose,
+    axis: Vector3<f64>,
+    mass: f64,
+    com: Vector3<f64>,
+    inertia: Matrix3<f64>,
+    /// Spatial inertia about the joint frame's origin, `[w; v]` ordering.
+    spatial: Matrix6<f64>,
+}
+
+#[derive(Debug, Clone)]
+pub struct Dynamics {
+    links: Vec<Link>,
+    /// Gravity in the base frame (zero when off, as on the PR2's counterbalanced arm).
+    pub gravity: Vector3<f64>,
+}
+
+fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
+}
+
+impl Dynamics {
+    pub fn new(model: &ArmModel, gravity: Vector3<f64>) -> Self {
+        let links = model
+            .joints
+            .iter()
+            .zip(&model.bodies)
+            .map(|(j, b)| {
+                let cx = skew(&b.com);
+                let mut s = Matrix6::zeros();
+                s.fixed_view_mut::<3, 3>(0, 0).copy_from(&(b.inertia + cx * cx.transpose() * b.mass));
+                s.fixed_view_mut::<3, 3>(0, 3).copy_from(&(cx * b.mass));
+                s.fixed_view_mut::<3, 3>(3, 0).copy_from(&(cx.transpose() * b.mass));
+                s.fixed_view_mut::<3, 3>(3, 3).copy_from(&(Matrix3::identity() * b.mass));
+                Link { kind: j.kind, origin: j.origin, axis: j.axis, mass: b.mass, com: b.com, inertia: b.inertia, spatial: s }
+            })
+            .collect();
+        Self { links, gravity }
+    }
+
+    pub fn dof(&self) -> usize {
+        self.links.len()
+    }
+
+    /// Parent → joint frame transform at `qi`: rotation (child axes in parent) and translation.
+    fn transform(&self, i: usize, qi: f64) -> (Matrix3<f64>, Vector3<f64>) {
+        let l = &self.links[i];
+        match l.kind {
+            JointKind::Revolute => {
+                let r = l.origin.r * nalgebra::Rotation3::from_scaled_axis(l.axis * qi);
+                (*r.matrix(), l.origin.p)
+            }
+            JointKind::Prismatic => (*l.origin.r.matrix(), l.origin.p + l.origin.r * (l.axis * qi)),
+        }
+    }
+
+    /// Inverse dynamics (RNEA): joint forces that produce `qdd` at `(q, qd)`, with gravity if
+    /// `with_gravity`.
+    pub fn rnea(&self, q: &DVector<f64>, qd: &DVector<f64>, qdd: &DVector<f64>, with_gravity: bool) -> DVector<f64> {
+        let n = self.dof();
+        let mut rot = Vec::with_capacity(n);
+        let mut pos = Vec::with_capacity(n);
+        let mut force = Vec::with_capacity(n);
+        let mut moment = Vec::with_capacity(n);
+        let (mut w, mut dw) = (Vector3::zeros(), Vector3::zeros());
+        let mut a: Vector3<f64> = if with_gravity { -self.gravity } else { Vector3::zeros() };
+        for i in 0..n {
+            let l = &self.links[i];
+            let (r, p) = self.transform(i, q[i]);
+            let rt = r.transpose();
+            let a_origin = rt * (a + dw.cross(&p) + w.cross(&w.cross(&p)));
+            let w_in = rt * w;
+            let dw_in = rt * dw;
+            match l.kind {
+                JointKind::Revolute => {
+                    w = w_in + l.axis * qd[i];
+                    dw = dw_in + l.axis * qdd[i] + w_in.cross(&(l.axis * qd[i]));
+                    a = a_origin;
+                }
+                JointKind::Prismatic => {
+                    w = w_in;
+                    dw = dw_in;
+                    a = a_origin + w.cross(&(l.axis * qd[i])) * 2.0 + l.axis * qdd[i];
+                }
+            }
+            let a_com = a + dw.cross(&l.com) + w.cross(&w.cross(&l.com));
+            force.push(a_com * l.mass);
+            moment.push(l.inertia * dw + w.cross(&(l.inertia * w)));
+            rot.push(r);
+            pos.push(p);
+        }
+        let mut tau = DVector::zeros(n);
+        let (mut f_next, mut n_next) = (Vector3::zeros(), Vector3::zeros());
+        for i in (0..n).rev() {
+            let l = &self.links[i];
+            let (f_child, n_child) = if i + 1 < n {
+                let r = rot[i + 1];
+                let fc = r * f_next;
+                (fc, r * n_next + pos[i + 1].cross(&fc))
+            } else {
+                (Vector3::zeros(), Vector3::zeros())
+            };
+            let f = force[i] + f_child;
+            let m = moment[i] + l.com.cross(&force[i]) + n_child;
+            tau[i] = match l.kind {
+                JointKind::Revolute => l.axis.dot(&m),
+                JointKind::Prismatic => l.axis.dot(&f),
+            };
+            f_next = f;
+            n_next = m;
+        }
+        tau
+    }
+
+    /// Joint-space inertia `M(q)` by the composite-rigid-body algorithm.
+    pub fn mass_matrix(&self, q: &DVector<f64>) -> DMatrix<f64> {
+        let n = self.dof();
+        // motion transforms ^iX_parent and subspaces S_i
+        let mut xs = Vec::with_capacity(n);
+        let mut ss = Vec::with_capacity(n);
+        for i in 0..n {
+            let (r, p) = self.transform(i, q[i]);
+            let e = r.transpose();
+            let mut x = Matrix6::zeros();
+            x.fixed_view_mut::<3, 3>(0, 0).copy_from(&e);
+            x.fixed_view_mut::<3, 3>(3, 3).copy_from(&e);
+            x.fixed_view_mut::<3, 3>(3, 0).copy_from(&(-e * skew(&p)));
+            xs.push(x);
+            let ax = self.links[i].axis;
+            ss.push(match self.links[i].kind {
+                JointKind::Revolute => Vector6::new(ax.x, ax.y, ax.z, 0.0, 0.0, 0.0),
+                JointKind::Prismatic => Vector6::new(0.0, 0.0, 0.0, ax.x, ax.y, ax.z),
+            });
+        }
+        let mut ic: Vec<Matrix6<f64>> = self.links.iter().map(|l| l.spatial).collect();
+        for i in (1..n).rev() {
+            let add = xs[i].transpose() * ic[i] * xs[i];
+            ic[i - 1] += add;
+        }
+        let mut m = DMatrix::zeros(n, n);
+        for i in 0..n {
+            let mut f = ic[i] * ss[i];
+            m[(i, i)] = ss[i].dot(&f);
+            let mut j = i;
+            while j > 0 {
+                f = xs[j].transpose() * f;
+                j -= 1;
+                let v = f.dot(&ss[j]);
+                m[(i, j)] = v;
+                m[(j, i)] = v;
+            }
+        }
+        m
+    }
+
+    /// Forward dynamics: `qdd = M⁻¹ (tau - h)`. `None` if `M` is not positive definite.
+    pub fn forward(&self, q: &DVector<f64>, qd: &DVector<f64>, tau: &DVector<f64>) -> Option<DVector<f64>> {
+        let h = self.rnea(q, qd, &DVector::zeros(self.dof()), true);
+        let m = self.mass_matrix(q);
+        m.cholesky().map(|c| c.solve(&(tau - h)))
+    }
+
+    pub fn kinetic_energy(&self, q: &DVector<f64>, qd: &DVector<f64>) -> f64 {
+        0.5 * qd.dot(&(self.mass_matrix(q) * qd))
+    }
+
+    /// Gravity torque `g(q)` (zero when gravity is off).
+    pub fn gravity_torque(&self, q: &DVector<f64>) -> DVector<f64> {
+        let z = DVector::zeros(self.dof());
+        self.rnea(q, &z, &z, true)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use itasc::pr2::{self, Side};
+
+    fn dynamics() -> Dynamics {
+        Dynamics::new(&pr2::arm(Side::Right), Vector3::zeros())
+    }
+
+    fn q0() -> DVector<f64> {
+        DVector::from_row_slice(&[-0.4, 0.3, -1.0, -1.2, 0.7, -0.5, 0.3])
+    }
+
+    #[test]
+    fn crba_matches_rnea_columns_and_is_spd() {
+        let d = dynamics();
+        let q = q0();
+        let m = d.mass_matrix(&q);
+        let z = DVector::zeros(7);
+        for j in 0..7 {
+            let mut e = DVector::zeros(7);
+            e[j] = 1.0;
+            let col = d.rnea(&q, &z, &e, false);
+            assert!((m.column(j) - col).norm() < 1e-10, "column {j}");
+        }
+        assert!((&m - m.transpose()).norm() < 1e-12, "symmetric");
+        let eig = m.clone().symmetric_eigenvalues();
+        assert!(eig.min() > 0.0, "positive definite: {eig}");
+    }
+
+    /// Power balance: d/dt KE = qdᵀ tau for the bias-free part, i.e. qdᵀ (M qdd + h) with the
+    /// forces applied; here tested as qdᵀ (h(q, qd) - ½ Ṁ qd) = 0 (skew-symmetry of Ṁ - 2C).
+    #[test]
+    fn coriolis_does_no_work() {
+        let d = dynamics();
+        let q = q0();
+        let qd = DVector::from_row_slice(&[0.5, -0.3, 0.8, 0.2, -0.6, 0.4, 1.0]);
+        let h = d.rnea(&q, &qd, &DVector::zeros(7), false);
+        let eps = 1e-6;
+        let mdot = (d.mass_matrix(&(&q + &qd * eps)) - d.mass_matrix(&(&q - &qd * eps))) / (2.0 * eps);
+        let p = qd.dot(&h) - 0.5 * qd.dot(&(mdot * &qd));
+        assert!(p.abs() < 1e-7, "{p}");
+    }
+
+    #[test]
+    fn gravity_torque_matches_potential_gradient() {
+        let d = Dynamics::new(&pr2::arm(Side::Right), Vector3::new(0.0, 0.0, -9.81));
+        let model = pr2::arm(Side::Right);
+        let potential = |q: &DVector<f64>| {
+            let frames = model.joint_frames(q);
+            frames.iter().zip(&model.bodies).map(|(f, b)| b.mass * 9.81 * (f.p + f.r * b.com).z).sum::<f64>()
+        };
+        let q = q0();
+        let g = d.gravity_torque(&q);
+        for i in 0..7 {
+            let mut e = DVector::zeros(7);
+            e[i] = 1e-6;
+            let num = (potential(&(&q + &e)) - potential(&(&q - &e))) / 2e-6;
+            assert!((g[i] - num).abs() < 1e-6, "joint {i}: {} vs {num}", g[i]);
+        }
+    }
+}

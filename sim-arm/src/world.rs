@@ -1,0 +1,198 @@
+//! The world one arm touches, as wrenches at its tool frame (base coordinates):
+//! an operator's hand (a spring-damper pulling the tool toward a scripted hand pose, or a constant
+//! force) and a rigid object (a unilateral stiff contact with a half-space).
+
+use itasc::pose::{rotation_vector, Pose, Twist};
+use nalgebra::{Vector3, Vector6};
+use serde::{Deserialize, Serialize};
+
+/// Spring-damper of the operator's grasp.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct HandGrasp {
+    /// N/m and N·s/m at the tool point.
+    pub k_lin: f64,
+    pub d_lin: f64,
+    /// N·m/rad and N·m·s/rad about the tool frame.
+    pub k_rot: f64,
+    pub d_rot: f64,
+}
+
+impl Default for HandGrasp {
+    fn default() -> Self {
+        Self { k_lin: 600.0, d_lin: 20.0, k_rot: 3.0, d_rot: 0.2 }
+    }
+}
+
+/// What the hand does, relative to the tool pose where it grasped the arm (`anchor`).
+#[derive(Debug, Clone, PartialEq)]
+pub enum HandMotion {
+    /// Circles in the base x-y plane around `anchor + shift(t)`. The radius grows from zero over
+    /// `ramp_s`; `shift(t)` moves the centre by `shift` starting at `shift_at_s`, over `shift_ramp_s`.
+    Circles { radius: f64, period_s: f64, ramp_s: f64, shift: Vector3<f64>, shift_at_s: f64, shift_ramp_s: f64 },
+    /// Hold the tool at `anchor + offset`, with the anchor's orientation.
+    Hold { offset: Vector3<f64> },
+    /// A constant force (no spring), ramped in over `ramp_s`.
+    Force { force: Vector3<f64>, ramp_s: f64 },
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Hand {
+    pub grasp: HandGrasp,
+    pub motion: HandMotion,
+    pub anchor: Pose,
+}
+
+/// 0 → 1 smoothly (C¹) over `[0, span]`.
+pub fn smoothstep(x: f64, span: f64) -> f64 {
+    if span <= 0.0 {
+        return if x >= 0.0 { 1.0 } else { 0.0 };
+    }
+    let s = (x / span).clamp(0.0, 1.0);
+    s * s * (3.0 - 2.0 * s)
+}
+
+impl Hand {
+    /// Where the hand is at time `t` (position only; it holds the anchor's orientation).
+    pub fn position(&self, t: f64) -> Vector3<f64> {
+        match &self.motion {
+            HandMotion::Circles { radius, period_s, ramp_s, shift, shift_at_s, shift_ramp_s } => {
+                let rho = radius * smoothstep(t, *ramp_s);
+                let ph = std::f64::consts::TAU * t / period_s;
+                let c = shift * smoothstep(t - shift_at_s, *shift_ramp_s);
+                self.anchor.p + c + Vector3::new(rho * ph.cos(), rho * ph.sin(), 0.0)
+            }
+            HandMotion::Hold { offset } => self.anchor.p + offset,
+            HandMotion::Force { .. } => self.anchor.p,
+        }
+    }
+
+    /// The wrench the hand applies to the tool at time `t`.
+    pub fn wrench(&self, t: f64, tool: &Pose, twist: &Twist) -> Vector6<f64> {
+        if let HandMotion::Force { force, ramp_s } = &self.motion {
+            let f = force * smoothstep(t, *ramp_s);
+            return Vector6::new(f.x, f.y, f.z, 0.0, 0.0, 0.0);
+        }
+        let h = 1e-4;
+        let target = self.position(t);
+        let v_target = (self.position(t + h) - self.position(t - h)) / (2.0 * h);
+        let g = &self.grasp;
+        let f = (target - tool.p) * g.k_lin + (v_target - twist.v) * g.d_lin;
+        let m = rotation_vector(&(self.anchor.r * tool.r.inverse())) * g.k_rot - twist.w * g.d_rot;
+        Vector6::new(f.x, f.y, f.z, m.x, m.y, m.z)
+    }
+}
+
+/// A rigid object: the half-space behind a plane through `point` with outward `normal`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Object {
+    /// A point on the surface and the outward normal (toward free space), base frame.
+    pub point: [f64; 3],
+    pub normal: [f64; 3],
+    /// Contact stiffness N/m and damping N·s/m (damping only pushes, never pulls).
+    pub stiffness: f64,
+    pub damping: f64,
+}
+
+impl Default for Object {
+    fn default() -> Self {
+        Self { point: [0.70, -0.188, -0.1], normal: [-1.0, 0.0, 0.0], stiffness: 5000.0, damping: 20.0 }
+    }
+}
+
+impl Object {
+    pub fn validate(&self) -> Result<(), String> {
+        let n = Vector3::from(self.normal);
+        if !(n.norm() > 1e-9 && n.iter().all(|v| v.is_finite())) {
+            return Err(format!("object.normal {:?} is not a direction", self.normal));
+        }
+        if !(self.stiffness >= 0.0 && self.damping >= 0.0 && self.point.iter().all(|v| v.is_finite())) {
+            return Err("object: point must be finite, stiffness and damping >= 0".into());
+        }
+        Ok(())
+    }
+
+    /// Penetration depth of `p` (positive inside).
+    pub fn penetration(&self, p: &Vector3<f64>) -> f64 {
+        let n = Vector3::from(self.normal).normalize();
+        (Vector3::from(self.point) - p).dot(&n)
+    }
+
+    pub fn wrench(&self, tool: &Pose, twist: &Twist) -> Vector6<f64> {
+        let n = Vector3::from(self.normal).normalize();
+        let depth = self.penetration(&tool.p);
+        if depth <= 0.0 {
+            return Vector6::zeros();
+        }
+        let push = (self.stiffness * depth - self.damping * twist.v.dot(&n)).max(0.0);
+        let f = n * push;
+        Vector6::new(f.x, f.y, f.z, 0.0, 0.0, 0.0)
+    }
+}
+
+/// Everything that pushes on one arm.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct World {
+    pub hand: Option<Hand>,
+    pub object: Option<Object>,
+}
+
+/// The world's wrenches on the tool at one instant, kept apart for the traces.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct WorldWrench {
+    pub hand: Vector6<f64>,
+    pub contact: Vector6<f64>,
+}
+
+impl WorldWrench {
+    pub fn total(&self) -> Vector6<f64> {
+        self.hand + self.contact
+    }
+}
+
+impl World {
+    pub fn is_empty(&self) -> bool {
+        self.hand.is_none() && self.object.is_none()
+    }
+
+    pub fn wrench(&self, t: f64, tool: &Pose, twist: &Twist) -> WorldWrench {
+        WorldWrench {
+            hand: self.hand.as_ref().map_or(Vector6::zeros(), |h| h.wrench(t, tool, twist)),
+            contact: self.object.as_ref().map_or(Vector6::zeros(), |o| o.wrench(tool, twist)),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn contact_is_unilateral() {
+        let o = Object { point: [0.5, 0.0, 0.0], normal: [-1.0, 0.0, 0.0], stiffness: 1000.0, damping: 0.0 };
+        let free = Pose::from_translation(Vector3::new(0.49, 0.0, 0.0));
+        assert_eq!(o.wrench(&free, &Twist::zero()), Vector6::zeros());
+        let inside = Pose::from_translation(Vector3::new(0.51, 0.0, 0.0));
+        let w = o.wrench(&inside, &Twist::zero());
+        assert!((w[0] + 10.0).abs() < 1e-9, "{w:?}");
+        // leaving fast: damping may reduce the push but never pull
+        let leaving = Twist { v: Vector3::new(-10.0, 0.0, 0.0), w: Vector3::zeros() };
+        let o2 = Object { damping: 100.0, ..o };
+        assert!(o2.wrench(&inside, &leaving)[0] <= 0.0);
+    }
+
+    #[test]
+    fn circles_start_at_anchor_and_reach_radius() {
+        let hand = Hand {
+            grasp: HandGrasp::default(),
+            motion: HandMotion::Circles { radius: 0.05, period_s: 8.0, ramp_s: 2.0, shift: Vector3::new(0.1, 0.0, 0.0), shift_at_s: 30.0, shift_ramp_s: 2.0 },
+            anchor: Pose::from_translation(Vector3::new(0.6, -0.2, 0.0)),
+        };
+        assert!((hand.position(0.0) - hand.anchor.p).norm() < 1e-12);
+        assert!((hand.position(50.0) - hand.anchor.p).norm() > 0.05, "centre shifted forward");
+        let r: f64 = (100..180).map(|k| (hand.position(k as f64 * 0.1) - hand.anchor.p).norm()).fold(0.0, f64::max);
+        assert!((r - 0.05).abs() < 1e-9, "circle radius {r}");
+        assert!((hand.position(40.0).z - hand.anchor.p.z).abs() < 1e-12);
+    }
+}
