@@ -1,1 +1,88 @@
+//! Messages exchanged by the stations and the arms. The only thing that crosses between the two
+//! stations is [`PoseMsg`]: a station's *simulated* tool pose `o2` (with its twist), expressed in
+//! the common teleoperation frame.
 
+use serde::{Deserialize, Serialize};
+
+/// Which station sent a message.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Role {
+    Master,
+    Slave,
+}
+
+impl Role {
+    pub fn name(self) -> &'static str {
+        match self {
+            Role::Master => "master",
+            Role::Slave => "slave",
+        }
+    }
+
+    pub fn peer(self) -> Role {
+        match self {
+            Role::Master => Role::Slave,
+            Role::Slave => Role::Master,
+        }
+    }
+}
+
+/// A station's simulated end-effector pose and twist, in the teleoperation frame.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PoseMsg {
+    pub station: Role,
+    /// Increases by one per message from one station run.
+    pub seq: u64,
+    /// Sender's clock, seconds.
+    pub t_send: f64,
+    /// Position, m.
+    pub p: [f64; 3],
+    /// Orientation as a unit quaternion `[w, x, y, z]`.
+    pub quat: [f64; 4],
+    /// Linear velocity of the tool point (m/s) and angular velocity (rad/s).
+    pub v: [f64; 3],
+    pub w: [f64; 3],
+}
+
+/// Joint position setpoint for an arm's position controller (the simulated robot's `q`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct JointSetpoint {
+    pub seq: u64,
+    pub t_send: f64,
+    pub q: Vec<f64>,
+}
+
+/// One joint-interface sample of an arm.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct JointMeasurement {
+    pub seq: u64,
+    pub t: f64,
+    pub qr: Vec<f64>,
+    pub qr_dot: Vec<f64>,
+    /// The joint controller's torques, N·m.
+    pub tau: Vec<f64>,
+}
+
+/// Anything carrying a sequence number (for the newest-wins channel).
+pub trait Sequenced {
+    fn seq(&self) -> u64;
+}
+
+impl Sequenced for PoseMsg {
+    fn seq(&self) -> u64 {
+        self.seq
+    }
+}
+
+impl Sequenced for JointMeasurement {
+    fn seq(&self) -> u64 {
+        self.seq
+    }
+}
+
+impl Sequenced for JointSetpoint {
+    fn seq(&self) -> u64 {
+        self.seq
+    }
+}

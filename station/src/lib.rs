@@ -1,1 +1,10 @@
+//! What both stations share: configuration ([`config`]), the station step ([`station`]), and the
+//! latency/jitter channel ([`channel`]).
 
+pub mod channel;
+pub mod config;
+pub mod rng;
+pub mod station;
+
+pub use channel::{Channel, ChannelConfig, ChannelStats};
+pub use station::{Station, StationStep};

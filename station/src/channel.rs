@@ -1,0 +1,190 @@
+//! The injectable latency/jitter channel, the same code in virtual time (the in-process pose
+//! delay line) and in real time (on a station's incoming pose stream).
+//!
+//! Each message sent at `t` arrives at `t + d` with `d` uniform on `[L - J, L + J]` clipped at
+//! zero (`L` = latency, `J` = jitter), or is lost with probability `loss`. Jitter can reorder
+//! messages. On receive the newest arrived sample wins: older ones that arrived in the same
+//! window are counted as `superseded`, and any sample not newer than the last one delivered is
+//! dropped and counted as `dropped_stale`.
+
+use crate::rng::SplitMix64;
+use protocol::Sequenced;
+use serde::{Deserialize, Serialize};
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ChannelConfig {
+    pub latency_ms: f64,
+    pub jitter_ms: f64,
+    /// Probability in [0, 1] that a message is lost.
+    pub loss: f64,
+    pub seed: u64,
+}
+
+impl Default for ChannelConfig {
+    fn default() -> Self {
+        Self { latency_ms: 0.0, jitter_ms: 0.0, loss: 0.0, seed: 1 }
+    }
+}
+
+impl ChannelConfig {
+    pub fn validate(&self) -> Result<(), String> {
+        if !(self.latency_ms.is_finite() && self.latency_ms >= 0.0) {
+            return Err(format!("latency_ms must be finite and >= 0, got {}", self.latency_ms));
+        }
+        if !(self.jitter_ms.is_finite() && self.jitter_ms >= 0.0) {
+            return Err(format!("jitter_ms must be finite and >= 0, got {}", self.jitter_ms));
+        }
+        if !(0.0..=1.0).contains(&self.loss) {
+            return Err(format!("loss must be a probability in [0, 1], got {}", self.loss));
+        }
+        Ok(())
+    }
+}
+
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct ChannelStats {
+    pub sent: u64,
+    pub received: u64,
+    pub dropped_stale: u64,
+    pub superseded: u64,
+    pub lost_injected: u64,
+}
+
+#[derive(Debug, Clone)]
+pub struct Channel<T> {
+    cfg: ChannelConfig,
+    rng: SplitMix64,
+    in_flight: Vec<(f64, T)>,
+    last_seq: Option<u64>,
+    pub stats: ChannelStats,
+}
+
+impl<T: Sequenced> Channel<T> {
+    pub fn new(cfg: ChannelConfig) -> Self {
+        Self { rng: SplitMix64::new(cfg.seed), cfg, in_flight: Vec::new(), last_seq: None, stats: ChannelStats::default() }
+    }
+
+    pub fn config(&self) -> &ChannelConfig {
+        &self.cfg
+    }
+
+    /// Put a message on the channel at time `t` (seconds).
+    pub fn send(&mut self, t: f64, msg: T) {
+        self.stats.sent += 1;
+        if self.cfg.loss > 0.0 && self.rng.uniform() < self.cfg.loss {
+            self.stats.lost_injected += 1;
+            return;
+        }
+        let jitter = if self.cfg.jitter_ms > 0.0 { self.cfg.jitter_ms * (2.0 * self.rng.uniform() - 1.0) } else { 0.0 };
+        let delay = ((self.cfg.latency_ms + jitter) * 1e-3).max(0.0);
+        self.in_flight.push((t + delay, msg));
+    }
+
+    /// The newest message that has arrived by time `t`, if it is newer than the last delivered.
+    pub fn recv(&mut self, t: f64) -> Option<T> {
+        let mut best: Option<T> = None;
+        let mut arrived = 0u64;
+        let mut i = 0;
+        while i < self.in_flight.len() {
+            if self.in_flight[i].0 <= t + 1e-12 {
+                let (_, msg) = self.in_flight.swap_remove(i);
+                arrived += 1;
+                if self.last_seq.is_some_and(|s| msg.seq() <= s) {
+                    self.stats.dropped_stale += 1;
+                    arrived -= 1;
+                    continue;
+                }
+                if best.as_ref().is_none_or(|b| msg.seq() > b.seq()) {
+                    best = Some(msg);
+                }
+            } else {
+                i += 1;
+            }
+        }
+        if let Some(b) = &best {
+            self.stats.received += 1;
+            self.stats.superseded += arrived - 1;
+            self.last_seq = Some(b.seq());
+        }
+        best
+    }
+
+    /// Forget the last delivered sequence number (a restarted peer starts again at 0).
+    pub fn reset_sequence(&mut self) {
+        self.last_seq = None;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(Debug, Clone, PartialEq)]
+    struct M(u64);
+    impl Sequenced for M {
+        fn seq(&self) -> u64 {
+            self.0
+        }
+    }
+
+    #[test]
+    fn zero_latency_passes_through() {
+        let mut c = Channel::new(ChannelConfig::default());
+        c.send(0.0, M(0));
+        assert_eq!(c.recv(0.0), Some(M(0)));
+        assert_eq!(c.recv(0.01), None);
+    }
+
+    #[test]
+    fn latency_delays() {
+        let mut c = Channel::new(ChannelConfig { latency_ms: 50.0, ..Default::default() });
+        for k in 0..10 {
+            c.send(k as f64 * 0.01, M(k));
+        }
+        assert_eq!(c.recv(0.049), None);
+        assert_eq!(c.recv(0.05), Some(M(0)));
+        assert_eq!(c.recv(0.08), Some(M(3)));
+        assert_eq!(c.stats.superseded, 2);
+    }
+
+    #[test]
+    fn jitter_reorders_and_stale_are_dropped() {
+        let mut c = Channel::new(ChannelConfig { latency_ms: 20.0, jitter_ms: 20.0, seed: 3, ..Default::default() });
+        let mut delivered = Vec::new();
+        for k in 0..2000u64 {
+            let t = k as f64 * 0.001;
+            c.send(t, M(k));
+            if let Some(m) = c.recv(t) {
+                delivered.push(m.0);
+            }
+        }
+        assert!(delivered.windows(2).all(|w| w[1] > w[0]), "delivered in increasing order");
+        assert!(c.stats.dropped_stale > 0, "jitter of +-20 ms at 1 kHz reorders");
+        let s = c.stats;
+        assert!(s.received + s.dropped_stale + s.superseded <= s.sent);
+    }
+
+    #[test]
+    fn loss_is_seeded_and_near_probability() {
+        let run = |seed| {
+            let mut c = Channel::new(ChannelConfig { loss: 0.2, seed, ..Default::default() });
+            for k in 0..10_000u64 {
+                c.send(k as f64, M(k));
+                c.recv(k as f64);
+            }
+            c.stats
+        };
+        let (a, b) = (run(5), run(5));
+        assert_eq!(a, b);
+        let frac = a.lost_injected as f64 / a.sent as f64;
+        assert!((frac - 0.2).abs() < 0.02, "{frac}");
+        assert_eq!(a.received + a.lost_injected, a.sent);
+    }
+
+    #[test]
+    fn bad_config_named() {
+        assert!(ChannelConfig { loss: 1.5, ..Default::default() }.validate().unwrap_err().contains("loss"));
+        assert!(ChannelConfig { latency_ms: -1.0, ..Default::default() }.validate().unwrap_err().contains("latency_ms"));
+    }
+}

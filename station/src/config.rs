@@ -1,0 +1,253 @@
+//! Station configuration: the loops (Table I defaults), the solver, the arm a station drives and
+//! where its teleoperation frame sits. Every struct rejects unknown keys.
+
+use itasc::loops::{Gain, LoopSpec, Selection, Source, WrenchEstimate};
+use itasc::pose::Pose;
+use itasc::pr2::Side;
+use itasc::solver::SolverConfig;
+use nalgebra::{Rotation3, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// A gain given for all six outputs at once, or per output (`x y z rz ry rx`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum PerAxis {
+    All(f64),
+    Axes([f64; 6]),
+}
+
+impl PerAxis {
+    pub fn axes(&self) -> [f64; 6] {
+        match self {
+            PerAxis::All(v) => [*v; 6],
+            PerAxis::Axes(a) => *a,
+        }
+    }
+}
+
+/// Loop a, teleoperation: `o2` ↔ the other station's simulated tool.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LoopA {
+    /// `Kp,a`, 1/s (Table I: 20).
+    pub kp: PerAxis,
+    /// `w_a` (Table I: 1).
+    pub weight: f64,
+}
+
+impl Default for LoopA {
+    fn default() -> Self {
+        Self { kp: PerAxis::All(20.0), weight: 1.0 }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum WrenchMode {
+    /// Exact quasi-static wrench from the joint torque (equations.md §4 fix).
+    Torque,
+    /// The printed eq. 17, from the pose difference.
+    Pose,
+}
+
+/// Loop b, backdrivability: `o2` ↔ the real tool, with the on-line gain of eq. 17.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LoopB {
+    /// Admittance `𝒦p`: translation m/(s·N) and rotation rad/(s·N·m) (Table I: 0.05, 0.1).
+    pub admittance_lin: f64,
+    pub admittance_rot: f64,
+    /// `w_b` (Table I: 1).
+    pub weight: f64,
+    pub wrench: WrenchMode,
+    /// Upper bound on each eigenvalue of `Kp,b · dt`.
+    pub clip: f64,
+}
+
+impl Default for LoopB {
+    fn default() -> Self {
+        Self { admittance_lin: 0.05, admittance_rot: 0.1, weight: 1.0, wrench: WrenchMode::Torque, clip: 1.0 }
+    }
+}
+
+/// Loop c, the virtual fixture (slave only, fixture scenario). Frames are given in the
+/// teleoperation frame: `line_*` places the feature frame of the translational rows (its axes
+/// name the free and constrained directions), `hold_rpy` the orientation the rotational rows hold.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LoopC {
+    /// `Kp,c`, 1/s (Table I: 1).
+    pub kp: PerAxis,
+    /// `w_c` (Table I: 35).
+    pub weight: f64,
+    /// Constrained outputs; the paper's fixture is all but `x`. A plane: e.g. `["z"]`.
+    pub constrained: Vec<String>,
+    pub line_xyz: [f64; 3],
+    pub line_rpy: [f64; 3],
+    pub hold_rpy: [f64; 3],
+}
+
+impl Default for LoopC {
+    fn default() -> Self {
+        Self {
+            kp: PerAxis::All(1.0),
+            weight: 35.0,
+            constrained: ["y", "z", "rz", "ry", "rx"].iter().map(|s| s.to_string()).collect(),
+            line_xyz: [0.0; 3],
+            line_rpy: [0.0; 3],
+            hold_rpy: [0.0; 3],
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct Loops {
+    pub a: LoopA,
+    pub b: LoopB,
+    pub c: LoopC,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Solver {
+    pub sigma_threshold: f64,
+    pub max_damping: f64,
+}
+
+impl Default for Solver {
+    fn default() -> Self {
+        let d = SolverConfig::default();
+        Self { sigma_threshold: d.sigma_threshold, max_damping: d.max_damping }
+    }
+}
+
+impl Solver {
+    pub fn to_core(&self) -> SolverConfig {
+        SolverConfig { sigma_threshold: self.sigma_threshold, max_damping: self.max_damping }
+    }
+}
+
+/// A frame given as position and URDF-style roll-pitch-yaw.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Frame {
+    pub xyz: [f64; 3],
+    pub rpy: [f64; 3],
+}
+
+impl Default for Frame {
+    fn default() -> Self {
+        Self { xyz: [0.0; 3], rpy: [0.0; 3] }
+    }
+}
+
+pub fn pose_from(xyz: &[f64; 3], rpy: &[f64; 3]) -> Pose {
+    Pose::new(Vector3::from(*xyz), Rotation3::from_euler_angles(rpy[0], rpy[1], rpy[2]))
+}
+
+impl Frame {
+    pub fn pose(&self) -> Pose {
+        pose_from(&self.xyz, &self.rpy)
+    }
+}
+
+/// The arm a station drives, its start configuration, and its registration: the pose of the
+/// common teleoperation frame in this arm's base (`torso_lift_link`). Poses exchanged between
+/// the stations are expressed in the teleoperation frame (equations.md §7).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StationArm {
+    pub side: Side,
+    pub q0: Vec<f64>,
+    pub registration: Frame,
+}
+
+/// Nominal right-arm configuration: tool at (0.62, -0.188, -0.10) m in `torso_lift_link`,
+/// gripper pointing along x (identity orientation), arm in the vertical plane of its shoulder.
+pub const RIGHT_Q0: [f64; 7] = [0.0, 1.157263, 0.0, -2.135548, std::f64::consts::PI, -0.978285, std::f64::consts::PI];
+
+impl StationArm {
+    /// The paper's layout: left arm master, right arm slave, each registered at its own rest pose.
+    pub fn paper(side: Side) -> Self {
+        let q0 = match side {
+            Side::Right => RIGHT_Q0.to_vec(),
+            Side::Left => itasc::pr2::mirror(&RIGHT_Q0),
+        };
+        let y = match side {
+            Side::Right => -0.188,
+            Side::Left => 0.188,
+        };
+        Self { side, q0, registration: Frame { xyz: [0.62, y, -0.10], rpy: [0.0; 3] } }
+    }
+}
+
+fn validate_gain(name: &str, v: &[f64]) -> Result<(), String> {
+    if v.iter().any(|x| !x.is_finite() || *x < 0.0) {
+        return Err(format!("{name} must be finite and >= 0, got {v:?}"));
+    }
+    Ok(())
+}
+
+impl Loops {
+    pub fn validate(&self) -> Result<(), String> {
+        validate_gain("loops.a.kp", &self.a.kp.axes())?;
+        validate_gain("loops.c.kp", &self.c.kp.axes())?;
+        for (n, w) in [("loops.a.weight", self.a.weight), ("loops.b.weight", self.b.weight), ("loops.c.weight", self.c.weight)] {
+            if !(w.is_finite() && w > 0.0) {
+                return Err(format!("{n} must be finite and > 0, got {w}"));
+            }
+        }
+        let b = &self.b;
+        for (n, v) in [("loops.b.admittance_lin", b.admittance_lin), ("loops.b.admittance_rot", b.admittance_rot), ("loops.b.clip", b.clip)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("{n} must be finite and > 0, got {v}"));
+            }
+        }
+        Selection::from_names(&self.c.constrained).map_err(|e| format!("loops.c.constrained: {e}"))?;
+        Ok(())
+    }
+
+    pub fn loop_a(&self) -> LoopSpec {
+        LoopSpec {
+            name: "a".into(),
+            source: Source::Peer,
+            selection: Selection::ALL,
+            gain: Gain::Fixed(self.a.kp.axes()),
+            weight: self.a.weight,
+        }
+    }
+
+    pub fn loop_b(&self) -> LoopSpec {
+        let b = &self.b;
+        LoopSpec {
+            name: "b".into(),
+            source: Source::Real,
+            selection: Selection::ALL,
+            gain: Gain::Admittance {
+                lin: b.admittance_lin,
+                rot: b.admittance_rot,
+                wrench: match b.wrench {
+                    WrenchMode::Torque => WrenchEstimate::Torque,
+                    WrenchMode::Pose => WrenchEstimate::Pose,
+                },
+                clip: b.clip,
+            },
+            weight: b.weight,
+        }
+    }
+
+    /// Loop c with its frames mapped from the teleoperation frame to the arm base.
+    pub fn loop_c(&self, registration: &Pose) -> LoopSpec {
+        let c = &self.c;
+        let line = registration.compose(&pose_from(&c.line_xyz, &c.line_rpy));
+        let hold = registration.r * pose_from(&[0.0; 3], &c.hold_rpy).r;
+        LoopSpec {
+            name: "c".into(),
+            source: Source::Fixture { line, hold },
+            selection: Selection::from_names(&c.constrained).expect("validated"),
+            gain: Gain::Fixed(c.kp.axes()),
+            weight: c.weight,
+        }
+    }
+}
