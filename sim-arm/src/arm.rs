@@ -236,11 +236,11 @@ impl ArmSim {
 
     fn physics_step(&mut self) {
         let dt = 1.0 / self.cfg.physics_hz;
-        let n = self.q.len();
         let mut tau = self.control_torque() - self.qd.component_mul(&self.damping);
         if self.cfg.gravity == Gravity::Compensated {
             tau += self.dynamics.gravity_torque(&self.q);
         }
+        let n = self.q.len();
         for i in 0..n {
             let j = &self.model.joints[i];
             let (q, v) = (self.q[i], self.qd[i]);
@@ -250,15 +250,16 @@ impl ArmSim {
                 tau[i] += self.cfg.stop_stiffness * (j.upper - q) - self.cfg.stop_damping * v.max(0.0);
             }
         }
+        let kin = self.dynamics.kinematics(&self.q);
         if !self.world.is_empty() {
-            let (pose, jac) = self.model.fk_jacobian(&self.q);
+            let (pose, jac) = self.dynamics.tool_jacobian(&kin);
             let tw = &jac * &self.qd;
             let twist = Twist { v: Vector3::new(tw[0], tw[1], tw[2]), w: Vector3::new(tw[3], tw[4], tw[5]) };
             self.last_wrench = self.world.wrench(self.time(), &pose, &twist);
             let w = self.last_wrench.total();
             tau += jac.transpose() * DVector::from_column_slice(w.as_slice());
         }
-        match self.dynamics.forward(&self.q, &self.qd, &tau) {
+        match self.dynamics.forward_k(&kin, &self.qd, &tau) {
             Some(qdd) => {
                 self.qd += qdd * dt;
                 self.q += &self.qd * dt;

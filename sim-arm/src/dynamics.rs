@@ -19,9 +19,18 @@ struct Link {
     spatial: Matrix6<f64>,
 }
 
+/// Parent → joint transforms of every joint at one configuration, computed once per physics step
+/// and shared by RNEA, CRBA and the tool Jacobian.
+#[derive(Debug, Clone)]
+pub struct Kinematics {
+    pub rot: Vec<Matrix3<f64>>,
+    pub pos: Vec<Vector3<f64>>,
+}
+
 #[derive(Debug, Clone)]
 pub struct Dynamics {
     links: Vec<Link>,
+    tip: Pose,
     /// Gravity in the base frame (zero when off, as on the PR2's counterbalanced arm).
     pub gravity: Vector3<f64>,
 }
@@ -46,7 +55,37 @@ impl Dynamics {
                 Link { kind: j.kind, origin: j.origin, axis: j.axis, mass: b.mass, com: b.com, inertia: b.inertia, spatial: s }
             })
             .collect();
-        Self { links, gravity }
+        Self { links, tip: model.tip_offset, gravity }
+    }
+
+    pub fn kinematics(&self, q: &DVector<f64>) -> Kinematics {
+        let (rot, pos) = (0..self.dof()).map(|i| self.transform(i, q[i])).unzip();
+        Kinematics { rot, pos }
+    }
+
+    /// Tool pose and geometric Jacobian (rows `[v; w]`, base frame), from shared kinematics.
+    pub fn tool_jacobian(&self, k: &Kinematics) -> (Pose, DMatrix<f64>) {
+        let n = self.dof();
+        let (mut r, mut p) = (Matrix3::identity(), Vector3::zeros());
+        let mut frames = Vec::with_capacity(n);
+        for i in 0..n {
+            p += r * k.pos[i];
+            r *= k.rot[i];
+            frames.push((r, p));
+        }
+        let tool_p = p + r * self.tip.p;
+        let tool_r = nalgebra::Rotation3::from_matrix_unchecked(r * self.tip.r.matrix());
+        let mut jac = DMatrix::zeros(6, n);
+        for (i, (fr, fp)) in frames.iter().enumerate() {
+            let z = fr * self.links[i].axis;
+            let (v, w) = match self.links[i].kind {
+                JointKind::Revolute => (z.cross(&(tool_p - fp)), z),
+                JointKind::Prismatic => (z, Vector3::zeros()),
+            };
+            jac.fixed_view_mut::<3, 1>(0, i).copy_from(&v);
+            jac.fixed_view_mut::<3, 1>(3, i).copy_from(&w);
+        }
+        (Pose::new(tool_p, tool_r), jac)
     }
 
     pub fn dof(&self) -> usize {
@@ -68,16 +107,19 @@ impl Dynamics {
     /// Inverse dynamics (RNEA): joint forces that produce `qdd` at `(q, qd)`, with gravity if
     /// `with_gravity`.
     pub fn rnea(&self, q: &DVector<f64>, qd: &DVector<f64>, qdd: &DVector<f64>, with_gravity: bool) -> DVector<f64> {
+        self.rnea_k(&self.kinematics(q), qd, qdd, with_gravity)
+    }
+
+    pub fn rnea_k(&self, k: &Kinematics, qd: &DVector<f64>, qdd: &DVector<f64>, with_gravity: bool) -> DVector<f64> {
         let n = self.dof();
-        let mut rot = Vec::with_capacity(n);
-        let mut pos = Vec::with_capacity(n);
+        let (rot, pos) = (&k.rot, &k.pos);
         let mut force = Vec::with_capacity(n);
         let mut moment = Vec::with_capacity(n);
         let (mut w, mut dw) = (Vector3::zeros(), Vector3::zeros());
         let mut a: Vector3<f64> = if with_gravity { -self.gravity } else { Vector3::zeros() };
         for i in 0..n {
             let l = &self.links[i];
-            let (r, p) = self.transform(i, q[i]);
+            let (r, p) = (rot[i], pos[i]);
             let rt = r.transpose();
             let a_origin = rt * (a + dw.cross(&p) + w.cross(&w.cross(&p)));
             let w_in = rt * w;
@@ -97,8 +139,6 @@ impl Dynamics {
             let a_com = a + dw.cross(&l.com) + w.cross(&w.cross(&l.com));
             force.push(a_com * l.mass);
             moment.push(l.inertia * dw + w.cross(&(l.inertia * w)));
-            rot.push(r);
-            pos.push(p);
         }
         let mut tau = DVector::zeros(n);
         let (mut f_next, mut n_next) = (Vector3::zeros(), Vector3::zeros());
@@ -125,12 +165,16 @@ impl Dynamics {
 
     /// Joint-space inertia `M(q)` by the composite-rigid-body algorithm.
     pub fn mass_matrix(&self, q: &DVector<f64>) -> DMatrix<f64> {
+        self.mass_matrix_k(&self.kinematics(q))
+    }
+
+    pub fn mass_matrix_k(&self, k: &Kinematics) -> DMatrix<f64> {
         let n = self.dof();
         // motion transforms ^iX_parent and subspaces S_i
         let mut xs = Vec::with_capacity(n);
         let mut ss = Vec::with_capacity(n);
         for i in 0..n {
-            let (r, p) = self.transform(i, q[i]);
+            let (r, p) = (k.rot[i], k.pos[i]);
             let e = r.transpose();
             let mut x = Matrix6::zeros();
             x.fixed_view_mut::<3, 3>(0, 0).copy_from(&e);
@@ -166,8 +210,12 @@ impl Dynamics {
 
     /// Forward dynamics: `qdd = M⁻¹ (tau - h)`. `None` if `M` is not positive definite.
     pub fn forward(&self, q: &DVector<f64>, qd: &DVector<f64>, tau: &DVector<f64>) -> Option<DVector<f64>> {
-        let h = self.rnea(q, qd, &DVector::zeros(self.dof()), true);
-        let m = self.mass_matrix(q);
+        self.forward_k(&self.kinematics(q), qd, tau)
+    }
+
+    pub fn forward_k(&self, k: &Kinematics, qd: &DVector<f64>, tau: &DVector<f64>) -> Option<DVector<f64>> {
+        let h = self.rnea_k(k, qd, &DVector::zeros(self.dof()), true);
+        let m = self.mass_matrix_k(k);
         m.cholesky().map(|c| c.solve(&(tau - h)))
     }
 
@@ -214,6 +262,17 @@ mod tests {
 
     /// Power balance: d/dt KE = qdᵀ tau for the bias-free part, i.e. qdᵀ (M qdd + h) with the
     /// forces applied; here tested as qdᵀ (h(q, qd) - ½ Ṁ qd) = 0 (skew-symmetry of Ṁ - 2C).
+    #[test]
+    fn tool_jacobian_matches_model() {
+        let model = pr2::arm(Side::Right);
+        let d = dynamics();
+        let q = q0();
+        let (p, j) = d.tool_jacobian(&d.kinematics(&q));
+        let (p2, j2) = model.fk_jacobian(&q);
+        assert!((p.p - p2.p).norm() < 1e-12 && (p.rotation_matrix() - p2.rotation_matrix()).norm() < 1e-12);
+        assert!((j - j2).norm() < 1e-12);
+    }
+
     #[test]
     fn coriolis_does_no_work() {
         let d = dynamics();

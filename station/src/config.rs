@@ -80,8 +80,11 @@ pub struct LoopC {
     pub kp: PerAxis,
     /// `w_c` (Table I: 35).
     pub weight: f64,
-    /// Constrained outputs; the paper's fixture is all but `x`. A plane: e.g. `["z"]`.
-    pub constrained: Vec<String>,
+    /// Constrained translations of the feature frame `line_*`: the paper's fixture is a line
+    /// along x (`["y", "z"]`); a plane constrains one (e.g. `["z"]`).
+    pub translations: Vec<String>,
+    /// Also hold the orientation `hold_rpy` (the paper: yes, all but x constrained).
+    pub hold_rotation: bool,
     pub line_xyz: [f64; 3],
     pub line_rpy: [f64; 3],
     pub hold_rpy: [f64; 3],
@@ -92,7 +95,8 @@ impl Default for LoopC {
         Self {
             kp: PerAxis::All(1.0),
             weight: 35.0,
-            constrained: ["y", "z", "rz", "ry", "rx"].iter().map(|s| s.to_string()).collect(),
+            translations: vec!["y".into(), "z".into()],
+            hold_rotation: true,
             line_xyz: [0.0; 3],
             line_rpy: [0.0; 3],
             hold_rpy: [0.0; 3],
@@ -204,7 +208,12 @@ impl Loops {
                 return Err(format!("{n} must be finite and > 0, got {v}"));
             }
         }
-        Selection::from_names(&self.c.constrained).map_err(|e| format!("loops.c.constrained: {e}"))?;
+        if let Some(bad) = self.c.translations.iter().find(|t| !["x", "y", "z"].contains(&t.as_str())) {
+            return Err(format!("loops.c.translations: '{bad}' is not a translation axis (x, y or z)"));
+        }
+        if self.c.translations.is_empty() && !self.c.hold_rotation {
+            return Err("loops.c constrains nothing: give translations or hold_rotation = true".into());
+        }
         Ok(())
     }
 
@@ -237,6 +246,15 @@ impl Loops {
         }
     }
 
+    /// The outputs loop c constrains.
+    pub fn fixture_selection(&self) -> Selection {
+        let mut names: Vec<&str> = self.c.translations.iter().map(|s| s.as_str()).collect();
+        if self.c.hold_rotation {
+            names.extend(["rz", "ry", "rx"]);
+        }
+        Selection::from_names(&names).expect("validated")
+    }
+
     /// Loop c with its frames mapped from the teleoperation frame to the arm base.
     pub fn loop_c(&self, registration: &Pose) -> LoopSpec {
         let c = &self.c;
@@ -245,7 +263,7 @@ impl Loops {
         LoopSpec {
             name: "c".into(),
             source: Source::Fixture { line, hold },
-            selection: Selection::from_names(&c.constrained).expect("validated"),
+            selection: self.fixture_selection(),
             gain: Gain::Fixed(c.kp.axes()),
             weight: c.weight,
         }

@@ -176,3 +176,29 @@ impl ArmModel {
 
 #[cfg(test)]
 mod tests;
+
+impl ArmModel {
+    /// Damped Newton iterations from `seed` toward `target` (position and orientation), within
+    /// the joint limits. Returns the joints and the remaining position error (m).
+    pub fn inverse_kinematics(&self, seed: &DVector<f64>, target: &Pose, iterations: usize) -> (DVector<f64>, f64) {
+        let mut q = seed.clone();
+        let (lo, hi) = (self.lower_limits(), self.upper_limits());
+        for _ in 0..iterations {
+            let (t, j) = self.fk_jacobian(&q);
+            let dp = target.p - t.p;
+            let dr = (target.r * t.r.inverse()).scaled_axis();
+            let e = DVector::from_row_slice(&[dp.x, dp.y, dp.z, dr.x, dr.y, dr.z]);
+            if e.norm() < 1e-12 {
+                break;
+            }
+            let jjt = &j * j.transpose() + DMatrix::identity(6, 6) * 1e-6;
+            let Some(step) = jjt.cholesky().map(|c| j.transpose() * c.solve(&e)) else { break };
+            q += step;
+            for i in 0..q.len() {
+                q[i] = q[i].clamp(lo[i], hi[i]);
+            }
+        }
+        let err = (self.fk(&q).p - target.p).norm();
+        (q, err)
+    }
+}

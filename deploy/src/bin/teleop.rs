@@ -1,0 +1,123 @@
+//! `teleop`: run the paper's experiments, print the configuration, inspect an arm model.
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand};
+use deploy::{RunRequest, Scenario, TeleopConfig};
+use std::path::PathBuf;
+
+#[derive(Parser)]
+#[command(name = "teleop", about = "Bilateral teleoperation of two PR2 arms with iTaSC", version)]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(clap::Args)]
+struct ConfigArgs {
+    /// TOML configuration file (keys as printed by `teleop config`).
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Override one key, e.g. `--set loops.a.kp=10` (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    sets: Vec<String>,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Run a scenario and write summary.json, trace.csv and plots to DIR.
+    Run {
+        scenario: Scenario,
+        /// Run both stations, both arms and the pose channel in one process in virtual time.
+        #[arg(long)]
+        in_process: bool,
+        #[arg(long, value_name = "S")]
+        duration: Option<f64>,
+        /// Controller rate and arm interface rate, Hz.
+        #[arg(long, value_name = "R")]
+        rate_hz: Option<f64>,
+        #[arg(long, value_name = "L")]
+        latency_ms: Option<f64>,
+        #[arg(long, value_name = "J")]
+        jitter_ms: Option<f64>,
+        /// Probability that a pose message is lost.
+        #[arg(long, value_name = "P")]
+        loss: Option<f64>,
+        #[arg(long, value_name = "N")]
+        seed: Option<u64>,
+        #[command(flatten)]
+        cfg: ConfigArgs,
+        /// Output folder (default: a fresh folder under runs/).
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+    },
+    /// Print the effective configuration as TOML.
+    Config {
+        #[command(flatten)]
+        cfg: ConfigArgs,
+    },
+    /// Print the tool pose and the Jacobian of an arm model at joints q, as JSON.
+    Model {
+        /// A URDF file (default: the shipped PR2 arm, see --arm).
+        #[arg(long, requires_all = ["base", "tip"])]
+        urdf: Option<PathBuf>,
+        #[arg(long)]
+        base: Option<String>,
+        #[arg(long)]
+        tip: Option<String>,
+        /// Which shipped PR2 arm, when no --urdf is given.
+        #[arg(long, default_value = "right")]
+        arm: itasc::pr2::Side,
+        /// Joint values, comma separated.
+        #[arg(long, value_delimiter = ',', allow_hyphen_values = true, required = true)]
+        q: Vec<f64>,
+    },
+}
+
+fn main() -> Result<()> {
+    tracing_subscriber::fmt()
+        .with_env_filter(tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "warn".into()))
+        .with_writer(std::io::stderr)
+        .init();
+    match Cli::parse().cmd {
+        Cmd::Run { scenario, in_process, duration, rate_hz, latency_ms, jitter_ms, loss, seed, cfg, out } => {
+            let req = RunRequest {
+                scenario,
+                in_process,
+                duration_s: duration,
+                rate_hz,
+                latency_ms,
+                jitter_ms,
+                loss,
+                seed,
+                config: cfg.config,
+                sets: cfg.sets,
+                out,
+                progress: true,
+            };
+            let out = deploy::run(&req)?;
+            println!("{}", serde_json::to_string_pretty(&out.summary)?);
+            eprintln!("[teleop] wrote {}", out.dir.display());
+        }
+        Cmd::Config { cfg } => print!("{}", TeleopConfig::load(cfg.config.as_deref(), &cfg.sets)?.to_toml()),
+        Cmd::Model { urdf, base, tip, arm, q } => {
+            let model = match urdf {
+                Some(path) => itasc::ArmModel::from_urdf_file(&path, base.as_deref().unwrap_or_default(), tip.as_deref().unwrap_or_default())?,
+                None => itasc::pr2::try_arm(arm)?,
+            };
+            let q = nalgebra::DVector::from_vec(q);
+            model.check_dof(&q).context("--q")?;
+            let (pose, jac) = model.fk_jacobian(&q);
+            let r = pose.rotation_matrix();
+            let json = serde_json::json!({
+                "model": model.name,
+                "joints": model.joint_names(),
+                "q": q.as_slice(),
+                "position": [pose.p.x, pose.p.y, pose.p.z],
+                "rotation": (0..3).map(|i| (0..3).map(|j| r[(i, j)]).collect::<Vec<_>>()).collect::<Vec<_>>(),
+                "jacobian": (0..6).map(|i| (0..q.len()).map(|j| jac[(i, j)]).collect::<Vec<_>>()).collect::<Vec<_>>(),
+            });
+            println!("{}", serde_json::to_string_pretty(&json)?);
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,259 @@
+//! The effective configuration of a run: Table I defaults, then a TOML file (`--config`), then
+//! `--set KEY=VALUE` overrides. Unknown keys are errors that name the key.
+
+use crate::scenario::ScenarioSettings;
+use serde::{Deserialize, Serialize};
+use sim_arm::{ArmConfig, HandGrasp, Object};
+use station::config::{Loops, Solver, StationArm};
+use station::ChannelConfig;
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TeleopConfig {
+    /// Controller rate of both stations, Hz (default: the arms' interface rate, 100 Hz).
+    pub rate_hz: f64,
+    /// The master arm (left) and slave arm (right): side, start joints, registration.
+    pub master: StationArm,
+    pub slave: StationArm,
+    /// Both arms' joint controllers and simulation (Table I `Kq`).
+    pub arm: ArmConfig,
+    pub loops: Loops,
+    pub solver: Solver,
+    /// The operator's hand on the master arm.
+    pub hand: HandSettings,
+    /// The object the slave touches in the `teleop` and `fixture` scenarios (slave base frame).
+    pub object: Object,
+    pub scenario: ScenarioSettings,
+    /// The pose channel into each station.
+    pub channel: Channels,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct HandSettings {
+    pub grasp: HandGrasp,
+    /// Circles in the x-y plane: radius m, period s, and the time over which the radius grows.
+    pub radius_m: f64,
+    pub period_s: f64,
+    pub ramp_s: f64,
+}
+
+impl Default for HandSettings {
+    fn default() -> Self {
+        Self { grasp: HandGrasp::default(), radius_m: 0.05, period_s: 8.0, ramp_s: 3.0 }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct Channels {
+    /// Poses travelling master → slave.
+    pub to_slave: ChannelConfig,
+    /// Poses travelling slave → master.
+    pub to_master: ChannelConfig,
+}
+
+impl Default for TeleopConfig {
+    fn default() -> Self {
+        Self {
+            rate_hz: 100.0,
+            master: StationArm::paper(itasc::pr2::Side::Left),
+            slave: StationArm::paper(itasc::pr2::Side::Right),
+            arm: ArmConfig::default(),
+            loops: Loops::default(),
+            solver: Solver::default(),
+            hand: HandSettings::default(),
+            object: Object::default(),
+            scenario: ScenarioSettings::default(),
+            channel: Channels::default(),
+        }
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    #[error("config file {path}: {message}")]
+    File { path: String, message: String },
+    #[error("--set {arg}: expected KEY=VALUE")]
+    SetSyntax { arg: String },
+    #[error("--set {arg}: unknown key '{key}'{hint}")]
+    UnknownKey { arg: String, key: String, hint: String },
+    #[error("--set {arg}: {message}")]
+    SetValue { arg: String, message: String },
+    #[error("config: {0}")]
+    Invalid(String),
+}
+
+impl TeleopConfig {
+    pub fn from_toml(path: &str, text: &str) -> Result<Self, ConfigError> {
+        toml::from_str(text).map_err(|e| ConfigError::File { path: path.into(), message: e.to_string() })
+    }
+
+    pub fn load(path: Option<&std::path::Path>, sets: &[String]) -> Result<Self, ConfigError> {
+        let mut cfg = match path {
+            None => TeleopConfig::default(),
+            Some(p) => {
+                let name = p.display().to_string();
+                let text = std::fs::read_to_string(p).map_err(|e| ConfigError::File { path: name.clone(), message: e.to_string() })?;
+                Self::from_toml(&name, &text)?
+            }
+        };
+        for s in sets {
+            cfg = cfg.with_set(s)?;
+        }
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    /// Apply one `KEY=VALUE` (dotted key, TOML value; bare words are strings).
+    pub fn with_set(&self, arg: &str) -> Result<Self, ConfigError> {
+        let (key, raw) = arg.split_once('=').ok_or_else(|| ConfigError::SetSyntax { arg: arg.into() })?;
+        let key = key.trim();
+        let mut root = toml::Value::try_from(self).map_err(|e| ConfigError::Invalid(e.to_string()))?;
+        let mut node = &mut root;
+        let parts: Vec<&str> = key.split('.').collect();
+        for (i, part) in parts.iter().enumerate() {
+            let table = node.as_table_mut().ok_or_else(|| ConfigError::UnknownKey {
+                arg: arg.into(),
+                key: key.into(),
+                hint: format!(" ('{}' is not a table)", parts[..i].join(".")),
+            })?;
+            if !table.contains_key(*part) {
+                let known: Vec<&String> = table.keys().collect();
+                return Err(ConfigError::UnknownKey {
+                    arg: arg.into(),
+                    key: key.into(),
+                    hint: format!(" (known keys here: {})", known.iter().map(|s| s.as_str()).collect::<Vec<_>>().join(", ")),
+                });
+            }
+            node = table.get_mut(*part).expect("checked");
+        }
+        let parsed = parse_value(raw.trim());
+        *node = coerce_like(node, parsed);
+        root.try_into().map_err(|e: toml::de::Error| ConfigError::SetValue { arg: arg.into(), message: e.message().to_string() })
+    }
+
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let inv = ConfigError::Invalid;
+        if !(self.rate_hz.is_finite() && self.rate_hz > 0.0) {
+            return Err(inv(format!("rate_hz must be > 0, got {}", self.rate_hz)));
+        }
+        self.loops.validate().map_err(inv)?;
+        for (name, arm) in [("master", &self.master), ("slave", &self.slave)] {
+            if arm.q0.len() != 7 || arm.q0.iter().any(|v| !v.is_finite()) {
+                return Err(inv(format!("{name}.q0 must have 7 finite entries, got {:?}", arm.q0)));
+            }
+        }
+        if self.master.side == self.slave.side {
+            return Err(inv(format!("master and slave are both the {:?} arm", self.master.side)));
+        }
+        self.arm.validate(7, "pr2 arm").map_err(|e| inv(e.to_string()))?;
+        self.object.validate().map_err(inv)?;
+        self.channel.to_slave.validate().map_err(|e| inv(format!("channel.to_slave.{e}")))?;
+        self.channel.to_master.validate().map_err(|e| inv(format!("channel.to_master.{e}")))?;
+        self.scenario.validate().map_err(inv)?;
+        let h = &self.hand;
+        if !(h.period_s > 0.0 && h.radius_m >= 0.0 && h.ramp_s >= 0.0) {
+            return Err(inv("hand: period_s must be > 0, radius_m and ramp_s >= 0".into()));
+        }
+        Ok(())
+    }
+
+    pub fn to_toml(&self) -> String {
+        toml::to_string_pretty(self).unwrap_or_else(|e| format!("# cannot print config: {e}"))
+    }
+}
+
+fn parse_value(raw: &str) -> toml::Value {
+    match toml::from_str::<toml::Table>(&format!("v = {raw}")) {
+        Ok(mut t) => t.remove("v").unwrap_or(toml::Value::String(raw.into())),
+        Err(_) => toml::Value::String(raw.into()),
+    }
+}
+
+/// Integers where the default is a float (and arrays of them) become floats.
+fn coerce_like(old: &toml::Value, new: toml::Value) -> toml::Value {
+    use toml::Value as V;
+    match (old, new) {
+        (V::Float(_), V::Integer(i)) => V::Float(i as f64),
+        (V::Array(o), V::Array(n)) => {
+            let proto = o.first().cloned();
+            V::Array(n.into_iter().map(|v| match &proto { Some(p) => coerce_like(p, v), None => v }).collect())
+        }
+        // a gain given for all axes where the default lists six, or the reverse
+        (V::Array(o), V::Integer(i)) if o.first().is_some_and(|p| p.is_float()) => V::Float(i as f64),
+        (_, n) => n,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_table_one() {
+        let c = TeleopConfig::default();
+        assert_eq!(c.arm.kq, vec![240.0, 120.0, 100.0, 70.0, 30.0, 30.0, 30.0]);
+        assert_eq!(c.loops.a.kp.axes(), [20.0; 6]);
+        assert_eq!((c.loops.b.admittance_lin, c.loops.b.admittance_rot), (0.05, 0.1));
+        assert_eq!(c.loops.c.kp.axes(), [1.0; 6]);
+        assert_eq!((c.loops.a.weight, c.loops.b.weight, c.loops.c.weight), (1.0, 1.0, 35.0));
+        assert_eq!(c.arm.interface_hz, 100.0);
+        c.validate().unwrap();
+    }
+
+    #[test]
+    fn set_changes_values_and_coerces() {
+        let c = TeleopConfig::default().with_set("loops.a.kp=10").unwrap();
+        assert_eq!(c.loops.a.kp.axes(), [10.0; 6]);
+        let c = c.with_set("loops.b.weight=2").unwrap().with_set("loops.b.wrench=pose").unwrap();
+        assert_eq!(c.loops.b.weight, 2.0);
+        assert_eq!(c.loops.b.wrench, station::config::WrenchMode::Pose);
+        let c = c.with_set("arm.kq=[200,100,100,70,30,30,30]").unwrap();
+        assert_eq!(c.arm.kq[0], 200.0);
+        let c = c.with_set("loops.c.translations=[\"z\"]").unwrap();
+        assert_eq!(c.loops.c.translations, vec!["z".to_string()]);
+    }
+
+    #[test]
+    fn unknown_keys_are_named() {
+        let e = TeleopConfig::default().with_set("loops.a.kpp=3").unwrap_err().to_string();
+        assert!(e.contains("'loops.a.kpp'") && e.contains("kp"), "{e}");
+        let e = TeleopConfig::from_toml("x.toml", "[loops.b]\nadmitance_lin = 0.1\n").unwrap_err().to_string();
+        assert!(e.contains("admitance_lin") && e.contains("x.toml"), "{e}");
+        let e = TeleopConfig::default().with_set("rate_hz").unwrap_err().to_string();
+        assert!(e.contains("KEY=VALUE"), "{e}");
+        let e = TeleopConfig::default().with_set("loops.b.wrench=magic").unwrap_err().to_string();
+        assert!(e.contains("magic") || e.contains("wrench"), "{e}");
+    }
+
+    #[test]
+    fn invalid_values_are_named() {
+        let c = TeleopConfig::default().with_set("loops.b.admittance_lin=-1").unwrap();
+        assert!(c.validate().unwrap_err().to_string().contains("loops.b.admittance_lin"));
+        let c = TeleopConfig::default().with_set("channel.to_slave.loss=2").unwrap();
+        assert!(c.validate().unwrap_err().to_string().contains("channel.to_slave.loss"));
+    }
+
+    #[test]
+    fn printed_config_parses_back() {
+        let c = TeleopConfig::default().with_set("loops.a.kp=7.5").unwrap();
+        let back = TeleopConfig::from_toml("printed", &c.to_toml()).unwrap();
+        assert_eq!(back, c);
+    }
+
+    /// Every config file the project ships parses and validates.
+    #[test]
+    fn shipped_configs_parse() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("configs");
+        let mut n = 0;
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let p = entry.unwrap().path();
+            if p.extension().is_some_and(|e| e == "toml") {
+                TeleopConfig::load(Some(&p), &[]).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+                n += 1;
+            }
+        }
+        assert!(n > 0, "no configs in {}", dir.display());
+    }
+}
