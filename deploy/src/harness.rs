@@ -39,13 +39,27 @@ pub fn fixture_deviation(st: &Station, p: &Vector3<f64>) -> Option<f64> {
     st.controller.loops.iter().find_map(|l| match &l.source {
         Source::Fixture { line, .. } => {
             let d = line.r.inverse() * (p - line.p);
-            Some(l.selection.rows().filter(|r| *r < 3).map(|r| d[r] * d[r]).sum::<f64>().sqrt())
+            Some(
+                l.selection
+                    .rows()
+                    .filter(|r| *r < 3)
+                    .map(|r| d[r] * d[r])
+                    .sum::<f64>()
+                    .sqrt(),
+            )
         }
         _ => None,
     })
 }
 
-fn record(row: &mut RowBuilder, prefix: &str, st: &Station, step: &StationStep, arm: &ArmSim, kq: &DVector<f64>) {
+fn record(
+    row: &mut RowBuilder,
+    prefix: &str,
+    st: &Station,
+    step: &StationStep,
+    arm: &ArmSim,
+    kq: &DVector<f64>,
+) {
     let reg_inv = st.registration.inverse();
     let to_tele = |p: &Pose| reg_inv.compose(p).p;
     let out = &step.out;
@@ -60,21 +74,52 @@ fn record(row: &mut RowBuilder, prefix: &str, st: &Station, step: &StationStep, 
     row.put3(prefix, "hand", &hand);
     row.put3(prefix, "contact", &contact);
     let b = out.loops.iter().find(|l| l.name == "b");
-    let wt = b.and_then(|l| l.wrench_torque).map_or(Vector3::zeros(), |w| reg_inv.r * Vector3::new(w[0], w[1], w[2]));
-    let wp = b.and_then(|l| l.wrench_pose).map_or(Vector3::zeros(), |w| reg_inv.r * Vector3::new(w[0], w[1], w[2]));
+    let wt = b
+        .and_then(|l| l.wrench_torque)
+        .map_or(Vector3::zeros(), |w| {
+            reg_inv.r * Vector3::new(w[0], w[1], w[2])
+        });
+    let wp = b.and_then(|l| l.wrench_pose).map_or(Vector3::zeros(), |w| {
+        reg_inv.r * Vector3::new(w[0], w[1], w[2])
+    });
     row.put3(prefix, "west_torque", &wt);
     row.put3(prefix, "west_pose", &wp);
-    row.put(prefix, "clip", if out.loops.iter().any(|l| l.clipped) { 1.0 } else { 0.0 });
+    row.put(
+        prefix,
+        "clip",
+        if out.loops.iter().any(|l| l.clipped) {
+            1.0
+        } else {
+            0.0
+        },
+    );
     row.put(prefix, "kb_max_rate", b.map_or(0.0, |l| l.max_rate));
-    row.put(prefix, "peer_active", if out.loops.iter().any(|l| l.name == "a" && l.active) { 1.0 } else { 0.0 });
+    row.put(
+        prefix,
+        "peer_active",
+        if out.loops.iter().any(|l| l.name == "a" && l.active) {
+            1.0
+        } else {
+            0.0
+        },
+    );
     let m = arm.measurement();
     let vlim = arm.model.velocity_limits();
-    let ratio = m.qr_dot.iter().zip(vlim.iter()).map(|(v, l)| v.abs() / l).fold(0.0, f64::max);
+    let ratio = m
+        .qr_dot
+        .iter()
+        .zip(vlim.iter())
+        .map(|(v, l)| v.abs() / l)
+        .fold(0.0, f64::max);
     row.put(prefix, "speed_ratio", ratio);
     row.put(prefix, "sigma_min", out.sigma_min);
     let limited = step.limits.velocity_scale < 1.0 || step.limits.joints_at_limit > 0;
     row.put(prefix, "sim_limited", if limited { 1.0 } else { 0.0 });
-    row.put(prefix, "fixture_dev", fixture_deviation(st, &out.o1b.p).unwrap_or(f64::NAN));
+    row.put(
+        prefix,
+        "fixture_dev",
+        fixture_deviation(st, &out.o1b.p).unwrap_or(f64::NAN),
+    );
 }
 
 /// Run `rig` for `duration_s` of virtual time at `rate_hz`. `progress(t)` is called about 50 times.
@@ -110,7 +155,9 @@ pub fn run_in_process(
         }
         let mm = rig.m_arm.measurement().clone();
         let t0 = Instant::now();
-        let ms = rig.master.step(t, dt, &mm.qr, &mm.qr_dot, peer_of_master.as_ref());
+        let ms = rig
+            .master
+            .step(t, dt, &mm.qr, &mm.qr_dot, peer_of_master.as_ref());
         stats.step_us.push(t0.elapsed().as_secs_f64() * 1e6);
         rig.m_arm.set_setpoint(&ms.setpoint);
 

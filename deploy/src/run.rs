@@ -132,9 +132,16 @@ pub struct RunOutput {
 }
 
 fn fresh_dir(scenario: Scenario) -> Result<PathBuf> {
-    let secs = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_secs()).unwrap_or(0);
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs())
+        .unwrap_or(0);
     for k in 0..1000 {
-        let name = if k == 0 { format!("{}-{secs}", scenario.name()) } else { format!("{}-{secs}-{k}", scenario.name()) };
+        let name = if k == 0 {
+            format!("{}-{secs}", scenario.name())
+        } else {
+            format!("{}-{secs}-{k}", scenario.name())
+        };
         let p = Path::new("runs").join(name);
         if !p.exists() {
             return Ok(p);
@@ -144,10 +151,18 @@ fn fresh_dir(scenario: Scenario) -> Result<PathBuf> {
 }
 
 fn col_max(tr: &Trace, name: &str) -> Option<f64> {
-    tr.has(name).then(|| tr.col(name).into_iter().fold(0.0, f64::max))
+    tr.has(name)
+        .then(|| tr.col(name).into_iter().fold(0.0, f64::max))
 }
 
-pub fn summarize(req: &RunRequest, cfg: &TeleopConfig, duration_s: f64, tr: &Trace, stats: &RunStats, mode: &'static str) -> Summary {
+pub fn summarize(
+    req: &RunRequest,
+    cfg: &TeleopConfig,
+    duration_s: f64,
+    tr: &Trace,
+    stats: &RunStats,
+    mode: &'static str,
+) -> Summary {
     let (metrics, checks) = metrics::compute(req.scenario, cfg, tr);
     let stability = metrics::stability(tr, cfg.rate_hz);
     let has_slave = tr.has("s_real_x");
@@ -182,7 +197,10 @@ pub fn summarize(req: &RunRequest, cfg: &TeleopConfig, duration_s: f64, tr: &Tra
             master_max_rate_per_s: col_max(tr, "m_kb_max_rate").unwrap_or(0.0),
             slave_max_rate_per_s: col_max(tr, "s_kb_max_rate"),
         },
-        network: Network { master_to_slave: stats.to_slave, slave_to_master: stats.to_master },
+        network: Network {
+            master_to_slave: stats.to_slave,
+            slave_to_master: stats.to_master,
+        },
         physics_faults: stats.physics_faults,
     }
 }
@@ -197,31 +215,74 @@ pub fn run(req: &RunRequest) -> Result<RunOutput> {
     if !(duration_s.is_finite() && duration_s > 0.0 && duration_s <= 24.0 * 3600.0) {
         bail!("--duration {duration_s}: must be a positive number of seconds (at most a day)");
     }
-    let rig = scenario::build(req.scenario, &cfg).map_err(anyhow::Error::msg).context("building the scenario")?;
+    let rig = scenario::build(req.scenario, &cfg)
+        .map_err(anyhow::Error::msg)
+        .context("building the scenario")?;
     let dir = match &req.out {
         Some(d) => d.clone(),
         None => fresh_dir(req.scenario)?,
     };
-    std::fs::create_dir_all(&dir).with_context(|| format!("creating output folder {}", dir.display()))?;
+    std::fs::create_dir_all(&dir)
+        .with_context(|| format!("creating output folder {}", dir.display()))?;
     tracing::info!(scenario = req.scenario.name(), duration_s, rate_hz = cfg.rate_hz, dir = %dir.display(), "running in virtual time");
     let show = req.progress;
-    let (trace, stats) = harness::run_in_process(rig, cfg.rate_hz, duration_s, cfg.channel.to_slave, cfg.channel.to_master, |t| {
-        if show {
-            eprint!("\r[teleop] {} {:5.1}/{:.1} s virtual", req.scenario.name(), t, duration_s);
-        }
-    });
-    if show {
+    let tty = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let mut last_decile = -1i64;
+    let (trace, stats) = harness::run_in_process(
+        rig,
+        cfg.rate_hz,
+        duration_s,
+        cfg.channel.to_slave,
+        cfg.channel.to_master,
+        |t| {
+            if !show {
+                return;
+            }
+            if tty {
+                eprint!(
+                    "\r[teleop] {} {:6.1}/{:.1} s virtual",
+                    req.scenario.name(),
+                    t,
+                    duration_s
+                );
+            } else {
+                let decile = (10.0 * t / duration_s).floor() as i64;
+                if decile > last_decile {
+                    last_decile = decile;
+                    eprintln!(
+                        "[teleop] {} {:6.1}/{:.1} s virtual",
+                        req.scenario.name(),
+                        t,
+                        duration_s
+                    );
+                }
+            }
+        },
+    );
+    if show && tty {
         eprintln!();
     }
     let summary = summarize(req, &cfg, duration_s, &trace, &stats, "in-process");
     write_outputs(&dir, req.scenario, &cfg, &trace, &summary)?;
-    Ok(RunOutput { dir, summary, trace })
+    Ok(RunOutput {
+        dir,
+        summary,
+        trace,
+    })
 }
 
-pub fn write_outputs(dir: &Path, scenario: Scenario, cfg: &TeleopConfig, trace: &Trace, summary: &Summary) -> Result<()> {
+pub fn write_outputs(
+    dir: &Path,
+    scenario: Scenario,
+    cfg: &TeleopConfig,
+    trace: &Trace,
+    summary: &Summary,
+) -> Result<()> {
     let json = serde_json::to_string_pretty(summary)?;
     std::fs::write(dir.join("summary.json"), json + "\n").context("writing summary.json")?;
-    trace.write_csv(&dir.join("trace.csv")).context("writing trace.csv")?;
+    trace
+        .write_csv(&dir.join("trace.csv"))
+        .context("writing trace.csv")?;
     std::fs::write(dir.join("config.toml"), cfg.to_toml()).context("writing config.toml")?;
     let title = format!(
         "{} ({}), {} Hz, latency {} ms: stable = {}",
@@ -235,7 +296,8 @@ pub fn write_outputs(dir: &Path, scenario: Scenario, cfg: &TeleopConfig, trace: 
         let c = &cfg.loops.c;
         c.line_xyz
     });
-    plot::experiment(trace, &dir.join("positions_forces.png"), &title, fixture).map_err(anyhow::Error::msg)?;
+    plot::experiment(trace, &dir.join("positions_forces.png"), &title, fixture)
+        .map_err(anyhow::Error::msg)?;
     match scenario {
         Scenario::Admittance => plot_admittance(dir, cfg, trace, summary)?,
         Scenario::Stiffness => plot_stiffness(dir, cfg, trace, summary)?,
@@ -250,13 +312,17 @@ fn plot_admittance(dir: &Path, cfg: &TeleopConfig, tr: &Trace, s: &Summary) -> R
     let sim = tr.col(&format!("m_sim_{a}"));
     let real_v = tr.col(&format!("m_real_v_{a}"));
     let f = tr.col(&format!("m_force_{a}"));
-    let pts: Vec<(f64, f64)> = (0..sim.len().saturating_sub(1)).map(|k| (-f[k], (sim[k + 1] - sim[k]) / dt - real_v[k])).collect();
+    let pts: Vec<(f64, f64)> = (0..sim.len().saturating_sub(1))
+        .map(|k| (-f[k], (sim[k + 1] - sim[k]) / dt - real_v[k]))
+        .collect();
     let fmax = pts.iter().map(|p| p.0.abs()).fold(0.0, f64::max);
     let kp = cfg.loops.b.admittance_lin;
     let pred = vec![(-fmax, -fmax * kp), (fmax, fmax * kp)];
     let title = format!(
         "eq. 16 along {a}: measured {:.5} vs predicted {:.5} m/(s N)",
-        s.metrics.measured_admittance_m_per_s_per_n.unwrap_or(f64::NAN),
+        s.metrics
+            .measured_admittance_m_per_s_per_n
+            .unwrap_or(f64::NAN),
         kp
     );
     let gap = vec![
@@ -269,11 +335,26 @@ fn plot_admittance(dir: &Path, cfg: &TeleopConfig, tr: &Trace, s: &Summary) -> R
             "force the joint controller balances [N]",
             "v(m.s.) - v(m.r.) [m/s]".to_string(),
             vec![
-                Series { label: "measured".into(), color: plot::MR, width: 3, points: pts },
-                Series { label: "predicted: Kp".into(), color: plot::VF, width: 2, points: pred },
+                Series {
+                    label: "measured".into(),
+                    color: plot::MR,
+                    width: 3,
+                    points: pts,
+                },
+                Series {
+                    label: "predicted: Kp".into(),
+                    color: plot::VF,
+                    width: 2,
+                    points: pred,
+                },
             ],
         ),
-        ("gap closing".to_string(), "time [s]", format!("{a} [m]"), gap),
+        (
+            "gap closing".to_string(),
+            "time [s]",
+            format!("{a} [m]"),
+            gap,
+        ),
     ];
     plot::panels(&dir.join("admittance.png"), &title, 2, &panels).map_err(anyhow::Error::msg)
 }
@@ -296,8 +377,18 @@ fn plot_stiffness(dir: &Path, cfg: &TeleopConfig, tr: &Trace, s: &Summary) -> Re
         s.metrics.predicted_stiffness_n_per_m.unwrap_or(f64::NAN)
     );
     let panels = vec![
-        ("series springs: positions".to_string(), "time [s]", format!("{a} [m]"), pos),
-        ("balanced forces".to_string(), "time [s]", format!("f{a} [N]"), force),
+        (
+            "series springs: positions".to_string(),
+            "time [s]",
+            format!("{a} [m]"),
+            pos,
+        ),
+        (
+            "balanced forces".to_string(),
+            "time [s]",
+            format!("f{a} [N]"),
+            force,
+        ),
     ];
     plot::panels(&dir.join("stiffness.png"), &title, 2, &panels).map_err(anyhow::Error::msg)
 }

@@ -109,6 +109,9 @@ mod tests {
         let f0 = chi_at(0.0);
         let model = &f0.jchi * &qdot;
         let pred = Vector6::from_iterator(model.iter().copied()) + f0.u;
-        assert!((pred - fd).norm() < 1e-7, "predicted {pred:?}\nnumerical {fd:?}");
+        assert!(
+            (pred - fd).norm() < 1e-7,
+            "predicted {pred:?}\nnumerical {fd:?}"
+        );
     }
 }

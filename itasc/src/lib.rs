@@ -23,8 +23,6 @@ pub mod sim_robot;
 pub mod solver;
 pub mod wrench;
 
-
-
 pub use model::{ArmModel, ModelError};
 pub use pose::{Pose, Twist};
 

@@ -25,7 +25,10 @@ impl Default for Pose {
 
 impl Pose {
     pub fn identity() -> Self {
-        Self { p: Vector3::zeros(), r: Rotation3::identity() }
+        Self {
+            p: Vector3::zeros(),
+            r: Rotation3::identity(),
+        }
     }
 
     pub fn new(p: Vector3<f64>, r: Rotation3<f64>) -> Self {
@@ -33,11 +36,17 @@ impl Pose {
     }
 
     pub fn from_translation(p: Vector3<f64>) -> Self {
-        Self { p, r: Rotation3::identity() }
+        Self {
+            p,
+            r: Rotation3::identity(),
+        }
     }
 
     pub fn from_isometry(iso: &Isometry3<f64>) -> Self {
-        Self { p: iso.translation.vector, r: iso.rotation.to_rotation_matrix() }
+        Self {
+            p: iso.translation.vector,
+            r: iso.rotation.to_rotation_matrix(),
+        }
     }
 
     pub fn to_isometry(&self) -> Isometry3<f64> {
@@ -49,12 +58,18 @@ impl Pose {
 
     /// `self * other`: `other` expressed in `self`'s frame, mapped to the world.
     pub fn compose(&self, other: &Pose) -> Pose {
-        Pose { p: self.p + self.r * other.p, r: self.r * other.r }
+        Pose {
+            p: self.p + self.r * other.p,
+            r: self.r * other.r,
+        }
     }
 
     pub fn inverse(&self) -> Pose {
         let rt = self.r.inverse();
-        Pose { p: -(rt * self.p), r: rt }
+        Pose {
+            p: -(rt * self.p),
+            r: rt,
+        }
     }
 
     pub fn rotation_matrix(&self) -> Matrix3<f64> {
@@ -69,7 +84,10 @@ impl Twist {
 
     /// Re-express a twist of a frame when the world frame is rotated by `r` (`new = r * old`).
     pub fn rotated(&self, r: &Rotation3<f64>) -> Twist {
-        Twist { v: r * self.v, w: r * self.w }
+        Twist {
+            v: r * self.v,
+            w: r * self.w,
+        }
     }
 }
 
@@ -81,7 +99,16 @@ pub fn rotation_vector(r: &Rotation3<f64>) -> Vector3<f64> {
 /// Angular velocity (world frame) from a central difference of rotations: `before` and `after`
 /// are `span` seconds apart around `mid`. Uses the skew part of `dR Rᵀ`, which stays accurate
 /// for tiny steps (extracting an angle from a near-identity rotation does not).
-pub fn angular_velocity_fd(before: &Rotation3<f64>, after: &Rotation3<f64>, mid: &Rotation3<f64>, span: f64) -> Vector3<f64> {
+pub fn angular_velocity_fd(
+    before: &Rotation3<f64>,
+    after: &Rotation3<f64>,
+    mid: &Rotation3<f64>,
+    span: f64,
+) -> Vector3<f64> {
     let w = (after.matrix() - before.matrix()) * mid.matrix().transpose() / span;
-    Vector3::new(w[(2, 1)] - w[(1, 2)], w[(0, 2)] - w[(2, 0)], w[(1, 0)] - w[(0, 1)]) * 0.5
+    Vector3::new(
+        w[(2, 1)] - w[(1, 2)],
+        w[(0, 2)] - w[(2, 0)],
+        w[(1, 0)] - w[(0, 1)],
+    ) * 0.5
 }

@@ -62,5 +62,5 @@ pub fn try_arm(side: Side) -> Result<ArmModel, ModelError> {
 /// torso's x-z plane.
 pub fn mirror(q: &[f64]) -> Vec<f64> {
     const SIGN: [f64; 7] = [-1.0, 1.0, -1.0, 1.0, -1.0, 1.0, -1.0];
-    q.iter().zip(SIGN).map(|(v, s)| v * s).collect()
+    q.iter().zip(SIGN).map(|(v, s)| v * s + 0.0).collect() // + 0.0: no -0.0
 }

@@ -19,9 +19,26 @@ pub fn loops(cfg: &Loops, teleop: bool) -> Vec<itasc::LoopSpec> {
     l
 }
 
-pub fn build(model: ArmModel, arm: &StationArm, kq: &[f64], cfg: &Loops, solver: SolverConfig, teleop: bool) -> Station {
-    let controller = Controller { model, loops: loops(cfg, teleop), kq: DVector::from_column_slice(kq), solver };
-    Station::new(Role::Master, controller, DVector::from_column_slice(&arm.q0), arm.registration.pose())
+pub fn build(
+    model: ArmModel,
+    arm: &StationArm,
+    kq: &[f64],
+    cfg: &Loops,
+    solver: SolverConfig,
+    teleop: bool,
+) -> Station {
+    let controller = Controller {
+        model,
+        loops: loops(cfg, teleop),
+        kq: DVector::from_column_slice(kq),
+        solver,
+    };
+    Station::new(
+        Role::Master,
+        controller,
+        DVector::from_column_slice(&arm.q0),
+        arm.registration.pose(),
+    )
 }
 
 #[cfg(test)]

@@ -38,6 +38,9 @@ pub struct ArmConfig {
     /// Stiffness (N·m/rad) and damping of the joint stops at the URDF position limits.
     pub stop_stiffness: f64,
     pub stop_damping: f64,
+    /// Delay from a setpoint command to the joint controller applying it, ms (0: the next
+    /// physics step). Models a joint interface's transport latency.
+    pub setpoint_delay_ms: f64,
 }
 
 impl Default for ArmConfig {
@@ -51,6 +54,7 @@ impl Default for ArmConfig {
             urdf_damping: true,
             stop_stiffness: 200.0,
             stop_damping: 2.0,
+            setpoint_delay_ms: 0.0,
         }
     }
 }
@@ -58,7 +62,12 @@ impl Default for ArmConfig {
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum ArmError {
     #[error("arm config: {field} has {got} entries, the arm '{model}' has {expected} joints")]
-    WrongLength { field: &'static str, got: usize, expected: usize, model: String },
+    WrongLength {
+        field: &'static str,
+        got: usize,
+        expected: usize,
+        model: String,
+    },
     #[error("arm config: {0}")]
     Invalid(String),
 }
@@ -67,16 +76,29 @@ impl ArmConfig {
     pub fn validate(&self, dof: usize, model: &str) -> Result<(), ArmError> {
         for (field, v) in [("kq", &self.kq), ("kd", &self.kd)] {
             if v.len() != dof {
-                return Err(ArmError::WrongLength { field, got: v.len(), expected: dof, model: model.into() });
+                return Err(ArmError::WrongLength {
+                    field,
+                    got: v.len(),
+                    expected: dof,
+                    model: model.into(),
+                });
             }
             if v.iter().any(|x| !x.is_finite() || *x < 0.0) {
-                return Err(ArmError::Invalid(format!("{field} entries must be finite and >= 0, got {v:?}")));
+                return Err(ArmError::Invalid(format!(
+                    "{field} entries must be finite and >= 0, got {v:?}"
+                )));
             }
         }
         if self.kq.iter().any(|k| *k <= 0.0) {
-            return Err(ArmError::Invalid(format!("kq entries must be > 0 (the arm is position controlled), got {:?}", self.kq)));
+            return Err(ArmError::Invalid(format!(
+                "kq entries must be > 0 (the arm is position controlled), got {:?}",
+                self.kq
+            )));
         }
-        if !(self.interface_hz > 0.0 && self.physics_hz >= self.interface_hz && self.physics_hz.is_finite()) {
+        if !(self.interface_hz > 0.0
+            && self.physics_hz >= self.interface_hz
+            && self.physics_hz.is_finite())
+        {
             return Err(ArmError::Invalid(format!(
                 "rates: need 0 < interface_hz <= physics_hz, got interface_hz={} physics_hz={}",
                 self.interface_hz, self.physics_hz
@@ -89,8 +111,17 @@ impl ArmConfig {
                 self.physics_hz, self.interface_hz
             )));
         }
+        if !(self.setpoint_delay_ms.is_finite() && (0.0..=1000.0).contains(&self.setpoint_delay_ms))
+        {
+            return Err(ArmError::Invalid(format!(
+                "setpoint_delay_ms must be in [0, 1000], got {}",
+                self.setpoint_delay_ms
+            )));
+        }
         if !(self.stop_stiffness >= 0.0 && self.stop_damping >= 0.0) {
-            return Err(ArmError::Invalid("stop_stiffness and stop_damping must be >= 0".into()));
+            return Err(ArmError::Invalid(
+                "stop_stiffness and stop_damping must be >= 0".into(),
+            ));
         }
         Ok(())
     }
@@ -119,6 +150,8 @@ pub struct ArmSim {
     q: DVector<f64>,
     qd: DVector<f64>,
     q_set: DVector<f64>,
+    /// Setpoints in transit: (physics step at which it applies, setpoint).
+    pending: std::collections::VecDeque<(u64, DVector<f64>)>,
     steps: u64,
     steps_per_sample: u64,
     latest: Measurement,
@@ -129,11 +162,21 @@ pub struct ArmSim {
 
 impl ArmSim {
     /// An arm at rest at `q0`, its setpoint at `q0`.
-    pub fn new(model: ArmModel, cfg: ArmConfig, q0: DVector<f64>, world: World) -> Result<Self, ArmError> {
+    pub fn new(
+        model: ArmModel,
+        cfg: ArmConfig,
+        q0: DVector<f64>,
+        world: World,
+    ) -> Result<Self, ArmError> {
         let n = model.dof();
         cfg.validate(n, &model.name)?;
         if q0.len() != n {
-            return Err(ArmError::WrongLength { field: "q0", got: q0.len(), expected: n, model: model.name.clone() });
+            return Err(ArmError::WrongLength {
+                field: "q0",
+                got: q0.len(),
+                expected: n,
+                model: model.name.clone(),
+            });
         }
         let g = match cfg.gravity {
             Gravity::Off => Vector3::zeros(),
@@ -155,8 +198,14 @@ impl ArmSim {
             cfg,
             world,
             q_set: q0.clone(),
+            pending: std::collections::VecDeque::new(),
             qd: DVector::zeros(n),
-            latest: Measurement { t: 0.0, qr: q0.clone(), qr_dot: DVector::zeros(n), tau: DVector::zeros(n) },
+            latest: Measurement {
+                t: 0.0,
+                qr: q0.clone(),
+                qr_dot: DVector::zeros(n),
+                tau: DVector::zeros(n),
+            },
             q: q0,
             steps: 0,
             last_wrench: WorldWrench::default(),
@@ -181,11 +230,21 @@ impl ArmSim {
         self.steps as f64 / self.cfg.physics_hz
     }
 
-    /// A new joint setpoint for the position controller; applied from the next physics step.
-    pub fn set_setpoint(&mut self, q_set: &DVector<f64>) {
-        if q_set.len() == self.q_set.len() && q_set.iter().all(|v| v.is_finite()) {
-            self.q_set.copy_from(q_set);
+    /// A new joint setpoint for the position controller; applied from the next physics step,
+    /// or `setpoint_delay_ms` later. A setpoint of the wrong length or with a non-finite entry
+    /// is refused (the last good one stays) and reported as `false`.
+    pub fn set_setpoint(&mut self, q_set: &DVector<f64>) -> bool {
+        if q_set.len() != self.q_set.len() || !q_set.iter().all(|v| v.is_finite()) {
+            return false;
         }
+        let delay_steps = (self.cfg.setpoint_delay_ms * 1e-3 * self.cfg.physics_hz).round() as u64;
+        if delay_steps == 0 {
+            self.q_set.copy_from(q_set);
+        } else {
+            self.pending
+                .push_back((self.steps + delay_steps, q_set.clone()));
+        }
+        true
     }
 
     pub fn setpoint(&self) -> &DVector<f64> {
@@ -205,7 +264,13 @@ impl ArmSim {
     pub fn tool(&self) -> (Pose, Twist) {
         let (p, j) = self.model.fk_jacobian(&self.q);
         let t = &j * &self.qd;
-        (p, Twist { v: Vector3::new(t[0], t[1], t[2]), w: Vector3::new(t[3], t[4], t[5]) })
+        (
+            p,
+            Twist {
+                v: Vector3::new(t[0], t[1], t[2]),
+                w: Vector3::new(t[3], t[4], t[5]),
+            },
+        )
     }
 
     /// The world's wrench on the tool at the last physics step.
@@ -223,7 +288,8 @@ impl ArmSim {
 
     /// The joint controller's torque at the current state.
     fn control_torque(&self) -> DVector<f64> {
-        let mut tau = (&self.q_set - &self.q).component_mul(&self.kq) - self.qd.component_mul(&self.kd);
+        let mut tau =
+            (&self.q_set - &self.q).component_mul(&self.kq) - self.qd.component_mul(&self.kd);
         for (t, e) in tau.iter_mut().zip(self.effort.iter()) {
             *t = t.clamp(-e, *e);
         }
@@ -231,10 +297,23 @@ impl ArmSim {
     }
 
     fn sample(&self) -> Measurement {
-        Measurement { t: self.time(), qr: self.q.clone(), qr_dot: self.qd.clone(), tau: self.control_torque() }
+        Measurement {
+            t: self.time(),
+            qr: self.q.clone(),
+            qr_dot: self.qd.clone(),
+            tau: self.control_torque(),
+        }
     }
 
     fn physics_step(&mut self) {
+        while self
+            .pending
+            .front()
+            .is_some_and(|(at, _)| *at <= self.steps)
+        {
+            let (_, q) = self.pending.pop_front().expect("checked");
+            self.q_set = q;
+        }
         let dt = 1.0 / self.cfg.physics_hz;
         let mut tau = self.control_torque() - self.qd.component_mul(&self.damping);
         if self.cfg.gravity == Gravity::Compensated {
@@ -245,16 +324,21 @@ impl ArmSim {
             let j = &self.model.joints[i];
             let (q, v) = (self.q[i], self.qd[i]);
             if q < j.lower {
-                tau[i] += self.cfg.stop_stiffness * (j.lower - q) - self.cfg.stop_damping * v.min(0.0);
+                tau[i] +=
+                    self.cfg.stop_stiffness * (j.lower - q) - self.cfg.stop_damping * v.min(0.0);
             } else if q > j.upper {
-                tau[i] += self.cfg.stop_stiffness * (j.upper - q) - self.cfg.stop_damping * v.max(0.0);
+                tau[i] +=
+                    self.cfg.stop_stiffness * (j.upper - q) - self.cfg.stop_damping * v.max(0.0);
             }
         }
         let kin = self.dynamics.kinematics(&self.q);
         if !self.world.is_empty() {
             let (pose, jac) = self.dynamics.tool_jacobian(&kin);
             let tw = &jac * &self.qd;
-            let twist = Twist { v: Vector3::new(tw[0], tw[1], tw[2]), w: Vector3::new(tw[3], tw[4], tw[5]) };
+            let twist = Twist {
+                v: Vector3::new(tw[0], tw[1], tw[2]),
+                w: Vector3::new(tw[3], tw[4], tw[5]),
+            };
             self.last_wrench = self.world.wrench(self.time(), &pose, &twist);
             let w = self.last_wrench.total();
             tau += jac.transpose() * DVector::from_column_slice(w.as_slice());
@@ -267,7 +351,7 @@ impl ArmSim {
             None => self.faults += 1,
         }
         self.steps += 1;
-        if self.steps % self.steps_per_sample == 0 {
+        if self.steps.is_multiple_of(self.steps_per_sample) {
             self.latest = self.sample();
         }
     }

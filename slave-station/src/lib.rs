@@ -17,10 +17,27 @@ pub fn loops(cfg: &Loops, registration: &itasc::Pose, fixture: bool) -> Vec<itas
     l
 }
 
-pub fn build(model: ArmModel, arm: &StationArm, kq: &[f64], cfg: &Loops, solver: SolverConfig, fixture: bool) -> Station {
+pub fn build(
+    model: ArmModel,
+    arm: &StationArm,
+    kq: &[f64],
+    cfg: &Loops,
+    solver: SolverConfig,
+    fixture: bool,
+) -> Station {
     let reg = arm.registration.pose();
-    let controller = Controller { model, loops: loops(cfg, &reg, fixture), kq: DVector::from_column_slice(kq), solver };
-    Station::new(Role::Slave, controller, DVector::from_column_slice(&arm.q0), reg)
+    let controller = Controller {
+        model,
+        loops: loops(cfg, &reg, fixture),
+        kq: DVector::from_column_slice(kq),
+        solver,
+    };
+    Station::new(
+        Role::Slave,
+        controller,
+        DVector::from_column_slice(&arm.q0),
+        reg,
+    )
 }
 
 #[cfg(test)]

@@ -6,7 +6,11 @@ use deploy::{RunRequest, Scenario, TeleopConfig};
 use std::path::PathBuf;
 
 #[derive(Parser)]
-#[command(name = "teleop", about = "Bilateral teleoperation of two PR2 arms with iTaSC", version)]
+#[command(
+    name = "teleop",
+    about = "Bilateral teleoperation of two PR2 arms with iTaSC",
+    version
+)]
 struct Cli {
     #[command(subcommand)]
     cmd: Cmd,
@@ -68,18 +72,60 @@ enum Cmd {
         #[arg(long, default_value = "right")]
         arm: itasc::pr2::Side,
         /// Joint values, comma separated.
-        #[arg(long, value_delimiter = ',', allow_hyphen_values = true, required = true)]
+        #[arg(
+            long,
+            value_delimiter = ',',
+            allow_hyphen_values = true,
+            required = true
+        )]
         q: Vec<f64>,
     },
 }
 
+/// Print to stdout; a closed pipe (`teleop config | head`) ends the output quietly.
+fn emit(text: &str) -> Result<()> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        r => Ok(r?),
+    }
+}
+
+#[derive(serde::Serialize)]
+struct ModelReport<'a> {
+    model: &'a str,
+    base: &'a str,
+    tip: &'a str,
+    joints: Vec<String>,
+    q: &'a [f64],
+    /// Tool frame in the base: position (m) and rotation matrix (rows).
+    position: [f64; 3],
+    rotation: [[f64; 3]; 3],
+    /// Geometric Jacobian, 6 x n, rows [vx vy vz wx wy wz] in the base frame.
+    jacobian: Vec<Vec<f64>>,
+}
+
 fn main() -> Result<()> {
     tracing_subscriber::fmt()
-        .with_env_filter(tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "warn".into()))
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "warn".into()),
+        )
         .with_writer(std::io::stderr)
         .init();
     match Cli::parse().cmd {
-        Cmd::Run { scenario, in_process, duration, rate_hz, latency_ms, jitter_ms, loss, seed, cfg, out } => {
+        Cmd::Run {
+            scenario,
+            in_process,
+            duration,
+            rate_hz,
+            latency_ms,
+            jitter_ms,
+            loss,
+            seed,
+            cfg,
+            out,
+        } => {
             let req = RunRequest {
                 scenario,
                 in_process,
@@ -95,28 +141,44 @@ fn main() -> Result<()> {
                 progress: true,
             };
             let out = deploy::run(&req)?;
-            println!("{}", serde_json::to_string_pretty(&out.summary)?);
+            emit(&(serde_json::to_string_pretty(&out.summary)? + "\n"))?;
             eprintln!("[teleop] wrote {}", out.dir.display());
         }
-        Cmd::Config { cfg } => print!("{}", TeleopConfig::load(cfg.config.as_deref(), &cfg.sets)?.to_toml()),
-        Cmd::Model { urdf, base, tip, arm, q } => {
+        Cmd::Config { cfg } => {
+            emit(&TeleopConfig::load(cfg.config.as_deref(), &cfg.sets)?.to_toml())?
+        }
+        Cmd::Model {
+            urdf,
+            base,
+            tip,
+            arm,
+            q,
+        } => {
             let model = match urdf {
-                Some(path) => itasc::ArmModel::from_urdf_file(&path, base.as_deref().unwrap_or_default(), tip.as_deref().unwrap_or_default())?,
+                Some(path) => itasc::ArmModel::from_urdf_file(
+                    &path,
+                    base.as_deref().unwrap_or_default(),
+                    tip.as_deref().unwrap_or_default(),
+                )?,
                 None => itasc::pr2::try_arm(arm)?,
             };
             let q = nalgebra::DVector::from_vec(q);
             model.check_dof(&q).context("--q")?;
             let (pose, jac) = model.fk_jacobian(&q);
             let r = pose.rotation_matrix();
-            let json = serde_json::json!({
-                "model": model.name,
-                "joints": model.joint_names(),
-                "q": q.as_slice(),
-                "position": [pose.p.x, pose.p.y, pose.p.z],
-                "rotation": (0..3).map(|i| (0..3).map(|j| r[(i, j)]).collect::<Vec<_>>()).collect::<Vec<_>>(),
-                "jacobian": (0..6).map(|i| (0..q.len()).map(|j| jac[(i, j)]).collect::<Vec<_>>()).collect::<Vec<_>>(),
-            });
-            println!("{}", serde_json::to_string_pretty(&json)?);
+            let report = ModelReport {
+                model: &model.name,
+                base: &model.base,
+                tip: &model.tip,
+                joints: model.joint_names(),
+                q: q.as_slice(),
+                position: [pose.p.x, pose.p.y, pose.p.z],
+                rotation: [0, 1, 2].map(|i| [0, 1, 2].map(|j| r[(i, j)])),
+                jacobian: (0..6)
+                    .map(|i| (0..q.len()).map(|j| jac[(i, j)]).collect())
+                    .collect(),
+            };
+            emit(&(serde_json::to_string_pretty(&report)? + "\n"))?;
         }
     }
     Ok(())

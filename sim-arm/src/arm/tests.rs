@@ -3,7 +3,15 @@ use crate::world::{Hand, HandGrasp, HandMotion, Object};
 use itasc::pr2::{self, Side};
 
 fn q0() -> DVector<f64> {
-    DVector::from_row_slice(&[0.0, 1.157263, 0.0, -2.135548, std::f64::consts::PI, -0.978285, std::f64::consts::PI])
+    DVector::from_row_slice(&[
+        0.0,
+        1.157263,
+        0.0,
+        -2.135548,
+        std::f64::consts::PI,
+        -0.978285,
+        std::f64::consts::PI,
+    ])
 }
 
 fn free_arm(cfg: ArmConfig) -> ArmSim {
@@ -13,9 +21,17 @@ fn free_arm(cfg: ArmConfig) -> ArmSim {
 /// With damping and control off, kinetic energy is conserved.
 #[test]
 fn energy_conserved_without_damping_or_control() {
-    let cfg = ArmConfig { kq: vec![1e-9; 7], urdf_damping: false, stop_stiffness: 0.0, stop_damping: 0.0, ..Default::default() };
+    let cfg = ArmConfig {
+        kq: vec![1e-9; 7],
+        urdf_damping: false,
+        stop_stiffness: 0.0,
+        stop_damping: 0.0,
+        ..Default::default()
+    };
     let mut arm = free_arm(cfg);
-    arm.set_velocity(DVector::from_row_slice(&[0.3, -0.2, 0.5, 0.4, -0.6, 0.8, 1.0]));
+    arm.set_velocity(DVector::from_row_slice(&[
+        0.3, -0.2, 0.5, 0.4, -0.6, 0.8, 1.0,
+    ]));
     let e0 = arm.kinetic_energy();
     let mut worst: f64 = 0.0;
     for k in 1..=2000 {
@@ -43,10 +59,17 @@ fn mass_matrix_spd_across_configurations() {
 #[test]
 fn at_rest_stays_at_rest() {
     for gravity in [Gravity::Off, Gravity::Compensated] {
-        let mut arm = free_arm(ArmConfig { gravity, ..Default::default() });
+        let mut arm = free_arm(ArmConfig {
+            gravity,
+            ..Default::default()
+        });
         arm.advance_to(2.0);
         let (q, qd) = arm.state();
-        assert!((q - q0()).norm() < 1e-9, "{gravity:?} drifted {}", (q - q0()).norm());
+        assert!(
+            (q - q0()).norm() < 1e-9,
+            "{gravity:?} drifted {}",
+            (q - q0()).norm()
+        );
         assert!(qd.norm() < 1e-9);
     }
 }
@@ -59,7 +82,10 @@ fn joint_controller_is_a_spring() {
     let f = Vector3::new(0.0, 3.0, 0.0);
     arm.world.hand = Some(Hand {
         grasp: HandGrasp::default(),
-        motion: HandMotion::Force { force: f, ramp_s: 0.5 },
+        motion: HandMotion::Force {
+            force: f,
+            ramp_s: 0.5,
+        },
         anchor: arm.tool().0,
     });
     arm.advance_to(8.0);
@@ -67,7 +93,12 @@ fn joint_controller_is_a_spring() {
     let (_, j) = arm.model.fk_jacobian(&m.qr);
     let tau_ext = j.transpose() * DVector::from_row_slice(&[f.x, f.y, f.z, 0.0, 0.0, 0.0]);
     // static balance: the controller cancels the hand's torque
-    assert!((&m.tau + &tau_ext).norm() < 1e-3 * tau_ext.norm(), "tau {} vs {}", m.tau, tau_ext);
+    assert!(
+        (&m.tau + &tau_ext).norm() < 1e-3 * tau_ext.norm(),
+        "tau {} vs {}",
+        m.tau,
+        tau_ext
+    );
     assert!(m.qr_dot.norm() < 1e-4);
 }
 
@@ -89,7 +120,10 @@ fn samples_at_interface_rate() {
 fn object_stops_the_tool() {
     let mut arm = free_arm(ArmConfig::default());
     let p = arm.tool().0.p;
-    arm.world.object = Some(Object { point: [p.x + 0.01, p.y, p.z], ..Default::default() });
+    arm.world.object = Some(Object {
+        point: [p.x + 0.01, p.y, p.z],
+        ..Default::default()
+    });
     // command the arm forward through the object
     let mut q_set = q0();
     q_set[1] -= 0.1;
@@ -104,8 +138,51 @@ fn object_stops_the_tool() {
 
 #[test]
 fn bad_config_is_named() {
-    let e = ArmSim::new(pr2::arm(Side::Right), ArmConfig { kq: vec![1.0; 6], ..Default::default() }, q0(), World::default()).unwrap_err();
-    assert!(e.to_string().contains("kq") && e.to_string().contains('6'), "{e}");
-    let e = ArmSim::new(pr2::arm(Side::Right), ArmConfig { physics_hz: 1050.0, ..Default::default() }, q0(), World::default()).unwrap_err();
+    let e = ArmSim::new(
+        pr2::arm(Side::Right),
+        ArmConfig {
+            kq: vec![1.0; 6],
+            ..Default::default()
+        },
+        q0(),
+        World::default(),
+    )
+    .unwrap_err();
+    assert!(
+        e.to_string().contains("kq") && e.to_string().contains('6'),
+        "{e}"
+    );
+    let e = ArmSim::new(
+        pr2::arm(Side::Right),
+        ArmConfig {
+            physics_hz: 1050.0,
+            ..Default::default()
+        },
+        q0(),
+        World::default(),
+    )
+    .unwrap_err();
     assert!(e.to_string().contains("integer multiple"), "{e}");
+}
+
+#[test]
+fn setpoint_delay_holds_the_old_setpoint() {
+    let mut arm = free_arm(ArmConfig {
+        setpoint_delay_ms: 20.0,
+        ..Default::default()
+    });
+    let mut q = q0();
+    q[0] += 0.1;
+    assert!(arm.set_setpoint(&q));
+    arm.advance_to(0.015);
+    assert!(
+        (arm.setpoint() - q0()).norm() < 1e-15,
+        "not applied before 20 ms"
+    );
+    arm.advance_to(0.025);
+    assert!((arm.setpoint() - &q).norm() < 1e-15, "applied after 20 ms");
+    let mut bad = q.clone();
+    bad[2] = f64::NAN;
+    assert!(!arm.set_setpoint(&bad));
+    assert!(!arm.set_setpoint(&DVector::zeros(3)));
 }
