@@ -1,6 +1,14 @@
 //! Messages exchanged by the stations and the arms. The only thing that crosses between the two
 //! stations is [`PoseMsg`]: a station's *simulated* tool pose `o2` (with its twist), expressed in
 //! the common teleoperation frame.
+//!
+//! - [`codec`]: the one `encode` / `decode` pair (postcard, versioned, checked).
+//! - [`keys`]: key expressions, namespaced by a session name.
+
+pub mod codec;
+pub mod keys;
+
+pub use codec::{decode, encode, DecodeError, Message, MAX_MESSAGE_BYTES, PROTOCOL_VERSION};
 
 use serde::{Deserialize, Serialize};
 
@@ -64,6 +72,27 @@ pub struct JointMeasurement {
     pub tau: Vec<f64>,
 }
 
+/// What a station is doing, published at 1 Hz and on every change.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StationStatus {
+    pub station: Role,
+    pub seq: u64,
+    pub t: f64,
+    /// Loop a engaged (peer present), and the re-engagement ramp's progress in [0, 1].
+    pub peer_engaged: bool,
+    pub engage_ramp: f64,
+    /// The arm's measurements are fresh.
+    pub arm_present: bool,
+    pub cycles: u64,
+    pub clip_cycles: u64,
+    /// Pose messages from the peer: received, dropped as stale, rejected by the decoder,
+    /// lost on purpose by the injected channel.
+    pub received: u64,
+    pub dropped_stale: u64,
+    pub rejected: u64,
+    pub lost_injected: u64,
+}
+
 /// Anything carrying a sequence number (for the newest-wins channel).
 pub trait Sequenced {
     fn seq(&self) -> u64;
@@ -76,6 +105,12 @@ impl Sequenced for PoseMsg {
 }
 
 impl Sequenced for JointMeasurement {
+    fn seq(&self) -> u64 {
+        self.seq
+    }
+}
+
+impl Sequenced for StationStatus {
     fn seq(&self) -> u64 {
         self.seq
     }

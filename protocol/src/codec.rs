@@ -1,0 +1,215 @@
+//! The wire format: one byte of protocol version, one byte of message kind, then the message in
+//! postcard (varint integers, little-endian IEEE-754 `f64`, length-prefixed sequences). Decoding
+//! checks the version, the kind, the size, that no bytes trail, and that every number is finite.
+
+use crate::{JointMeasurement, JointSetpoint, PoseMsg, StationStatus};
+use serde::de::DeserializeOwned;
+use serde::Serialize;
+
+pub const PROTOCOL_VERSION: u8 = 1;
+/// Larger payloads are rejected before they are parsed.
+pub const MAX_MESSAGE_BYTES: usize = 4096;
+/// Joint vectors longer than this are rejected (a serial arm, not a snake).
+pub const MAX_JOINTS: usize = 32;
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DecodeError {
+    #[error("empty payload")]
+    Empty,
+    #[error("payload of {0} bytes is over the {MAX_MESSAGE_BYTES}-byte limit")]
+    TooLarge(usize),
+    #[error("protocol version {got}, this build speaks {PROTOCOL_VERSION}")]
+    Version { got: u8 },
+    #[error("message kind {got}, expected {expected} ({name})")]
+    Kind { got: u8, expected: u8, name: &'static str },
+    #[error("malformed {name}: {message}")]
+    Malformed { name: &'static str, message: String },
+    #[error("{name} has {0} trailing bytes", name = .1)]
+    Trailing(usize, &'static str),
+    #[error("{name}: field {field} is not finite")]
+    NonFinite { name: &'static str, field: &'static str },
+    #[error("{name}: {problem}")]
+    Invalid { name: &'static str, problem: String },
+}
+
+/// A message the protocol carries: its kind byte and its own checks.
+pub trait Message: Serialize + DeserializeOwned {
+    const KIND: u8;
+    const NAME: &'static str;
+    fn check(&self) -> Result<(), DecodeError>;
+}
+
+fn finite(name: &'static str, field: &'static str, v: &[f64]) -> Result<(), DecodeError> {
+    if v.iter().all(|x| x.is_finite()) {
+        Ok(())
+    } else {
+        Err(DecodeError::NonFinite { name, field })
+    }
+}
+
+fn joints(name: &'static str, field: &'static str, v: &[f64], n: Option<usize>) -> Result<(), DecodeError> {
+    if v.is_empty() || v.len() > MAX_JOINTS {
+        return Err(DecodeError::Invalid { name, problem: format!("{field} has {} entries (1..={MAX_JOINTS})", v.len()) });
+    }
+    if let Some(n) = n {
+        if v.len() != n {
+            return Err(DecodeError::Invalid { name, problem: format!("{field} has {} entries, qr has {n}", v.len()) });
+        }
+    }
+    finite(name, field, v)
+}
+
+impl Message for PoseMsg {
+    const KIND: u8 = 1;
+    const NAME: &'static str = "PoseMsg";
+    fn check(&self) -> Result<(), DecodeError> {
+        let n = Self::NAME;
+        finite(n, "t_send", &[self.t_send])?;
+        finite(n, "p", &self.p)?;
+        finite(n, "quat", &self.quat)?;
+        finite(n, "v", &self.v)?;
+        finite(n, "w", &self.w)?;
+        let norm = self.quat.iter().map(|x| x * x).sum::<f64>().sqrt();
+        if (norm - 1.0).abs() > 1e-6 {
+            return Err(DecodeError::Invalid { name: n, problem: format!("quat has norm {norm}, not a unit quaternion") });
+        }
+        Ok(())
+    }
+}
+
+impl Message for JointSetpoint {
+    const KIND: u8 = 2;
+    const NAME: &'static str = "JointSetpoint";
+    fn check(&self) -> Result<(), DecodeError> {
+        finite(Self::NAME, "t_send", &[self.t_send])?;
+        joints(Self::NAME, "q", &self.q, None)
+    }
+}
+
+impl Message for JointMeasurement {
+    const KIND: u8 = 3;
+    const NAME: &'static str = "JointMeasurement";
+    fn check(&self) -> Result<(), DecodeError> {
+        finite(Self::NAME, "t", &[self.t])?;
+        joints(Self::NAME, "qr", &self.qr, None)?;
+        joints(Self::NAME, "qr_dot", &self.qr_dot, Some(self.qr.len()))?;
+        joints(Self::NAME, "tau", &self.tau, Some(self.qr.len()))
+    }
+}
+
+impl Message for StationStatus {
+    const KIND: u8 = 4;
+    const NAME: &'static str = "StationStatus";
+    fn check(&self) -> Result<(), DecodeError> {
+        finite(Self::NAME, "t", &[self.t])?;
+        finite(Self::NAME, "engage_ramp", &[self.engage_ramp])
+    }
+}
+
+/// `[version, kind, postcard(msg)]`.
+pub fn encode<M: Message>(msg: &M) -> Vec<u8> {
+    let mut out = vec![PROTOCOL_VERSION, M::KIND];
+    // postcard cannot fail on these types (no maps, no unsized sequences beyond Vec)
+    out.extend(postcard::to_allocvec(msg).expect("postcard encodes protocol messages"));
+    out
+}
+
+/// Decode and check one message of type `M`. Every rejection is a typed error.
+pub fn decode<M: Message>(bytes: &[u8]) -> Result<M, DecodeError> {
+    if bytes.is_empty() {
+        return Err(DecodeError::Empty);
+    }
+    if bytes.len() > MAX_MESSAGE_BYTES {
+        return Err(DecodeError::TooLarge(bytes.len()));
+    }
+    if bytes[0] != PROTOCOL_VERSION {
+        return Err(DecodeError::Version { got: bytes[0] });
+    }
+    let Some(&kind) = bytes.get(1) else {
+        return Err(DecodeError::Malformed { name: M::NAME, message: "no kind byte".into() });
+    };
+    if kind != M::KIND {
+        return Err(DecodeError::Kind { got: kind, expected: M::KIND, name: M::NAME });
+    }
+    let (msg, rest): (M, &[u8]) =
+        postcard::take_from_bytes(&bytes[2..]).map_err(|e| DecodeError::Malformed { name: M::NAME, message: e.to_string() })?;
+    if !rest.is_empty() {
+        return Err(DecodeError::Trailing(rest.len(), M::NAME));
+    }
+    msg.check()?;
+    Ok(msg)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Role;
+
+    fn pose() -> PoseMsg {
+        PoseMsg { station: Role::Master, seq: 42, t_send: 1.25, p: [0.1, -0.2, 0.3], quat: [1.0, 0.0, 0.0, 0.0], v: [0.0, 0.01, 0.0], w: [0.0; 3] }
+    }
+
+    #[test]
+    fn round_trips() {
+        let p = pose();
+        assert_eq!(decode::<PoseMsg>(&encode(&p)).unwrap(), p);
+        let m = JointMeasurement { seq: 7, t: 0.5, qr: vec![0.1; 7], qr_dot: vec![0.0; 7], tau: vec![-1.0; 7] };
+        assert_eq!(decode::<JointMeasurement>(&encode(&m)).unwrap(), m);
+        let s = JointSetpoint { seq: 1, t_send: 0.0, q: vec![0.2; 7] };
+        assert_eq!(decode::<JointSetpoint>(&encode(&s)).unwrap(), s);
+    }
+
+    /// The byte layout the README documents.
+    #[test]
+    fn pose_layout_is_as_documented() {
+        let b = encode(&pose());
+        assert_eq!(&b[..5], &[PROTOCOL_VERSION, 1, 0, 42, 0]); // version, kind, station=master, seq=42 (varint), t_send...
+        assert_eq!(&b[4..12], &1.25f64.to_le_bytes());
+        assert_eq!(b.len(), 2 + 1 + 1 + 8 * (1 + 3 + 4 + 3 + 3));
+    }
+
+    #[test]
+    fn rejections_are_typed() {
+        let good = encode(&pose());
+        assert_eq!(decode::<PoseMsg>(&[]), Err(DecodeError::Empty));
+        assert!(matches!(decode::<PoseMsg>(&good[..good.len() - 3]), Err(DecodeError::Malformed { .. })));
+        let mut trailing = good.clone();
+        trailing.push(0);
+        assert_eq!(decode::<PoseMsg>(&trailing), Err(DecodeError::Trailing(1, "PoseMsg")));
+        let mut v = good.clone();
+        v[0] = 9;
+        assert_eq!(decode::<PoseMsg>(&v), Err(DecodeError::Version { got: 9 }));
+        assert!(matches!(decode::<JointSetpoint>(&good), Err(DecodeError::Kind { .. })));
+        assert!(matches!(decode::<PoseMsg>(&vec![1u8; MAX_MESSAGE_BYTES + 1]), Err(DecodeError::TooLarge(_))));
+        let mut nan = pose();
+        nan.p[1] = f64::NAN;
+        assert_eq!(decode::<PoseMsg>(&encode(&nan)), Err(DecodeError::NonFinite { name: "PoseMsg", field: "p" }));
+        let mut q = pose();
+        q.quat = [2.0, 0.0, 0.0, 0.0];
+        assert!(matches!(decode::<PoseMsg>(&encode(&q)), Err(DecodeError::Invalid { .. })));
+        let m = JointMeasurement { seq: 7, t: 0.5, qr: vec![0.1; 7], qr_dot: vec![0.0; 6], tau: vec![-1.0; 7] };
+        assert!(decode::<JointMeasurement>(&encode(&m)).unwrap_err().to_string().contains("qr_dot"));
+        let huge = JointSetpoint { seq: 1, t_send: 0.0, q: vec![0.0; 40] };
+        assert!(matches!(decode::<JointSetpoint>(&encode(&huge)), Err(DecodeError::Invalid { .. })));
+    }
+
+    /// Arbitrary bytes never panic the decoder.
+    #[test]
+    fn garbage_never_panics() {
+        let mut x: u64 = 0x1234_5678;
+        for len in 0..400 {
+            let bytes: Vec<u8> = (0..len)
+                .map(|i| {
+                    x ^= x << 13;
+                    x ^= x >> 7;
+                    x ^= x << 17;
+                    if i == 0 { PROTOCOL_VERSION } else if i == 1 { (x % 5) as u8 } else { x as u8 }
+                })
+                .collect();
+            let _ = decode::<PoseMsg>(&bytes);
+            let _ = decode::<JointMeasurement>(&bytes);
+            let _ = decode::<JointSetpoint>(&bytes);
+            let _ = decode::<StationStatus>(&bytes);
+        }
+    }
+}
