@@ -26,6 +26,8 @@ pub struct TeleopConfig {
     pub scenario: ScenarioSettings,
     /// The pose channel into each station.
     pub channel: Channels,
+    /// Peer and arm timeouts, extrapolation, re-engagement ramp.
+    pub supervision: station::Supervision,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -71,6 +73,7 @@ impl Default for TeleopConfig {
             object: Object::default(),
             scenario: ScenarioSettings::default(),
             channel: Channels::default(),
+            supervision: station::Supervision::default(),
         }
     }
 }
@@ -195,6 +198,7 @@ impl TeleopConfig {
             .validate()
             .map_err(|e| inv(format!("channel.to_master.{e}")))?;
         self.scenario.validate().map_err(inv)?;
+        self.supervision.validate().map_err(inv)?;
         let h = &self.hand;
         if !(h.period_s > 0.0 && h.radius_m >= 0.0 && h.ramp_s >= 0.0) {
             return Err(inv(

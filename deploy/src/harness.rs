@@ -9,7 +9,7 @@ use itasc::pose::Pose;
 use nalgebra::{DVector, Vector3};
 use protocol::PoseMsg;
 use sim_arm::ArmSim;
-use station::{Channel, ChannelConfig, ChannelStats, Station, StationStep};
+use station::{Channel, ChannelConfig, ChannelStats, PeerLink, Station, StationStep, Supervision};
 use std::time::Instant;
 
 /// What a run produced besides its trace.
@@ -129,6 +129,7 @@ pub fn run_in_process(
     duration_s: f64,
     to_slave: ChannelConfig,
     to_master: ChannelConfig,
+    supervision: Supervision,
     mut progress: impl FnMut(f64),
 ) -> (Trace, RunStats) {
     let dt = 1.0 / rate_hz;
@@ -136,7 +137,8 @@ pub fn run_in_process(
     let kq = DVector::from_column_slice(&rig.m_arm.config().kq);
     let mut ch_slave: Channel<PoseMsg> = Channel::new(to_slave);
     let mut ch_master: Channel<PoseMsg> = Channel::new(to_master);
-    let (mut peer_of_master, mut peer_of_slave): (Option<PoseMsg>, Option<PoseMsg>) = (None, None);
+    let mut link_m = PeerLink::new(supervision);
+    let mut link_s = PeerLink::new(supervision);
     let mut trace: Option<Trace> = None;
     let mut stats = RunStats::default();
     let wall = Instant::now();
@@ -148,16 +150,16 @@ pub fn run_in_process(
             s_arm.advance_to(t);
         }
         if let Some(m) = ch_master.recv(t) {
-            peer_of_master = Some(m);
+            link_m.observe(m, t);
         }
         if let Some(m) = ch_slave.recv(t) {
-            peer_of_slave = Some(m);
+            link_s.observe(m, t);
         }
         let mm = rig.m_arm.measurement().clone();
         let t0 = Instant::now();
         let ms = rig
             .master
-            .step(t, dt, &mm.qr, &mm.qr_dot, peer_of_master.as_ref());
+            .step(t, dt, &mm.qr, &mm.qr_dot, link_m.target(t).as_ref());
         stats.step_us.push(t0.elapsed().as_secs_f64() * 1e6);
         rig.m_arm.set_setpoint(&ms.setpoint);
 
@@ -167,7 +169,7 @@ pub fn run_in_process(
         if let Some((slave, s_arm)) = rig.slave.as_mut() {
             let sm = s_arm.measurement().clone();
             let t0 = Instant::now();
-            let ss = slave.step(t, dt, &sm.qr, &sm.qr_dot, peer_of_slave.as_ref());
+            let ss = slave.step(t, dt, &sm.qr, &sm.qr_dot, link_s.target(t).as_ref());
             stats.step_us.push(t0.elapsed().as_secs_f64() * 1e6);
             s_arm.set_setpoint(&ss.setpoint);
             ch_master.send(t, ss.pose);

@@ -234,7 +234,8 @@ pub fn run(req: &RunRequest) -> Result<RunOutput> {
         duration_s,
         cfg.channel.to_slave,
         cfg.channel.to_master,
-        |t| {
+        cfg.supervision,
+        |t: f64| {
             if !show {
                 return;
             }

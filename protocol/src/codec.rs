@@ -21,13 +21,20 @@ pub enum DecodeError {
     #[error("protocol version {got}, this build speaks {PROTOCOL_VERSION}")]
     Version { got: u8 },
     #[error("message kind {got}, expected {expected} ({name})")]
-    Kind { got: u8, expected: u8, name: &'static str },
+    Kind {
+        got: u8,
+        expected: u8,
+        name: &'static str,
+    },
     #[error("malformed {name}: {message}")]
     Malformed { name: &'static str, message: String },
     #[error("{name} has {0} trailing bytes", name = .1)]
     Trailing(usize, &'static str),
     #[error("{name}: field {field} is not finite")]
-    NonFinite { name: &'static str, field: &'static str },
+    NonFinite {
+        name: &'static str,
+        field: &'static str,
+    },
     #[error("{name}: {problem}")]
     Invalid { name: &'static str, problem: String },
 }
@@ -47,13 +54,24 @@ fn finite(name: &'static str, field: &'static str, v: &[f64]) -> Result<(), Deco
     }
 }
 
-fn joints(name: &'static str, field: &'static str, v: &[f64], n: Option<usize>) -> Result<(), DecodeError> {
+fn joints(
+    name: &'static str,
+    field: &'static str,
+    v: &[f64],
+    n: Option<usize>,
+) -> Result<(), DecodeError> {
     if v.is_empty() || v.len() > MAX_JOINTS {
-        return Err(DecodeError::Invalid { name, problem: format!("{field} has {} entries (1..={MAX_JOINTS})", v.len()) });
+        return Err(DecodeError::Invalid {
+            name,
+            problem: format!("{field} has {} entries (1..={MAX_JOINTS})", v.len()),
+        });
     }
     if let Some(n) = n {
         if v.len() != n {
-            return Err(DecodeError::Invalid { name, problem: format!("{field} has {} entries, qr has {n}", v.len()) });
+            return Err(DecodeError::Invalid {
+                name,
+                problem: format!("{field} has {} entries, qr has {n}", v.len()),
+            });
         }
     }
     finite(name, field, v)
@@ -71,7 +89,10 @@ impl Message for PoseMsg {
         finite(n, "w", &self.w)?;
         let norm = self.quat.iter().map(|x| x * x).sum::<f64>().sqrt();
         if (norm - 1.0).abs() > 1e-6 {
-            return Err(DecodeError::Invalid { name: n, problem: format!("quat has norm {norm}, not a unit quaternion") });
+            return Err(DecodeError::Invalid {
+                name: n,
+                problem: format!("quat has norm {norm}, not a unit quaternion"),
+            });
         }
         Ok(())
     }
@@ -126,13 +147,23 @@ pub fn decode<M: Message>(bytes: &[u8]) -> Result<M, DecodeError> {
         return Err(DecodeError::Version { got: bytes[0] });
     }
     let Some(&kind) = bytes.get(1) else {
-        return Err(DecodeError::Malformed { name: M::NAME, message: "no kind byte".into() });
+        return Err(DecodeError::Malformed {
+            name: M::NAME,
+            message: "no kind byte".into(),
+        });
     };
     if kind != M::KIND {
-        return Err(DecodeError::Kind { got: kind, expected: M::KIND, name: M::NAME });
+        return Err(DecodeError::Kind {
+            got: kind,
+            expected: M::KIND,
+            name: M::NAME,
+        });
     }
     let (msg, rest): (M, &[u8]) =
-        postcard::take_from_bytes(&bytes[2..]).map_err(|e| DecodeError::Malformed { name: M::NAME, message: e.to_string() })?;
+        postcard::take_from_bytes(&bytes[2..]).map_err(|e| DecodeError::Malformed {
+            name: M::NAME,
+            message: e.to_string(),
+        })?;
     if !rest.is_empty() {
         return Err(DecodeError::Trailing(rest.len(), M::NAME));
     }
@@ -146,16 +177,34 @@ mod tests {
     use crate::Role;
 
     fn pose() -> PoseMsg {
-        PoseMsg { station: Role::Master, seq: 42, t_send: 1.25, p: [0.1, -0.2, 0.3], quat: [1.0, 0.0, 0.0, 0.0], v: [0.0, 0.01, 0.0], w: [0.0; 3] }
+        PoseMsg {
+            station: Role::Master,
+            seq: 42,
+            t_send: 1.25,
+            p: [0.1, -0.2, 0.3],
+            quat: [1.0, 0.0, 0.0, 0.0],
+            v: [0.0, 0.01, 0.0],
+            w: [0.0; 3],
+        }
     }
 
     #[test]
     fn round_trips() {
         let p = pose();
         assert_eq!(decode::<PoseMsg>(&encode(&p)).unwrap(), p);
-        let m = JointMeasurement { seq: 7, t: 0.5, qr: vec![0.1; 7], qr_dot: vec![0.0; 7], tau: vec![-1.0; 7] };
+        let m = JointMeasurement {
+            seq: 7,
+            t: 0.5,
+            qr: vec![0.1; 7],
+            qr_dot: vec![0.0; 7],
+            tau: vec![-1.0; 7],
+        };
         assert_eq!(decode::<JointMeasurement>(&encode(&m)).unwrap(), m);
-        let s = JointSetpoint { seq: 1, t_send: 0.0, q: vec![0.2; 7] };
+        let s = JointSetpoint {
+            seq: 1,
+            t_send: 0.0,
+            q: vec![0.2; 7],
+        };
         assert_eq!(decode::<JointSetpoint>(&encode(&s)).unwrap(), s);
     }
 
@@ -172,25 +221,62 @@ mod tests {
     fn rejections_are_typed() {
         let good = encode(&pose());
         assert_eq!(decode::<PoseMsg>(&[]), Err(DecodeError::Empty));
-        assert!(matches!(decode::<PoseMsg>(&good[..good.len() - 3]), Err(DecodeError::Malformed { .. })));
+        assert!(matches!(
+            decode::<PoseMsg>(&good[..good.len() - 3]),
+            Err(DecodeError::Malformed { .. })
+        ));
         let mut trailing = good.clone();
         trailing.push(0);
-        assert_eq!(decode::<PoseMsg>(&trailing), Err(DecodeError::Trailing(1, "PoseMsg")));
+        assert_eq!(
+            decode::<PoseMsg>(&trailing),
+            Err(DecodeError::Trailing(1, "PoseMsg"))
+        );
         let mut v = good.clone();
         v[0] = 9;
         assert_eq!(decode::<PoseMsg>(&v), Err(DecodeError::Version { got: 9 }));
-        assert!(matches!(decode::<JointSetpoint>(&good), Err(DecodeError::Kind { .. })));
-        assert!(matches!(decode::<PoseMsg>(&vec![1u8; MAX_MESSAGE_BYTES + 1]), Err(DecodeError::TooLarge(_))));
+        assert!(matches!(
+            decode::<JointSetpoint>(&good),
+            Err(DecodeError::Kind { .. })
+        ));
+        assert!(matches!(
+            decode::<PoseMsg>(&vec![1u8; MAX_MESSAGE_BYTES + 1]),
+            Err(DecodeError::TooLarge(_))
+        ));
         let mut nan = pose();
         nan.p[1] = f64::NAN;
-        assert_eq!(decode::<PoseMsg>(&encode(&nan)), Err(DecodeError::NonFinite { name: "PoseMsg", field: "p" }));
+        assert_eq!(
+            decode::<PoseMsg>(&encode(&nan)),
+            Err(DecodeError::NonFinite {
+                name: "PoseMsg",
+                field: "p"
+            })
+        );
         let mut q = pose();
         q.quat = [2.0, 0.0, 0.0, 0.0];
-        assert!(matches!(decode::<PoseMsg>(&encode(&q)), Err(DecodeError::Invalid { .. })));
-        let m = JointMeasurement { seq: 7, t: 0.5, qr: vec![0.1; 7], qr_dot: vec![0.0; 6], tau: vec![-1.0; 7] };
-        assert!(decode::<JointMeasurement>(&encode(&m)).unwrap_err().to_string().contains("qr_dot"));
-        let huge = JointSetpoint { seq: 1, t_send: 0.0, q: vec![0.0; 40] };
-        assert!(matches!(decode::<JointSetpoint>(&encode(&huge)), Err(DecodeError::Invalid { .. })));
+        assert!(matches!(
+            decode::<PoseMsg>(&encode(&q)),
+            Err(DecodeError::Invalid { .. })
+        ));
+        let m = JointMeasurement {
+            seq: 7,
+            t: 0.5,
+            qr: vec![0.1; 7],
+            qr_dot: vec![0.0; 6],
+            tau: vec![-1.0; 7],
+        };
+        assert!(decode::<JointMeasurement>(&encode(&m))
+            .unwrap_err()
+            .to_string()
+            .contains("qr_dot"));
+        let huge = JointSetpoint {
+            seq: 1,
+            t_send: 0.0,
+            q: vec![0.0; 40],
+        };
+        assert!(matches!(
+            decode::<JointSetpoint>(&encode(&huge)),
+            Err(DecodeError::Invalid { .. })
+        ));
     }
 
     /// Arbitrary bytes never panic the decoder.
@@ -203,7 +289,13 @@ mod tests {
                     x ^= x << 13;
                     x ^= x >> 7;
                     x ^= x << 17;
-                    if i == 0 { PROTOCOL_VERSION } else if i == 1 { (x % 5) as u8 } else { x as u8 }
+                    if i == 0 {
+                        PROTOCOL_VERSION
+                    } else if i == 1 {
+                        (x % 5) as u8
+                    } else {
+                        x as u8
+                    }
                 })
                 .collect();
             let _ = decode::<PoseMsg>(&bytes);

@@ -5,6 +5,8 @@ pub mod channel;
 pub mod config;
 pub mod rng;
 pub mod station;
+pub mod supervise;
 
 pub use channel::{Channel, ChannelConfig, ChannelStats};
 pub use station::{Station, StationStep};
+pub use supervise::{PeerLink, PeerTarget, Supervision};

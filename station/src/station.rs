@@ -1,6 +1,7 @@
 //! One station's step (equations.md §1): the arm's measurement and the peer's pose in → iTaSC
 //! controller → simulated robot → setpoint and own pose out. Pure; time is an input.
 
+use crate::supervise::PeerTarget;
 use itasc::controller::{Controller, ControllerInput, ControllerOutput};
 use itasc::pose::{Pose, Twist};
 use itasc::sim_robot::{LimitReport, SimRobot};
@@ -95,17 +96,17 @@ impl Station {
         )
     }
 
-    /// One cycle at time `t` with period `dt`. `peer` is the newest pose of the other station
-    /// (teleoperation frame), or `None` while it is absent: loop a then drops out.
+    /// One cycle at time `t` with period `dt`. `peer` is loop a's target (the other station's
+    /// pose, teleoperation frame), or `None` while it is absent: loop a then drops out.
     pub fn step(
         &mut self,
         t: f64,
         dt: f64,
         qr: &DVector<f64>,
         qr_dot: &DVector<f64>,
-        peer: Option<&PoseMsg>,
+        peer: Option<&PeerTarget>,
     ) -> StationStep {
-        let peer_base = peer.map(|m| msg_to_base(m, &self.registration));
+        let peer_base = peer.map(|p| msg_to_base(&p.msg, &self.registration));
         let q = self.robot.q.clone();
         let out = self.controller.step(&ControllerInput {
             q: &q,
@@ -114,7 +115,14 @@ impl Station {
             peer: peer_base,
             dt,
         });
-        let (applied, limits) = self.robot.step(&out.qdot, dt);
+        let mut qdot = out.qdot.clone();
+        if let Some(cap) = peer.and_then(|p| p.speed_cap) {
+            let v = (out.jacobian.rows(0, 3) * &qdot).norm();
+            if v > cap {
+                qdot *= cap / v;
+            }
+        }
+        let (applied, limits) = self.robot.step(&qdot, dt);
         self.cycles += 1;
         if out.loops.iter().any(|l| l.clipped) {
             self.clip_cycles += 1;

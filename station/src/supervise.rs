@@ -1,0 +1,186 @@
+//! Link supervision, pure (time is an input): is the peer (or the arm) still there, what target
+//! does loop a get between samples, and how fast does it re-engage after an absence.
+//!
+//! - A pose older than `timeout_s` means the peer is gone: loop a drops out and the station is
+//!   backdrivable only (the operator can still move the master; the slave holds its pose).
+//! - Between samples the last pose is extrapolated with its own twist for at most
+//!   `extrapolate_s`; after that it is a fixed target with zero twist, so a peer that stops
+//!   mid-motion does not drag this station on with its last velocity.
+//! - When the peer returns after an absence, the simulated tool's speed is capped at
+//!   `ramp_max_speed` for `ramp_s`: loop a pulls the two simulated robots back together at a
+//!   bounded speed, never with a jump. (Ramping loop a's *weight* instead was tried and rejected:
+//!   a weak loop a, w_a < w_b, oscillates in contact, see the README.) The first engagement of a
+//!   run needs no ramp: both stations start registered at their rest poses.
+
+use protocol::PoseMsg;
+use serde::{Deserialize, Serialize};
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Supervision {
+    /// The peer is gone when its newest pose is older than this, s.
+    pub peer_timeout_s: f64,
+    /// The arm is gone when its newest measurement is older than this, s.
+    pub arm_timeout_s: f64,
+    /// Longest extrapolation of the peer's last pose with its twist, s.
+    pub extrapolate_s: f64,
+    /// Re-engagement ramp duration, s, and the tool speed cap during it, m/s.
+    pub ramp_s: f64,
+    pub ramp_max_speed: f64,
+}
+
+impl Default for Supervision {
+    fn default() -> Self {
+        Self {
+            peer_timeout_s: 0.2,
+            arm_timeout_s: 0.1,
+            extrapolate_s: 0.025,
+            ramp_s: 2.0,
+            ramp_max_speed: 0.05,
+        }
+    }
+}
+
+impl Supervision {
+    pub fn validate(&self) -> Result<(), String> {
+        for (n, v) in [
+            ("supervision.peer_timeout_s", self.peer_timeout_s),
+            ("supervision.arm_timeout_s", self.arm_timeout_s),
+            ("supervision.ramp_max_speed", self.ramp_max_speed),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("{n} must be > 0, got {v}"));
+            }
+        }
+        if !(self.extrapolate_s >= 0.0 && self.ramp_s >= 0.0) {
+            return Err("supervision.extrapolate_s and ramp_s must be >= 0".into());
+        }
+        Ok(())
+    }
+}
+
+/// What loop a gets this cycle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PeerTarget {
+    pub msg: PoseMsg,
+    /// Cap on the simulated tool's speed while re-engaging (m/s), if any.
+    pub speed_cap: Option<f64>,
+}
+
+#[derive(Debug, Clone)]
+pub struct PeerLink {
+    cfg: Supervision,
+    last: Option<(PoseMsg, f64)>,
+    /// When the current engagement started (after an absence or at first contact).
+    engaged_at: Option<f64>,
+    pub losses: u64,
+}
+
+impl PeerLink {
+    pub fn new(cfg: Supervision) -> Self {
+        Self {
+            cfg,
+            last: None,
+            engaged_at: None,
+            losses: 0,
+        }
+    }
+
+    /// A pose arrived at local time `t`.
+    pub fn observe(&mut self, msg: PoseMsg, t: f64) {
+        self.last = Some((msg, t));
+    }
+
+    pub fn present(&self, t: f64) -> bool {
+        self.last
+            .is_some_and(|(_, tr)| t - tr <= self.cfg.peer_timeout_s)
+    }
+
+    /// Loop a's target at time `t`, or `None` while the peer is gone.
+    pub fn target(&mut self, t: f64) -> Option<PeerTarget> {
+        if !self.present(t) {
+            if self.engaged_at.take().is_some() {
+                self.losses += 1;
+            }
+            return None;
+        }
+        let (mut msg, tr) = self.last.expect("present");
+        let first = self.losses == 0;
+        let ramp = self.cfg.ramp_s;
+        let start = *self
+            .engaged_at
+            .get_or_insert(if first { t - ramp } else { t });
+        let age = (t - tr).max(0.0);
+        let ahead = age.min(self.cfg.extrapolate_s);
+        for i in 0..3 {
+            msg.p[i] += msg.v[i] * ahead;
+        }
+        if age > self.cfg.extrapolate_s {
+            msg.v = [0.0; 3];
+            msg.w = [0.0; 3];
+        }
+        let speed_cap = (t - start < ramp).then_some(self.cfg.ramp_max_speed);
+        Some(PeerTarget { msg, speed_cap })
+    }
+
+    /// Progress of the current engagement's ramp in [0, 1] (0 while the peer is gone).
+    pub fn ramp_progress(&self, t: f64) -> f64 {
+        match self.engaged_at {
+            Some(s) if self.cfg.ramp_s > 0.0 => ((t - s) / self.cfg.ramp_s).clamp(0.0, 1.0),
+            Some(_) => 1.0,
+            None => 0.0,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use protocol::Role;
+
+    fn msg(seq: u64, x: f64, vx: f64) -> PoseMsg {
+        PoseMsg {
+            station: Role::Master,
+            seq,
+            t_send: 0.0,
+            p: [x, 0.0, 0.0],
+            quat: [1.0, 0.0, 0.0, 0.0],
+            v: [vx, 0.0, 0.0],
+            w: [0.0; 3],
+        }
+    }
+
+    #[test]
+    fn extrapolates_briefly_then_holds() {
+        let mut l = PeerLink::new(Supervision::default());
+        l.observe(msg(1, 0.0, 0.1), 0.0);
+        let a = l.target(0.01).unwrap();
+        assert!((a.msg.p[0] - 0.001).abs() < 1e-12 && a.msg.v[0] == 0.1);
+        let b = l.target(0.1).unwrap();
+        assert!(
+            (b.msg.p[0] - 0.0025).abs() < 1e-12 && b.msg.v[0] == 0.0,
+            "frozen after 25 ms"
+        );
+        assert!(l.target(0.25).is_none(), "gone after 200 ms");
+        assert_eq!(l.losses, 1);
+    }
+
+    #[test]
+    fn reengages_with_a_speed_cap_after_an_absence() {
+        let mut l = PeerLink::new(Supervision::default());
+        l.observe(msg(1, 0.0, 0.0), 0.0);
+        assert_eq!(
+            l.target(0.0).unwrap().speed_cap,
+            None,
+            "first engagement: registered, no ramp"
+        );
+        assert!(l.target(0.5).is_none());
+        l.observe(msg(400, 0.0, 0.0), 4.0);
+        assert_eq!(l.target(4.0).unwrap().speed_cap, Some(0.05));
+        l.observe(msg(450, 0.0, 0.0), 5.9);
+        assert_eq!(l.target(5.9).unwrap().speed_cap, Some(0.05));
+        assert!((l.ramp_progress(5.0) - 0.5).abs() < 1e-12);
+        l.observe(msg(460, 0.0, 0.0), 6.1);
+        assert_eq!(l.target(6.1).unwrap().speed_cap, None);
+    }
+}
