@@ -42,12 +42,7 @@ pub struct HandSettings {
 
 impl Default for HandSettings {
     fn default() -> Self {
-        Self {
-            grasp: HandGrasp::default(),
-            radius_m: 0.05,
-            period_s: 8.0,
-            ramp_s: 3.0,
-        }
+        Self { grasp: HandGrasp::default(), radius_m: 0.05, period_s: 8.0, ramp_s: 3.0 }
     }
 }
 
@@ -85,11 +80,7 @@ pub enum ConfigError {
     #[error("--set {arg}: expected KEY=VALUE")]
     SetSyntax { arg: String },
     #[error("--set {arg}: unknown key '{key}'{hint}")]
-    UnknownKey {
-        arg: String,
-        key: String,
-        hint: String,
-    },
+    UnknownKey { arg: String, key: String, hint: String },
     #[error("--set {arg}: {message}")]
     SetValue { arg: String, message: String },
     #[error("config: {0}")]
@@ -98,10 +89,7 @@ pub enum ConfigError {
 
 impl TeleopConfig {
     pub fn from_toml(path: &str, text: &str) -> Result<Self, ConfigError> {
-        toml::from_str(text).map_err(|e| ConfigError::File {
-            path: path.into(),
-            message: e.to_string(),
-        })
+        toml::from_str(text).map_err(|e| ConfigError::File { path: path.into(), message: e.to_string() })
     }
 
     pub fn load(path: Option<&std::path::Path>, sets: &[String]) -> Result<Self, ConfigError> {
@@ -109,10 +97,8 @@ impl TeleopConfig {
             None => TeleopConfig::default(),
             Some(p) => {
                 let name = p.display().to_string();
-                let text = std::fs::read_to_string(p).map_err(|e| ConfigError::File {
-                    path: name.clone(),
-                    message: e.to_string(),
-                })?;
+                let text = std::fs::read_to_string(p)
+                    .map_err(|e| ConfigError::File { path: name.clone(), message: e.to_string() })?;
                 Self::from_toml(&name, &text)?
             }
         };
@@ -125,12 +111,9 @@ impl TeleopConfig {
 
     /// Apply one `KEY=VALUE` (dotted key, TOML value; bare words are strings).
     pub fn with_set(&self, arg: &str) -> Result<Self, ConfigError> {
-        let (key, raw) = arg
-            .split_once('=')
-            .ok_or_else(|| ConfigError::SetSyntax { arg: arg.into() })?;
+        let (key, raw) = arg.split_once('=').ok_or_else(|| ConfigError::SetSyntax { arg: arg.into() })?;
         let key = key.trim();
-        let mut root =
-            toml::Value::try_from(self).map_err(|e| ConfigError::Invalid(e.to_string()))?;
+        let mut root = toml::Value::try_from(self).map_err(|e| ConfigError::Invalid(e.to_string()))?;
         let mut node = &mut root;
         let parts: Vec<&str> = key.split('.').collect();
         for (i, part) in parts.iter().enumerate() {
@@ -146,11 +129,7 @@ impl TeleopConfig {
                     key: key.into(),
                     hint: format!(
                         " (known keys here: {})",
-                        known
-                            .iter()
-                            .map(|s| s.as_str())
-                            .collect::<Vec<_>>()
-                            .join(", ")
+                        known.iter().map(|s| s.as_str()).collect::<Vec<_>>().join(", ")
                     ),
                 });
             }
@@ -159,10 +138,7 @@ impl TeleopConfig {
         let parsed = parse_value(raw.trim());
         *node = coerce_like(node, parsed);
         root.try_into()
-            .map_err(|e: toml::de::Error| ConfigError::SetValue {
-                arg: arg.into(),
-                message: e.message().to_string(),
-            })
+            .map_err(|e: toml::de::Error| ConfigError::SetValue { arg: arg.into(), message: e.message().to_string() })
     }
 
     pub fn validate(&self) -> Result<(), ConfigError> {
@@ -173,37 +149,21 @@ impl TeleopConfig {
         self.loops.validate().map_err(inv)?;
         for (name, arm) in [("master", &self.master), ("slave", &self.slave)] {
             if arm.q0.len() != 7 || arm.q0.iter().any(|v| !v.is_finite()) {
-                return Err(inv(format!(
-                    "{name}.q0 must have 7 finite entries, got {:?}",
-                    arm.q0
-                )));
+                return Err(inv(format!("{name}.q0 must have 7 finite entries, got {:?}", arm.q0)));
             }
         }
         if self.master.side == self.slave.side {
-            return Err(inv(format!(
-                "master and slave are both the {:?} arm",
-                self.master.side
-            )));
+            return Err(inv(format!("master and slave are both the {:?} arm", self.master.side)));
         }
-        self.arm
-            .validate(7, "pr2 arm")
-            .map_err(|e| inv(e.to_string()))?;
+        self.arm.validate(7, "pr2 arm").map_err(|e| inv(e.to_string()))?;
         self.object.validate().map_err(inv)?;
-        self.channel
-            .to_slave
-            .validate()
-            .map_err(|e| inv(format!("channel.to_slave.{e}")))?;
-        self.channel
-            .to_master
-            .validate()
-            .map_err(|e| inv(format!("channel.to_master.{e}")))?;
+        self.channel.to_slave.validate().map_err(|e| inv(format!("channel.to_slave.{e}")))?;
+        self.channel.to_master.validate().map_err(|e| inv(format!("channel.to_master.{e}")))?;
         self.scenario.validate().map_err(inv)?;
         self.supervision.validate().map_err(inv)?;
         let h = &self.hand;
         if !(h.period_s > 0.0 && h.radius_m >= 0.0 && h.ramp_s >= 0.0) {
-            return Err(inv(
-                "hand: period_s must be > 0, radius_m and ramp_s >= 0".into()
-            ));
+            return Err(inv("hand: period_s must be > 0, radius_m and ramp_s >= 0".into()));
         }
         Ok(())
     }
@@ -237,9 +197,7 @@ fn coerce_like(old: &toml::Value, new: toml::Value) -> toml::Value {
             )
         }
         // a gain given for all axes where the default lists six, or the reverse
-        (V::Array(o), V::Integer(i)) if o.first().is_some_and(|p| p.is_float()) => {
-            V::Float(i as f64)
-        }
+        (V::Array(o), V::Integer(i)) if o.first().is_some_and(|p| p.is_float()) => V::Float(i as f64),
         (_, n) => n,
     }
 }
@@ -253,15 +211,9 @@ mod tests {
         let c = TeleopConfig::default();
         assert_eq!(c.arm.kq, vec![240.0, 120.0, 100.0, 70.0, 30.0, 30.0, 30.0]);
         assert_eq!(c.loops.a.kp.axes(), [20.0; 6]);
-        assert_eq!(
-            (c.loops.b.admittance_lin, c.loops.b.admittance_rot),
-            (0.05, 0.1)
-        );
+        assert_eq!((c.loops.b.admittance_lin, c.loops.b.admittance_rot), (0.05, 0.1));
         assert_eq!(c.loops.c.kp.axes(), [1.0; 6]);
-        assert_eq!(
-            (c.loops.a.weight, c.loops.b.weight, c.loops.c.weight),
-            (1.0, 1.0, 35.0)
-        );
+        assert_eq!((c.loops.a.weight, c.loops.b.weight, c.loops.c.weight), (1.0, 1.0, 35.0));
         assert_eq!(c.arm.interface_hz, 100.0);
         c.validate().unwrap();
     }
@@ -270,11 +222,7 @@ mod tests {
     fn set_changes_values_and_coerces() {
         let c = TeleopConfig::default().with_set("loops.a.kp=10").unwrap();
         assert_eq!(c.loops.a.kp.axes(), [10.0; 6]);
-        let c = c
-            .with_set("loops.b.weight=2")
-            .unwrap()
-            .with_set("loops.b.wrench=pose")
-            .unwrap();
+        let c = c.with_set("loops.b.weight=2").unwrap().with_set("loops.b.wrench=pose").unwrap();
         assert_eq!(c.loops.b.weight, 2.0);
         assert_eq!(c.loops.b.wrench, station::config::WrenchMode::Pose);
         let c = c.with_set("arm.kq=[200,100,100,70,30,30,30]").unwrap();
@@ -285,45 +233,22 @@ mod tests {
 
     #[test]
     fn unknown_keys_are_named() {
-        let e = TeleopConfig::default()
-            .with_set("loops.a.kpp=3")
-            .unwrap_err()
-            .to_string();
+        let e = TeleopConfig::default().with_set("loops.a.kpp=3").unwrap_err().to_string();
         assert!(e.contains("'loops.a.kpp'") && e.contains("kp"), "{e}");
-        let e = TeleopConfig::from_toml("x.toml", "[loops.b]\nadmitance_lin = 0.1\n")
-            .unwrap_err()
-            .to_string();
+        let e = TeleopConfig::from_toml("x.toml", "[loops.b]\nadmitance_lin = 0.1\n").unwrap_err().to_string();
         assert!(e.contains("admitance_lin") && e.contains("x.toml"), "{e}");
-        let e = TeleopConfig::default()
-            .with_set("rate_hz")
-            .unwrap_err()
-            .to_string();
+        let e = TeleopConfig::default().with_set("rate_hz").unwrap_err().to_string();
         assert!(e.contains("KEY=VALUE"), "{e}");
-        let e = TeleopConfig::default()
-            .with_set("loops.b.wrench=magic")
-            .unwrap_err()
-            .to_string();
+        let e = TeleopConfig::default().with_set("loops.b.wrench=magic").unwrap_err().to_string();
         assert!(e.contains("magic") || e.contains("wrench"), "{e}");
     }
 
     #[test]
     fn invalid_values_are_named() {
-        let c = TeleopConfig::default()
-            .with_set("loops.b.admittance_lin=-1")
-            .unwrap();
-        assert!(c
-            .validate()
-            .unwrap_err()
-            .to_string()
-            .contains("loops.b.admittance_lin"));
-        let c = TeleopConfig::default()
-            .with_set("channel.to_slave.loss=2")
-            .unwrap();
-        assert!(c
-            .validate()
-            .unwrap_err()
-            .to_string()
-            .contains("channel.to_slave.loss"));
+        let c = TeleopConfig::default().with_set("loops.b.admittance_lin=-1").unwrap();
+        assert!(c.validate().unwrap_err().to_string().contains("loops.b.admittance_lin"));
+        let c = TeleopConfig::default().with_set("channel.to_slave.loss=2").unwrap();
+        assert!(c.validate().unwrap_err().to_string().contains("channel.to_slave.loss"));
     }
 
     #[test]
@@ -341,8 +266,7 @@ mod tests {
         for entry in std::fs::read_dir(&dir).unwrap() {
             let p = entry.unwrap().path();
             if p.extension().is_some_and(|e| e == "toml") {
-                TeleopConfig::load(Some(&p), &[])
-                    .unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+                TeleopConfig::load(Some(&p), &[]).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
                 n += 1;
             }
         }

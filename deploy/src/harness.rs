@@ -3,12 +3,11 @@
 //! run; only the transport (here a [`Channel`] in memory) differs.
 
 use crate::scenario::Rig;
-use crate::trace::{RowBuilder, Trace};
-use itasc::loops::Source;
-use itasc::pose::Pose;
 use nalgebra::{DVector, Vector3};
 use protocol::PoseMsg;
 use sim_arm::ArmSim;
+use station::record::{record, Measured};
+use station::trace::{RowBuilder, Trace};
 use station::{Channel, ChannelConfig, ChannelStats, PeerLink, Station, StationStep, Supervision};
 use std::time::Instant;
 
@@ -24,102 +23,6 @@ pub struct RunStats {
     pub slave_clip_cycles: u64,
     pub cycles: u64,
     pub physics_faults: u64,
-}
-
-/// The force (N) the joint controller exerts at the tool, from the measured torques.
-pub fn controller_force(arm: &ArmSim, kq: &DVector<f64>) -> Vector3<f64> {
-    let m = arm.measurement();
-    let j = arm.model.jacobian(&m.qr);
-    let w = itasc::wrench::tool_wrench(&j, kq, &m.tau);
-    Vector3::new(w[0], w[1], w[2])
-}
-
-/// Distance of a point from the fixture of a station's loop c (its constrained translations).
-pub fn fixture_deviation(st: &Station, p: &Vector3<f64>) -> Option<f64> {
-    st.controller.loops.iter().find_map(|l| match &l.source {
-        Source::Fixture { line, .. } => {
-            let d = line.r.inverse() * (p - line.p);
-            Some(
-                l.selection
-                    .rows()
-                    .filter(|r| *r < 3)
-                    .map(|r| d[r] * d[r])
-                    .sum::<f64>()
-                    .sqrt(),
-            )
-        }
-        _ => None,
-    })
-}
-
-fn record(
-    row: &mut RowBuilder,
-    prefix: &str,
-    st: &Station,
-    step: &StationStep,
-    arm: &ArmSim,
-    kq: &DVector<f64>,
-) {
-    let reg_inv = st.registration.inverse();
-    let to_tele = |p: &Pose| reg_inv.compose(p).p;
-    let out = &step.out;
-    let f = reg_inv.r * controller_force(arm, kq);
-    let ww = arm.world_wrench();
-    let hand = reg_inv.r * Vector3::new(ww.hand[0], ww.hand[1], ww.hand[2]);
-    let contact = reg_inv.r * Vector3::new(ww.contact[0], ww.contact[1], ww.contact[2]);
-    row.put3(prefix, "real", &to_tele(&out.o1b));
-    row.put3(prefix, "sim", &to_tele(&out.o2));
-    row.put3(prefix, "real_v", &(reg_inv.r * out.o1b_twist.v));
-    row.put3(prefix, "force", &f);
-    row.put3(prefix, "hand", &hand);
-    row.put3(prefix, "contact", &contact);
-    let b = out.loops.iter().find(|l| l.name == "b");
-    let wt = b
-        .and_then(|l| l.wrench_torque)
-        .map_or(Vector3::zeros(), |w| {
-            reg_inv.r * Vector3::new(w[0], w[1], w[2])
-        });
-    let wp = b.and_then(|l| l.wrench_pose).map_or(Vector3::zeros(), |w| {
-        reg_inv.r * Vector3::new(w[0], w[1], w[2])
-    });
-    row.put3(prefix, "west_torque", &wt);
-    row.put3(prefix, "west_pose", &wp);
-    row.put(
-        prefix,
-        "clip",
-        if out.loops.iter().any(|l| l.clipped) {
-            1.0
-        } else {
-            0.0
-        },
-    );
-    row.put(prefix, "kb_max_rate", b.map_or(0.0, |l| l.max_rate));
-    row.put(
-        prefix,
-        "peer_active",
-        if out.loops.iter().any(|l| l.name == "a" && l.active) {
-            1.0
-        } else {
-            0.0
-        },
-    );
-    let m = arm.measurement();
-    let vlim = arm.model.velocity_limits();
-    let ratio = m
-        .qr_dot
-        .iter()
-        .zip(vlim.iter())
-        .map(|(v, l)| v.abs() / l)
-        .fold(0.0, f64::max);
-    row.put(prefix, "speed_ratio", ratio);
-    row.put(prefix, "sigma_min", out.sigma_min);
-    let limited = step.limits.velocity_scale < 1.0 || step.limits.joints_at_limit > 0;
-    row.put(prefix, "sim_limited", if limited { 1.0 } else { 0.0 });
-    row.put(
-        prefix,
-        "fixture_dev",
-        fixture_deviation(st, &out.o1b.p).unwrap_or(f64::NAN),
-    );
 }
 
 /// Run `rig` for `duration_s` of virtual time at `rate_hz`. `progress(t)` is called about 50 times.
@@ -157,15 +60,13 @@ pub fn run_in_process(
         }
         let mm = rig.m_arm.measurement().clone();
         let t0 = Instant::now();
-        let ms = rig
-            .master
-            .step(t, dt, &mm.qr, &mm.qr_dot, link_m.target(t).as_ref());
+        let ms = rig.master.step(t, dt, &mm.qr, &mm.qr_dot, link_m.target(t).as_ref());
         stats.step_us.push(t0.elapsed().as_secs_f64() * 1e6);
         rig.m_arm.set_setpoint(&ms.setpoint);
 
         let mut row = RowBuilder::new(trace.is_none());
         row.put("", "t", t);
-        record(&mut row, "m", &rig.master, &ms, &rig.m_arm, &kq);
+        record_arm(&mut row, "m", &rig.master, &ms, &rig.m_arm, &kq);
         if let Some((slave, s_arm)) = rig.slave.as_mut() {
             let sm = s_arm.measurement().clone();
             let t0 = Instant::now();
@@ -173,7 +74,7 @@ pub fn run_in_process(
             stats.step_us.push(t0.elapsed().as_secs_f64() * 1e6);
             s_arm.set_setpoint(&ss.setpoint);
             ch_master.send(t, ss.pose);
-            record(&mut row, "s", slave, &ss, s_arm, &kq);
+            record_arm(&mut row, "s", slave, &ss, s_arm, &kq);
         }
         ch_slave.send(t, ms.pose);
         let tr = trace.get_or_insert_with(|| Trace::new(std::mem::take(&mut row.names)));
@@ -194,4 +95,18 @@ pub fn run_in_process(
         stats.physics_faults += s_arm.faults;
     }
     (trace.unwrap_or_default(), stats)
+}
+
+/// One arm's columns, from the simulator's measurement and world.
+fn record_arm(row: &mut RowBuilder, prefix: &str, st: &Station, step: &StationStep, arm: &ArmSim, kq: &DVector<f64>) {
+    let m = arm.measurement();
+    let ww = arm.world_wrench();
+    let meas = Measured {
+        qr: &m.qr,
+        qr_dot: &m.qr_dot,
+        tau: &m.tau,
+        hand: Vector3::new(ww.hand[0], ww.hand[1], ww.hand[2]),
+        contact: Vector3::new(ww.contact[0], ww.contact[1], ww.contact[2]),
+    };
+    record(row, prefix, st, step, &meas, kq);
 }

@@ -7,9 +7,9 @@ pub mod metrics;
 pub mod plot;
 pub mod run;
 pub mod scenario;
-pub mod trace;
 
 pub use config::TeleopConfig;
 pub use run::RunOutput;
 pub use run::{run, RunRequest};
 pub use scenario::Scenario;
+pub use station::trace;

@@ -62,14 +62,8 @@ pub struct Checks {
 }
 
 fn v3(tr: &Trace, prefix: &str) -> Vec<Vector3<f64>> {
-    let (x, y, z) = (
-        tr.col(&format!("{prefix}_x")),
-        tr.col(&format!("{prefix}_y")),
-        tr.col(&format!("{prefix}_z")),
-    );
-    (0..x.len())
-        .map(|i| Vector3::new(x[i], y[i], z[i]))
-        .collect()
+    let (x, y, z) = (tr.col(&format!("{prefix}_x")), tr.col(&format!("{prefix}_y")), tr.col(&format!("{prefix}_z")));
+    (0..x.len()).map(|i| Vector3::new(x[i], y[i], z[i])).collect()
 }
 
 fn rms(xs: impl Iterator<Item = f64>) -> f64 {
@@ -103,31 +97,22 @@ pub fn percentile(xs: &[f64], p: f64) -> f64 {
 }
 
 pub fn stability(tr: &Trace, rate_hz: f64) -> Stability {
-    let prefixes: Vec<&str> = ["m", "s"]
-        .into_iter()
-        .filter(|p| tr.has(&format!("{p}_real_x")))
-        .collect();
+    let prefixes: Vec<&str> = ["m", "s"].into_iter().filter(|p| tr.has(&format!("{p}_real_x"))).collect();
     let mut finite = true;
     for p in &prefixes {
         for c in ["real", "sim", "force"] {
             for a in ["x", "y", "z"] {
-                finite &= tr
-                    .col(&format!("{p}_{c}_{a}"))
-                    .iter()
-                    .all(|v| v.is_finite());
+                finite &= tr.col(&format!("{p}_{c}_{a}")).iter().all(|v| v.is_finite());
             }
         }
     }
-    let speed = prefixes
-        .iter()
-        .flat_map(|p| tr.col(&format!("{p}_speed_ratio")))
-        .fold(0.0, |m: f64, v| {
-            if v.is_finite() {
-                m.max(v)
-            } else {
-                f64::INFINITY
-            }
-        });
+    let speed = prefixes.iter().flat_map(|p| tr.col(&format!("{p}_speed_ratio"))).fold(0.0, |m: f64, v| {
+        if v.is_finite() {
+            m.max(v)
+        } else {
+            f64::INFINITY
+        }
+    });
     let dt = 1.0 / rate_hz;
     let win = (rate_hz.round() as usize).max(3);
     let mut windows: Vec<f64> = Vec::new();
@@ -136,11 +121,7 @@ pub fn stability(tr: &Trace, rate_hz: f64) -> Stability {
         let acc: Vec<f64> = (1..pos.len().saturating_sub(1))
             .map(|k| ((pos[k + 1] - pos[k] * 2.0 + pos[k - 1]) / (dt * dt)).norm())
             .collect();
-        let ws: Vec<f64> = acc
-            .chunks(win)
-            .filter(|c| c.len() * 2 >= win)
-            .map(|c| rms(c.iter().copied()))
-            .collect();
+        let ws: Vec<f64> = acc.chunks(win).filter(|c| c.len() * 2 >= win).map(|c| rms(c.iter().copied())).collect();
         if let (Some(last), false) = (ws.last(), ws.is_empty()) {
             let med = percentile(&ws, 0.5);
             if *last > 3.0 * med && *last > 0.5 {
@@ -150,11 +131,7 @@ pub fn stability(tr: &Trace, rate_hz: f64) -> Stability {
         windows.extend(ws);
     }
     let growing = windows.iter().any(|w| w.is_infinite());
-    let max_acc = windows
-        .iter()
-        .copied()
-        .filter(|w| w.is_finite())
-        .fold(0.0, f64::max);
+    let max_acc = windows.iter().copied().filter(|w| w.is_finite()).fold(0.0, f64::max);
     Stability {
         finite,
         max_joint_speed_ratio: speed,
@@ -172,8 +149,7 @@ pub fn compute(scenario: Scenario, cfg: &TeleopConfig, tr: &Trace) -> (Metrics, 
     let m_force = v3(tr, "m_force");
     m.master_sim_lag_rms_m = rms_diff(&m_sim, &m_real);
     m.master_force_peak_n = peak(&m_force);
-    c.master_wrench_pose_vs_torque_rms_n =
-        rms_diff(&v3(tr, "m_west_torque"), &v3(tr, "m_west_pose"));
+    c.master_wrench_pose_vs_torque_rms_n = rms_diff(&v3(tr, "m_west_torque"), &v3(tr, "m_west_pose"));
     if tr.has("s_real_x") {
         let s_real = v3(tr, "s_real");
         let s_sim = v3(tr, "s_sim");
@@ -185,13 +161,8 @@ pub fn compute(scenario: Scenario, cfg: &TeleopConfig, tr: &Trace) -> (Metrics, 
             m.fixture_deviation_max_m = Some(dev.iter().copied().fold(0.0, f64::max));
             let t = tr.col("t");
             let contact = cfg.scenario.fixture_contact_s;
-            c.fixture_deviation_free_space_max_m = Some(
-                dev.iter()
-                    .zip(&t)
-                    .filter(|(_, t)| **t < contact)
-                    .map(|(d, _)| *d)
-                    .fold(0.0, f64::max),
-            );
+            c.fixture_deviation_free_space_max_m =
+                Some(dev.iter().zip(&t).filter(|(_, t)| **t < contact).map(|(d, _)| *d).fold(0.0, f64::max));
         }
     }
     let sc = &cfg.scenario;
@@ -230,29 +201,16 @@ pub fn compute(scenario: Scenario, cfg: &TeleopConfig, tr: &Trace) -> (Metrics, 
     }
     if scenario == Scenario::Stiffness {
         let a = axis(&sc.stiffness_axis).expect("validated");
-        let ai = ["x", "y", "z"]
-            .iter()
-            .position(|n| *n == sc.stiffness_axis)
-            .expect("validated");
+        let ai = ["x", "y", "z"].iter().position(|n| *n == sc.stiffness_axis).expect("validated");
         let w = ((sc.settle_window_s * cfg.rate_hz).round() as usize).clamp(1, tr.len());
         let s_sim = v3(tr, "s_sim");
         let range = tr.len() - w..tr.len();
         let mean = |xs: &[f64]| xs.iter().sum::<f64>() / xs.len() as f64;
-        let f_m = mean(
-            &range
-                .clone()
-                .map(|k| -m_force[k].dot(&a))
-                .collect::<Vec<_>>(),
-        );
-        let gap = mean(
-            &range
-                .map(|k| (m_sim[k] - s_sim[k]).dot(&a))
-                .collect::<Vec<_>>(),
-        );
+        let f_m = mean(&range.clone().map(|k| -m_force[k].dot(&a)).collect::<Vec<_>>());
+        let gap = mean(&range.map(|k| (m_sim[k] - s_sim[k]).dot(&a)).collect::<Vec<_>>());
         let measured = f_m / gap;
         let l = &cfg.loops;
-        let predicted =
-            l.a.kp.axes()[ai] * l.a.weight.powi(2) / (l.b.admittance_lin * l.b.weight.powi(2));
+        let predicted = l.a.kp.axes()[ai] * l.a.weight.powi(2) / (l.b.admittance_lin * l.b.weight.powi(2));
         m.measured_stiffness_n_per_m = Some(measured);
         m.predicted_stiffness_n_per_m = Some(predicted);
         c.stiffness_master_force_n = Some(f_m);

@@ -12,11 +12,7 @@ static FONT: Once = Once::new();
 fn font() {
     FONT.call_once(|| {
         // the font ships inside the binary (dejavu crate), so plots need no system fonts
-        let _ = plotters::style::register_font(
-            "sans-serif",
-            FontStyle::Normal,
-            dejavu::sans::regular(),
-        );
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular());
     });
 }
 
@@ -35,18 +31,9 @@ pub struct Series {
 }
 
 fn bounds(series: &[Series]) -> (f64, f64, f64, f64) {
-    let (mut x0, mut x1, mut y0, mut y1) = (
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-    );
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
     for s in series {
-        for (x, y) in s
-            .points
-            .iter()
-            .filter(|(x, y)| x.is_finite() && y.is_finite())
-        {
+        for (x, y) in s.points.iter().filter(|(x, y)| x.is_finite() && y.is_finite()) {
             x0 = x0.min(*x);
             x1 = x1.max(*x);
             y0 = y0.min(*y);
@@ -69,8 +56,7 @@ pub fn panels(
 ) -> Result<(), String> {
     font();
     let rows = panels.len().div_ceil(cols);
-    let root =
-        BitMapBackend::new(path, (900 * cols as u32, 380 * rows as u32 + 50)).into_drawing_area();
+    let root = BitMapBackend::new(path, (900 * cols as u32, 380 * rows as u32 + 50)).into_drawing_area();
     ok!(root.fill(&WHITE));
     let (head, body) = root.split_vertically(50);
     ok!(head.titled(title, ("sans-serif", 26)));
@@ -83,29 +69,15 @@ pub fn panels(
             .x_label_area_size(40)
             .y_label_area_size(80)
             .build_cartesian_2d(x0..x1, y0..y1));
-        ok!(chart
-            .configure_mesh()
-            .x_desc(*xl)
-            .y_desc(yl.as_str())
-            .label_style(("sans-serif", 15))
-            .draw());
+        ok!(chart.configure_mesh().x_desc(*xl).y_desc(yl.as_str()).label_style(("sans-serif", 15)).draw());
         for s in series {
             let style = ShapeStyle::from(&s.color).stroke_width(s.width);
-            let pts: Vec<(f64, f64)> = s
-                .points
-                .iter()
-                .copied()
-                .filter(|(x, y)| x.is_finite() && y.is_finite())
-                .collect();
+            let pts: Vec<(f64, f64)> =
+                s.points.iter().copied().filter(|(x, y)| x.is_finite() && y.is_finite()).collect();
             let c = s.color;
-            ok!(chart.draw_series(LineSeries::new(pts, style)))
-                .label(s.label.as_str())
-                .legend(move |(x, y)| {
-                    PathElement::new(
-                        vec![(x, y), (x + 24, y)],
-                        ShapeStyle::from(&c).stroke_width(3),
-                    )
-                });
+            ok!(chart.draw_series(LineSeries::new(pts, style))).label(s.label.as_str()).legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 24, y)], ShapeStyle::from(&c).stroke_width(3))
+            });
         }
         ok!(chart
             .configure_series_labels()
@@ -128,22 +100,12 @@ pub const VF: RGBColor = RGBColor(150, 150, 150);
 pub fn series(tr: &Trace, col: &str, label: &str, color: RGBColor, sign: f64) -> Series {
     let t = tr.col("t");
     let v = tr.col(col);
-    Series {
-        label: label.into(),
-        color,
-        width: 2,
-        points: t.into_iter().zip(v).map(|(a, b)| (a, b * sign)).collect(),
-    }
+    Series { label: label.into(), color, width: 2, points: t.into_iter().zip(v).map(|(a, b)| (a, b * sign)).collect() }
 }
 
 /// The paper-style figure: positions per axis (left) and controller forces per axis (right).
 /// `fixture` gives the v.f. line's (y, z) in the teleoperation frame.
-pub fn experiment(
-    tr: &Trace,
-    path: &Path,
-    title: &str,
-    fixture: Option<[f64; 3]>,
-) -> Result<(), String> {
+pub fn experiment(tr: &Trace, path: &Path, title: &str, fixture: Option<[f64; 3]>) -> Result<(), String> {
     let has_slave = tr.has("s_real_x");
     let t = tr.col("t");
     let mut all = Vec::new();
@@ -166,26 +128,10 @@ pub fn experiment(
         }
         let mut force = vec![series(tr, &format!("m_force_{a}"), "master", MR, 1.0)];
         if has_slave {
-            force.push(series(
-                tr,
-                &format!("s_force_{a}"),
-                "slave (inverted)",
-                SR,
-                -1.0,
-            ));
+            force.push(series(tr, &format!("s_force_{a}"), "slave (inverted)", SR, -1.0));
         }
-        all.push((
-            format!("position {a}"),
-            "time [s]",
-            format!("{a} [m], teleoperation frame"),
-            pos,
-        ));
-        all.push((
-            format!("force {a}"),
-            "time [s]",
-            format!("f{a} [N] at the tool"),
-            force,
-        ));
+        all.push((format!("position {a}"), "time [s]", format!("{a} [m], teleoperation frame"), pos));
+        all.push((format!("force {a}"), "time [s]", format!("f{a} [N] at the tool"), force));
     }
     panels(path, title, 2, &all)
 }

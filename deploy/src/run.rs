@@ -132,16 +132,10 @@ pub struct RunOutput {
 }
 
 fn fresh_dir(scenario: Scenario) -> Result<PathBuf> {
-    let secs = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map(|d| d.as_secs())
-        .unwrap_or(0);
+    let secs = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_secs()).unwrap_or(0);
     for k in 0..1000 {
-        let name = if k == 0 {
-            format!("{}-{secs}", scenario.name())
-        } else {
-            format!("{}-{secs}-{k}", scenario.name())
-        };
+        let name =
+            if k == 0 { format!("{}-{secs}", scenario.name()) } else { format!("{}-{secs}-{k}", scenario.name()) };
         let p = Path::new("runs").join(name);
         if !p.exists() {
             return Ok(p);
@@ -151,8 +145,7 @@ fn fresh_dir(scenario: Scenario) -> Result<PathBuf> {
 }
 
 fn col_max(tr: &Trace, name: &str) -> Option<f64> {
-    tr.has(name)
-        .then(|| tr.col(name).into_iter().fold(0.0, f64::max))
+    tr.has(name).then(|| tr.col(name).into_iter().fold(0.0, f64::max))
 }
 
 pub fn summarize(
@@ -197,10 +190,7 @@ pub fn summarize(
             master_max_rate_per_s: col_max(tr, "m_kb_max_rate").unwrap_or(0.0),
             slave_max_rate_per_s: col_max(tr, "s_kb_max_rate"),
         },
-        network: Network {
-            master_to_slave: stats.to_slave,
-            slave_to_master: stats.to_master,
-        },
+        network: Network { master_to_slave: stats.to_slave, slave_to_master: stats.to_master },
         physics_faults: stats.physics_faults,
     }
 }
@@ -215,15 +205,12 @@ pub fn run(req: &RunRequest) -> Result<RunOutput> {
     if !(duration_s.is_finite() && duration_s > 0.0 && duration_s <= 24.0 * 3600.0) {
         bail!("--duration {duration_s}: must be a positive number of seconds (at most a day)");
     }
-    let rig = scenario::build(req.scenario, &cfg)
-        .map_err(anyhow::Error::msg)
-        .context("building the scenario")?;
+    let rig = scenario::build(req.scenario, &cfg).map_err(anyhow::Error::msg).context("building the scenario")?;
     let dir = match &req.out {
         Some(d) => d.clone(),
         None => fresh_dir(req.scenario)?,
     };
-    std::fs::create_dir_all(&dir)
-        .with_context(|| format!("creating output folder {}", dir.display()))?;
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating output folder {}", dir.display()))?;
     tracing::info!(scenario = req.scenario.name(), duration_s, rate_hz = cfg.rate_hz, dir = %dir.display(), "running in virtual time");
     let show = req.progress;
     let tty = std::io::IsTerminal::is_terminal(&std::io::stderr());
@@ -240,22 +227,12 @@ pub fn run(req: &RunRequest) -> Result<RunOutput> {
                 return;
             }
             if tty {
-                eprint!(
-                    "\r[teleop] {} {:6.1}/{:.1} s virtual",
-                    req.scenario.name(),
-                    t,
-                    duration_s
-                );
+                eprint!("\r[teleop] {} {:6.1}/{:.1} s virtual", req.scenario.name(), t, duration_s);
             } else {
                 let decile = (10.0 * t / duration_s).floor() as i64;
                 if decile > last_decile {
                     last_decile = decile;
-                    eprintln!(
-                        "[teleop] {} {:6.1}/{:.1} s virtual",
-                        req.scenario.name(),
-                        t,
-                        duration_s
-                    );
+                    eprintln!("[teleop] {} {:6.1}/{:.1} s virtual", req.scenario.name(), t, duration_s);
                 }
             }
         },
@@ -265,11 +242,7 @@ pub fn run(req: &RunRequest) -> Result<RunOutput> {
     }
     let summary = summarize(req, &cfg, duration_s, &trace, &stats, "in-process");
     write_outputs(&dir, req.scenario, &cfg, &trace, &summary)?;
-    Ok(RunOutput {
-        dir,
-        summary,
-        trace,
-    })
+    Ok(RunOutput { dir, summary, trace })
 }
 
 pub fn write_outputs(
@@ -281,9 +254,7 @@ pub fn write_outputs(
 ) -> Result<()> {
     let json = serde_json::to_string_pretty(summary)?;
     std::fs::write(dir.join("summary.json"), json + "\n").context("writing summary.json")?;
-    trace
-        .write_csv(&dir.join("trace.csv"))
-        .context("writing trace.csv")?;
+    trace.write_csv(&dir.join("trace.csv")).context("writing trace.csv")?;
     std::fs::write(dir.join("config.toml"), cfg.to_toml()).context("writing config.toml")?;
     let title = format!(
         "{} ({}), {} Hz, latency {} ms: stable = {}",
@@ -297,8 +268,7 @@ pub fn write_outputs(
         let c = &cfg.loops.c;
         c.line_xyz
     });
-    plot::experiment(trace, &dir.join("positions_forces.png"), &title, fixture)
-        .map_err(anyhow::Error::msg)?;
+    plot::experiment(trace, &dir.join("positions_forces.png"), &title, fixture).map_err(anyhow::Error::msg)?;
     match scenario {
         Scenario::Admittance => plot_admittance(dir, cfg, trace, summary)?,
         Scenario::Stiffness => plot_stiffness(dir, cfg, trace, summary)?,
@@ -313,17 +283,14 @@ fn plot_admittance(dir: &Path, cfg: &TeleopConfig, tr: &Trace, s: &Summary) -> R
     let sim = tr.col(&format!("m_sim_{a}"));
     let real_v = tr.col(&format!("m_real_v_{a}"));
     let f = tr.col(&format!("m_force_{a}"));
-    let pts: Vec<(f64, f64)> = (0..sim.len().saturating_sub(1))
-        .map(|k| (-f[k], (sim[k + 1] - sim[k]) / dt - real_v[k]))
-        .collect();
+    let pts: Vec<(f64, f64)> =
+        (0..sim.len().saturating_sub(1)).map(|k| (-f[k], (sim[k + 1] - sim[k]) / dt - real_v[k])).collect();
     let fmax = pts.iter().map(|p| p.0.abs()).fold(0.0, f64::max);
     let kp = cfg.loops.b.admittance_lin;
     let pred = vec![(-fmax, -fmax * kp), (fmax, fmax * kp)];
     let title = format!(
         "eq. 16 along {a}: measured {:.5} vs predicted {:.5} m/(s N)",
-        s.metrics
-            .measured_admittance_m_per_s_per_n
-            .unwrap_or(f64::NAN),
+        s.metrics.measured_admittance_m_per_s_per_n.unwrap_or(f64::NAN),
         kp
     );
     let gap = vec![
@@ -336,26 +303,11 @@ fn plot_admittance(dir: &Path, cfg: &TeleopConfig, tr: &Trace, s: &Summary) -> R
             "force the joint controller balances [N]",
             "v(m.s.) - v(m.r.) [m/s]".to_string(),
             vec![
-                Series {
-                    label: "measured".into(),
-                    color: plot::MR,
-                    width: 3,
-                    points: pts,
-                },
-                Series {
-                    label: "predicted: Kp".into(),
-                    color: plot::VF,
-                    width: 2,
-                    points: pred,
-                },
+                Series { label: "measured".into(), color: plot::MR, width: 3, points: pts },
+                Series { label: "predicted: Kp".into(), color: plot::VF, width: 2, points: pred },
             ],
         ),
-        (
-            "gap closing".to_string(),
-            "time [s]",
-            format!("{a} [m]"),
-            gap,
-        ),
+        ("gap closing".to_string(), "time [s]", format!("{a} [m]"), gap),
     ];
     plot::panels(&dir.join("admittance.png"), &title, 2, &panels).map_err(anyhow::Error::msg)
 }
@@ -378,18 +330,8 @@ fn plot_stiffness(dir: &Path, cfg: &TeleopConfig, tr: &Trace, s: &Summary) -> Re
         s.metrics.predicted_stiffness_n_per_m.unwrap_or(f64::NAN)
     );
     let panels = vec![
-        (
-            "series springs: positions".to_string(),
-            "time [s]",
-            format!("{a} [m]"),
-            pos,
-        ),
-        (
-            "balanced forces".to_string(),
-            "time [s]",
-            format!("f{a} [N]"),
-            force,
-        ),
+        ("series springs: positions".to_string(), "time [s]", format!("{a} [m]"), pos),
+        ("balanced forces".to_string(), "time [s]", format!("f{a} [N]"), force),
     ];
     plot::panels(&dir.join("stiffness.png"), &title, 2, &panels).map_err(anyhow::Error::msg)
 }

@@ -83,12 +83,7 @@ impl Default for ScenarioSettings {
             contact_ramp_s: 4.0,
             admittance_gap_m: 0.03,
             admittance_axis: "y".into(),
-            hold_grasp: HandGrasp {
-                k_lin: 20000.0,
-                d_lin: 150.0,
-                k_rot: 100.0,
-                d_rot: 1.0,
-            },
+            hold_grasp: HandGrasp { k_lin: 20000.0, d_lin: 150.0, k_rot: 100.0, d_rot: 1.0 },
             stiffness_force_n: 2.0,
             stiffness_axis: "y".into(),
             stiffness_object_gap_m: 0.01,
@@ -111,10 +106,7 @@ impl ScenarioSettings {
         axis(&self.admittance_axis).map_err(|e| format!("scenario.admittance_axis: {e}"))?;
         axis(&self.stiffness_axis).map_err(|e| format!("scenario.stiffness_axis: {e}"))?;
         if !(self.admittance_gap_m > 0.0 && self.admittance_gap_m < 0.2) {
-            return Err(format!(
-                "scenario.admittance_gap_m must be in (0, 0.2) m, got {}",
-                self.admittance_gap_m
-            ));
+            return Err(format!("scenario.admittance_gap_m must be in (0, 0.2) m, got {}", self.admittance_gap_m));
         }
         if self.settle_window_s.is_nan() || self.settle_window_s <= 0.0 {
             return Err("scenario.settle_window_s must be > 0".into());
@@ -133,11 +125,7 @@ pub struct Rig {
 
 fn teleop_shift(cfg: &TeleopConfig, at: f64) -> (Vector3<f64>, f64, f64) {
     let reg = cfg.master.registration.pose();
-    (
-        reg.r * Vector3::x() * cfg.scenario.contact_shift_m,
-        at,
-        cfg.scenario.contact_ramp_s,
-    )
+    (reg.r * Vector3::x() * cfg.scenario.contact_shift_m, at, cfg.scenario.contact_ramp_s)
 }
 
 pub fn build(scenario: Scenario, cfg: &TeleopConfig) -> Result<Rig, String> {
@@ -157,47 +145,20 @@ pub fn build(scenario: Scenario, cfg: &TeleopConfig) -> Result<Rig, String> {
     };
     let (motion, grasp) = match scenario {
         Scenario::Backdrive => (circles((Vector3::zeros(), 0.0, 0.0)), cfg.hand.grasp),
-        Scenario::Teleop => (
-            circles(teleop_shift(cfg, sc.teleop_contact_s)),
-            cfg.hand.grasp,
-        ),
-        Scenario::Fixture => (
-            circles(teleop_shift(cfg, sc.fixture_contact_s)),
-            cfg.hand.grasp,
-        ),
-        Scenario::Admittance => (
-            HandMotion::Hold {
-                offset: Vector3::zeros(),
-            },
-            sc.hold_grasp,
-        ),
+        Scenario::Teleop => (circles(teleop_shift(cfg, sc.teleop_contact_s)), cfg.hand.grasp),
+        Scenario::Fixture => (circles(teleop_shift(cfg, sc.fixture_contact_s)), cfg.hand.grasp),
+        Scenario::Admittance => (HandMotion::Hold { offset: Vector3::zeros() }, sc.hold_grasp),
         Scenario::Stiffness => {
-            let f =
-                cfg.master.registration.pose().r * axis(&sc.stiffness_axis)? * sc.stiffness_force_n;
-            (
-                HandMotion::Force {
-                    force: f,
-                    ramp_s: 1.0,
-                },
-                cfg.hand.grasp,
-            )
+            let f = cfg.master.registration.pose().r * axis(&sc.stiffness_axis)? * sc.stiffness_force_n;
+            (HandMotion::Force { force: f, ramp_s: 1.0 }, cfg.hand.grasp)
         }
     };
-    let m_world = World {
-        hand: Some(Hand {
-            grasp,
-            motion,
-            anchor: m_anchor,
-        }),
-        object: None,
-    };
-    let m_arm = ArmSim::new(m_model.clone(), cfg.arm.clone(), m_q0.clone(), m_world)
-        .map_err(|e| e.to_string())?;
+    let m_world = World { hand: Some(Hand { grasp, motion, anchor: m_anchor }), object: None };
+    let m_arm = ArmSim::new(m_model.clone(), cfg.arm.clone(), m_q0.clone(), m_world).map_err(|e| e.to_string())?;
 
     let mut sim_q0 = m_q0.clone();
     if scenario == Scenario::Admittance {
-        let gap =
-            cfg.master.registration.pose().r * axis(&sc.admittance_axis)? * sc.admittance_gap_m;
+        let gap = cfg.master.registration.pose().r * axis(&sc.admittance_axis)? * sc.admittance_gap_m;
         let target = Pose::new(m_anchor.p + gap, m_anchor.r);
         let (q, err) = m_model.inverse_kinematics(&m_q0, &target, 100);
         if err > 1e-6 {
@@ -210,14 +171,7 @@ pub fn build(scenario: Scenario, cfg: &TeleopConfig) -> Result<Rig, String> {
     }
     let mut m_arm_cfg = cfg.master.clone();
     m_arm_cfg.q0 = sim_q0.as_slice().to_vec();
-    let master = master_station::build(
-        m_model,
-        &m_arm_cfg,
-        &cfg.arm.kq,
-        &cfg.loops,
-        solver,
-        scenario.has_slave(),
-    );
+    let master = master_station::build(m_model, &m_arm_cfg, &cfg.arm.kq, &cfg.loops, solver, scenario.has_slave());
 
     let slave = if scenario.has_slave() {
         let s_q0 = DVector::from_column_slice(&cfg.slave.q0);
@@ -226,36 +180,17 @@ pub fn build(scenario: Scenario, cfg: &TeleopConfig) -> Result<Rig, String> {
                 let reg = cfg.slave.registration.pose();
                 let a = reg.r * axis(&sc.stiffness_axis)?;
                 let p = s_model.fk(&s_q0).p + a * sc.stiffness_object_gap_m;
-                Object {
-                    point: p.into(),
-                    normal: (-a).into(),
-                    ..cfg.object
-                }
+                Object { point: p.into(), normal: (-a).into(), ..cfg.object }
             }
             _ => cfg.object,
         };
-        let world = World {
-            hand: None,
-            object: Some(object),
-        };
-        let s_arm = ArmSim::new(s_model.clone(), cfg.arm.clone(), s_q0, world)
-            .map_err(|e| e.to_string())?;
-        let st = slave_station::build(
-            s_model,
-            &cfg.slave,
-            &cfg.arm.kq,
-            &cfg.loops,
-            solver,
-            scenario == Scenario::Fixture,
-        );
+        let world = World { hand: None, object: Some(object) };
+        let s_arm = ArmSim::new(s_model.clone(), cfg.arm.clone(), s_q0, world).map_err(|e| e.to_string())?;
+        let st =
+            slave_station::build(s_model, &cfg.slave, &cfg.arm.kq, &cfg.loops, solver, scenario == Scenario::Fixture);
         Some((st, s_arm))
     } else {
         None
     };
-    Ok(Rig {
-        scenario,
-        master,
-        m_arm,
-        slave,
-    })
+    Ok(Rig { scenario, master, m_arm, slave })
 }

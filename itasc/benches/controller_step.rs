@@ -24,12 +24,7 @@ fn controller(with_fixture: bool) -> Controller {
             name: "b".into(),
             source: Source::Real,
             selection: Selection::ALL,
-            gain: Gain::Admittance {
-                lin: 0.05,
-                rot: 0.1,
-                wrench: WrenchEstimate::Torque,
-                clip: 1.0,
-            },
+            gain: Gain::Admittance { lin: 0.05, rot: 0.1, wrench: WrenchEstimate::Torque, clip: 1.0 },
             weight: 1.0,
         },
     ];
@@ -56,16 +51,10 @@ fn bench(c: &mut Criterion) {
     let q = DVector::from_row_slice(&[0.01, 1.15, 0.02, -2.13, 3.1, -0.97, 3.1]);
     let qr = DVector::from_row_slice(&[0.0, 1.157263, 0.0, -2.135548, PI, -0.978285, PI]);
     let qr_dot = DVector::from_row_slice(&[0.01, -0.02, 0.03, 0.0, 0.01, 0.02, -0.01]);
-    for (name, fixture) in [
-        ("controller_step_master_12_rows", false),
-        ("controller_step_slave_17_rows", true),
-    ] {
+    for (name, fixture) in [("controller_step_master_12_rows", false), ("controller_step_slave_17_rows", true)] {
         let ctl = controller(fixture);
         let peer = ctl.model.fk(&qr);
-        let tw = Twist {
-            v: Vector3::new(0.01, 0.02, 0.0),
-            w: Vector3::zeros(),
-        };
+        let tw = Twist { v: Vector3::new(0.01, 0.02, 0.0), w: Vector3::zeros() };
         c.bench_function(name, |b| {
             b.iter(|| {
                 black_box(ctl.step(&ControllerInput {

@@ -42,11 +42,7 @@ mod tests {
 
     #[test]
     fn round_trip() {
-        for angles in [
-            Vector3::new(0.3, -0.4, 1.2),
-            Vector3::new(-2.9, 1.1, -0.2),
-            Vector3::new(0.0, 0.0, 0.0),
-        ] {
+        for angles in [Vector3::new(0.3, -0.4, 1.2), Vector3::new(-2.9, 1.1, -0.2), Vector3::new(0.0, 0.0, 0.0)] {
             let r = rotation_from_zyx(&angles);
             let back = zyx_from_rotation(&r);
             assert!((back - angles).norm() < 1e-12, "{angles:?} -> {back:?}");
@@ -65,18 +61,13 @@ mod tests {
         let r2 = rotation_from_zyx(&(angles - rates * h));
         let w_num = crate::pose::angular_velocity_fd(&r2, &r1, &r0, 2.0 * h);
         let w = rate_matrix(&angles) * rates;
-        assert!(
-            (w - w_num).norm() < 1e-8,
-            "E d = {w:?}, numerical {w_num:?}"
-        );
+        assert!((w - w_num).norm() < 1e-8, "E d = {w:?}, numerical {w_num:?}");
         let back = rate_matrix_inverse(&angles).unwrap() * w;
         assert!((back - rates).norm() < 1e-10);
     }
 
     #[test]
     fn singular_at_gimbal_lock() {
-        assert!(
-            rate_matrix_inverse(&Vector3::new(0.1, std::f64::consts::FRAC_PI_2, 0.2)).is_none()
-        );
+        assert!(rate_matrix_inverse(&Vector3::new(0.1, std::f64::consts::FRAC_PI_2, 0.2)).is_none());
     }
 }

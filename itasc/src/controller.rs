@@ -67,10 +67,7 @@ impl Controller {
         let (o2, jac) = self.model.fk_jacobian(inp.q);
         let (o1b, jac_r) = self.model.fk_jacobian(inp.qr);
         let tr = &jac_r * inp.qr_dot;
-        let o1b_twist = Twist {
-            v: Vector3::new(tr[0], tr[1], tr[2]),
-            w: Vector3::new(tr[3], tr[4], tr[5]),
-        };
+        let o1b_twist = Twist { v: Vector3::new(tr[0], tr[1], tr[2]), w: Vector3::new(tr[3], tr[4], tr[5]) };
         let dq = inp.q - inp.qr;
 
         let n = self.model.dof();
@@ -85,12 +82,9 @@ impl Controller {
             let frame = match &spec.source {
                 Source::Real => Some(ObjectFrame::from_pose(&o1b, o1b_twist)),
                 Source::Peer => inp.peer.map(|(p, t)| ObjectFrame::from_pose(&p, t)),
-                Source::Fixture { line, hold } => Some(ObjectFrame {
-                    p: line.p,
-                    r_lin: line.r,
-                    r_rot: *hold,
-                    twist: Twist::zero(),
-                }),
+                Source::Fixture { line, hold } => {
+                    Some(ObjectFrame { p: line.p, r_lin: line.r, r_rot: *hold, twist: Twist::zero() })
+                }
             };
             let mut report = LoopReport {
                 name: spec.name.clone(),
@@ -113,20 +107,9 @@ impl Controller {
             report.chi = f.chi;
             let ydot_d = match &spec.gain {
                 Gain::Fixed(kp) => -f.chi.component_mul(&Vector6::from_column_slice(kp)),
-                Gain::Admittance {
-                    lin,
-                    rot,
-                    wrench: mode,
-                    clip,
-                } => self.admittance_rate(
-                    &f,
-                    &frame,
-                    &jac_r,
-                    &dq,
-                    (*lin, *rot, *mode, *clip),
-                    inp.dt,
-                    &mut report,
-                ),
+                Gain::Admittance { lin, rot, wrench: mode, clip } => {
+                    self.admittance_rate(&f, &frame, &jac_r, &dq, (*lin, *rot, *mode, *clip), inp.dt, &mut report)
+                }
             };
             for r in spec.selection.rows() {
                 a.row_mut(used).copy_from(&f.jchi.row(r));
@@ -167,9 +150,7 @@ impl Controller {
         report: &mut LoopReport,
     ) -> Vector6<f64> {
         let to_o1 = features::to_object(frame);
-        let j1 = DMatrix::from_fn(6, jac_r.ncols(), |r, c| {
-            (0..6).map(|k| to_o1[(r, k)] * jac_r[(k, c)]).sum()
-        });
+        let j1 = DMatrix::from_fn(6, jac_r.ncols(), |r, c| (0..6).map(|k| to_o1[(r, k)] * jac_r[(k, c)]).sum());
         let g = wrench::admittance_gain(&j1, &self.kq, lin, rot, clip, dt);
         let jdq = &j1 * dq;
         let dy_torque = Vector6::from_iterator(jdq.iter().copied());

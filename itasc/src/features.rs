@@ -52,13 +52,7 @@ pub fn loop_features(o2: &Pose, jac: &DMatrix<f64>, o1: &ObjectFrame) -> Option<
     jf.fixed_view_mut::<3, 3>(3, 3).copy_from(&e);
     let mut jf_inv = Matrix6::identity();
     jf_inv.fixed_view_mut::<3, 3>(3, 3).copy_from(&e_inv);
-    Some(LoopFeatures {
-        chi: stack(&p_rel, &angles),
-        jchi,
-        u: stack(&u_lin, &u_rot),
-        jf,
-        jf_inv,
-    })
+    Some(LoopFeatures { chi: stack(&p_rel, &angles), jchi, u: stack(&u_lin, &u_rot), jf, jf_inv })
 }
 
 pub fn stack(a: &Vector3<f64>, b: &Vector3<f64>) -> Vector6<f64> {
@@ -109,9 +103,6 @@ mod tests {
         let f0 = chi_at(0.0);
         let model = &f0.jchi * &qdot;
         let pred = Vector6::from_iterator(model.iter().copied()) + f0.u;
-        assert!(
-            (pred - fd).norm() < 1e-7,
-            "predicted {pred:?}\nnumerical {fd:?}"
-        );
+        assert!((pred - fd).norm() < 1e-7, "predicted {pred:?}\nnumerical {fd:?}");
     }
 }

@@ -77,12 +77,7 @@ pub enum Gain {
     /// The on-line gain of eq. 17 that makes the simulated robot an admittance (eq. 16):
     /// `Kp,b = Jf⁻¹ 𝒦p Ko Jf`, with `𝒦p = diag(lin·I3, rot·I3)`. The eigenvalues of `Kp,b·dt`
     /// are clipped to `clip` (equations.md §4, sampling).
-    Admittance {
-        lin: f64,
-        rot: f64,
-        wrench: WrenchEstimate,
-        clip: f64,
-    },
+    Admittance { lin: f64, rot: f64, wrench: WrenchEstimate, clip: f64 },
 }
 
 /// One loop of the constraint set.
@@ -107,11 +102,6 @@ pub struct ObjectFrame {
 
 impl ObjectFrame {
     pub fn from_pose(pose: &Pose, twist: Twist) -> Self {
-        Self {
-            p: pose.p,
-            r_lin: pose.r,
-            r_rot: pose.r,
-            twist,
-        }
+        Self { p: pose.p, r_lin: pose.r, r_rot: pose.r, twist }
     }
 }

@@ -25,10 +25,7 @@ impl Default for Pose {
 
 impl Pose {
     pub fn identity() -> Self {
-        Self {
-            p: Vector3::zeros(),
-            r: Rotation3::identity(),
-        }
+        Self { p: Vector3::zeros(), r: Rotation3::identity() }
     }
 
     pub fn new(p: Vector3<f64>, r: Rotation3<f64>) -> Self {
@@ -36,40 +33,25 @@ impl Pose {
     }
 
     pub fn from_translation(p: Vector3<f64>) -> Self {
-        Self {
-            p,
-            r: Rotation3::identity(),
-        }
+        Self { p, r: Rotation3::identity() }
     }
 
     pub fn from_isometry(iso: &Isometry3<f64>) -> Self {
-        Self {
-            p: iso.translation.vector,
-            r: iso.rotation.to_rotation_matrix(),
-        }
+        Self { p: iso.translation.vector, r: iso.rotation.to_rotation_matrix() }
     }
 
     pub fn to_isometry(&self) -> Isometry3<f64> {
-        Isometry3::from_parts(
-            Translation3::from(self.p),
-            UnitQuaternion::from_rotation_matrix(&self.r),
-        )
+        Isometry3::from_parts(Translation3::from(self.p), UnitQuaternion::from_rotation_matrix(&self.r))
     }
 
     /// `self * other`: `other` expressed in `self`'s frame, mapped to the world.
     pub fn compose(&self, other: &Pose) -> Pose {
-        Pose {
-            p: self.p + self.r * other.p,
-            r: self.r * other.r,
-        }
+        Pose { p: self.p + self.r * other.p, r: self.r * other.r }
     }
 
     pub fn inverse(&self) -> Pose {
         let rt = self.r.inverse();
-        Pose {
-            p: -(rt * self.p),
-            r: rt,
-        }
+        Pose { p: -(rt * self.p), r: rt }
     }
 
     pub fn rotation_matrix(&self) -> Matrix3<f64> {
@@ -84,10 +66,7 @@ impl Twist {
 
     /// Re-express a twist of a frame when the world frame is rotated by `r` (`new = r * old`).
     pub fn rotated(&self, r: &Rotation3<f64>) -> Twist {
-        Twist {
-            v: r * self.v,
-            w: r * self.w,
-        }
+        Twist { v: r * self.v, w: r * self.w }
     }
 }
 
@@ -106,9 +85,5 @@ pub fn angular_velocity_fd(
     span: f64,
 ) -> Vector3<f64> {
     let w = (after.matrix() - before.matrix()) * mid.matrix().transpose() / span;
-    Vector3::new(
-        w[(2, 1)] - w[(1, 2)],
-        w[(0, 2)] - w[(2, 0)],
-        w[(1, 0)] - w[(0, 1)],
-    ) * 0.5
+    Vector3::new(w[(2, 1)] - w[(1, 2)], w[(0, 2)] - w[(2, 0)], w[(1, 0)] - w[(0, 1)]) * 0.5
 }

@@ -21,18 +21,8 @@ pub struct LimitReport {
 }
 
 impl SimRobot {
-    pub fn new(
-        q0: DVector<f64>,
-        lower: DVector<f64>,
-        upper: DVector<f64>,
-        vmax: DVector<f64>,
-    ) -> Self {
-        Self {
-            q: q0,
-            lower,
-            upper,
-            vmax,
-        }
+    pub fn new(q0: DVector<f64>, lower: DVector<f64>, upper: DVector<f64>, vmax: DVector<f64>) -> Self {
+        Self { q: q0, lower, upper, vmax }
     }
 
     /// Integrate one step. Velocity is scaled uniformly (direction kept) to the tightest limit;
@@ -61,13 +51,7 @@ impl SimRobot {
                 self.q[i] = next;
             }
         }
-        (
-            applied,
-            LimitReport {
-                velocity_scale: scale,
-                joints_at_limit: at_limit,
-            },
-        )
+        (applied, LimitReport { velocity_scale: scale, joints_at_limit: at_limit })
     }
 }
 

@@ -15,10 +15,7 @@ pub struct SolverConfig {
 
 impl Default for SolverConfig {
     fn default() -> Self {
-        Self {
-            sigma_threshold: 0.01,
-            max_damping: 0.05,
-        }
+        Self { sigma_threshold: 0.01, max_damping: 0.05 }
     }
 }
 
@@ -30,19 +27,10 @@ pub struct Solution {
 }
 
 /// Solve for `n` joint velocities. `a` is m x n, `rhs` and `w` have m entries.
-pub fn solve(
-    a: &DMatrix<f64>,
-    rhs: &DVector<f64>,
-    w: &DVector<f64>,
-    cfg: &SolverConfig,
-) -> Solution {
+pub fn solve(a: &DMatrix<f64>, rhs: &DVector<f64>, w: &DVector<f64>, cfg: &SolverConfig) -> Solution {
     let n = a.ncols();
     if a.nrows() == 0 {
-        return Solution {
-            qdot: DVector::zeros(n),
-            sigma_min: f64::INFINITY,
-            damping: 0.0,
-        };
+        return Solution { qdot: DVector::zeros(n), sigma_min: f64::INFINITY, damping: 0.0 };
     }
     let mut wa = a.clone();
     for (mut row, wi) in wa.row_iter_mut().zip(w.iter()) {
@@ -53,11 +41,7 @@ pub fn solve(
     let (u, vt) = (svd.u.as_ref().expect("u"), svd.v_t.as_ref().expect("v_t"));
     let sigma_min = svd.singular_values.min();
     let ratio = (sigma_min / cfg.sigma_threshold).min(1.0);
-    let damping2 = if sigma_min < cfg.sigma_threshold {
-        (1.0 - ratio * ratio) * cfg.max_damping.powi(2)
-    } else {
-        0.0
-    };
+    let damping2 = if sigma_min < cfg.sigma_threshold { (1.0 - ratio * ratio) * cfg.max_damping.powi(2) } else { 0.0 };
     let utb = u.transpose() * wb;
     let mut qdot = DVector::zeros(n);
     for (i, s) in svd.singular_values.iter().enumerate() {
@@ -66,11 +50,7 @@ pub fn solve(
             qdot += vt.row(i).transpose() * (f * utb[i]);
         }
     }
-    Solution {
-        qdot,
-        sigma_min,
-        damping: damping2.sqrt(),
-    }
+    Solution { qdot, sigma_min, damping: damping2.sqrt() }
 }
 
 #[cfg(test)]
@@ -92,41 +72,20 @@ mod tests {
     #[test]
     fn minimum_norm_when_redundant() {
         let a = DMatrix::from_row_slice(1, 2, &[1.0, 1.0]);
-        let s = solve(
-            &a,
-            &DVector::from_row_slice(&[2.0]),
-            &DVector::from_row_slice(&[1.0]),
-            &SolverConfig::default(),
-        );
+        let s = solve(&a, &DVector::from_row_slice(&[2.0]), &DVector::from_row_slice(&[1.0]), &SolverConfig::default());
         assert!((s.qdot - DVector::from_row_slice(&[1.0, 1.0])).norm() < 1e-12);
     }
 
     /// Against the normal equations on a random well-conditioned problem.
     #[test]
     fn matches_normal_equations() {
-        let a = DMatrix::from_fn(12, 7, |r, c| {
-            (((r * 13 + c * 7) as f64 * 12.9898).sin() * 43758.5453).fract() - 0.5
-        });
+        let a = DMatrix::from_fn(12, 7, |r, c| (((r * 13 + c * 7) as f64 * 12.9898).sin() * 43758.5453).fract() - 0.5);
         let rhs = DVector::from_fn(12, |r, _| (r as f64 * 0.3819660113).fract());
         let w = DVector::from_fn(12, |r, _| if r < 6 { 1.0 } else { 3.0 });
-        let s = solve(
-            &a,
-            &rhs,
-            &w,
-            &SolverConfig {
-                sigma_threshold: 1e-6,
-                max_damping: 0.0,
-            },
-        );
+        let s = solve(&a, &rhs, &w, &SolverConfig { sigma_threshold: 1e-6, max_damping: 0.0 });
         let w2 = DMatrix::from_diagonal(&w.component_mul(&w));
         let want = (a.transpose() * &w2 * &a).try_inverse().unwrap() * a.transpose() * w2 * rhs;
-        assert!(
-            (&s.qdot - &want).norm() < 1e-9 * want.norm(),
-            "{} vs {}, sigma_min {}",
-            s.qdot,
-            want,
-            s.sigma_min
-        );
+        assert!((&s.qdot - &want).norm() < 1e-9 * want.norm(), "{} vs {}, sigma_min {}", s.qdot, want, s.sigma_min);
         assert_eq!(s.damping, 0.0);
     }
 
@@ -134,12 +93,8 @@ mod tests {
     #[test]
     fn singular_stays_bounded() {
         let a = DMatrix::from_row_slice(2, 2, &[1.0, 1.0, 1.0, 1.0 + 1e-12]);
-        let s = solve(
-            &a,
-            &DVector::from_row_slice(&[1.0, -1.0]),
-            &DVector::from_element(2, 1.0),
-            &SolverConfig::default(),
-        );
+        let s =
+            solve(&a, &DVector::from_row_slice(&[1.0, -1.0]), &DVector::from_element(2, 1.0), &SolverConfig::default());
         assert!(s.qdot.norm() < 100.0 && s.damping > 0.0, "{:?}", s.qdot);
     }
 }

@@ -48,14 +48,7 @@ pub struct AdmittanceGain {
 }
 
 /// `𝒦p = diag(lin·I3, rot·I3)`. `clip` bounds `λ·dt` for every eigenvalue `λ` of `𝒦p Ko`.
-pub fn admittance_gain(
-    j: &DMatrix<f64>,
-    kq: &DVector<f64>,
-    lin: f64,
-    rot: f64,
-    clip: f64,
-    dt: f64,
-) -> AdmittanceGain {
+pub fn admittance_gain(j: &DMatrix<f64>, kq: &DVector<f64>, lin: f64, rot: f64, clip: f64, dt: f64) -> AdmittanceGain {
     // 𝒦p Ko = s S s⁻¹ with s = 𝒦p^½ and S = s Ko s = (s⁻¹ C s⁻¹)⁻¹ symmetric.
     let s = Vector6::new(lin, lin, lin, rot, rot, rot).map(f64::sqrt);
     let c = compliance(j, kq);
@@ -71,12 +64,7 @@ pub fn admittance_gain(
     let k_op = Matrix6::from_fn(|r, k| s[r] * s_c[(r, k)] / s[k]);
     let s_full = v * Matrix6::from_diagonal(&lambda) * v.transpose();
     let ko = Matrix6::from_fn(|r, k| s_full[(r, k)] / (s[r] * s[k]));
-    AdmittanceGain {
-        k_op,
-        ko,
-        max_rate,
-        clipped,
-    }
+    AdmittanceGain { k_op, ko, max_rate, clipped }
 }
 
 #[cfg(test)]
@@ -87,10 +75,7 @@ mod tests {
     fn setup() -> (DMatrix<f64>, DVector<f64>) {
         let m = pr2::arm(Side::Right);
         let q = DVector::from_row_slice(&[-0.4, 0.3, -1.0, -1.2, 0.7, -0.5, 0.3]);
-        (
-            m.jacobian(&q),
-            DVector::from_row_slice(&[240.0, 120.0, 100.0, 70.0, 30.0, 30.0, 30.0]),
-        )
+        (m.jacobian(&q), DVector::from_row_slice(&[240.0, 120.0, 100.0, 70.0, 30.0, 30.0, 30.0]))
     }
 
     #[test]
@@ -116,9 +101,6 @@ mod tests {
         let clipped = admittance_gain(&j, &kq, 0.05, 0.1, 0.5, 0.01);
         assert!(clipped.clipped && clipped.max_rate > 50.0);
         let eig = (clipped.k_op).complex_eigenvalues();
-        assert!(
-            eig.iter().all(|l| l.re <= 50.0 + 1e-6 && l.re > 0.0),
-            "{eig:?}"
-        );
+        assert!(eig.iter().all(|l| l.re <= 50.0 + 1e-6 && l.re > 0.0), "{eig:?}");
     }
 }

@@ -15,19 +15,9 @@ fn bench(c: &mut Criterion) {
         w: [0.02; 3],
     };
     let pb = encode(&p);
-    c.bench_function("pose_encode", |b| {
-        b.iter(|| black_box(encode(black_box(&p))))
-    });
-    c.bench_function("pose_decode", |b| {
-        b.iter(|| black_box(decode::<PoseMsg>(black_box(&pb)).unwrap()))
-    });
-    let m = JointMeasurement {
-        seq: 1,
-        t: 1.0,
-        qr: vec![0.1; 7],
-        qr_dot: vec![0.2; 7],
-        tau: vec![0.3; 7],
-    };
+    c.bench_function("pose_encode", |b| b.iter(|| black_box(encode(black_box(&p)))));
+    c.bench_function("pose_decode", |b| b.iter(|| black_box(decode::<PoseMsg>(black_box(&pb)).unwrap())));
+    let m = JointMeasurement { seq: 1, t: 1.0, qr: vec![0.1; 7], qr_dot: vec![0.2; 7], tau: vec![0.3; 7] };
     let mb = encode(&m);
     c.bench_function("measurement_decode", |b| {
         b.iter(|| black_box(decode::<JointMeasurement>(black_box(&mb)).unwrap()))

@@ -21,20 +21,13 @@ pub enum DecodeError {
     #[error("protocol version {got}, this build speaks {PROTOCOL_VERSION}")]
     Version { got: u8 },
     #[error("message kind {got}, expected {expected} ({name})")]
-    Kind {
-        got: u8,
-        expected: u8,
-        name: &'static str,
-    },
+    Kind { got: u8, expected: u8, name: &'static str },
     #[error("malformed {name}: {message}")]
     Malformed { name: &'static str, message: String },
     #[error("{name} has {0} trailing bytes", name = .1)]
     Trailing(usize, &'static str),
     #[error("{name}: field {field} is not finite")]
-    NonFinite {
-        name: &'static str,
-        field: &'static str,
-    },
+    NonFinite { name: &'static str, field: &'static str },
     #[error("{name}: {problem}")]
     Invalid { name: &'static str, problem: String },
 }
@@ -54,12 +47,7 @@ fn finite(name: &'static str, field: &'static str, v: &[f64]) -> Result<(), Deco
     }
 }
 
-fn joints(
-    name: &'static str,
-    field: &'static str,
-    v: &[f64],
-    n: Option<usize>,
-) -> Result<(), DecodeError> {
+fn joints(name: &'static str, field: &'static str, v: &[f64], n: Option<usize>) -> Result<(), DecodeError> {
     if v.is_empty() || v.len() > MAX_JOINTS {
         return Err(DecodeError::Invalid {
             name,
@@ -68,10 +56,7 @@ fn joints(
     }
     if let Some(n) = n {
         if v.len() != n {
-            return Err(DecodeError::Invalid {
-                name,
-                problem: format!("{field} has {} entries, qr has {n}", v.len()),
-            });
+            return Err(DecodeError::Invalid { name, problem: format!("{field} has {} entries, qr has {n}", v.len()) });
         }
     }
     finite(name, field, v)
@@ -147,23 +132,13 @@ pub fn decode<M: Message>(bytes: &[u8]) -> Result<M, DecodeError> {
         return Err(DecodeError::Version { got: bytes[0] });
     }
     let Some(&kind) = bytes.get(1) else {
-        return Err(DecodeError::Malformed {
-            name: M::NAME,
-            message: "no kind byte".into(),
-        });
+        return Err(DecodeError::Malformed { name: M::NAME, message: "no kind byte".into() });
     };
     if kind != M::KIND {
-        return Err(DecodeError::Kind {
-            got: kind,
-            expected: M::KIND,
-            name: M::NAME,
-        });
+        return Err(DecodeError::Kind { got: kind, expected: M::KIND, name: M::NAME });
     }
-    let (msg, rest): (M, &[u8]) =
-        postcard::take_from_bytes(&bytes[2..]).map_err(|e| DecodeError::Malformed {
-            name: M::NAME,
-            message: e.to_string(),
-        })?;
+    let (msg, rest): (M, &[u8]) = postcard::take_from_bytes(&bytes[2..])
+        .map_err(|e| DecodeError::Malformed { name: M::NAME, message: e.to_string() })?;
     if !rest.is_empty() {
         return Err(DecodeError::Trailing(rest.len(), M::NAME));
     }
@@ -192,19 +167,9 @@ mod tests {
     fn round_trips() {
         let p = pose();
         assert_eq!(decode::<PoseMsg>(&encode(&p)).unwrap(), p);
-        let m = JointMeasurement {
-            seq: 7,
-            t: 0.5,
-            qr: vec![0.1; 7],
-            qr_dot: vec![0.0; 7],
-            tau: vec![-1.0; 7],
-        };
+        let m = JointMeasurement { seq: 7, t: 0.5, qr: vec![0.1; 7], qr_dot: vec![0.0; 7], tau: vec![-1.0; 7] };
         assert_eq!(decode::<JointMeasurement>(&encode(&m)).unwrap(), m);
-        let s = JointSetpoint {
-            seq: 1,
-            t_send: 0.0,
-            q: vec![0.2; 7],
-        };
+        let s = JointSetpoint { seq: 1, t_send: 0.0, q: vec![0.2; 7] };
         assert_eq!(decode::<JointSetpoint>(&encode(&s)).unwrap(), s);
     }
 
@@ -221,62 +186,25 @@ mod tests {
     fn rejections_are_typed() {
         let good = encode(&pose());
         assert_eq!(decode::<PoseMsg>(&[]), Err(DecodeError::Empty));
-        assert!(matches!(
-            decode::<PoseMsg>(&good[..good.len() - 3]),
-            Err(DecodeError::Malformed { .. })
-        ));
+        assert!(matches!(decode::<PoseMsg>(&good[..good.len() - 3]), Err(DecodeError::Malformed { .. })));
         let mut trailing = good.clone();
         trailing.push(0);
-        assert_eq!(
-            decode::<PoseMsg>(&trailing),
-            Err(DecodeError::Trailing(1, "PoseMsg"))
-        );
+        assert_eq!(decode::<PoseMsg>(&trailing), Err(DecodeError::Trailing(1, "PoseMsg")));
         let mut v = good.clone();
         v[0] = 9;
         assert_eq!(decode::<PoseMsg>(&v), Err(DecodeError::Version { got: 9 }));
-        assert!(matches!(
-            decode::<JointSetpoint>(&good),
-            Err(DecodeError::Kind { .. })
-        ));
-        assert!(matches!(
-            decode::<PoseMsg>(&vec![1u8; MAX_MESSAGE_BYTES + 1]),
-            Err(DecodeError::TooLarge(_))
-        ));
+        assert!(matches!(decode::<JointSetpoint>(&good), Err(DecodeError::Kind { .. })));
+        assert!(matches!(decode::<PoseMsg>(&vec![1u8; MAX_MESSAGE_BYTES + 1]), Err(DecodeError::TooLarge(_))));
         let mut nan = pose();
         nan.p[1] = f64::NAN;
-        assert_eq!(
-            decode::<PoseMsg>(&encode(&nan)),
-            Err(DecodeError::NonFinite {
-                name: "PoseMsg",
-                field: "p"
-            })
-        );
+        assert_eq!(decode::<PoseMsg>(&encode(&nan)), Err(DecodeError::NonFinite { name: "PoseMsg", field: "p" }));
         let mut q = pose();
         q.quat = [2.0, 0.0, 0.0, 0.0];
-        assert!(matches!(
-            decode::<PoseMsg>(&encode(&q)),
-            Err(DecodeError::Invalid { .. })
-        ));
-        let m = JointMeasurement {
-            seq: 7,
-            t: 0.5,
-            qr: vec![0.1; 7],
-            qr_dot: vec![0.0; 6],
-            tau: vec![-1.0; 7],
-        };
-        assert!(decode::<JointMeasurement>(&encode(&m))
-            .unwrap_err()
-            .to_string()
-            .contains("qr_dot"));
-        let huge = JointSetpoint {
-            seq: 1,
-            t_send: 0.0,
-            q: vec![0.0; 40],
-        };
-        assert!(matches!(
-            decode::<JointSetpoint>(&encode(&huge)),
-            Err(DecodeError::Invalid { .. })
-        ));
+        assert!(matches!(decode::<PoseMsg>(&encode(&q)), Err(DecodeError::Invalid { .. })));
+        let m = JointMeasurement { seq: 7, t: 0.5, qr: vec![0.1; 7], qr_dot: vec![0.0; 6], tau: vec![-1.0; 7] };
+        assert!(decode::<JointMeasurement>(&encode(&m)).unwrap_err().to_string().contains("qr_dot"));
+        let huge = JointSetpoint { seq: 1, t_send: 0.0, q: vec![0.0; 40] };
+        assert!(matches!(decode::<JointSetpoint>(&encode(&huge)), Err(DecodeError::Invalid { .. })));
     }
 
     /// Arbitrary bytes never panic the decoder.

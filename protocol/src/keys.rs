@@ -16,17 +16,10 @@ pub const ROOT: &str = "teleop";
 /// A session name must be one non-empty key chunk: no `/`, no wildcards, no `$`, printable.
 pub fn check_session(session: &str) -> Result<(), String> {
     if session.is_empty() || session.len() > 64 {
-        return Err(format!(
-            "session name '{session}' must have 1 to 64 characters"
-        ));
+        return Err(format!("session name '{session}' must have 1 to 64 characters"));
     }
-    if let Some(c) = session
-        .chars()
-        .find(|c| !(c.is_ascii_alphanumeric() || *c == '-' || *c == '_' || *c == '.'))
-    {
-        return Err(format!(
-            "session name '{session}' has '{c}': use letters, digits, '-', '_' or '.'"
-        ));
+    if let Some(c) = session.chars().find(|c| !(c.is_ascii_alphanumeric() || *c == '-' || *c == '_' || *c == '.')) {
+        return Err(format!("session name '{session}' has '{c}': use letters, digits, '-', '_' or '.'"));
     }
     Ok(())
 }
@@ -59,14 +52,8 @@ mod tests {
     fn keys_are_namespaced() {
         assert_eq!(pose("s1", Role::Master), "teleop/s1/master/pose");
         assert_eq!(setpoint("s1", "right"), "teleop/s1/right/setpoint");
-        assert_eq!(
-            measurement("lab.a", "left"),
-            "teleop/lab.a/left/measurement"
-        );
-        assert_eq!(
-            alive("s1", "slave-station"),
-            "teleop/s1/alive/slave-station"
-        );
+        assert_eq!(measurement("lab.a", "left"), "teleop/lab.a/left/measurement");
+        assert_eq!(alive("s1", "slave-station"), "teleop/s1/alive/slave-station");
         assert_ne!(pose("a", Role::Slave), pose("b", Role::Slave));
     }
 

@@ -24,16 +24,8 @@ fn bench(c: &mut Criterion) {
         },
         anchor: model.fk(&q0),
     };
-    let mut arm = ArmSim::new(
-        model.clone(),
-        ArmConfig::default(),
-        q0.clone(),
-        World {
-            hand: Some(hand),
-            object: None,
-        },
-    )
-    .unwrap();
+    let mut arm =
+        ArmSim::new(model.clone(), ArmConfig::default(), q0.clone(), World { hand: Some(hand), object: None }).unwrap();
     let mut t = 0.0;
     c.bench_function("arm_interface_period_10_physics_steps", |b| {
         b.iter(|| {
@@ -43,12 +35,8 @@ fn bench(c: &mut Criterion) {
     });
     let d = Dynamics::new(&model, Vector3::zeros());
     let qd = DVector::from_element(7, 0.3);
-    c.bench_function("crba_mass_matrix", |b| {
-        b.iter(|| black_box(d.mass_matrix(black_box(&q0))))
-    });
-    c.bench_function("rnea_bias", |b| {
-        b.iter(|| black_box(d.rnea(&q0, &qd, &DVector::zeros(7), true)))
-    });
+    c.bench_function("crba_mass_matrix", |b| b.iter(|| black_box(d.mass_matrix(black_box(&q0)))));
+    c.bench_function("rnea_bias", |b| b.iter(|| black_box(d.rnea(&q0, &qd, &DVector::zeros(7), true))));
 }
 
 criterion_group!(benches, bench);

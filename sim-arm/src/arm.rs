@@ -62,12 +62,7 @@ impl Default for ArmConfig {
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum ArmError {
     #[error("arm config: {field} has {got} entries, the arm '{model}' has {expected} joints")]
-    WrongLength {
-        field: &'static str,
-        got: usize,
-        expected: usize,
-        model: String,
-    },
+    WrongLength { field: &'static str, got: usize, expected: usize, model: String },
     #[error("arm config: {0}")]
     Invalid(String),
 }
@@ -76,17 +71,10 @@ impl ArmConfig {
     pub fn validate(&self, dof: usize, model: &str) -> Result<(), ArmError> {
         for (field, v) in [("kq", &self.kq), ("kd", &self.kd)] {
             if v.len() != dof {
-                return Err(ArmError::WrongLength {
-                    field,
-                    got: v.len(),
-                    expected: dof,
-                    model: model.into(),
-                });
+                return Err(ArmError::WrongLength { field, got: v.len(), expected: dof, model: model.into() });
             }
             if v.iter().any(|x| !x.is_finite() || *x < 0.0) {
-                return Err(ArmError::Invalid(format!(
-                    "{field} entries must be finite and >= 0, got {v:?}"
-                )));
+                return Err(ArmError::Invalid(format!("{field} entries must be finite and >= 0, got {v:?}")));
             }
         }
         if self.kq.iter().any(|k| *k <= 0.0) {
@@ -95,10 +83,7 @@ impl ArmConfig {
                 self.kq
             )));
         }
-        if !(self.interface_hz > 0.0
-            && self.physics_hz >= self.interface_hz
-            && self.physics_hz.is_finite())
-        {
+        if !(self.interface_hz > 0.0 && self.physics_hz >= self.interface_hz && self.physics_hz.is_finite()) {
             return Err(ArmError::Invalid(format!(
                 "rates: need 0 < interface_hz <= physics_hz, got interface_hz={} physics_hz={}",
                 self.interface_hz, self.physics_hz
@@ -111,17 +96,14 @@ impl ArmConfig {
                 self.physics_hz, self.interface_hz
             )));
         }
-        if !(self.setpoint_delay_ms.is_finite() && (0.0..=1000.0).contains(&self.setpoint_delay_ms))
-        {
+        if !(self.setpoint_delay_ms.is_finite() && (0.0..=1000.0).contains(&self.setpoint_delay_ms)) {
             return Err(ArmError::Invalid(format!(
                 "setpoint_delay_ms must be in [0, 1000], got {}",
                 self.setpoint_delay_ms
             )));
         }
         if !(self.stop_stiffness >= 0.0 && self.stop_damping >= 0.0) {
-            return Err(ArmError::Invalid(
-                "stop_stiffness and stop_damping must be >= 0".into(),
-            ));
+            return Err(ArmError::Invalid("stop_stiffness and stop_damping must be >= 0".into()));
         }
         Ok(())
     }
@@ -162,21 +144,11 @@ pub struct ArmSim {
 
 impl ArmSim {
     /// An arm at rest at `q0`, its setpoint at `q0`.
-    pub fn new(
-        model: ArmModel,
-        cfg: ArmConfig,
-        q0: DVector<f64>,
-        world: World,
-    ) -> Result<Self, ArmError> {
+    pub fn new(model: ArmModel, cfg: ArmConfig, q0: DVector<f64>, world: World) -> Result<Self, ArmError> {
         let n = model.dof();
         cfg.validate(n, &model.name)?;
         if q0.len() != n {
-            return Err(ArmError::WrongLength {
-                field: "q0",
-                got: q0.len(),
-                expected: n,
-                model: model.name.clone(),
-            });
+            return Err(ArmError::WrongLength { field: "q0", got: q0.len(), expected: n, model: model.name.clone() });
         }
         let g = match cfg.gravity {
             Gravity::Off => Vector3::zeros(),
@@ -200,12 +172,7 @@ impl ArmSim {
             q_set: q0.clone(),
             pending: std::collections::VecDeque::new(),
             qd: DVector::zeros(n),
-            latest: Measurement {
-                t: 0.0,
-                qr: q0.clone(),
-                qr_dot: DVector::zeros(n),
-                tau: DVector::zeros(n),
-            },
+            latest: Measurement { t: 0.0, qr: q0.clone(), qr_dot: DVector::zeros(n), tau: DVector::zeros(n) },
             q: q0,
             steps: 0,
             last_wrench: WorldWrench::default(),
@@ -241,8 +208,7 @@ impl ArmSim {
         if delay_steps == 0 {
             self.q_set.copy_from(q_set);
         } else {
-            self.pending
-                .push_back((self.steps + delay_steps, q_set.clone()));
+            self.pending.push_back((self.steps + delay_steps, q_set.clone()));
         }
         true
     }
@@ -264,13 +230,7 @@ impl ArmSim {
     pub fn tool(&self) -> (Pose, Twist) {
         let (p, j) = self.model.fk_jacobian(&self.q);
         let t = &j * &self.qd;
-        (
-            p,
-            Twist {
-                v: Vector3::new(t[0], t[1], t[2]),
-                w: Vector3::new(t[3], t[4], t[5]),
-            },
-        )
+        (p, Twist { v: Vector3::new(t[0], t[1], t[2]), w: Vector3::new(t[3], t[4], t[5]) })
     }
 
     /// The world's wrench on the tool at the last physics step.
@@ -288,8 +248,7 @@ impl ArmSim {
 
     /// The joint controller's torque at the current state.
     fn control_torque(&self) -> DVector<f64> {
-        let mut tau =
-            (&self.q_set - &self.q).component_mul(&self.kq) - self.qd.component_mul(&self.kd);
+        let mut tau = (&self.q_set - &self.q).component_mul(&self.kq) - self.qd.component_mul(&self.kd);
         for (t, e) in tau.iter_mut().zip(self.effort.iter()) {
             *t = t.clamp(-e, *e);
         }
@@ -297,20 +256,11 @@ impl ArmSim {
     }
 
     fn sample(&self) -> Measurement {
-        Measurement {
-            t: self.time(),
-            qr: self.q.clone(),
-            qr_dot: self.qd.clone(),
-            tau: self.control_torque(),
-        }
+        Measurement { t: self.time(), qr: self.q.clone(), qr_dot: self.qd.clone(), tau: self.control_torque() }
     }
 
     fn physics_step(&mut self) {
-        while self
-            .pending
-            .front()
-            .is_some_and(|(at, _)| *at <= self.steps)
-        {
+        while self.pending.front().is_some_and(|(at, _)| *at <= self.steps) {
             let (_, q) = self.pending.pop_front().expect("checked");
             self.q_set = q;
         }
@@ -324,21 +274,16 @@ impl ArmSim {
             let j = &self.model.joints[i];
             let (q, v) = (self.q[i], self.qd[i]);
             if q < j.lower {
-                tau[i] +=
-                    self.cfg.stop_stiffness * (j.lower - q) - self.cfg.stop_damping * v.min(0.0);
+                tau[i] += self.cfg.stop_stiffness * (j.lower - q) - self.cfg.stop_damping * v.min(0.0);
             } else if q > j.upper {
-                tau[i] +=
-                    self.cfg.stop_stiffness * (j.upper - q) - self.cfg.stop_damping * v.max(0.0);
+                tau[i] += self.cfg.stop_stiffness * (j.upper - q) - self.cfg.stop_damping * v.max(0.0);
             }
         }
         let kin = self.dynamics.kinematics(&self.q);
         if !self.world.is_empty() {
             let (pose, jac) = self.dynamics.tool_jacobian(&kin);
             let tw = &jac * &self.qd;
-            let twist = Twist {
-                v: Vector3::new(tw[0], tw[1], tw[2]),
-                w: Vector3::new(tw[3], tw[4], tw[5]),
-            };
+            let twist = Twist { v: Vector3::new(tw[0], tw[1], tw[2]), w: Vector3::new(tw[3], tw[4], tw[5]) };
             self.last_wrench = self.world.wrench(self.time(), &pose, &twist);
             let w = self.last_wrench.total();
             tau += jac.transpose() * DVector::from_column_slice(w.as_slice());

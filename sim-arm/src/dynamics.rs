@@ -48,13 +48,10 @@ impl Dynamics {
             .map(|(j, b)| {
                 let cx = skew(&b.com);
                 let mut s = Matrix6::zeros();
-                s.fixed_view_mut::<3, 3>(0, 0)
-                    .copy_from(&(b.inertia + cx * cx.transpose() * b.mass));
+                s.fixed_view_mut::<3, 3>(0, 0).copy_from(&(b.inertia + cx * cx.transpose() * b.mass));
                 s.fixed_view_mut::<3, 3>(0, 3).copy_from(&(cx * b.mass));
-                s.fixed_view_mut::<3, 3>(3, 0)
-                    .copy_from(&(cx.transpose() * b.mass));
-                s.fixed_view_mut::<3, 3>(3, 3)
-                    .copy_from(&(Matrix3::identity() * b.mass));
+                s.fixed_view_mut::<3, 3>(3, 0).copy_from(&(cx.transpose() * b.mass));
+                s.fixed_view_mut::<3, 3>(3, 3).copy_from(&(Matrix3::identity() * b.mass));
                 Link {
                     kind: j.kind,
                     origin: j.origin,
@@ -66,11 +63,7 @@ impl Dynamics {
                 }
             })
             .collect();
-        Self {
-            links,
-            tip: model.tip_offset,
-            gravity,
-        }
+        Self { links, tip: model.tip_offset, gravity }
     }
 
     pub fn kinematics(&self, q: &DVector<f64>) -> Kinematics {
@@ -115,42 +108,23 @@ impl Dynamics {
                 let r = l.origin.r * nalgebra::Rotation3::from_scaled_axis(l.axis * qi);
                 (*r.matrix(), l.origin.p)
             }
-            JointKind::Prismatic => (
-                *l.origin.r.matrix(),
-                l.origin.p + l.origin.r * (l.axis * qi),
-            ),
+            JointKind::Prismatic => (*l.origin.r.matrix(), l.origin.p + l.origin.r * (l.axis * qi)),
         }
     }
 
     /// Inverse dynamics (RNEA): joint forces that produce `qdd` at `(q, qd)`, with gravity if
     /// `with_gravity`.
-    pub fn rnea(
-        &self,
-        q: &DVector<f64>,
-        qd: &DVector<f64>,
-        qdd: &DVector<f64>,
-        with_gravity: bool,
-    ) -> DVector<f64> {
+    pub fn rnea(&self, q: &DVector<f64>, qd: &DVector<f64>, qdd: &DVector<f64>, with_gravity: bool) -> DVector<f64> {
         self.rnea_k(&self.kinematics(q), qd, qdd, with_gravity)
     }
 
-    pub fn rnea_k(
-        &self,
-        k: &Kinematics,
-        qd: &DVector<f64>,
-        qdd: &DVector<f64>,
-        with_gravity: bool,
-    ) -> DVector<f64> {
+    pub fn rnea_k(&self, k: &Kinematics, qd: &DVector<f64>, qdd: &DVector<f64>, with_gravity: bool) -> DVector<f64> {
         let n = self.dof();
         let (rot, pos) = (&k.rot, &k.pos);
         let mut force = Vec::with_capacity(n);
         let mut moment = Vec::with_capacity(n);
         let (mut w, mut dw) = (Vector3::zeros(), Vector3::zeros());
-        let mut a: Vector3<f64> = if with_gravity {
-            -self.gravity
-        } else {
-            Vector3::zeros()
-        };
+        let mut a: Vector3<f64> = if with_gravity { -self.gravity } else { Vector3::zeros() };
         for i in 0..n {
             let l = &self.links[i];
             let (r, p) = (rot[i], pos[i]);
@@ -243,21 +217,11 @@ impl Dynamics {
     }
 
     /// Forward dynamics: `qdd = M⁻¹ (tau - h)`. `None` if `M` is not positive definite.
-    pub fn forward(
-        &self,
-        q: &DVector<f64>,
-        qd: &DVector<f64>,
-        tau: &DVector<f64>,
-    ) -> Option<DVector<f64>> {
+    pub fn forward(&self, q: &DVector<f64>, qd: &DVector<f64>, tau: &DVector<f64>) -> Option<DVector<f64>> {
         self.forward_k(&self.kinematics(q), qd, tau)
     }
 
-    pub fn forward_k(
-        &self,
-        k: &Kinematics,
-        qd: &DVector<f64>,
-        tau: &DVector<f64>,
-    ) -> Option<DVector<f64>> {
+    pub fn forward_k(&self, k: &Kinematics, qd: &DVector<f64>, tau: &DVector<f64>) -> Option<DVector<f64>> {
         let h = self.rnea_k(k, qd, &DVector::zeros(self.dof()), true);
         let m = self.mass_matrix_k(k);
         m.cholesky().map(|c| c.solve(&(tau - h)))
@@ -313,10 +277,7 @@ mod tests {
         let q = q0();
         let (p, j) = d.tool_jacobian(&d.kinematics(&q));
         let (p2, j2) = model.fk_jacobian(&q);
-        assert!(
-            (p.p - p2.p).norm() < 1e-12
-                && (p.rotation_matrix() - p2.rotation_matrix()).norm() < 1e-12
-        );
+        assert!((p.p - p2.p).norm() < 1e-12 && (p.rotation_matrix() - p2.rotation_matrix()).norm() < 1e-12);
         assert!((j - j2).norm() < 1e-12);
     }
 
@@ -327,8 +288,7 @@ mod tests {
         let qd = DVector::from_row_slice(&[0.5, -0.3, 0.8, 0.2, -0.6, 0.4, 1.0]);
         let h = d.rnea(&q, &qd, &DVector::zeros(7), false);
         let eps = 1e-6;
-        let mdot =
-            (d.mass_matrix(&(&q + &qd * eps)) - d.mass_matrix(&(&q - &qd * eps))) / (2.0 * eps);
+        let mdot = (d.mass_matrix(&(&q + &qd * eps)) - d.mass_matrix(&(&q - &qd * eps))) / (2.0 * eps);
         let p = qd.dot(&h) - 0.5 * qd.dot(&(mdot * &qd));
         assert!(p.abs() < 1e-7, "{p}");
     }
@@ -339,11 +299,7 @@ mod tests {
         let model = pr2::arm(Side::Right);
         let potential = |q: &DVector<f64>| {
             let frames = model.joint_frames(q);
-            frames
-                .iter()
-                .zip(&model.bodies)
-                .map(|(f, b)| b.mass * 9.81 * (f.p + f.r * b.com).z)
-                .sum::<f64>()
+            frames.iter().zip(&model.bodies).map(|(f, b)| b.mass * 9.81 * (f.p + f.r * b.com).z).sum::<f64>()
         };
         let q = q0();
         let g = d.gravity_torque(&q);

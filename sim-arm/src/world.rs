@@ -20,12 +20,7 @@ pub struct HandGrasp {
 
 impl Default for HandGrasp {
     fn default() -> Self {
-        Self {
-            k_lin: 600.0,
-            d_lin: 20.0,
-            k_rot: 3.0,
-            d_rot: 0.2,
-        }
+        Self { k_lin: 600.0, d_lin: 20.0, k_rot: 3.0, d_rot: 0.2 }
     }
 }
 
@@ -34,14 +29,7 @@ impl Default for HandGrasp {
 pub enum HandMotion {
     /// Circles in the base x-y plane around `anchor + shift(t)`. The radius grows from zero over
     /// `ramp_s`; `shift(t)` moves the centre by `shift` starting at `shift_at_s`, over `shift_ramp_s`.
-    Circles {
-        radius: f64,
-        period_s: f64,
-        ramp_s: f64,
-        shift: Vector3<f64>,
-        shift_at_s: f64,
-        shift_ramp_s: f64,
-    },
+    Circles { radius: f64, period_s: f64, ramp_s: f64, shift: Vector3<f64>, shift_at_s: f64, shift_ramp_s: f64 },
     /// Hold the tool at `anchor + offset`, with the anchor's orientation.
     Hold { offset: Vector3<f64> },
     /// A constant force (no spring), ramped in over `ramp_s`.
@@ -68,14 +56,7 @@ impl Hand {
     /// Where the hand is at time `t` (position only; it holds the anchor's orientation).
     pub fn position(&self, t: f64) -> Vector3<f64> {
         match &self.motion {
-            HandMotion::Circles {
-                radius,
-                period_s,
-                ramp_s,
-                shift,
-                shift_at_s,
-                shift_ramp_s,
-            } => {
+            HandMotion::Circles { radius, period_s, ramp_s, shift, shift_at_s, shift_ramp_s } => {
                 let rho = radius * smoothstep(t, *ramp_s);
                 let ph = std::f64::consts::TAU * t / period_s;
                 let c = shift * smoothstep(t - shift_at_s, *shift_ramp_s);
@@ -116,12 +97,7 @@ pub struct Object {
 
 impl Default for Object {
     fn default() -> Self {
-        Self {
-            point: [0.70, -0.188, -0.1],
-            normal: [-1.0, 0.0, 0.0],
-            stiffness: 5000.0,
-            damping: 20.0,
-        }
+        Self { point: [0.70, -0.188, -0.1], normal: [-1.0, 0.0, 0.0], stiffness: 5000.0, damping: 20.0 }
     }
 }
 
@@ -129,15 +105,9 @@ impl Object {
     pub fn validate(&self) -> Result<(), String> {
         let n = Vector3::from(self.normal);
         if !(n.norm() > 1e-9 && n.iter().all(|v| v.is_finite())) {
-            return Err(format!(
-                "object.normal {:?} is not a direction",
-                self.normal
-            ));
+            return Err(format!("object.normal {:?} is not a direction", self.normal));
         }
-        if !(self.stiffness >= 0.0
-            && self.damping >= 0.0
-            && self.point.iter().all(|v| v.is_finite()))
-        {
+        if !(self.stiffness >= 0.0 && self.damping >= 0.0 && self.point.iter().all(|v| v.is_finite())) {
             return Err("object: point must be finite, stiffness and damping >= 0".into());
         }
         Ok(())
@@ -188,14 +158,8 @@ impl World {
 
     pub fn wrench(&self, t: f64, tool: &Pose, twist: &Twist) -> WorldWrench {
         WorldWrench {
-            hand: self
-                .hand
-                .as_ref()
-                .map_or(Vector6::zeros(), |h| h.wrench(t, tool, twist)),
-            contact: self
-                .object
-                .as_ref()
-                .map_or(Vector6::zeros(), |o| o.wrench(tool, twist)),
+            hand: self.hand.as_ref().map_or(Vector6::zeros(), |h| h.wrench(t, tool, twist)),
+            contact: self.object.as_ref().map_or(Vector6::zeros(), |o| o.wrench(tool, twist)),
         }
     }
 }
@@ -206,26 +170,15 @@ mod tests {
 
     #[test]
     fn contact_is_unilateral() {
-        let o = Object {
-            point: [0.5, 0.0, 0.0],
-            normal: [-1.0, 0.0, 0.0],
-            stiffness: 1000.0,
-            damping: 0.0,
-        };
+        let o = Object { point: [0.5, 0.0, 0.0], normal: [-1.0, 0.0, 0.0], stiffness: 1000.0, damping: 0.0 };
         let free = Pose::from_translation(Vector3::new(0.49, 0.0, 0.0));
         assert_eq!(o.wrench(&free, &Twist::zero()), Vector6::zeros());
         let inside = Pose::from_translation(Vector3::new(0.51, 0.0, 0.0));
         let w = o.wrench(&inside, &Twist::zero());
         assert!((w[0] + 10.0).abs() < 1e-9, "{w:?}");
         // leaving fast: damping may reduce the push but never pull
-        let leaving = Twist {
-            v: Vector3::new(-10.0, 0.0, 0.0),
-            w: Vector3::zeros(),
-        };
-        let o2 = Object {
-            damping: 100.0,
-            ..o
-        };
+        let leaving = Twist { v: Vector3::new(-10.0, 0.0, 0.0), w: Vector3::zeros() };
+        let o2 = Object { damping: 100.0, ..o };
         assert!(o2.wrench(&inside, &leaving)[0] <= 0.0);
     }
 
@@ -244,13 +197,8 @@ mod tests {
             anchor: Pose::from_translation(Vector3::new(0.6, -0.2, 0.0)),
         };
         assert!((hand.position(0.0) - hand.anchor.p).norm() < 1e-12);
-        assert!(
-            (hand.position(50.0) - hand.anchor.p).norm() > 0.05,
-            "centre shifted forward"
-        );
-        let r: f64 = (100..180)
-            .map(|k| (hand.position(k as f64 * 0.1) - hand.anchor.p).norm())
-            .fold(0.0, f64::max);
+        assert!((hand.position(50.0) - hand.anchor.p).norm() > 0.05, "centre shifted forward");
+        let r: f64 = (100..180).map(|k| (hand.position(k as f64 * 0.1) - hand.anchor.p).norm()).fold(0.0, f64::max);
         assert!((r - 0.05).abs() < 1e-9, "circle radius {r}");
         assert!((hand.position(40.0).z - hand.anchor.p.z).abs() < 1e-12);
     }

@@ -26,18 +26,8 @@ pub fn build(
     fixture: bool,
 ) -> Station {
     let reg = arm.registration.pose();
-    let controller = Controller {
-        model,
-        loops: loops(cfg, &reg, fixture),
-        kq: DVector::from_column_slice(kq),
-        solver,
-    };
-    Station::new(
-        Role::Slave,
-        controller,
-        DVector::from_column_slice(&arm.q0),
-        reg,
-    )
+    let controller = Controller { model, loops: loops(cfg, &reg, fixture), kq: DVector::from_column_slice(kq), solver };
+    Station::new(Role::Slave, controller, DVector::from_column_slice(&arm.q0), reg)
 }
 
 #[cfg(test)]

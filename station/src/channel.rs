@@ -23,34 +23,20 @@ pub struct ChannelConfig {
 
 impl Default for ChannelConfig {
     fn default() -> Self {
-        Self {
-            latency_ms: 0.0,
-            jitter_ms: 0.0,
-            loss: 0.0,
-            seed: 1,
-        }
+        Self { latency_ms: 0.0, jitter_ms: 0.0, loss: 0.0, seed: 1 }
     }
 }
 
 impl ChannelConfig {
     pub fn validate(&self) -> Result<(), String> {
         if !(self.latency_ms.is_finite() && self.latency_ms >= 0.0) {
-            return Err(format!(
-                "latency_ms must be finite and >= 0, got {}",
-                self.latency_ms
-            ));
+            return Err(format!("latency_ms must be finite and >= 0, got {}", self.latency_ms));
         }
         if !(self.jitter_ms.is_finite() && self.jitter_ms >= 0.0) {
-            return Err(format!(
-                "jitter_ms must be finite and >= 0, got {}",
-                self.jitter_ms
-            ));
+            return Err(format!("jitter_ms must be finite and >= 0, got {}", self.jitter_ms));
         }
         if !(0.0..=1.0).contains(&self.loss) {
-            return Err(format!(
-                "loss must be a probability in [0, 1], got {}",
-                self.loss
-            ));
+            return Err(format!("loss must be a probability in [0, 1], got {}", self.loss));
         }
         Ok(())
     }
@@ -96,11 +82,7 @@ impl<T: Sequenced> Channel<T> {
             self.stats.lost_injected += 1;
             return;
         }
-        let jitter = if self.cfg.jitter_ms > 0.0 {
-            self.cfg.jitter_ms * (2.0 * self.rng.uniform() - 1.0)
-        } else {
-            0.0
-        };
+        let jitter = if self.cfg.jitter_ms > 0.0 { self.cfg.jitter_ms * (2.0 * self.rng.uniform() - 1.0) } else { 0.0 };
         let delay = ((self.cfg.latency_ms + jitter) * 1e-3).max(0.0);
         self.in_flight.push((t + delay, msg));
     }
@@ -162,10 +144,7 @@ mod tests {
 
     #[test]
     fn latency_delays() {
-        let mut c = Channel::new(ChannelConfig {
-            latency_ms: 50.0,
-            ..Default::default()
-        });
+        let mut c = Channel::new(ChannelConfig { latency_ms: 50.0, ..Default::default() });
         for k in 0..10 {
             c.send(k as f64 * 0.01, M(k));
         }
@@ -177,12 +156,7 @@ mod tests {
 
     #[test]
     fn jitter_reorders_and_stale_are_dropped() {
-        let mut c = Channel::new(ChannelConfig {
-            latency_ms: 20.0,
-            jitter_ms: 20.0,
-            seed: 3,
-            ..Default::default()
-        });
+        let mut c = Channel::new(ChannelConfig { latency_ms: 20.0, jitter_ms: 20.0, seed: 3, ..Default::default() });
         let mut delivered = Vec::new();
         for k in 0..2000u64 {
             let t = k as f64 * 0.001;
@@ -191,14 +165,8 @@ mod tests {
                 delivered.push(m.0);
             }
         }
-        assert!(
-            delivered.windows(2).all(|w| w[1] > w[0]),
-            "delivered in increasing order"
-        );
-        assert!(
-            c.stats.dropped_stale > 0,
-            "jitter of +-20 ms at 1 kHz reorders"
-        );
+        assert!(delivered.windows(2).all(|w| w[1] > w[0]), "delivered in increasing order");
+        assert!(c.stats.dropped_stale > 0, "jitter of +-20 ms at 1 kHz reorders");
         let s = c.stats;
         assert!(s.received + s.dropped_stale + s.superseded <= s.sent);
     }
@@ -206,11 +174,7 @@ mod tests {
     #[test]
     fn loss_is_seeded_and_near_probability() {
         let run = |seed| {
-            let mut c = Channel::new(ChannelConfig {
-                loss: 0.2,
-                seed,
-                ..Default::default()
-            });
+            let mut c = Channel::new(ChannelConfig { loss: 0.2, seed, ..Default::default() });
             for k in 0..10_000u64 {
                 c.send(k as f64, M(k));
                 c.recv(k as f64);
@@ -226,19 +190,10 @@ mod tests {
 
     #[test]
     fn bad_config_named() {
-        assert!(ChannelConfig {
-            loss: 1.5,
-            ..Default::default()
-        }
-        .validate()
-        .unwrap_err()
-        .contains("loss"));
-        assert!(ChannelConfig {
-            latency_ms: -1.0,
-            ..Default::default()
-        }
-        .validate()
-        .unwrap_err()
-        .contains("latency_ms"));
+        assert!(ChannelConfig { loss: 1.5, ..Default::default() }.validate().unwrap_err().contains("loss"));
+        assert!(ChannelConfig { latency_ms: -1.0, ..Default::default() }
+            .validate()
+            .unwrap_err()
+            .contains("latency_ms"));
     }
 }

@@ -37,10 +37,7 @@ pub struct LoopA {
 
 impl Default for LoopA {
     fn default() -> Self {
-        Self {
-            kp: PerAxis::All(20.0),
-            weight: 1.0,
-        }
+        Self { kp: PerAxis::All(20.0), weight: 1.0 }
     }
 }
 
@@ -69,13 +66,7 @@ pub struct LoopB {
 
 impl Default for LoopB {
     fn default() -> Self {
-        Self {
-            admittance_lin: 0.05,
-            admittance_rot: 0.1,
-            weight: 1.0,
-            wrench: WrenchMode::Torque,
-            clip: 1.0,
-        }
+        Self { admittance_lin: 0.05, admittance_rot: 0.1, weight: 1.0, wrench: WrenchMode::Torque, clip: 1.0 }
     }
 }
 
@@ -131,19 +122,13 @@ pub struct Solver {
 impl Default for Solver {
     fn default() -> Self {
         let d = SolverConfig::default();
-        Self {
-            sigma_threshold: d.sigma_threshold,
-            max_damping: d.max_damping,
-        }
+        Self { sigma_threshold: d.sigma_threshold, max_damping: d.max_damping }
     }
 }
 
 impl Solver {
     pub fn to_core(&self) -> SolverConfig {
-        SolverConfig {
-            sigma_threshold: self.sigma_threshold,
-            max_damping: self.max_damping,
-        }
+        SolverConfig { sigma_threshold: self.sigma_threshold, max_damping: self.max_damping }
     }
 }
 
@@ -157,18 +142,12 @@ pub struct Frame {
 
 impl Default for Frame {
     fn default() -> Self {
-        Self {
-            xyz: [0.0; 3],
-            rpy: [0.0; 3],
-        }
+        Self { xyz: [0.0; 3], rpy: [0.0; 3] }
     }
 }
 
 pub fn pose_from(xyz: &[f64; 3], rpy: &[f64; 3]) -> Pose {
-    Pose::new(
-        Vector3::from(*xyz),
-        Rotation3::from_euler_angles(rpy[0], rpy[1], rpy[2]),
-    )
+    Pose::new(Vector3::from(*xyz), Rotation3::from_euler_angles(rpy[0], rpy[1], rpy[2]))
 }
 
 impl Frame {
@@ -190,15 +169,7 @@ pub struct StationArm {
 
 /// Nominal right-arm configuration: tool at (0.62, -0.188, -0.10) m in `torso_lift_link`,
 /// gripper pointing along x (identity orientation), arm in the vertical plane of its shoulder.
-pub const RIGHT_Q0: [f64; 7] = [
-    0.0,
-    1.157263,
-    0.0,
-    -2.135548,
-    std::f64::consts::PI,
-    -0.978285,
-    std::f64::consts::PI,
-];
+pub const RIGHT_Q0: [f64; 7] = [0.0, 1.157263, 0.0, -2.135548, std::f64::consts::PI, -0.978285, std::f64::consts::PI];
 
 impl StationArm {
     /// The paper's layout: left arm master, right arm slave, each registered at its own rest pose.
@@ -211,14 +182,7 @@ impl StationArm {
             Side::Right => -0.188,
             Side::Left => 0.188,
         };
-        Self {
-            side,
-            q0,
-            registration: Frame {
-                xyz: [0.62, y, -0.10],
-                rpy: [0.0; 3],
-            },
-        }
+        Self { side, q0, registration: Frame { xyz: [0.62, y, -0.10], rpy: [0.0; 3] } }
     }
 }
 
@@ -233,11 +197,9 @@ impl Loops {
     pub fn validate(&self) -> Result<(), String> {
         validate_gain("loops.a.kp", &self.a.kp.axes())?;
         validate_gain("loops.c.kp", &self.c.kp.axes())?;
-        for (n, w) in [
-            ("loops.a.weight", self.a.weight),
-            ("loops.b.weight", self.b.weight),
-            ("loops.c.weight", self.c.weight),
-        ] {
+        for (n, w) in
+            [("loops.a.weight", self.a.weight), ("loops.b.weight", self.b.weight), ("loops.c.weight", self.c.weight)]
+        {
             if !(w.is_finite() && w > 0.0) {
                 return Err(format!("{n} must be finite and > 0, got {w}"));
             }
@@ -252,20 +214,11 @@ impl Loops {
                 return Err(format!("{n} must be finite and > 0, got {v}"));
             }
         }
-        if let Some(bad) = self
-            .c
-            .translations
-            .iter()
-            .find(|t| !["x", "y", "z"].contains(&t.as_str()))
-        {
-            return Err(format!(
-                "loops.c.translations: '{bad}' is not a translation axis (x, y or z)"
-            ));
+        if let Some(bad) = self.c.translations.iter().find(|t| !["x", "y", "z"].contains(&t.as_str())) {
+            return Err(format!("loops.c.translations: '{bad}' is not a translation axis (x, y or z)"));
         }
         if self.c.translations.is_empty() && !self.c.hold_rotation {
-            return Err(
-                "loops.c constrains nothing: give translations or hold_rotation = true".into(),
-            );
+            return Err("loops.c constrains nothing: give translations or hold_rotation = true".into());
         }
         Ok(())
     }

@@ -37,22 +37,12 @@ pub fn msg_to_base(msg: &PoseMsg, registration: &Pose) -> (Pose, Twist) {
     let [w, x, y, z] = msg.quat;
     let r = UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z)).to_rotation_matrix();
     let local = Pose::new(Vector3::from(msg.p), r);
-    let twist = Twist {
-        v: Vector3::from(msg.v),
-        w: Vector3::from(msg.w),
-    };
+    let twist = Twist { v: Vector3::from(msg.v), w: Vector3::from(msg.w) };
     (registration.compose(&local), twist.rotated(&registration.r))
 }
 
 /// A base pose and twist as a pose message in the teleoperation frame.
-pub fn base_to_msg(
-    role: Role,
-    seq: u64,
-    t: f64,
-    pose: &Pose,
-    twist: &Twist,
-    registration: &Pose,
-) -> PoseMsg {
+pub fn base_to_msg(role: Role, seq: u64, t: f64, pose: &Pose, twist: &Twist, registration: &Pose) -> PoseMsg {
     let inv = registration.inverse();
     let local = inv.compose(pose);
     let tw = twist.rotated(&inv.r);
@@ -72,28 +62,13 @@ impl Station {
     pub fn new(role: Role, controller: Controller, q0: DVector<f64>, registration: Pose) -> Self {
         let m = &controller.model;
         let robot = SimRobot::new(q0, m.lower_limits(), m.upper_limits(), m.velocity_limits());
-        Self {
-            role,
-            controller,
-            robot,
-            registration,
-            seq: 0,
-            cycles: 0,
-            clip_cycles: 0,
-        }
+        Self { role, controller, robot, registration, seq: 0, cycles: 0, clip_cycles: 0 }
     }
 
     /// The pose message for the current simulated robot, without stepping (first publication).
     pub fn current_pose(&self, t: f64) -> PoseMsg {
         let o2 = self.controller.model.fk(&self.robot.q);
-        base_to_msg(
-            self.role,
-            self.seq,
-            t,
-            &o2,
-            &Twist::zero(),
-            &self.registration,
-        )
+        base_to_msg(self.role, self.seq, t, &o2, &Twist::zero(), &self.registration)
     }
 
     /// One cycle at time `t` with period `dt`. `peer` is loop a's target (the other station's
@@ -108,13 +83,7 @@ impl Station {
     ) -> StationStep {
         let peer_base = peer.map(|p| msg_to_base(&p.msg, &self.registration));
         let q = self.robot.q.clone();
-        let out = self.controller.step(&ControllerInput {
-            q: &q,
-            qr,
-            qr_dot,
-            peer: peer_base,
-            dt,
-        });
+        let out = self.controller.step(&ControllerInput { q: &q, qr, qr_dot, peer: peer_base, dt });
         let mut qdot = out.qdot.clone();
         if let Some(cap) = peer.and_then(|p| p.speed_cap) {
             let v = (out.jacobian.rows(0, 3) * &qdot).norm();
@@ -128,26 +97,11 @@ impl Station {
             self.clip_cycles += 1;
         }
         let tw = &out.jacobian * &applied;
-        let twist = Twist {
-            v: Vector3::new(tw[0], tw[1], tw[2]),
-            w: Vector3::new(tw[3], tw[4], tw[5]),
-        };
+        let twist = Twist { v: Vector3::new(tw[0], tw[1], tw[2]), w: Vector3::new(tw[3], tw[4], tw[5]) };
         let o2_next = self.controller.model.fk(&self.robot.q);
         self.seq += 1;
-        let pose = base_to_msg(
-            self.role,
-            self.seq,
-            t + dt,
-            &o2_next,
-            &twist,
-            &self.registration,
-        );
-        StationStep {
-            setpoint: self.robot.q.clone(),
-            pose,
-            out,
-            limits,
-        }
+        let pose = base_to_msg(self.role, self.seq, t + dt, &o2_next, &twist, &self.registration);
+        StationStep { setpoint: self.robot.q.clone(), pose, out, limits }
     }
 }
 
@@ -158,18 +112,9 @@ mod tests {
 
     #[test]
     fn registration_round_trip() {
-        let reg = Pose::new(
-            Vector3::new(0.6, 0.188, -0.1),
-            Rotation3::from_euler_angles(0.1, -0.2, 0.3),
-        );
-        let pose = Pose::new(
-            Vector3::new(0.5, 0.1, 0.0),
-            Rotation3::from_euler_angles(-0.4, 0.2, 1.0),
-        );
-        let tw = Twist {
-            v: Vector3::new(0.1, -0.2, 0.3),
-            w: Vector3::new(0.5, 0.0, -1.0),
-        };
+        let reg = Pose::new(Vector3::new(0.6, 0.188, -0.1), Rotation3::from_euler_angles(0.1, -0.2, 0.3));
+        let pose = Pose::new(Vector3::new(0.5, 0.1, 0.0), Rotation3::from_euler_angles(-0.4, 0.2, 1.0));
+        let tw = Twist { v: Vector3::new(0.1, -0.2, 0.3), w: Vector3::new(0.5, 0.0, -1.0) };
         let msg = base_to_msg(Role::Master, 3, 1.5, &pose, &tw, &reg);
         let (back, tw2) = msg_to_base(&msg, &reg);
         assert!((back.p - pose.p).norm() < 1e-12);

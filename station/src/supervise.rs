@@ -31,13 +31,7 @@ pub struct Supervision {
 
 impl Default for Supervision {
     fn default() -> Self {
-        Self {
-            peer_timeout_s: 0.2,
-            arm_timeout_s: 0.1,
-            extrapolate_s: 0.025,
-            ramp_s: 2.0,
-            ramp_max_speed: 0.05,
-        }
+        Self { peer_timeout_s: 0.2, arm_timeout_s: 0.1, extrapolate_s: 0.025, ramp_s: 2.0, ramp_max_speed: 0.05 }
     }
 }
 
@@ -78,12 +72,7 @@ pub struct PeerLink {
 
 impl PeerLink {
     pub fn new(cfg: Supervision) -> Self {
-        Self {
-            cfg,
-            last: None,
-            engaged_at: None,
-            losses: 0,
-        }
+        Self { cfg, last: None, engaged_at: None, losses: 0 }
     }
 
     /// A pose arrived at local time `t`.
@@ -92,8 +81,7 @@ impl PeerLink {
     }
 
     pub fn present(&self, t: f64) -> bool {
-        self.last
-            .is_some_and(|(_, tr)| t - tr <= self.cfg.peer_timeout_s)
+        self.last.is_some_and(|(_, tr)| t - tr <= self.cfg.peer_timeout_s)
     }
 
     /// Loop a's target at time `t`, or `None` while the peer is gone.
@@ -107,9 +95,7 @@ impl PeerLink {
         let (mut msg, tr) = self.last.expect("present");
         let first = self.losses == 0;
         let ramp = self.cfg.ramp_s;
-        let start = *self
-            .engaged_at
-            .get_or_insert(if first { t - ramp } else { t });
+        let start = *self.engaged_at.get_or_insert(if first { t - ramp } else { t });
         let age = (t - tr).max(0.0);
         let ahead = age.min(self.cfg.extrapolate_s);
         for i in 0..3 {
@@ -157,10 +143,7 @@ mod tests {
         let a = l.target(0.01).unwrap();
         assert!((a.msg.p[0] - 0.001).abs() < 1e-12 && a.msg.v[0] == 0.1);
         let b = l.target(0.1).unwrap();
-        assert!(
-            (b.msg.p[0] - 0.0025).abs() < 1e-12 && b.msg.v[0] == 0.0,
-            "frozen after 25 ms"
-        );
+        assert!((b.msg.p[0] - 0.0025).abs() < 1e-12 && b.msg.v[0] == 0.0, "frozen after 25 ms");
         assert!(l.target(0.25).is_none(), "gone after 200 ms");
         assert_eq!(l.losses, 1);
     }
@@ -169,11 +152,7 @@ mod tests {
     fn reengages_with_a_speed_cap_after_an_absence() {
         let mut l = PeerLink::new(Supervision::default());
         l.observe(msg(1, 0.0, 0.0), 0.0);
-        assert_eq!(
-            l.target(0.0).unwrap().speed_cap,
-            None,
-            "first engagement: registered, no ramp"
-        );
+        assert_eq!(l.target(0.0).unwrap().speed_cap, None, "first engagement: registered, no ramp");
         assert!(l.target(0.5).is_none());
         l.observe(msg(400, 0.0, 0.0), 4.0);
         assert_eq!(l.target(4.0).unwrap().speed_cap, Some(0.05));

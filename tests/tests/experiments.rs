@@ -6,14 +6,9 @@ use common::*;
 use deploy::Scenario;
 
 fn assert_outputs(dir: &std::path::Path, pngs: &[&str]) {
-    for f in ["summary.json", "trace.csv", "config.toml"]
-        .iter()
-        .chain(pngs)
-    {
+    for f in ["summary.json", "trace.csv", "config.toml"].iter().chain(pngs) {
         let p = dir.join(f);
-        let len = std::fs::metadata(&p)
-            .unwrap_or_else(|_| panic!("{} missing", p.display()))
-            .len();
+        let len = std::fs::metadata(&p).unwrap_or_else(|_| panic!("{} missing", p.display())).len();
         assert!(len > 100, "{} is nearly empty", p.display());
     }
 }
@@ -21,14 +16,7 @@ fn assert_outputs(dir: &std::path::Path, pngs: &[&str]) {
 fn assert_contract(j: &serde_json::Value, scenario: &str) {
     assert_eq!(j["scenario"], scenario);
     assert_eq!(j["mode"], "in-process");
-    for k in [
-        "duration_s",
-        "rate_hz",
-        "latency_ms",
-        "jitter_ms",
-        "loss",
-        "seed",
-    ] {
+    for k in ["duration_s", "rate_hz", "latency_ms", "jitter_ms", "loss", "seed"] {
         assert!(j[k].is_number(), "{k}");
     }
     for k in [
@@ -61,10 +49,7 @@ fn backdrive_follows_the_operator() {
     let x = tr.col("m_real_x");
     let amp = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     assert!(amp > 0.04, "the operator moved the real arm ({amp} m)");
-    assert!(
-        metric(&j, "master_sim_lag_rms_m") < 0.05 * amp,
-        "m.s. tracks m.r."
-    );
+    assert!(metric(&j, "master_sim_lag_rms_m") < 0.05 * amp, "m.s. tracks m.r.");
     assert!(j["metrics"]["teleop_error_rms_m"].is_null());
 }
 
@@ -77,41 +62,19 @@ fn teleop_free_space_then_contact() {
     assert_eq!(j["stable"], true, "{}", j["stability"]);
     let tr = &out.trace;
     let t = tr.col("t");
-    let (mr, sr, sf) = (
-        tr.col("m_real_x"),
-        tr.col("s_real_x"),
-        tr.col("s_contact_x"),
-    );
-    let free: Vec<usize> = (0..t.len())
-        .filter(|k| t[*k] > 5.0 && t[*k] < 30.0)
-        .collect();
-    let err_free = free
-        .iter()
-        .map(|k| (mr[*k] - sr[*k]).abs())
-        .fold(0.0, f64::max);
-    assert!(
-        err_free < 0.01,
-        "free space: slave follows the master within 1 cm ({err_free})"
-    );
+    let (mr, sr, sf) = (tr.col("m_real_x"), tr.col("s_real_x"), tr.col("s_contact_x"));
+    let free: Vec<usize> = (0..t.len()).filter(|k| t[*k] > 5.0 && t[*k] < 30.0).collect();
+    let err_free = free.iter().map(|k| (mr[*k] - sr[*k]).abs()).fold(0.0, f64::max);
+    assert!(err_free < 0.01, "free space: slave follows the master within 1 cm ({err_free})");
     assert!(free.iter().all(|k| sf[*k] == 0.0), "no contact before 30 s");
     // object face 0.08 m ahead of the slave's rest pose (teleoperation frame)
     let contact: Vec<usize> = (0..t.len()).filter(|k| t[*k] > 35.0).collect();
     let s_max = contact.iter().map(|k| sr[*k]).fold(f64::MIN, f64::max);
     let m_max = contact.iter().map(|k| mr[*k]).fold(f64::MIN, f64::max);
-    assert!(
-        s_max < 0.082 && s_max > 0.079,
-        "slave stopped at the object: {s_max}"
-    );
-    assert!(
-        m_max > s_max + 0.005,
-        "master goes further than the slave: {m_max} vs {s_max}"
-    );
+    assert!(s_max < 0.082 && s_max > 0.079, "slave stopped at the object: {s_max}");
+    assert!(m_max > s_max + 0.005, "master goes further than the slave: {m_max} vs {s_max}");
     let f_contact = contact.iter().map(|k| -sf[*k]).fold(0.0, f64::max);
-    let f_master = contact
-        .iter()
-        .map(|k| tr.col("m_force_x")[*k])
-        .fold(0.0, f64::min)
-        .abs();
+    let f_master = contact.iter().map(|k| tr.col("m_force_x")[*k]).fold(0.0, f64::min).abs();
     assert!(f_contact > 1.0, "the object pushes back ({f_contact} N)");
     assert!(
         (f_master - f_contact).abs() < 0.3 * f_contact,
@@ -127,59 +90,33 @@ fn fixture_keeps_the_slave_on_the_line() {
     assert_eq!(j["stable"], true, "{}", j["stability"]);
     let dev = metric(&j, "fixture_deviation_max_m");
     let radius = 0.05;
-    assert!(
-        dev * 10.0 <= radius,
-        "fixture deviation {dev} m vs operator amplitude {radius} m"
-    );
+    assert!(dev * 10.0 <= radius, "fixture deviation {dev} m vs operator amplitude {radius} m");
     let tr = &out.trace;
     let (my, sy) = (tr.col("m_real_y"), tr.col("s_real_y"));
     let m_amp = my.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     let s_amp = sy.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    assert!(
-        s_amp < 0.1 * m_amp,
-        "slave y {s_amp} stays put while master y moves {m_amp}"
-    );
-    let fy = tr
-        .col("m_force_y")
-        .iter()
-        .fold(0.0f64, |m, v| m.max(v.abs()));
+    assert!(s_amp < 0.1 * m_amp, "slave y {s_amp} stays put while master y moves {m_amp}");
+    let fy = tr.col("m_force_y").iter().fold(0.0f64, |m, v| m.max(v.abs()));
     assert!(fy > 1.0, "the master's y motion is resisted ({fy} N)");
     // x stays free: the slave follows the master along the line
     let (mx, sx) = (tr.col("m_real_x"), tr.col("s_real_x"));
     let t = tr.col("t");
-    let e = (0..t.len())
-        .filter(|k| t[*k] > 5.0 && t[*k] < 50.0)
-        .map(|k| (mx[k] - sx[k]).abs())
-        .fold(0.0, f64::max);
-    assert!(
-        e < 0.012,
-        "x free: slave follows master x within 12 mm ({e})"
-    );
+    let e = (0..t.len()).filter(|k| t[*k] > 5.0 && t[*k] < 50.0).map(|k| (mx[k] - sx[k]).abs()).fold(0.0, f64::max);
+    assert!(e < 0.012, "x free: slave follows master x within 12 mm ({e})");
 }
 
 /// A planar fixture (one translation constrained) works too.
 #[test]
 fn plane_fixture() {
-    let (out, j) = run(
-        Scenario::Fixture,
-        "plane",
-        &["loops.c.translations=[\"z\"]"],
-        |r| r.duration_s = Some(30.0),
-    );
+    let (out, j) = run(Scenario::Fixture, "plane", &["loops.c.translations=[\"z\"]"], |r| r.duration_s = Some(30.0));
     assert_eq!(j["stable"], true);
     let tr = &out.trace;
     let (sz, sy, my) = (tr.col("s_real_z"), tr.col("s_real_y"), tr.col("m_real_y"));
     let z = sz.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     let y = sy.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     let m = my.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    assert!(
-        metric(&j, "fixture_deviation_max_m") < 0.004,
-        "stays in the plane: {z}"
-    );
-    assert!(
-        y > 0.8 * m,
-        "y is free in the plane: slave y {y} vs master y {m}"
-    );
+    assert!(metric(&j, "fixture_deviation_max_m") < 0.004, "stays in the plane: {z}");
+    assert!(y > 0.8 * m, "y is free in the plane: slave y {y} vs master y {m}");
 }
 
 /// The in-process pose delay line: latency makes tracking worse but the pair stays stable.
@@ -209,20 +146,11 @@ fn bad_input_is_a_named_error() {
     let mut req = deploy::RunRequest::new(Scenario::Teleop);
     req.sets = vec!["loops.a.kpp=3".into()];
     req.out = Some(out_dir("bad"));
-    let e = format!(
-        "{:#}",
-        deploy::run(&req).err().expect("unknown key rejected")
-    );
+    let e = format!("{:#}", deploy::run(&req).err().expect("unknown key rejected"));
     assert!(e.contains("loops.a.kpp"), "{e}");
-    assert!(
-        !req.out.as_ref().unwrap().exists(),
-        "no half-written output"
-    );
+    assert!(!req.out.as_ref().unwrap().exists(), "no half-written output");
     req.sets = vec![];
     req.duration_s = Some(-1.0);
-    let e = format!(
-        "{:#}",
-        deploy::run(&req).err().expect("bad duration rejected")
-    );
+    let e = format!("{:#}", deploy::run(&req).err().expect("bad duration rejected"));
     assert!(e.contains("--duration"), "{e}");
 }

@@ -15,48 +15,27 @@ fn admittance_eq16_at_table_one() {
         "eq. 16, Kp = 0.05",
     );
     assert!((metric(&j, "predicted_admittance_m_per_s_per_n") - 0.05).abs() < 1e-12);
-    assert!(
-        j["checks"]["admittance_samples"].as_u64().unwrap() >= 5,
-        "enough samples: {}",
-        j["checks"]
-    );
+    assert!(j["checks"]["admittance_samples"].as_u64().unwrap() >= 5, "enough samples: {}", j["checks"]);
 }
 
 #[test]
 fn admittance_eq16_follows_changed_kp() {
     for kp in ["0.02", "0.035"] {
-        let (_, j) = run(
-            Scenario::Admittance,
-            &format!("adm-{kp}"),
-            &[&format!("loops.b.admittance_lin={kp}")],
-            |_| {},
-        );
+        let (_, j) =
+            run(Scenario::Admittance, &format!("adm-{kp}"), &[&format!("loops.b.admittance_lin={kp}")], |_| {});
         let predicted = metric(&j, "predicted_admittance_m_per_s_per_n");
         assert_eq!(predicted, kp.parse::<f64>().unwrap());
-        within(
-            metric(&j, "measured_admittance_m_per_s_per_n"),
-            predicted,
-            0.05,
-            &format!("eq. 16, Kp = {kp}"),
-        );
+        within(metric(&j, "measured_admittance_m_per_s_per_n"), predicted, 0.05, &format!("eq. 16, Kp = {kp}"));
     }
 }
 
 /// 𝒦p = 0.1 makes Kp,b·dt > 1 at 100 Hz (clipped); at 1 kHz the loop is fast enough to follow.
 #[test]
 fn admittance_eq16_high_gain_at_1khz() {
-    let (_, j) = run(
-        Scenario::Admittance,
-        "adm-1k",
-        &["loops.b.admittance_lin=0.1", "arm.physics_hz=2000"],
-        |r| r.rate_hz = Some(1000.0),
-    );
-    within(
-        metric(&j, "measured_admittance_m_per_s_per_n"),
-        0.1,
-        0.05,
-        "eq. 16, Kp = 0.1 at 1 kHz",
-    );
+    let (_, j) = run(Scenario::Admittance, "adm-1k", &["loops.b.admittance_lin=0.1", "arm.physics_hz=2000"], |r| {
+        r.rate_hz = Some(1000.0)
+    });
+    within(metric(&j, "measured_admittance_m_per_s_per_n"), 0.1, 0.05, "eq. 16, Kp = 0.1 at 1 kHz");
     assert_eq!(j["loop_b"]["master_clip_cycles"], 0);
 }
 
@@ -64,54 +43,25 @@ fn admittance_eq16_high_gain_at_1khz() {
 fn stiffness_eq20_at_table_one() {
     let (_, j) = run(Scenario::Stiffness, "stiff-default", &[], |_| {});
     assert_eq!(metric(&j, "predicted_stiffness_n_per_m"), 400.0);
-    within(
-        metric(&j, "measured_stiffness_n_per_m"),
-        400.0,
-        0.05,
-        "eq. 20 at Table I",
-    );
+    within(metric(&j, "measured_stiffness_n_per_m"), 400.0, 0.05, "eq. 20 at Table I");
     // the force measured from the master's joint torques is the force the hand applies
     let f = j["checks"]["stiffness_master_force_n"].as_f64().unwrap();
-    assert!(
-        (f - 2.0).abs() < 0.02,
-        "master balanced force {f} N vs 2 N applied"
-    );
+    assert!((f - 2.0).abs() < 0.02, "master balanced force {f} N vs 2 N applied");
     assert_eq!(j["stable"], true);
 }
 
 #[test]
 fn stiffness_eq20_follows_gains_and_weights() {
     let cases: [(&[&str], f64); 3] = [
-        (
-            &["loops.a.kp=10", "loops.a.weight=2", "loops.b.weight=1.5"],
-            10.0 * 4.0 / (0.05 * 2.25),
-        ),
-        (
-            &["loops.b.admittance_lin=0.03", "loops.a.kp=30"],
-            30.0 / 0.03,
-        ),
-        (
-            &[
-                "loops.b.admittance_lin=0.04",
-                "scenario.stiffness_axis=z",
-                "scenario.stiffness_force_n=1.5",
-            ],
-            20.0 / 0.04,
-        ),
+        (&["loops.a.kp=10", "loops.a.weight=2", "loops.b.weight=1.5"], 10.0 * 4.0 / (0.05 * 2.25)),
+        (&["loops.b.admittance_lin=0.03", "loops.a.kp=30"], 30.0 / 0.03),
+        (&["loops.b.admittance_lin=0.04", "scenario.stiffness_axis=z", "scenario.stiffness_force_n=1.5"], 20.0 / 0.04),
     ];
     for (i, (sets, want)) in cases.iter().enumerate() {
         let (_, j) = run(Scenario::Stiffness, &format!("stiff-{i}"), sets, |_| {});
         let predicted = metric(&j, "predicted_stiffness_n_per_m");
-        assert!(
-            (predicted - want).abs() < 1e-9 * want,
-            "{sets:?}: predicted {predicted} vs formula {want}"
-        );
-        within(
-            metric(&j, "measured_stiffness_n_per_m"),
-            predicted,
-            0.05,
-            &format!("eq. 20 with {sets:?}"),
-        );
+        assert!((predicted - want).abs() < 1e-9 * want, "{sets:?}: predicted {predicted} vs formula {want}");
+        within(metric(&j, "measured_stiffness_n_per_m"), predicted, 0.05, &format!("eq. 20 with {sets:?}"));
     }
 }
 
@@ -128,26 +78,10 @@ fn pose_mode_holds_for_small_pushes_only() {
     );
     assert_eq!(small["loop_b"]["wrench"], "pose");
     assert_eq!(small["stable"], true);
-    within(
-        metric(&small, "measured_stiffness_n_per_m"),
-        400.0,
-        0.05,
-        "eq. 20, pose mode, 0.9 N",
-    );
-    let (_, big) = run(
-        Scenario::Stiffness,
-        "stiff-pose-big",
-        &["loops.b.wrench=pose"],
-        |_| {},
-    );
-    let (_, exact) = run(
-        Scenario::Stiffness,
-        "stiff-torque-big",
-        &["loops.b.wrench=torque"],
-        |_| {},
-    );
-    let err =
-        |j: &serde_json::Value| (metric(j, "measured_stiffness_n_per_m") - 400.0).abs() / 400.0;
+    within(metric(&small, "measured_stiffness_n_per_m"), 400.0, 0.05, "eq. 20, pose mode, 0.9 N");
+    let (_, big) = run(Scenario::Stiffness, "stiff-pose-big", &["loops.b.wrench=pose"], |_| {});
+    let (_, exact) = run(Scenario::Stiffness, "stiff-torque-big", &["loops.b.wrench=torque"], |_| {});
+    let err = |j: &serde_json::Value| (metric(j, "measured_stiffness_n_per_m") - 400.0).abs() / 400.0;
     eprintln!(
         "2 N push: pose mode error {:.1} % (stable {}), torque mode {:.4} %",
         err(&big) * 100.0,
@@ -161,12 +95,7 @@ fn pose_mode_holds_for_small_pushes_only() {
 /// backdrivability, w_a < w_b, with the slave held by the object) is reported unstable.
 #[test]
 fn stability_verdict_can_fail() {
-    let (_, j) = run(
-        Scenario::Stiffness,
-        "stiff-unstable",
-        &["loops.a.weight=0.5"],
-        |_| {},
-    );
+    let (_, j) = run(Scenario::Stiffness, "stiff-unstable", &["loops.a.weight=0.5"], |_| {});
     assert_eq!(j["stable"], false, "{}", j["stability"]);
     assert!(j["stability"]["max_tool_accel_rms_mps2"].as_f64().unwrap() > 5.0);
 }

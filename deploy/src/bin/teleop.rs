@@ -6,11 +6,7 @@ use deploy::{RunRequest, Scenario, TeleopConfig};
 use std::path::PathBuf;
 
 #[derive(Parser)]
-#[command(
-    name = "teleop",
-    about = "Bilateral teleoperation of two PR2 arms with iTaSC",
-    version
-)]
+#[command(name = "teleop", about = "Bilateral teleoperation of two PR2 arms with iTaSC", version)]
 struct Cli {
     #[command(subcommand)]
     cmd: Cmd,
@@ -72,12 +68,7 @@ enum Cmd {
         #[arg(long, default_value = "right")]
         arm: itasc::pr2::Side,
         /// Joint values, comma separated.
-        #[arg(
-            long,
-            value_delimiter = ',',
-            allow_hyphen_values = true,
-            required = true
-        )]
+        #[arg(long, value_delimiter = ',', allow_hyphen_values = true, required = true)]
         q: Vec<f64>,
     },
 }
@@ -108,24 +99,11 @@ struct ModelReport<'a> {
 
 fn main() -> Result<()> {
     tracing_subscriber::fmt()
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "warn".into()),
-        )
+        .with_env_filter(tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "warn".into()))
         .with_writer(std::io::stderr)
         .init();
     match Cli::parse().cmd {
-        Cmd::Run {
-            scenario,
-            in_process,
-            duration,
-            rate_hz,
-            latency_ms,
-            jitter_ms,
-            loss,
-            seed,
-            cfg,
-            out,
-        } => {
+        Cmd::Run { scenario, in_process, duration, rate_hz, latency_ms, jitter_ms, loss, seed, cfg, out } => {
             let req = RunRequest {
                 scenario,
                 in_process,
@@ -144,16 +122,8 @@ fn main() -> Result<()> {
             emit(&(serde_json::to_string_pretty(&out.summary)? + "\n"))?;
             eprintln!("[teleop] wrote {}", out.dir.display());
         }
-        Cmd::Config { cfg } => {
-            emit(&TeleopConfig::load(cfg.config.as_deref(), &cfg.sets)?.to_toml())?
-        }
-        Cmd::Model {
-            urdf,
-            base,
-            tip,
-            arm,
-            q,
-        } => {
+        Cmd::Config { cfg } => emit(&TeleopConfig::load(cfg.config.as_deref(), &cfg.sets)?.to_toml())?,
+        Cmd::Model { urdf, base, tip, arm, q } => {
             let model = match urdf {
                 Some(path) => itasc::ArmModel::from_urdf_file(
                     &path,
@@ -174,9 +144,7 @@ fn main() -> Result<()> {
                 q: q.as_slice(),
                 position: [pose.p.x, pose.p.y, pose.p.z],
                 rotation: [0, 1, 2].map(|i| [0, 1, 2].map(|j| r[(i, j)])),
-                jacobian: (0..6)
-                    .map(|i| (0..q.len()).map(|j| jac[(i, j)]).collect())
-                    .collect(),
+                jacobian: (0..6).map(|i| (0..q.len()).map(|j| jac[(i, j)]).collect()).collect(),
             };
             emit(&(serde_json::to_string_pretty(&report)? + "\n"))?;
         }

@@ -17,23 +17,13 @@ fn loop_b(mode: WrenchEstimate) -> LoopSpec {
         name: "b".into(),
         source: Source::Real,
         selection: Selection::ALL,
-        gain: Gain::Admittance {
-            lin: 0.05,
-            rot: 0.1,
-            wrench: mode,
-            clip: 1.0,
-        },
+        gain: Gain::Admittance { lin: 0.05, rot: 0.1, wrench: mode, clip: 1.0 },
         weight: 1.0,
     }
 }
 
 fn controller(loops: Vec<LoopSpec>) -> Controller {
-    Controller {
-        model: pr2::arm(Side::Right),
-        loops,
-        kq: kq(),
-        solver: Default::default(),
-    }
+    Controller { model: pr2::arm(Side::Right), loops, kq: kq(), solver: Default::default() }
 }
 
 /// Loop a alone drives the simulated tool onto a fixed target exponentially at rate Kp.
@@ -48,29 +38,16 @@ fn loop_a_converges_at_its_gain() {
         weight: 1.0,
     }]);
     let m = &c.model;
-    let mut robot = SimRobot::new(
-        q0(),
-        m.lower_limits(),
-        m.upper_limits(),
-        m.velocity_limits() * 100.0,
-    );
+    let mut robot = SimRobot::new(q0(), m.lower_limits(), m.upper_limits(), m.velocity_limits() * 100.0);
     let start = m.fk(&q0());
-    let target = Pose::new(
-        start.p + Vector3::new(0.02, -0.01, 0.015),
-        Rotation3::from_euler_angles(0.05, 0.0, -0.04) * start.r,
-    );
+    let target =
+        Pose::new(start.p + Vector3::new(0.02, -0.01, 0.015), Rotation3::from_euler_angles(0.05, 0.0, -0.04) * start.r);
     let dt = 1e-3;
     let e0 = (start.p - target.p).norm();
     let zero = DVector::zeros(7);
     for _ in 0..200 {
         let q = robot.q.clone();
-        let out = c.step(&ControllerInput {
-            q: &q,
-            qr: &q,
-            qr_dot: &zero,
-            peer: Some((target, Twist::zero())),
-            dt,
-        });
+        let out = c.step(&ControllerInput { q: &q, qr: &q, qr_dot: &zero, peer: Some((target, Twist::zero())), dt });
         robot.step(&out.qdot, dt);
     }
     let e = (m.fk(&robot.q).p - target.p).norm();
@@ -91,12 +68,7 @@ fn feed_forward_removes_lag() {
     let m = &c.model;
     let start = m.fk(&q0());
     let v = Vector3::new(0.0, 0.05, 0.02);
-    let mut robot = SimRobot::new(
-        q0(),
-        m.lower_limits(),
-        m.upper_limits(),
-        m.velocity_limits(),
-    );
+    let mut robot = SimRobot::new(q0(), m.lower_limits(), m.upper_limits(), m.velocity_limits());
     let zero = DVector::zeros(7);
     let dt = 1e-3;
     let mut t = 0.0;
@@ -107,13 +79,7 @@ fn feed_forward_removes_lag() {
             q: &q,
             qr: &q,
             qr_dot: &zero,
-            peer: Some((
-                target,
-                Twist {
-                    v,
-                    w: Vector3::zeros(),
-                },
-            )),
+            peer: Some((target, Twist { v, w: Vector3::zeros() })),
             dt,
         });
         robot.step(&out.qdot, dt);
@@ -130,23 +96,12 @@ fn feed_forward_removes_lag() {
 fn loop_b_is_an_admittance() {
     for (lin, rot) in [(0.05, 0.1), (0.02, 0.3)] {
         let mut spec = loop_b(WrenchEstimate::Torque);
-        spec.gain = Gain::Admittance {
-            lin,
-            rot,
-            wrench: WrenchEstimate::Torque,
-            clip: 1e9,
-        };
+        spec.gain = Gain::Admittance { lin, rot, wrench: WrenchEstimate::Torque, clip: 1e9 };
         let c = controller(vec![spec]);
         let qr = q0();
         let q = &qr + DVector::from_row_slice(&[0.01, -0.02, 0.015, 0.01, -0.03, 0.02, 0.01]);
         let zero = DVector::zeros(7);
-        let out = c.step(&ControllerInput {
-            q: &q,
-            qr: &qr,
-            qr_dot: &zero,
-            peer: None,
-            dt: 0.01,
-        });
+        let out = c.step(&ControllerInput { q: &q, qr: &qr, qr_dot: &zero, peer: None, dt: 0.01 });
         let t = &out.jacobian * &out.qdot;
         let w = out.loops[0].wrench_torque.unwrap();
         let tau = kq().component_mul(&(&q - &qr));
@@ -157,10 +112,7 @@ fn loop_b_is_an_admittance() {
         let kp = Vector6::new(lin, lin, lin, rot, rot, rot);
         let want = w.component_mul(&kp);
         let got = Vector6::from_iterator(t.iter().copied());
-        assert!(
-            (got - want).norm() < 1e-6 * want.norm(),
-            "got {got:?}\nwant {want:?}"
-        );
+        assert!((got - want).norm() < 1e-6 * want.norm(), "got {got:?}\nwant {want:?}");
     }
 }
 
@@ -177,13 +129,7 @@ fn absent_peer_drops_loop_a() {
     let c = controller(vec![a, loop_b(WrenchEstimate::Torque)]);
     let qr = q0();
     let zero = DVector::zeros(7);
-    let out = c.step(&ControllerInput {
-        q: &qr,
-        qr: &qr,
-        qr_dot: &zero,
-        peer: None,
-        dt: 0.01,
-    });
+    let out = c.step(&ControllerInput { q: &qr, qr: &qr, qr_dot: &zero, peer: None, dt: 0.01 });
     assert!(!out.loops[0].active && out.loops[1].active);
     assert!(out.qdot.norm() < 1e-12);
 }
@@ -193,34 +139,19 @@ fn absent_peer_drops_loop_a() {
 fn fixture_constrains_all_but_x() {
     let m = pr2::arm(Side::Right);
     let start = m.fk(&q0());
-    let line = Pose::new(
-        start.p + Vector3::new(0.0, 0.01, -0.01),
-        Rotation3::identity(),
-    );
+    let line = Pose::new(start.p + Vector3::new(0.0, 0.01, -0.01), Rotation3::identity());
     let c = controller(vec![LoopSpec {
         name: "c".into(),
-        source: Source::Fixture {
-            line,
-            hold: start.r,
-        },
+        source: Source::Fixture { line, hold: start.r },
         selection: Selection::from_names(&["y", "z", "rz", "ry", "rx"]).unwrap(),
         gain: Gain::Fixed([4.0; 6]),
         weight: 35.0,
     }]);
     let zero = DVector::zeros(7);
     let q = q0();
-    let out = c.step(&ControllerInput {
-        q: &q,
-        qr: &q,
-        qr_dot: &zero,
-        peer: None,
-        dt: 0.01,
-    });
+    let out = c.step(&ControllerInput { q: &q, qr: &q, qr_dot: &zero, peer: None, dt: 0.01 });
     let t = &out.jacobian * &out.qdot;
     // rates: y -> +0.04, z -> -0.04, x free (minimum norm gives ~0 but not forced)
-    assert!(
-        (t[1] - 0.04).abs() < 1e-9 && (t[2] + 0.04).abs() < 1e-9,
-        "{t:?}"
-    );
+    assert!((t[1] - 0.04).abs() < 1e-9 && (t[2] + 0.04).abs() < 1e-9, "{t:?}");
     assert!(t.rows(3, 3).norm() < 1e-9);
 }

@@ -11,55 +11,23 @@ use nalgebra::{DMatrix, DVector, Matrix3, Rotation3, Vector3};
 #[derive(Debug, thiserror::Error)]
 pub enum ModelError {
     #[error("URDF {source_name}: cannot parse: {message}")]
-    Parse {
-        source_name: String,
-        message: String,
-    },
+    Parse { source_name: String, message: String },
     #[error("URDF {source_name}: cannot read file: {message}")]
-    Read {
-        source_name: String,
-        message: String,
-    },
+    Read { source_name: String, message: String },
     #[error("URDF {source_name}: no link named '{link}'")]
     NoSuchLink { source_name: String, link: String },
-    #[error(
-        "URDF {source_name}: link '{tip}' does not descend from '{base}' through a chain of joints"
-    )]
-    NoChain {
-        source_name: String,
-        base: String,
-        tip: String,
-    },
+    #[error("URDF {source_name}: link '{tip}' does not descend from '{base}' through a chain of joints")]
+    NoChain { source_name: String, base: String, tip: String },
     #[error("URDF {source_name}: joint '{joint}' of type {kind} is not supported in a serial arm chain (revolute, continuous, prismatic and fixed are)")]
-    UnsupportedJoint {
-        source_name: String,
-        joint: String,
-        kind: String,
-    },
+    UnsupportedJoint { source_name: String, joint: String, kind: String },
     #[error("URDF {source_name}: joint '{joint}': {problem}")]
-    BadJoint {
-        source_name: String,
-        joint: String,
-        problem: String,
-    },
+    BadJoint { source_name: String, joint: String, problem: String },
     #[error("URDF {source_name}: link '{link}': {problem}")]
-    BadLink {
-        source_name: String,
-        link: String,
-        problem: String,
-    },
+    BadLink { source_name: String, link: String, problem: String },
     #[error("URDF {source_name}: the chain from '{base}' to '{tip}' has no moving joint")]
-    NoDof {
-        source_name: String,
-        base: String,
-        tip: String,
-    },
+    NoDof { source_name: String, base: String, tip: String },
     #[error("joint vector has {got} entries, the model '{model}' has {expected} joints")]
-    WrongDof {
-        model: String,
-        expected: usize,
-        got: usize,
-    },
+    WrongDof { model: String, expected: usize, got: usize },
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -112,25 +80,14 @@ pub struct ArmModel {
 
 impl ArmModel {
     /// Parse a URDF document and extract the chain `base` → `tip`.
-    pub fn from_urdf_str(
-        source_name: &str,
-        text: &str,
-        base: &str,
-        tip: &str,
-    ) -> Result<Self, ModelError> {
+    pub fn from_urdf_str(source_name: &str, text: &str, base: &str, tip: &str) -> Result<Self, ModelError> {
         urdf::chain_from_str(source_name, text, base, tip)
     }
 
-    pub fn from_urdf_file(
-        path: &std::path::Path,
-        base: &str,
-        tip: &str,
-    ) -> Result<Self, ModelError> {
+    pub fn from_urdf_file(path: &std::path::Path, base: &str, tip: &str) -> Result<Self, ModelError> {
         let source_name = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| ModelError::Read {
-            source_name: source_name.clone(),
-            message: e.to_string(),
-        })?;
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| ModelError::Read { source_name: source_name.clone(), message: e.to_string() })?;
         Self::from_urdf_str(&source_name, &text, base, tip)
     }
 
@@ -140,11 +97,7 @@ impl ArmModel {
 
     pub fn check_dof(&self, q: &DVector<f64>) -> Result<(), ModelError> {
         if q.len() != self.dof() {
-            return Err(ModelError::WrongDof {
-                model: self.name.clone(),
-                expected: self.dof(),
-                got: q.len(),
-            });
+            return Err(ModelError::WrongDof { model: self.name.clone(), expected: self.dof(), got: q.len() });
         }
         Ok(())
     }
@@ -153,9 +106,7 @@ impl ArmModel {
     pub fn joint_motion(&self, i: usize, qi: f64) -> Pose {
         let j = &self.joints[i];
         match j.kind {
-            JointKind::Revolute => {
-                Pose::new(Vector3::zeros(), Rotation3::from_scaled_axis(j.axis * qi))
-            }
+            JointKind::Revolute => Pose::new(Vector3::zeros(), Rotation3::from_scaled_axis(j.axis * qi)),
             JointKind::Prismatic => Pose::from_translation(j.axis * qi),
         }
     }
@@ -174,18 +125,14 @@ impl ArmModel {
     /// Pose of the tip (tool) frame in the base.
     pub fn fk(&self, q: &DVector<f64>) -> Pose {
         let frames = self.joint_frames(q);
-        frames
-            .last()
-            .map_or(Pose::identity(), |t| t.compose(&self.tip_offset))
+        frames.last().map_or(Pose::identity(), |t| t.compose(&self.tip_offset))
     }
 
     /// Tool pose and geometric Jacobian (6 x n, rows `[v; w]` in the base frame, `v` the linear
     /// velocity of the tool frame's origin).
     pub fn fk_jacobian(&self, q: &DVector<f64>) -> (Pose, DMatrix<f64>) {
         let frames = self.joint_frames(q);
-        let tool = frames
-            .last()
-            .map_or(Pose::identity(), |t| t.compose(&self.tip_offset));
+        let tool = frames.last().map_or(Pose::identity(), |t| t.compose(&self.tip_offset));
         let mut jac = DMatrix::zeros(6, self.dof());
         for (i, (j, f)) in self.joints.iter().zip(&frames).enumerate() {
             let z = f.r * j.axis;
@@ -230,12 +177,7 @@ mod tests;
 impl ArmModel {
     /// Damped Newton iterations from `seed` toward `target` (position and orientation), within
     /// the joint limits. Returns the joints and the remaining position error (m).
-    pub fn inverse_kinematics(
-        &self,
-        seed: &DVector<f64>,
-        target: &Pose,
-        iterations: usize,
-    ) -> (DVector<f64>, f64) {
+    pub fn inverse_kinematics(&self, seed: &DVector<f64>, target: &Pose, iterations: usize) -> (DVector<f64>, f64) {
         let mut q = seed.clone();
         let (lo, hi) = (self.lower_limits(), self.upper_limits());
         for _ in 0..iterations {

@@ -8,16 +8,11 @@ fn q(v: &[f64]) -> DVector<f64> {
 }
 
 fn shared_pr2(file: &str) -> Option<PathBuf> {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../shared/pr2")
-        .join(file);
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/pr2").join(file);
     if p.exists() {
         Some(p)
     } else {
-        eprintln!(
-            "SKIPPED: {} is absent (no ../shared beside this clone)",
-            p.display()
-        );
+        eprintln!("SKIPPED: {} is absent (no ../shared beside this clone)", p.display());
         None
     }
 }
@@ -45,11 +40,7 @@ fn fk_matches_hand_computed_poses() {
 
     let half = std::f64::consts::FRAC_PI_2;
     let t = m.fk(&q(&[half, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]));
-    assert!(
-        (t.p - Vector3::new(0.0, -0.188 + 0.1 + reach, 0.0)).norm() < 1e-12,
-        "{:?}",
-        t.p
-    );
+    assert!((t.p - Vector3::new(0.0, -0.188 + 0.1 + reach, 0.0)).norm() < 1e-12, "{:?}", t.p);
 
     let th: f64 = 0.7;
     let t = m.fk(&q(&[0.0, th, 0.0, 0.0, 0.0, 0.0, 0.0]));
@@ -58,11 +49,7 @@ fn fk_matches_hand_computed_poses() {
 
     // elbow flexed by -pi/2: forearm points up (+z)
     let t = m.fk(&q(&[0.0, 0.0, 0.0, -half, 0.0, 0.0, 0.0]));
-    assert!(
-        (t.p - Vector3::new(0.5, -0.188, 0.501)).norm() < 1e-12,
-        "{:?}",
-        t.p
-    );
+    assert!((t.p - Vector3::new(0.5, -0.188, 0.501)).norm() < 1e-12, "{:?}", t.p);
     // wrist roll spins the tool about its own x axis without moving it
     let t = m.fk(&q(&[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]));
     assert!((t.p - Vector3::new(1.001, -0.188, 0.0)).norm() < 1e-12);
@@ -76,10 +63,7 @@ fn left_arm_mirrors_right_arm() {
     let qr = [-0.3, 0.5, -1.2, -1.1, 0.4, -0.6, 0.2];
     let pr = r.fk(&q(&qr)).p;
     let pl = l.fk(&q(&pr2::mirror(&qr))).p;
-    assert!(
-        (pl - Vector3::new(pr.x, -pr.y, pr.z)).norm() < 1e-12,
-        "{pl:?} vs {pr:?}"
-    );
+    assert!((pl - Vector3::new(pr.x, -pr.y, pr.z)).norm() < 1e-12, "{pl:?} vs {pr:?}");
 }
 
 #[test]
@@ -97,14 +81,8 @@ fn jacobian_matches_finite_differences() {
         let v = (tp.p - tm.p) / (2.0 * h);
         let w = crate::pose::angular_velocity_fd(&tm.r, &tp.r, &t0.r, 2.0 * h);
         let col = jac.column(i);
-        assert!(
-            (col.fixed_rows::<3>(0) - v).norm() < 1e-8,
-            "joint {i} linear"
-        );
-        assert!(
-            (col.fixed_rows::<3>(3) - w).norm() < 1e-8,
-            "joint {i} angular"
-        );
+        assert!((col.fixed_rows::<3>(0) - v).norm() < 1e-8, "joint {i} linear");
+        assert!((col.fixed_rows::<3>(3) - w).norm() < 1e-8, "joint {i} angular");
     }
 }
 
@@ -127,12 +105,7 @@ fn shipped_right_arm_matches_real_pr2_urdf() {
             a + s * (b - a)
         });
         let (a, b) = (real.fk(&qk), ours.fk(&qk));
-        assert!(
-            (a.p - b.p).norm() < 1e-9,
-            "config {k}: {:?} vs {:?}",
-            a.p,
-            b.p
-        );
+        assert!((a.p - b.p).norm() < 1e-9, "config {k}: {:?} vs {:?}", a.p, b.p);
         assert!((a.rotation_matrix() - b.rotation_matrix()).norm() < 1e-9);
     }
     for (a, b) in real.joints.iter().zip(&ours.joints) {
@@ -147,25 +120,14 @@ fn shipped_right_arm_matches_real_pr2_urdf() {
 /// Inertias against the real arm-only URDF: the camera frame (0.01 kg) is the only omission.
 #[test]
 fn shipped_inertias_match_real_arm_urdf() {
-    for (side, file) in [
-        (Side::Right, "pr2_r_arm_only.urdf"),
-        (Side::Left, "pr2_l_arm_only.urdf"),
-    ] {
+    for (side, file) in [(Side::Right, "pr2_r_arm_only.urdf"), (Side::Left, "pr2_l_arm_only.urdf")] {
         let Some(path) = shared_pr2(file) else { return };
         let real = ArmModel::from_urdf_file(&path, "torso_lift_link", &side.tip_link()).unwrap();
         let ours = pr2::arm(side);
         for (i, (a, b)) in real.bodies.iter().zip(&ours.bodies).enumerate() {
-            assert!(
-                (a.mass - b.mass).abs() <= 0.0100001,
-                "{side:?} body {i}: {} vs {}",
-                a.mass,
-                b.mass
-            );
+            assert!((a.mass - b.mass).abs() <= 0.0100001, "{side:?} body {i}: {} vs {}", a.mass, b.mass);
             assert!((a.com - b.com).norm() < 2e-3, "{side:?} body {i} com");
-            assert!(
-                (a.inertia - b.inertia).norm() < 2e-3,
-                "{side:?} body {i} inertia"
-            );
+            assert!((a.inertia - b.inertia).norm() < 2e-3, "{side:?} body {i} inertia");
         }
     }
 }
@@ -183,11 +145,7 @@ fn any_serial_chain_loads() {
     let m = ArmModel::from_urdf_str("inline", urdf, "base", "tool").unwrap();
     assert_eq!(m.dof(), 2);
     let t = m.fk(&q(&[std::f64::consts::FRAC_PI_2, 0.2]));
-    assert!(
-        (t.p - Vector3::new(0.0, 0.8, 0.0)).norm() < 1e-12,
-        "{:?}",
-        t.p
-    );
+    assert!((t.p - Vector3::new(0.0, 0.8, 0.0)).norm() < 1e-12, "{:?}", t.p);
     let jac = m.jacobian(&q(&[0.0, 0.2]));
     assert!((jac[(1, 0)] - 0.8).abs() < 1e-12 && (jac[(0, 1)] - 1.0).abs() < 1e-12);
 }
@@ -196,24 +154,14 @@ fn any_serial_chain_loads() {
 fn bad_urdfs_are_named_errors() {
     let e = ArmModel::from_urdf_str("junk", "<robot", "a", "b").unwrap_err();
     assert!(matches!(e, ModelError::Parse { .. }), "{e}");
-    let e =
-        ArmModel::from_urdf_str("emb", pr2::RIGHT_ARM_URDF, "torso_lift_link", "nope").unwrap_err();
+    let e = ArmModel::from_urdf_str("emb", pr2::RIGHT_ARM_URDF, "torso_lift_link", "nope").unwrap_err();
     assert!(e.to_string().contains("'nope'"), "{e}");
-    let e = ArmModel::from_urdf_str(
-        "emb",
-        pr2::RIGHT_ARM_URDF,
-        "r_gripper_tool_frame",
-        "torso_lift_link",
-    )
-    .unwrap_err();
+    let e = ArmModel::from_urdf_str("emb", pr2::RIGHT_ARM_URDF, "r_gripper_tool_frame", "torso_lift_link").unwrap_err();
     assert!(matches!(e, ModelError::NoChain { .. }), "{e}");
     let floating = r#"<robot name="f"><link name="a"/><link name="b"/>
       <joint name="fl" type="floating"><parent link="a"/><child link="b"/></joint></robot>"#;
     let e = ArmModel::from_urdf_str("f", floating, "a", "b").unwrap_err();
-    assert!(
-        e.to_string().contains("'fl'") && e.to_string().contains("floating"),
-        "{e}"
-    );
+    assert!(e.to_string().contains("'fl'") && e.to_string().contains("floating"), "{e}");
     let no_vel = r#"<robot name="v"><link name="a"/><link name="b"/>
       <joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 0"/>
       <limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>"#;

@@ -6,16 +6,9 @@ use nalgebra::{Matrix3, Rotation3, Vector3};
 use std::collections::HashMap;
 use urdf_rs::{JointType, Robot};
 
-pub(super) fn chain_from_str(
-    source: &str,
-    text: &str,
-    base: &str,
-    tip: &str,
-) -> Result<ArmModel, ModelError> {
-    let robot = urdf_rs::read_from_string(text).map_err(|e| ModelError::Parse {
-        source_name: source.to_string(),
-        message: e.to_string(),
-    })?;
+pub(super) fn chain_from_str(source: &str, text: &str, base: &str, tip: &str) -> Result<ArmModel, ModelError> {
+    let robot = urdf_rs::read_from_string(text)
+        .map_err(|e| ModelError::Parse { source_name: source.to_string(), message: e.to_string() })?;
     from_robot(source, &robot, base, tip)
 }
 
@@ -23,10 +16,7 @@ fn pose_of(p: &urdf_rs::Pose) -> Pose {
     let [x, y, z] = *p.xyz;
     let [r, pi, ya] = *p.rpy;
     // URDF rpy: fixed-axis roll about x, then pitch about y, then yaw about z.
-    Pose::new(
-        Vector3::new(x, y, z),
-        Rotation3::from_euler_angles(r, pi, ya),
-    )
+    Pose::new(Vector3::new(x, y, z), Rotation3::from_euler_angles(r, pi, ya))
 }
 
 fn finite_pose(p: &urdf_rs::Pose) -> bool {
@@ -37,39 +27,24 @@ fn from_robot(source: &str, robot: &Robot, base: &str, tip: &str) -> Result<ArmM
     let src = || source.to_string();
     for name in [base, tip] {
         if !robot.links.iter().any(|l| l.name == name) {
-            return Err(ModelError::NoSuchLink {
-                source_name: src(),
-                link: name.to_string(),
-            });
+            return Err(ModelError::NoSuchLink { source_name: src(), link: name.to_string() });
         }
     }
     // child link -> index of the joint that carries it
-    let parent_joint: HashMap<&str, usize> = robot
-        .joints
-        .iter()
-        .enumerate()
-        .map(|(i, j)| (j.child.link.as_str(), i))
-        .collect();
+    let parent_joint: HashMap<&str, usize> =
+        robot.joints.iter().enumerate().map(|(i, j)| (j.child.link.as_str(), i)).collect();
 
     // Walk from tip up to base.
     let mut path = Vec::new();
     let mut link = tip;
     while link != base {
         let Some(&ji) = parent_joint.get(link) else {
-            return Err(ModelError::NoChain {
-                source_name: src(),
-                base: base.into(),
-                tip: tip.into(),
-            });
+            return Err(ModelError::NoChain { source_name: src(), base: base.into(), tip: tip.into() });
         };
         path.push(ji);
         link = robot.joints[ji].parent.link.as_str();
         if path.len() > robot.joints.len() {
-            return Err(ModelError::NoChain {
-                source_name: src(),
-                base: base.into(),
-                tip: tip.into(),
-            });
+            return Err(ModelError::NoChain { source_name: src(), base: base.into(), tip: tip.into() });
         }
     }
     path.reverse();
@@ -81,11 +56,7 @@ fn from_robot(source: &str, robot: &Robot, base: &str, tip: &str) -> Result<ArmM
     let mut pending = Pose::identity();
     for &ji in &path {
         let j = &robot.joints[ji];
-        let bad = |problem: String| ModelError::BadJoint {
-            source_name: src(),
-            joint: j.name.clone(),
-            problem,
-        };
+        let bad = |problem: String| ModelError::BadJoint { source_name: src(), joint: j.name.clone(), problem };
         if !finite_pose(&j.origin) {
             return Err(bad("origin has a non-finite number".into()));
         }
@@ -109,10 +80,7 @@ fn from_robot(source: &str, robot: &Robot, base: &str, tip: &str) -> Result<ArmM
         };
         let axis = Vector3::from(*j.axis.xyz);
         if !axis.iter().all(|v| v.is_finite()) || axis.norm() < 1e-9 {
-            return Err(bad(format!(
-                "axis {:?} is not a usable direction",
-                *j.axis.xyz
-            )));
+            return Err(bad(format!("axis {:?} is not a usable direction", *j.axis.xyz)));
         }
         let (lower, upper) = if j.joint_type == JointType::Continuous {
             (f64::NEG_INFINITY, f64::INFINITY)
@@ -120,30 +88,19 @@ fn from_robot(source: &str, robot: &Robot, base: &str, tip: &str) -> Result<ArmM
             (j.limit.lower, j.limit.upper)
         };
         if lower.is_nan() || upper.is_nan() || lower > upper {
-            return Err(bad(format!(
-                "limits lower={lower} upper={upper} are not an interval"
-            )));
+            return Err(bad(format!("limits lower={lower} upper={upper} are not an interval")));
         }
         let velocity = j.limit.velocity;
         if !(velocity.is_finite() && velocity > 0.0) {
-            return Err(bad(format!(
-                "velocity limit {velocity} must be positive and finite"
-            )));
+            return Err(bad(format!("velocity limit {velocity} must be positive and finite")));
         }
         let effort = j.limit.effort;
         if !(effort.is_finite() && effort > 0.0) {
-            return Err(bad(format!(
-                "effort limit {effort} must be positive and finite"
-            )));
+            return Err(bad(format!("effort limit {effort} must be positive and finite")));
         }
-        let (damping, friction) = j
-            .dynamics
-            .as_ref()
-            .map_or((0.0, 0.0), |d| (d.damping, d.friction));
+        let (damping, friction) = j.dynamics.as_ref().map_or((0.0, 0.0), |d| (d.damping, d.friction));
         if !(damping.is_finite() && damping >= 0.0 && friction.is_finite() && friction >= 0.0) {
-            return Err(bad(format!(
-                "dynamics damping={damping} friction={friction} must be finite and >= 0"
-            )));
+            return Err(bad(format!("dynamics damping={damping} friction={friction} must be finite and >= 0")));
         }
         joints.push(Joint {
             name: j.name.clone(),
@@ -158,17 +115,10 @@ fn from_robot(source: &str, robot: &Robot, base: &str, tip: &str) -> Result<ArmM
             friction,
         });
         pending = Pose::identity();
-        link_frame.insert(
-            j.child.link.clone(),
-            (Some(joints.len() - 1), Pose::identity()),
-        );
+        link_frame.insert(j.child.link.clone(), (Some(joints.len() - 1), Pose::identity()));
     }
     if joints.is_empty() {
-        return Err(ModelError::NoDof {
-            source_name: src(),
-            base: base.into(),
-            tip: tip.into(),
-        });
+        return Err(ModelError::NoDof { source_name: src(), base: base.into(), tip: tip.into() });
     }
 
     let bodies = merge_bodies(source, robot, &parent_joint, &mut link_frame, joints.len())?;
@@ -221,11 +171,8 @@ fn merge_bodies(
         };
         let inl = &l.inertial;
         let m = inl.mass.value;
-        let bad = |problem: String| ModelError::BadLink {
-            source_name: source.to_string(),
-            link: l.name.clone(),
-            problem,
-        };
+        let bad =
+            |problem: String| ModelError::BadLink { source_name: source.to_string(), link: l.name.clone(), problem };
         if !(m.is_finite() && m >= 0.0) {
             return Err(bad(format!("mass {m} must be finite and >= 0")));
         }
@@ -233,9 +180,7 @@ fn merge_bodies(
             continue;
         }
         let i = &inl.inertia;
-        let local = Matrix3::new(
-            i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz,
-        );
+        let local = Matrix3::new(i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz);
         if !local.iter().all(|v| v.is_finite()) || !finite_pose(&inl.origin) {
             return Err(bad("inertial has a non-finite number".into()));
         }
@@ -250,11 +195,7 @@ fn merge_bodies(
         .into_iter()
         .map(|(mass, moment, parts)| {
             if mass == 0.0 {
-                return Body {
-                    mass: 0.0,
-                    com: Vector3::zeros(),
-                    inertia: Matrix3::zeros(),
-                };
+                return Body { mass: 0.0, com: Vector3::zeros(), inertia: Matrix3::zeros() };
             }
             let com = moment / mass;
             let inertia = parts.iter().fold(Matrix3::zeros(), |s, (m, c, ic)| {

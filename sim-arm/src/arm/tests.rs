@@ -3,15 +3,7 @@ use crate::world::{Hand, HandGrasp, HandMotion, Object};
 use itasc::pr2::{self, Side};
 
 fn q0() -> DVector<f64> {
-    DVector::from_row_slice(&[
-        0.0,
-        1.157263,
-        0.0,
-        -2.135548,
-        std::f64::consts::PI,
-        -0.978285,
-        std::f64::consts::PI,
-    ])
+    DVector::from_row_slice(&[0.0, 1.157263, 0.0, -2.135548, std::f64::consts::PI, -0.978285, std::f64::consts::PI])
 }
 
 fn free_arm(cfg: ArmConfig) -> ArmSim {
@@ -29,9 +21,7 @@ fn energy_conserved_without_damping_or_control() {
         ..Default::default()
     };
     let mut arm = free_arm(cfg);
-    arm.set_velocity(DVector::from_row_slice(&[
-        0.3, -0.2, 0.5, 0.4, -0.6, 0.8, 1.0,
-    ]));
+    arm.set_velocity(DVector::from_row_slice(&[0.3, -0.2, 0.5, 0.4, -0.6, 0.8, 1.0]));
     let e0 = arm.kinetic_energy();
     let mut worst: f64 = 0.0;
     for k in 1..=2000 {
@@ -59,17 +49,10 @@ fn mass_matrix_spd_across_configurations() {
 #[test]
 fn at_rest_stays_at_rest() {
     for gravity in [Gravity::Off, Gravity::Compensated] {
-        let mut arm = free_arm(ArmConfig {
-            gravity,
-            ..Default::default()
-        });
+        let mut arm = free_arm(ArmConfig { gravity, ..Default::default() });
         arm.advance_to(2.0);
         let (q, qd) = arm.state();
-        assert!(
-            (q - q0()).norm() < 1e-9,
-            "{gravity:?} drifted {}",
-            (q - q0()).norm()
-        );
+        assert!((q - q0()).norm() < 1e-9, "{gravity:?} drifted {}", (q - q0()).norm());
         assert!(qd.norm() < 1e-9);
     }
 }
@@ -82,10 +65,7 @@ fn joint_controller_is_a_spring() {
     let f = Vector3::new(0.0, 3.0, 0.0);
     arm.world.hand = Some(Hand {
         grasp: HandGrasp::default(),
-        motion: HandMotion::Force {
-            force: f,
-            ramp_s: 0.5,
-        },
+        motion: HandMotion::Force { force: f, ramp_s: 0.5 },
         anchor: arm.tool().0,
     });
     arm.advance_to(8.0);
@@ -93,12 +73,7 @@ fn joint_controller_is_a_spring() {
     let (_, j) = arm.model.fk_jacobian(&m.qr);
     let tau_ext = j.transpose() * DVector::from_row_slice(&[f.x, f.y, f.z, 0.0, 0.0, 0.0]);
     // static balance: the controller cancels the hand's torque
-    assert!(
-        (&m.tau + &tau_ext).norm() < 1e-3 * tau_ext.norm(),
-        "tau {} vs {}",
-        m.tau,
-        tau_ext
-    );
+    assert!((&m.tau + &tau_ext).norm() < 1e-3 * tau_ext.norm(), "tau {} vs {}", m.tau, tau_ext);
     assert!(m.qr_dot.norm() < 1e-4);
 }
 
@@ -120,10 +95,7 @@ fn samples_at_interface_rate() {
 fn object_stops_the_tool() {
     let mut arm = free_arm(ArmConfig::default());
     let p = arm.tool().0.p;
-    arm.world.object = Some(Object {
-        point: [p.x + 0.01, p.y, p.z],
-        ..Default::default()
-    });
+    arm.world.object = Some(Object { point: [p.x + 0.01, p.y, p.z], ..Default::default() });
     // command the arm forward through the object
     let mut q_set = q0();
     q_set[1] -= 0.1;
@@ -140,24 +112,15 @@ fn object_stops_the_tool() {
 fn bad_config_is_named() {
     let e = ArmSim::new(
         pr2::arm(Side::Right),
-        ArmConfig {
-            kq: vec![1.0; 6],
-            ..Default::default()
-        },
+        ArmConfig { kq: vec![1.0; 6], ..Default::default() },
         q0(),
         World::default(),
     )
     .unwrap_err();
-    assert!(
-        e.to_string().contains("kq") && e.to_string().contains('6'),
-        "{e}"
-    );
+    assert!(e.to_string().contains("kq") && e.to_string().contains('6'), "{e}");
     let e = ArmSim::new(
         pr2::arm(Side::Right),
-        ArmConfig {
-            physics_hz: 1050.0,
-            ..Default::default()
-        },
+        ArmConfig { physics_hz: 1050.0, ..Default::default() },
         q0(),
         World::default(),
     )
@@ -167,18 +130,12 @@ fn bad_config_is_named() {
 
 #[test]
 fn setpoint_delay_holds_the_old_setpoint() {
-    let mut arm = free_arm(ArmConfig {
-        setpoint_delay_ms: 20.0,
-        ..Default::default()
-    });
+    let mut arm = free_arm(ArmConfig { setpoint_delay_ms: 20.0, ..Default::default() });
     let mut q = q0();
     q[0] += 0.1;
     assert!(arm.set_setpoint(&q));
     arm.advance_to(0.015);
-    assert!(
-        (arm.setpoint() - q0()).norm() < 1e-15,
-        "not applied before 20 ms"
-    );
+    assert!((arm.setpoint() - q0()).norm() < 1e-15, "not applied before 20 ms");
     arm.advance_to(0.025);
     assert!((arm.setpoint() - &q).norm() < 1e-15, "applied after 20 ms");
     let mut bad = q.clone();

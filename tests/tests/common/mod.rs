@@ -26,9 +26,7 @@ pub fn run(
 }
 
 pub fn metric(j: &serde_json::Value, key: &str) -> f64 {
-    j["metrics"][key]
-        .as_f64()
-        .unwrap_or_else(|| panic!("metrics.{key} missing or null in {j}"))
+    j["metrics"][key].as_f64().unwrap_or_else(|| panic!("metrics.{key} missing or null in {j}"))
 }
 
 pub fn within(measured: f64, predicted: f64, tol: f64, what: &str) {
@@ -39,8 +37,5 @@ pub fn within(measured: f64, predicted: f64, tol: f64, what: &str) {
         err * 100.0,
         tol * 100.0
     );
-    eprintln!(
-        "{what}: measured {measured:.6}, predicted {predicted:.6}, error {:.3} %",
-        err * 100.0
-    );
+    eprintln!("{what}: measured {measured:.6}, predicted {predicted:.6}, error {:.3} %", err * 100.0);
 }

@@ -10,10 +10,7 @@ pub struct Trace {
 
 impl Trace {
     pub fn new(names: Vec<String>) -> Self {
-        Self {
-            names,
-            rows: Vec::new(),
-        }
+        Self { names, rows: Vec::new() }
     }
 
     pub fn push(&mut self, row: Vec<f64>) {
@@ -27,9 +24,7 @@ impl Trace {
 
     /// A column by name; a missing name is a programming error named in the panic.
     pub fn col(&self, name: &str) -> Vec<f64> {
-        let i = self
-            .index(name)
-            .unwrap_or_else(|| panic!("trace has no column '{name}'"));
+        let i = self.index(name).unwrap_or_else(|| panic!("trace has no column '{name}'"));
         self.rows.iter().map(|r| r[i]).collect()
     }
 
@@ -66,21 +61,13 @@ pub struct RowBuilder {
 
 impl RowBuilder {
     pub fn new(naming: bool) -> Self {
-        Self {
-            naming,
-            names: Vec::new(),
-            values: Vec::with_capacity(128),
-        }
+        Self { naming, names: Vec::new(), values: Vec::with_capacity(128) }
     }
 
     /// Column `{prefix}_{name}` (or just `name` with an empty prefix).
     pub fn put(&mut self, prefix: &str, name: &str, v: f64) -> &mut Self {
         if self.naming {
-            self.names.push(if prefix.is_empty() {
-                name.to_string()
-            } else {
-                format!("{prefix}_{name}")
-            });
+            self.names.push(if prefix.is_empty() { name.to_string() } else { format!("{prefix}_{name}") });
         }
         self.values.push(v);
         self

@@ -1,0 +1,230 @@
+//! A station as a process: its configuration file, and the real-time loop that runs the same
+//! [`Station`] step as the virtual-time harness, with zenoh in place of the in-memory bus.
+//!
+//! Per cycle: newest arm measurement and newest peer pose in (the peer pose through the injected
+//! [`Channel`]), [`PeerLink`] supervision, one station step, setpoint and own pose out, one trace
+//! row. While the arm is silent the station holds (no step); while the peer is silent loop a drops.
+
+use crate::channel::{Channel, ChannelConfig, ChannelStats};
+use crate::config::{Loops, Solver, StationArm};
+use crate::net::{self, NetError, Outbox};
+use crate::record::{record, Measured};
+use crate::station::Station;
+use crate::supervise::{PeerLink, Supervision};
+use crate::trace::{RowBuilder, Trace};
+use nalgebra::{DVector, Vector3};
+use protocol::{keys, JointMeasurement, JointSetpoint, PoseMsg, Role, StationStatus};
+use serde::{Deserialize, Serialize};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+/// Everything a station process needs, as one TOML file (`teleop plan` writes them).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StationProcessConfig {
+    /// Session name: the key-expression namespace shared with the peer and the arm.
+    pub session: String,
+    pub rate_hz: f64,
+    pub arm: StationArm,
+    /// The arm's joint position gains (loop b needs them for `Ko`).
+    pub kq: Vec<f64>,
+    pub loops: Loops,
+    pub solver: Solver,
+    pub supervision: Supervision,
+    /// The channel injected on this station's incoming pose stream.
+    pub channel: ChannelConfig,
+    /// Master: pair with a slave (loop a). Slave: run the fixture (loop c).
+    #[serde(default)]
+    pub teleop: bool,
+    #[serde(default)]
+    pub fixture: bool,
+    /// Stop after this many seconds (0: run until stopped).
+    #[serde(default)]
+    pub duration_s: f64,
+    /// Unix time (s) that trace time counts from, shared by all processes of a run.
+    #[serde(default)]
+    pub t0_unix: f64,
+}
+
+impl StationProcessConfig {
+    pub fn load(path: &std::path::Path) -> Result<Self, String> {
+        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let cfg: Self = toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+        cfg.validate().map_err(|e| format!("{}: {e}", path.display()))?;
+        Ok(cfg)
+    }
+
+    pub fn validate(&self) -> Result<(), String> {
+        keys::check_session(&self.session)?;
+        if !(self.rate_hz.is_finite() && self.rate_hz > 0.0 && self.rate_hz <= 10_000.0) {
+            return Err(format!("rate_hz must be in (0, 10000], got {}", self.rate_hz));
+        }
+        if self.kq.len() != self.arm.q0.len() || self.kq.iter().any(|k| !(k.is_finite() && *k > 0.0)) {
+            return Err(format!(
+                "kq must have one positive entry per joint ({}), got {:?}",
+                self.arm.q0.len(),
+                self.kq
+            ));
+        }
+        self.loops.validate()?;
+        self.supervision.validate()?;
+        self.channel.validate().map_err(|e| format!("channel.{e}"))?;
+        Ok(())
+    }
+}
+
+pub fn unix_now() -> f64 {
+    std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_secs_f64()).unwrap_or(0.0)
+}
+
+/// What a station process did.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct StationReport {
+    pub cycles: u64,
+    pub clip_cycles: u64,
+    /// Cycles held because the arm was silent, and peer losses seen.
+    pub held_cycles: u64,
+    pub peer_losses: u64,
+    pub poses_sent: u64,
+    pub poses_received: u64,
+    pub poses_rejected: u64,
+    pub channel: ChannelStats,
+    pub measurements_rejected: u64,
+    /// Cycles that started late by more than one period.
+    pub overruns: u64,
+}
+
+/// Run a station until `shutdown` is set or its duration ends. Returns its trace and report.
+pub fn run(
+    cfg: &StationProcessConfig,
+    mut station: Station,
+    session: &zenoh::Session,
+    shutdown: Arc<AtomicBool>,
+) -> Result<(Trace, StationReport), NetError> {
+    let role = station.role;
+    let arm_name = match cfg.arm.side {
+        itasc::pr2::Side::Left => "left",
+        itasc::pr2::Side::Right => "right",
+    };
+    let epoch = Instant::now();
+    let t0 = if cfg.t0_unix > 0.0 { cfg.t0_unix } else { unix_now() };
+    let clock_offset = unix_now() - t0; // trace time = local time + offset
+    let _token = net::alive(session, keys::alive(&cfg.session, &format!("{}-station", role.name())))?;
+    let (arm_inbox, arm_slot) =
+        net::latest::<JointMeasurement>(session, keys::measurement(&cfg.session, arm_name), epoch)?;
+    let channel = Arc::new(Mutex::new(Channel::<PoseMsg>::new(cfg.channel)));
+    let ch = channel.clone();
+    let peer_inbox =
+        net::Inbox::declare::<PoseMsg, _>(session, keys::pose(&cfg.session, role.peer()), epoch, move |m, t| {
+            if let Ok(mut c) = ch.lock() {
+                c.send(t, m);
+            }
+        })?;
+    let mut setpoint_out = Outbox::<JointSetpoint>::declare(session, keys::setpoint(&cfg.session, arm_name))?;
+    let mut pose_out = Outbox::<PoseMsg>::declare(session, keys::pose(&cfg.session, role))?;
+    let mut status_out = Outbox::<StationStatus>::declare(session, keys::status(&cfg.session, role))?;
+
+    let dt = 1.0 / cfg.rate_hz;
+    let kq = DVector::from_column_slice(&cfg.kq);
+    let mut link = PeerLink::new(cfg.supervision);
+    let mut trace: Option<Trace> = None;
+    let mut report = StationReport::default();
+    let mut last_status = f64::NEG_INFINITY;
+    let mut seq = 0u64;
+    let prefix = match role {
+        Role::Master => "m",
+        Role::Slave => "s",
+    };
+    tracing::info!(role = role.name(), session = %cfg.session, rate_hz = cfg.rate_hz, "station running");
+    let mut k: u64 = 0;
+    while !shutdown.load(Ordering::Relaxed) {
+        let t = epoch.elapsed().as_secs_f64();
+        if cfg.duration_s > 0.0 && t + clock_offset >= cfg.duration_s {
+            break;
+        }
+        if let Ok(mut c) = channel.lock() {
+            if let Some(m) = c.recv(t) {
+                link.observe(m, t);
+            }
+        }
+        let meas = arm_slot.lock().ok().and_then(|g| g.clone());
+        let fresh =
+            meas.as_ref().filter(|(m, tr)| t - tr <= cfg.supervision.arm_timeout_s && m.qr.len() == cfg.kq.len());
+        let target = link.target(t);
+        if let Some((m, _)) = fresh {
+            let qr = DVector::from_column_slice(&m.qr);
+            let qr_dot = DVector::from_column_slice(&m.qr_dot);
+            let tau = DVector::from_column_slice(&m.tau);
+            let step = station.step(t, dt, &qr, &qr_dot, target.as_ref());
+            seq += 1;
+            let t_unix = t + clock_offset;
+            if let Err(e) =
+                setpoint_out.put(&JointSetpoint { seq, t_send: t_unix, q: step.setpoint.as_slice().to_vec() })
+            {
+                tracing::warn!("{e}");
+            }
+            let mut pose = step.pose;
+            pose.t_send = t_unix;
+            if let Err(e) = pose_out.put(&pose) {
+                tracing::warn!("{e}");
+            }
+            let mut row = RowBuilder::new(trace.is_none());
+            row.put("", "t", t_unix);
+            let nan = Vector3::from_element(f64::NAN);
+            record(
+                &mut row,
+                prefix,
+                &station,
+                &step,
+                &Measured { qr: &qr, qr_dot: &qr_dot, tau: &tau, hand: nan, contact: nan },
+                &kq,
+            );
+            let tr = trace.get_or_insert_with(|| Trace::new(std::mem::take(&mut row.names)));
+            tr.push(row.values);
+        } else {
+            // hold: keep publishing where the simulated tool is, with no twist, for the peer
+            report.held_cycles += 1;
+            let pose = station.current_pose(t + clock_offset);
+            let _ = pose_out.put(&pose);
+        }
+        if t - last_status >= 1.0 {
+            last_status = t;
+            let c = channel.lock().map(|c| c.stats).unwrap_or_default();
+            let st = StationStatus {
+                station: role,
+                seq,
+                t: t + clock_offset,
+                peer_engaged: target.is_some(),
+                engage_ramp: link.ramp_progress(t),
+                arm_present: fresh.is_some(),
+                cycles: station.cycles,
+                clip_cycles: station.clip_cycles,
+                received: c.received,
+                dropped_stale: c.dropped_stale,
+                rejected: peer_inbox.rejected(),
+                lost_injected: c.lost_injected,
+            };
+            let _ = status_out.put(&st);
+        }
+        k += 1;
+        let next = Duration::from_secs_f64(k as f64 * dt);
+        let now = epoch.elapsed();
+        if next > now {
+            std::thread::sleep(next - now);
+        } else if now - next > Duration::from_secs_f64(dt) {
+            report.overruns += 1;
+            k = (now.as_secs_f64() / dt).ceil() as u64; // skip missed cycles, do not burst
+        }
+    }
+    report.cycles = station.cycles;
+    report.clip_cycles = station.clip_cycles;
+    report.peer_losses = link.losses;
+    report.poses_sent = pose_out.sent;
+    report.poses_received = peer_inbox.received();
+    report.poses_rejected = peer_inbox.rejected();
+    report.channel = channel.lock().map(|c| c.stats).unwrap_or_default();
+    report.measurements_rejected = arm_inbox.rejected();
+    tracing::info!(role = role.name(), cycles = report.cycles, "station stopped");
+    Ok((trace.unwrap_or_default(), report))
+}

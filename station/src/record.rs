@@ -1,0 +1,71 @@
+//! One station's trace columns for one cycle: the same columns in virtual time and in the
+//! station processes, so that one set of metrics and plots reads both.
+
+use crate::station::{Station, StationStep};
+use crate::trace::RowBuilder;
+use itasc::loops::Source;
+use itasc::pose::Pose;
+use nalgebra::{DVector, Vector3};
+
+/// What the arm reported this cycle; `hand` and `contact` are the world's forces at the tool
+/// (known in simulation only; NaN where the process cannot know them).
+pub struct Measured<'a> {
+    pub qr: &'a DVector<f64>,
+    pub qr_dot: &'a DVector<f64>,
+    pub tau: &'a DVector<f64>,
+    pub hand: Vector3<f64>,
+    pub contact: Vector3<f64>,
+}
+
+/// The force (N) the joint controller exerts at the tool, from the measured torques.
+pub fn controller_force(st: &Station, qr: &DVector<f64>, tau: &DVector<f64>, kq: &DVector<f64>) -> Vector3<f64> {
+    let j = st.controller.model.jacobian(qr);
+    let w = itasc::wrench::tool_wrench(&j, kq, tau);
+    Vector3::new(w[0], w[1], w[2])
+}
+
+/// Distance of a point from the fixture of a station's loop c (its constrained translations).
+pub fn fixture_deviation(st: &Station, p: &Vector3<f64>) -> Option<f64> {
+    st.controller.loops.iter().find_map(|l| match &l.source {
+        Source::Fixture { line, .. } => {
+            let d = line.r.inverse() * (p - line.p);
+            Some(l.selection.rows().filter(|r| *r < 3).map(|r| d[r] * d[r]).sum::<f64>().sqrt())
+        }
+        _ => None,
+    })
+}
+
+fn flag(b: bool) -> f64 {
+    if b {
+        1.0
+    } else {
+        0.0
+    }
+}
+
+/// Append this station's columns (prefix `m` or `s`) to `row`.
+pub fn record(row: &mut RowBuilder, prefix: &str, st: &Station, step: &StationStep, m: &Measured, kq: &DVector<f64>) {
+    let reg_inv = st.registration.inverse();
+    let to_tele = |p: &Pose| reg_inv.compose(p).p;
+    let out = &step.out;
+    let rot =
+        |w: Option<nalgebra::Vector6<f64>>| w.map_or(Vector3::zeros(), |w| reg_inv.r * Vector3::new(w[0], w[1], w[2]));
+    let b = out.loops.iter().find(|l| l.name == "b");
+    row.put3(prefix, "real", &to_tele(&out.o1b));
+    row.put3(prefix, "sim", &to_tele(&out.o2));
+    row.put3(prefix, "real_v", &(reg_inv.r * out.o1b_twist.v));
+    row.put3(prefix, "force", &(reg_inv.r * controller_force(st, m.qr, m.tau, kq)));
+    row.put3(prefix, "hand", &(reg_inv.r * m.hand));
+    row.put3(prefix, "contact", &(reg_inv.r * m.contact));
+    row.put3(prefix, "west_torque", &rot(b.and_then(|l| l.wrench_torque)));
+    row.put3(prefix, "west_pose", &rot(b.and_then(|l| l.wrench_pose)));
+    row.put(prefix, "clip", flag(out.loops.iter().any(|l| l.clipped)));
+    row.put(prefix, "kb_max_rate", b.map_or(0.0, |l| l.max_rate));
+    row.put(prefix, "peer_active", flag(out.loops.iter().any(|l| l.name == "a" && l.active)));
+    let vlim = st.controller.model.velocity_limits();
+    let ratio = m.qr_dot.iter().zip(vlim.iter()).map(|(v, l)| v.abs() / l).fold(0.0, f64::max);
+    row.put(prefix, "speed_ratio", ratio);
+    row.put(prefix, "sigma_min", out.sigma_min);
+    row.put(prefix, "sim_limited", flag(step.limits.velocity_scale < 1.0 || step.limits.joints_at_limit > 0));
+    row.put(prefix, "fixture_dev", fixture_deviation(st, &out.o1b.p).unwrap_or(f64::NAN));
+}
