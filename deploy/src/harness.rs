@@ -23,6 +23,8 @@ pub struct RunStats {
     pub slave_clip_cycles: u64,
     pub cycles: u64,
     pub physics_faults: u64,
+    /// Set by the processes mode (counters from both ends of the zenoh streams).
+    pub network: Option<crate::run::Network>,
 }
 
 /// Run `rig` for `duration_s` of virtual time at `rate_hz`. `progress(t)` is called about 50 times.

@@ -5,6 +5,7 @@ pub mod config;
 pub mod harness;
 pub mod metrics;
 pub mod plot;
+pub mod processes;
 pub mod run;
 pub mod scenario;
 

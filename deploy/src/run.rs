@@ -98,10 +98,56 @@ pub struct LoopBReport {
     pub slave_max_rate_per_s: Option<f64>,
 }
 
+/// One direction of the pose stream between the stations.
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct NetDirection {
+    /// Published by the sender.
+    pub sent: u64,
+    /// Decoded by the receiver and put on its (injected) channel.
+    pub arrived: u64,
+    /// Delivered to the controller (newest wins).
+    pub received: u64,
+    /// Older than the last delivered sequence number.
+    pub dropped_stale: u64,
+    /// Arrived together with a newer one in the same cycle.
+    pub superseded: u64,
+    /// Payloads the decoder refused.
+    pub rejected: u64,
+    /// Lost on purpose by the injected channel.
+    pub lost_injected: u64,
+}
+
+impl NetDirection {
+    pub fn in_memory(c: &ChannelStats) -> Self {
+        Self {
+            sent: c.sent,
+            arrived: c.sent,
+            received: c.received,
+            dropped_stale: c.dropped_stale,
+            superseded: c.superseded,
+            rejected: 0,
+            lost_injected: c.lost_injected,
+        }
+    }
+
+    pub fn over_zenoh(sent: u64, receiver: &station::process::StationReport) -> Self {
+        let c = &receiver.channel;
+        Self {
+            sent,
+            arrived: c.sent,
+            received: c.received,
+            dropped_stale: c.dropped_stale,
+            superseded: c.superseded,
+            rejected: receiver.poses_rejected,
+            lost_injected: c.lost_injected,
+        }
+    }
+}
+
 #[derive(Debug, Clone, Serialize)]
 pub struct Network {
-    pub master_to_slave: ChannelStats,
-    pub slave_to_master: ChannelStats,
+    pub master_to_slave: NetDirection,
+    pub slave_to_master: NetDirection,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -190,16 +236,16 @@ pub fn summarize(
             master_max_rate_per_s: col_max(tr, "m_kb_max_rate").unwrap_or(0.0),
             slave_max_rate_per_s: col_max(tr, "s_kb_max_rate"),
         },
-        network: Network { master_to_slave: stats.to_slave, slave_to_master: stats.to_master },
+        network: stats.network.clone().unwrap_or(Network {
+            master_to_slave: NetDirection::in_memory(&stats.to_slave),
+            slave_to_master: NetDirection::in_memory(&stats.to_master),
+        }),
         physics_faults: stats.physics_faults,
     }
 }
 
 /// Run a scenario and write its outputs. Returns where they went.
 pub fn run(req: &RunRequest) -> Result<RunOutput> {
-    if !req.in_process {
-        bail!("teleop run without --in-process needs the distributed system (master-station, slave-station and sim-arm processes over Zenoh), which is not built yet; add --in-process to run the same stations and arms in virtual time");
-    }
     let cfg = req.config()?;
     let duration_s = req.duration_s.unwrap_or(req.scenario.default_duration_s());
     if !(duration_s.is_finite() && duration_s > 0.0 && duration_s <= 24.0 * 3600.0) {
@@ -211,6 +257,9 @@ pub fn run(req: &RunRequest) -> Result<RunOutput> {
         None => fresh_dir(req.scenario)?,
     };
     std::fs::create_dir_all(&dir).with_context(|| format!("creating output folder {}", dir.display()))?;
+    if !req.in_process {
+        return run_processes(req, &cfg, rig, duration_s, dir);
+    }
     tracing::info!(scenario = req.scenario.name(), duration_s, rate_hz = cfg.rate_hz, dir = %dir.display(), "running in virtual time");
     let show = req.progress;
     let tty = std::io::IsTerminal::is_terminal(&std::io::stderr());
@@ -334,4 +383,40 @@ fn plot_stiffness(dir: &Path, cfg: &TeleopConfig, tr: &Trace, s: &Summary) -> Re
         ("balanced forces".to_string(), "time [s]", format!("f{a} [N]"), force),
     ];
     plot::panels(&dir.join("stiffness.png"), &title, 2, &panels).map_err(anyhow::Error::msg)
+}
+
+/// The real processes on loopback, in real time.
+fn run_processes(
+    req: &RunRequest,
+    cfg: &TeleopConfig,
+    rig: scenario::Rig,
+    duration_s: f64,
+    dir: PathBuf,
+) -> Result<RunOutput> {
+    let t0 = station::process::unix_now();
+    let session = format!("run-{}-{}", std::process::id(), t0 as u64);
+    let plan = crate::processes::plan(req.scenario, cfg, &rig, &session, duration_s, t0);
+    tracing::info!(scenario = req.scenario.name(), duration_s, session = %session, dir = %dir.display(), "running the processes");
+    let run = crate::processes::launch(&plan, &dir, duration_s, req.progress)?;
+    let trace = crate::processes::merge(&run, cfg, req.scenario.has_slave());
+    let (m, s) = (&run.master.1, &run.slave.1);
+    let stats = RunStats {
+        wall_s: run.wall_s,
+        step_us: Vec::new(),
+        master_clip_cycles: m.clip_cycles,
+        slave_clip_cycles: s.clip_cycles,
+        cycles: m.cycles,
+        physics_faults: run.left_report.physics_faults + run.right_report.physics_faults,
+        network: Some(Network {
+            master_to_slave: NetDirection::over_zenoh(m.poses_sent, s),
+            slave_to_master: NetDirection::over_zenoh(s.poses_sent, m),
+        }),
+        ..Default::default()
+    };
+    let mut summary = summarize(req, cfg, duration_s, &trace, &stats, "processes");
+    summary.timing.controller_step_us_p50 = m.step_us_p50.max(s.step_us_p50);
+    summary.timing.controller_step_us_p99 = m.step_us_p99.max(s.step_us_p99);
+    summary.timing.realtime_factor = 1.0;
+    write_outputs(&dir, req.scenario, cfg, &trace, &summary)?;
+    Ok(RunOutput { dir, summary, trace })
 }

@@ -107,7 +107,7 @@ impl ArmProcessConfig {
     }
 }
 
-#[derive(Debug, Clone, Default, Serialize)]
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct ArmReport {
     pub samples: u64,
     pub setpoints_received: u64,
@@ -120,6 +120,17 @@ fn side_name(s: Side) -> &'static str {
     match s {
         Side::Left => "left",
         Side::Right => "right",
+    }
+}
+
+/// Sleep until period `k` starts; after an overrun, skip to the next period instead of bursting.
+fn sleep_until(epoch: Instant, k: &mut u64, period: f64) {
+    let next = Duration::from_secs_f64(*k as f64 * period);
+    let now = epoch.elapsed();
+    if next > now {
+        std::thread::sleep(next - now);
+    } else {
+        *k = (now.as_secs_f64() / period).ceil() as u64;
     }
 }
 
@@ -161,7 +172,12 @@ pub fn run(
                 }
             }
         }
-        arm.advance_to(t.max(0.0));
+        // publish each joint-interface sample once, when the physics has reached it
+        if !arm.advance_to(t.max(0.0)) && report.samples > 0 {
+            k += 1;
+            sleep_until(epoch, &mut k, period);
+            continue;
+        }
         let m = arm.measurement();
         report.samples += 1;
         let msg = JointMeasurement {
@@ -182,13 +198,7 @@ pub fn run(
         }
         trace.push(row.values);
         k += 1;
-        let next = Duration::from_secs_f64(k as f64 * period);
-        let now = epoch.elapsed();
-        if next > now {
-            std::thread::sleep(next - now);
-        } else {
-            k = (now.as_secs_f64() / period).ceil() as u64;
-        }
+        sleep_until(epoch, &mut k, period);
     }
     report.setpoints_received = sp_inbox.received();
     report.setpoints_rejected = sp_inbox.rejected();

@@ -79,7 +79,7 @@ pub fn unix_now() -> f64 {
 }
 
 /// What a station process did.
-#[derive(Debug, Clone, Default, Serialize)]
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct StationReport {
     pub cycles: u64,
     pub clip_cycles: u64,
@@ -91,8 +91,17 @@ pub struct StationReport {
     pub poses_rejected: u64,
     pub channel: ChannelStats,
     pub measurements_rejected: u64,
-    /// Cycles that started late by more than one period.
-    pub overruns: u64,
+    /// Wall time of the station step, µs.
+    pub step_us_p50: f64,
+    pub step_us_p99: f64,
+}
+
+fn percentile(xs: &mut [f64], p: f64) -> f64 {
+    if xs.is_empty() {
+        return 0.0;
+    }
+    xs.sort_by(|a, b| a.total_cmp(b));
+    xs[((xs.len() - 1) as f64 * p).round() as usize]
 }
 
 /// Run a station until `shutdown` is set or its duration ends. Returns its trace and report.
@@ -137,7 +146,14 @@ pub fn run(
         Role::Slave => "s",
     };
     tracing::info!(role = role.name(), session = %cfg.session, rate_hz = cfg.rate_hz, "station running");
-    let mut k: u64 = 0;
+    let mut step_us: Vec<f64> = Vec::new();
+    // The loop is driven by the arm: one step per new joint measurement (as the paper's
+    // controller was driven by the PR2's 100 Hz joint interface), never faster than `rate_hz`,
+    // with `dt` the time between the measurements' own stamps.
+    let mut last_meas: Option<(u64, f64)> = None;
+    let mut last_step_t = f64::NEG_INFINITY;
+    let mut last_hold_t = f64::NEG_INFINITY;
+    let poll = Duration::from_secs_f64((dt / 4.0).min(0.0005));
     while !shutdown.load(Ordering::Relaxed) {
         let t = epoch.elapsed().as_secs_f64();
         if cfg.duration_s > 0.0 && t + clock_offset >= cfg.duration_s {
@@ -151,12 +167,18 @@ pub fn run(
         let meas = arm_slot.lock().ok().and_then(|g| g.clone());
         let fresh =
             meas.as_ref().filter(|(m, tr)| t - tr <= cfg.supervision.arm_timeout_s && m.qr.len() == cfg.kq.len());
-        let target = link.target(t);
-        if let Some((m, _)) = fresh {
+        let new = fresh.filter(|(m, _)| last_meas.is_none_or(|(s, _)| m.seq != s) && t - last_step_t >= 0.9 * dt);
+        if let Some((m, _)) = new {
+            let dt_step = last_meas.map_or(dt, |(_, tm)| (m.t - tm).clamp(0.25 * dt, 4.0 * dt));
+            last_meas = Some((m.seq, m.t));
+            last_step_t = t;
+            let target = link.target(t);
             let qr = DVector::from_column_slice(&m.qr);
             let qr_dot = DVector::from_column_slice(&m.qr_dot);
             let tau = DVector::from_column_slice(&m.tau);
-            let step = station.step(t, dt, &qr, &qr_dot, target.as_ref());
+            let t_step = Instant::now();
+            let step = station.step(t, dt_step, &qr, &qr_dot, target.as_ref());
+            step_us.push(t_step.elapsed().as_secs_f64() * 1e6);
             seq += 1;
             let t_unix = t + clock_offset;
             if let Err(e) =
@@ -172,20 +194,15 @@ pub fn run(
             let mut row = RowBuilder::new(trace.is_none());
             row.put("", "t", t_unix);
             let nan = Vector3::from_element(f64::NAN);
-            record(
-                &mut row,
-                prefix,
-                &station,
-                &step,
-                &Measured { qr: &qr, qr_dot: &qr_dot, tau: &tau, hand: nan, contact: nan },
-                &kq,
-            );
+            let measured = Measured { qr: &qr, qr_dot: &qr_dot, tau: &tau, hand: nan, contact: nan };
+            record(&mut row, prefix, &station, &step, &measured, &kq);
             let tr = trace.get_or_insert_with(|| Trace::new(std::mem::take(&mut row.names)));
             tr.push(row.values);
-        } else {
-            // hold: keep publishing where the simulated tool is, with no twist, for the peer
+        } else if fresh.is_none() && t - last_hold_t >= dt {
+            // hold: no step without the arm; keep telling the peer where the simulated tool is
+            last_hold_t = t;
             report.held_cycles += 1;
-            let pose = station.current_pose(t + clock_offset);
+            let pose = station.hold_pose(t + clock_offset);
             let _ = pose_out.put(&pose);
         }
         if t - last_status >= 1.0 {
@@ -195,7 +212,7 @@ pub fn run(
                 station: role,
                 seq,
                 t: t + clock_offset,
-                peer_engaged: target.is_some(),
+                peer_engaged: link.present(t),
                 engage_ramp: link.ramp_progress(t),
                 arm_present: fresh.is_some(),
                 cycles: station.cycles,
@@ -207,15 +224,7 @@ pub fn run(
             };
             let _ = status_out.put(&st);
         }
-        k += 1;
-        let next = Duration::from_secs_f64(k as f64 * dt);
-        let now = epoch.elapsed();
-        if next > now {
-            std::thread::sleep(next - now);
-        } else if now - next > Duration::from_secs_f64(dt) {
-            report.overruns += 1;
-            k = (now.as_secs_f64() / dt).ceil() as u64; // skip missed cycles, do not burst
-        }
+        std::thread::sleep(poll);
     }
     report.cycles = station.cycles;
     report.clip_cycles = station.clip_cycles;
@@ -225,6 +234,8 @@ pub fn run(
     report.poses_rejected = peer_inbox.rejected();
     report.channel = channel.lock().map(|c| c.stats).unwrap_or_default();
     report.measurements_rejected = arm_inbox.rejected();
+    report.step_us_p50 = percentile(&mut step_us, 0.5);
+    report.step_us_p99 = percentile(&mut step_us, 0.99);
     tracing::info!(role = role.name(), cycles = report.cycles, "station stopped");
     Ok((trace.unwrap_or_default(), report))
 }

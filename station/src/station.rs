@@ -65,7 +65,14 @@ impl Station {
         Self { role, controller, robot, registration, seq: 0, cycles: 0, clip_cycles: 0 }
     }
 
-    /// The pose message for the current simulated robot, without stepping (first publication).
+    /// A fresh pose message (new sequence number) for the simulated robot as it is, with no
+    /// twist: what a holding station publishes.
+    pub fn hold_pose(&mut self, t: f64) -> PoseMsg {
+        self.seq += 1;
+        self.current_pose(t)
+    }
+
+    /// The pose message for the current simulated robot, without stepping.
     pub fn current_pose(&self, t: f64) -> PoseMsg {
         let o2 = self.controller.model.fk(&self.robot.q);
         base_to_msg(self.role, self.seq, t, &o2, &Twist::zero(), &self.registration)

@@ -27,7 +27,8 @@ enum Cmd {
     /// Run a scenario and write summary.json, trace.csv and plots to DIR.
     Run {
         scenario: Scenario,
-        /// Run both stations, both arms and the pose channel in one process in virtual time.
+        /// Run both stations, both arms and the pose channel in one process in virtual time
+        /// (default: the real processes over Zenoh on loopback, in real time).
         #[arg(long)]
         in_process: bool,
         #[arg(long, value_name = "S")]
