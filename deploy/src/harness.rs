@@ -27,7 +27,10 @@ pub struct RunStats {
     pub network: Option<crate::run::Network>,
 }
 
-/// Run `rig` for `duration_s` of virtual time at `rate_hz`. `progress(t)` is called about 50 times.
+/// Run `rig` for `duration_s` of virtual time at `rate_hz`. The slave steps `slave_phase_s`
+/// after the master in each period (unsynchronised stations, as real processes are), so it sees
+/// the master's newest pose while the master sees the slave's from the previous period.
+/// `progress(t)` is called about 50 times.
 pub fn run_in_process(
     mut rig: Rig,
     rate_hz: f64,
@@ -35,6 +38,7 @@ pub fn run_in_process(
     to_slave: ChannelConfig,
     to_master: ChannelConfig,
     supervision: Supervision,
+    slave_phase_s: f64,
     mut progress: impl FnMut(f64),
 ) -> (Trace, RunStats) {
     let dt = 1.0 / rate_hz;
@@ -51,34 +55,32 @@ pub fn run_in_process(
     for k in 0..n {
         let t = k as f64 * dt;
         rig.m_arm.advance_to(t);
-        if let Some((_, s_arm)) = rig.slave.as_mut() {
-            s_arm.advance_to(t);
-        }
         if let Some(m) = ch_master.recv(t) {
             link_m.observe(m, t);
-        }
-        if let Some(m) = ch_slave.recv(t) {
-            link_s.observe(m, t);
         }
         let mm = rig.m_arm.measurement().clone();
         let t0 = Instant::now();
         let ms = rig.master.step(t, dt, &mm.qr, &mm.qr_dot, link_m.target(t).as_ref());
         stats.step_us.push(t0.elapsed().as_secs_f64() * 1e6);
         rig.m_arm.set_setpoint(&ms.setpoint);
-
+        ch_slave.send(t, ms.pose);
         let mut row = RowBuilder::new(trace.is_none());
         row.put("", "t", t);
         record_arm(&mut row, "m", &rig.master, &ms, &rig.m_arm, &kq);
         if let Some((slave, s_arm)) = rig.slave.as_mut() {
+            let ts = t + slave_phase_s;
+            s_arm.advance_to(ts);
+            if let Some(m) = ch_slave.recv(ts) {
+                link_s.observe(m, ts);
+            }
             let sm = s_arm.measurement().clone();
             let t0 = Instant::now();
-            let ss = slave.step(t, dt, &sm.qr, &sm.qr_dot, link_s.target(t).as_ref());
+            let ss = slave.step(ts, dt, &sm.qr, &sm.qr_dot, link_s.target(ts).as_ref());
             stats.step_us.push(t0.elapsed().as_secs_f64() * 1e6);
             s_arm.set_setpoint(&ss.setpoint);
-            ch_master.send(t, ss.pose);
+            ch_master.send(ts, ss.pose);
             record_arm(&mut row, "s", slave, &ss, s_arm, &kq);
         }
-        ch_slave.send(t, ms.pose);
         let tr = trace.get_or_insert_with(|| Trace::new(std::mem::take(&mut row.names)));
         tr.push(row.values);
         if k % every == 0 {

@@ -271,6 +271,7 @@ pub fn run(req: &RunRequest) -> Result<RunOutput> {
         cfg.channel.to_slave,
         cfg.channel.to_master,
         cfg.supervision,
+        cfg.scenario.slave_phase_s,
         |t: f64| {
             if !show {
                 return;

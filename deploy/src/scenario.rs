@@ -72,6 +72,8 @@ pub struct ScenarioSettings {
     pub stiffness_object_gap_m: f64,
     /// Averaging window at the end of a stiffness run, s.
     pub settle_window_s: f64,
+    /// In virtual time, how long after the master the slave steps within each period, s.
+    pub slave_phase_s: f64,
 }
 
 impl Default for ScenarioSettings {
@@ -88,6 +90,7 @@ impl Default for ScenarioSettings {
             stiffness_axis: "y".into(),
             stiffness_object_gap_m: 0.01,
             settle_window_s: 2.0,
+            slave_phase_s: 0.005,
         }
     }
 }
@@ -107,6 +110,9 @@ impl ScenarioSettings {
         axis(&self.stiffness_axis).map_err(|e| format!("scenario.stiffness_axis: {e}"))?;
         if !(self.admittance_gap_m > 0.0 && self.admittance_gap_m < 0.2) {
             return Err(format!("scenario.admittance_gap_m must be in (0, 0.2) m, got {}", self.admittance_gap_m));
+        }
+        if !(0.0..1.0).contains(&self.slave_phase_s) {
+            return Err(format!("scenario.slave_phase_s must be in [0, 1) s, got {}", self.slave_phase_s));
         }
         if self.settle_window_s.is_nan() || self.settle_window_s <= 0.0 {
             return Err("scenario.settle_window_s must be > 0".into());

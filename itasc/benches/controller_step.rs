@@ -19,6 +19,7 @@ fn controller(with_fixture: bool) -> Controller {
             selection: Selection::ALL,
             gain: Gain::Fixed([20.0; 6]),
             weight: 1.0,
+            feed_forward: 1.0,
         },
         LoopSpec {
             name: "b".into(),
@@ -26,6 +27,7 @@ fn controller(with_fixture: bool) -> Controller {
             selection: Selection::ALL,
             gain: Gain::Admittance { lin: 0.05, rot: 0.1, wrench: WrenchEstimate::Torque, clip: 1.0 },
             weight: 1.0,
+            feed_forward: 1.0,
         },
     ];
     if with_fixture {
@@ -37,6 +39,7 @@ fn controller(with_fixture: bool) -> Controller {
             selection: Selection::from_names(&["y", "z", "rz", "ry", "rx"]).unwrap(),
             gain: Gain::Fixed([1.0; 6]),
             weight: 35.0,
+            feed_forward: 1.0,
         });
     }
     Controller {

@@ -113,7 +113,7 @@ impl Controller {
             };
             for r in spec.selection.rows() {
                 a.row_mut(used).copy_from(&f.jchi.row(r));
-                rhs[used] = ydot_d[r] - f.u[r];
+                rhs[used] = ydot_d[r] - spec.feed_forward * f.u[r];
                 w[used] = spec.weight;
                 used += 1;
             }

@@ -88,6 +88,9 @@ pub struct LoopSpec {
     pub selection: Selection,
     pub gain: Gain,
     pub weight: f64,
+    /// Share of the object frame's own motion fed forward (`u_i`, eq. 8): 1 is the printed
+    /// method; less damps the relay of the two stations' motions through each other's loop a.
+    pub feed_forward: f64,
 }
 
 /// Pose and twist of an object frame, as a loop sees it: the frame its translational rows use

@@ -33,11 +33,15 @@ pub struct LoopA {
     pub kp: PerAxis,
     /// `w_a` (Table I: 1).
     pub weight: f64,
+    /// Share of the other simulated robot's twist fed forward. The printed method uses all of
+    /// it (1.0); with stations that step unsynchronised (as real processes do) that is
+    /// marginally stable and grows into a 1.5 Hz oscillation, so the default keeps 90 %.
+    pub feed_forward: f64,
 }
 
 impl Default for LoopA {
     fn default() -> Self {
-        Self { kp: PerAxis::All(20.0), weight: 1.0 }
+        Self { kp: PerAxis::All(20.0), weight: 1.0, feed_forward: 0.9 }
     }
 }
 
@@ -204,6 +208,9 @@ impl Loops {
                 return Err(format!("{n} must be finite and > 0, got {w}"));
             }
         }
+        if !(0.0..=1.0).contains(&self.a.feed_forward) {
+            return Err(format!("loops.a.feed_forward must be in [0, 1], got {}", self.a.feed_forward));
+        }
         let b = &self.b;
         for (n, v) in [
             ("loops.b.admittance_lin", b.admittance_lin),
@@ -230,6 +237,7 @@ impl Loops {
             selection: Selection::ALL,
             gain: Gain::Fixed(self.a.kp.axes()),
             weight: self.a.weight,
+            feed_forward: self.a.feed_forward,
         }
     }
 
@@ -249,6 +257,7 @@ impl Loops {
                 clip: b.clip,
             },
             weight: b.weight,
+            feed_forward: 1.0,
         }
     }
 
@@ -272,6 +281,7 @@ impl Loops {
             selection: self.fixture_selection(),
             gain: Gain::Fixed(c.kp.axes()),
             weight: c.weight,
+            feed_forward: 1.0,
         }
     }
 }

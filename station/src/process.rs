@@ -136,7 +136,7 @@ pub fn run(
 
     let dt = 1.0 / cfg.rate_hz;
     let kq = DVector::from_column_slice(&cfg.kq);
-    let mut link = PeerLink::new(cfg.supervision);
+    let mut link = PeerLink::new(cfg.supervision).with_clock_offset(clock_offset);
     let mut trace: Option<Trace> = None;
     let mut report = StationReport::default();
     let mut last_status = f64::NEG_INFINITY;
@@ -187,7 +187,7 @@ pub fn run(
                 tracing::warn!("{e}");
             }
             let mut pose = step.pose;
-            pose.t_send = t_unix;
+            pose.t_send = t_unix + dt_step; // the simulated robot's pose at the next step
             if let Err(e) = pose_out.put(&pose) {
                 tracing::warn!("{e}");
             }

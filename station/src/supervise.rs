@@ -3,9 +3,13 @@
 //!
 //! - A pose older than `timeout_s` means the peer is gone: loop a drops out and the station is
 //!   backdrivable only (the operator can still move the master; the slave holds its pose).
-//! - Between samples the last pose is extrapolated with its own twist for at most
-//!   `extrapolate_s`; after that it is a fixed target with zero twist, so a peer that stops
-//!   mid-motion does not drag this station on with its last velocity.
+//! - The peer's pose is stamped with the time it is valid for (`t_send`, the sender's clock);
+//!   loop a's target is that pose carried to *now* with its own twist, `p + v (now - t_send)`,
+//!   over at most `extrapolate_s` either way. Without this a pose that arrives "early" (the
+//!   sender stepped just before the receiver) would be fed forward twice, and the pair
+//!   oscillates (measured: growing 1.5 Hz oscillation at 100 Hz with unsynchronised stations).
+//!   A pose not refreshed for `extrapolate_s` becomes a fixed target with zero twist, so a peer
+//!   that stops mid-motion does not drag this station on with its last velocity.
 //! - When the peer returns after an absence, the simulated tool's speed is capped at
 //!   `ramp_max_speed` for `ramp_s`: loop a pulls the two simulated robots back together at a
 //!   bounded speed, never with a jump. (Ramping loop a's *weight* instead was tried and rejected:
@@ -68,11 +72,19 @@ pub struct PeerLink {
     /// When the current engagement started (after an absence or at first contact).
     engaged_at: Option<f64>,
     pub losses: u64,
+    clock_offset: f64,
 }
 
 impl PeerLink {
     pub fn new(cfg: Supervision) -> Self {
-        Self { cfg, last: None, engaged_at: None, losses: 0 }
+        Self { cfg, last: None, engaged_at: None, losses: 0, clock_offset: 0.0 }
+    }
+
+    /// `shared = local + offset`: how this process's clock maps onto the senders' `t_send`
+    /// clock (0 in virtual time; the Unix-time offset in a process).
+    pub fn with_clock_offset(mut self, offset: f64) -> Self {
+        self.clock_offset = offset;
+        self
     }
 
     /// A pose arrived at local time `t`.
@@ -96,12 +108,13 @@ impl PeerLink {
         let first = self.losses == 0;
         let ramp = self.cfg.ramp_s;
         let start = *self.engaged_at.get_or_insert(if first { t - ramp } else { t });
-        let age = (t - tr).max(0.0);
-        let ahead = age.min(self.cfg.extrapolate_s);
+        let e = self.cfg.extrapolate_s;
+        let since_arrival = t - tr;
+        let ahead = (t + self.clock_offset - msg.t_send).clamp(-e, e);
         for i in 0..3 {
             msg.p[i] += msg.v[i] * ahead;
         }
-        if age > self.cfg.extrapolate_s {
+        if since_arrival > e {
             msg.v = [0.0; 3];
             msg.w = [0.0; 3];
         }
@@ -137,13 +150,25 @@ mod tests {
     }
 
     #[test]
-    fn extrapolates_briefly_then_holds() {
+    fn carries_the_pose_to_now_then_holds() {
         let mut l = PeerLink::new(Supervision::default());
         l.observe(msg(1, 0.0, 0.1), 0.0);
         let a = l.target(0.01).unwrap();
         assert!((a.msg.p[0] - 0.001).abs() < 1e-12 && a.msg.v[0] == 0.1);
         let b = l.target(0.1).unwrap();
         assert!((b.msg.p[0] - 0.0025).abs() < 1e-12 && b.msg.v[0] == 0.0, "frozen after 25 ms");
+        // a pose valid 10 ms in the future (the sender just stepped) is carried back to now
+        let mut early = msg(2, 0.01, 0.1);
+        early.t_send = 0.21;
+        l.observe(early, 0.2);
+        let c = l.target(0.2).unwrap();
+        assert!((c.msg.p[0] - 0.009).abs() < 1e-12, "{}", c.msg.p[0]);
+        // a clock offset maps local time onto the sender's clock
+        let mut l = PeerLink::new(Supervision::default()).with_clock_offset(100.0);
+        let mut m = msg(1, 0.0, 0.1);
+        m.t_send = 100.0;
+        l.observe(m, 0.0);
+        assert!((l.target(0.01).unwrap().msg.p[0] - 0.001).abs() < 1e-12);
         assert!(l.target(0.25).is_none(), "gone after 200 ms");
         assert_eq!(l.losses, 1);
     }

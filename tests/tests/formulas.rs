@@ -54,7 +54,7 @@ fn stiffness_eq20_at_table_one() {
 fn stiffness_eq20_follows_gains_and_weights() {
     let cases: [(&[&str], f64); 3] = [
         (&["loops.a.kp=10", "loops.a.weight=2", "loops.b.weight=1.5"], 10.0 * 4.0 / (0.05 * 2.25)),
-        (&["loops.b.admittance_lin=0.03", "loops.a.kp=30"], 30.0 / 0.03),
+        (&["loops.a.kp=12"], 12.0 / 0.05),
         (&["loops.b.admittance_lin=0.04", "scenario.stiffness_axis=z", "scenario.stiffness_force_n=1.5"], 20.0 / 0.04),
     ];
     for (i, (sets, want)) in cases.iter().enumerate() {

@@ -19,6 +19,7 @@ fn loop_b(mode: WrenchEstimate) -> LoopSpec {
         selection: Selection::ALL,
         gain: Gain::Admittance { lin: 0.05, rot: 0.1, wrench: mode, clip: 1.0 },
         weight: 1.0,
+        feed_forward: 1.0,
     }
 }
 
@@ -36,6 +37,7 @@ fn loop_a_converges_at_its_gain() {
         selection: Selection::ALL,
         gain: Gain::Fixed([kp; 6]),
         weight: 1.0,
+        feed_forward: 1.0,
     }]);
     let m = &c.model;
     let mut robot = SimRobot::new(q0(), m.lower_limits(), m.upper_limits(), m.velocity_limits() * 100.0);
@@ -64,6 +66,7 @@ fn feed_forward_removes_lag() {
         selection: Selection::ALL,
         gain: Gain::Fixed([5.0; 6]),
         weight: 1.0,
+        feed_forward: 1.0,
     }]);
     let m = &c.model;
     let start = m.fk(&q0());
@@ -125,6 +128,7 @@ fn absent_peer_drops_loop_a() {
         selection: Selection::ALL,
         gain: Gain::Fixed([20.0; 6]),
         weight: 1.0,
+        feed_forward: 1.0,
     };
     let c = controller(vec![a, loop_b(WrenchEstimate::Torque)]);
     let qr = q0();
@@ -146,6 +150,7 @@ fn fixture_constrains_all_but_x() {
         selection: Selection::from_names(&["y", "z", "rz", "ry", "rx"]).unwrap(),
         gain: Gain::Fixed([4.0; 6]),
         weight: 35.0,
+        feed_forward: 1.0,
     }]);
     let zero = DVector::zeros(7);
     let q = q0();
