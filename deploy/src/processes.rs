@@ -36,6 +36,7 @@ pub fn plan(scenario: Scenario, cfg: &TeleopConfig, rig: &Rig, session: &str, du
         channel,
         teleop,
         fixture,
+        start_from_arm: scenario != Scenario::Admittance,
         duration_s,
         t0_unix,
     };

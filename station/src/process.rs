@@ -39,6 +39,9 @@ pub struct StationProcessConfig {
     pub teleop: bool,
     #[serde(default)]
     pub fixture: bool,
+    /// Start the simulated robot at the arm's first measured joints instead of `arm.q0`.
+    #[serde(default = "yes")]
+    pub start_from_arm: bool,
     /// Stop after this many seconds (0: run until stopped).
     #[serde(default)]
     pub duration_s: f64,
@@ -72,6 +75,10 @@ impl StationProcessConfig {
         self.channel.validate().map_err(|e| format!("channel.{e}"))?;
         Ok(())
     }
+}
+
+fn yes() -> bool {
+    true
 }
 
 pub fn unix_now() -> f64 {
@@ -169,6 +176,11 @@ pub fn run(
             meas.as_ref().filter(|(m, tr)| t - tr <= cfg.supervision.arm_timeout_s && m.qr.len() == cfg.kq.len());
         let new = fresh.filter(|(m, _)| last_meas.is_none_or(|(s, _)| m.seq != s) && t - last_step_t >= 0.9 * dt);
         if let Some((m, _)) = new {
+            if last_meas.is_none() && cfg.start_from_arm {
+                // start where the arm is: a station (re)started while the arm was moved away from
+                // its configured start pose must not yank it back
+                station.robot.q = DVector::from_column_slice(&m.qr);
+            }
             let dt_step = last_meas.map_or(dt, |(_, tm)| (m.t - tm).clamp(0.25 * dt, 4.0 * dt));
             last_meas = Some((m.seq, m.t));
             last_step_t = t;
