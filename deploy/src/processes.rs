@@ -52,7 +52,8 @@ pub fn plan(scenario: Scenario, cfg: &TeleopConfig, rig: &Rig, session: &str, du
         arm: cfg.arm.clone(),
         hand,
         object,
-        duration_s: duration_s + 1.0,
+        // the arms outlive the stations by a second, so that the stations end first
+        duration_s: if duration_s > 0.0 { duration_s + 1.0 } else { 0.0 },
         t0_unix,
     };
     let object = rig.slave.as_ref().and_then(|(_, a)| a.world.object);

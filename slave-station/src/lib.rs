@@ -27,7 +27,10 @@ pub fn build(
 ) -> Station {
     let reg = arm.registration.pose();
     let controller = Controller { model, loops: loops(cfg, &reg, fixture), kq: DVector::from_column_slice(kq), solver };
-    Station::new(Role::Slave, controller, DVector::from_column_slice(&arm.q0), reg)
+    let mut st = Station::new(Role::Slave, controller, DVector::from_column_slice(&arm.q0), reg);
+    // without its master the slave holds its pose (the master falls back to backdrivability)
+    st.hold_on_loss = true;
+    st
 }
 
 #[cfg(test)]

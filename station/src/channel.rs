@@ -5,11 +5,16 @@
 //! zero (`L` = latency, `J` = jitter), or is lost with probability `loss`. Jitter can reorder
 //! messages. On receive the newest arrived sample wins: older ones that arrived in the same
 //! window are counted as `superseded`, and any sample not newer than the last one delivered is
-//! dropped and counted as `dropped_stale`.
+//! dropped and counted as `dropped_stale` — unless nothing was delivered for
+//! [`RESTART_AFTER_S`]: then an old sequence number means the sender restarted, and its new
+//! stream is taken (counted in `restarts`).
 
 use crate::rng::SplitMix64;
 use protocol::Sequenced;
 use serde::{Deserialize, Serialize};
+
+/// Silence after which a lower sequence number is a restarted sender, not a stale sample.
+pub const RESTART_AFTER_S: f64 = 0.5;
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -49,6 +54,8 @@ pub struct ChannelStats {
     pub dropped_stale: u64,
     pub superseded: u64,
     pub lost_injected: u64,
+    #[serde(default)]
+    pub restarts: u64,
 }
 
 #[derive(Debug, Clone)]
@@ -57,6 +64,7 @@ pub struct Channel<T> {
     rng: SplitMix64,
     in_flight: Vec<(f64, T)>,
     last_seq: Option<u64>,
+    last_delivery_t: f64,
     pub stats: ChannelStats,
 }
 
@@ -67,6 +75,7 @@ impl<T: Sequenced> Channel<T> {
             cfg,
             in_flight: Vec::new(),
             last_seq: None,
+            last_delivery_t: f64::NEG_INFINITY,
             stats: ChannelStats::default(),
         }
     }
@@ -96,6 +105,10 @@ impl<T: Sequenced> Channel<T> {
             if self.in_flight[i].0 <= t + 1e-12 {
                 let (_, msg) = self.in_flight.swap_remove(i);
                 arrived += 1;
+                if self.last_seq.is_some_and(|s| msg.seq() <= s) && t - self.last_delivery_t > RESTART_AFTER_S {
+                    self.last_seq = None;
+                    self.stats.restarts += 1;
+                }
                 if self.last_seq.is_some_and(|s| msg.seq() <= s) {
                     self.stats.dropped_stale += 1;
                     arrived -= 1;
@@ -112,6 +125,7 @@ impl<T: Sequenced> Channel<T> {
             self.stats.received += 1;
             self.stats.superseded += arrived - 1;
             self.last_seq = Some(b.seq());
+            self.last_delivery_t = t;
         }
         best
     }
@@ -169,6 +183,18 @@ mod tests {
         assert!(c.stats.dropped_stale > 0, "jitter of +-20 ms at 1 kHz reorders");
         let s = c.stats;
         assert!(s.received + s.dropped_stale + s.superseded <= s.sent);
+    }
+
+    #[test]
+    fn a_restarted_sender_is_taken_after_silence() {
+        let mut c = Channel::new(ChannelConfig::default());
+        c.send(0.0, M(500));
+        assert_eq!(c.recv(0.0), Some(M(500)));
+        c.send(0.1, M(3));
+        assert_eq!(c.recv(0.1), None, "soon after: stale");
+        c.send(1.0, M(1));
+        assert_eq!(c.recv(1.0), Some(M(1)), "after silence: a new stream");
+        assert_eq!((c.stats.dropped_stale, c.stats.restarts), (1, 1));
     }
 
     #[test]

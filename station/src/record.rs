@@ -61,7 +61,8 @@ pub fn record(row: &mut RowBuilder, prefix: &str, st: &Station, step: &StationSt
     row.put3(prefix, "west_pose", &rot(b.and_then(|l| l.wrench_pose)));
     row.put(prefix, "clip", flag(out.loops.iter().any(|l| l.clipped)));
     row.put(prefix, "kb_max_rate", b.map_or(0.0, |l| l.max_rate));
-    row.put(prefix, "peer_active", flag(out.loops.iter().any(|l| l.name == "a" && l.active)));
+    // the peer's pose drove loop a (not the station's own held pose)
+    row.put(prefix, "peer_active", flag(!st.holding() && out.loops.iter().any(|l| l.name == "a" && l.active)));
     let vlim = st.controller.model.velocity_limits();
     let ratio = m.qr_dot.iter().zip(vlim.iter()).map(|(v, l)| v.abs() / l).fold(0.0, f64::max);
     row.put(prefix, "speed_ratio", ratio);

@@ -16,6 +16,11 @@ pub struct Station {
     /// The teleoperation frame in this arm's base.
     pub registration: Pose,
     seq: u64,
+    /// The tool-speed cap of a re-engagement in progress.
+    reengage_cap: Option<f64>,
+    /// Hold (loop a on its own pose) rather than backdrive alone while the peer is gone.
+    pub hold_on_loss: bool,
+    hold: Option<PoseMsg>,
     /// Cycles run, and cycles where loop b's gain clip was active.
     pub cycles: u64,
     pub clip_cycles: u64,
@@ -62,7 +67,23 @@ impl Station {
     pub fn new(role: Role, controller: Controller, q0: DVector<f64>, registration: Pose) -> Self {
         let m = &controller.model;
         let robot = SimRobot::new(q0, m.lower_limits(), m.upper_limits(), m.velocity_limits());
-        Self { role, controller, robot, registration, seq: 0, cycles: 0, clip_cycles: 0 }
+        Self {
+            role,
+            controller,
+            robot,
+            registration,
+            seq: 0,
+            reengage_cap: None,
+            hold_on_loss: false,
+            hold: None,
+            cycles: 0,
+            clip_cycles: 0,
+        }
+    }
+
+    /// Whether loop a is holding this station's own pose (peer gone, `hold_on_loss`).
+    pub fn holding(&self) -> bool {
+        self.hold.is_some()
     }
 
     /// A fresh pose message (new sequence number) for the simulated robot as it is, with no
@@ -88,14 +109,44 @@ impl Station {
         qr_dot: &DVector<f64>,
         peer: Option<&PeerTarget>,
     ) -> StationStep {
+        // Without a peer, a holding station (the slave) keeps loop a on its real tool's pose as
+        // it was when the peer went: it holds where it is instead of coasting with the arm's
+        // momentum (backdrivability alone), and without pulling the arm back to its setpoint.
+        if peer.is_some() {
+            self.hold = None;
+        } else if self.hold_on_loss && self.hold.is_none() {
+            let real = self.controller.model.fk(qr);
+            self.hold = Some(base_to_msg(self.role, self.seq, t, &real, &Twist::zero(), &self.registration));
+        }
+        let held = self.hold.map(|msg| PeerTarget { msg, speed_cap: None });
+        let peer = peer.or(held.as_ref());
         let peer_base = peer.map(|p| msg_to_base(&p.msg, &self.registration));
         let q = self.robot.q.clone();
         let out = self.controller.step(&ControllerInput { q: &q, qr, qr_dot, peer: peer_base, dt });
         let mut qdot = out.qdot.clone();
-        if let Some(cap) = peer.and_then(|p| p.speed_cap) {
+        // Re-engagement: cap the simulated tool's speed from the peer's return until the ramp
+        // time is over *and* loop a's own pull (Kp,a |p_error|) is below the cap, so that
+        // lifting the cap is not a jump either.
+        if let Some(c) = peer.and_then(|p| p.speed_cap) {
+            self.reengage_cap = Some(c);
+        }
+        if peer.is_none() || self.hold.is_some() {
+            self.reengage_cap = None;
+        }
+        if let Some(cap) = self.reengage_cap {
             let v = (out.jacobian.rows(0, 3) * &qdot).norm();
             if v > cap {
                 qdot *= cap / v;
+            }
+            let pull =
+                self.controller.loops.iter().zip(&out.loops).find_map(|(spec, rep)| match (&spec.gain, rep.active) {
+                    (itasc::Gain::Fixed(kp), true) if spec.source == itasc::Source::Peer => {
+                        Some(kp[0].max(kp[1]).max(kp[2]) * rep.chi.fixed_rows::<3>(0).norm())
+                    }
+                    _ => None,
+                });
+            if self.hold.is_none() && peer.is_some_and(|p| p.speed_cap.is_none()) && pull.is_some_and(|p| p < cap) {
+                self.reengage_cap = None;
             }
         }
         let (applied, limits) = self.robot.step(&qdot, dt);
