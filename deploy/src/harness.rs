@@ -8,7 +8,7 @@ use protocol::PoseMsg;
 use sim_arm::ArmSim;
 use station::record::{record, Measured};
 use station::trace::{RowBuilder, Trace};
-use station::{Channel, ChannelConfig, ChannelStats, PeerLink, Station, StationStep, Supervision};
+use station::{Channel, ChannelStats, PeerLink, Station, StationStep};
 use std::time::Instant;
 
 /// What a run produced besides its trace.
@@ -33,14 +33,12 @@ pub struct RunStats {
 /// `progress(t)` is called about 50 times.
 pub fn run_in_process(
     mut rig: Rig,
-    rate_hz: f64,
+    cfg: &crate::config::TeleopConfig,
     duration_s: f64,
-    to_slave: ChannelConfig,
-    to_master: ChannelConfig,
-    supervision: Supervision,
-    slave_phase_s: f64,
     mut progress: impl FnMut(f64),
 ) -> (Trace, RunStats) {
+    let (rate_hz, slave_phase_s, supervision) = (cfg.rate_hz, cfg.scenario.slave_phase_s, cfg.supervision);
+    let (to_slave, to_master) = (cfg.channel.to_slave, cfg.channel.to_master);
     let dt = 1.0 / rate_hz;
     let n = (duration_s * rate_hz).round() as u64;
     let kq = DVector::from_column_slice(&rig.m_arm.config().kq);

@@ -264,29 +264,20 @@ pub fn run(req: &RunRequest) -> Result<RunOutput> {
     let show = req.progress;
     let tty = std::io::IsTerminal::is_terminal(&std::io::stderr());
     let mut last_decile = -1i64;
-    let (trace, stats) = harness::run_in_process(
-        rig,
-        cfg.rate_hz,
-        duration_s,
-        cfg.channel.to_slave,
-        cfg.channel.to_master,
-        cfg.supervision,
-        cfg.scenario.slave_phase_s,
-        |t: f64| {
-            if !show {
-                return;
+    let (trace, stats) = harness::run_in_process(rig, &cfg, duration_s, |t: f64| {
+        if !show {
+            return;
+        }
+        if tty {
+            eprint!("\r[teleop] {} {:6.1}/{:.1} s virtual", req.scenario.name(), t, duration_s);
+        } else {
+            let decile = (10.0 * t / duration_s).floor() as i64;
+            if decile > last_decile {
+                last_decile = decile;
+                eprintln!("[teleop] {} {:6.1}/{:.1} s virtual", req.scenario.name(), t, duration_s);
             }
-            if tty {
-                eprint!("\r[teleop] {} {:6.1}/{:.1} s virtual", req.scenario.name(), t, duration_s);
-            } else {
-                let decile = (10.0 * t / duration_s).floor() as i64;
-                if decile > last_decile {
-                    last_decile = decile;
-                    eprintln!("[teleop] {} {:6.1}/{:.1} s virtual", req.scenario.name(), t, duration_s);
-                }
-            }
-        },
-    );
+        }
+    });
     if show && tty {
         eprintln!();
     }

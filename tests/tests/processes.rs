@@ -5,7 +5,7 @@
 mod common;
 use common::*;
 use deploy::processes::{binary, free_port, plan, read_csv};
-use deploy::{RunRequest, Scenario, TeleopConfig};
+use deploy::{Scenario, TeleopConfig};
 use protocol::{encode, keys, PoseMsg, Role};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
