@@ -51,6 +51,22 @@ enum Cmd {
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
     },
+    /// Write the four processes' configuration files for a scenario (to start them by hand,
+    /// e.g. on separate machines): master-station.toml, slave-station.toml, sim-arm-left.toml,
+    /// sim-arm-right.toml.
+    Plan {
+        scenario: Scenario,
+        /// Session name: the key-expression namespace of this teleoperation pair.
+        #[arg(long, default_value = "lab")]
+        session: String,
+        /// Stop the processes after S seconds (default: run until Ctrl-C).
+        #[arg(long, value_name = "S", default_value_t = 0.0)]
+        duration: f64,
+        #[command(flatten)]
+        cfg: ConfigArgs,
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+    },
     /// Print the effective configuration as TOML.
     Config {
         #[command(flatten)]
@@ -122,6 +138,24 @@ fn main() -> Result<()> {
             let out = deploy::run(&req)?;
             emit(&(serde_json::to_string_pretty(&out.summary)? + "\n"))?;
             eprintln!("[teleop] wrote {}", out.dir.display());
+        }
+        Cmd::Plan { scenario, session, duration, cfg, out } => {
+            protocol::keys::check_session(&session).map_err(anyhow::Error::msg).context("--session")?;
+            anyhow::ensure!(duration.is_finite() && duration >= 0.0, "--duration {duration}: must be >= 0");
+            let cfg = TeleopConfig::load(cfg.config.as_deref(), &cfg.sets)?;
+            let rig = deploy::scenario::build(scenario, &cfg).map_err(anyhow::Error::msg)?;
+            // trace time counts from the start of the first process when t0 is 0
+            let plan = deploy::processes::plan(scenario, &cfg, &rig, &session, duration, 0.0);
+            std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+            for (name, text) in [
+                ("master-station.toml", toml::to_string(&plan.master)?),
+                ("slave-station.toml", toml::to_string(&plan.slave)?),
+                ("sim-arm-left.toml", toml::to_string(&plan.left)?),
+                ("sim-arm-right.toml", toml::to_string(&plan.right)?),
+            ] {
+                std::fs::write(out.join(name), text).with_context(|| format!("writing {name}"))?;
+            }
+            eprintln!("[teleop] wrote the {} plan for session '{session}' to {}", scenario.name(), out.display());
         }
         Cmd::Config { cfg } => emit(&TeleopConfig::load(cfg.config.as_deref(), &cfg.sets)?.to_toml())?,
         Cmd::Model { urdf, base, tip, arm, q } => {
