@@ -3,6 +3,7 @@
 //! - raw: bytes of a pose's length, echoed by a callback;
 //! - pose hop: a `PoseMsg` through the project's `Outbox` / `Inbox` (encode, decode and checks on
 //!   both sides), echoed as the other station's pose.
+//!
 //! Prints round-trip p50 / p99 of each and the ratio. A benchmark, not a test.
 
 use protocol::{encode, keys, PoseMsg, Role};
