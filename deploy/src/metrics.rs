@@ -88,12 +88,7 @@ fn peak(a: &[Vector3<f64>]) -> f64 {
 }
 
 pub fn percentile(xs: &[f64], p: f64) -> f64 {
-    if xs.is_empty() {
-        return 0.0;
-    }
-    let mut v = xs.to_vec();
-    v.sort_by(|a, b| a.total_cmp(b));
-    v[((v.len() - 1) as f64 * p).round() as usize]
+    station::process::percentile(&mut xs.to_vec(), p)
 }
 
 pub fn stability(tr: &Trace, rate_hz: f64) -> Stability {

@@ -85,13 +85,10 @@ pub struct ArmProcessConfig {
 
 impl ArmProcessConfig {
     pub fn load(path: &std::path::Path) -> Result<Self, String> {
-        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-        let cfg: Self = toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
-        keys::check_session(&cfg.session).map_err(|e| format!("{}: {e}", path.display()))?;
-        if let Some(o) = &cfg.object {
-            o.validate().map_err(|e| format!("{}: {e}", path.display()))?;
-        }
-        Ok(cfg)
+        station::process::load_toml(path, |cfg: &Self| {
+            keys::check_session(&cfg.session)?;
+            cfg.object.as_ref().map_or(Ok(()), |o| o.validate())
+        })
     }
 
     /// The simulated arm at its start configuration, in its world.

@@ -50,12 +50,21 @@ pub struct StationProcessConfig {
     pub t0_unix: f64,
 }
 
+/// Read a process's TOML file and check it; every error names the file.
+pub fn load_toml<T: serde::de::DeserializeOwned>(
+    path: &std::path::Path,
+    check: impl FnOnce(&T) -> Result<(), String>,
+) -> Result<T, String> {
+    let at = |e: String| format!("{}: {e}", path.display());
+    let text = std::fs::read_to_string(path).map_err(|e| at(e.to_string()))?;
+    let cfg: T = toml::from_str(&text).map_err(|e| at(e.to_string()))?;
+    check(&cfg).map_err(at)?;
+    Ok(cfg)
+}
+
 impl StationProcessConfig {
     pub fn load(path: &std::path::Path) -> Result<Self, String> {
-        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-        let cfg: Self = toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
-        cfg.validate().map_err(|e| format!("{}: {e}", path.display()))?;
-        Ok(cfg)
+        load_toml(path, Self::validate)
     }
 
     pub fn validate(&self) -> Result<(), String> {
@@ -103,7 +112,8 @@ pub struct StationReport {
     pub step_us_p99: f64,
 }
 
-fn percentile(xs: &mut [f64], p: f64) -> f64 {
+/// The `p` quantile (0..=1) of `xs` (sorted in place); 0 for none.
+pub fn percentile(xs: &mut [f64], p: f64) -> f64 {
     if xs.is_empty() {
         return 0.0;
     }
