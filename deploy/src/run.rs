@@ -385,6 +385,10 @@ fn run_processes(
     duration_s: f64,
     dir: PathBuf,
 ) -> Result<RunOutput> {
+    // find (or build) the binaries first: the run's clock starts when the processes do
+    for name in ["sim-arm", "master-station", "slave-station"] {
+        crate::processes::binary(name)?;
+    }
     let t0 = station::process::unix_now();
     let session = format!("run-{}-{}", std::process::id(), t0 as u64);
     let plan = crate::processes::plan(req.scenario, cfg, &rig, &session, duration_s, t0);
