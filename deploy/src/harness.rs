@@ -104,6 +104,7 @@ fn record_arm(row: &mut RowBuilder, prefix: &str, st: &Station, step: &StationSt
     let m = arm.measurement();
     let ww = arm.world_wrench();
     let meas = Measured {
+        t: m.t,
         qr: &m.qr,
         qr_dot: &m.qr_dot,
         tau: &m.tau,

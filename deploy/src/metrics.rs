@@ -29,7 +29,8 @@ pub struct Stability {
     pub max_joint_speed_ratio: f64,
     /// Largest RMS real-tool acceleration over 1 s windows, m/s² (limit 5).
     pub max_tool_accel_rms_mps2: f64,
-    /// The last window's RMS acceleration is over 3× the median window's (and over 0.5 m/s²).
+    /// The last three windows' RMS accelerations rise, the last over 3× the median window's
+    /// (and over 0.5 m/s²).
     pub growing_oscillation: bool,
 }
 
@@ -108,18 +109,29 @@ pub fn stability(tr: &Trace, rate_hz: f64) -> Stability {
             f64::INFINITY
         }
     });
-    let dt = 1.0 / rate_hz;
     let win = (rate_hz.round() as usize).max(3);
     let mut windows: Vec<f64> = Vec::new();
     for p in &prefixes {
         let pos = v3(tr, &format!("{p}_real"));
+        // second difference on the arm's own sample times (a process's cycles are not evenly
+        // spaced, and the real tool's position belongs to the sample, not to the cycle)
+        let t = tr.col(&format!("{p}_meas_t"));
         let acc: Vec<f64> = (1..pos.len().saturating_sub(1))
-            .map(|k| ((pos[k + 1] - pos[k] * 2.0 + pos[k - 1]) / (dt * dt)).norm())
+            .filter(|k| t[k + 1] > t[*k] && t[*k] > t[k - 1])
+            .map(|k| {
+                let v1 = (pos[k] - pos[k - 1]) / (t[k] - t[k - 1]);
+                let v2 = (pos[k + 1] - pos[k]) / (t[k + 1] - t[k]);
+                ((v2 - v1) / (0.5 * (t[k + 1] - t[k - 1]))).norm()
+            })
             .collect();
         let ws: Vec<f64> = acc.chunks(win).filter(|c| c.len() * 2 >= win).map(|c| rms(c.iter().copied())).collect();
-        if let (Some(last), false) = (ws.last(), ws.is_empty()) {
+        // growing: the last three windows rise, and the last is well above the run's median
+        // (one late cycle of a process under load is a spike, not a growing oscillation)
+        if ws.len() >= 4 {
+            let n = ws.len();
+            let rising = ws[n - 3] < ws[n - 2] && ws[n - 2] < ws[n - 1];
             let med = percentile(&ws, 0.5);
-            if *last > 3.0 * med && *last > 0.5 {
+            if rising && ws[n - 1] > 3.0 * med && ws[n - 1] > 0.5 {
                 windows.push(f64::INFINITY);
             }
         }

@@ -191,7 +191,8 @@ pub fn run(
                 // its configured start pose must not yank it back
                 station.robot.q = DVector::from_column_slice(&m.qr);
             }
-            let dt_step = last_meas.map_or(dt, |(_, tm)| (m.t - tm).clamp(0.25 * dt, 4.0 * dt));
+            // a late cycle integrates at most two periods: no jump of the setpoint after a stall
+            let dt_step = last_meas.map_or(dt, |(_, tm)| (m.t - tm).clamp(0.25 * dt, 2.0 * dt));
             last_meas = Some((m.seq, m.t));
             last_step_t = t;
             let target = link.target(t);
@@ -216,7 +217,7 @@ pub fn run(
             let mut row = RowBuilder::new(trace.is_none());
             row.put("", "t", t_unix);
             let nan = Vector3::from_element(f64::NAN);
-            let measured = Measured { qr: &qr, qr_dot: &qr_dot, tau: &tau, hand: nan, contact: nan };
+            let measured = Measured { t: m.t, qr: &qr, qr_dot: &qr_dot, tau: &tau, hand: nan, contact: nan };
             record(&mut row, prefix, &station, &step, &measured, &kq);
             let tr = trace.get_or_insert_with(|| Trace::new(std::mem::take(&mut row.names)));
             tr.push(row.values);

@@ -10,6 +10,8 @@ use nalgebra::{DVector, Vector3};
 /// What the arm reported this cycle; `hand` and `contact` are the world's forces at the tool
 /// (known in simulation only; NaN where the process cannot know them).
 pub struct Measured<'a> {
+    /// When the arm sampled `qr` (the trace's time base).
+    pub t: f64,
     pub qr: &'a DVector<f64>,
     pub qr_dot: &'a DVector<f64>,
     pub tau: &'a DVector<f64>,
@@ -51,6 +53,7 @@ pub fn record(row: &mut RowBuilder, prefix: &str, st: &Station, step: &StationSt
     let rot =
         |w: Option<nalgebra::Vector6<f64>>| w.map_or(Vector3::zeros(), |w| reg_inv.r * Vector3::new(w[0], w[1], w[2]));
     let b = out.loops.iter().find(|l| l.name == "b");
+    row.put(prefix, "meas_t", m.t);
     row.put3(prefix, "real", &to_tele(&out.o1b));
     row.put3(prefix, "sim", &to_tele(&out.o2));
     row.put3(prefix, "real_v", &(reg_inv.r * out.o1b_twist.v));
