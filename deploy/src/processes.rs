@@ -68,27 +68,35 @@ pub fn free_port() -> Result<u16> {
     Ok(l.local_addr()?.port())
 }
 
-/// Where the process binaries are: beside this executable. Launched through `cargo run`, a
-/// missing one is built first with the same cargo and profile.
+/// Where the process binaries are: beside this executable. Launched through cargo (`cargo run`,
+/// `cargo test`), they are first brought up to date with the same cargo and profile, once per
+/// launcher process: a stale sibling binary must not be run against a newer launcher.
 pub fn binary(name: &str) -> Result<PathBuf> {
+    static BUILT: std::sync::OnceLock<std::result::Result<(), String>> = std::sync::OnceLock::new();
     let exe = std::env::current_exe().context("locating the teleop executable")?;
     let dir = exe.parent().context("teleop executable has no folder")?.to_path_buf();
     let dir = if dir.ends_with("deps") { dir.parent().map(Path::to_path_buf).unwrap_or(dir) } else { dir };
+    if let Ok(cargo) = std::env::var("CARGO") {
+        let built = BUILT.get_or_init(|| {
+            eprintln!("[teleop] cargo build -p master-station -p slave-station -p sim-arm");
+            let mut cmd = Command::new(cargo);
+            cmd.args(["build", "-q", "-p", "master-station", "-p", "slave-station", "-p", "sim-arm"]);
+            if dir.ends_with("release") {
+                cmd.arg("--release");
+            }
+            match cmd.status() {
+                Ok(s) if s.success() => Ok(()),
+                Ok(s) => Err(format!("cargo build of the process binaries failed ({s})")),
+                Err(e) => Err(format!("running cargo build: {e}")),
+            }
+        });
+        if let Err(e) = built {
+            bail!("{e}");
+        }
+    }
     let path = dir.join(name);
     if path.exists() {
         return Ok(path);
-    }
-    if let Ok(cargo) = std::env::var("CARGO") {
-        eprintln!("[teleop] building the process binaries (cargo build -p master-station -p slave-station -p sim-arm)");
-        let mut cmd = Command::new(cargo);
-        cmd.args(["build", "-p", "master-station", "-p", "slave-station", "-p", "sim-arm"]);
-        if dir.ends_with("release") {
-            cmd.arg("--release");
-        }
-        let ok = cmd.status().context("running cargo build")?.success();
-        if ok && path.exists() {
-            return Ok(path);
-        }
     }
     bail!("{} not found: build the workspace's binaries first (cargo build --workspace --bins)", path.display())
 }
