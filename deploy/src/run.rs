@@ -103,13 +103,13 @@ pub struct LoopBReport {
 pub struct NetDirection {
     /// Published by the sender.
     pub sent: u64,
-    /// Decoded by the receiver and put on its (injected) channel.
-    pub arrived: u64,
-    /// Delivered to the controller (newest wins).
+    /// Decoded and accepted by the receiver (put on its injected channel).
     pub received: u64,
+    /// Handed to the controller (the newest sample wins each cycle).
+    pub delivered: u64,
     /// Older than the last delivered sequence number.
     pub dropped_stale: u64,
-    /// Arrived together with a newer one in the same cycle.
+    /// Arrived together with a newer one before the controller's cycle.
     pub superseded: u64,
     /// Payloads the decoder refused.
     pub rejected: u64,
@@ -121,8 +121,8 @@ impl NetDirection {
     pub fn in_memory(c: &ChannelStats) -> Self {
         Self {
             sent: c.sent,
-            arrived: c.sent,
-            received: c.received,
+            received: c.sent,
+            delivered: c.received,
             dropped_stale: c.dropped_stale,
             superseded: c.superseded,
             rejected: 0,
@@ -134,8 +134,8 @@ impl NetDirection {
         let c = &receiver.channel;
         Self {
             sent,
-            arrived: c.sent,
-            received: c.received,
+            received: receiver.poses_received,
+            delivered: c.received,
             dropped_stale: c.dropped_stale,
             superseded: c.superseded,
             rejected: receiver.poses_rejected,

@@ -162,6 +162,16 @@ pub fn run(
         Role::Master => "m",
         Role::Slave => "s",
     };
+    // Start once the arm is heard and the peer listens (or after 5 s): poses published to no
+    // one while the system comes up are not worth counting as sent.
+    let ready = Instant::now();
+    while !shutdown.load(Ordering::Relaxed) && ready.elapsed() < Duration::from_secs(5) {
+        let arm_heard = arm_slot.lock().map(|g| g.is_some()).unwrap_or(false);
+        if arm_heard && pose_out.matched() {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
     tracing::info!(role = role.name(), session = %cfg.session, rate_hz = cfg.rate_hz, "station running");
     let mut step_us: Vec<f64> = Vec::new();
     // The loop is driven by the arm: one step per new joint measurement (as the paper's
