@@ -285,37 +285,35 @@ pub fn merge(run: &ProcessRun, cfg: &TeleopConfig, with_slave: bool) -> Trace {
     let (mut si, mut li, mut ri) = (0, 0, 0);
     let rot_m = cfg.master.registration.pose().r.inverse();
     let rot_s = cfg.slave.registration.pose().r.inverse();
-    let world = |tr: &Trace, k: usize, base: usize, r: &nalgebra::Rotation3<f64>| {
-        r * nalgebra::Vector3::new(tr.rows[k][base], tr.rows[k][base + 1], tr.rows[k][base + 2])
+    // where the arm traces' world forces (columns 1..7: hand xyz, contact xyz) go in each row
+    let cols = |tr: &Trace, prefix: &str, offset: usize| -> Vec<Option<usize>> {
+        ["hand", "contact"]
+            .iter()
+            .flat_map(|n| ["x", "y", "z"].map(|a| tr.index(&format!("{prefix}_{n}_{a}")).map(|i| i - offset)))
+            .collect()
+    };
+    let (m_cols, s_cols_world) = (cols(m, "m", 0), cols(s, "s", 1));
+    let fill = |row: &mut [f64], arm: &Trace, k: usize, at: &[Option<usize>], r: &nalgebra::Rotation3<f64>| {
+        for (j, base) in [1usize, 4].iter().enumerate() {
+            let v = r * nalgebra::Vector3::new(arm.rows[k][*base], arm.rows[k][base + 1], arm.rows[k][base + 2]);
+            for a in 0..3 {
+                if let Some(i) = at[3 * j + a] {
+                    row[i] = v[a];
+                }
+            }
+        }
     };
     for (k, row) in m.rows.iter().enumerate() {
         let t = mt[k];
         let mut r = row.clone();
-        if let Some(li) = at_or_before(&lt, t, &mut li) {
-            let (h, c) = (world(&run.left, li, 1, &rot_m), world(&run.left, li, 4, &rot_m));
-            for (a, v) in ["x", "y", "z"].iter().zip(h.iter()) {
-                if let Some(i) = m.index(&format!("m_hand_{a}")) {
-                    r[i] = *v;
-                }
-            }
-            for (a, v) in ["x", "y", "z"].iter().zip(c.iter()) {
-                if let Some(i) = m.index(&format!("m_contact_{a}")) {
-                    r[i] = *v;
-                }
-            }
+        if let Some(lk) = at_or_before(&lt, t, &mut li) {
+            fill(&mut r, &run.left, lk, &m_cols, &rot_m);
         }
         if !st.is_empty() {
             let Some(sk) = at_or_before(&st, t, &mut si) else { continue };
             let mut srow: Vec<f64> = s_cols.iter().map(|i| s.rows[sk][*i]).collect();
             if let Some(rk) = at_or_before(&rt, t, &mut ri) {
-                let (h, c) = (world(&run.right, rk, 1, &rot_s), world(&run.right, rk, 4, &rot_s));
-                for (name, v) in [("s_hand", h), ("s_contact", c)] {
-                    for (a, x) in ["x", "y", "z"].iter().zip(v.iter()) {
-                        if let Some(i) = s.index(&format!("{name}_{a}")) {
-                            srow[i - 1] = *x;
-                        }
-                    }
-                }
+                fill(&mut srow, &run.right, rk, &s_cols_world, &rot_s);
             }
             r.extend(srow);
         }

@@ -7,7 +7,7 @@ use crate::model::ArmModel;
 use crate::pose::{Pose, Twist};
 use crate::solver::{self, SolverConfig};
 use crate::wrench;
-use nalgebra::{DMatrix, DVector, Matrix6, Vector3, Vector6};
+use nalgebra::{DMatrix, DVector, Matrix6, Vector6};
 
 /// A station's iTaSC controller: the arm model, the constraint set, the joint gains `Kq` of the
 /// real arm's position controller (loop b needs them for `Ko`), and the solver settings.
@@ -67,7 +67,7 @@ impl Controller {
         let (o2, jac) = self.model.fk_jacobian(inp.q);
         let (o1b, jac_r) = self.model.fk_jacobian(inp.qr);
         let tr = &jac_r * inp.qr_dot;
-        let o1b_twist = Twist { v: Vector3::new(tr[0], tr[1], tr[2]), w: Vector3::new(tr[3], tr[4], tr[5]) };
+        let o1b_twist = Twist::from_stacked(tr.as_slice());
         let dq = inp.q - inp.qr;
 
         let n = self.model.dof();

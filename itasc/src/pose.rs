@@ -64,6 +64,11 @@ impl Twist {
         Self::default()
     }
 
+    /// From a 6-vector `[v; w]` (a Jacobian times joint velocities).
+    pub fn from_stacked(t: &[f64]) -> Twist {
+        Twist { v: Vector3::new(t[0], t[1], t[2]), w: Vector3::new(t[3], t[4], t[5]) }
+    }
+
     /// Re-express a twist of a frame when the world frame is rotated by `r` (`new = r * old`).
     pub fn rotated(&self, r: &Rotation3<f64>) -> Twist {
         Twist { v: r * self.v, w: r * self.w }

@@ -110,12 +110,6 @@ impl Sequenced for JointMeasurement {
     }
 }
 
-impl Sequenced for StationStatus {
-    fn seq(&self) -> u64 {
-        self.seq
-    }
-}
-
 impl Sequenced for JointSetpoint {
     fn seq(&self) -> u64 {
         self.seq

@@ -230,7 +230,7 @@ impl ArmSim {
     pub fn tool(&self) -> (Pose, Twist) {
         let (p, j) = self.model.fk_jacobian(&self.q);
         let t = &j * &self.qd;
-        (p, Twist { v: Vector3::new(t[0], t[1], t[2]), w: Vector3::new(t[3], t[4], t[5]) })
+        (p, Twist::from_stacked(t.as_slice()))
     }
 
     /// The world's wrench on the tool at the last physics step.
@@ -283,7 +283,7 @@ impl ArmSim {
         if !self.world.is_empty() {
             let (pose, jac) = self.dynamics.tool_jacobian(&kin);
             let tw = &jac * &self.qd;
-            let twist = Twist { v: Vector3::new(tw[0], tw[1], tw[2]), w: Vector3::new(tw[3], tw[4], tw[5]) };
+            let twist = Twist::from_stacked(tw.as_slice());
             self.last_wrench = self.world.wrench(self.time(), &pose, &twist);
             let w = self.last_wrench.total();
             tau += jac.transpose() * DVector::from_column_slice(w.as_slice());

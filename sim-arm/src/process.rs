@@ -10,7 +10,7 @@ use nalgebra::{DVector, Vector3};
 use protocol::{keys, JointMeasurement, JointSetpoint};
 use serde::{Deserialize, Serialize};
 use station::net::{self, NetError, Outbox};
-use station::trace::{RowBuilder, Trace};
+use station::trace::Trace;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -188,12 +188,9 @@ pub fn run(
             tracing::warn!("{e}");
         }
         let w = arm.world_wrench();
-        let mut row = RowBuilder::new(false);
-        row.put("", "t", t);
-        for v in w.hand.iter().take(3).chain(w.contact.iter().take(3)) {
-            row.put("", "", *v);
-        }
-        trace.push(row.values);
+        trace.push(
+            [t].into_iter().chain(w.hand.iter().take(3).copied()).chain(w.contact.iter().take(3).copied()).collect(),
+        );
         k += 1;
         sleep_until(epoch, &mut k, period);
     }

@@ -129,11 +129,6 @@ impl<T: Sequenced> Channel<T> {
         }
         best
     }
-
-    /// Forget the last delivered sequence number (a restarted peer starts again at 0).
-    pub fn reset_sequence(&mut self) {
-        self.last_seq = None;
-    }
 }
 
 #[cfg(test)]

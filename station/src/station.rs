@@ -155,7 +155,7 @@ impl Station {
             self.clip_cycles += 1;
         }
         let tw = &out.jacobian * &applied;
-        let twist = Twist { v: Vector3::new(tw[0], tw[1], tw[2]), w: Vector3::new(tw[3], tw[4], tw[5]) };
+        let twist = Twist::from_stacked(tw.as_slice());
         let o2_next = self.controller.model.fk(&self.robot.q);
         self.seq += 1;
         let pose = base_to_msg(self.role, self.seq, t + dt, &o2_next, &twist, &self.registration);

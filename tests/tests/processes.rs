@@ -119,12 +119,16 @@ fn work_dir(name: &str) -> PathBuf {
 #[test]
 fn processes_match_virtual_time() {
     let _serial = serial();
-    let (_, real) = run(Scenario::Teleop, "proc-teleop", &[], |r| {
+    let (out, real) = run(Scenario::Teleop, "proc-teleop", &[], |r| {
         r.in_process = false;
         r.duration_s = Some(12.0);
     });
     let (_, virt) = run(Scenario::Teleop, "proc-teleop-virt", &[], |r| r.duration_s = Some(12.0));
     assert_eq!(real["mode"], "processes");
+    // the arms' world forces were merged into the stations' rows (NaN there otherwise)
+    let hand = out.trace.col("m_hand_x");
+    assert!(hand.iter().filter(|v| v.is_finite()).count() > hand.len() / 2, "hand force merged");
+    assert!(out.trace.col("s_contact_x").iter().all(|v| v.is_finite()), "contact force merged");
     assert_eq!(real["stable"], true, "{}", real["stability"]);
     let (e_real, e_virt) = (metric(&real, "teleop_error_rms_m"), metric(&virt, "teleop_error_rms_m"));
     eprintln!("teleop_error_rms_m: processes {e_real:.5}, in-process {e_virt:.5}");

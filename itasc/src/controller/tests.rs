@@ -2,7 +2,7 @@ use super::*;
 use crate::loops::Selection;
 use crate::pr2::{self, Side};
 use crate::sim_robot::SimRobot;
-use nalgebra::Rotation3;
+use nalgebra::{Rotation3, Vector3};
 
 fn kq() -> DVector<f64> {
     DVector::from_row_slice(&[240.0, 120.0, 100.0, 70.0, 30.0, 30.0, 30.0])
