@@ -1,11 +1,11 @@
 //! The effective configuration of a run: Table I defaults, then a TOML file (`--config`), then
 //! `--set KEY=VALUE` overrides. Unknown keys are errors that name the key.
 
-use crate::scenario::ScenarioSettings;
+use crate::settings::{Channels, HandSettings, ScenarioSettings};
+use itasc::Invalid;
 use serde::{Deserialize, Serialize};
-use sim_arm::{ArmConfig, HandGrasp, Object};
+use sim_arm::{ArmConfig, Object};
 use station::config::{Loops, Solver, StationArm};
-use station::ChannelConfig;
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -28,31 +28,6 @@ pub struct TeleopConfig {
     pub channel: Channels,
     /// Peer and arm timeouts, extrapolation, re-engagement ramp.
     pub supervision: station::Supervision,
-}
-
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct HandSettings {
-    pub grasp: HandGrasp,
-    /// Circles in the x-y plane: radius m, period s, and the time over which the radius grows.
-    pub radius_m: f64,
-    pub period_s: f64,
-    pub ramp_s: f64,
-}
-
-impl Default for HandSettings {
-    fn default() -> Self {
-        Self { grasp: HandGrasp::default(), radius_m: 0.05, period_s: 8.0, ramp_s: 3.0 }
-    }
-}
-
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
-#[serde(deny_unknown_fields, default)]
-pub struct Channels {
-    /// Poses travelling master → slave.
-    pub to_slave: ChannelConfig,
-    /// Poses travelling slave → master.
-    pub to_master: ChannelConfig,
 }
 
 impl Default for TeleopConfig {
@@ -84,7 +59,7 @@ pub enum ConfigError {
     #[error("--set {arg}: {message}")]
     SetValue { arg: String, message: String },
     #[error("config: {0}")]
-    Invalid(String),
+    Invalid(#[from] Invalid),
 }
 
 impl TeleopConfig {
@@ -113,7 +88,7 @@ impl TeleopConfig {
     pub fn with_set(&self, arg: &str) -> Result<Self, ConfigError> {
         let (key, raw) = arg.split_once('=').ok_or_else(|| ConfigError::SetSyntax { arg: arg.into() })?;
         let key = key.trim();
-        let mut root = toml::Value::try_from(self).map_err(|e| ConfigError::Invalid(e.to_string()))?;
+        let mut root = toml::Value::try_from(self).map_err(|e| ConfigError::SetValue { arg: arg.into(), message: e.to_string() })?;
         let mut node = &mut root;
         let parts: Vec<&str> = key.split('.').collect();
         for (i, part) in parts.iter().enumerate() {
@@ -135,42 +110,60 @@ impl TeleopConfig {
             }
             node = table.get_mut(*part).expect("checked");
         }
+        let expected = describe(node);
         let parsed = parse_value(raw.trim());
         *node = coerce_like(node, parsed);
-        root.try_into()
-            .map_err(|e: toml::de::Error| ConfigError::SetValue { arg: arg.into(), message: e.message().to_string() })
+        root.try_into().map_err(|e: toml::de::Error| {
+            let why = e.message();
+            // serde's words for an untagged enum say nothing a user can act on
+            let why = if why.contains("untagged") { String::new() } else { format!(": {why}") };
+            ConfigError::SetValue { arg: arg.into(), message: format!("expected {expected}, got '{}'{why}", raw.trim()) }
+        })
     }
 
+    /// Every error names the key, e.g. `config: loops.a.kp: must be finite and >= 0, got [...]`.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        let inv = ConfigError::Invalid;
-        if !(self.rate_hz.is_finite() && self.rate_hz > 0.0) {
-            return Err(inv(format!("rate_hz must be > 0, got {}", self.rate_hz)));
-        }
-        self.loops.validate().map_err(inv)?;
-        for (name, arm) in [("master", &self.master), ("slave", &self.slave)] {
-            if arm.q0.len() != 7 || arm.q0.iter().any(|v| !v.is_finite()) {
-                return Err(inv(format!("{name}.q0 must have 7 finite entries, got {:?}", arm.q0)));
-            }
-        }
+        itasc::invalid::positive("rate_hz", self.rate_hz)?;
+        self.loops.validate()?;
+        self.master.validate().map_err(|e| e.within("master"))?;
+        self.slave.validate().map_err(|e| e.within("slave"))?;
         if self.master.side == self.slave.side {
-            return Err(inv(format!("master and slave are both the {:?} arm", self.master.side)));
+            let side = self.master.side.name();
+            return Err(Invalid::new("slave.side", format!("master and slave are both the {side} arm")).into());
         }
-        self.arm.validate(7, "pr2 arm").map_err(|e| inv(e.to_string()))?;
-        self.object.validate().map_err(inv)?;
-        self.channel.to_slave.validate().map_err(|e| inv(format!("channel.to_slave.{e}")))?;
-        self.channel.to_master.validate().map_err(|e| inv(format!("channel.to_master.{e}")))?;
-        self.scenario.validate().map_err(inv)?;
-        self.supervision.validate().map_err(inv)?;
+        self.arm.validate(7, "pr2 arm").map_err(|e| match e {
+            sim_arm::ArmError::Invalid(i) => i,
+            other => Invalid::new("arm", other.to_string()),
+        })?;
+        self.object.validate()?;
+        self.channel.to_slave.validate().map_err(|e| e.within("channel.to_slave"))?;
+        self.channel.to_master.validate().map_err(|e| e.within("channel.to_master"))?;
+        self.scenario.validate()?;
+        self.supervision.validate()?;
         let h = &self.hand;
-        if !(h.period_s > 0.0 && h.radius_m >= 0.0 && h.ramp_s >= 0.0) {
-            return Err(inv("hand: period_s must be > 0, radius_m and ramp_s >= 0".into()));
-        }
+        itasc::invalid::positive("hand.period_s", h.period_s)?;
+        itasc::invalid::non_negative("hand.radius_m", h.radius_m)?;
+        itasc::invalid::non_negative("hand.ramp_s", h.ramp_s)?;
         Ok(())
     }
 
     pub fn to_toml(&self) -> String {
         toml::to_string(self).unwrap_or_else(|e| format!("# cannot print config: {e}"))
     }
+}
+
+/// What kind of value a key holds, with its current value, for an error message.
+fn describe(v: &toml::Value) -> String {
+    use toml::Value as V;
+    let kind = match v {
+        V::Float(_) | V::Integer(_) => "a number",
+        V::Boolean(_) => "true or false",
+        V::String(_) => "a word",
+        V::Array(a) if a.len() == 6 && a.iter().all(|x| x.is_float()) => "a number, or a list of six (x y z rz ry rx)",
+        V::Array(_) => "a list",
+        _ => "a table",
+    };
+    format!("{kind} (now {v})")
 }
 
 fn parse_value(raw: &str) -> toml::Value {
@@ -241,6 +234,8 @@ mod tests {
         assert!(e.contains("KEY=VALUE"), "{e}");
         let e = TeleopConfig::default().with_set("loops.b.wrench=magic").unwrap_err().to_string();
         assert!(e.contains("magic") || e.contains("wrench"), "{e}");
+        let e = TeleopConfig::default().with_set("loops.a.kp=abc").unwrap_err().to_string();
+        assert!(e.contains("expected a number") && e.contains("'abc'") && !e.contains("untagged"), "{e}");
     }
 
     #[test]
@@ -249,6 +244,8 @@ mod tests {
         assert!(c.validate().unwrap_err().to_string().contains("loops.b.admittance_lin"));
         let c = TeleopConfig::default().with_set("channel.to_slave.loss=2").unwrap();
         assert!(c.validate().unwrap_err().to_string().contains("channel.to_slave.loss"));
+        let c = TeleopConfig::default().with_set("master.registration.xyz=[0, nan, 0]").unwrap();
+        assert!(c.validate().unwrap_err().to_string().contains("master.registration"));
     }
 
     #[test]

@@ -1,16 +1,30 @@
-//! The `teleop` launcher's library: configuration, scenarios, the virtual-time harness, metrics,
-//! outputs and plots. The binary (`src/bin/teleop.rs`) only parses flags and calls [`run`].
+//! The `teleop` launcher's library. The binary (`src/bin/teleop.rs`) parses flags and calls in.
+//!
+//! - [`config`] (with [`settings`]): the effective configuration; [`request`]: what a run was asked for.
+//! - [`scenario`]: the paper's experiments as rigs of station and arm nodes.
+//! - [`harness`]: the virtual-time driver; [`processes`]: the processes driver, over
+//!   [`plan`] (the processes' files), [`group`] (spawn, watch, stop, collect) and [`merge`].
+//! - [`summary`] (schema), [`metrics`] (figures and the stability verdict), [`outputs`] and
+//!   [`plot`] (the run's folder), [`progress`].
 
 pub mod config;
+pub mod group;
 pub mod harness;
+pub mod merge;
 pub mod metrics;
+pub mod outputs;
+pub mod plan;
 pub mod plot;
 pub mod processes;
+pub mod progress;
+pub mod request;
 pub mod run;
 pub mod scenario;
+pub mod settings;
+pub mod summary;
 
 pub use config::TeleopConfig;
-pub use run::RunOutput;
-pub use run::{run, RunRequest};
+pub use request::RunRequest;
+pub use run::{run, RunOutput};
 pub use scenario::Scenario;
 pub use station::trace;

@@ -2,7 +2,8 @@
 //! measured admittance (eq. 16) and stiffness (eq. 20) next to their predictions.
 
 use crate::config::TeleopConfig;
-use crate::scenario::{axis, Scenario};
+use crate::scenario::Scenario;
+use crate::settings::axis;
 use crate::trace::Trace;
 use nalgebra::Vector3;
 use serde::Serialize;
@@ -89,7 +90,7 @@ fn peak(a: &[Vector3<f64>]) -> f64 {
 }
 
 pub fn percentile(xs: &[f64], p: f64) -> f64 {
-    station::process::percentile(&mut xs.to_vec(), p)
+    station::percentile(&mut xs.to_vec(), p)
 }
 
 pub fn stability(tr: &Trace, rate_hz: f64) -> Stability {
@@ -175,7 +176,7 @@ pub fn compute(scenario: Scenario, cfg: &TeleopConfig, tr: &Trace) -> (Metrics, 
     let sc = &cfg.scenario;
     let dt = 1.0 / cfg.rate_hz;
     if scenario == Scenario::Admittance {
-        let g = axis(&sc.admittance_axis).expect("validated");
+        let g = axis("scenario.admittance_axis", &sc.admittance_axis).expect("validated");
         let m_real_v = v3(tr, "m_real_v");
         // relative velocity of the simulated tool w.r.t. the real one, against the wrench the
         // joint controller balances (minus the controller's own force on the arm), along the gap
@@ -207,7 +208,7 @@ pub fn compute(scenario: Scenario, cfg: &TeleopConfig, tr: &Trace) -> (Metrics, 
         c.admittance_rel_error = Some((measured - predicted).abs() / predicted);
     }
     if scenario == Scenario::Stiffness {
-        let a = axis(&sc.stiffness_axis).expect("validated");
+        let a = axis("scenario.stiffness_axis", &sc.stiffness_axis).expect("validated");
         let ai = ["x", "y", "z"].iter().position(|n| *n == sc.stiffness_axis).expect("validated");
         let w = ((sc.settle_window_s * cfg.rate_hz).round() as usize).clamp(1, tr.len());
         let s_sim = v3(tr, "s_sim");

@@ -16,9 +16,14 @@ fn font() {
     });
 }
 
+/// A plot that could not be drawn or written.
+#[derive(Debug, thiserror::Error)]
+#[error("plot: {0}")]
+pub struct PlotError(pub String);
+
 macro_rules! ok {
     ($e:expr) => {
-        $e.map_err(|e| format!("plot: {e}"))?
+        $e.map_err(|e| PlotError(e.to_string()))?
     };
 }
 
@@ -53,7 +58,7 @@ pub fn panels(
     title: &str,
     cols: usize,
     panels: &[(String, &str, String, Vec<Series>)],
-) -> Result<(), String> {
+) -> Result<(), PlotError> {
     font();
     let rows = panels.len().div_ceil(cols);
     let root = BitMapBackend::new(path, (900 * cols as u32, 380 * rows as u32 + 50)).into_drawing_area();
@@ -105,7 +110,7 @@ pub fn series(tr: &Trace, col: &str, label: &str, color: RGBColor, sign: f64) ->
 
 /// The paper-style figure: positions per axis (left) and controller forces per axis (right).
 /// `fixture` gives the v.f. line's (y, z) in the teleoperation frame.
-pub fn experiment(tr: &Trace, path: &Path, title: &str, fixture: Option<[f64; 3]>) -> Result<(), String> {
+pub fn experiment(tr: &Trace, path: &Path, title: &str, fixture: Option<[f64; 3]>) -> Result<(), PlotError> {
     let has_slave = tr.has("s_real_x");
     let t = tr.col("t");
     let mut all = Vec::new();

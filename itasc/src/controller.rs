@@ -122,7 +122,7 @@ impl Controller {
         let a = a.rows(0, used).into_owned();
         let rhs = rhs.rows(0, used).into_owned();
         let w = w.rows(0, used).into_owned();
-        let sol = solver::solve(&a, &rhs, &w, &self.solver);
+        let sol = solver::solve(&a, &rhs, &w, &self.solver, 6);
         ControllerOutput {
             qdot: sol.qdot,
             o2,

@@ -15,6 +15,7 @@
 pub mod angles;
 pub mod controller;
 pub mod features;
+pub mod invalid;
 pub mod loops;
 pub mod model;
 pub mod pose;
@@ -23,6 +24,7 @@ pub mod sim_robot;
 pub mod solver;
 pub mod wrench;
 
+pub use invalid::Invalid;
 pub use model::{ArmModel, ModelError};
 pub use pose::{Pose, Twist};
 

@@ -16,14 +16,14 @@ impl Selection {
     pub const ALL: Selection = Selection([true; 6]);
 
     /// Parse axis names (`x y z rz ry rx`); an unknown name is an error that names it.
-    pub fn from_names<S: AsRef<str>>(names: &[S]) -> Result<Selection, String> {
+    pub fn from_names<S: AsRef<str>>(names: &[S]) -> Result<Selection, crate::Invalid> {
         let mut sel = [false; 6];
         for n in names {
             let n = n.as_ref();
             let i = AXES
                 .iter()
                 .position(|a| *a == n)
-                .ok_or_else(|| format!("unknown axis '{n}' (expected one of {AXES:?})"))?;
+                .ok_or_else(|| crate::Invalid::new("selection", format!("unknown axis '{n}' (expected one of {AXES:?})")))?;
             sel[i] = true;
         }
         Ok(Selection(sel))

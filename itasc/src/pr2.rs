@@ -17,6 +17,14 @@ pub enum Side {
 }
 
 impl Side {
+    /// `left` or `right`, as in the key expressions and file names.
+    pub fn name(self) -> &'static str {
+        match self {
+            Side::Left => "left",
+            Side::Right => "right",
+        }
+    }
+
     pub fn prefix(self) -> &'static str {
         match self {
             Side::Left => "l",

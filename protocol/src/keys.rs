@@ -8,18 +8,29 @@
 //! | `teleop/<s>/<left\|right>/measurement` | sim-arm → its station | [`crate::JointMeasurement`] |
 //! | `teleop/<s>/<master\|slave>/status` | station → anyone | [`crate::StationStatus`] |
 //! | `teleop/<s>/alive/<name>` | liveliness token of each process | — |
+//! | `teleop/<s>/clock/<name>/<start_ms>` | liveliness token: a process waiting for the run's epoch | — |
+//! | `teleop/<s>/epoch/<epoch_ms>/<name>` | liveliness token: the epoch a process runs on | — |
 
 use crate::Role;
 
 pub const ROOT: &str = "teleop";
 
+/// A session name that cannot be one key chunk.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum BadSession {
+    #[error("session name '{0}' must have 1 to 64 characters")]
+    Length(String),
+    #[error("session name '{0}' has '{1}': use letters, digits, '-', '_' or '.'")]
+    Character(String, char),
+}
+
 /// A session name must be one non-empty key chunk: no `/`, no wildcards, no `$`, printable.
-pub fn check_session(session: &str) -> Result<(), String> {
+pub fn check_session(session: &str) -> Result<(), BadSession> {
     if session.is_empty() || session.len() > 64 {
-        return Err(format!("session name '{session}' must have 1 to 64 characters"));
+        return Err(BadSession::Length(session.into()));
     }
     if let Some(c) = session.chars().find(|c| !(c.is_ascii_alphanumeric() || *c == '-' || *c == '_' || *c == '.')) {
-        return Err(format!("session name '{session}' has '{c}': use letters, digits, '-', '_' or '.'"));
+        return Err(BadSession::Character(session.into(), c));
     }
     Ok(())
 }
@@ -44,6 +55,40 @@ pub fn alive(session: &str, name: &str) -> String {
     format!("{ROOT}/{session}/alive/{name}")
 }
 
+/// Liveliness token of a process that started at `start_ms` (Unix ms) and waits for the epoch.
+pub fn clock(session: &str, name: &str, start_ms: u64) -> String {
+    format!("{ROOT}/{session}/clock/{name}/{start_ms}")
+}
+
+/// Liveliness token of a process that runs on the epoch `epoch_ms` (Unix ms).
+pub fn epoch(session: &str, epoch_ms: u64, name: &str) -> String {
+    format!("{ROOT}/{session}/epoch/{epoch_ms}/{name}")
+}
+
+/// Every clock token of a session.
+pub fn clock_all(session: &str) -> String {
+    format!("{ROOT}/{session}/clock/*/*")
+}
+
+/// Every epoch token of a session.
+pub fn epoch_all(session: &str) -> String {
+    format!("{ROOT}/{session}/epoch/*/*")
+}
+
+/// `(name, start_ms)` of a clock token key, or `None` for another key.
+pub fn parse_clock(session: &str, key: &str) -> Option<(String, u64)> {
+    let rest = key.strip_prefix(&format!("{ROOT}/{session}/clock/"))?;
+    let (name, ms) = rest.split_once('/')?;
+    Some((name.to_string(), ms.parse().ok()?))
+}
+
+/// `(epoch_ms, name)` of an epoch token key, or `None` for another key.
+pub fn parse_epoch(session: &str, key: &str) -> Option<(u64, String)> {
+    let rest = key.strip_prefix(&format!("{ROOT}/{session}/epoch/"))?;
+    let (ms, name) = rest.split_once('/')?;
+    Some((ms.parse().ok()?, name.to_string()))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -55,6 +100,12 @@ mod tests {
         assert_eq!(measurement("lab.a", "left"), "teleop/lab.a/left/measurement");
         assert_eq!(alive("s1", "slave-station"), "teleop/s1/alive/slave-station");
         assert_ne!(pose("a", Role::Slave), pose("b", Role::Slave));
+        let c = clock("s1", "sim-arm-left", 1700000000123);
+        assert_eq!(parse_clock("s1", &c), Some(("sim-arm-left".into(), 1700000000123)));
+        assert_eq!(parse_clock("s2", &c), None);
+        let e = epoch("s1", 42, "master-station");
+        assert_eq!(parse_epoch("s1", &e), Some((42, "master-station".into())));
+        assert_eq!(parse_epoch("s1", "teleop/s1/epoch/x/y"), None);
     }
 
     #[test]

@@ -93,6 +93,44 @@ pub struct StationStatus {
     pub lost_injected: u64,
 }
 
+/// When a run starts and how long it lasts: the same in every process's configuration file.
+/// All stamps on the wire (`t_send`, `t`) are seconds since `epoch_unix`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct RunTiming {
+    /// Unix time (s) of the run's t = 0. 0: the processes agree on one at start-up, once every
+    /// process named in `processes` is up (see the `clock` and `epoch` keys).
+    pub epoch_unix: f64,
+    /// Every process stops at t = `duration_s` (0: run until stopped).
+    pub duration_s: f64,
+    /// The processes of the run, by liveliness name (`sim-arm-left`, `master-station`, ...).
+    pub processes: Vec<String>,
+}
+
+/// A [`RunTiming`] key that cannot be used.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("run.{key}: {problem}")]
+pub struct BadTiming {
+    pub key: &'static str,
+    pub problem: String,
+}
+
+impl RunTiming {
+    pub fn check(&self) -> Result<(), BadTiming> {
+        let bad = |key, problem: String| Err(BadTiming { key, problem });
+        if !(self.epoch_unix.is_finite() && self.epoch_unix >= 0.0) {
+            return bad("epoch_unix", format!("must be >= 0 (0: agree at start-up), got {}", self.epoch_unix));
+        }
+        if !(self.duration_s.is_finite() && self.duration_s >= 0.0) {
+            return bad("duration_s", format!("must be >= 0 (0: until stopped), got {}", self.duration_s));
+        }
+        if self.epoch_unix == 0.0 && self.processes.is_empty() {
+            return bad("processes", "name the processes that agree on the epoch, or set run.epoch_unix".into());
+        }
+        Ok(())
+    }
+}
+
 /// Anything carrying a sequence number (for the newest-wins channel).
 pub trait Sequenced {
     fn seq(&self) -> u64;
@@ -114,4 +152,15 @@ impl Sequenced for JointSetpoint {
     fn seq(&self) -> u64 {
         self.seq
     }
+}
+
+/// A robot's joint interface as a station's driver sees it: the newest sample in, setpoints
+/// out. The arm simulator implements it in memory (`sim_arm::ArmNode`), the Zenoh link
+/// implements it over the network (`realtime`), and a real robot's driver could, without
+/// touching the station.
+pub trait JointInterface {
+    type Error: std::fmt::Display;
+    /// The newest measurement and when it arrived (the run's clock), if any.
+    fn read(&mut self) -> Option<(JointMeasurement, f64)>;
+    fn write(&mut self, setpoint: &JointSetpoint) -> Result<(), Self::Error>;
 }

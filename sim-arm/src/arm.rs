@@ -64,7 +64,9 @@ pub enum ArmError {
     #[error("arm config: {field} has {got} entries, the arm '{model}' has {expected} joints")]
     WrongLength { field: &'static str, got: usize, expected: usize, model: String },
     #[error("arm config: {0}")]
-    Invalid(String),
+    Invalid(#[from] itasc::Invalid),
+    #[error("arm model: {0}")]
+    Model(String),
 }
 
 impl ArmConfig {
@@ -74,36 +76,32 @@ impl ArmConfig {
                 return Err(ArmError::WrongLength { field, got: v.len(), expected: dof, model: model.into() });
             }
             if v.iter().any(|x| !x.is_finite() || *x < 0.0) {
-                return Err(ArmError::Invalid(format!("{field} entries must be finite and >= 0, got {v:?}")));
+                return Err(itasc::Invalid::new(format!("arm.{field}"), format!("entries must be finite and >= 0, got {v:?}")).into());
             }
         }
         if self.kq.iter().any(|k| *k <= 0.0) {
-            return Err(ArmError::Invalid(format!(
-                "kq entries must be > 0 (the arm is position controlled), got {:?}",
-                self.kq
-            )));
+            return Err(itasc::Invalid::new("arm.kq", format!("entries must be > 0 (the arm is position controlled), got {:?}", self.kq)).into());
         }
         if !(self.interface_hz > 0.0 && self.physics_hz >= self.interface_hz && self.physics_hz.is_finite()) {
-            return Err(ArmError::Invalid(format!(
-                "rates: need 0 < interface_hz <= physics_hz, got interface_hz={} physics_hz={}",
-                self.interface_hz, self.physics_hz
-            )));
+            return Err(itasc::Invalid::new(
+                "arm.interface_hz",
+                format!("need 0 < interface_hz <= physics_hz, got interface_hz={} physics_hz={}", self.interface_hz, self.physics_hz),
+            )
+            .into());
         }
         let ratio = self.physics_hz / self.interface_hz;
         if (ratio - ratio.round()).abs() > 1e-9 {
-            return Err(ArmError::Invalid(format!(
-                "physics_hz ({}) must be an integer multiple of interface_hz ({})",
-                self.physics_hz, self.interface_hz
-            )));
+            return Err(itasc::Invalid::new(
+                "arm.physics_hz",
+                format!("({}) must be an integer multiple of interface_hz ({})", self.physics_hz, self.interface_hz),
+            )
+            .into());
         }
         if !(self.setpoint_delay_ms.is_finite() && (0.0..=1000.0).contains(&self.setpoint_delay_ms)) {
-            return Err(ArmError::Invalid(format!(
-                "setpoint_delay_ms must be in [0, 1000], got {}",
-                self.setpoint_delay_ms
-            )));
+            return Err(itasc::Invalid::new("arm.setpoint_delay_ms", format!("must be in [0, 1000], got {}", self.setpoint_delay_ms)).into());
         }
         if !(self.stop_stiffness >= 0.0 && self.stop_damping >= 0.0) {
-            return Err(ArmError::Invalid("stop_stiffness and stop_damping must be >= 0".into()));
+            return Err(itasc::Invalid::new("arm.stop_stiffness", "stop_stiffness and stop_damping must be >= 0").into());
         }
         Ok(())
     }

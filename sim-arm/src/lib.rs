@@ -1,10 +1,15 @@
-//! The PR2 arm simulator. The core ([`arm`], [`dynamics`], [`world`]) is pure: time is an input,
-//! no transport. [`process`] is the adapter that runs it in real time over Zenoh.
+//! The PR2 arm simulator, pure: time is an input, no transport. [`arm`], [`dynamics`] and
+//! [`world`] are the physics; [`node`] is the arm with its joint interface, ticked by every
+//! driver; [`files`] is a `sim-arm` process's configuration file. The process itself (Zenoh,
+//! flags) is `sim-arm/process`, the `sim-arm` binary.
 
 pub mod arm;
 pub mod dynamics;
-pub mod process;
+pub mod files;
+pub mod node;
 pub mod world;
 
 pub use arm::{ArmConfig, ArmError, ArmSim, Gravity, Measurement};
+pub use files::{ArmProcessConfig, HandSpec, MotionSpec};
+pub use node::{ArmNode, ArmReport};
 pub use world::{Hand, HandGrasp, HandMotion, Object, World, WorldWrench};

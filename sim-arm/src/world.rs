@@ -102,15 +102,17 @@ impl Default for Object {
 }
 
 impl Object {
-    pub fn validate(&self) -> Result<(), String> {
+    /// Keys are named as `object.<key>`.
+    pub fn validate(&self) -> Result<(), itasc::Invalid> {
         let n = Vector3::from(self.normal);
         if !(n.norm() > 1e-9 && n.iter().all(|v| v.is_finite())) {
-            return Err(format!("object.normal {:?} is not a direction", self.normal));
+            return Err(itasc::Invalid::new("object.normal", format!("{:?} is not a direction", self.normal)));
         }
-        if !(self.stiffness >= 0.0 && self.damping >= 0.0 && self.point.iter().all(|v| v.is_finite())) {
-            return Err("object: point must be finite, stiffness and damping >= 0".into());
+        if !self.point.iter().all(|v| v.is_finite()) {
+            return Err(itasc::Invalid::new("object.point", format!("must be finite, got {:?}", self.point)));
         }
-        Ok(())
+        itasc::invalid::non_negative("object.stiffness", self.stiffness)?;
+        itasc::invalid::non_negative("object.damping", self.damping)
     }
 
     /// Penetration depth of `p` (positive inside).

@@ -33,15 +33,12 @@ impl Default for ChannelConfig {
 }
 
 impl ChannelConfig {
-    pub fn validate(&self) -> Result<(), String> {
-        if !(self.latency_ms.is_finite() && self.latency_ms >= 0.0) {
-            return Err(format!("latency_ms must be finite and >= 0, got {}", self.latency_ms));
-        }
-        if !(self.jitter_ms.is_finite() && self.jitter_ms >= 0.0) {
-            return Err(format!("jitter_ms must be finite and >= 0, got {}", self.jitter_ms));
-        }
+    /// Keys are named without their table (`loss`); the caller adds it with `Invalid::within`.
+    pub fn validate(&self) -> Result<(), itasc::Invalid> {
+        itasc::invalid::non_negative("latency_ms", self.latency_ms)?;
+        itasc::invalid::non_negative("jitter_ms", self.jitter_ms)?;
         if !(0.0..=1.0).contains(&self.loss) {
-            return Err(format!("loss must be a probability in [0, 1], got {}", self.loss));
+            return Err(itasc::Invalid::new("loss", format!("must be a probability in [0, 1], got {}", self.loss)));
         }
         Ok(())
     }
@@ -211,10 +208,8 @@ mod tests {
 
     #[test]
     fn bad_config_named() {
-        assert!(ChannelConfig { loss: 1.5, ..Default::default() }.validate().unwrap_err().contains("loss"));
-        assert!(ChannelConfig { latency_ms: -1.0, ..Default::default() }
-            .validate()
-            .unwrap_err()
-            .contains("latency_ms"));
+        assert_eq!(ChannelConfig { loss: 1.5, ..Default::default() }.validate().unwrap_err().key, "loss");
+        let e = ChannelConfig { latency_ms: -1.0, ..Default::default() }.validate().unwrap_err();
+        assert_eq!(e.within("channel.to_slave").key, "channel.to_slave.latency_ms");
     }
 }

@@ -5,6 +5,7 @@ use itasc::loops::{Gain, LoopSpec, Selection, Source, WrenchEstimate};
 use itasc::pose::Pose;
 use itasc::pr2::Side;
 use itasc::solver::SolverConfig;
+use itasc::Invalid;
 use nalgebra::{Rotation3, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -176,6 +177,18 @@ pub struct StationArm {
 pub const RIGHT_Q0: [f64; 7] = [0.0, 1.157263, 0.0, -2.135548, std::f64::consts::PI, -0.978285, std::f64::consts::PI];
 
 impl StationArm {
+    /// Keys are named without the table (`q0`, `registration.xyz`).
+    pub fn validate(&self) -> Result<(), Invalid> {
+        if self.q0.len() != 7 || self.q0.iter().any(|v| !v.is_finite()) {
+            return Err(Invalid::new("q0", format!("must have 7 finite entries (one per PR2 arm joint), got {:?}", self.q0)));
+        }
+        let r = &self.registration;
+        if r.xyz.iter().chain(r.rpy.iter()).any(|v| !v.is_finite()) {
+            return Err(Invalid::new("registration", format!("xyz and rpy must be finite, got {:?} {:?}", r.xyz, r.rpy)));
+        }
+        Ok(())
+    }
+
     /// The paper's layout: left arm master, right arm slave, each registered at its own rest pose.
     pub fn paper(side: Side) -> Self {
         let q0 = match side {
@@ -190,26 +203,25 @@ impl StationArm {
     }
 }
 
-fn validate_gain(name: &str, v: &[f64]) -> Result<(), String> {
+fn validate_gain(name: &str, v: &[f64]) -> Result<(), Invalid> {
     if v.iter().any(|x| !x.is_finite() || *x < 0.0) {
-        return Err(format!("{name} must be finite and >= 0, got {v:?}"));
+        return Err(Invalid::new(name, format!("must be finite and >= 0, got {v:?}")));
     }
     Ok(())
 }
 
 impl Loops {
-    pub fn validate(&self) -> Result<(), String> {
+    /// Every key is named as `loops.<loop>.<key>`.
+    pub fn validate(&self) -> Result<(), Invalid> {
         validate_gain("loops.a.kp", &self.a.kp.axes())?;
         validate_gain("loops.c.kp", &self.c.kp.axes())?;
         for (n, w) in
             [("loops.a.weight", self.a.weight), ("loops.b.weight", self.b.weight), ("loops.c.weight", self.c.weight)]
         {
-            if !(w.is_finite() && w > 0.0) {
-                return Err(format!("{n} must be finite and > 0, got {w}"));
-            }
+            itasc::invalid::positive(n, w)?;
         }
         if !(0.0..=1.0).contains(&self.a.feed_forward) {
-            return Err(format!("loops.a.feed_forward must be in [0, 1], got {}", self.a.feed_forward));
+            return Err(Invalid::new("loops.a.feed_forward", format!("must be in [0, 1], got {}", self.a.feed_forward)));
         }
         let b = &self.b;
         for (n, v) in [
@@ -217,15 +229,13 @@ impl Loops {
             ("loops.b.admittance_rot", b.admittance_rot),
             ("loops.b.clip", b.clip),
         ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(format!("{n} must be finite and > 0, got {v}"));
-            }
+            itasc::invalid::positive(n, v)?;
         }
         if let Some(bad) = self.c.translations.iter().find(|t| !["x", "y", "z"].contains(&t.as_str())) {
-            return Err(format!("loops.c.translations: '{bad}' is not a translation axis (x, y or z)"));
+            return Err(Invalid::new("loops.c.translations", format!("'{bad}' is not a translation axis (x, y or z)")));
         }
         if self.c.translations.is_empty() && !self.c.hold_rotation {
-            return Err("loops.c constrains nothing: give translations or hold_rotation = true".into());
+            return Err(Invalid::new("loops.c", "constrains nothing: give translations or hold_rotation = true"));
         }
         Ok(())
     }

@@ -7,16 +7,14 @@ use itasc::loops::Source;
 use itasc::pose::Pose;
 use nalgebra::{DVector, Vector3};
 
-/// What the arm reported this cycle; `hand` and `contact` are the world's forces at the tool
-/// (known in simulation only; NaN where the process cannot know them).
+/// What the arm reported this cycle. (The world's forces at the tool, known only to a simulated
+/// arm, are the arm node's columns, not the station's.)
 pub struct Measured<'a> {
     /// When the arm sampled `qr` (the trace's time base).
     pub t: f64,
     pub qr: &'a DVector<f64>,
     pub qr_dot: &'a DVector<f64>,
     pub tau: &'a DVector<f64>,
-    pub hand: Vector3<f64>,
-    pub contact: Vector3<f64>,
 }
 
 /// The force (N) the joint controller exerts at the tool, from the measured torques.
@@ -58,14 +56,13 @@ pub fn record(row: &mut RowBuilder, prefix: &str, st: &Station, step: &StationSt
     row.put3(prefix, "sim", &to_tele(&out.o2));
     row.put3(prefix, "real_v", &(reg_inv.r * out.o1b_twist.v));
     row.put3(prefix, "force", &(reg_inv.r * controller_force(st, m.qr, m.tau, kq)));
-    row.put3(prefix, "hand", &(reg_inv.r * m.hand));
-    row.put3(prefix, "contact", &(reg_inv.r * m.contact));
     row.put3(prefix, "west_torque", &rot(b.and_then(|l| l.wrench_torque)));
     row.put3(prefix, "west_pose", &rot(b.and_then(|l| l.wrench_pose)));
     row.put(prefix, "clip", flag(out.loops.iter().any(|l| l.clipped)));
     row.put(prefix, "kb_max_rate", b.map_or(0.0, |l| l.max_rate));
-    // the peer's pose drove loop a (not the station's own held pose)
-    row.put(prefix, "peer_active", flag(!st.holding() && out.loops.iter().any(|l| l.name == "a" && l.active)));
+    // the peer's pose drove loop a
+    row.put(prefix, "peer_active", flag(out.loops.iter().any(|l| l.name == "a" && l.active)));
+    row.put(prefix, "holding", flag(st.holding()));
     let vlim = st.controller.model.velocity_limits();
     let ratio = m.qr_dot.iter().zip(vlim.iter()).map(|(v, l)| v.abs() / l).fold(0.0, f64::max);
     row.put(prefix, "speed_ratio", ratio);

@@ -1,5 +1,7 @@
 //! One station's step (equations.md §1): the arm's measurement and the peer's pose in → iTaSC
-//! controller → simulated robot → setpoint and own pose out. Pure; time is an input.
+//! controller → simulated robot → setpoint and own pose out. Pure; time is an input. The
+//! per-cycle bookkeeping around it (freshness, supervision, stamping, trace rows) is the
+//! [`crate::node::StationNode`]'s.
 
 use crate::supervise::PeerTarget;
 use itasc::controller::{Controller, ControllerInput, ControllerOutput};
@@ -15,12 +17,11 @@ pub struct Station {
     pub robot: SimRobot,
     /// The teleoperation frame in this arm's base.
     pub registration: Pose,
-    seq: u64,
-    /// The tool-speed cap of a re-engagement in progress.
-    reengage_cap: Option<f64>,
-    /// Hold (loop a on its own pose) rather than backdrive alone while the peer is gone.
+    /// The tool-speed cap of an engagement in progress.
+    engage_cap: Option<f64>,
+    /// Hold still rather than backdrive alone while the peer is gone.
     pub hold_on_loss: bool,
-    hold: Option<PoseMsg>,
+    holding: bool,
     /// Cycles run, and cycles where loop b's gain clip was active.
     pub cycles: u64,
     pub clip_cycles: u64,
@@ -31,8 +32,9 @@ pub struct Station {
 pub struct StationStep {
     /// The new simulated-robot joints: the arm's next setpoint.
     pub setpoint: DVector<f64>,
-    /// This station's simulated tool after the step, in the teleoperation frame.
-    pub pose: PoseMsg,
+    /// This station's simulated tool after the step and its twist, arm base frame.
+    pub o2_next: Pose,
+    pub twist: Twist,
     pub out: ControllerOutput,
     pub limits: LimitReport,
 }
@@ -72,94 +74,84 @@ impl Station {
             controller,
             robot,
             registration,
-            seq: 0,
-            reengage_cap: None,
+            engage_cap: None,
             hold_on_loss: false,
-            hold: None,
+            holding: false,
             cycles: 0,
             clip_cycles: 0,
         }
     }
 
-    /// Whether loop a is holding this station's own pose (peer gone, `hold_on_loss`).
+    /// Whether the station is holding still (peer gone, `hold_on_loss`).
     pub fn holding(&self) -> bool {
-        self.hold.is_some()
+        self.holding
     }
 
-    /// A fresh pose message (new sequence number) for the simulated robot as it is, with no
-    /// twist: what a holding station publishes.
-    pub fn hold_pose(&mut self, t: f64) -> PoseMsg {
-        self.seq += 1;
-        self.current_pose(t)
+    /// The simulated tool as it is, arm base frame.
+    pub fn o2(&self) -> Pose {
+        self.controller.model.fk(&self.robot.q)
     }
 
-    /// The pose message for the current simulated robot, without stepping.
-    pub fn current_pose(&self, t: f64) -> PoseMsg {
-        let o2 = self.controller.model.fk(&self.robot.q);
-        base_to_msg(self.role, self.seq, t, &o2, &Twist::zero(), &self.registration)
-    }
-
-    /// One cycle at time `t` with period `dt`. `peer` is loop a's target (the other station's
-    /// pose, teleoperation frame), or `None` while it is absent: loop a then drops out.
-    pub fn step(
-        &mut self,
-        t: f64,
-        dt: f64,
-        qr: &DVector<f64>,
-        qr_dot: &DVector<f64>,
-        peer: Option<&PeerTarget>,
-    ) -> StationStep {
-        // Without a peer, a holding station (the slave) keeps loop a on its real tool's pose as
-        // it was when the peer went: it holds where it is instead of coasting with the arm's
-        // momentum (backdrivability alone), and without pulling the arm back to its setpoint.
-        if peer.is_some() {
-            self.hold = None;
-        } else if self.hold_on_loss && self.hold.is_none() {
-            let real = self.controller.model.fk(qr);
-            self.hold = Some(base_to_msg(self.role, self.seq, t, &real, &Twist::zero(), &self.registration));
+    /// One cycle with period `dt`. `peer` is loop a's target (the other station's pose,
+    /// teleoperation frame), or `None` while it is absent: loop a then drops out.
+    ///
+    /// Without a peer, a holding station (the slave) holds still: its simulated robot is set
+    /// to the real arm's joints once, when the peer goes, and stays there, so the setpoint is
+    /// constant and the position-controlled arm comes to rest where it was. (The earlier hold,
+    /// loop a on the real tool's pose at the loss together with loop b, grew a 4.3 Hz
+    /// oscillation over tens of seconds in the processes; a constant setpoint on the arm's own
+    /// joint controller cannot.) The controller still runs, for the trace, but is not applied.
+    pub fn step(&mut self, dt: f64, qr: &DVector<f64>, qr_dot: &DVector<f64>, peer: Option<&PeerTarget>) -> StationStep {
+        let hold = peer.is_none() && self.hold_on_loss;
+        if hold && !self.holding {
+            self.robot.q.copy_from(qr);
         }
-        let held = self.hold.map(|msg| PeerTarget { msg, speed_cap: None });
-        let peer = peer.or(held.as_ref());
+        self.holding = hold;
         let peer_base = peer.map(|p| msg_to_base(&p.msg, &self.registration));
         let q = self.robot.q.clone();
         let out = self.controller.step(&ControllerInput { q: &q, qr, qr_dot, peer: peer_base, dt });
-        let mut qdot = out.qdot.clone();
-        // Re-engagement: cap the simulated tool's speed from the peer's return until the ramp
-        // time is over *and* loop a's own pull (Kp,a |p_error|) is below the cap, so that
-        // lifting the cap is not a jump either.
-        if let Some(c) = peer.and_then(|p| p.speed_cap) {
-            self.reengage_cap = Some(c);
-        }
-        if peer.is_none() || self.hold.is_some() {
-            self.reengage_cap = None;
-        }
-        if let Some(cap) = self.reengage_cap {
-            let v = (out.jacobian.rows(0, 3) * &qdot).norm();
-            if v > cap {
-                qdot *= cap / v;
-            }
-            let pull =
-                self.controller.loops.iter().zip(&out.loops).find_map(|(spec, rep)| match (&spec.gain, rep.active) {
-                    (itasc::Gain::Fixed(kp), true) if spec.source == itasc::Source::Peer => {
-                        Some(kp[0].max(kp[1]).max(kp[2]) * rep.chi.fixed_rows::<3>(0).norm())
-                    }
-                    _ => None,
-                });
-            if self.hold.is_none() && peer.is_some_and(|p| p.speed_cap.is_none()) && pull.is_some_and(|p| p < cap) {
-                self.reengage_cap = None;
-            }
-        }
-        let (applied, limits) = self.robot.step(&qdot, dt);
         self.cycles += 1;
         if out.loops.iter().any(|l| l.clipped) {
             self.clip_cycles += 1;
         }
+        if hold {
+            self.engage_cap = None;
+            let o2 = out.o2;
+            return StationStep { setpoint: q, o2_next: o2, twist: Twist::zero(), out, limits: LimitReport::default() };
+        }
+        let mut qdot = out.qdot.clone();
+        // Engagement: cap the simulated tool's speed from the peer's arrival until the ramp time
+        // is over *and* loop a's own pull (Kp,a |p_error|) is below the cap, so that lifting the
+        // cap is not a jump either.
+        match peer {
+            None => self.engage_cap = None,
+            Some(p) if p.speed_cap.is_some() => self.engage_cap = p.speed_cap,
+            Some(_) => {}
+        }
+        if let Some(cap) = self.engage_cap {
+            let v = (out.jacobian.rows(0, 3) * &qdot).norm();
+            if v > cap {
+                qdot *= cap / v;
+            }
+            if peer.is_some_and(|p| p.speed_cap.is_none()) && self.peer_pull(&out).is_some_and(|p| p < cap) {
+                self.engage_cap = None;
+            }
+        }
+        let (applied, limits) = self.robot.step(&qdot, dt);
         let tw = &out.jacobian * &applied;
         let twist = Twist::from_stacked(tw.as_slice());
         let o2_next = self.controller.model.fk(&self.robot.q);
-        self.seq += 1;
-        let pose = base_to_msg(self.role, self.seq, t + dt, &o2_next, &twist, &self.registration);
-        StationStep { setpoint: self.robot.q.clone(), pose, out, limits }
+        StationStep { setpoint: self.robot.q.clone(), o2_next, twist, out, limits }
+    }
+
+    /// Loop a's pull on the simulated tool, `Kp,a |p_error|` (m/s), while it is active.
+    fn peer_pull(&self, out: &ControllerOutput) -> Option<f64> {
+        self.controller.loops.iter().zip(&out.loops).find_map(|(spec, rep)| match (&spec.gain, rep.active) {
+            (itasc::Gain::Fixed(kp), true) if spec.source == itasc::Source::Peer => {
+                Some(kp[0].max(kp[1]).max(kp[2]) * rep.chi.fixed_rows::<3>(0).norm())
+            }
+            _ => None,
+        })
     }
 }
 

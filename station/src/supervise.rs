@@ -10,11 +10,12 @@
 //!   oscillates (measured: growing 1.5 Hz oscillation at 100 Hz with unsynchronised stations).
 //!   A pose not refreshed for `extrapolate_s` becomes a fixed target with zero twist, so a peer
 //!   that stops mid-motion does not drag this station on with its last velocity.
-//! - When the peer returns after an absence, the simulated tool's speed is capped at
-//!   `ramp_max_speed` for `ramp_s`: loop a pulls the two simulated robots back together at a
-//!   bounded speed, never with a jump. (Ramping loop a's *weight* instead was tried and rejected:
-//!   a weak loop a, w_a < w_b, oscillates in contact, see the README.) The first engagement of a
-//!   run needs no ramp: both stations start registered at their rest poses.
+//! - Whenever the peer appears, at the first engagement of a run as after an absence, the
+//!   simulated tool's speed is capped at `ramp_max_speed` for `ramp_s`: loop a pulls the two
+//!   simulated robots together at a bounded speed, never with a jump. (A station started while
+//!   its peer's arm is elsewhere jumped to it at 0.28-0.49 m/s before the first engagement was
+//!   capped too.) Ramping loop a's *weight* instead was tried and rejected: a weak loop a,
+//!   w_a < w_b, oscillates in contact, see the README.
 
 use protocol::PoseMsg;
 use serde::{Deserialize, Serialize};
@@ -40,20 +41,14 @@ impl Default for Supervision {
 }
 
 impl Supervision {
-    pub fn validate(&self) -> Result<(), String> {
-        for (n, v) in [
-            ("supervision.peer_timeout_s", self.peer_timeout_s),
-            ("supervision.arm_timeout_s", self.arm_timeout_s),
-            ("supervision.ramp_max_speed", self.ramp_max_speed),
-        ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(format!("{n} must be > 0, got {v}"));
-            }
-        }
-        if !(self.extrapolate_s >= 0.0 && self.ramp_s >= 0.0) {
-            return Err("supervision.extrapolate_s and ramp_s must be >= 0".into());
-        }
-        Ok(())
+    /// Keys are named as `supervision.<key>`.
+    pub fn validate(&self) -> Result<(), itasc::Invalid> {
+        use itasc::invalid::{non_negative, positive};
+        positive("supervision.peer_timeout_s", self.peer_timeout_s)?;
+        positive("supervision.arm_timeout_s", self.arm_timeout_s)?;
+        positive("supervision.ramp_max_speed", self.ramp_max_speed)?;
+        non_negative("supervision.extrapolate_s", self.extrapolate_s)?;
+        non_negative("supervision.ramp_s", self.ramp_s)
     }
 }
 
@@ -72,22 +67,14 @@ pub struct PeerLink {
     /// When the current engagement started (after an absence or at first contact).
     engaged_at: Option<f64>,
     pub losses: u64,
-    clock_offset: f64,
 }
 
 impl PeerLink {
     pub fn new(cfg: Supervision) -> Self {
-        Self { cfg, last: None, engaged_at: None, losses: 0, clock_offset: 0.0 }
+        Self { cfg, last: None, engaged_at: None, losses: 0 }
     }
 
-    /// `shared = local + offset`: how this process's clock maps onto the senders' `t_send`
-    /// clock (0 in virtual time; the Unix-time offset in a process).
-    pub fn with_clock_offset(mut self, offset: f64) -> Self {
-        self.clock_offset = offset;
-        self
-    }
-
-    /// A pose arrived at local time `t`.
+    /// A pose arrived at time `t` (the run's clock, the one `t_send` is on).
     pub fn observe(&mut self, msg: PoseMsg, t: f64) {
         self.last = Some((msg, t));
     }
@@ -105,12 +92,11 @@ impl PeerLink {
             return None;
         }
         let (mut msg, tr) = self.last.expect("present");
-        let first = self.losses == 0;
         let ramp = self.cfg.ramp_s;
-        let start = *self.engaged_at.get_or_insert(if first { t - ramp } else { t });
+        let start = *self.engaged_at.get_or_insert(t);
         let e = self.cfg.extrapolate_s;
         let since_arrival = t - tr;
-        let ahead = (t + self.clock_offset - msg.t_send).clamp(-e, e);
+        let ahead = (t - msg.t_send).clamp(-e, e);
         for i in 0..3 {
             msg.p[i] += msg.v[i] * ahead;
         }
@@ -163,22 +149,18 @@ mod tests {
         l.observe(early, 0.2);
         let c = l.target(0.2).unwrap();
         assert!((c.msg.p[0] - 0.009).abs() < 1e-12, "{}", c.msg.p[0]);
-        // a clock offset maps local time onto the sender's clock
-        let mut l = PeerLink::new(Supervision::default()).with_clock_offset(100.0);
-        let mut m = msg(1, 0.0, 0.1);
-        m.t_send = 100.0;
-        l.observe(m, 0.0);
-        assert!((l.target(0.01).unwrap().msg.p[0] - 0.001).abs() < 1e-12);
-        assert!(l.target(0.25).is_none(), "gone after 200 ms");
+        assert!(l.target(0.45).is_none(), "gone after 200 ms");
         assert_eq!(l.losses, 1);
     }
 
     #[test]
-    fn reengages_with_a_speed_cap_after_an_absence() {
+    fn engages_with_a_speed_cap_first_and_after_an_absence() {
         let mut l = PeerLink::new(Supervision::default());
         l.observe(msg(1, 0.0, 0.0), 0.0);
-        assert_eq!(l.target(0.0).unwrap().speed_cap, None, "first engagement: registered, no ramp");
-        assert!(l.target(0.5).is_none());
+        assert_eq!(l.target(0.0).unwrap().speed_cap, Some(0.05), "first engagement: capped too");
+        l.observe(msg(2, 0.0, 0.0), 2.1);
+        assert_eq!(l.target(2.1).unwrap().speed_cap, None, "ramp over");
+        assert!(l.target(2.5).is_none());
         l.observe(msg(400, 0.0, 0.0), 4.0);
         assert_eq!(l.target(4.0).unwrap().speed_cap, Some(0.05));
         l.observe(msg(450, 0.0, 0.0), 5.9);

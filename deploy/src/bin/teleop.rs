@@ -51,15 +51,15 @@ enum Cmd {
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
     },
-    /// Write the four processes' configuration files for a scenario (to start them by hand,
-    /// e.g. on separate machines): master-station.toml, slave-station.toml, sim-arm-left.toml,
-    /// sim-arm-right.toml.
+    /// Write the processes' configuration files for a scenario (to start them by hand, e.g. on
+    /// separate machines): sim-arm-left.toml, master-station.toml, and with a slave
+    /// sim-arm-right.toml, slave-station.toml. They agree on the run's epoch when all are up.
     Plan {
         scenario: Scenario,
         /// Session name: the key-expression namespace of this teleoperation pair.
         #[arg(long, default_value = "lab")]
         session: String,
-        /// Stop the processes after S seconds (default: run until Ctrl-C).
+        /// Every process stops S seconds after the agreed epoch (default: run until Ctrl-C).
         #[arg(long, value_name = "S", default_value_t = 0.0)]
         duration: f64,
         #[command(flatten)]
@@ -115,10 +115,7 @@ struct ModelReport<'a> {
 }
 
 fn main() -> Result<()> {
-    tracing_subscriber::fmt()
-        .with_env_filter(tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "warn".into()))
-        .with_writer(std::io::stderr)
-        .init();
+    realtime::cli::init_logging();
     match Cli::parse().cmd {
         Cmd::Run { scenario, in_process, duration, rate_hz, latency_ms, jitter_ms, loss, seed, cfg, out } => {
             let req = RunRequest {
@@ -138,24 +135,25 @@ fn main() -> Result<()> {
             let out = deploy::run(&req)?;
             emit(&(serde_json::to_string_pretty(&out.summary)? + "\n"))?;
             eprintln!("[teleop] wrote {}", out.dir.display());
+            if out.summary.interrupted {
+                std::process::exit(130);
+            }
         }
         Cmd::Plan { scenario, session, duration, cfg, out } => {
-            protocol::keys::check_session(&session).map_err(anyhow::Error::msg).context("--session")?;
+            protocol::keys::check_session(&session).context("--session")?;
             anyhow::ensure!(duration.is_finite() && duration >= 0.0, "--duration {duration}: must be >= 0");
             let cfg = TeleopConfig::load(cfg.config.as_deref(), &cfg.sets)?;
-            let rig = deploy::scenario::build(scenario, &cfg).map_err(anyhow::Error::msg)?;
-            // trace time counts from the start of the first process when t0 is 0
-            let plan = deploy::processes::plan(scenario, &cfg, &rig, &session, duration, 0.0);
-            std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
-            for (name, text) in [
-                ("master-station.toml", toml::to_string(&plan.master)?),
-                ("slave-station.toml", toml::to_string(&plan.slave)?),
-                ("sim-arm-left.toml", toml::to_string(&plan.left)?),
-                ("sim-arm-right.toml", toml::to_string(&plan.right)?),
-            ] {
-                std::fs::write(out.join(name), text).with_context(|| format!("writing {name}"))?;
-            }
-            eprintln!("[teleop] wrote the {} plan for session '{session}' to {}", scenario.name(), out.display());
+            let rig = deploy::scenario::build(scenario, &cfg)?;
+            // epoch 0: the processes agree on one when they are all up
+            let plan = deploy::plan::plan(scenario, &cfg, &rig, &session, duration, 0.0);
+            plan.write(scenario, &out)?;
+            eprintln!(
+                "[teleop] wrote the {} plan for session '{session}' to {}: start {:?}; t = 0 comes {:.1} s after the last is up",
+                scenario.name(),
+                out.display(),
+                deploy::plan::process_names(scenario),
+                realtime::clock::MARGIN_MS as f64 / 1000.0
+            );
         }
         Cmd::Config { cfg } => emit(&TeleopConfig::load(cfg.config.as_deref(), &cfg.sets)?.to_toml())?,
         Cmd::Model { urdf, base, tip, arm, q } => {
@@ -168,7 +166,9 @@ fn main() -> Result<()> {
                 None => itasc::pr2::try_arm(arm)?,
             };
             let q = nalgebra::DVector::from_vec(q);
-            model.check_dof(&q).context("--q")?;
+            if let Err(e) = model.check_dof(&q) {
+                anyhow::bail!("--q: {e}; give {} comma-separated joint values in rad, e.g. --q {}", model.dof(), vec!["0"; model.dof()].join(","));
+            }
             let (pose, jac) = model.fk_jacobian(&q);
             let r = pose.rotation_matrix();
             let report = ModelReport {

@@ -6,7 +6,7 @@ use protocol::{decode, encode, Message};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
-use std::time::Instant;
+use crate::clock::RunClock;
 use zenoh::qos::{CongestionControl, Priority};
 use zenoh::Wait;
 
@@ -41,7 +41,8 @@ pub struct TransportArgs {
     /// `peer` (no router needed) or `client` (through a zenohd router given with --connect).
     #[arg(long, value_enum, default_value = "peer")]
     pub mode: Mode,
-    /// Turn UDP multicast scouting off (use explicit --connect endpoints; needed on Docker networks).
+    /// Turn UDP multicast and gossip scouting off: only the explicit --connect endpoints are
+    /// used (needed on Docker networks; the processes then form the mesh you give them).
     #[arg(long)]
     pub no_multicast_scouting: bool,
     /// A zenoh JSON5 config file; the flags above are applied on top of it.
@@ -78,8 +79,8 @@ impl TransportArgs {
             cfg.insert_json5("listen/endpoints", &json_list(&listen)).map_err(|e| err("--listen", e))?;
         }
         if self.no_multicast_scouting {
-            cfg.insert_json5("scouting/multicast/enabled", "false").map_err(|e| err("scouting", e))?;
-            cfg.insert_json5("scouting/gossip/enabled", "false").map_err(|e| err("scouting", e))?;
+            cfg.insert_json5("scouting/multicast/enabled", "false").map_err(|e| err("--no-multicast-scouting", e))?;
+            cfg.insert_json5("scouting/gossip/enabled", "false").map_err(|e| err("--no-multicast-scouting", e))?;
         }
         Ok(cfg)
     }
@@ -131,15 +132,15 @@ pub struct InboxStats {
     pub rejected: AtomicU64,
 }
 
-/// A subscriber that decodes in zenoh's callback and hands each good sample, with its local
-/// arrival time, to `sink`. Rejected payloads are counted and logged, never propagated.
+/// A subscriber that decodes in zenoh's callback and hands each good sample, with its arrival
+/// time on the run's clock, to `sink`. Rejected payloads are counted and logged, never propagated.
 pub struct Inbox {
     pub stats: Arc<InboxStats>,
     _sub: zenoh::pubsub::Subscriber<()>,
 }
 
 impl Inbox {
-    pub fn declare<M, F>(session: &zenoh::Session, key: String, epoch: Instant, mut sink: F) -> Result<Self, NetError>
+    pub fn declare<M, F>(session: &zenoh::Session, key: String, clock: RunClock, mut sink: F) -> Result<Self, NetError>
     where
         M: Message + Send + 'static,
         F: FnMut(M, f64) + Send + Sync + 'static,
@@ -151,7 +152,7 @@ impl Inbox {
         let sub = session
             .declare_subscriber(key.clone())
             .callback(move |sample| {
-                let t = epoch.elapsed().as_secs_f64();
+                let t = clock.now();
                 match decode::<M>(&sample.payload().to_bytes()) {
                     Ok(m) => {
                         st.received.fetch_add(1, Ordering::Relaxed);
@@ -181,23 +182,55 @@ impl Inbox {
     }
 }
 
-/// The newest value and when it arrived (local seconds since the process epoch).
+/// The newest value and when it arrived (the run's clock).
 pub type Latest<M> = Arc<Mutex<Option<(M, f64)>>>;
 
 /// Subscribe and keep only the newest sample.
 pub fn latest<M: Message + Send + 'static>(
     session: &zenoh::Session,
     key: String,
-    epoch: Instant,
+    clock: RunClock,
 ) -> Result<(Inbox, Latest<M>), NetError> {
     let slot: Latest<M> = Arc::new(Mutex::new(None));
     let s = slot.clone();
-    let inbox = Inbox::declare(session, key, epoch, move |m: M, t| {
+    let inbox = Inbox::declare(session, key, clock, move |m: M, t| {
         if let Ok(mut g) = s.lock() {
             *g = Some((m, t));
         }
     })?;
     Ok((inbox, slot))
+}
+
+/// Every sample since the last [`Queue::drain`], in arrival order (bounded: the oldest go
+/// first when a consumer stalls).
+pub struct Queue<M> {
+    pub inbox: Inbox,
+    items: Arc<Mutex<std::collections::VecDeque<(M, f64)>>>,
+}
+
+const QUEUE_CAP: usize = 1024;
+
+impl<M: Message + Send + 'static> Queue<M> {
+    pub fn declare(session: &zenoh::Session, key: String, clock: RunClock) -> Result<Self, NetError> {
+        let items = Arc::new(Mutex::new(std::collections::VecDeque::new()));
+        let q = items.clone();
+        let inbox = Inbox::declare(session, key, clock, move |m: M, t| {
+            if let Ok(mut g) = q.lock() {
+                if g.len() >= QUEUE_CAP {
+                    g.pop_front();
+                }
+                g.push_back((m, t));
+            }
+        })?;
+        Ok(Self { inbox, items })
+    }
+
+    pub fn drain(&self, into: &mut Vec<(M, f64)>) {
+        into.clear();
+        if let Ok(mut g) = self.items.lock() {
+            into.extend(g.drain(..));
+        }
+    }
 }
 
 /// Declare this process's liveliness token (`teleop/<session>/alive/<name>`).

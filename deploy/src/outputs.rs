@@ -1,0 +1,100 @@
+//! A run's folder: summary.json, trace.csv, config.toml and the plots.
+
+use crate::config::TeleopConfig;
+use crate::plot::{self, Series};
+use crate::scenario::Scenario;
+use crate::summary::Summary;
+use crate::trace::Trace;
+use anyhow::{Context, Result};
+use std::path::Path;
+
+pub fn write_outputs(
+    dir: &Path,
+    scenario: Scenario,
+    cfg: &TeleopConfig,
+    trace: &Trace,
+    summary: &Summary,
+) -> Result<()> {
+    let json = serde_json::to_string_pretty(summary)?;
+    std::fs::write(dir.join("summary.json"), json + "\n").context("writing summary.json")?;
+    trace.write_csv(&dir.join("trace.csv")).context("writing trace.csv")?;
+    std::fs::write(dir.join("config.toml"), cfg.to_toml()).context("writing config.toml")?;
+    let title = format!(
+        "{} ({}), {} Hz, latency {} ms: stable = {}",
+        scenario.name(),
+        summary.mode,
+        cfg.rate_hz,
+        cfg.channel.to_slave.latency_ms,
+        summary.stable
+    );
+    let fixture = (scenario == Scenario::Fixture).then(|| {
+        let c = &cfg.loops.c;
+        c.line_xyz
+    });
+    plot::experiment(trace, &dir.join("positions_forces.png"), &title, fixture)?;
+    match scenario {
+        Scenario::Admittance => plot_admittance(dir, cfg, trace, summary)?,
+        Scenario::Stiffness => plot_stiffness(dir, cfg, trace, summary)?,
+        _ => {}
+    }
+    Ok(())
+}
+
+fn plot_admittance(dir: &Path, cfg: &TeleopConfig, tr: &Trace, s: &Summary) -> Result<()> {
+    let a = &cfg.scenario.admittance_axis;
+    let dt = 1.0 / cfg.rate_hz;
+    let sim = tr.col(&format!("m_sim_{a}"));
+    let real_v = tr.col(&format!("m_real_v_{a}"));
+    let f = tr.col(&format!("m_force_{a}"));
+    let pts: Vec<(f64, f64)> =
+        (0..sim.len().saturating_sub(1)).map(|k| (-f[k], (sim[k + 1] - sim[k]) / dt - real_v[k])).collect();
+    let fmax = pts.iter().map(|p| p.0.abs()).fold(0.0, f64::max);
+    let kp = cfg.loops.b.admittance_lin;
+    let pred = vec![(-fmax, -fmax * kp), (fmax, fmax * kp)];
+    let title = format!(
+        "eq. 16 along {a}: measured {:.5} vs predicted {:.5} m/(s N)",
+        s.metrics.measured_admittance_m_per_s_per_n.unwrap_or(f64::NAN),
+        kp
+    );
+    let gap = vec![
+        plot::series(tr, &format!("m_sim_{a}"), "m.s.", plot::MS, 1.0),
+        plot::series(tr, &format!("m_real_{a}"), "m.r.", plot::MR, 1.0),
+    ];
+    let panels = vec![
+        (
+            "relative velocity vs balanced force".to_string(),
+            "force the joint controller balances [N]",
+            "v(m.s.) - v(m.r.) [m/s]".to_string(),
+            vec![
+                Series { label: "measured".into(), color: plot::MR, width: 3, points: pts },
+                Series { label: "predicted: Kp".into(), color: plot::VF, width: 2, points: pred },
+            ],
+        ),
+        ("gap closing".to_string(), "time [s]", format!("{a} [m]"), gap),
+    ];
+    Ok(plot::panels(&dir.join("admittance.png"), &title, 2, &panels)?)
+}
+
+fn plot_stiffness(dir: &Path, cfg: &TeleopConfig, tr: &Trace, s: &Summary) -> Result<()> {
+    let a = &cfg.scenario.stiffness_axis;
+    let pos = vec![
+        plot::series(tr, &format!("m_real_{a}"), "m.r.", plot::MR, 1.0),
+        plot::series(tr, &format!("m_sim_{a}"), "m.s.", plot::MS, 1.0),
+        plot::series(tr, &format!("s_sim_{a}"), "s.s.", plot::SS, 1.0),
+        plot::series(tr, &format!("s_real_{a}"), "s.r.", plot::SR, 1.0),
+    ];
+    let force = vec![
+        plot::series(tr, &format!("m_force_{a}"), "master", plot::MR, -1.0),
+        plot::series(tr, &format!("s_force_{a}"), "slave", plot::SR, 1.0),
+    ];
+    let title = format!(
+        "eq. 20 along {a}: Ke measured {:.1} vs predicted {:.1} N/m",
+        s.metrics.measured_stiffness_n_per_m.unwrap_or(f64::NAN),
+        s.metrics.predicted_stiffness_n_per_m.unwrap_or(f64::NAN)
+    );
+    let panels = vec![
+        ("series springs: positions".to_string(), "time [s]", format!("{a} [m]"), pos),
+        ("balanced forces".to_string(), "time [s]", format!("f{a} [N]"), force),
+    ];
+    Ok(plot::panels(&dir.join("stiffness.png"), &title, 2, &panels)?)
+}

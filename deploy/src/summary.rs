@@ -1,0 +1,165 @@
+//! summary.json: its schema, and how a run's trace and reports become one.
+
+use crate::config::TeleopConfig;
+use crate::metrics::{self, Checks, Metrics, Stability};
+use crate::scenario::Scenario;
+use crate::trace::Trace;
+use serde::Serialize;
+use sim_arm::ArmReport;
+use station::StationReport;
+
+/// What a run produced besides its trace: the nodes' reports and the driver's timing.
+#[derive(Debug, Clone, Default)]
+pub struct RunStats {
+    pub wall_s: f64,
+    /// Wall time of a station tick that stepped, µs (both stations).
+    pub step_us_p50: f64,
+    pub step_us_p99: f64,
+    pub master: StationReport,
+    pub slave: Option<StationReport>,
+    pub arms: Vec<ArmReport>,
+    /// Cut short (Ctrl-C) before its duration.
+    pub interrupted: bool,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Timing {
+    pub wall_s: f64,
+    pub controller_step_us_p50: f64,
+    pub controller_step_us_p99: f64,
+    /// Virtual seconds simulated per wall-clock second (1 for processes).
+    pub realtime_factor: f64,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct LoopBReport {
+    /// Which wrench estimate drove loop b: "torque" (exact) or "pose" (eq. 17 as printed).
+    pub wrench: &'static str,
+    pub clip: f64,
+    pub master_clip_cycles: u64,
+    pub slave_clip_cycles: Option<u64>,
+    pub cycles: u64,
+    /// Largest eigenvalue of 𝒦p·Ko seen, 1/s.
+    pub master_max_rate_per_s: f64,
+    pub slave_max_rate_per_s: Option<f64>,
+}
+
+/// One direction of the pose stream between the stations.
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct NetDirection {
+    /// Published by the sender.
+    pub sent: u64,
+    /// Decoded and accepted by the receiver (put on its injected channel).
+    pub received: u64,
+    /// Handed to the controller (the newest sample wins each cycle).
+    pub delivered: u64,
+    /// Older than the last delivered sequence number.
+    pub dropped_stale: u64,
+    /// Arrived together with a newer one before the controller's cycle.
+    pub superseded: u64,
+    /// Payloads the decoder refused.
+    pub rejected: u64,
+    /// Lost on purpose by the injected channel.
+    pub lost_injected: u64,
+}
+
+impl NetDirection {
+    /// From the sender's count and the receiver's report: the same in memory and over Zenoh.
+    pub fn between(sender: &StationReport, receiver: &StationReport) -> Self {
+        let c = &receiver.channel;
+        Self {
+            sent: sender.poses_sent,
+            received: receiver.poses_received,
+            delivered: c.received,
+            dropped_stale: c.dropped_stale,
+            superseded: c.superseded,
+            rejected: receiver.poses_rejected,
+            lost_injected: c.lost_injected,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Network {
+    pub master_to_slave: NetDirection,
+    pub slave_to_master: NetDirection,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary {
+    pub scenario: &'static str,
+    pub mode: &'static str,
+    pub duration_s: f64,
+    pub rate_hz: f64,
+    pub latency_ms: f64,
+    pub jitter_ms: f64,
+    pub loss: f64,
+    pub seed: u64,
+    pub stable: bool,
+    /// Cut short (Ctrl-C): the figures cover what ran.
+    pub interrupted: bool,
+    pub metrics: Metrics,
+    pub timing: Timing,
+    pub stability: Stability,
+    pub checks: Checks,
+    pub loop_b: LoopBReport,
+    pub network: Network,
+    pub physics_faults: u64,
+}
+
+fn col_max(tr: &Trace, name: &str) -> Option<f64> {
+    tr.has(name).then(|| tr.col(name).into_iter().fold(0.0, f64::max))
+}
+
+pub fn summarize(
+    scenario: Scenario,
+    cfg: &TeleopConfig,
+    duration_s: f64,
+    tr: &Trace,
+    stats: &RunStats,
+    mode: &'static str,
+) -> Summary {
+    let (metrics, checks) = metrics::compute(scenario, cfg, tr);
+    let stability = metrics::stability(tr, cfg.rate_hz);
+    let physics_faults = stats.arms.iter().map(|a| a.physics_faults).sum();
+    let none = StationReport::default();
+    let slave = stats.slave.as_ref().unwrap_or(&none);
+    Summary {
+        scenario: scenario.name(),
+        mode,
+        duration_s,
+        rate_hz: cfg.rate_hz,
+        latency_ms: cfg.channel.to_slave.latency_ms,
+        jitter_ms: cfg.channel.to_slave.jitter_ms,
+        loss: cfg.channel.to_slave.loss,
+        seed: cfg.channel.to_slave.seed,
+        stable: stability.stable() && physics_faults == 0,
+        interrupted: stats.interrupted,
+        metrics,
+        timing: Timing {
+            wall_s: stats.wall_s,
+            controller_step_us_p50: stats.step_us_p50,
+            controller_step_us_p99: stats.step_us_p99,
+            realtime_factor: duration_s / stats.wall_s.max(1e-9),
+        },
+        stability,
+        checks,
+        loop_b: LoopBReport {
+            wrench: match cfg.loops.b.wrench {
+                station::config::WrenchMode::Torque => "torque",
+                station::config::WrenchMode::Pose => "pose",
+            },
+            clip: cfg.loops.b.clip,
+            master_clip_cycles: stats.master.clip_cycles,
+            slave_clip_cycles: stats.slave.as_ref().map(|s| s.clip_cycles),
+            cycles: stats.master.cycles,
+            master_max_rate_per_s: col_max(tr, "m_kb_max_rate").unwrap_or(0.0),
+            slave_max_rate_per_s: col_max(tr, "s_kb_max_rate"),
+        },
+        network: Network {
+            master_to_slave: NetDirection::between(&stats.master, slave),
+            slave_to_master: NetDirection::between(slave, &stats.master),
+        },
+        physics_faults,
+    }
+}

@@ -1,0 +1,14 @@
+//! The adapter: the only library that links Zenoh. The transport flags and the session
+//! ([`net`]), the joint interface over Zenoh ([`joints`]), the run's clock and its agreement
+//! ([`clock`]), and the real-time drivers that tick the sans-IO nodes: [`station_loop`] for a
+//! `StationNode`, [`arm_loop`] for an `ArmNode`. [`cli`] is what every process binary shares.
+
+pub mod arm_loop;
+pub mod cli;
+pub mod clock;
+pub mod joints;
+pub mod net;
+pub mod station_loop;
+
+pub use clock::{unix_now, RunClock};
+pub use net::TransportArgs;

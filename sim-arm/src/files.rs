@@ -1,0 +1,95 @@
+//! A `sim-arm` process's configuration file (`teleop plan` writes one per arm). Serde only:
+//! reading the file is the driver's business.
+
+use crate::arm::{ArmConfig, ArmError, ArmSim};
+use crate::world::{Hand, HandGrasp, HandMotion, Object, World};
+use itasc::pr2::Side;
+use itasc::Invalid;
+use nalgebra::{DVector, Vector3};
+use protocol::{keys, RunTiming};
+use serde::{Deserialize, Serialize};
+
+/// What the operator's hand does, in a file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+pub enum MotionSpec {
+    Circles { radius: f64, period_s: f64, ramp_s: f64, shift: [f64; 3], shift_at_s: f64, shift_ramp_s: f64 },
+    Hold { offset: [f64; 3] },
+    Force { force: [f64; 3], ramp_s: f64 },
+}
+
+impl MotionSpec {
+    pub fn from_motion(m: &HandMotion) -> Self {
+        match m {
+            HandMotion::Circles { radius, period_s, ramp_s, shift, shift_at_s, shift_ramp_s } => MotionSpec::Circles {
+                radius: *radius,
+                period_s: *period_s,
+                ramp_s: *ramp_s,
+                shift: (*shift).into(),
+                shift_at_s: *shift_at_s,
+                shift_ramp_s: *shift_ramp_s,
+            },
+            HandMotion::Hold { offset } => MotionSpec::Hold { offset: (*offset).into() },
+            HandMotion::Force { force, ramp_s } => MotionSpec::Force { force: (*force).into(), ramp_s: *ramp_s },
+        }
+    }
+
+    pub fn to_motion(&self) -> HandMotion {
+        match self {
+            MotionSpec::Circles { radius, period_s, ramp_s, shift, shift_at_s, shift_ramp_s } => HandMotion::Circles {
+                radius: *radius,
+                period_s: *period_s,
+                ramp_s: *ramp_s,
+                shift: Vector3::from(*shift),
+                shift_at_s: *shift_at_s,
+                shift_ramp_s: *shift_ramp_s,
+            },
+            MotionSpec::Hold { offset } => HandMotion::Hold { offset: Vector3::from(*offset) },
+            MotionSpec::Force { force, ramp_s } => HandMotion::Force { force: Vector3::from(*force), ramp_s: *ramp_s },
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HandSpec {
+    pub grasp: HandGrasp,
+    pub motion: MotionSpec,
+}
+
+/// Everything a `sim-arm` process needs, as one TOML file (`teleop plan` writes them).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ArmProcessConfig {
+    pub session: String,
+    pub side: Side,
+    pub q0: Vec<f64>,
+    pub arm: ArmConfig,
+    /// The operator's hand on this arm (grasping it at its start pose), if any.
+    #[serde(default)]
+    pub hand: Option<HandSpec>,
+    /// The object this arm can touch, if any (arm base frame).
+    #[serde(default)]
+    pub object: Option<Object>,
+    /// The run's epoch and duration, shared by every process.
+    pub run: RunTiming,
+}
+
+impl ArmProcessConfig {
+    pub fn validate(&self) -> Result<(), Invalid> {
+        keys::check_session(&self.session).map_err(|e| Invalid::new("session", e.to_string()))?;
+        if let Some(o) = &self.object {
+            o.validate()?;
+        }
+        self.run.check().map_err(|e| Invalid::new(format!("run.{}", e.key), e.problem))
+    }
+
+    /// The simulated arm at its start configuration, in its world.
+    pub fn build(&self) -> Result<ArmSim, ArmError> {
+        let model = itasc::pr2::try_arm(self.side).map_err(|e| ArmError::Model(e.to_string()))?;
+        let q0 = DVector::from_column_slice(&self.q0);
+        let anchor = if q0.len() == model.dof() { model.fk(&q0) } else { itasc::Pose::identity() };
+        let hand = self.hand.as_ref().map(|h| Hand { grasp: h.grasp, motion: h.motion.to_motion(), anchor });
+        ArmSim::new(model, self.arm.clone(), q0, World { hand, object: self.object })
+    }
+}

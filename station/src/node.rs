@@ -1,0 +1,236 @@
+//! The station node: everything a station does per cycle, once, for every driver (virtual time,
+//! the Zenoh process, and any later one). Sans-IO: the driver hands it the time, the newest
+//! joint measurement and the peer poses that arrived; it returns the setpoint, its own pose, a
+//! status when one is due and the trace row. The driver only moves bytes and keeps the clock.
+//!
+//! Per tick:
+//! - peer poses go through the injected [`Channel`] (latency, jitter, loss; newest wins) into
+//!   the [`PeerLink`] (presence, carry-to-now, engagement cap);
+//! - a *fresh* measurement (arrived within `arm_timeout_s`, the arm's joint count, a new
+//!   sequence number, at most one per 0.9 period) runs one [`Station::step`]; the first one
+//!   places the simulated robot at the arm's joints (`start_from_arm`); `dt` is the time between
+//!   the measurements' own stamps, clamped to [0.25, 2] periods so a stall is no jump;
+//! - the step's setpoint and pose are stamped here, and only here: pose `t_send` = now + dt,
+//!   the time the simulated robot's new pose is valid for;
+//! - while the arm is silent the station does not step and republishes its simulated tool's
+//!   pose (zero twist) once per period;
+//! - a status message once a second.
+
+use crate::channel::{Channel, ChannelConfig, ChannelStats};
+use crate::record::{record, Measured};
+use crate::station::{base_to_msg, Station};
+use crate::supervise::{PeerLink, Supervision};
+use crate::trace::RowBuilder;
+use itasc::pose::Twist;
+use nalgebra::DVector;
+use protocol::{JointMeasurement, JointSetpoint, PoseMsg, StationStatus};
+use serde::{Deserialize, Serialize};
+
+/// The node's own settings (the rest of a station is its [`Station`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct NodeSettings {
+    pub rate_hz: f64,
+    /// The arm's joint position gains (for the controller force column).
+    pub kq: Vec<f64>,
+    pub supervision: Supervision,
+    /// The channel injected on the incoming pose stream.
+    pub channel: ChannelConfig,
+    /// Start the simulated robot at the arm's first measured joints.
+    pub start_from_arm: bool,
+}
+
+/// What the driver hands the node in one tick.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Inputs<'a> {
+    /// The newest joint measurement the driver has, with its arrival time (the same one may
+    /// come again: the node steps once per sequence number).
+    pub measurement: Option<(&'a JointMeasurement, f64)>,
+    /// Peer poses that arrived since the last tick, with their arrival times.
+    pub peer_poses: &'a [(PoseMsg, f64)],
+    /// Peer payloads the driver's decoder refused so far (for the status).
+    pub poses_rejected: u64,
+}
+
+/// What one tick produced; the driver sends each part that is there.
+#[derive(Debug, Clone, Default)]
+pub struct Tick {
+    pub setpoint: Option<JointSetpoint>,
+    pub pose: Option<PoseMsg>,
+    pub status: Option<StationStatus>,
+    /// One trace row (columns: [`StationNode::columns`]) when the station stepped.
+    pub row: Option<Vec<f64>>,
+}
+
+/// What a station did over a run.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct StationReport {
+    pub cycles: u64,
+    pub clip_cycles: u64,
+    /// Ticks without a fresh measurement that republished the pose, and peer losses seen.
+    pub held_cycles: u64,
+    pub peer_losses: u64,
+    pub poses_sent: u64,
+    /// Peer poses handed to the node (decoded and accepted by the driver).
+    pub poses_received: u64,
+    /// Filled in by the driver: payloads its decoders refused.
+    pub poses_rejected: u64,
+    pub measurements_rejected: u64,
+    pub channel: ChannelStats,
+    /// Filled in by the driver: wall time of a tick that stepped, µs.
+    pub step_us_p50: f64,
+    pub step_us_p99: f64,
+    /// Set when the run was cut short (Ctrl-C before the duration).
+    #[serde(default)]
+    pub interrupted: bool,
+}
+
+pub struct StationNode {
+    pub station: Station,
+    cfg: NodeSettings,
+    dt: f64,
+    kq: DVector<f64>,
+    link: PeerLink,
+    channel: Channel<PoseMsg>,
+    pose_seq: u64,
+    setpoint_seq: u64,
+    status_seq: u64,
+    last_meas: Option<(u64, f64)>,
+    last_step_t: f64,
+    last_hold_t: f64,
+    last_status_t: f64,
+    columns: Vec<String>,
+    report: StationReport,
+}
+
+impl StationNode {
+    pub fn new(station: Station, cfg: NodeSettings) -> Self {
+        Self {
+            dt: 1.0 / cfg.rate_hz,
+            kq: DVector::from_column_slice(&cfg.kq),
+            link: PeerLink::new(cfg.supervision),
+            channel: Channel::new(cfg.channel),
+            station,
+            cfg,
+            pose_seq: 0,
+            setpoint_seq: 0,
+            status_seq: 0,
+            last_meas: None,
+            last_step_t: f64::NEG_INFINITY,
+            last_hold_t: f64::NEG_INFINITY,
+            last_status_t: f64::NEG_INFINITY,
+            columns: Vec::new(),
+            report: StationReport::default(),
+        }
+    }
+
+    /// The trace columns (known after the first row): `t`, then this station's prefixed columns.
+    pub fn columns(&self) -> &[String] {
+        &self.columns
+    }
+
+    fn prefix(&self) -> &'static str {
+        match self.station.role {
+            protocol::Role::Master => "m",
+            protocol::Role::Slave => "s",
+        }
+    }
+
+    /// One tick at time `now` (the run's clock).
+    pub fn tick(&mut self, now: f64, inp: Inputs) -> Tick {
+        for (msg, at) in inp.peer_poses {
+            self.report.poses_received += 1;
+            self.channel.send(*at, *msg);
+        }
+        if let Some(m) = self.channel.recv(now) {
+            self.link.observe(m, now);
+        }
+        let mut tick = Tick::default();
+        let dof = self.kq.len();
+        let fresh = inp
+            .measurement
+            .filter(|(m, at)| now - at <= self.cfg.supervision.arm_timeout_s && m.qr.len() == dof && m.tau.len() == dof);
+        let new = fresh.filter(|(m, _)| {
+            self.last_meas.is_none_or(|(s, _)| m.seq != s) && now - self.last_step_t >= 0.9 * self.dt
+        });
+        if let Some((m, _)) = new {
+            self.step(now, m, &mut tick);
+        } else if fresh.is_none() && now - self.last_hold_t >= 0.9 * self.dt {
+            self.last_hold_t = now;
+            self.report.held_cycles += 1;
+            self.pose_seq += 1;
+            let o2 = self.station.o2();
+            let reg = &self.station.registration;
+            tick.pose = Some(base_to_msg(self.station.role, self.pose_seq, now, &o2, &Twist::zero(), reg));
+        }
+        if tick.pose.is_some() {
+            self.report.poses_sent += 1;
+        }
+        if now - self.last_status_t >= 1.0 {
+            self.last_status_t = now;
+            tick.status = Some(self.status(now, fresh.is_some(), inp.poses_rejected));
+        }
+        tick
+    }
+
+    fn step(&mut self, now: f64, m: &JointMeasurement, tick: &mut Tick) {
+        let qr = DVector::from_column_slice(&m.qr);
+        if self.last_meas.is_none() && self.cfg.start_from_arm {
+            // start where the arm is: a station (re)started while its arm was moved away from
+            // its configured start must not yank it back
+            self.station.robot.q.copy_from(&qr);
+        }
+        let dt = self.last_meas.map_or(self.dt, |(_, tm)| (m.t - tm).clamp(0.25 * self.dt, 2.0 * self.dt));
+        self.last_meas = Some((m.seq, m.t));
+        self.last_step_t = now;
+        let qr_dot = DVector::from_column_slice(&m.qr_dot);
+        let tau = DVector::from_column_slice(&m.tau);
+        let target = self.link.target(now);
+        let step = self.station.step(dt, &qr, &qr_dot, target.as_ref());
+        self.setpoint_seq += 1;
+        tick.setpoint = Some(JointSetpoint { seq: self.setpoint_seq, t_send: now, q: step.setpoint.as_slice().to_vec() });
+        self.pose_seq += 1;
+        let reg = &self.station.registration;
+        tick.pose = Some(base_to_msg(self.station.role, self.pose_seq, now + dt, &step.o2_next, &step.twist, reg));
+        let mut row = RowBuilder::new(self.columns.is_empty());
+        row.put("", "t", now);
+        let measured = Measured { t: m.t, qr: &qr, qr_dot: &qr_dot, tau: &tau };
+        record(&mut row, self.prefix(), &self.station, &step, &measured, &self.kq);
+        if self.columns.is_empty() {
+            self.columns = std::mem::take(&mut row.names);
+        }
+        tick.row = Some(row.values);
+    }
+
+    fn status(&mut self, now: f64, arm_present: bool, rejected: u64) -> StationStatus {
+        self.status_seq += 1;
+        let c = self.channel.stats;
+        StationStatus {
+            station: self.station.role,
+            seq: self.status_seq,
+            t: now,
+            peer_engaged: self.link.present(now),
+            engage_ramp: self.link.ramp_progress(now),
+            arm_present,
+            cycles: self.station.cycles,
+            clip_cycles: self.station.clip_cycles,
+            received: c.received,
+            dropped_stale: c.dropped_stale,
+            rejected,
+            lost_injected: c.lost_injected,
+        }
+    }
+
+    /// The run so far, as the node saw it (the driver adds its own counters).
+    pub fn report(&self) -> StationReport {
+        StationReport {
+            cycles: self.station.cycles,
+            clip_cycles: self.station.clip_cycles,
+            peer_losses: self.link.losses,
+            channel: self.channel.stats,
+            ..self.report.clone()
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,122 @@
+use super::*;
+use crate::config::{Loops, StationArm};
+use itasc::controller::Controller;
+use itasc::pr2::Side;
+use protocol::Role;
+
+fn slave() -> StationNode {
+    let arm = StationArm::paper(Side::Right);
+    let loops = Loops::default();
+    let model = itasc::pr2::arm(Side::Right);
+    let kq = vec![240.0, 120.0, 100.0, 70.0, 30.0, 30.0, 30.0];
+    let controller = Controller {
+        model,
+        loops: vec![loops.loop_a(), loops.loop_b()],
+        kq: DVector::from_column_slice(&kq),
+        solver: Default::default(),
+    };
+    let mut st = Station::new(Role::Slave, controller, DVector::from_column_slice(&arm.q0), arm.registration.pose());
+    st.hold_on_loss = true;
+    let cfg = NodeSettings {
+        rate_hz: 100.0,
+        kq,
+        supervision: Supervision::default(),
+        channel: ChannelConfig::default(),
+        start_from_arm: true,
+    };
+    StationNode::new(st, cfg)
+}
+
+fn meas(seq: u64, t: f64, q: &[f64]) -> JointMeasurement {
+    JointMeasurement { seq, t, qr: q.to_vec(), qr_dot: vec![0.0; 7], tau: vec![0.0; 7] }
+}
+
+fn peer_at(seq: u64, t: f64, x: f64) -> PoseMsg {
+    PoseMsg { station: Role::Master, seq, t_send: t, p: [x, 0.0, 0.0], quat: [1.0, 0.0, 0.0, 0.0], v: [0.0; 3], w: [0.0; 3] }
+}
+
+#[test]
+fn starts_from_the_arm_and_steps_once_per_measurement() {
+    let mut n = slave();
+    let mut q = StationArm::paper(Side::Right).q0;
+    q[0] += 0.1; // the arm is not where the configuration says
+    let m = meas(1, 0.0, &q);
+    let t = n.tick(0.0, Inputs { measurement: Some((&m, 0.0)), ..Default::default() });
+    let sp = t.setpoint.expect("stepped");
+    assert!((sp.q[0] - q[0]).abs() < 1e-9, "the simulated robot starts at the arm: {} vs {}", sp.q[0], q[0]);
+    assert!(t.row.is_some() && n.columns()[0] == "t" && n.columns().len() == t.row.unwrap().len());
+    let p = t.pose.expect("pose out");
+    assert!((p.t_send - 0.01).abs() < 1e-12, "stamped with the time it is valid for");
+    // the same measurement again: no second step
+    let again = n.tick(0.01, Inputs { measurement: Some((&m, 0.0)), ..Default::default() });
+    assert!(again.setpoint.is_none() && again.row.is_none());
+    assert_eq!(n.report().cycles, 1);
+}
+
+#[test]
+fn a_silent_arm_holds_and_republishes_the_pose() {
+    let mut n = slave();
+    let q0 = StationArm::paper(Side::Right).q0;
+    let m = meas(1, 0.0, &q0);
+    n.tick(0.0, Inputs { measurement: Some((&m, 0.0)), ..Default::default() });
+    // 0.2 s later the same sample is stale (arm_timeout_s = 0.1): no step, a pose per period
+    let mut poses = 0;
+    for k in 0..10 {
+        let t = n.tick(0.2 + 0.01 * k as f64, Inputs { measurement: Some((&m, 0.0)), ..Default::default() });
+        assert!(t.setpoint.is_none());
+        poses += t.pose.is_some() as usize;
+    }
+    assert!((9..=10).contains(&poses), "{poses}");
+    assert!(n.report().held_cycles >= 9);
+    // a measurement with the wrong joint count is not fresh either
+    let bad = meas(2, 0.3, &[0.0; 3]);
+    assert!(n.tick(0.31, Inputs { measurement: Some((&bad, 0.31)), ..Default::default() }).setpoint.is_none());
+}
+
+#[test]
+fn the_first_engagement_is_speed_capped() {
+    let mut n = slave();
+    let q0 = StationArm::paper(Side::Right).q0;
+    let mut prev: Option<[f64; 3]> = None;
+    let mut vmax: f64 = 0.0;
+    for k in 0..100u64 {
+        let t = k as f64 * 0.01;
+        let m = meas(k + 1, t, &q0);
+        // the master's tool 5 cm away from the first cycle on
+        let peer = [(peer_at(k + 1, t, 0.05), t)];
+        let tick = n.tick(t, Inputs { measurement: Some((&m, t)), peer_poses: &peer, poses_rejected: 0 });
+        let p = tick.pose.unwrap().p;
+        if let Some(q) = prev {
+            let d = ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt();
+            vmax = vmax.max(d / 0.01);
+        }
+        prev = Some(p);
+    }
+    assert!(vmax <= 0.05 * 1.001, "first engagement capped at 0.05 m/s, peak {vmax}");
+    assert!(vmax > 0.04, "and it does move toward the peer ({vmax})");
+}
+
+#[test]
+fn without_its_peer_the_slave_holds_its_setpoint() {
+    let mut n = slave();
+    let q0 = StationArm::paper(Side::Right).q0;
+    let mut last = None;
+    for k in 0..300u64 {
+        let t = k as f64 * 0.01;
+        let mut q = q0.clone();
+        q[1] += 0.001 * (t * 3.0).sin(); // the arm moves a little
+        let m = meas(k + 1, t, &q);
+        let peer = if t < 1.0 { vec![(peer_at(k + 1, t, 0.0), t)] } else { vec![] };
+        let tick = n.tick(t, Inputs { measurement: Some((&m, t)), peer_poses: &peer, poses_rejected: 0 });
+        let sp = tick.setpoint.unwrap().q;
+        if t > 1.3 {
+            // the peer is gone (0.2 s timeout): the setpoint is the arm's joints at the loss, constant
+            if let Some(prev) = &last {
+                assert_eq!(&sp, prev, "constant setpoint while alone at t = {t}");
+            }
+            last = Some(sp);
+        }
+    }
+    assert!(n.station.holding());
+    assert_eq!(n.report().peer_losses, 1);
+}
