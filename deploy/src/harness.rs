@@ -4,6 +4,7 @@
 
 use crate::progress::Progress;
 use crate::scenario::Rig;
+use crate::settings::ScenarioSettings;
 use crate::summary::RunStats;
 use protocol::{JointInterface, PoseMsg};
 use sim_arm::ArmNode;
@@ -31,15 +32,31 @@ fn arm_columns(prefix: &str) -> impl Iterator<Item = String> + '_ {
 /// Run `rig` for `duration_s` of virtual time. The slave ticks `slave_phase_s` after the master
 /// in each period (unsynchronised stations, as real processes are), so it sees the master's
 /// newest pose while the master sees the slave's from the previous period.
-pub fn run_in_process(mut rig: Rig, rate_hz: f64, slave_phase_s: f64, duration_s: f64, progress: &mut Progress) -> (Trace, RunStats) {
+/// With `master_dies_s` > 0 the master's station stops ticking then (its arm runs on, holding
+/// its last setpoint, as a sim-arm does when its station is killed).
+pub fn run_in_process(mut rig: Rig, sc: &ScenarioSettings, rate_hz: f64, duration_s: f64, progress: &mut Progress) -> (Trace, RunStats) {
+    let slave_phase_s = sc.slave_phase_s;
+    let dies = if sc.master_dies_s > 0.0 { sc.master_dies_s } else { f64::INFINITY };
     let dt = 1.0 / rate_hz;
     let n = (duration_s * rate_hz).round() as u64;
     let (mut to_slave, mut to_master): (Vec<(PoseMsg, f64)>, Vec<(PoseMsg, f64)>) = (Vec::new(), Vec::new());
     let (mut trace, mut us) = (Trace::default(), Vec::new());
     let wall = Instant::now();
+    let mut last_m: Vec<f64> = Vec::new();
     for k in 0..n {
         let t = k as f64 * dt;
-        let m = tick(&mut rig.master, &mut rig.m_arm, t, &to_master, &mut us);
+        let m = if t < dies {
+            tick(&mut rig.master, &mut rig.m_arm, t, &to_master, &mut us)
+        } else {
+            rig.m_arm.tick(t);
+            // its last row stands, as the merge of the processes' traces keeps it
+            let mut r = last_m.clone();
+            r[0] = t;
+            Tick { row: Some(r), ..Default::default() }
+        };
+        if t < dies {
+            last_m.clone_from(m.row.as_ref().expect("the master steps every period in virtual time"));
+        }
         to_master.clear();
         to_slave.extend(m.pose.map(|p| (p, t)));
         let mut row = m.row.unwrap_or_default();

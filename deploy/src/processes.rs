@@ -5,7 +5,7 @@
 
 use crate::config::TeleopConfig;
 use crate::group::{binary, free_port, ProcessGroup};
-use crate::merge::merge;
+use crate::merge::{merge, time_base};
 use crate::plan::{binary_of, plan};
 use crate::progress::Progress;
 use crate::request::RunRequest;
@@ -55,9 +55,15 @@ pub fn run(req: &RunRequest, cfg: &TeleopConfig, rig: &Rig, duration_s: f64, dir
     let clock = realtime::RunClock { epoch_unix: epoch };
     let mut progress = Progress::new("processes", duration_s, "real time", req.progress);
     let mut failed = None;
+    let dies = cfg.scenario.master_dies_s;
     while clock.now() < duration_s + 5.0 && !stop.load(Ordering::Relaxed) && !group.all_exited() {
         std::thread::sleep(Duration::from_millis(100));
-        if let Some((name, status)) = group.exited() {
+        if dies > 0.0 && clock.now() >= dies && group.procs.iter().any(|p| p.name == "master-station") {
+            // scenario.master_dies_s: stopped (SIGINT, so that it leaves its trace up to then);
+            // to the slave that is the same as a crash: its poses stop
+            group.stop("master-station", Duration::from_secs(5));
+        }
+        if let Some((name, status)) = group.exited().filter(|(n, _)| !(dies > 0.0 && n == "master-station")) {
             if clock.now() < duration_s - 0.5 {
                 failed = Some(format!("{name} exited early ({status}); see {}", group.dir.join(format!("{name}.log")).display()));
                 break;
@@ -79,16 +85,16 @@ pub fn run(req: &RunRequest, cfg: &TeleopConfig, rig: &Rig, duration_s: f64, dir
         let (s, sr): (Trace, StationReport) = (group.trace("slave-station")?, group.report("slave-station")?);
         let (r, rr): (Trace, ArmReport) = (group.trace("sim-arm-right")?, group.report("sim-arm-right")?);
         arms.push(rr);
-        (merge(&m, &[(&l, "m"), (&s, ""), (&r, "s")]), Some(sr))
+        (merge(&time_base(&m, Some(&s)), &[(&m, ""), (&l, "m"), (&s, ""), (&r, "s")]), Some(sr))
     } else {
-        (merge(&m, &[(&l, "m")]), None)
+        (merge(&time_base(&m, None), &[(&m, ""), (&l, "m")]), None)
     };
     let step = |f: fn(&StationReport) -> f64| slave.iter().chain([&mr]).map(f).fold(0.0, f64::max);
     let stats = RunStats {
         wall_s,
         step_us_p50: step(|r| r.step_us_p50),
         step_us_p99: step(|r| r.step_us_p99),
-        interrupted: interrupted || mr.interrupted,
+        interrupted: interrupted || (mr.interrupted && dies == 0.0),
         master: mr,
         slave,
         arms,

@@ -47,7 +47,7 @@ pub fn run(req: &RunRequest) -> Result<RunOutput> {
     let (trace, stats, mode) = if req.in_process {
         tracing::info!(scenario = req.scenario.name(), duration_s, dir = %dir.display(), "running in virtual time");
         let mut progress = Progress::new(req.scenario.name(), duration_s, "virtual", req.progress);
-        let (tr, st) = harness::run_in_process(rig, cfg.rate_hz, cfg.scenario.slave_phase_s, duration_s, &mut progress);
+        let (tr, st) = harness::run_in_process(rig, &cfg.scenario, cfg.rate_hz, duration_s, &mut progress);
         (tr, st, "in-process")
     } else {
         let (tr, st) = crate::processes::run(req, &cfg, &rig, duration_s, &dir)?;

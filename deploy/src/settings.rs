@@ -56,6 +56,9 @@ pub struct ScenarioSettings {
     pub settle_window_s: f64,
     /// In virtual time, how long after the master the slave steps within each period, s.
     pub slave_phase_s: f64,
+    /// The master station dies at this time, s (0: never): in virtual time it stops ticking,
+    /// as processes the launcher kills `master-station`. The slave is then alone.
+    pub master_dies_s: f64,
 }
 
 impl Default for ScenarioSettings {
@@ -73,6 +76,7 @@ impl Default for ScenarioSettings {
             stiffness_object_gap_m: 0.01,
             settle_window_s: 2.0,
             slave_phase_s: 0.005,
+            master_dies_s: 0.0,
         }
     }
 }
@@ -97,6 +101,7 @@ impl ScenarioSettings {
         if !(0.0..1.0).contains(&self.slave_phase_s) {
             return Err(Invalid::new("scenario.slave_phase_s", format!("must be in [0, 1) s, got {}", self.slave_phase_s)));
         }
+        itasc::invalid::non_negative("scenario.master_dies_s", self.master_dies_s)?;
         itasc::invalid::positive("scenario.settle_window_s", self.settle_window_s)
     }
 }

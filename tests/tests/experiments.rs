@@ -154,3 +154,25 @@ fn bad_input_is_a_named_error() {
     let e = format!("{:#}", deploy::run(&req).err().expect("bad duration rejected"));
     assert!(e.contains("--duration"), "{e}");
 }
+
+/// The master dies mid-motion at 10 s; the slave is alone for 60 s: it holds still (its joint
+/// speeds far below the limits, its real tool within 2 mm of where it comes to rest).
+#[test]
+fn a_slave_left_alone_holds_still_for_60_s() {
+    let (out, j) = run(Scenario::Teleop, "alone", &["scenario.master_dies_s=10"], |r| r.duration_s = Some(71.0));
+    assert_eq!(j["stable"], true, "{}", j["stability"]);
+    let tr = &out.trace;
+    let (t, hold) = (tr.col("t"), tr.col("s_holding"));
+    let k_lost = (0..t.len()).find(|k| t[*k] > 10.0 && hold[*k] == 1.0).expect("the slave noticed");
+    assert!(t[k_lost] - 10.0 < 0.25, "noticed after {} s", t[k_lost] - 10.0);
+    assert!(hold[k_lost..].iter().all(|h| *h == 1.0), "holding for the rest of the run");
+    assert!(t[t.len() - 1] - t[k_lost] >= 60.0, "alone for 60 s");
+    let p: Vec<[f64; 3]> = (0..t.len()).map(|k| [tr.col("s_real_x")[k], tr.col("s_real_y")[k], tr.col("s_real_z")[k]]).collect();
+    let d = |a: &[f64; 3], b: &[f64; 3]| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
+    let rest = p[p.len() - 1];
+    let from_rest = p[k_lost..].iter().map(|x| d(x, &rest)).fold(0.0, f64::max);
+    let speed = tr.col("s_speed_ratio")[k_lost..].iter().copied().fold(0.0, f64::max);
+    eprintln!("alone 60 s: real tool within {:.2} mm of its rest point, joint speed ratio <= {speed:.3}", from_rest * 1e3);
+    assert!(from_rest < 2e-3, "{from_rest} m");
+    assert!(speed < 1.0, "{speed}");
+}

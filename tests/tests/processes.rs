@@ -1,14 +1,14 @@
-//! The real binaries on loopback: scouting off, ports that cannot collide (each test asks the
-//! OS for free ones), a timeout on every wait, every child stopped at the end (a guard kills
-//! them even when an assertion fails).
+//! The real binaries on loopback (and on two network namespaces the test creates): scouting
+//! off, ports that cannot collide (each test asks the OS for free ones), a timeout on every
+//! wait, every child stopped at the end (the process group stops them even when an assertion
+//! fails).
 
 mod common;
 use common::*;
-use deploy::processes::{binary, free_port, plan, read_csv};
+use deploy::group::{free_port, ProcessGroup};
+use deploy::plan::plan;
 use deploy::{Scenario, TeleopConfig};
 use protocol::{encode, keys, PoseMsg, Role};
-use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 use zenoh::Wait;
 
@@ -18,72 +18,6 @@ static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
 fn serial() -> std::sync::MutexGuard<'static, ()> {
     SERIAL.lock().unwrap_or_else(|e| e.into_inner())
-}
-
-struct Proc {
-    name: String,
-    child: Child,
-}
-
-/// Children that are stopped (SIGINT, then SIGKILL) when dropped.
-struct Group(Vec<Proc>);
-
-impl Group {
-    fn stop(&mut self, name: &str) -> Option<std::process::ExitStatus> {
-        let i = self.0.iter().position(|p| p.name == name)?;
-        let mut p = self.0.remove(i);
-        // SAFETY: signalling our own child.
-        unsafe { libc::kill(p.child.id() as i32, libc::SIGINT) };
-        let deadline = Instant::now() + Duration::from_secs(10);
-        loop {
-            if let Ok(Some(s)) = p.child.try_wait() {
-                return Some(s);
-            }
-            if Instant::now() > deadline {
-                let _ = p.child.kill();
-                return p.child.wait().ok();
-            }
-            std::thread::sleep(Duration::from_millis(20));
-        }
-    }
-
-    fn kill(&mut self, name: &str) {
-        if let Some(i) = self.0.iter().position(|p| p.name == name) {
-            let mut p = self.0.remove(i);
-            let _ = p.child.kill();
-            let _ = p.child.wait();
-        }
-    }
-}
-
-impl Drop for Group {
-    fn drop(&mut self) {
-        let names: Vec<String> = self.0.iter().map(|p| p.name.clone()).collect();
-        for n in names {
-            self.stop(&n);
-        }
-    }
-}
-
-fn spawn(group: &mut Group, name: &str, bin: &str, cfg_text: &str, dir: &Path, port: u16, connect: &[u16]) {
-    let cfg = dir.join(format!("{name}.toml"));
-    std::fs::write(&cfg, cfg_text).unwrap();
-    let log = std::fs::File::create(dir.join(format!("{name}.log"))).unwrap();
-    let mut cmd = Command::new(binary(bin).expect("process binary"));
-    cmd.arg("--config").arg(&cfg);
-    cmd.arg("--trace").arg(dir.join(format!("{name}.csv")));
-    cmd.arg("--report").arg(dir.join(format!("{name}.json")));
-    cmd.arg("--no-multicast-scouting").arg("--listen").arg(format!("tcp/127.0.0.1:{port}"));
-    for p in connect {
-        cmd.arg("--connect").arg(format!("tcp/127.0.0.1:{p}"));
-    }
-    cmd.stdin(Stdio::null()).stdout(log.try_clone().unwrap()).stderr(log);
-    group.0.push(Proc { name: name.into(), child: cmd.spawn().expect("spawn") });
-}
-
-fn report(dir: &Path, name: &str) -> serde_json::Value {
-    let p = dir.join(format!("{name}.json"));
-    serde_json::from_str(&std::fs::read_to_string(&p).unwrap_or_else(|_| panic!("{} missing", p.display()))).unwrap()
 }
 
 fn session_to(ports: &[u16]) -> zenoh::Session {
@@ -109,10 +43,12 @@ fn pose(seq: u64, t: f64) -> PoseMsg {
     PoseMsg { station: Role::Master, seq, t_send: t, p: [0.0; 3], quat: [1.0, 0.0, 0.0, 0.0], v: [0.0; 3], w: [0.0; 3] }
 }
 
-fn work_dir(name: &str) -> PathBuf {
-    let d = out_dir(name);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+fn text<T: serde::Serialize>(v: &T) -> String {
+    toml::to_string(v).unwrap()
+}
+
+fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
 }
 
 /// `teleop run teleop` (processes) against the same run in virtual time.
@@ -125,10 +61,12 @@ fn processes_match_virtual_time() {
     });
     let (_, virt) = run(Scenario::Teleop, "proc-teleop-virt", &[], |r| r.duration_s = Some(12.0));
     assert_eq!(real["mode"], "processes");
-    // the arms' world forces were merged into the stations' rows (NaN there otherwise)
-    let hand = out.trace.col("m_hand_x");
-    assert!(hand.iter().filter(|v| v.is_finite()).count() > hand.len() / 2, "hand force merged");
+    // the arms' world forces were merged into the stations' rows by name
+    assert!(out.trace.col("m_hand_x").iter().all(|v| v.is_finite()), "hand force merged");
     assert!(out.trace.col("s_contact_x").iter().all(|v| v.is_finite()), "contact force merged");
+    // one epoch: the rows start at t = 0 and end at the duration
+    let t = out.trace.col("t");
+    assert!(t[0] >= 0.0 && t[0] < 0.5 && t[t.len() - 1] > 11.5 && t[t.len() - 1] <= 12.0, "t from {} to {}", t[0], t[t.len() - 1]);
     assert_eq!(real["stable"], true, "{}", real["stability"]);
     let (e_real, e_virt) = (metric(&real, "teleop_error_rms_m"), metric(&virt, "teleop_error_rms_m"));
     eprintln!("teleop_error_rms_m: processes {e_real:.5}, in-process {e_virt:.5}");
@@ -147,22 +85,19 @@ fn processes_match_virtual_time() {
 #[test]
 fn slave_station_takes_poses_rejects_garbage_and_keeps_sessions_apart() {
     let _serial = serial();
-    let dir = work_dir("proc-garbage");
     let cfg = TeleopConfig::default();
     let rig = deploy::scenario::build(Scenario::Teleop, &cfg).unwrap();
-    let p = plan(Scenario::Teleop, &cfg, &rig, "garbage-a", 0.0, 0.0);
+    let p = plan(Scenario::Teleop, &cfg, &rig, "garbage-a", 0.0, realtime::unix_now() + 1.0);
     let (pa, ps) = (free_port().unwrap(), free_port().unwrap());
-    let mut g = Group(Vec::new());
-    spawn(&mut g, "sim-arm-right", "sim-arm", &toml::to_string(&p.right).unwrap(), &dir, pa, &[]);
-    spawn(&mut g, "slave-station", "slave-station", &toml::to_string(&p.slave).unwrap(), &dir, ps, &[pa]);
+    let mut g = ProcessGroup::new(&out_dir("proc-garbage")).unwrap();
+    g.spawn("sim-arm-right", "sim-arm", &text(&p.right), pa, &[]).unwrap();
+    g.spawn("slave-station", "slave-station", &text(&p.slave), ps, &[pa]).unwrap();
     let z = session_to(&[pa, ps]);
     let other = z.declare_publisher(keys::pose("garbage-b", Role::Master)).wait().unwrap();
     let mine = z.declare_publisher(keys::pose("garbage-a", Role::Master)).wait().unwrap();
     let meas = z.declare_publisher(keys::measurement("garbage-a", "right")).wait().unwrap();
-    wait_for("slave-station subscribing", Duration::from_secs(20), || {
-        mine.matching_status().wait().unwrap().matching()
-    });
-    // another session first: never delivered
+    wait_for("slave-station subscribing", Duration::from_secs(20), || mine.matching_status().wait().unwrap().matching());
+    std::thread::sleep(Duration::from_millis(1500)); // past the run's t = 0
     for k in 1..=50 {
         other.put(encode(&pose(k, 0.0))).wait().unwrap();
     }
@@ -188,87 +123,66 @@ fn slave_station_takes_poses_rejects_garbage_and_keeps_sessions_apart() {
         std::thread::sleep(Duration::from_millis(10));
     }
     std::thread::sleep(Duration::from_millis(300));
-    let status = g.stop("slave-station").expect("slave-station was running");
+    let status = g.stop("slave-station", Duration::from_secs(10)).expect("slave-station was running");
     assert!(status.success(), "slave-station exited cleanly after the garbage: {status}");
-    let arm_status = g.stop("sim-arm-right").unwrap();
+    let arm_status = g.stop("sim-arm-right", Duration::from_secs(10)).unwrap();
     assert!(arm_status.success(), "{arm_status}");
-    let r = report(&dir, "slave-station");
+    let r: serde_json::Value = g.report("slave-station").unwrap();
     eprintln!("slave-station report: {r}");
     assert_eq!(r["poses_rejected"], bad.len() as u64, "every bad pose counted");
     assert!(r["measurements_rejected"].as_u64().unwrap() >= bad.len() as u64 - 1);
     assert_eq!(r["poses_received"], 30, "exactly the 30 good poses of this session, none of the other's");
 }
 
-/// Kill master-station mid-motion: the slave holds (its real tool moves < 1 mm while the master
-/// is gone); restart it: the slave re-engages at bounded speed and follows again.
+/// Kill master-station mid-motion: the slave holds still for 60 s alone (joint speeds within
+/// their limits, its real tool within 2 mm of where it comes to rest); restart it: the slave
+/// re-engages at bounded speed and follows again.
 #[test]
-fn slave_holds_when_the_master_dies_and_reengages_gently() {
+fn slave_holds_alone_for_60_s_and_reengages_gently() {
     let _serial = serial();
-    let dir = work_dir("proc-kill");
     let cfg = TeleopConfig::default();
     let rig = deploy::scenario::build(Scenario::Teleop, &cfg).unwrap();
-    let t0 = station::process::unix_now();
-    let p = plan(Scenario::Teleop, &cfg, &rig, "kill-test", 0.0, t0);
+    let epoch = realtime::unix_now() + 2.0;
+    let p = plan(Scenario::Teleop, &cfg, &rig, "kill-test", 0.0, epoch);
     let ports: Vec<u16> = (0..4).map(|_| free_port().unwrap()).collect();
-    let mut g = Group(Vec::new());
-    spawn(&mut g, "sim-arm-left", "sim-arm", &toml::to_string(&p.left).unwrap(), &dir, ports[0], &[]);
-    spawn(&mut g, "sim-arm-right", "sim-arm", &toml::to_string(&p.right).unwrap(), &dir, ports[1], &ports[..1]);
-    spawn(&mut g, "slave-station", "slave-station", &toml::to_string(&p.slave).unwrap(), &dir, ports[2], &ports[..2]);
-    spawn(
-        &mut g,
-        "master-station",
-        "master-station",
-        &toml::to_string(&p.master).unwrap(),
-        &dir,
-        ports[3],
-        &ports[..3],
-    );
-    let since = |s: f64| Duration::from_secs_f64((t0 + s - station::process::unix_now()).max(0.0));
-    std::thread::sleep(since(8.0));
-    let t_kill = station::process::unix_now() - t0;
+    let mut g = ProcessGroup::new(&out_dir("proc-kill")).unwrap();
+    g.spawn("sim-arm-left", "sim-arm", &text(&p.left), ports[0], &[]).unwrap();
+    g.spawn("sim-arm-right", "sim-arm", &text(&p.right), ports[1], &ports[..1]).unwrap();
+    g.spawn("slave-station", "slave-station", &text(&p.slave), ports[2], &ports[..2]).unwrap();
+    g.spawn("master-station", "master-station", &text(&p.master), ports[3], &ports[..3]).unwrap();
+    let clock = realtime::RunClock { epoch_unix: epoch };
+    let (t_kill, t_back, t_end) = (8.0, 70.0, 78.0);
+    clock.sleep_until(t_kill);
     g.kill("master-station");
-    std::thread::sleep(since(12.0));
-    let t_back = station::process::unix_now() - t0;
-    let mut restarted = p.master.clone();
-    restarted.t0_unix = t0;
-    spawn(
-        &mut g,
-        "master-station-2",
-        "master-station",
-        &toml::to_string(&restarted).unwrap(),
-        &dir,
-        ports[3],
-        &ports[..3],
-    );
-    std::thread::sleep(since(20.0));
+    clock.sleep_until(t_back);
+    g.spawn("master-station-2", "master-station", &text(&p.master), ports[3], &ports[..3]).unwrap();
+    clock.sleep_until(t_end);
     for n in ["master-station-2", "slave-station", "sim-arm-left", "sim-arm-right"] {
-        let s = g.stop(n).unwrap_or_else(|| panic!("{n} was running"));
+        let s = g.stop(n, Duration::from_secs(10)).unwrap_or_else(|| panic!("{n} was running"));
         assert!(s.success(), "{n}: {s}");
     }
-    let tr = read_csv(&dir.join("slave-station.csv")).unwrap();
-    let (t, x, y, z, active) =
-        (tr.col("t"), tr.col("s_real_x"), tr.col("s_real_y"), tr.col("s_real_z"), tr.col("s_peer_active"));
+    let tr = g.trace("slave-station").unwrap();
+    let (t, hold, active) = (tr.col("t"), tr.col("s_holding"), tr.col("s_peer_active"));
+    let (x, y, z) = (tr.col("s_real_x"), tr.col("s_real_y"), tr.col("s_real_z"));
     let at = |k: usize| [x[k], y[k], z[k]];
-    let dist =
-        |a: [f64; 3], b: [f64; 3]| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
-    let k_kill = t.iter().position(|v| *v >= t_kill).unwrap();
-    let k_lost = (k_kill..t.len()).find(|k| active[*k] == 0.0).expect("the slave noticed the master was gone");
+    let k_lost = (0..t.len()).find(|k| t[*k] >= t_kill && hold[*k] == 1.0).expect("the slave noticed");
     let k_back = t.iter().position(|v| *v >= t_back).unwrap();
-    let from_kill = (k_kill..k_back).map(|k| dist(at(k), at(k_kill))).fold(0.0, f64::max);
-    let from_loss = (k_lost..k_back).map(|k| dist(at(k), at(k_lost))).fold(0.0, f64::max);
+    let rest = at(k_back - 1);
+    let from_rest = (k_lost..k_back).map(|k| dist(at(k), rest)).fold(0.0, f64::max);
+    let speed = tr.col("s_speed_ratio")[k_lost..k_back].iter().copied().fold(0.0, f64::max);
     eprintln!(
-        "master killed at {t_kill:.2} s, loss seen at {:.2} s; slave real tool moved {:.2} mm from the kill, {:.2} mm after the loss was seen",
+        "master killed at {t_kill:.2} s, loss seen at {:.2} s; alone {:.1} s: real tool within {:.2} mm of its rest point, joint speed ratio <= {speed:.3}",
         t[k_lost],
-        from_kill * 1e3,
-        from_loss * 1e3
+        t[k_back] - t[k_lost],
+        from_rest * 1e3
     );
-    // the issue asks for < 1 mm; measured 1.4-1.6 mm: the PR2 arm (URDF damping only, no D
-    // term) rings at ~2 Hz after the slave stops, see the README
-    assert!(from_loss < 2.5e-3, "slave held within 2.5 mm while the master was gone ({from_loss} m)");
+    assert!(t[k_back] - t[k_lost] >= 60.0);
+    assert!(hold[k_lost..k_back].iter().all(|h| *h == 1.0), "held throughout");
+    assert!(from_rest < 2e-3, "real tool within 2 mm of where it stopped ({from_rest} m)");
+    assert!(speed < 1.0, "joint speeds within their limits ({speed})");
     // re-engagement: the simulated slave tool never moves faster than the cap (+ numerical slack)
     let (sx, sy, sz) = (tr.col("s_sim_x"), tr.col("s_sim_y"), tr.col("s_sim_z"));
     let k_engaged = (k_back..t.len()).find(|k| active[*k] == 1.0).expect("re-engaged");
-    // speed over 10-cycle windows: row time stamps jitter by a millisecond or two
     let mut vmax: f64 = 0.0;
     for k in k_engaged + 10..(k_engaged + 200).min(t.len()) {
         let d = dist([sx[k], sy[k], sz[k]], [sx[k - 10], sy[k - 10], sz[k - 10]]);
@@ -276,7 +190,7 @@ fn slave_holds_when_the_master_dies_and_reengages_gently() {
     }
     eprintln!("re-engaged at {:.2} s; slave simulated tool speed peak {vmax:.3} m/s in the next 2 s", t[k_engaged]);
     assert!(vmax <= cfg.supervision.ramp_max_speed * 1.3, "bounded re-engagement: {vmax} m/s");
-    let m = read_csv(&dir.join("master-station-2.csv")).unwrap();
+    let m = g.trace("master-station-2").unwrap();
     let (mt, mx) = (m.col("t"), m.col("m_real_x"));
     let k_end = t.len() - 1;
     let km = mt.iter().position(|v| *v >= t[k_end] - 0.05).unwrap_or(mt.len() - 1);
