@@ -7,7 +7,7 @@
 //! Prints round-trip p50 / p99 of each and the ratio. A benchmark, not a test.
 
 use protocol::{encode, keys, PoseMsg, Role};
-use station::net::{Inbox, Outbox, TransportArgs};
+use realtime::net::{Inbox, Outbox, TransportArgs};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 use zenoh::qos::{CongestionControl, Priority};
@@ -90,7 +90,7 @@ fn main() {
     }
 
     // pose hop through the project's adapter
-    let epoch = Instant::now();
+    let epoch = realtime::RunClock { epoch_unix: realtime::unix_now() };
     let mut out_a = Outbox::<PoseMsg>::declare(&a, keys::pose(&s, Role::Master)).unwrap();
     let out_b = std::sync::Mutex::new(Outbox::<PoseMsg>::declare(&b, keys::pose(&s, Role::Slave)).unwrap());
     let _echo2 = Inbox::declare::<PoseMsg, _>(&b, keys::pose(&s, Role::Master), epoch, move |m, _| {
