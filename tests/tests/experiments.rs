@@ -156,7 +156,8 @@ fn bad_input_is_a_named_error() {
 }
 
 /// The master dies mid-motion at 10 s; the slave is alone for 60 s: it holds still (its joint
-/// speeds far below the limits, its real tool within 2 mm of where it comes to rest).
+/// speeds far below the limits, its real tool within 2 mm of where it comes to rest, stopping
+/// included, and within 0.5 mm once stopped).
 #[test]
 fn a_slave_left_alone_holds_still_for_60_s() {
     let (out, j) = run(Scenario::Teleop, "alone", &["scenario.master_dies_s=10"], |r| r.duration_s = Some(71.0));
@@ -171,8 +172,15 @@ fn a_slave_left_alone_holds_still_for_60_s() {
     let d = |a: &[f64; 3], b: &[f64; 3]| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
     let rest = p[p.len() - 1];
     let from_rest = p[k_lost..].iter().map(|x| d(x, &rest)).fold(0.0, f64::max);
+    let k_still = (k_lost..t.len()).find(|k| t[*k] >= t[k_lost] + 1.0).unwrap();
+    let drift = p[k_still..].iter().map(|x| d(x, &rest)).fold(0.0, f64::max);
     let speed = tr.col("s_speed_ratio")[k_lost..].iter().copied().fold(0.0, f64::max);
-    eprintln!("alone 60 s: real tool within {:.2} mm of its rest point, joint speed ratio <= {speed:.3}", from_rest * 1e3);
-    assert!(from_rest < 2e-3, "{from_rest} m");
+    eprintln!(
+        "alone 60 s: real tool within {:.2} mm of its rest point ({:.3} mm from 1 s after the loss on), joint speed ratio <= {speed:.3}",
+        from_rest * 1e3,
+        drift * 1e3
+    );
+    assert!(drift < 0.5e-3, "once stopped it stays ({drift} m)");
+    assert!(from_rest < 2e-3, "stopping included ({from_rest} m)");
     assert!(speed < 1.0, "{speed}");
 }

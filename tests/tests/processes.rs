@@ -169,16 +169,22 @@ fn slave_holds_alone_for_60_s_and_reengages_gently() {
     let k_back = t.iter().position(|v| *v >= t_back).unwrap();
     let rest = at(k_back - 1);
     let from_rest = (k_lost..k_back).map(|k| dist(at(k), rest)).fold(0.0, f64::max);
+    // stopping (the arm was moving at ~4 cm/s and rings at ~2 Hz) takes about a second; after
+    // that, where it stopped is where it stays
+    let k_still = (k_lost..k_back).find(|k| t[*k] >= t[k_lost] + 1.0).unwrap();
+    let drift = (k_still..k_back).map(|k| dist(at(k), rest)).fold(0.0, f64::max);
     let speed = tr.col("s_speed_ratio")[k_lost..k_back].iter().copied().fold(0.0, f64::max);
     eprintln!(
-        "master killed at {t_kill:.2} s, loss seen at {:.2} s; alone {:.1} s: real tool within {:.2} mm of its rest point, joint speed ratio <= {speed:.3}",
+        "master killed at {t_kill:.2} s, loss seen at {:.2} s; alone {:.1} s: real tool within {:.2} mm of its rest point ({:.3} mm from 1 s after the loss on), joint speed ratio <= {speed:.3}",
         t[k_lost],
         t[k_back] - t[k_lost],
-        from_rest * 1e3
+        from_rest * 1e3,
+        drift * 1e3
     );
     assert!(t[k_back] - t[k_lost] >= 60.0);
     assert!(hold[k_lost..k_back].iter().all(|h| *h == 1.0), "held throughout");
-    assert!(from_rest < 2e-3, "real tool within 2 mm of where it stopped ({from_rest} m)");
+    assert!(drift < 0.5e-3, "once stopped, the real tool stays within 0.5 mm ({drift} m)");
+    assert!(from_rest < 2.5e-3, "stopping included, within 2.5 mm of where it stopped ({from_rest} m)");
     assert!(speed < 1.0, "joint speeds within their limits ({speed})");
     // re-engagement: the simulated slave tool never moves faster than the cap (+ numerical slack)
     let (sx, sy, sz) = (tr.col("s_sim_x"), tr.col("s_sim_y"), tr.col("s_sim_z"));
