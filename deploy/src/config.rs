@@ -88,7 +88,8 @@ impl TeleopConfig {
     pub fn with_set(&self, arg: &str) -> Result<Self, ConfigError> {
         let (key, raw) = arg.split_once('=').ok_or_else(|| ConfigError::SetSyntax { arg: arg.into() })?;
         let key = key.trim();
-        let mut root = toml::Value::try_from(self).map_err(|e| ConfigError::SetValue { arg: arg.into(), message: e.to_string() })?;
+        let mut root = toml::Value::try_from(self)
+            .map_err(|e| ConfigError::SetValue { arg: arg.into(), message: e.to_string() })?;
         let mut node = &mut root;
         let parts: Vec<&str> = key.split('.').collect();
         for (i, part) in parts.iter().enumerate() {
@@ -117,7 +118,10 @@ impl TeleopConfig {
             let why = e.message();
             // serde's words for an untagged enum say nothing a user can act on
             let why = if why.contains("untagged") { String::new() } else { format!(": {why}") };
-            ConfigError::SetValue { arg: arg.into(), message: format!("expected {expected}, got '{}'{why}", raw.trim()) }
+            ConfigError::SetValue {
+                arg: arg.into(),
+                message: format!("expected {expected}, got '{}'{why}", raw.trim()),
+            }
         })
     }
 

@@ -67,7 +67,8 @@ impl ProcessGroup {
     /// Start `bin` as `name` with `cfg_text` as its file, listening on `listen` and connecting
     /// to `connect` (loopback TCP, scouting off), dying with this process.
     pub fn spawn(&mut self, name: &str, bin: &str, cfg_text: &str, listen: u16, connect: &[u16]) -> Result<()> {
-        let mut args = vec!["--no-multicast-scouting".to_string(), "--listen".into(), format!("tcp/127.0.0.1:{listen}")];
+        let mut args =
+            vec!["--no-multicast-scouting".to_string(), "--listen".into(), format!("tcp/127.0.0.1:{listen}")];
         for p in connect {
             args.extend(["--connect".to_string(), format!("tcp/127.0.0.1:{p}")]);
         }
@@ -76,7 +77,14 @@ impl ProcessGroup {
 
     /// Start `bin` as `name` with its file and extra arguments; `wrap` runs it under another
     /// command (e.g. `ip netns exec NS`).
-    pub fn spawn_with(&mut self, name: &str, bin: &str, cfg_text: &str, args: &[String], wrap: Option<&[&str]>) -> Result<()> {
+    pub fn spawn_with(
+        &mut self,
+        name: &str,
+        bin: &str,
+        cfg_text: &str,
+        args: &[String],
+        wrap: Option<&[&str]>,
+    ) -> Result<()> {
         let cfg = self.dir.join(format!("{name}.toml"));
         std::fs::write(&cfg, cfg_text).with_context(|| format!("writing {}", cfg.display()))?;
         let log = std::fs::File::create(self.dir.join(format!("{name}.log")))?;

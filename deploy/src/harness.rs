@@ -17,7 +17,8 @@ fn tick(node: &mut StationNode, arm: &mut ArmNode, now: f64, peer: &[(PoseMsg, f
     arm.tick(now);
     let meas = arm.read();
     let t0 = Instant::now();
-    let tick = node.tick(now, Inputs { measurement: meas.as_ref().map(|(m, a)| (m, *a)), peer_poses: peer, poses_rejected: 0 });
+    let tick = node
+        .tick(now, Inputs { measurement: meas.as_ref().map(|(m, a)| (m, *a)), peer_poses: peer, poses_rejected: 0 });
     us.push(t0.elapsed().as_secs_f64() * 1e6);
     if let Some(sp) = &tick.setpoint {
         let _ = arm.write(sp); // refused setpoints are counted in the arm's report
@@ -34,12 +35,19 @@ fn arm_columns(prefix: &str) -> impl Iterator<Item = String> + '_ {
 /// newest pose while the master sees the slave's from the previous period.
 /// With `master_dies_s` > 0 the master's station stops ticking then (its arm runs on, holding
 /// its last setpoint, as a sim-arm does when its station is killed).
-pub fn run_in_process(mut rig: Rig, sc: &ScenarioSettings, rate_hz: f64, duration_s: f64, progress: &mut Progress) -> (Trace, RunStats) {
+pub fn run_in_process(
+    mut rig: Rig,
+    sc: &ScenarioSettings,
+    rate_hz: f64,
+    duration_s: f64,
+    progress: &mut Progress,
+) -> (Trace, RunStats) {
     let slave_phase_s = sc.slave_phase_s;
     let dies = if sc.master_dies_s > 0.0 { sc.master_dies_s } else { f64::INFINITY };
     let dt = 1.0 / rate_hz;
     let n = (duration_s * rate_hz).round() as u64;
-    let (mut to_slave, mut to_master): (Vec<(PoseMsg, f64)>, Vec<(PoseMsg, f64)>) = (Vec::new(), Vec::new());
+    let mut to_slave: Vec<(PoseMsg, f64)> = Vec::new();
+    let mut to_master: Vec<(PoseMsg, f64)> = Vec::new();
     let (mut trace, mut us) = (Trace::default(), Vec::new());
     let wall = Instant::now();
     let mut last_m: Vec<f64> = Vec::new();

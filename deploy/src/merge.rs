@@ -21,7 +21,13 @@ pub fn merge(times: &[f64], traces: &[(&Trace, &str)]) -> Trace {
     let mut picks: Vec<Vec<usize>> = Vec::new();
     for (tr, prefix) in traces {
         let cols: Vec<usize> = (0..tr.names.len()).filter(|i| tr.names[*i] != "t").collect();
-        names.extend(cols.iter().map(|i| if prefix.is_empty() { tr.names[*i].clone() } else { format!("{prefix}_{}", tr.names[*i]) }));
+        names.extend(cols.iter().map(|i| {
+            if prefix.is_empty() {
+                tr.names[*i].clone()
+            } else {
+                format!("{prefix}_{}", tr.names[*i])
+            }
+        }));
         picks.push(cols);
     }
     let cols: Vec<Vec<f64>> = traces.iter().map(|(tr, _)| if tr.has("t") { tr.col("t") } else { Vec::new() }).collect();

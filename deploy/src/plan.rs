@@ -24,7 +24,14 @@ pub fn process_names(scenario: Scenario) -> Vec<String> {
 }
 
 /// Every process's file. `epoch_unix` 0 lets the processes agree on the epoch when they start.
-pub fn plan(scenario: Scenario, cfg: &TeleopConfig, rig: &Rig, session: &str, duration_s: f64, epoch_unix: f64) -> Plan {
+pub fn plan(
+    scenario: Scenario,
+    cfg: &TeleopConfig,
+    rig: &Rig,
+    session: &str,
+    duration_s: f64,
+    epoch_unix: f64,
+) -> Plan {
     let run = RunTiming { epoch_unix, duration_s, processes: process_names(scenario) };
     let station = |arm: &station::config::StationArm, q_sim: &[f64], channel, teleop, fixture| StationProcessConfig {
         session: session.into(),
@@ -43,7 +50,13 @@ pub fn plan(scenario: Scenario, cfg: &TeleopConfig, rig: &Rig, session: &str, du
     let m_q = rig.master.station.robot.q.as_slice().to_vec();
     let master = station(&cfg.master, &m_q, cfg.channel.to_master, scenario.has_slave(), false);
     let slave = station(&cfg.slave, &cfg.slave.q0, cfg.channel.to_slave, true, scenario == Scenario::Fixture);
-    let hand = rig.m_arm.sim.world.hand.as_ref().map(|h| HandSpec { grasp: h.grasp, motion: MotionSpec::from_motion(&h.motion) });
+    let hand = rig
+        .m_arm
+        .sim
+        .world
+        .hand
+        .as_ref()
+        .map(|h| HandSpec { grasp: h.grasp, motion: MotionSpec::from_motion(&h.motion) });
     let arm = |side, q0: &[f64], hand, object| ArmProcessConfig {
         session: session.into(),
         side,

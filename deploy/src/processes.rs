@@ -65,7 +65,10 @@ pub fn run(req: &RunRequest, cfg: &TeleopConfig, rig: &Rig, duration_s: f64, dir
         }
         if let Some((name, status)) = group.exited().filter(|(n, _)| !(dies > 0.0 && n == "master-station")) {
             if clock.now() < duration_s - 0.5 {
-                failed = Some(format!("{name} exited early ({status}); see {}", group.dir.join(format!("{name}.log")).display()));
+                failed = Some(format!(
+                    "{name} exited early ({status}); see {}",
+                    group.dir.join(format!("{name}.log")).display()
+                ));
                 break;
             }
         }

@@ -110,7 +110,9 @@ pub fn build(scenario: Scenario, cfg: &TeleopConfig) -> Result<Rig, RigError> {
         Scenario::Fixture => (circles(teleop_shift(cfg, sc.fixture_contact_s)), cfg.hand.grasp),
         Scenario::Admittance => (HandMotion::Hold { offset: Vector3::zeros() }, sc.hold_grasp),
         Scenario::Stiffness => {
-            let f = cfg.master.registration.pose().r * axis("scenario.stiffness_axis", &sc.stiffness_axis)? * sc.stiffness_force_n;
+            let f = cfg.master.registration.pose().r
+                * axis("scenario.stiffness_axis", &sc.stiffness_axis)?
+                * sc.stiffness_force_n;
             (HandMotion::Force { force: f, ramp_s: 1.0 }, cfg.hand.grasp)
         }
     };
@@ -119,7 +121,9 @@ pub fn build(scenario: Scenario, cfg: &TeleopConfig) -> Result<Rig, RigError> {
 
     let mut sim_q0 = m_q0.clone();
     if scenario == Scenario::Admittance {
-        let gap = cfg.master.registration.pose().r * axis("scenario.admittance_axis", &sc.admittance_axis)? * sc.admittance_gap_m;
+        let gap = cfg.master.registration.pose().r
+            * axis("scenario.admittance_axis", &sc.admittance_axis)?
+            * sc.admittance_gap_m;
         let target = Pose::new(m_anchor.p + gap, m_anchor.r);
         let (q, err) = m_model.inverse_kinematics(&m_q0, &target, 100);
         if err > 1e-6 {
@@ -129,7 +133,8 @@ pub fn build(scenario: Scenario, cfg: &TeleopConfig) -> Result<Rig, RigError> {
     }
     let mut m_arm_cfg = cfg.master.clone();
     m_arm_cfg.q0 = sim_q0.as_slice().to_vec();
-    let master: Station = master_station::build(m_model, &m_arm_cfg, &cfg.arm.kq, &cfg.loops, solver, scenario.has_slave());
+    let master: Station =
+        master_station::build(m_model, &m_arm_cfg, &cfg.arm.kq, &cfg.loops, solver, scenario.has_slave());
     let master = StationNode::new(master, node_settings(scenario, cfg, cfg.channel.to_master));
 
     let slave = if scenario.has_slave() {
@@ -145,7 +150,8 @@ pub fn build(scenario: Scenario, cfg: &TeleopConfig) -> Result<Rig, RigError> {
         };
         let world = World { hand: None, object: Some(object) };
         let s_arm = ArmSim::new(s_model.clone(), cfg.arm.clone(), s_q0, world)?;
-        let st = slave_station::build(s_model, &cfg.slave, &cfg.arm.kq, &cfg.loops, solver, scenario == Scenario::Fixture);
+        let st =
+            slave_station::build(s_model, &cfg.slave, &cfg.arm.kq, &cfg.loops, solver, scenario == Scenario::Fixture);
         Some((StationNode::new(st, node_settings(scenario, cfg, cfg.channel.to_slave)), ArmNode::new(s_arm)))
     } else {
         None

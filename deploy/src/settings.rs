@@ -96,13 +96,18 @@ impl ScenarioSettings {
         axis("scenario.admittance_axis", &self.admittance_axis)?;
         axis("scenario.stiffness_axis", &self.stiffness_axis)?;
         if !(self.admittance_gap_m > 0.0 && self.admittance_gap_m < 0.2) {
-            return Err(Invalid::new("scenario.admittance_gap_m", format!("must be in (0, 0.2) m, got {}", self.admittance_gap_m)));
+            return Err(Invalid::new(
+                "scenario.admittance_gap_m",
+                format!("must be in (0, 0.2) m, got {}", self.admittance_gap_m),
+            ));
         }
         if !(0.0..1.0).contains(&self.slave_phase_s) {
-            return Err(Invalid::new("scenario.slave_phase_s", format!("must be in [0, 1) s, got {}", self.slave_phase_s)));
+            return Err(Invalid::new(
+                "scenario.slave_phase_s",
+                format!("must be in [0, 1) s, got {}", self.slave_phase_s),
+            ));
         }
         itasc::invalid::non_negative("scenario.master_dies_s", self.master_dies_s)?;
         itasc::invalid::positive("scenario.settle_window_s", self.settle_window_s)
     }
 }
-

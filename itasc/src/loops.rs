@@ -20,10 +20,9 @@ impl Selection {
         let mut sel = [false; 6];
         for n in names {
             let n = n.as_ref();
-            let i = AXES
-                .iter()
-                .position(|a| *a == n)
-                .ok_or_else(|| crate::Invalid::new("selection", format!("unknown axis '{n}' (expected one of {AXES:?})")))?;
+            let i = AXES.iter().position(|a| *a == n).ok_or_else(|| {
+                crate::Invalid::new("selection", format!("unknown axis '{n}' (expected one of {AXES:?})"))
+            })?;
             sel[i] = true;
         }
         Ok(Selection(sel))

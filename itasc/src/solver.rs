@@ -79,7 +79,8 @@ mod tests {
     #[test]
     fn minimum_norm_when_redundant() {
         let a = DMatrix::from_row_slice(1, 2, &[1.0, 1.0]);
-        let s = solve(&a, &DVector::from_row_slice(&[2.0]), &DVector::from_row_slice(&[1.0]), &SolverConfig::default(), 6);
+        let s =
+            solve(&a, &DVector::from_row_slice(&[2.0]), &DVector::from_row_slice(&[1.0]), &SolverConfig::default(), 6);
         assert!((s.qdot - DVector::from_row_slice(&[1.0, 1.0])).norm() < 1e-12);
     }
 
@@ -100,8 +101,13 @@ mod tests {
     #[test]
     fn singular_stays_bounded() {
         let a = DMatrix::from_row_slice(2, 2, &[1.0, 1.0, 1.0, 1.0 + 1e-12]);
-        let s =
-            solve(&a, &DVector::from_row_slice(&[1.0, -1.0]), &DVector::from_element(2, 1.0), &SolverConfig::default(), 6);
+        let s = solve(
+            &a,
+            &DVector::from_row_slice(&[1.0, -1.0]),
+            &DVector::from_element(2, 1.0),
+            &SolverConfig::default(),
+            6,
+        );
         assert!(s.qdot.norm() < 100.0 && s.damping > 0.0, "{:?}", s.qdot);
     }
 
@@ -111,10 +117,12 @@ mod tests {
     fn stacked_loops_are_not_singular() {
         let j = DMatrix::from_fn(6, 7, |r, c| (((r * 13 + c * 7) as f64 * 12.9898).sin() * 43758.5453).fract() - 0.5);
         let a = DMatrix::from_fn(12, 7, |r, c| j[(r % 6, c)]);
-        let s = solve(&a, &DVector::from_element(12, 1.0), &DVector::from_element(12, 1.0), &SolverConfig::default(), 6);
+        let s =
+            solve(&a, &DVector::from_element(12, 1.0), &DVector::from_element(12, 1.0), &SolverConfig::default(), 6);
         assert!(s.sigma_min > 0.01, "sigma_min {}", s.sigma_min);
         assert_eq!(s.damping, 0.0);
-        let all = solve(&a, &DVector::from_element(12, 1.0), &DVector::from_element(12, 1.0), &SolverConfig::default(), 7);
+        let all =
+            solve(&a, &DVector::from_element(12, 1.0), &DVector::from_element(12, 1.0), &SolverConfig::default(), 7);
         assert!(all.sigma_min < 1e-9 && all.damping > 0.0, "with rank 7 the zero is counted");
     }
 }

@@ -3,8 +3,8 @@
 //! run the physics to now, publish the sample taken. A station that goes silent leaves its last
 //! setpoint in force (the joint controller holds the arm where it was told to be).
 
-use crate::clock::RunClock;
 use crate::net::{self, NetError, Outbox};
+use crate::time::RunClock;
 use protocol::{keys, JointMeasurement, JointSetpoint};
 use sim_arm::node::COLUMNS;
 use sim_arm::{ArmNode, ArmProcessConfig, ArmReport};

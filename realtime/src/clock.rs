@@ -11,6 +11,7 @@
 //! Across hosts this needs their clocks synchronised (NTP), as the poses' stamps already do.
 
 use crate::net::NetError;
+use crate::time::{unix_now, RunClock};
 use protocol::{keys, RunTiming};
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -21,30 +22,6 @@ use zenoh::Wait;
 
 /// From the moment every process is known to the run's t = 0, ms.
 pub const MARGIN_MS: u64 = 1500;
-
-pub fn unix_now() -> f64 {
-    std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_secs_f64()).unwrap_or(0.0)
-}
-
-/// Seconds since the run's epoch (negative before it).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RunClock {
-    pub epoch_unix: f64,
-}
-
-impl RunClock {
-    pub fn now(&self) -> f64 {
-        unix_now() - self.epoch_unix
-    }
-
-    /// Sleep until the run's time `t` (returns at once if it has passed).
-    pub fn sleep_until(&self, t: f64) {
-        let wait = t - self.now();
-        if wait > 0.0 {
-            std::thread::sleep(Duration::from_secs_f64(wait.min(3600.0)));
-        }
-    }
-}
 
 /// The epoch the tokens agree on: an existing epoch token's (the smallest, should there be
 /// two), else the latest start plus [`MARGIN_MS`] once every expected process has a clock token.
@@ -67,11 +44,14 @@ pub struct Agreed {
     _tokens: Vec<zenoh::liveliness::LivelinessToken>,
 }
 
+/// The keys of the tokens alive now.
+type Seen = Arc<Mutex<Vec<String>>>;
+
 /// Tokens seen under one key expression, kept by a liveliness subscriber with history.
 fn watch(
     session: &zenoh::Session,
     key: String,
-) -> Result<(zenoh::pubsub::Subscriber<()>, Arc<Mutex<Vec<String>>>), NetError> {
+) -> Result<(zenoh::pubsub::Subscriber<()>, Seen), NetError> {
     let seen = Arc::new(Mutex::new(Vec::<String>::new()));
     let s = seen.clone();
     let sub = session
@@ -121,8 +101,10 @@ pub fn agree(
         }
         let c: Vec<(String, u64)> =
             clocks.lock().map(|g| g.iter().filter_map(|k| keys::parse_clock(name, k)).collect()).unwrap_or_default();
-        let e: Vec<u64> =
-            epochs.lock().map(|g| g.iter().filter_map(|k| keys::parse_epoch(name, k)).map(|p| p.0).collect()).unwrap_or_default();
+        let e: Vec<u64> = epochs
+            .lock()
+            .map(|g| g.iter().filter_map(|k| keys::parse_epoch(name, k)).map(|p| p.0).collect())
+            .unwrap_or_default();
         if let Some(ms) = decide(&c, &e, &timing.processes, MARGIN_MS) {
             let t = token(session, keys::epoch(name, ms, me))?;
             let epoch_unix = ms as f64 / 1000.0;

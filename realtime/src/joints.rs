@@ -1,8 +1,8 @@
 //! The joint interface over Zenoh: the arm's newest measurement in, setpoints out. The same
 //! [`JointInterface`] the simulator implements in memory.
 
-use crate::clock::RunClock;
 use crate::net::{self, Inbox, Latest, NetError, Outbox};
+use crate::time::RunClock;
 use protocol::{keys, JointInterface, JointMeasurement, JointSetpoint};
 
 pub struct ZenohJoints {

@@ -1,6 +1,6 @@
 //! The adapter: the only library that links Zenoh. The transport flags and the session
-//! ([`net`]), the joint interface over Zenoh ([`joints`]), the run's clock and its agreement
-//! ([`clock`]), and the real-time drivers that tick the sans-IO nodes: [`station_loop`] for a
+//! ([`net`]), the joint interface over Zenoh ([`joints`]), the run's clock ([`time`]) and its
+//! agreement ([`clock`]), and the real-time drivers that tick the sans-IO nodes: [`station_loop`] for a
 //! `StationNode`, [`arm_loop`] for an `ArmNode`. [`cli`] is what every process binary shares.
 
 pub mod arm_loop;
@@ -9,6 +9,7 @@ pub mod clock;
 pub mod joints;
 pub mod net;
 pub mod station_loop;
+pub mod time;
 
-pub use clock::{unix_now, RunClock};
 pub use net::TransportArgs;
+pub use time::{unix_now, RunClock};

@@ -2,11 +2,11 @@
 //! publishers of protocol messages (express, real-time priority, drop under congestion), and
 //! subscribers that keep only the newest decoded sample and count what they reject.
 
+use crate::time::RunClock;
 use protocol::{decode, encode, Message};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
-use crate::clock::RunClock;
 use zenoh::qos::{CongestionControl, Priority};
 use zenoh::Wait;
 

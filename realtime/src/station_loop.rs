@@ -2,9 +2,9 @@
 //! the newest arm measurement and then the peer poses that arrived (in that order, so a pose
 //! published before a measurement is seen with it), ticks the node, sends what it produced.
 
-use crate::clock::RunClock;
 use crate::joints::ZenohJoints;
 use crate::net::{NetError, Outbox, Queue};
+use crate::time::RunClock;
 use protocol::{keys, JointInterface, PoseMsg, StationStatus};
 use station::trace::Trace;
 use station::{Inputs, StationNode, StationProcessConfig, StationReport};
@@ -35,7 +35,10 @@ pub fn run(
         peer.drain(&mut poses);
         let started = Instant::now();
         let rejected = peer.inbox.rejected();
-        let tick = node.tick(now, Inputs { measurement: meas.as_ref().map(|(m, a)| (m, *a)), peer_poses: &poses, poses_rejected: rejected });
+        let tick = node.tick(
+            now,
+            Inputs { measurement: meas.as_ref().map(|(m, a)| (m, *a)), peer_poses: &poses, poses_rejected: rejected },
+        );
         if let Some(sp) = &tick.setpoint {
             step_us.push(started.elapsed().as_secs_f64() * 1e6);
             joints.write(sp).unwrap_or_else(|e| tracing::warn!("{e}"));

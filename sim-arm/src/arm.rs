@@ -76,16 +76,27 @@ impl ArmConfig {
                 return Err(ArmError::WrongLength { field, got: v.len(), expected: dof, model: model.into() });
             }
             if v.iter().any(|x| !x.is_finite() || *x < 0.0) {
-                return Err(itasc::Invalid::new(format!("arm.{field}"), format!("entries must be finite and >= 0, got {v:?}")).into());
+                return Err(itasc::Invalid::new(
+                    format!("arm.{field}"),
+                    format!("entries must be finite and >= 0, got {v:?}"),
+                )
+                .into());
             }
         }
         if self.kq.iter().any(|k| *k <= 0.0) {
-            return Err(itasc::Invalid::new("arm.kq", format!("entries must be > 0 (the arm is position controlled), got {:?}", self.kq)).into());
+            return Err(itasc::Invalid::new(
+                "arm.kq",
+                format!("entries must be > 0 (the arm is position controlled), got {:?}", self.kq),
+            )
+            .into());
         }
         if !(self.interface_hz > 0.0 && self.physics_hz >= self.interface_hz && self.physics_hz.is_finite()) {
             return Err(itasc::Invalid::new(
                 "arm.interface_hz",
-                format!("need 0 < interface_hz <= physics_hz, got interface_hz={} physics_hz={}", self.interface_hz, self.physics_hz),
+                format!(
+                    "need 0 < interface_hz <= physics_hz, got interface_hz={} physics_hz={}",
+                    self.interface_hz, self.physics_hz
+                ),
             )
             .into());
         }
@@ -98,10 +109,16 @@ impl ArmConfig {
             .into());
         }
         if !(self.setpoint_delay_ms.is_finite() && (0.0..=1000.0).contains(&self.setpoint_delay_ms)) {
-            return Err(itasc::Invalid::new("arm.setpoint_delay_ms", format!("must be in [0, 1000], got {}", self.setpoint_delay_ms)).into());
+            return Err(itasc::Invalid::new(
+                "arm.setpoint_delay_ms",
+                format!("must be in [0, 1000], got {}", self.setpoint_delay_ms),
+            )
+            .into());
         }
         if !(self.stop_stiffness >= 0.0 && self.stop_damping >= 0.0) {
-            return Err(itasc::Invalid::new("arm.stop_stiffness", "stop_stiffness and stop_damping must be >= 0").into());
+            return Err(
+                itasc::Invalid::new("arm.stop_stiffness", "stop_stiffness and stop_damping must be >= 0").into()
+            );
         }
         Ok(())
     }

@@ -180,11 +180,17 @@ impl StationArm {
     /// Keys are named without the table (`q0`, `registration.xyz`).
     pub fn validate(&self) -> Result<(), Invalid> {
         if self.q0.len() != 7 || self.q0.iter().any(|v| !v.is_finite()) {
-            return Err(Invalid::new("q0", format!("must have 7 finite entries (one per PR2 arm joint), got {:?}", self.q0)));
+            return Err(Invalid::new(
+                "q0",
+                format!("must have 7 finite entries (one per PR2 arm joint), got {:?}", self.q0),
+            ));
         }
         let r = &self.registration;
         if r.xyz.iter().chain(r.rpy.iter()).any(|v| !v.is_finite()) {
-            return Err(Invalid::new("registration", format!("xyz and rpy must be finite, got {:?} {:?}", r.xyz, r.rpy)));
+            return Err(Invalid::new(
+                "registration",
+                format!("xyz and rpy must be finite, got {:?} {:?}", r.xyz, r.rpy),
+            ));
         }
         Ok(())
     }
@@ -221,7 +227,10 @@ impl Loops {
             itasc::invalid::positive(n, w)?;
         }
         if !(0.0..=1.0).contains(&self.a.feed_forward) {
-            return Err(Invalid::new("loops.a.feed_forward", format!("must be in [0, 1], got {}", self.a.feed_forward)));
+            return Err(Invalid::new(
+                "loops.a.feed_forward",
+                format!("must be in [0, 1], got {}", self.a.feed_forward),
+            ));
         }
         let b = &self.b;
         for (n, v) in [

@@ -146,12 +146,11 @@ impl StationNode {
         }
         let mut tick = Tick::default();
         let dof = self.kq.len();
-        let fresh = inp
-            .measurement
-            .filter(|(m, at)| now - at <= self.cfg.supervision.arm_timeout_s && m.qr.len() == dof && m.tau.len() == dof);
-        let new = fresh.filter(|(m, _)| {
-            self.last_meas.is_none_or(|(s, _)| m.seq != s) && now - self.last_step_t >= 0.9 * self.dt
+        let fresh = inp.measurement.filter(|(m, at)| {
+            now - at <= self.cfg.supervision.arm_timeout_s && m.qr.len() == dof && m.tau.len() == dof
         });
+        let new = fresh
+            .filter(|(m, _)| self.last_meas.is_none_or(|(s, _)| m.seq != s) && now - self.last_step_t >= 0.9 * self.dt);
         if let Some((m, _)) = new {
             self.step(now, m, &mut tick);
         } else if fresh.is_none() && now - self.last_hold_t >= 0.9 * self.dt {
@@ -187,7 +186,8 @@ impl StationNode {
         let target = self.link.target(now);
         let step = self.station.step(dt, &qr, &qr_dot, target.as_ref());
         self.setpoint_seq += 1;
-        tick.setpoint = Some(JointSetpoint { seq: self.setpoint_seq, t_send: now, q: step.setpoint.as_slice().to_vec() });
+        tick.setpoint =
+            Some(JointSetpoint { seq: self.setpoint_seq, t_send: now, q: step.setpoint.as_slice().to_vec() });
         self.pose_seq += 1;
         let reg = &self.station.registration;
         tick.pose = Some(base_to_msg(self.station.role, self.pose_seq, now + dt, &step.o2_next, &step.twist, reg));

@@ -101,7 +101,13 @@ impl Station {
     /// loop a on the real tool's pose at the loss together with loop b, grew a 4.3 Hz
     /// oscillation over tens of seconds in the processes; a constant setpoint on the arm's own
     /// joint controller cannot.) The controller still runs, for the trace, but is not applied.
-    pub fn step(&mut self, dt: f64, qr: &DVector<f64>, qr_dot: &DVector<f64>, peer: Option<&PeerTarget>) -> StationStep {
+    pub fn step(
+        &mut self,
+        dt: f64,
+        qr: &DVector<f64>,
+        qr_dot: &DVector<f64>,
+        peer: Option<&PeerTarget>,
+    ) -> StationStep {
         let hold = peer.is_none() && self.hold_on_loss;
         if hold && !self.holding {
             self.robot.q.copy_from(qr);

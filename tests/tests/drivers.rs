@@ -21,7 +21,15 @@ const N: u64 = 100;
 
 fn peer(k: u64, t: f64) -> PoseMsg {
     let x = 0.02 * (3.0 * t).sin();
-    PoseMsg { station: Role::Master, seq: k + 1, t_send: t, p: [x, 0.01 * t, 0.0], quat: [1.0, 0.0, 0.0, 0.0], v: [0.0; 3], w: [0.0; 3] }
+    PoseMsg {
+        station: Role::Master,
+        seq: k + 1,
+        t_send: t,
+        p: [x, 0.01 * t, 0.0],
+        quat: [1.0, 0.0, 0.0, 0.0],
+        v: [0.0; 3],
+        w: [0.0; 3],
+    }
 }
 
 #[test]
@@ -47,16 +55,32 @@ fn in_memory_and_zenoh_drivers_give_the_same_setpoints() {
     let rig = deploy::scenario::build(Scenario::Teleop, &cfg).unwrap();
     let node = rig.slave.unwrap().0;
     let epoch = realtime::unix_now();
-    let plan = deploy::plan::plan(Scenario::Teleop, &cfg, &deploy::scenario::build(Scenario::Teleop, &cfg).unwrap(), "agree", 0.0, epoch);
+    let plan = deploy::plan::plan(
+        Scenario::Teleop,
+        &cfg,
+        &deploy::scenario::build(Scenario::Teleop, &cfg).unwrap(),
+        "agree",
+        0.0,
+        epoch,
+    );
     let port = free_port().unwrap();
-    let args = realtime::TransportArgs { listen: vec![format!("tcp/127.0.0.1:{port}")], no_multicast_scouting: true, ..Default::default() };
+    let args = realtime::TransportArgs {
+        listen: vec![format!("tcp/127.0.0.1:{port}")],
+        no_multicast_scouting: true,
+        ..Default::default()
+    };
     let z_station = args.open().unwrap();
     let shutdown = Arc::new(AtomicBool::new(false));
     let stop = shutdown.clone();
     let scfg = plan.slave.clone();
     let clock = realtime::RunClock { epoch_unix: epoch };
     let driver = std::thread::spawn(move || realtime::station_loop::run(&scfg, node, &z_station, clock, &stop));
-    let test_args = realtime::TransportArgs { connect: vec![format!("tcp/127.0.0.1:{port}")], no_multicast_scouting: true, listen: vec!["tcp/127.0.0.1:0".into()], ..Default::default() };
+    let test_args = realtime::TransportArgs {
+        connect: vec![format!("tcp/127.0.0.1:{port}")],
+        no_multicast_scouting: true,
+        listen: vec!["tcp/127.0.0.1:0".into()],
+        ..Default::default()
+    };
     let z = test_args.open().unwrap();
     let pose_pub = z.declare_publisher(keys::pose("agree", Role::Master)).wait().unwrap();
     let meas_pub = z.declare_publisher(keys::measurement("agree", "right")).wait().unwrap();
@@ -71,7 +95,9 @@ fn in_memory_and_zenoh_drivers_give_the_same_setpoints() {
         .wait()
         .unwrap();
     let deadline = std::time::Instant::now() + Duration::from_secs(20);
-    while !(pose_pub.matching_status().wait().unwrap().matching() && meas_pub.matching_status().wait().unwrap().matching()) {
+    while !(pose_pub.matching_status().wait().unwrap().matching()
+        && meas_pub.matching_status().wait().unwrap().matching())
+    {
         assert!(std::time::Instant::now() < deadline, "timed out waiting for the driver to subscribe");
         std::thread::sleep(Duration::from_millis(20));
     }

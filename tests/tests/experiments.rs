@@ -168,7 +168,8 @@ fn a_slave_left_alone_holds_still_for_60_s() {
     assert!(t[k_lost] - 10.0 < 0.25, "noticed after {} s", t[k_lost] - 10.0);
     assert!(hold[k_lost..].iter().all(|h| *h == 1.0), "holding for the rest of the run");
     assert!(t[t.len() - 1] - t[k_lost] >= 60.0, "alone for 60 s");
-    let p: Vec<[f64; 3]> = (0..t.len()).map(|k| [tr.col("s_real_x")[k], tr.col("s_real_y")[k], tr.col("s_real_z")[k]]).collect();
+    let p: Vec<[f64; 3]> =
+        (0..t.len()).map(|k| [tr.col("s_real_x")[k], tr.col("s_real_y")[k], tr.col("s_real_z")[k]]).collect();
     let d = |a: &[f64; 3], b: &[f64; 3]| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
     let rest = p[p.len() - 1];
     let from_rest = p[k_lost..].iter().map(|x| d(x, &rest)).fold(0.0, f64::max);

@@ -61,8 +61,30 @@ fn hand_started_on_two_hosts_share_one_epoch_and_stop_together() {
     let starts: Vec<(&str, &String, Vec<String>)> = vec![
         ("sim-arm-left", &a, vec!["--listen".into(), ep(&ip_a, 7447)]),
         ("master-station", &a, vec!["--connect".into(), ep(&ip_a, 7447), "--listen".into(), ep(&ip_a, 7448)]),
-        ("sim-arm-right", &b, vec!["--connect".into(), ep(&ip_a, 7447), "--connect".into(), ep(&ip_a, 7448), "--listen".into(), ep(&ip_b, 7449)]),
-        ("slave-station", &b, vec!["--connect".into(), ep(&ip_a, 7447), "--connect".into(), ep(&ip_a, 7448), "--connect".into(), ep(&ip_b, 7449)]),
+        (
+            "sim-arm-right",
+            &b,
+            vec![
+                "--connect".into(),
+                ep(&ip_a, 7447),
+                "--connect".into(),
+                ep(&ip_a, 7448),
+                "--listen".into(),
+                ep(&ip_b, 7449),
+            ],
+        ),
+        (
+            "slave-station",
+            &b,
+            vec![
+                "--connect".into(),
+                ep(&ip_a, 7447),
+                "--connect".into(),
+                ep(&ip_a, 7448),
+                "--connect".into(),
+                ep(&ip_b, 7449),
+            ],
+        ),
     ];
     let mut g = ProcessGroup::new(&out_dir("two-hosts")).unwrap();
     for (name, ns, mut args) in starts {
@@ -81,7 +103,8 @@ fn hand_started_on_two_hosts_share_one_epoch_and_stop_together() {
         let status = g.stop(name, Duration::from_secs(1)).unwrap();
         assert!(status.success(), "{name}: {status}");
         let log = std::fs::read_to_string(g.dir.join(format!("{name}.log"))).unwrap();
-        let epoch = log.lines().find_map(|l| l.split("run epoch ").nth(1)?.split_whitespace().next()?.parse::<f64>().ok());
+        let epoch =
+            log.lines().find_map(|l| l.split("run epoch ").nth(1)?.split_whitespace().next()?.parse::<f64>().ok());
         epochs.push(epoch.unwrap_or_else(|| panic!("{name} logged no epoch: {log}")));
         let t = g.trace(name).unwrap().col("t");
         assert!(t[0] >= 0.0 && t[0] < 1.0, "{name} starts at t = {}", t[0]);
@@ -92,7 +115,12 @@ fn hand_started_on_two_hosts_share_one_epoch_and_stop_together() {
     assert!(ends.iter().all(|e| *e > duration - 0.2 && *e <= duration), "all stop at {duration} s: {ends:?}");
     let m: station::StationReport = g.report("master-station").unwrap();
     let s: station::StationReport = g.report("slave-station").unwrap();
-    eprintln!("master -> slave: sent {}, received {}; slave -> master: sent {}, received {}", m.poses_sent, s.poses_received, s.poses_sent, m.poses_received);
-    assert!(s.poses_received as f64 >= 0.95 * m.poses_sent as f64 && m.poses_received as f64 >= 0.95 * s.poses_sent as f64);
+    eprintln!(
+        "master -> slave: sent {}, received {}; slave -> master: sent {}, received {}",
+        m.poses_sent, s.poses_received, s.poses_sent, m.poses_received
+    );
+    assert!(
+        s.poses_received as f64 >= 0.95 * m.poses_sent as f64 && m.poses_received as f64 >= 0.95 * s.poses_sent as f64
+    );
     assert!(!m.interrupted && !s.interrupted);
 }

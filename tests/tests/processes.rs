@@ -66,7 +66,12 @@ fn processes_match_virtual_time() {
     assert!(out.trace.col("s_contact_x").iter().all(|v| v.is_finite()), "contact force merged");
     // one epoch: the rows start at t = 0 and end at the duration
     let t = out.trace.col("t");
-    assert!(t[0] >= 0.0 && t[0] < 0.5 && t[t.len() - 1] > 11.5 && t[t.len() - 1] <= 12.0, "t from {} to {}", t[0], t[t.len() - 1]);
+    assert!(
+        t[0] >= 0.0 && t[0] < 0.5 && t[t.len() - 1] > 11.5 && t[t.len() - 1] <= 12.0,
+        "t from {} to {}",
+        t[0],
+        t[t.len() - 1]
+    );
     assert_eq!(real["stable"], true, "{}", real["stability"]);
     let (e_real, e_virt) = (metric(&real, "teleop_error_rms_m"), metric(&virt, "teleop_error_rms_m"));
     eprintln!("teleop_error_rms_m: processes {e_real:.5}, in-process {e_virt:.5}");
@@ -96,7 +101,9 @@ fn slave_station_takes_poses_rejects_garbage_and_keeps_sessions_apart() {
     let other = z.declare_publisher(keys::pose("garbage-b", Role::Master)).wait().unwrap();
     let mine = z.declare_publisher(keys::pose("garbage-a", Role::Master)).wait().unwrap();
     let meas = z.declare_publisher(keys::measurement("garbage-a", "right")).wait().unwrap();
-    wait_for("slave-station subscribing", Duration::from_secs(20), || mine.matching_status().wait().unwrap().matching());
+    wait_for("slave-station subscribing", Duration::from_secs(20), || {
+        mine.matching_status().wait().unwrap().matching()
+    });
     std::thread::sleep(Duration::from_millis(1500)); // past the run's t = 0
     for k in 1..=50 {
         other.put(encode(&pose(k, 0.0))).wait().unwrap();

@@ -167,7 +167,11 @@ fn main() -> Result<()> {
             };
             let q = nalgebra::DVector::from_vec(q);
             if let Err(e) = model.check_dof(&q) {
-                anyhow::bail!("--q: {e}; give {} comma-separated joint values in rad, e.g. --q {}", model.dof(), vec!["0"; model.dof()].join(","));
+                anyhow::bail!(
+                    "--q: {e}; give {} comma-separated joint values in rad, e.g. --q {}",
+                    model.dof(),
+                    vec!["0"; model.dof()].join(",")
+                );
             }
             let (pose, jac) = model.fk_jacobian(&q);
             let r = pose.rotation_matrix();

@@ -20,7 +20,13 @@ fn main() -> anyhow::Result<()> {
     let args = &c.process;
     let cfg: sim_arm::ArmProcessConfig = cli::load_toml(&args.config, sim_arm::ArmProcessConfig::validate)?;
     if let Some(side) = c.arm {
-        ensure!(side == cfg.side, "--arm {} but {} is for the {} arm", side.name(), args.config.display(), cfg.side.name());
+        ensure!(
+            side == cfg.side,
+            "--arm {} but {} is for the {} arm",
+            side.name(),
+            args.config.display(),
+            cfg.side.name()
+        );
     }
     let node = sim_arm::ArmNode::new(cfg.build()?);
     let me = format!("sim-arm-{}", cfg.side.name());

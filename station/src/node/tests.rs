@@ -32,7 +32,15 @@ fn meas(seq: u64, t: f64, q: &[f64]) -> JointMeasurement {
 }
 
 fn peer_at(seq: u64, t: f64, x: f64) -> PoseMsg {
-    PoseMsg { station: Role::Master, seq, t_send: t, p: [x, 0.0, 0.0], quat: [1.0, 0.0, 0.0, 0.0], v: [0.0; 3], w: [0.0; 3] }
+    PoseMsg {
+        station: Role::Master,
+        seq,
+        t_send: t,
+        p: [x, 0.0, 0.0],
+        quat: [1.0, 0.0, 0.0, 0.0],
+        v: [0.0; 3],
+        w: [0.0; 3],
+    }
 }
 
 #[test]
