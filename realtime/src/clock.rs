@@ -48,10 +48,7 @@ pub struct Agreed {
 type Seen = Arc<Mutex<Vec<String>>>;
 
 /// Tokens seen under one key expression, kept by a liveliness subscriber with history.
-fn watch(
-    session: &zenoh::Session,
-    key: String,
-) -> Result<(zenoh::pubsub::Subscriber<()>, Seen), NetError> {
+fn watch(session: &zenoh::Session, key: String) -> Result<(zenoh::pubsub::Subscriber<()>, Seen), NetError> {
     let seen = Arc::new(Mutex::new(Vec::<String>::new()));
     let s = seen.clone();
     let sub = session

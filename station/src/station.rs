@@ -123,7 +123,9 @@ impl Station {
         if hold {
             self.engage_cap = None;
             let o2 = out.o2;
-            return StationStep { setpoint: q, o2_next: o2, twist: Twist::zero(), out, limits: LimitReport::default() };
+            // nothing integrated, so no limit acted (the default report's scale of 0 would say one did)
+            let limits = LimitReport { velocity_scale: 1.0, joints_at_limit: 0 };
+            return StationStep { setpoint: q, o2_next: o2, twist: Twist::zero(), out, limits };
         }
         let mut qdot = out.qdot.clone();
         // Engagement: cap the simulated tool's speed from the peer's arrival until the ramp time

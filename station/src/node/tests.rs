@@ -126,5 +126,10 @@ fn without_its_peer_the_slave_holds_its_setpoint() {
         }
     }
     assert!(n.station.holding());
+    let i = n.columns().iter().position(|c| c == "s_sim_limited").unwrap();
+    let t = 3.0;
+    let m = meas(400, t, &q0);
+    let row = n.tick(t, Inputs { measurement: Some((&m, t)), ..Default::default() }).row.unwrap();
+    assert_eq!(row[i], 0.0, "holding is not a simulated-robot limit");
     assert_eq!(n.report().peer_losses, 1);
 }
