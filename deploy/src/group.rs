@@ -24,9 +24,13 @@ pub fn binary(name: &str) -> Result<PathBuf> {
     let dir = if dir.ends_with("deps") { dir.parent().map(Path::to_path_buf).unwrap_or(dir) } else { dir };
     if let Ok(cargo) = std::env::var("CARGO") {
         let built = BUILT.get_or_init(|| {
-            eprintln!("[teleop] cargo build -p master-station -p slave-station -p sim-arm-process");
+            let packages = ["master-station", "slave-station", "sim-arm-process", "teleop-router", "teleop-link"];
+            eprintln!("[teleop] cargo build -p {}", packages.join(" -p "));
             let mut cmd = Command::new(cargo);
-            cmd.args(["build", "-q", "-p", "master-station", "-p", "slave-station", "-p", "sim-arm-process"]);
+            cmd.args(["build", "-q"]);
+            for p in packages {
+                cmd.args(["-p", p]);
+            }
             if dir.ends_with("release") {
                 cmd.arg("--release");
             }

@@ -4,12 +4,17 @@
 //! - [`scenario`]: the paper's experiments as rigs of station and arm nodes.
 //! - [`harness`]: the virtual-time driver; [`processes`]: the processes driver, over
 //!   [`plan`] (the processes' files), [`group`] (spawn, watch, stop, collect) and [`merge`].
+//! - [`compose`]: the two-site stack on docker networks with faults, over [`images`] and
+//!   [`faults`] (what each fault did).
 //! - [`summary`] (schema), [`metrics`] (figures and the stability verdict), [`outputs`] and
 //!   [`plot`] (the run's folder), [`progress`].
 
+pub mod compose;
 pub mod config;
 pub mod group;
+pub mod faults;
 pub mod harness;
+pub mod images;
 pub mod merge;
 pub mod metrics;
 pub mod outputs;

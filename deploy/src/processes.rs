@@ -4,15 +4,15 @@
 //! same outputs as a virtual-time run. Ctrl-C stops them all and keeps what ran.
 
 use crate::config::TeleopConfig;
-use crate::group::{binary, free_port, ProcessGroup};
+use crate::group::{binary, free_port, read_csv, ProcessGroup};
 use crate::merge::{merge, time_base};
 use crate::plan::{binary_of, plan};
 use crate::progress::Progress;
 use crate::request::RunRequest;
-use crate::scenario::Rig;
+use crate::scenario::{Rig, Scenario};
 use crate::summary::RunStats;
 use crate::trace::Trace;
-use anyhow::{bail, Result};
+use anyhow::{bail, Context, Result};
 use sim_arm::ArmReport;
 use station::StationReport;
 use std::path::Path;
@@ -24,7 +24,7 @@ use std::time::Duration;
 pub const START_MARGIN_S: f64 = 2.0;
 
 /// Set by Ctrl-C while the launcher runs processes (one handler per launcher process).
-fn interrupt_flag() -> Arc<AtomicBool> {
+pub(crate) fn interrupt_flag() -> Arc<AtomicBool> {
     static FLAG: std::sync::OnceLock<Arc<AtomicBool>> = std::sync::OnceLock::new();
     FLAG.get_or_init(|| {
         let f = Arc::new(AtomicBool::new(false));
@@ -81,12 +81,25 @@ pub fn run(req: &RunRequest, cfg: &TeleopConfig, rig: &Rig, duration_s: f64, dir
         bail!(f);
     }
     let wall_s = clock.now().min(duration_s).max(0.0);
-    let (m, mr): (Trace, StationReport) = (group.trace("master-station")?, group.report("master-station")?);
-    let (l, lr): (Trace, ArmReport) = (group.trace("sim-arm-left")?, group.report("sim-arm-left")?);
+    collect(&group.dir, sc, wall_s, interrupted, dies > 0.0)
+}
+
+fn report<T: serde::de::DeserializeOwned>(dir: &Path, name: &str) -> Result<T> {
+    let path = dir.join(format!("{name}.json"));
+    let text = std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
+    serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))
+}
+
+/// The processes' traces (merged) and reports in `dir`, as one run; `master_dies` says the
+/// master was stopped on purpose (its cut-short report is not an interruption).
+pub fn collect(dir: &Path, sc: Scenario, wall_s: f64, interrupted: bool, master_dies: bool) -> Result<(Trace, RunStats)> {
+    let trace_of = |name: &str| read_csv(&dir.join(format!("{name}.csv")));
+    let (m, mr): (Trace, StationReport) = (trace_of("master-station")?, report(dir, "master-station")?);
+    let (l, lr): (Trace, ArmReport) = (trace_of("sim-arm-left")?, report(dir, "sim-arm-left")?);
     let mut arms = vec![lr];
     let (trace, slave) = if sc.has_slave() {
-        let (s, sr): (Trace, StationReport) = (group.trace("slave-station")?, group.report("slave-station")?);
-        let (r, rr): (Trace, ArmReport) = (group.trace("sim-arm-right")?, group.report("sim-arm-right")?);
+        let (s, sr): (Trace, StationReport) = (trace_of("slave-station")?, report(dir, "slave-station")?);
+        let (r, rr): (Trace, ArmReport) = (trace_of("sim-arm-right")?, report(dir, "sim-arm-right")?);
         arms.push(rr);
         (merge(&time_base(&m, Some(&s)), &[(&m, ""), (&l, "m"), (&s, ""), (&r, "s")]), Some(sr))
     } else {
@@ -97,7 +110,7 @@ pub fn run(req: &RunRequest, cfg: &TeleopConfig, rig: &Rig, duration_s: f64, dir
         wall_s,
         step_us_p50: step(|r| r.step_us_p50),
         step_us_p99: step(|r| r.step_us_p99),
-        interrupted: interrupted || (mr.interrupted && dies == 0.0),
+        interrupted: interrupted || (mr.interrupted && !master_dies),
         master: mr,
         slave,
         arms,

@@ -5,7 +5,7 @@ use crate::harness;
 use crate::outputs::write_outputs;
 use crate::progress::Progress;
 use crate::request::RunRequest;
-use crate::scenario::{self, Scenario};
+use crate::scenario;
 use crate::summary::{summarize, Summary};
 use crate::trace::Trace;
 use anyhow::{bail, Context, Result};
@@ -18,11 +18,12 @@ pub struct RunOutput {
     pub trace: Trace,
 }
 
-fn fresh_dir(scenario: Scenario) -> Result<PathBuf> {
+/// A new folder `runs/<stem>-<unix s>[-k]`.
+pub fn fresh_dir(stem: &str) -> Result<PathBuf> {
     let secs = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_secs()).unwrap_or(0);
     for k in 0..1000 {
         let name =
-            if k == 0 { format!("{}-{secs}", scenario.name()) } else { format!("{}-{secs}-{k}", scenario.name()) };
+            if k == 0 { format!("{stem}-{secs}") } else { format!("{stem}-{secs}-{k}") };
         let p = Path::new("runs").join(name);
         if !p.exists() {
             return Ok(p);
@@ -41,7 +42,7 @@ pub fn run(req: &RunRequest) -> Result<RunOutput> {
     let rig = scenario::build(req.scenario, &cfg).context("building the scenario")?;
     let dir = match &req.out {
         Some(d) => d.clone(),
-        None => fresh_dir(req.scenario)?,
+        None => fresh_dir(req.scenario.name())?,
     };
     std::fs::create_dir_all(&dir).with_context(|| format!("creating output folder {}", dir.display()))?;
     let (trace, stats, mode) = if req.in_process {

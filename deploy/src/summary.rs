@@ -105,6 +105,12 @@ pub struct Summary {
     pub loop_b: LoopBReport,
     pub network: Network,
     pub physics_faults: u64,
+    /// `teleop compose`: the link service's report (settings, per-direction counters, events).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub link: Option<serde_json::Value>,
+    /// `teleop compose`: what each fault did.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub faults: Option<Vec<crate::faults::FaultFigures>>,
 }
 
 fn col_max(tr: &Trace, name: &str) -> Option<f64> {
@@ -161,5 +167,7 @@ pub fn summarize(
             slave_to_master: NetDirection::between(slave, &stats.master),
         },
         physics_faults,
+        link: None,
+        faults: None,
     }
 }

@@ -7,6 +7,7 @@
 
 pub mod codec;
 pub mod keys;
+pub mod rng;
 
 pub use codec::{decode, encode, DecodeError, Message, MAX_MESSAGE_BYTES, PROTOCOL_VERSION};
 

@@ -5,6 +5,7 @@
 
 use crate::net::{self, NetError, Outbox};
 use crate::time::RunClock;
+use crate::tracefile::TraceFile;
 use protocol::{keys, JointMeasurement, JointSetpoint};
 use sim_arm::node::COLUMNS;
 use sim_arm::{ArmNode, ArmProcessConfig, ArmReport};
@@ -18,6 +19,7 @@ pub fn run(
     z: &zenoh::Session,
     clock: RunClock,
     shutdown: &Arc<AtomicBool>,
+    mut file: Option<TraceFile>,
 ) -> Result<(Trace, ArmReport), NetError> {
     let name = cfg.side.name();
     let (sp_inbox, sp_slot) = net::latest::<JointSetpoint>(z, keys::setpoint(&cfg.session, name), clock)?;
@@ -40,11 +42,21 @@ pub fn run(
         }
         if let Some(m) = node.tick(clock.now()) {
             out.put(m).unwrap_or_else(|e| tracing::warn!("{e}"));
-            trace.push(node.row().to_vec());
+            let row = node.row();
+            if let Some(f) = file.as_mut() {
+                if let Err(e) = f.push(&trace.names, &row) {
+                    tracing::error!("{e:#}: the trace is written at exit instead");
+                    file = None;
+                }
+            }
+            trace.push(row.to_vec());
         }
         // the next period on absolute deadlines; after an overrun, the next one ahead (no burst)
         k = (k + 1).max((clock.now() / period).ceil() as u64);
         clock.sleep_until(k as f64 * period);
+    }
+    if let Some(Err(e)) = file.as_mut().map(|f| f.finish()) {
+        tracing::error!("{e:#}");
     }
     let mut report = node.report();
     report.setpoints_rejected = sp_inbox.rejected();

@@ -14,7 +14,8 @@ pub struct ProcessArgs {
     /// The process's configuration (TOML; `teleop plan` writes one).
     #[arg(long, value_name = "FILE")]
     pub config: PathBuf,
-    /// Write the trace (CSV, one row per cycle) here on exit, Ctrl-C included.
+    /// Write the trace here (CSV, one row per cycle), as it runs: a killed process leaves it up
+    /// to about a second before; one restarted into the same run appends to it.
     #[arg(long, value_name = "FILE")]
     pub trace: Option<PathBuf>,
     /// Write the report (JSON: counters, timing, whether the run was cut short) here on exit.
@@ -79,8 +80,19 @@ pub fn start(
     Ok((z, shutdown, agreed))
 }
 
-pub fn write_outputs(trace: &station::trace::Trace, report: &impl serde::Serialize, args: &ProcessArgs) -> Result<()> {
-    if let Some(p) = &args.trace {
+/// The trace file `--trace` names, streamed as the process runs (see [`crate::tracefile`]).
+pub fn trace_file(args: &ProcessArgs, session: &str, clock: &crate::RunClock) -> Option<crate::tracefile::TraceFile> {
+    args.trace.as_deref().map(|p| crate::tracefile::TraceFile::new(p, session, clock.epoch_unix))
+}
+
+/// Write the report; the trace too when it was not streamed (`streamed` false).
+pub fn write_outputs(
+    trace: &station::trace::Trace,
+    report: &impl serde::Serialize,
+    args: &ProcessArgs,
+    streamed: bool,
+) -> Result<()> {
+    if let (Some(p), false) = (&args.trace, streamed) {
         trace.write_csv(p).with_context(|| format!("writing trace {}", p.display()))?;
     }
     if let Some(p) = &args.report {
@@ -113,6 +125,7 @@ pub fn station_main(
     let (z, shutdown, agreed) = start(args, &cfg.session, name, &cfg.run)?;
     let _alive = crate::net::alive(&z, protocol::keys::alive(&cfg.session, name))?;
     let Some(agreed) = agreed else { return Ok(()) };
-    let (trace, report) = crate::station_loop::run(&cfg, node, &z, agreed.clock, &shutdown)?;
-    write_outputs(&trace, &report, args)
+    let file = trace_file(args, &cfg.session, &agreed.clock);
+    let (trace, report) = crate::station_loop::run(&cfg, node, &z, agreed.clock, &shutdown, file)?;
+    write_outputs(&trace, &report, args, true)
 }

@@ -1,15 +1,20 @@
-//! The adapter: the only library that links Zenoh. The transport flags and the session
-//! ([`net`]), the joint interface over Zenoh ([`joints`]), the run's clock ([`time`]) and its
+//! The adapter: the only library that links Zenoh. The transport flags, TLS and the session
+//! ([`transport`]), publishers and subscribers ([`net`]), a site's router and its access
+//! control ([`router`], [`acl`]), the joint interface over Zenoh ([`joints`]), the run's clock ([`time`]) and its
 //! agreement ([`clock`]), and the real-time drivers that tick the sans-IO nodes: [`station_loop`] for a
 //! `StationNode`, [`arm_loop`] for an `ArmNode`. [`cli`] is what every process binary shares.
 
+pub mod acl;
 pub mod arm_loop;
 pub mod cli;
 pub mod clock;
 pub mod joints;
 pub mod net;
+pub mod router;
 pub mod station_loop;
 pub mod time;
+pub mod tracefile;
+pub mod transport;
 
 pub use net::TransportArgs;
 pub use time::{unix_now, RunClock};

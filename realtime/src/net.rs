@@ -1,14 +1,15 @@
-//! The zenoh adapter: one set of transport flags for every binary, a session opened from them,
-//! publishers of protocol messages (express, real-time priority, drop under congestion), and
+//! The zenoh adapter's messaging (the transport flags and the session are in
+//! [`crate::transport`]): publishers of protocol messages (express, real-time priority, drop under congestion), and
 //! subscribers that keep only the newest decoded sample and count what they reject.
 
 use crate::time::RunClock;
 use protocol::{decode, encode, Message};
-use std::path::PathBuf;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use zenoh::qos::{CongestionControl, Priority};
 use zenoh::Wait;
+
+pub use crate::transport::{Mode, TransportArgs};
 
 #[derive(Debug, thiserror::Error)]
 pub enum NetError {
@@ -20,74 +21,6 @@ pub enum NetError {
     Declare { what: &'static str, key: String, message: String },
     #[error("zenoh: put on '{key}' failed: {message}")]
     Put { key: String, message: String },
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Default)]
-pub enum Mode {
-    #[default]
-    Peer,
-    Client,
-}
-
-/// Transport flags shared by every binary.
-#[derive(Debug, Clone, Default, clap::Args)]
-pub struct TransportArgs {
-    /// Endpoints to connect to, e.g. `tcp/192.168.1.10:7447` (repeatable).
-    #[arg(long, value_name = "ENDPOINT")]
-    pub connect: Vec<String>,
-    /// Endpoints to listen on (default in peer mode: `tcp/127.0.0.1:0`, loopback only).
-    #[arg(long, value_name = "ENDPOINT")]
-    pub listen: Vec<String>,
-    /// `peer` (no router needed) or `client` (through a zenohd router given with --connect).
-    #[arg(long, value_enum, default_value = "peer")]
-    pub mode: Mode,
-    /// Turn UDP multicast and gossip scouting off: only the explicit --connect endpoints are
-    /// used (needed on Docker networks; the processes then form the mesh you give them).
-    #[arg(long)]
-    pub no_multicast_scouting: bool,
-    /// A zenoh JSON5 config file; the flags above are applied on top of it.
-    #[arg(long, value_name = "FILE")]
-    pub zenoh_config: Option<PathBuf>,
-}
-
-fn json_list(v: &[String]) -> String {
-    let items: Vec<String> = v.iter().map(|e| format!("{e:?}")).collect();
-    format!("[{}]", items.join(","))
-}
-
-impl TransportArgs {
-    pub fn config(&self) -> Result<zenoh::Config, NetError> {
-        let err = |what: &str, e: zenoh::Error| NetError::Config { what: what.into(), message: e.to_string() };
-        let mut cfg = match &self.zenoh_config {
-            Some(p) => zenoh::Config::from_file(p).map_err(|e| err(&p.display().to_string(), e))?,
-            None => zenoh::Config::default(),
-        };
-        let mode = match self.mode {
-            Mode::Peer => "\"peer\"",
-            Mode::Client => "\"client\"",
-        };
-        cfg.insert_json5("mode", mode).map_err(|e| err("mode", e))?;
-        if !self.connect.is_empty() {
-            cfg.insert_json5("connect/endpoints", &json_list(&self.connect)).map_err(|e| err("--connect", e))?;
-        }
-        let listen = if self.listen.is_empty() && self.zenoh_config.is_none() && self.mode == Mode::Peer {
-            vec!["tcp/127.0.0.1:0".to_string()]
-        } else {
-            self.listen.clone()
-        };
-        if !listen.is_empty() {
-            cfg.insert_json5("listen/endpoints", &json_list(&listen)).map_err(|e| err("--listen", e))?;
-        }
-        if self.no_multicast_scouting {
-            cfg.insert_json5("scouting/multicast/enabled", "false").map_err(|e| err("--no-multicast-scouting", e))?;
-            cfg.insert_json5("scouting/gossip/enabled", "false").map_err(|e| err("--no-multicast-scouting", e))?;
-        }
-        Ok(cfg)
-    }
-
-    pub fn open(&self) -> Result<zenoh::Session, NetError> {
-        zenoh::open(self.config()?).wait().map_err(|e| NetError::Open(e.to_string()))
-    }
 }
 
 /// A publisher of one protocol message type on one key.
@@ -240,27 +173,4 @@ pub fn alive(session: &zenoh::Session, key: String) -> Result<zenoh::liveliness:
         key,
         message: e.to_string(),
     })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn default_listens_on_loopback_only() {
-        let a = TransportArgs::default();
-        let cfg = a.config().unwrap();
-        let listen = cfg.get_json("listen/endpoints").unwrap();
-        assert!(listen.contains("127.0.0.1"), "{listen}");
-    }
-
-    #[test]
-    fn bad_endpoint_and_file_are_named() {
-        let a = TransportArgs { zenoh_config: Some("/nonexistent/z.json5".into()), ..Default::default() };
-        let e = a.config().unwrap_err().to_string();
-        assert!(e.contains("/nonexistent/z.json5"), "{e}");
-        let a = TransportArgs { connect: vec!["not an endpoint".into()], ..Default::default() };
-        let e = a.config().map(|_| ()).unwrap_err().to_string();
-        assert!(e.contains("--connect"), "{e}");
-    }
 }

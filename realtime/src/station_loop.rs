@@ -1,10 +1,12 @@
 //! The station process's driver: the run's clock and Zenoh around one [`StationNode`]. Reads
 //! the newest arm measurement and then the peer poses that arrived (in that order, so a pose
-//! published before a measurement is seen with it), ticks the node, sends what it produced.
+//! published before a measurement is seen with it), ticks the node, sends what it produced, and
+//! streams the trace row to its file.
 
 use crate::joints::ZenohJoints;
 use crate::net::{NetError, Outbox, Queue};
 use crate::time::RunClock;
+use crate::tracefile::TraceFile;
 use protocol::{keys, JointInterface, PoseMsg, StationStatus};
 use station::trace::Trace;
 use station::{Inputs, StationNode, StationProcessConfig, StationReport};
@@ -18,6 +20,7 @@ pub fn run(
     z: &zenoh::Session,
     clock: RunClock,
     shutdown: &Arc<AtomicBool>,
+    mut file: Option<TraceFile>,
 ) -> Result<(Trace, StationReport), NetError> {
     let role = node.station.role;
     let mut joints = ZenohJoints::declare(z, &cfg.session, cfg.arm.side.name(), clock)?;
@@ -53,9 +56,18 @@ pub fn run(
             if trace.names.is_empty() {
                 trace = Trace::new(node.columns().to_vec());
             }
+            if let Some(f) = file.as_mut() {
+                if let Err(e) = f.push(&trace.names, &row) {
+                    tracing::error!("{e:#}: the trace is written at exit instead");
+                    file = None;
+                }
+            }
             trace.push(row);
         }
         std::thread::sleep(poll);
+    }
+    if let Some(Err(e)) = file.as_mut().map(|f| f.finish()) {
+        tracing::error!("{e:#}");
     }
     let mut report = node.report();
     report.poses_rejected = peer.inbox.rejected();

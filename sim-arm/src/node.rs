@@ -24,7 +24,10 @@ pub struct ArmReport {
 
 /// The arm trace's columns: the sample time, then the world's forces at the tool (N, arm base
 /// frame; known only to a simulated arm).
-pub const COLUMNS: [&str; 7] = ["t", "hand_x", "hand_y", "hand_z", "contact_x", "contact_y", "contact_z"];
+/// The arm's own trace: the world's forces on the tool, and the tool's position in the arm's base
+/// frame (the arm's own record of where it went, whether or not its station is alive).
+pub const COLUMNS: [&str; 10] =
+    ["t", "hand_x", "hand_y", "hand_z", "contact_x", "contact_y", "contact_z", "tool_x", "tool_y", "tool_z"];
 
 #[derive(Debug, Clone)]
 pub struct ArmNode {
@@ -88,10 +91,11 @@ impl ArmNode {
     }
 
     /// The trace row for the newest sample ([`COLUMNS`]).
-    pub fn row(&self) -> [f64; 7] {
+    pub fn row(&self) -> [f64; 10] {
         let w = self.sim.world_wrench();
         let (h, c) = (w.hand, w.contact);
-        [self.sim.measurement().t, h[0], h[1], h[2], c[0], c[1], c[2]]
+        let p = self.sim.tool().0.p;
+        [self.sim.measurement().t, h[0], h[1], h[2], c[0], c[1], c[2], p.x, p.y, p.z]
     }
 
     pub fn report(&self) -> ArmReport {

@@ -9,7 +9,7 @@ pub mod config;
 pub mod files;
 pub mod node;
 pub mod record;
-pub mod rng;
+pub use protocol::rng;
 pub mod station;
 pub mod supervise;
 pub mod trace;

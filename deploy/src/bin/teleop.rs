@@ -67,6 +67,53 @@ enum Cmd {
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
     },
+    /// Run a scenario on the two-site docker-compose stack (deploy/compose.yaml): each site's
+    /// arm, station and router on its own network, the routers joined through the link service,
+    /// mutual TLS and access control; faults on a schedule. Writes summary.json ("mode":
+    /// "compose", the link's report, what each fault did), trace.csv, positions_forces.png,
+    /// faults.png and the containers' files and logs under processes/.
+    Compose {
+        scenario: Scenario,
+        #[arg(long, value_name = "S")]
+        duration: Option<f64>,
+        /// One-way delay on the link between the sites, ms (the application channel is
+        /// `--set channel.to_slave.latency_ms=...`).
+        #[arg(long, value_name = "L", default_value_t = 0.0)]
+        latency_ms: f64,
+        #[arg(long, value_name = "J", default_value_t = 0.0)]
+        jitter_ms: f64,
+        /// Probability that a chunk on the link pays one TCP retransmission timeout (200 ms).
+        #[arg(long, value_name = "P", default_value_t = 0.0)]
+        loss: f64,
+        /// Bandwidth limit of the link each way, kbit/s (0: none).
+        #[arg(long, value_name = "KBPS", default_value_t = 0.0)]
+        rate_kbps: f64,
+        #[arg(long, value_name = "N", default_value_t = 1)]
+        seed: u64,
+        /// Cut the link at S (run time) ...
+        #[arg(long, value_name = "S", requires = "partition_for")]
+        partition_at: Option<f64>,
+        /// ... for S seconds.
+        #[arg(long, value_name = "S", requires = "partition_at")]
+        partition_for: Option<f64>,
+        /// Kill SERVICE (SIGKILL) at S and start it again --down-for later (repeatable).
+        #[arg(long, value_name = "SERVICE@S")]
+        kill: Vec<String>,
+        #[arg(long, value_name = "S", default_value_t = 2.0)]
+        down_for: f64,
+        /// Restart a router (--router) at S.
+        #[arg(long, value_name = "S")]
+        restart_router_at: Option<f64>,
+        #[arg(long, default_value = "router-remote")]
+        router: String,
+        #[command(flatten)]
+        cfg: ConfigArgs,
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+    },
+    /// Build the container images (itasc-teleop/<service>:latest, FROM scratch) from this
+    /// workspace's binaries: sim-arm, master-station, slave-station, router, link.
+    Images,
     /// Print the effective configuration as TOML.
     Config {
         #[command(flatten)]
@@ -154,6 +201,55 @@ fn main() -> Result<()> {
                 deploy::plan::process_names(scenario),
                 realtime::clock::MARGIN_MS as f64 / 1000.0
             );
+        }
+        Cmd::Compose {
+            scenario,
+            duration,
+            latency_ms,
+            jitter_ms,
+            loss,
+            rate_kbps,
+            seed,
+            partition_at,
+            partition_for,
+            kill,
+            down_for,
+            restart_router_at,
+            router,
+            cfg,
+            out,
+        } => {
+            let mut run = RunRequest::new(scenario);
+            run.in_process = false;
+            run.duration_s = duration;
+            run.config = cfg.config;
+            run.sets = cfg.sets;
+            run.progress = true;
+            let req = deploy::compose::ComposeRequest {
+                run,
+                link: link::lane::LinkSettings { delay_ms: latency_ms, jitter_ms, loss, rate_kbps, cut: false },
+                link_seed: seed,
+                partition: partition_at.zip(partition_for),
+                kills: kill.iter().map(|k| deploy::compose::parse_at(k)).collect::<Result<_>>()?,
+                down_for_s: down_for,
+                restart_router: restart_router_at.map(|at| (router.clone(), at)),
+            };
+            let dir = match out {
+                Some(d) => d,
+                None => deploy::run::fresh_dir(&format!("compose-{}", scenario.name()))?,
+            };
+            std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+            let summary = deploy::compose::run(&req, &dir)?;
+            emit(&(serde_json::to_string_pretty(&summary)? + "\n"))?;
+            eprintln!("[teleop] wrote {}", dir.display());
+            if summary.interrupted {
+                std::process::exit(130);
+            }
+        }
+        Cmd::Images => {
+            for name in deploy::images::build_all()? {
+                println!("{name}");
+            }
         }
         Cmd::Config { cfg } => emit(&TeleopConfig::load(cfg.config.as_deref(), &cfg.sets)?.to_toml())?,
         Cmd::Model { urdf, base, tip, arm, q } => {

@@ -33,6 +33,7 @@ fn main() -> anyhow::Result<()> {
     let (z, shutdown, agreed) = cli::start(args, &cfg.session, &me, &cfg.run)?;
     let _alive = realtime::net::alive(&z, protocol::keys::alive(&cfg.session, &me))?;
     let Some(agreed) = agreed else { return Ok(()) };
-    let (trace, report) = realtime::arm_loop::run(&cfg, node, &z, agreed.clock, &shutdown)?;
-    cli::write_outputs(&trace, &report, args)
+    let file = cli::trace_file(args, &cfg.session, &agreed.clock);
+    let (trace, report) = realtime::arm_loop::run(&cfg, node, &z, agreed.clock, &shutdown, file)?;
+    cli::write_outputs(&trace, &report, args, true)
 }

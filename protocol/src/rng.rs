@@ -1,4 +1,5 @@
-//! SplitMix64: a small, seedable, reproducible generator for the channel's faults.
+//! SplitMix64: a small, seedable, reproducible generator for the faults of the pose channel and
+//! of the link service.
 
 #[derive(Debug, Clone)]
 pub struct SplitMix64(u64);

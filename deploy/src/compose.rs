@@ -1,0 +1,261 @@
+//! `teleop compose`: the two-site stack of `deploy/compose.yaml` on docker networks, with the
+//! link service between the sites' routers, and faults on a schedule: a partition of the link,
+//! a service killed (SIGKILL) and started again, a router restarted. It makes the lab's
+//! certificates, builds the images, brings the stack up on one epoch, runs, collects the traces
+//! and reports from the run's folder (mounted into every container), and tears it all down,
+//! also on Ctrl-C or an error.
+
+use crate::faults::{self, Fault};
+use crate::images;
+use crate::plan::plan;
+use crate::processes::{collect, interrupt_flag};
+use crate::progress::Progress;
+use crate::request::RunRequest;
+use crate::summary::{summarize, Summary};
+use anyhow::{bail, Context, Result};
+use link::lane::LinkSettings;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::sync::atomic::Ordering;
+use std::time::Duration;
+
+/// The compose file, carried in the binary and written into each run's folder.
+pub const COMPOSE_YAML: &str = include_str!("../compose.yaml");
+pub const SERVICES: [&str; 7] =
+    ["router-operator", "link", "router-remote", "sim-arm-left", "master-station", "sim-arm-right", "slave-station"];
+const PROCESSES: [&str; 4] = ["sim-arm-left", "master-station", "sim-arm-right", "slave-station"];
+
+/// From `docker-compose up` to the run's t = 0: containers start, TLS links come up.
+pub const START_MARGIN_S: f64 = 8.0;
+
+#[derive(Debug, Clone)]
+pub struct ComposeRequest {
+    pub run: RunRequest,
+    pub link: LinkSettings,
+    pub link_seed: u64,
+    /// `(at, for)`: the link is cut at `at` for `for` seconds.
+    pub partition: Option<(f64, f64)>,
+    /// `(service, at)`: killed (SIGKILL) at `at`, started again `down_for_s` later.
+    pub kills: Vec<(String, f64)>,
+    pub down_for_s: f64,
+    /// `(router service, at)`: restarted (killed and started at once) at `at`.
+    pub restart_router: Option<(String, f64)>,
+}
+
+/// `SERVICE@SECONDS`.
+pub fn parse_at(s: &str) -> Result<(String, f64)> {
+    let (svc, at) = s.split_once('@').with_context(|| format!("'{s}': expected SERVICE@SECONDS, e.g. slave-station@20"))?;
+    if !SERVICES.contains(&svc) {
+        bail!("'{s}': no service '{svc}' (one of {})", SERVICES.join(", "));
+    }
+    let at: f64 = at.parse().map_err(|_| anyhow::anyhow!("'{s}': '{at}' is not a number of seconds"))?;
+    Ok((svc.to_string(), at))
+}
+
+impl ComposeRequest {
+    fn check(&self, duration_s: f64) -> Result<()> {
+        self.link.validate()?;
+        let within = |what: &str, at: f64| {
+            if !(at.is_finite() && at > 0.0 && at < duration_s) {
+                bail!("{what} at {at} s: must be inside the run (0, {duration_s}) s");
+            }
+            Ok(())
+        };
+        if let Some((at, len)) = self.partition {
+            within("--partition-at", at)?;
+            if !(len.is_finite() && len > 0.0) {
+                bail!("--partition-for {len}: must be > 0 s");
+            }
+        }
+        for (svc, at) in &self.kills {
+            within(&format!("--kill {svc}"), *at)?;
+        }
+        if let Some((svc, at)) = &self.restart_router {
+            if !svc.starts_with("router-") {
+                bail!("--router {svc}: router-operator or router-remote");
+            }
+            within("--restart-router-at", *at)?;
+        }
+        if !(self.down_for_s.is_finite() && self.down_for_s >= 0.0) {
+            bail!("--down-for {}: must be >= 0 s", self.down_for_s);
+        }
+        Ok(())
+    }
+}
+
+/// A stack that is up; `down` (or drop) stops it, keeps the logs, removes it.
+struct Stack {
+    project: String,
+    file: PathBuf,
+    env: Vec<(String, String)>,
+    logs: PathBuf,
+    up: bool,
+}
+
+impl Stack {
+    fn compose(&self, args: &[&str]) -> Command {
+        let mut c = Command::new("docker-compose");
+        c.arg("-p").arg(&self.project).arg("-f").arg(&self.file).args(args);
+        c.envs(self.env.iter().map(|(k, v)| (k.as_str(), v.as_str())));
+        c
+    }
+
+    fn run(&self, args: &[&str]) -> Result<()> {
+        let out = self.compose(args).stdin(Stdio::null()).output().context("running docker-compose (is it installed?)")?;
+        if !out.status.success() {
+            bail!("docker-compose {}: {}", args.join(" "), String::from_utf8_lossy(&out.stderr).trim());
+        }
+        Ok(())
+    }
+
+    fn down(&mut self) {
+        if !self.up {
+            return;
+        }
+        self.up = false;
+        let _ = self.run(&["stop", "-t", "5"]);
+        for svc in SERVICES {
+            if let Ok(out) = self.compose(&["logs", "--no-color", svc]).output() {
+                let _ = std::fs::write(self.logs.join(format!("{svc}.log")), out.stdout);
+            }
+        }
+        if let Err(e) = self.run(&["down", "-v", "--remove-orphans", "-t", "2"]) {
+            eprintln!("[teleop] {e:#}");
+        }
+    }
+}
+
+impl Drop for Stack {
+    fn drop(&mut self) {
+        self.down();
+    }
+}
+
+fn make_certs(dir: &Path) -> Result<()> {
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("certs/make-certs.sh");
+    let out = Command::new("bash")
+        .arg(&script)
+        .arg(dir)
+        // router-remote reaches router-operator through the link service: verified by that name
+        .arg("router-operator=DNS:link")
+        .output()
+        .with_context(|| format!("running {}", script.display()))?;
+    if !out.status.success() {
+        bail!("{}: {}", script.display(), String::from_utf8_lossy(&out.stderr).trim());
+    }
+    Ok(())
+}
+
+fn uid_gid() -> (u32, u32) {
+    // SAFETY: getuid/getgid cannot fail.
+    unsafe { (libc::getuid(), libc::getgid()) }
+}
+
+/// Run one compose experiment into `dir`; its summary.
+pub fn run(req: &ComposeRequest, dir: &Path) -> Result<Summary> {
+    let sc = req.run.scenario;
+    if !sc.has_slave() {
+        bail!("teleop compose runs both sites: {} has no slave (use teleop, fixture or stiffness)", sc.name());
+    }
+    let cfg = req.run.config()?;
+    let duration_s = req.run.duration_s.unwrap_or(sc.default_duration_s());
+    req.check(duration_s)?;
+    let rig = crate::scenario::build(sc, &cfg).context("building the scenario")?;
+    let procs = dir.join("processes");
+    std::fs::create_dir_all(&procs).with_context(|| format!("creating {}", procs.display()))?;
+    make_certs(&dir.join("certs"))?;
+    images::build_all()?;
+    let file = dir.join("compose.yaml");
+    std::fs::write(&file, COMPOSE_YAML)?;
+    let mut schedule = String::from("# the link's schedule, run time\n");
+    if let Some((at, len)) = req.partition {
+        schedule += &format!("{at}:cut\n{}:heal\n", at + len);
+    }
+    std::fs::write(procs.join("link.schedule"), schedule)?;
+    let epoch = realtime::unix_now() + START_MARGIN_S;
+    let session = format!("compose-{}", epoch as u64);
+    plan(sc, &cfg, &rig, &session, duration_s, epoch).write(sc, &procs)?;
+    let (uid, gid) = uid_gid();
+    let abs = |p: &Path| std::fs::canonicalize(p).with_context(|| format!("resolving {}", p.display()));
+    let l = &req.link;
+    let env = vec![
+        ("TELEOP_RUN".to_string(), abs(&procs)?.display().to_string()),
+        ("TELEOP_CERTS".into(), abs(&dir.join("certs"))?.display().to_string()),
+        ("TELEOP_EPOCH".into(), format!("{epoch:.3}")),
+        ("TELEOP_UID".into(), uid.to_string()),
+        ("TELEOP_GID".into(), gid.to_string()),
+        ("TELEOP_RUST_LOG".into(), std::env::var("RUST_LOG").unwrap_or_else(|_| "warn".into())),
+        ("LINK_DELAY_MS".into(), l.delay_ms.to_string()),
+        ("LINK_JITTER_MS".into(), l.jitter_ms.to_string()),
+        ("LINK_LOSS".into(), l.loss.to_string()),
+        ("LINK_RATE_KBPS".into(), l.rate_kbps.to_string()),
+        ("LINK_SEED".into(), req.link_seed.to_string()),
+    ];
+    let mut stack =
+        Stack { project: format!("teleop{}", std::process::id()), file, env, logs: procs.clone(), up: true };
+    let stop = interrupt_flag();
+    stop.store(false, Ordering::Relaxed);
+    stack.run(&["up", "-d", "--no-build"])?;
+    let clock = realtime::RunClock { epoch_unix: epoch };
+    if clock.now() > -1.0 {
+        tracing::warn!("the stack came up {:.1} s before t = 0 only", -clock.now());
+    }
+    let mut faults: Vec<Fault> = req.partition.map(|(at, len)| Fault::new("partition of the link", at, at + len)).into_iter().collect();
+    let mut pending: Vec<(f64, String, &'static str)> = Vec::new();
+    for (svc, at) in &req.kills {
+        pending.push((*at, svc.clone(), "kill"));
+        pending.push((at + req.down_for_s, svc.clone(), "start"));
+    }
+    if let Some((svc, at)) = &req.restart_router {
+        pending.push((*at, svc.clone(), "restart"));
+    }
+    pending.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut progress = Progress::new(&format!("compose {}", sc.name()), duration_s, "real time", req.run.progress);
+    let mut killed_at = std::collections::HashMap::new();
+    while clock.now() < duration_s + 2.0 && !stop.load(Ordering::Relaxed) {
+        std::thread::sleep(Duration::from_millis(50));
+        while pending.first().is_some_and(|p| clock.now() >= p.0) {
+            let (_, svc, what) = pending.remove(0);
+            let t0 = clock.now();
+            match what {
+                "kill" => {
+                    stack.run(&["kill", "-s", "SIGKILL", &svc])?;
+                    killed_at.insert(svc.clone(), t0);
+                }
+                "start" => {
+                    stack.run(&["start", &svc])?;
+                    let from = killed_at.get(&svc).copied().unwrap_or(t0);
+                    faults.push(Fault::new(&format!("{svc} killed and started again"), from, clock.now()));
+                }
+                _ => {
+                    stack.run(&["restart", "-t", "0", &svc])?;
+                    faults.push(Fault::new(&format!("{svc} restarted"), t0, clock.now()));
+                }
+            }
+            tracing::info!(service = %svc, what, t_s = t0, "fault");
+        }
+        progress.update(clock.now().clamp(0.0, duration_s));
+    }
+    progress.finish();
+    let interrupted = stop.load(Ordering::Relaxed);
+    // the processes stop by themselves at the duration; wait for their reports
+    let waited = std::time::Instant::now();
+    while !PROCESSES.iter().all(|p| procs.join(format!("{p}.json")).exists()) && waited.elapsed() < Duration::from_secs(15) && !interrupted {
+        std::thread::sleep(Duration::from_millis(200));
+    }
+    stack.down();
+    let wall_s = clock.now().min(duration_s).max(0.0);
+    let (trace, stats) = collect(&procs, sc, wall_s, interrupted, false)
+        .with_context(|| format!("collecting the run from {} (the containers' logs are there)", procs.display()))?;
+    let mut summary = summarize(sc, &cfg, duration_s, &trace, &stats, "compose");
+    summary.timing.realtime_factor = 1.0;
+    let link: serde_json::Value = std::fs::read_to_string(procs.join("link.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok())
+        .unwrap_or(serde_json::Value::Null);
+    summary.link = Some(link);
+    summary.faults = Some(faults::figures(&faults, &trace, &cfg.supervision, duration_s));
+    crate::outputs::write_outputs(dir, sc, &cfg, &trace, &summary)?;
+    faults::plot(&trace, &faults, &cfg.supervision, &dir.join("faults.png"))?;
+    Ok(summary)
+}

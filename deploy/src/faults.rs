@@ -1,0 +1,139 @@
+//! What a fault did, from the merged trace: how far the slave's real tool moved while its
+//! station was cut off (from the slave arm's own record, which goes on whether or not its
+//! station is alive), how fast the slave's simulated tool went when loop a engaged again
+//! (against the re-engagement cap), and how well the pair followed afterwards.
+
+use crate::plot::{self, Series};
+use crate::trace::Trace;
+use nalgebra::Vector3;
+use serde::Serialize;
+use station::Supervision;
+use std::path::Path;
+
+/// A fault's window in run time: from when it started to when it was over (the link healed, the
+/// service started again, the router restarted).
+#[derive(Debug, Clone, Serialize)]
+pub struct Fault {
+    pub kind: String,
+    pub start_s: f64,
+    pub end_s: f64,
+}
+
+impl Fault {
+    pub fn new(kind: &str, start_s: f64, end_s: f64) -> Self {
+        Self { kind: kind.into(), start_s, end_s }
+    }
+}
+
+/// Time allowed for the slave to stop after its peer goes quiet: the peer timeout plus 0.5 s.
+pub const STOP_ALLOWANCE_S: f64 = 0.5;
+
+#[derive(Debug, Clone, Serialize)]
+pub struct FaultFigures {
+    #[serde(flatten)]
+    pub fault: Fault,
+    /// Largest distance of the slave's real tool from where it was at the fault's start, over
+    /// the fault (its stopping included), m.
+    pub slave_real_motion_max_m: f64,
+    /// The same from `peer_timeout_s + 0.5 s` after the start (once stopped), m; `None` when the
+    /// fault was shorter.
+    pub slave_real_motion_stopped_m: Option<f64>,
+    /// When loop a was active again on the slave after the fault, s.
+    pub rejoin_s: Option<f64>,
+    /// Largest speed of the slave's simulated tool over the re-engagement ramp, m/s.
+    pub rejoin_sim_speed_max_mps: Option<f64>,
+    pub speed_cap_mps: f64,
+    /// RMS distance between the two simulated tools from the ramp's end, for up to 10 s, m.
+    pub teleop_error_after_rms_m: Option<f64>,
+}
+
+fn v3(tr: &Trace, p: &str) -> Option<Vec<Vector3<f64>>> {
+    let names = [format!("{p}_x"), format!("{p}_y"), format!("{p}_z")];
+    if !names.iter().all(|n| tr.has(n)) {
+        return None;
+    }
+    let [x, y, z] = names.map(|n| tr.col(&n));
+    Some((0..x.len()).map(|i| Vector3::new(x[i], y[i], z[i])).collect())
+}
+
+fn max_from(t: &[f64], p: &[Vector3<f64>], from: f64, to: f64) -> Option<f64> {
+    let k0 = t.iter().position(|v| *v >= from)?;
+    let p0 = p[k0];
+    Some((k0..t.len()).take_while(|k| t[*k] <= to).map(|k| (p[k] - p0).norm()).fold(0.0, f64::max))
+}
+
+pub fn figures(faults: &[Fault], tr: &Trace, sup: &Supervision, duration_s: f64) -> Vec<FaultFigures> {
+    let t = tr.col("t");
+    let tool = v3(tr, "s_tool");
+    let (s_sim, m_sim) = (v3(tr, "s_sim"), v3(tr, "m_sim"));
+    let active = tr.has("s_peer_active").then(|| tr.col("s_peer_active"));
+    faults
+        .iter()
+        .map(|f| {
+            let motion = |from: f64| tool.as_ref().and_then(|p| max_from(&t, p, from, f.end_s));
+            let stopped_from = f.start_s + sup.peer_timeout_s + STOP_ALLOWANCE_S;
+            let rejoin_s = active.as_ref().and_then(|a| {
+                (0..t.len()).find(|k| t[*k] >= f.end_s && a[*k] > 0.5).map(|k| t[k])
+            });
+            let speed = rejoin_s.zip(s_sim.as_ref()).map(|(r, s)| {
+                (1..t.len())
+                    .filter(|k| t[*k] > r && t[*k] <= r + sup.ramp_s && t[*k] > t[*k - 1])
+                    .map(|k| (s[k] - s[k - 1]).norm() / (t[k] - t[k - 1]))
+                    .fold(0.0, f64::max)
+            });
+            let after = rejoin_s.zip(s_sim.as_ref().zip(m_sim.as_ref())).and_then(|(r, (s, m))| {
+                let (a, b) = (r + sup.ramp_s, (r + sup.ramp_s + 10.0).min(duration_s));
+                let e: Vec<f64> = (0..t.len()).filter(|k| t[*k] >= a && t[*k] <= b).map(|k| (s[k] - m[k]).norm()).collect();
+                (!e.is_empty()).then(|| (e.iter().map(|v| v * v).sum::<f64>() / e.len() as f64).sqrt())
+            });
+            FaultFigures {
+                fault: f.clone(),
+                slave_real_motion_max_m: motion(f.start_s).unwrap_or(f64::NAN),
+                slave_real_motion_stopped_m: (stopped_from < f.end_s).then(|| motion(stopped_from)).flatten(),
+                rejoin_s,
+                rejoin_sim_speed_max_mps: speed,
+                speed_cap_mps: sup.ramp_max_speed,
+                teleop_error_after_rms_m: after,
+            }
+        })
+        .collect()
+}
+
+/// faults.png: for each fault, the slave's real tool distance from its start point, and the
+/// slave's simulated tool speed against the cap, from 2 s before to 6 s after.
+pub fn plot(tr: &Trace, faults: &[Fault], sup: &Supervision, path: &Path) -> Result<(), plot::PlotError> {
+    let t = tr.col("t");
+    let (Some(tool), Some(s_sim)) = (v3(tr, "s_tool"), v3(tr, "s_sim")) else { return Ok(()) };
+    let mut panels = Vec::new();
+    for f in faults {
+        let (a, b) = (f.start_s - 2.0, f.end_s + sup.ramp_s + 4.0);
+        let Some(k0) = t.iter().position(|v| *v >= f.start_s) else { continue };
+        let ks: Vec<usize> = (1..t.len()).filter(|k| t[*k] >= a && t[*k] <= b && t[*k] > t[*k - 1]).collect();
+        let dist = ks.iter().map(|k| (t[*k], (tool[*k] - tool[k0]).norm() * 1000.0)).collect();
+        let speed = ks.iter().map(|k| (t[*k], (s_sim[*k] - s_sim[*k - 1]).norm() / (t[*k] - t[*k - 1]))).collect();
+        let window = vec![(f.start_s, 0.0), (f.start_s, 1.0), (f.end_s, 1.0), (f.end_s, 0.0)];
+        panels.push((
+            format!("{}: s.r. tool moved (mm), fault window in grey", f.kind),
+            "time [s]",
+            "distance from the start [mm]".to_string(),
+            vec![
+                Series { label: "s.r.".into(), color: plot::SR, width: 2, points: dist },
+                Series { label: "fault (1 mm)".into(), color: plot::VF, width: 1, points: window },
+            ],
+        ));
+        let cap = vec![(a, sup.ramp_max_speed), (b, sup.ramp_max_speed)];
+        panels.push((
+            format!("{}: s.s. tool speed", f.kind),
+            "time [s]",
+            "speed [m/s]".to_string(),
+            vec![
+                Series { label: "s.s.".into(), color: plot::SS, width: 2, points: speed },
+                Series { label: "re-engagement cap".into(), color: plot::VF, width: 1, points: cap },
+            ],
+        ));
+    }
+    if panels.is_empty() {
+        return Ok(());
+    }
+    plot::panels(path, "faults: slave real tool motion and re-engagement speed", 2, &panels)
+}

@@ -1,0 +1,111 @@
+//! A process's trace written as it runs (CSV, flushed about once a second), so that a process
+//! that is killed leaves its trace up to then, and one restarted into the same run (same session
+//! and epoch, recorded beside the trace in `<trace>.run`) appends to it instead of erasing it.
+
+use anyhow::{Context, Result};
+use std::io::{BufRead, BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+pub struct TraceFile {
+    path: PathBuf,
+    run: String,
+    out: Option<BufWriter<std::fs::File>>,
+    rows: usize,
+}
+
+const FLUSH_EVERY: usize = 100;
+
+fn first_line(path: &Path) -> Option<String> {
+    let f = std::fs::File::open(path).ok()?;
+    std::io::BufReader::new(f).lines().next()?.ok()
+}
+
+impl TraceFile {
+    /// A trace at `path` for the run `session` on `epoch_unix`; nothing is written before the
+    /// first row (the columns come with it).
+    pub fn new(path: &Path, session: &str, epoch_unix: f64) -> Self {
+        Self { path: path.into(), run: format!("{session} {epoch_unix:.3}"), out: None, rows: 0 }
+    }
+
+    fn sidecar(&self) -> PathBuf {
+        let mut p = self.path.clone().into_os_string();
+        p.push(".run");
+        p.into()
+    }
+
+    fn open(&mut self, names: &[String]) -> Result<()> {
+        let header = names.join(",");
+        let same_run = std::fs::read_to_string(self.sidecar()).ok().is_some_and(|r| r.trim() == self.run);
+        let append = same_run && first_line(&self.path).is_some_and(|h| h == header);
+        let file = std::fs::OpenOptions::new()
+            .create(true)
+            .write(true)
+            .append(append)
+            .truncate(!append)
+            .open(&self.path)
+            .with_context(|| format!("opening trace {}", self.path.display()))?;
+        let mut out = BufWriter::new(file);
+        if append {
+            tracing::warn!(trace = %self.path.display(), "restarted into the same run: appending to its trace");
+        } else {
+            writeln!(out, "{header}")?;
+            std::fs::write(self.sidecar(), format!("{}\n", self.run))
+                .with_context(|| format!("writing {}", self.sidecar().display()))?;
+        }
+        self.out = Some(out);
+        Ok(())
+    }
+
+    pub fn push(&mut self, names: &[String], row: &[f64]) -> Result<()> {
+        if self.out.is_none() {
+            self.open(names)?;
+        }
+        let out = self.out.as_mut().expect("opened");
+        let mut first = true;
+        for v in row {
+            if !first {
+                out.write_all(b",")?;
+            }
+            first = false;
+            write!(out, "{v:.9}")?;
+        }
+        out.write_all(b"\n")?;
+        self.rows += 1;
+        if self.rows % FLUSH_EVERY == 0 {
+            out.flush().with_context(|| format!("writing trace {}", self.path.display()))?;
+        }
+        Ok(())
+    }
+
+    pub fn finish(&mut self) -> Result<()> {
+        if let Some(out) = self.out.as_mut() {
+            out.flush().with_context(|| format!("writing trace {}", self.path.display()))?;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_restart_into_the_same_run_appends_another_run_starts_over() {
+        let dir = std::env::temp_dir().join(format!("tracefile-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("x.csv");
+        let names = vec!["t".to_string(), "a".to_string()];
+        let mut a = TraceFile::new(&p, "s", 100.0);
+        a.push(&names, &[0.0, 1.0]).unwrap();
+        a.finish().unwrap();
+        let mut b = TraceFile::new(&p, "s", 100.0);
+        b.push(&names, &[5.0, 2.0]).unwrap();
+        b.finish().unwrap();
+        assert_eq!(std::fs::read_to_string(&p).unwrap(), "t,a\n0.000000000,1.000000000\n5.000000000,2.000000000\n");
+        let mut c = TraceFile::new(&p, "s", 200.0);
+        c.push(&names, &[0.0, 3.0]).unwrap();
+        c.finish().unwrap();
+        assert_eq!(std::fs::read_to_string(&p).unwrap(), "t,a\n0.000000000,3.000000000\n");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
