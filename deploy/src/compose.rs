@@ -254,8 +254,9 @@ pub fn run(req: &ComposeRequest, dir: &Path) -> Result<Summary> {
         .and_then(|t| serde_json::from_str(&t).ok())
         .unwrap_or(serde_json::Value::Null);
     summary.link = Some(link);
-    summary.faults = Some(faults::figures(&faults, &trace, &cfg.supervision, duration_s));
+    let slave = crate::group::read_csv(&procs.join("slave-station.csv"))?;
+    summary.faults = Some(faults::figures(&faults, &trace, &slave, &cfg.supervision, duration_s));
     crate::outputs::write_outputs(dir, sc, &cfg, &trace, &summary)?;
-    faults::plot(&trace, &faults, &cfg.supervision, &dir.join("faults.png"))?;
+    faults::plot(&trace, &slave, &faults, &cfg.supervision, &dir.join("faults.png"))?;
     Ok(summary)
 }

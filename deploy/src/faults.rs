@@ -40,7 +40,9 @@ pub struct FaultFigures {
     pub slave_real_motion_stopped_m: Option<f64>,
     /// When loop a was active again on the slave after the fault, s.
     pub rejoin_s: Option<f64>,
-    /// Largest speed of the slave's simulated tool over the re-engagement ramp, m/s.
+    /// Largest speed of the slave's simulated tool over the re-engagement ramp, m/s: from the
+    /// slave station's own trace, over 5 cycles (the merged trace samples it on the master's
+    /// cycles, and a difference across two slave steps there reads as twice the speed).
     pub rejoin_sim_speed_max_mps: Option<f64>,
     pub speed_cap_mps: f64,
     /// RMS distance between the two simulated tools from the ramp's end, for up to 10 s, m.
@@ -62,8 +64,17 @@ fn max_from(t: &[f64], p: &[Vector3<f64>], from: f64, to: f64) -> Option<f64> {
     Some((k0..t.len()).take_while(|k| t[*k] <= to).map(|k| (p[k] - p0).norm()).fold(0.0, f64::max))
 }
 
-pub fn figures(faults: &[Fault], tr: &Trace, sup: &Supervision, duration_s: f64) -> Vec<FaultFigures> {
+/// Speed over `w` rows of a trace's `prefix` position, at each row's time.
+fn speeds(tr: &Trace, prefix: &str, w: usize) -> Vec<(f64, f64)> {
+    let (Some(p), true) = (v3(tr, prefix), tr.has("t")) else { return Vec::new() };
     let t = tr.col("t");
+    (w..t.len()).filter(|k| t[*k] > t[k - w]).map(|k| (t[k], (p[k] - p[k - w]).norm() / (t[k] - t[k - w]))).collect()
+}
+
+/// Each fault's figures from the merged trace `tr` and the slave station's own trace `slave`.
+pub fn figures(faults: &[Fault], tr: &Trace, slave: &Trace, sup: &Supervision, duration_s: f64) -> Vec<FaultFigures> {
+    let t = tr.col("t");
+    let sim_speed = speeds(slave, "s_sim", 5);
     let tool = v3(tr, "s_tool");
     let (s_sim, m_sim) = (v3(tr, "s_sim"), v3(tr, "m_sim"));
     let active = tr.has("s_peer_active").then(|| tr.col("s_peer_active"));
@@ -75,11 +86,8 @@ pub fn figures(faults: &[Fault], tr: &Trace, sup: &Supervision, duration_s: f64)
             let rejoin_s = active.as_ref().and_then(|a| {
                 (0..t.len()).find(|k| t[*k] >= f.end_s && a[*k] > 0.5).map(|k| t[k])
             });
-            let speed = rejoin_s.zip(s_sim.as_ref()).map(|(r, s)| {
-                (1..t.len())
-                    .filter(|k| t[*k] > r && t[*k] <= r + sup.ramp_s && t[*k] > t[*k - 1])
-                    .map(|k| (s[k] - s[k - 1]).norm() / (t[k] - t[k - 1]))
-                    .fold(0.0, f64::max)
+            let speed = rejoin_s.map(|r| {
+                sim_speed.iter().filter(|(ts, _)| *ts > r && *ts <= r + sup.ramp_s).map(|p| p.1).fold(0.0, f64::max)
             });
             let after = rejoin_s.zip(s_sim.as_ref().zip(m_sim.as_ref())).and_then(|(r, (s, m))| {
                 let (a, b) = (r + sup.ramp_s, (r + sup.ramp_s + 10.0).min(duration_s));
@@ -101,16 +109,17 @@ pub fn figures(faults: &[Fault], tr: &Trace, sup: &Supervision, duration_s: f64)
 
 /// faults.png: for each fault, the slave's real tool distance from its start point, and the
 /// slave's simulated tool speed against the cap, from 2 s before to 6 s after.
-pub fn plot(tr: &Trace, faults: &[Fault], sup: &Supervision, path: &Path) -> Result<(), plot::PlotError> {
+pub fn plot(tr: &Trace, slave: &Trace, faults: &[Fault], sup: &Supervision, path: &Path) -> Result<(), plot::PlotError> {
     let t = tr.col("t");
-    let (Some(tool), Some(s_sim)) = (v3(tr, "s_tool"), v3(tr, "s_sim")) else { return Ok(()) };
+    let Some(tool) = v3(tr, "s_tool") else { return Ok(()) };
+    let sim_speed = speeds(slave, "s_sim", 5);
     let mut panels = Vec::new();
     for f in faults {
         let (a, b) = (f.start_s - 2.0, f.end_s + sup.ramp_s + 4.0);
         let Some(k0) = t.iter().position(|v| *v >= f.start_s) else { continue };
         let ks: Vec<usize> = (1..t.len()).filter(|k| t[*k] >= a && t[*k] <= b && t[*k] > t[*k - 1]).collect();
         let dist = ks.iter().map(|k| (t[*k], (tool[*k] - tool[k0]).norm() * 1000.0)).collect();
-        let speed = ks.iter().map(|k| (t[*k], (s_sim[*k] - s_sim[*k - 1]).norm() / (t[*k] - t[*k - 1]))).collect();
+        let speed = sim_speed.iter().copied().filter(|(ts, _)| *ts >= a && *ts <= b).collect();
         let window = vec![(f.start_s, 0.0), (f.start_s, 1.0), (f.end_s, 1.0), (f.end_s, 0.0)];
         panels.push((
             format!("{}: s.r. tool moved (mm), fault window in grey", f.kind),

@@ -24,13 +24,11 @@ pub fn binary(name: &str) -> Result<PathBuf> {
     let dir = if dir.ends_with("deps") { dir.parent().map(Path::to_path_buf).unwrap_or(dir) } else { dir };
     if let Ok(cargo) = std::env::var("CARGO") {
         let built = BUILT.get_or_init(|| {
-            let packages = ["master-station", "slave-station", "sim-arm-process", "teleop-router", "teleop-link"];
-            eprintln!("[teleop] cargo build -p {}", packages.join(" -p "));
+            // the whole workspace's binaries: a subset (-p ...) resolves zenoh's dependencies with
+            // other features and would build them all a second time
+            eprintln!("[teleop] cargo build --workspace --bins");
             let mut cmd = Command::new(cargo);
-            cmd.args(["build", "-q"]);
-            for p in packages {
-                cmd.args(["-p", p]);
-            }
+            cmd.args(["build", "-q", "--workspace", "--bins"]);
             if dir.ends_with("release") {
                 cmd.arg("--release");
             }
@@ -187,12 +185,20 @@ pub fn read_csv(path: &Path) -> Result<Trace> {
     let mut lines = text.lines();
     let names: Vec<String> = lines.next().unwrap_or_default().split(',').map(|s| s.to_string()).collect();
     let mut tr = Trace::new(names);
+    let mut torn = Vec::new();
     for (i, l) in lines.enumerate() {
         let row: Result<Vec<f64>, _> = l.split(',').map(|v| v.parse::<f64>()).collect();
-        let row = row.with_context(|| format!("{} line {}: not numbers", path.display(), i + 2))?;
-        if row.len() == tr.names.len() {
-            tr.push(row);
+        match row {
+            Ok(row) if row.len() == tr.names.len() => tr.push(row),
+            // a process killed while writing leaves at most one torn row per kill
+            _ => torn.push(i + 2),
         }
+    }
+    if torn.len() > 3 {
+        bail!("{}: {} lines are not rows of {} numbers (first: line {})", path.display(), torn.len(), tr.names.len(), torn[0]);
+    }
+    if !torn.is_empty() {
+        tracing::warn!(trace = %path.display(), lines = ?torn, "skipped torn rows (a process killed while writing)");
     }
     Ok(tr)
 }

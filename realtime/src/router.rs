@@ -3,7 +3,8 @@
 //! message was refused.
 //!
 //! zenoh logs each access-control decision at trace level, allowed ones included (hundreds per
-//! second here). The router keeps only the refusals and the links that match no subject, and
+//! second here). The router keeps only the refusals of messages (not the evaluations zenoh makes
+//! when it caches a key's permissions) and the links that match no subject, and
 //! logs them at `warn` as `access control: ...`, the first of each kind at once and then at
 //! counts 2, 4, 8, ... so that a rogue publisher at 100 Hz does not flood the log.
 
@@ -94,7 +95,10 @@ impl<S: tracing::Subscriber> Layer<S> for Refusals {
     fn on_event(&self, event: &tracing::Event<'_>, _: tracing_subscriber::layer::Context<'_, S>) {
         let mut m = Message(String::new());
         event.record(&mut m);
-        let refused = m.0.contains("is unauthorized") || m.0.contains("did not match any configured ACL subject");
+        // only decisions on messages: zenoh also evaluates every message kind for each key
+        // when it first caches a key's permissions, and those are not refusals of anything
+        let refused = (m.0.starts_with("Using cached result") && m.0.contains("is unauthorized"))
+            || m.0.contains("did not match any configured ACL subject");
         if !refused {
             return;
         }

@@ -3,13 +3,16 @@
 //! and epoch, recorded beside the trace in `<trace>.run`) appends to it instead of erasing it.
 
 use anyhow::{Context, Result};
-use std::io::{BufRead, BufWriter, Write};
+use std::io::{BufRead, Write};
 use std::path::{Path, PathBuf};
 
 pub struct TraceFile {
     path: PathBuf,
     run: String,
-    out: Option<BufWriter<std::fs::File>>,
+    out: Option<std::fs::File>,
+    /// Whole rows not yet written: written in one `write` each flush, so that a kill leaves no
+    /// torn row.
+    pending: Vec<u8>,
     rows: usize,
 }
 
@@ -24,7 +27,7 @@ impl TraceFile {
     /// A trace at `path` for the run `session` on `epoch_unix`; nothing is written before the
     /// first row (the columns come with it).
     pub fn new(path: &Path, session: &str, epoch_unix: f64) -> Self {
-        Self { path: path.into(), run: format!("{session} {epoch_unix:.3}"), out: None, rows: 0 }
+        Self { path: path.into(), run: format!("{session} {epoch_unix:.3}"), out: None, pending: Vec::new(), rows: 0 }
     }
 
     fn sidecar(&self) -> PathBuf {
@@ -44,7 +47,7 @@ impl TraceFile {
             .truncate(!append)
             .open(&self.path)
             .with_context(|| format!("opening trace {}", self.path.display()))?;
-        let mut out = BufWriter::new(file);
+        let mut out = file;
         if append {
             tracing::warn!(trace = %self.path.display(), "restarted into the same run: appending to its trace");
         } else {
@@ -60,28 +63,30 @@ impl TraceFile {
         if self.out.is_none() {
             self.open(names)?;
         }
-        let out = self.out.as_mut().expect("opened");
-        let mut first = true;
-        for v in row {
-            if !first {
-                out.write_all(b",")?;
+        for (i, v) in row.iter().enumerate() {
+            if i > 0 {
+                self.pending.push(b',');
             }
-            first = false;
-            write!(out, "{v:.9}")?;
+            write!(self.pending, "{v:.9}")?;
         }
-        out.write_all(b"\n")?;
+        self.pending.push(b'\n');
         self.rows += 1;
         if self.rows % FLUSH_EVERY == 0 {
-            out.flush().with_context(|| format!("writing trace {}", self.path.display()))?;
+            self.flush()?;
+        }
+        Ok(())
+    }
+
+    fn flush(&mut self) -> Result<()> {
+        if let Some(out) = self.out.as_mut() {
+            out.write_all(&self.pending).with_context(|| format!("writing trace {}", self.path.display()))?;
+            self.pending.clear();
         }
         Ok(())
     }
 
     pub fn finish(&mut self) -> Result<()> {
-        if let Some(out) = self.out.as_mut() {
-            out.flush().with_context(|| format!("writing trace {}", self.path.display()))?;
-        }
-        Ok(())
+        self.flush()
     }
 }
 
