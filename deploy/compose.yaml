@@ -6,13 +6,16 @@
 #
 # - Every network is internal: nothing here reaches beyond the networks compose creates.
 # - The stations and arms are zenoh clients of their site's router only, scouting off, over
-#   mutual TLS (the lab CA and certificates in $TELEOP_CERTS). Each router enforces its site's
+#   QUIC with mutual TLS 1.3 (the lab CA and certificates in $TELEOP_CERTS). Not zenoh's `tls/`
+#   links: in zenoh 1.10.2 those share one TLS stream between the read and the write task
+#   (eclipse-zenoh/zenoh#2557), and here master-station and teleop-router died in their tx-0
+#   thread (invalid opcode, then a general protection fault in libc) within 8-25 s of a run. Each router enforces its site's
 #   access control, deny by default (`teleop-router --site ... --print-acl` shows it).
-# - The routers are joined only through `link`, a user-space TCP relay (delay, jitter,
-#   retransmission-like loss, bandwidth, partitions; schedule in /data/link.schedule, control
+# - The routers are joined only through `link`, a user-space UDP relay (delay, jitter, loss
+#   that really drops datagrams, bandwidth, partitions; schedule in /data/link.schedule, control
 #   port 127.0.0.1:7070 inside its container: `docker exec <link> /bin/teleop-link ctl cut`).
-#   TLS runs end to end through it: router-remote verifies router-operator's certificate, which
-#   carries the SAN DNS:link.
+#   QUIC's TLS runs end to end through it: router-remote verifies router-operator's certificate,
+#   which carries the SAN DNS:link.
 # - /data is the run's processes/ folder: each process's file, trace, report; the link's report.
 
 x-process: &process
@@ -27,14 +30,14 @@ services:
   router-operator:
     <<: *process
     image: itasc-teleop/router:latest
-    command: [--site, operator, --listen, "tls/0.0.0.0:7447", --no-multicast-scouting,
+    command: [--site, operator, --listen, "quic/0.0.0.0:7447", --no-multicast-scouting,
               --tls-ca, /certs/ca.pem, --tls-cert, /certs/router-operator.pem, --tls-key, /certs/router-operator.key]
     networks: [operator, wan]
 
   link:
     <<: *process
     image: itasc-teleop/link:latest
-    command: [run, --listen, "0.0.0.0:7447", --upstream, "router-operator:7447", --control, "127.0.0.1:7070",
+    command: [run, --udp, --listen, "0.0.0.0:7447", --upstream, "router-operator:7447", --control, "127.0.0.1:7070",
               --delay-ms, "${LINK_DELAY_MS:-0}", --jitter-ms, "${LINK_JITTER_MS:-0}", --loss, "${LINK_LOSS:-0}",
               --rate-kbps, "${LINK_RATE_KBPS:-0}", --seed, "${LINK_SEED:-1}",
               --epoch-unix, "${TELEOP_EPOCH:?TELEOP_EPOCH: the run's epoch, Unix s}",
@@ -45,7 +48,7 @@ services:
   router-remote:
     <<: *process
     image: itasc-teleop/router:latest
-    command: [--site, remote, --listen, "tls/0.0.0.0:7447", --connect, "tls/link:7447", --no-multicast-scouting,
+    command: [--site, remote, --listen, "quic/0.0.0.0:7447", --connect, "quic/link:7447", --no-multicast-scouting,
               --tls-ca, /certs/ca.pem, --tls-cert, /certs/router-remote.pem, --tls-key, /certs/router-remote.key]
     networks: [remote, wan]
     depends_on: [link]
@@ -54,7 +57,7 @@ services:
     <<: *process
     image: itasc-teleop/sim-arm:latest
     command: [--config, /data/sim-arm-left.toml, --trace, /data/sim-arm-left.csv, --report, /data/sim-arm-left.json,
-              --mode, client, --connect, "tls/router-operator:7447", --no-multicast-scouting,
+              --mode, client, --connect, "quic/router-operator:7447", --no-multicast-scouting,
               --tls-ca, /certs/ca.pem, --tls-cert, /certs/sim-arm-left.pem, --tls-key, /certs/sim-arm-left.key]
     networks: [operator]
     depends_on: [router-operator]
@@ -63,7 +66,7 @@ services:
     <<: *process
     image: itasc-teleop/master-station:latest
     command: [--config, /data/master-station.toml, --trace, /data/master-station.csv, --report, /data/master-station.json,
-              --mode, client, --connect, "tls/router-operator:7447", --no-multicast-scouting,
+              --mode, client, --connect, "quic/router-operator:7447", --no-multicast-scouting,
               --tls-ca, /certs/ca.pem, --tls-cert, /certs/master-station.pem, --tls-key, /certs/master-station.key]
     networks: [operator]
     depends_on: [router-operator]
@@ -72,7 +75,7 @@ services:
     <<: *process
     image: itasc-teleop/sim-arm:latest
     command: [--config, /data/sim-arm-right.toml, --trace, /data/sim-arm-right.csv, --report, /data/sim-arm-right.json,
-              --mode, client, --connect, "tls/router-remote:7447", --no-multicast-scouting,
+              --mode, client, --connect, "quic/router-remote:7447", --no-multicast-scouting,
               --tls-ca, /certs/ca.pem, --tls-cert, /certs/sim-arm-right.pem, --tls-key, /certs/sim-arm-right.key]
     networks: [remote]
     depends_on: [router-remote]
@@ -81,7 +84,7 @@ services:
     <<: *process
     image: itasc-teleop/slave-station:latest
     command: [--config, /data/slave-station.toml, --trace, /data/slave-station.csv, --report, /data/slave-station.json,
-              --mode, client, --connect, "tls/router-remote:7447", --no-multicast-scouting,
+              --mode, client, --connect, "quic/router-remote:7447", --no-multicast-scouting,
               --tls-ca, /certs/ca.pem, --tls-cert, /certs/slave-station.pem, --tls-key, /certs/slave-station.key]
     networks: [remote]
     depends_on: [router-remote]

@@ -9,10 +9,10 @@
 #   CERTS          folder written by deploy/certs/make-certs.sh (ca.pem and this site's .pem/.key)
 #   OUT            where the traces, reports and logs go (default: ./site-out)
 #   OPERATOR_HOST  the operator (master) host's address, e.g. 10.0.0.1; the remote site's router
-#                  connects there over mutual TLS (the router-operator certificate must carry it)
+#                  connects there over QUIC with mutual TLS (UDP port PORT) (the router-operator certificate must carry it)
 #   LISTEN_ADDR    this host's address for the router (default 0.0.0.0)
 #   PORT           the routers' port (default 7447)
-# The station and the arm are clients of this site's router only (tls/localhost), scouting off.
+# The station and the arm are clients of this site's router only (quic/127.0.0.1), scouting off.
 # Stops (and stops what it started) when the run ends, or on Ctrl-C.
 set -euo pipefail
 site="${1:-}"
@@ -28,18 +28,18 @@ tls() { echo --tls-ca "$CERTS/ca.pem" --tls-cert "$CERTS/$1.pem" --tls-key "$CER
 connect=()
 if [[ "$site" == remote ]]; then
   : "${OPERATOR_HOST:?OPERATOR_HOST: the operator host's address}"
-  connect=(--connect "tls/$OPERATOR_HOST:$PORT")
+  connect=(--connect "quic/$OPERATOR_HOST:$PORT")
 fi
 pids=()
 cleanup() { for p in "${pids[@]}"; do kill -INT "$p" 2>/dev/null || true; done; wait || true; }
 trap cleanup EXIT INT TERM
-"$BIN/teleop-router" --site "$site" --listen "tls/$LISTEN_ADDR:$PORT" "${connect[@]}" --no-multicast-scouting \
+"$BIN/teleop-router" --site "$site" --listen "quic/$LISTEN_ADDR:$PORT" "${connect[@]}" --no-multicast-scouting \
   $(tls "$router") > "$OUT/$router.log" 2>&1 &
 pids+=($!)
 for name in "$arm" "$station"; do
   bin="$name"; [[ "$name" == sim-arm-* ]] && bin=sim-arm
   "$BIN/$bin" --config "$PLAN/$name.toml" --trace "$OUT/$name.csv" --report "$OUT/$name.json" \
-    --mode client --connect "tls/localhost:$PORT" --no-multicast-scouting $(tls "$name") > "$OUT/$name.log" 2>&1 &
+    --mode client --connect "quic/127.0.0.1:$PORT" --no-multicast-scouting $(tls "$name") > "$OUT/$name.log" 2>&1 &
   pids+=($!)
 done
 echo "[site.sh] $site: $router, $arm, $station running; logs in $OUT"

@@ -223,12 +223,16 @@ pub fn run(req: &ComposeRequest, dir: &Path) -> Result<Summary> {
                     killed_at.insert(svc.clone(), t0);
                 }
                 "start" => {
-                    stack.run(&["start", &svc])?;
+                    // the fault ends when the start is issued: the new process may run before
+                    // `docker-compose start` returns
                     let from = killed_at.get(&svc).copied().unwrap_or(t0);
-                    faults.push(Fault::new(&format!("{svc} killed and started again"), from, clock.now()));
+                    faults.push(Fault::new(&format!("{svc} killed and started again"), from, t0));
+                    stack.run(&["start", &svc])?;
                 }
                 _ => {
                     stack.run(&["restart", "-t", "0", &svc])?;
+                    // until the restarted router's site is back: the slave station holds its arm
+                    // again (its first row after the gap)
                     faults.push(Fault::new(&format!("{svc} restarted"), t0, clock.now()));
                 }
             }

@@ -41,7 +41,7 @@ pub struct FaultFigures {
     /// When loop a was active again on the slave after the fault, s.
     pub rejoin_s: Option<f64>,
     /// Largest speed of the slave's simulated tool over the re-engagement ramp, m/s: from the
-    /// slave station's own trace, over 5 cycles (the merged trace samples it on the master's
+    /// slave station's own trace, over 10 cycles, 0.1 s (the merged trace samples it on the master's
     /// cycles, and a difference across two slave steps there reads as twice the speed).
     pub rejoin_sim_speed_max_mps: Option<f64>,
     pub speed_cap_mps: f64,
@@ -74,7 +74,7 @@ fn speeds(tr: &Trace, prefix: &str, w: usize) -> Vec<(f64, f64)> {
 /// Each fault's figures from the merged trace `tr` and the slave station's own trace `slave`.
 pub fn figures(faults: &[Fault], tr: &Trace, slave: &Trace, sup: &Supervision, duration_s: f64) -> Vec<FaultFigures> {
     let t = tr.col("t");
-    let sim_speed = speeds(slave, "s_sim", 5);
+    let sim_speed = speeds(slave, "s_sim", 10);
     let tool = v3(tr, "s_tool");
     let (s_sim, m_sim) = (v3(tr, "s_sim"), v3(tr, "m_sim"));
     let active = tr.has("s_peer_active").then(|| tr.col("s_peer_active"));
@@ -112,7 +112,7 @@ pub fn figures(faults: &[Fault], tr: &Trace, slave: &Trace, sup: &Supervision, d
 pub fn plot(tr: &Trace, slave: &Trace, faults: &[Fault], sup: &Supervision, path: &Path) -> Result<(), plot::PlotError> {
     let t = tr.col("t");
     let Some(tool) = v3(tr, "s_tool") else { return Ok(()) };
-    let sim_speed = speeds(slave, "s_sim", 5);
+    let sim_speed = speeds(slave, "s_sim", 10);
     let mut panels = Vec::new();
     for f in faults {
         let (a, b) = (f.start_s - 2.0, f.end_s + sup.ramp_s + 4.0);

@@ -29,6 +29,16 @@ pub fn binary(name: &str) -> Result<PathBuf> {
             eprintln!("[teleop] cargo build --workspace --bins");
             let mut cmd = Command::new(cargo);
             cmd.args(["build", "-q", "--workspace", "--bins"]);
+            // without what cargo set for this process (under `cargo test`, CARGO_MANIFEST_DIR is
+            // the tests' crate): ring's build script tracks CARGO_MANIFEST_DIR, and a change
+            // rebuilds ring, rustls and zenoh, here and again in the next plain `cargo build`
+            for (k, _) in std::env::vars_os() {
+                let k = k.to_string_lossy();
+                let injected = ["CARGO_PKG_", "CARGO_MANIFEST_", "CARGO_CRATE_", "CARGO_BIN_", "CARGO_PRIMARY_PACKAGE", "CARGO_TARGET_TMPDIR", "OUT_DIR"];
+                if injected.iter().any(|p| k.starts_with(p)) {
+                    cmd.env_remove(k.as_ref());
+                }
+            }
             if dir.ends_with("release") {
                 cmd.arg("--release");
             }

@@ -13,6 +13,9 @@
 //!
 //! While the link is cut nothing leaves; what arrived waits and leaves, in order, when the link is
 //! healed (a partition that TCP outlives; a longer one than zenoh's lease closes the session).
+//!
+//! Over UDP ([`Lane::datagram`], for zenoh's QUIC links) loss is real: the datagram is dropped
+//! (QUIC retransmits), jitter may reorder, and a cut drops what arrives or is due during it.
 
 use protocol::rng::SplitMix64;
 use serde::{Deserialize, Serialize};
@@ -102,6 +105,11 @@ pub struct LaneStats {
     pub retransmitted: u64,
     /// Longest time a chunk spent in the relay, s (cuts included).
     pub max_hold_s: f64,
+    /// UDP: datagrams dropped by the loss setting, and by a cut.
+    #[serde(default)]
+    pub lost: u64,
+    #[serde(default)]
+    pub cut_dropped: u64,
 }
 
 #[derive(Debug, Clone)]
@@ -133,6 +141,23 @@ impl Lane {
         self.stats.chunks += 1;
         self.stats.bytes += bytes as u64;
         leave
+    }
+
+    /// UDP: when a datagram of `bytes` arriving at `t` leaves, or `None` when it is lost (with
+    /// probability `loss`, really dropped: no retransmission here). Jitter may reorder datagrams,
+    /// as on a real path.
+    pub fn datagram(&mut self, s: &LinkSettings, t: f64, bytes: usize) -> Option<f64> {
+        let start = t.max(self.busy_until);
+        let wire = if s.rate_kbps > 0.0 { bytes as f64 * 8.0 / (s.rate_kbps * 1000.0) } else { 0.0 };
+        self.busy_until = start + wire;
+        self.stats.chunks += 1;
+        self.stats.bytes += bytes as u64;
+        let jitter = (2.0 * self.rng.uniform() - 1.0) * s.jitter_ms;
+        if s.loss > 0.0 && self.rng.uniform() < s.loss {
+            self.stats.lost += 1;
+            return None;
+        }
+        Some(self.busy_until + ((s.delay_ms + jitter) / 1000.0).max(0.0))
     }
 
     /// A chunk that arrived at `arrived` left at `left` (cuts included).
@@ -176,6 +201,15 @@ mod tests {
         // a chunk right after a retransmitted one waits for it
         let late = leaves.iter().enumerate().filter(|(i, l)| **l - *i as f64 * 0.001 > 0.1).count();
         assert!(late as f64 > 2.0 * lane.stats.retransmitted as f64, "head-of-line blocking: {late}");
+    }
+
+    #[test]
+    fn datagrams_are_really_lost() {
+        let s = LinkSettings { loss: 0.2, delay_ms: 5.0, ..Default::default() };
+        let mut lane = Lane::new(4);
+        let n = (0..10_000).filter(|i| lane.datagram(&s, *i as f64 * 0.001, 100).is_some()).count();
+        assert!((n as f64 / 10_000.0 - 0.8).abs() < 0.015, "{n}");
+        assert_eq!(lane.stats.lost as usize, 10_000 - n);
     }
 
     #[test]

@@ -1,11 +1,12 @@
 //! The link service: a user-space TCP relay that stands for the network between two sites. It
 //! adds delay, jitter, retransmission-like loss and a bandwidth limit, and can cut the link; it
-//! is seeded, and its settings change while it runs, from its control port or a schedule in the
+//! relays TCP ([`relay`]) or UDP ([`udp`], for QUIC); it is seeded, and its settings change while it runs, from its control port or a schedule in the
 //! run's time. (This kernel has no netem: the faults are made here, in user space.)
 
 pub mod control;
 pub mod lane;
 pub mod relay;
+pub mod udp;
 
 use control::{Command, Entry};
 use relay::Link;

@@ -40,6 +40,9 @@ struct RunArgs {
     /// Address (host:port) each accepted connection is relayed to.
     #[arg(long)]
     upstream: String,
+    /// Relay UDP datagrams (zenoh's QUIC) instead of TCP connections.
+    #[arg(long)]
+    udp: bool,
     /// Control port (line commands); keep it on loopback.
     #[arg(long, default_value = "127.0.0.1:7070")]
     control: String,
@@ -104,7 +107,15 @@ fn run(a: RunArgs) -> Result<()> {
         anyhow::bail!("--at needs --epoch-unix: the schedule is in the run's time");
     }
     // bind both before anything starts, so that a bad address leaves nothing half-started
-    let listener = TcpListener::bind(&a.listen).with_context(|| format!("--listen {}", a.listen))?;
+    enum Listener {
+        Tcp(TcpListener),
+        Udp(std::net::UdpSocket),
+    }
+    let listener = if a.udp {
+        Listener::Udp(std::net::UdpSocket::bind(&a.listen).with_context(|| format!("--listen {} (udp)", a.listen))?)
+    } else {
+        Listener::Tcp(TcpListener::bind(&a.listen).with_context(|| format!("--listen {}", a.listen))?)
+    };
     let control = TcpListener::bind(&a.control).with_context(|| format!("--control {}", a.control))?;
     let stop = Arc::new(AtomicBool::new(false));
     let s = stop.clone();
@@ -113,7 +124,10 @@ fn run(a: RunArgs) -> Result<()> {
     tracing::info!(listen = %a.listen, upstream = %a.upstream, control = %a.control, ?settings, "link: running");
     let (l1, l2, l3) = (link.clone(), link.clone(), link.clone());
     let upstream = a.upstream.clone();
-    std::thread::spawn(move || link::relay::serve(listener, upstream, l1));
+    std::thread::spawn(move || match listener {
+        Listener::Tcp(l) => link::relay::serve(l, upstream, l1),
+        Listener::Udp(s) => link::udp::serve(s, upstream, l1),
+    });
     std::thread::spawn(move || link::serve_control(control, l2));
     std::thread::spawn(move || link::run_schedule(at, l3));
     while !stop.load(Ordering::Relaxed) {

@@ -38,10 +38,10 @@ pub struct LinkReport {
     pub events: Vec<Event>,
 }
 
-struct State {
-    settings: LinkSettings,
-    lanes: [Lane; 2],
-    connections: u64,
+pub(crate) struct State {
+    pub(crate) settings: LinkSettings,
+    pub(crate) lanes: [Lane; 2],
+    pub(crate) connections: u64,
     events: Vec<Event>,
 }
 
@@ -65,7 +65,7 @@ impl Link {
         })
     }
 
-    fn now(&self) -> f64 {
+    pub(crate) fn now(&self) -> f64 {
         self.t0.elapsed().as_secs_f64()
     }
 
@@ -77,7 +77,7 @@ impl Link {
         }
     }
 
-    fn lock(&self) -> std::sync::MutexGuard<'_, State> {
+    pub(crate) fn lock(&self) -> std::sync::MutexGuard<'_, State> {
         self.state.lock().unwrap_or_else(|p| p.into_inner())
     }
 

@@ -93,3 +93,38 @@ fn bad_commands_are_refused_by_name() {
     assert!(e.contains("'partition'"), "{e}");
     assert_eq!(link.settings(), LinkSettings::default(), "nothing changed");
 }
+
+#[test]
+fn udp_datagrams_are_delayed_dropped_by_loss_and_by_a_cut() {
+    use std::net::UdpSocket;
+    let echo = UdpSocket::bind("127.0.0.1:0").unwrap();
+    let upstream = echo.local_addr().unwrap().to_string();
+    std::thread::spawn(move || {
+        let mut b = [0u8; 64];
+        while let Ok((n, a)) = echo.recv_from(&mut b) {
+            let _ = echo.send_to(&b[..n], a);
+        }
+    });
+    let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
+    let addr = sock.local_addr().unwrap();
+    let link = Link::new(LinkSettings { delay_ms: 30.0, ..Default::default() }, 3, None);
+    let l = link.clone();
+    std::thread::spawn(move || link::udp::serve(sock, upstream, l));
+    let c = UdpSocket::bind("127.0.0.1:0").unwrap();
+    c.connect(addr).unwrap();
+    c.set_read_timeout(Some(Duration::from_millis(500))).unwrap();
+    let mut b = [0u8; 8];
+    let t = Instant::now();
+    c.send(&[1]).unwrap();
+    assert_eq!(c.recv(&mut b).unwrap(), 1);
+    assert!(t.elapsed() >= Duration::from_millis(60), "{:?}", t.elapsed());
+    link.command(&Command::Cut, "cut", "test").unwrap();
+    c.send(&[2]).unwrap();
+    assert!(c.recv(&mut b).is_err(), "nothing crosses a cut link");
+    link.command(&Command::Heal, "heal", "test").unwrap();
+    link.command(&Command::Set(vec![("loss".into(), "1".into())]), "set loss=1", "test").unwrap();
+    c.send(&[3]).unwrap();
+    assert!(c.recv(&mut b).is_err(), "all lost");
+    let r = link.report();
+    assert_eq!((r.to_upstream.cut_dropped, r.to_upstream.lost), (1, 1), "{:?}", r.to_upstream);
+}

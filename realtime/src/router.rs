@@ -13,8 +13,8 @@ use crate::transport::{Mode, TransportArgs};
 use anyhow::{bail, Context, Result};
 use protocol::Role;
 use std::collections::HashMap;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::atomic::Ordering;
+use std::sync::Mutex;
 use tracing_subscriber::layer::SubscriberExt;
 use tracing_subscriber::util::SubscriberInitExt;
 use tracing_subscriber::Layer;
@@ -44,6 +44,9 @@ pub struct RouterCli {
     /// Print the access-control section (JSON) this router would enforce, and exit.
     #[arg(long)]
     pub print_acl: bool,
+    /// Get SIGTERM when the parent process dies (for launchers and tests).
+    #[arg(long)]
+    pub die_with_parent: bool,
     #[command(flatten)]
     pub transport: TransportArgs,
 }
@@ -75,10 +78,12 @@ impl RouterCli {
     }
 }
 
-/// Keeps zenoh's access-control refusals, logs them rate-limited.
+/// Keeps zenoh's access-control refusals, logs them rate-limited, each with the identity of the
+/// link it came on (zenoh names it when it first evaluates a link's permissions, then only its id).
 #[derive(Default)]
 struct Refusals {
     seen: Mutex<HashMap<String, u64>>,
+    subjects: Mutex<HashMap<String, String>>,
 }
 
 struct Message(String);
@@ -95,6 +100,15 @@ impl<S: tracing::Subscriber> Layer<S> for Refusals {
     fn on_event(&self, event: &tracing::Event<'_>, _: tracing_subscriber::layer::Context<'_, S>) {
         let mut m = Message(String::new());
         event.record(&mut m);
+        // "<zid> on <subject> is (un)authorized to ...": remember who <zid> is
+        if let Some((zid, rest)) = m.0.split_once(" on ") {
+            if let Some((subject, _)) = rest.split_once(" is ") {
+                if !zid.contains(' ') && subject.contains('+') {
+                    let mut subjects = self.subjects.lock().unwrap_or_else(|p| p.into_inner());
+                    subjects.entry(zid.to_string()).or_insert_with(|| subject.to_string());
+                }
+            }
+        }
         // only decisions on messages: zenoh also evaluates every message kind for each key
         // when it first caches a key's permissions, and those are not refusals of anything
         let refused = (m.0.starts_with("Using cached result") && m.0.contains("is unauthorized"))
@@ -102,7 +116,13 @@ impl<S: tracing::Subscriber> Layer<S> for Refusals {
         if !refused {
             return;
         }
-        let text = m.0.replace("Using cached result: ", "");
+        let mut text = m.0.replace("Using cached result: ", "");
+        if let Some((zid, rest)) = text.split_once(' ') {
+            let subjects = self.subjects.lock().unwrap_or_else(|p| p.into_inner());
+            if let Some(subject) = subjects.get(zid) {
+                text = format!("{zid} on {subject} {rest}");
+            }
+        }
         let n = {
             let mut seen = self.seen.lock().unwrap_or_else(|p| p.into_inner());
             let n = seen.entry(text.clone()).or_insert(0);
@@ -137,9 +157,7 @@ pub fn router_main() -> Result<()> {
     }
     init_logging();
     let cfg = cli.config()?;
-    let stop = Arc::new(AtomicBool::new(false));
-    let s = stop.clone();
-    ctrlc::set_handler(move || s.store(true, Ordering::Relaxed)).context("installing the signal handler")?;
+    let stop = crate::cli::shutdown_flag(cli.die_with_parent)?;
     let session = zenoh::Wait::wait(zenoh::open(cfg)).map_err(|e| anyhow::anyhow!("zenoh: cannot open the router: {e}"))?;
     tracing::info!(
         target: "teleop_router",

@@ -22,7 +22,7 @@ pub const CLIENT_CONNECT_TIMEOUT_MS: i64 = 20_000;
 /// Transport flags shared by every binary.
 #[derive(Debug, Clone, Default, clap::Args)]
 pub struct TransportArgs {
-    /// Endpoints to connect to, e.g. `tcp/192.168.1.10:7447` or `tls/router-remote:7447` (repeatable).
+    /// Endpoints to connect to, e.g. `tcp/192.168.1.10:7447` or `quic/router-remote:7447` (repeatable).
     #[arg(long, value_name = "ENDPOINT")]
     pub connect: Vec<String>,
     /// Endpoints to listen on (default in peer mode: `tcp/127.0.0.1:0`, loopback only).

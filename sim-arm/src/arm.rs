@@ -41,6 +41,10 @@ pub struct ArmConfig {
     /// Delay from a setpoint command to the joint controller applying it, ms (0: the next
     /// physics step). Models a joint interface's transport latency.
     pub setpoint_delay_ms: f64,
+    /// Setpoint watchdog, ms: with no new setpoint for this long the joint controller holds
+    /// the arm where it is, not where the last setpoint (a moving station's, ahead of the arm)
+    /// told it to go. 0: off.
+    pub setpoint_timeout_ms: f64,
 }
 
 impl Default for ArmConfig {
@@ -55,6 +59,7 @@ impl Default for ArmConfig {
             stop_stiffness: 200.0,
             stop_damping: 2.0,
             setpoint_delay_ms: 0.0,
+            setpoint_timeout_ms: 50.0,
         }
     }
 }
@@ -108,6 +113,7 @@ impl ArmConfig {
             )
             .into());
         }
+        itasc::invalid::non_negative("arm.setpoint_timeout_ms", self.setpoint_timeout_ms)?;
         if !(self.setpoint_delay_ms.is_finite() && (0.0..=1000.0).contains(&self.setpoint_delay_ms)) {
             return Err(itasc::Invalid::new(
                 "arm.setpoint_delay_ms",
@@ -226,6 +232,13 @@ impl ArmSim {
             self.pending.push_back((self.steps + delay_steps, q_set.clone()));
         }
         true
+    }
+
+    /// Hold the arm where it is now: the setpoint becomes the joints' position, and setpoints in
+    /// transit are dropped.
+    pub fn hold_here(&mut self) {
+        self.pending.clear();
+        self.q_set = self.q.clone();
     }
 
     pub fn setpoint(&self) -> &DVector<f64> {

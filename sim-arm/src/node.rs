@@ -20,6 +20,9 @@ pub struct ArmReport {
     pub physics_faults: u64,
     #[serde(default)]
     pub interrupted: bool,
+    /// Times the setpoint watchdog held the arm where it was (its station went silent).
+    #[serde(default)]
+    pub watchdog_holds: u64,
 }
 
 /// The arm trace's columns: the sample time, then the world's forces at the tool (N, arm base
@@ -33,6 +36,9 @@ pub const COLUMNS: [&str; 10] =
 pub struct ArmNode {
     pub sim: ArmSim,
     last_setpoint: Option<u64>,
+    /// When the newest setpoint came (arm time), and whether the watchdog holds the arm.
+    last_setpoint_t: Option<f64>,
+    held: bool,
     latest: Option<JointMeasurement>,
     report: ArmReport,
 }
@@ -48,7 +54,7 @@ pub struct Refused {
 
 impl ArmNode {
     pub fn new(sim: ArmSim) -> Self {
-        Self { sim, last_setpoint: None, latest: None, report: ArmReport::default() }
+        Self { sim, last_setpoint: None, last_setpoint_t: None, held: false, latest: None, report: ArmReport::default() }
     }
 
     /// The joint-interface period, s.
@@ -62,6 +68,8 @@ impl ArmNode {
             return Ok(());
         }
         self.last_setpoint = Some(sp.seq);
+        self.last_setpoint_t = Some(self.sim.time());
+        self.held = false;
         self.report.setpoints_received += 1;
         if self.sim.set_setpoint(&DVector::from_column_slice(&sp.q)) {
             Ok(())
@@ -75,6 +83,14 @@ impl ArmNode {
     /// on the way, if one was (the first tick returns the start state).
     pub fn tick(&mut self, now: f64) -> Option<&JointMeasurement> {
         let sampled = self.sim.advance_to(now.max(0.0));
+        let timeout = self.sim.config().setpoint_timeout_ms / 1000.0;
+        if let (Some(t), false) = (self.last_setpoint_t, self.held) {
+            if timeout > 0.0 && self.sim.time() - t > timeout {
+                self.sim.hold_here();
+                self.held = true;
+                self.report.watchdog_holds += 1;
+            }
+        }
         if !sampled && self.report.samples > 0 {
             return None;
         }
@@ -116,5 +132,42 @@ impl JointInterface for ArmNode {
 
     fn write(&mut self, setpoint: &JointSetpoint) -> Result<(), Refused> {
         self.apply(setpoint)
+    }
+}
+
+#[cfg(test)]
+mod watchdog_tests {
+    use super::*;
+
+    #[test]
+    fn a_silent_station_leaves_the_arm_where_it_is() {
+        let model = itasc::pr2::try_arm(itasc::pr2::Side::Right).unwrap();
+        let q0 = DVector::from_vec(vec![0.0, 1.157263, 0.0, -2.135548, std::f64::consts::PI, -0.978285, std::f64::consts::PI]);
+        let sim = ArmSim::new(model, crate::ArmConfig::default(), q0.clone(), crate::World::default()).unwrap();
+        let mut node = ArmNode::new(sim);
+        node.tick(0.0);
+        // a setpoint 0.2 rad away on the shoulder, then silence: held where it was 50 ms later
+        let mut q = q0.as_slice().to_vec();
+        q[0] += 0.2;
+        node.apply(&JointSetpoint { seq: 1, t_send: 0.0, q }).unwrap();
+        for k in 1..=300 {
+            node.tick(k as f64 * 0.01);
+        }
+        let moved = node.sim.measurement().qr[0] - q0[0];
+        assert_eq!(node.report().watchdog_holds, 1);
+        assert!(moved > 0.0 && moved < 0.1, "held short of the 0.2 rad setpoint: {moved}");
+        // with the watchdog off it goes all the way
+        let model = itasc::pr2::try_arm(itasc::pr2::Side::Right).unwrap();
+        let cfg = crate::ArmConfig { setpoint_timeout_ms: 0.0, ..Default::default() };
+        let mut node = ArmNode::new(ArmSim::new(model, cfg, q0.clone(), crate::World::default()).unwrap());
+        node.tick(0.0);
+        let mut q = q0.as_slice().to_vec();
+        q[0] += 0.2;
+        node.apply(&JointSetpoint { seq: 1, t_send: 0.0, q }).unwrap();
+        for k in 1..=300 {
+            node.tick(k as f64 * 0.01);
+        }
+        let moved = node.sim.measurement().qr[0] - q0[0];
+        assert!((moved - 0.2).abs() < 0.02, "{moved}");
     }
 }

@@ -1,7 +1,7 @@
-//! Mutual TLS and access control on loopback: the two sites' routers (`teleop-router`, deny by
+//! QUIC with mutual TLS, and access control, on loopback: the two sites' routers (`teleop-router`, deny by
 //! default), the slave site's arm and station as their router's clients, and three intruders.
-//! - A process with no certificate cannot connect at all (TLS without a client certificate, or
-//!   plain TCP, to the router's mutual-TLS listener).
+//! - A process with no certificate cannot connect at all (QUIC without a client certificate, or
+//!   plain TCP, to the router's mutual-TLS QUIC listener).
 //! - A process with a valid certificate of the wrong identity (the lab's `visitor`, and
 //!   `sim-arm-right`'s own, stolen) publishes master poses 5 cm away for 3 s: they never reach
 //!   the slave station (loop a never engages), the slave arm does not move, and the remote
@@ -97,10 +97,10 @@ fn only_the_masters_certificate_may_publish_master_poses() {
     let st = Command::new("bash").arg(script).arg(&certs).arg("visitor").output().unwrap();
     assert!(st.status.success(), "make-certs.sh: {}", String::from_utf8_lossy(&st.stderr));
     let (p_op, p_re) = (free_port().unwrap(), free_port().unwrap());
-    let ep = |p: u16| format!("tls/localhost:{p}");
+    let ep = |p: u16| format!("quic/127.0.0.1:{p}");
     let mut kids = Kids(Vec::new());
     let router = |site: &str, name: &str, listen: u16, connect: Option<u16>| {
-        let mut a = vec!["--site".into(), site.into(), "--listen".into(), format!("tls/127.0.0.1:{listen}"), "--no-multicast-scouting".into()];
+        let mut a = vec!["--site".into(), site.into(), "--listen".into(), format!("quic/127.0.0.1:{listen}"), "--no-multicast-scouting".into()];
         if let Some(c) = connect {
             a.extend(["--connect".into(), ep(c)]);
         }
@@ -111,7 +111,7 @@ fn only_the_masters_certificate_may_publish_master_poses() {
     kids.0.push(router("remote", "router-remote", p_re, Some(p_op)));
     std::thread::sleep(Duration::from_millis(1500));
 
-    // no certificate: no session at all, over TLS or over plain TCP
+    // no certificate: no session at all, over QUIC (mutual TLS) or over TCP
     let mut none = client(&certs, None, &ep(p_re));
     let mut cfg = none.config().unwrap();
     cfg.insert_json5("connect/timeout_ms", "3000").unwrap();
@@ -120,7 +120,7 @@ fn only_the_masters_certificate_may_publish_master_poses() {
     none.connect = vec![format!("tcp/127.0.0.1:{p_re}")];
     let mut cfg = none.config().unwrap();
     cfg.insert_json5("connect/timeout_ms", "3000").unwrap();
-    assert!(zenoh::Wait::wait(zenoh::open(cfg)).is_err(), "plain TCP to the TLS listener connected");
+    assert!(zenoh::Wait::wait(zenoh::open(cfg)).is_err(), "plain TCP to the router connected");
 
     // the slave site, on an epoch 3 s ahead, for 14 s
     let config = TeleopConfig::default();
