@@ -259,6 +259,16 @@ pub fn run(req: &ComposeRequest, dir: &Path) -> Result<Summary> {
         .unwrap_or(serde_json::Value::Null);
     summary.link = Some(link);
     let slave = crate::group::read_csv(&procs.join("slave-station.csv"))?;
+    for f in faults.iter_mut().filter(|f| !f.kind.starts_with("partition")) {
+        // from when it acted, not when docker-compose was asked; a router's restart lasts until
+        // the slave station hears its arm again
+        if let Some((a, b)) = faults::gap(&slave, f.start_s) {
+            f.start_s = a.min(f.end_s);
+            if f.kind.ends_with("restarted") {
+                f.end_s = f.end_s.max(b);
+            }
+        }
+    }
     summary.faults = Some(faults::figures(&faults, &trace, &slave, &cfg.supervision, duration_s));
     crate::outputs::write_outputs(dir, sc, &cfg, &trace, &summary)?;
     faults::plot(&trace, &slave, &faults, &cfg.supervision, &dir.join("faults.png"))?;

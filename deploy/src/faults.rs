@@ -25,6 +25,19 @@ impl Fault {
     }
 }
 
+/// The longest gap of more than 0.1 s in a trace's rows starting within 5 s of `from`:
+/// (last row before, first row after).
+pub fn gap(tr: &Trace, from: f64) -> Option<(f64, f64)> {
+    if !tr.has("t") {
+        return None;
+    }
+    let t = tr.col("t");
+    (1..t.len())
+        .filter(|k| t[*k - 1] >= from - 0.05 && t[*k - 1] <= from + 5.0 && t[*k] - t[*k - 1] > 0.1)
+        .max_by(|a, b| (t[*a] - t[*a - 1]).total_cmp(&(t[*b] - t[*b - 1])))
+        .map(|k| (t[k - 1], t[k]))
+}
+
 /// Time allowed for the slave to stop after its peer goes quiet: the peer timeout plus 0.5 s.
 pub const STOP_ALLOWANCE_S: f64 = 0.5;
 
@@ -145,4 +158,23 @@ pub fn plot(tr: &Trace, slave: &Trace, faults: &[Fault], sup: &Supervision, path
         return Ok(());
     }
     plot::panels(path, "faults: slave real tool motion and re-engagement speed", 2, &panels)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_longest_gap_after_a_fault_is_when_it_acted() {
+        // rows every 10 ms, a 0.15 s hiccup at 20.0, the process dead from 20.6 to 22.5
+        let mut tr = Trace::new(vec!["t".into()]);
+        let mut t = 19.0;
+        while t < 25.0 {
+            tr.push(vec![t]);
+            t += if (19.995..20.005).contains(&t) { 0.15 } else if (20.595..20.605).contains(&t) { 1.9 } else { 0.01 };
+        }
+        let (a, b) = gap(&tr, 20.0).unwrap();
+        assert!((a - 20.6).abs() < 0.01 && (b - 22.5).abs() < 0.01, "{a} {b}");
+        assert_eq!(gap(&tr, 23.0), None);
+    }
 }

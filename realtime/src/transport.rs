@@ -16,6 +16,11 @@ pub enum Mode {
     Router,
 }
 
+/// The link lease, ms (zenoh's default is 10 000): a peer that vanishes without closing its link
+/// (a killed router on QUIC, a cut cable) is noticed after this long. 3 s outlives a 2 s
+/// partition and brings a restarted router's clients back within seconds.
+pub const LEASE_MS: u64 = 3_000;
+
 /// How long a client waits for its router at start before giving up, ms.
 pub const CLIENT_CONNECT_TIMEOUT_MS: i64 = 20_000;
 
@@ -94,6 +99,9 @@ impl TransportArgs {
         if self.no_multicast_scouting {
             cfg.insert_json5("scouting/multicast/enabled", "false").map_err(|e| err("--no-multicast-scouting", e))?;
             cfg.insert_json5("scouting/gossip/enabled", "false").map_err(|e| err("--no-multicast-scouting", e))?;
+        }
+        if self.zenoh_config.is_none() {
+            cfg.insert_json5("transport/link/tx/lease", &LEASE_MS.to_string()).map_err(|e| err("transport/link/tx/lease", e))?;
         }
         self.tls(&mut cfg)?;
         Ok(cfg)
