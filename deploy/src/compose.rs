@@ -44,7 +44,8 @@ pub struct ComposeRequest {
 
 /// `SERVICE@SECONDS`.
 pub fn parse_at(s: &str) -> Result<(String, f64)> {
-    let (svc, at) = s.split_once('@').with_context(|| format!("'{s}': expected SERVICE@SECONDS, e.g. slave-station@20"))?;
+    let (svc, at) =
+        s.split_once('@').with_context(|| format!("'{s}': expected SERVICE@SECONDS, e.g. slave-station@20"))?;
     if !SERVICES.contains(&svc) {
         bail!("'{s}': no service '{svc}' (one of {})", SERVICES.join(", "));
     }
@@ -101,7 +102,8 @@ impl Stack {
     }
 
     fn run(&self, args: &[&str]) -> Result<()> {
-        let out = self.compose(args).stdin(Stdio::null()).output().context("running docker-compose (is it installed?)")?;
+        let out =
+            self.compose(args).stdin(Stdio::null()).output().context("running docker-compose (is it installed?)")?;
         if !out.status.success() {
             bail!("docker-compose {}: {}", args.join(" "), String::from_utf8_lossy(&out.stderr).trim());
         }
@@ -200,7 +202,8 @@ pub fn run(req: &ComposeRequest, dir: &Path) -> Result<Summary> {
     if clock.now() > -1.0 {
         tracing::warn!("the stack came up {:.1} s before t = 0 only", -clock.now());
     }
-    let mut faults: Vec<Fault> = req.partition.map(|(at, len)| Fault::new("partition of the link", at, at + len)).into_iter().collect();
+    let mut faults: Vec<Fault> =
+        req.partition.map(|(at, len)| Fault::new("partition of the link", at, at + len)).into_iter().collect();
     let mut pending: Vec<(f64, String, &'static str)> = Vec::new();
     for (svc, at) in &req.kills {
         pending.push((*at, svc.clone(), "kill"));
@@ -244,7 +247,10 @@ pub fn run(req: &ComposeRequest, dir: &Path) -> Result<Summary> {
     let interrupted = stop.load(Ordering::Relaxed);
     // the processes stop by themselves at the duration; wait for their reports
     let waited = std::time::Instant::now();
-    while !PROCESSES.iter().all(|p| procs.join(format!("{p}.json")).exists()) && waited.elapsed() < Duration::from_secs(15) && !interrupted {
+    while !PROCESSES.iter().all(|p| procs.join(format!("{p}.json")).exists())
+        && waited.elapsed() < Duration::from_secs(15)
+        && !interrupted
+    {
         std::thread::sleep(Duration::from_millis(200));
     }
     stack.down();
@@ -262,11 +268,11 @@ pub fn run(req: &ComposeRequest, dir: &Path) -> Result<Summary> {
     for f in faults.iter_mut().filter(|f| !f.kind.starts_with("partition")) {
         // from when it acted, not when docker-compose was asked; a router's restart lasts until
         // the slave station hears its arm again
-        if let Some((a, b)) = faults::gap(&slave, f.start_s) {
-            f.start_s = a.min(f.end_s);
-            if f.kind.ends_with("restarted") {
-                f.end_s = f.end_s.max(b);
-            }
+        if let Some(t) = faults::arm_left_alone(&trace, f.start_s, cfg.arm.setpoint_timeout_ms / 1000.0) {
+            f.start_s = t.min(f.end_s);
+        }
+        if let (Some((_, b)), true) = (faults::gap(&slave, f.start_s), f.kind.ends_with("restarted")) {
+            f.end_s = f.end_s.max(b);
         }
     }
     summary.faults = Some(faults::figures(&faults, &trace, &slave, &cfg.supervision, duration_s));

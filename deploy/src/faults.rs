@@ -25,6 +25,17 @@ impl Fault {
     }
 }
 
+/// When the slave arm's last setpoint came, from `from` on: its watchdog's first hold (the
+/// merged trace's `s_held`) less the watchdog's timeout. (The station's own trace is no clock for
+/// this: a killed station loses its last second of rows.)
+pub fn arm_left_alone(tr: &Trace, from: f64, timeout_s: f64) -> Option<f64> {
+    if !tr.has("s_held") {
+        return None;
+    }
+    let (t, held) = (tr.col("t"), tr.col("s_held"));
+    (0..t.len()).find(|k| t[*k] >= from && held[*k] > 0.5).map(|k| t[k] - timeout_s)
+}
+
 /// The longest gap of more than 0.1 s in a trace's rows starting within 5 s of `from`:
 /// (last row before, first row after).
 pub fn gap(tr: &Trace, from: f64) -> Option<(f64, f64)> {
@@ -90,21 +101,22 @@ pub fn figures(faults: &[Fault], tr: &Trace, slave: &Trace, sup: &Supervision, d
     let sim_speed = speeds(slave, "s_sim", 10);
     let tool = v3(tr, "s_tool");
     let (s_sim, m_sim) = (v3(tr, "s_sim"), v3(tr, "m_sim"));
-    let active = tr.has("s_peer_active").then(|| tr.col("s_peer_active"));
+    // the slave station's own rows: the merged trace keeps a dead station's last row
+    let (st, active) = (slave.col("t"), slave.has("s_peer_active").then(|| slave.col("s_peer_active")));
     faults
         .iter()
         .map(|f| {
             let motion = |from: f64| tool.as_ref().and_then(|p| max_from(&t, p, from, f.end_s));
             let stopped_from = f.start_s + sup.peer_timeout_s + STOP_ALLOWANCE_S;
-            let rejoin_s = active.as_ref().and_then(|a| {
-                (0..t.len()).find(|k| t[*k] >= f.end_s && a[*k] > 0.5).map(|k| t[k])
-            });
+            let rejoin_s =
+                active.as_ref().and_then(|a| (0..st.len()).find(|k| st[*k] >= f.end_s && a[*k] > 0.5).map(|k| st[k]));
             let speed = rejoin_s.map(|r| {
                 sim_speed.iter().filter(|(ts, _)| *ts > r && *ts <= r + sup.ramp_s).map(|p| p.1).fold(0.0, f64::max)
             });
             let after = rejoin_s.zip(s_sim.as_ref().zip(m_sim.as_ref())).and_then(|(r, (s, m))| {
                 let (a, b) = (r + sup.ramp_s, (r + sup.ramp_s + 10.0).min(duration_s));
-                let e: Vec<f64> = (0..t.len()).filter(|k| t[*k] >= a && t[*k] <= b).map(|k| (s[k] - m[k]).norm()).collect();
+                let e: Vec<f64> =
+                    (0..t.len()).filter(|k| t[*k] >= a && t[*k] <= b).map(|k| (s[k] - m[k]).norm()).collect();
                 (!e.is_empty()).then(|| (e.iter().map(|v| v * v).sum::<f64>() / e.len() as f64).sqrt())
             });
             FaultFigures {
@@ -122,7 +134,13 @@ pub fn figures(faults: &[Fault], tr: &Trace, slave: &Trace, sup: &Supervision, d
 
 /// faults.png: for each fault, the slave's real tool distance from its start point, and the
 /// slave's simulated tool speed against the cap, from 2 s before to 6 s after.
-pub fn plot(tr: &Trace, slave: &Trace, faults: &[Fault], sup: &Supervision, path: &Path) -> Result<(), plot::PlotError> {
+pub fn plot(
+    tr: &Trace,
+    slave: &Trace,
+    faults: &[Fault],
+    sup: &Supervision,
+    path: &Path,
+) -> Result<(), plot::PlotError> {
     let t = tr.col("t");
     let Some(tool) = v3(tr, "s_tool") else { return Ok(()) };
     let sim_speed = speeds(slave, "s_sim", 10);
@@ -171,7 +189,13 @@ mod tests {
         let mut t = 19.0;
         while t < 25.0 {
             tr.push(vec![t]);
-            t += if (19.995..20.005).contains(&t) { 0.15 } else if (20.595..20.605).contains(&t) { 1.9 } else { 0.01 };
+            t += if (19.995..20.005).contains(&t) {
+                0.15
+            } else if (20.595..20.605).contains(&t) {
+                1.9
+            } else {
+                0.01
+            };
         }
         let (a, b) = gap(&tr, 20.0).unwrap();
         assert!((a - 20.6).abs() < 0.01 && (b - 22.5).abs() < 0.01, "{a} {b}");

@@ -34,7 +34,15 @@ pub fn binary(name: &str) -> Result<PathBuf> {
             // rebuilds ring, rustls and zenoh, here and again in the next plain `cargo build`
             for (k, _) in std::env::vars_os() {
                 let k = k.to_string_lossy();
-                let injected = ["CARGO_PKG_", "CARGO_MANIFEST_", "CARGO_CRATE_", "CARGO_BIN_", "CARGO_PRIMARY_PACKAGE", "CARGO_TARGET_TMPDIR", "OUT_DIR"];
+                let injected = [
+                    "CARGO_PKG_",
+                    "CARGO_MANIFEST_",
+                    "CARGO_CRATE_",
+                    "CARGO_BIN_",
+                    "CARGO_PRIMARY_PACKAGE",
+                    "CARGO_TARGET_TMPDIR",
+                    "OUT_DIR",
+                ];
                 if injected.iter().any(|p| k.starts_with(p)) {
                     cmd.env_remove(k.as_ref());
                 }
@@ -205,7 +213,13 @@ pub fn read_csv(path: &Path) -> Result<Trace> {
         }
     }
     if torn.len() > 3 {
-        bail!("{}: {} lines are not rows of {} numbers (first: line {})", path.display(), torn.len(), tr.names.len(), torn[0]);
+        bail!(
+            "{}: {} lines are not rows of {} numbers (first: line {})",
+            path.display(),
+            torn.len(),
+            tr.names.len(),
+            torn[0]
+        );
     }
     if !torn.is_empty() {
         tracing::warn!(trace = %path.display(), lines = ?torn, "skipped torn rows (a process killed while writing)");

@@ -11,8 +11,8 @@
 
 pub mod compose;
 pub mod config;
-pub mod group;
 pub mod faults;
+pub mod group;
 pub mod harness;
 pub mod images;
 pub mod merge;

@@ -92,7 +92,13 @@ fn report<T: serde::de::DeserializeOwned>(dir: &Path, name: &str) -> Result<T> {
 
 /// The processes' traces (merged) and reports in `dir`, as one run; `master_dies` says the
 /// master was stopped on purpose (its cut-short report is not an interruption).
-pub fn collect(dir: &Path, sc: Scenario, wall_s: f64, interrupted: bool, master_dies: bool) -> Result<(Trace, RunStats)> {
+pub fn collect(
+    dir: &Path,
+    sc: Scenario,
+    wall_s: f64,
+    interrupted: bool,
+    master_dies: bool,
+) -> Result<(Trace, RunStats)> {
     let trace_of = |name: &str| read_csv(&dir.join(format!("{name}.csv")));
     let (m, mr): (Trace, StationReport) = (trace_of("master-station")?, report(dir, "master-station")?);
     let (l, lr): (Trace, ArmReport) = (trace_of("sim-arm-left")?, report(dir, "sim-arm-left")?);

@@ -22,8 +22,7 @@ pub struct RunOutput {
 pub fn fresh_dir(stem: &str) -> Result<PathBuf> {
     let secs = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_secs()).unwrap_or(0);
     for k in 0..1000 {
-        let name =
-            if k == 0 { format!("{stem}-{secs}") } else { format!("{stem}-{secs}-{k}") };
+        let name = if k == 0 { format!("{stem}-{secs}") } else { format!("{stem}-{secs}-{k}") };
         let p = Path::new("runs").join(name);
         if !p.exists() {
             return Ok(p);

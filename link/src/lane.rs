@@ -70,7 +70,9 @@ impl LinkSettings {
     pub fn set(&mut self, key: &str, value: &str) -> Result<(), BadSetting> {
         let mut next = *self;
         let num = || {
-            value.parse::<f64>().map_err(|_| BadSetting { key: key.into(), problem: format!("expected a number, got '{value}'") })
+            value
+                .parse::<f64>()
+                .map_err(|_| BadSetting { key: key.into(), problem: format!("expected a number, got '{value}'") })
         };
         match key {
             "delay_ms" => next.delay_ms = num()?,
@@ -122,7 +124,12 @@ pub struct Lane {
 
 impl Lane {
     pub fn new(seed: u64) -> Self {
-        Self { rng: SplitMix64::new(seed), busy_until: f64::NEG_INFINITY, last_leave: f64::NEG_INFINITY, stats: LaneStats::default() }
+        Self {
+            rng: SplitMix64::new(seed),
+            busy_until: f64::NEG_INFINITY,
+            last_leave: f64::NEG_INFINITY,
+            stats: LaneStats::default(),
+        }
     }
 
     /// When a chunk of `bytes` arriving at `t` may leave (before any cut is applied).

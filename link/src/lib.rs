@@ -61,7 +61,8 @@ pub fn run_schedule(mut entries: Vec<Entry>, link: Arc<Link>) {
 /// Send one command to a running link's control port; its answer.
 pub fn send(control: &str, command: &str) -> anyhow::Result<String> {
     use anyhow::Context;
-    let mut s = std::net::TcpStream::connect(control).with_context(|| format!("connecting to the link's control port {control}"))?;
+    let mut s = std::net::TcpStream::connect(control)
+        .with_context(|| format!("connecting to the link's control port {control}"))?;
     s.set_read_timeout(Some(std::time::Duration::from_secs(5)))?;
     writeln!(s, "{command}")?;
     let mut line = String::new();

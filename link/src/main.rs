@@ -11,7 +11,10 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 #[derive(Parser)]
-#[command(name = "teleop-link", about = "A user-space TCP relay between two sites: delay, jitter, loss, bandwidth, partitions")]
+#[command(
+    name = "teleop-link",
+    about = "A user-space TCP relay between two sites: delay, jitter, loss, bandwidth, partitions"
+)]
 struct Cli {
     #[command(subcommand)]
     cmd: Cmd,
@@ -90,7 +93,8 @@ fn main() -> Result<()> {
 }
 
 fn run(a: RunArgs) -> Result<()> {
-    let settings = LinkSettings { delay_ms: a.delay_ms, jitter_ms: a.jitter_ms, loss: a.loss, rate_kbps: a.rate_kbps, cut: false };
+    let settings =
+        LinkSettings { delay_ms: a.delay_ms, jitter_ms: a.jitter_ms, loss: a.loss, rate_kbps: a.rate_kbps, cut: false };
     settings.validate()?;
     let mut at = a.at;
     if let Some(p) = &a.schedule {

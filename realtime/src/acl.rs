@@ -57,7 +57,11 @@ fn other(role: Role) -> Role {
 
 /// The liveliness tokens a process named `name` declares (any session).
 fn tokens(name: &str) -> Vec<String> {
-    vec![keys::alive("*", name), format!("{}/{}/clock/{name}/*", keys::ROOT, "*"), format!("{}/*/epoch/*/{name}", keys::ROOT)]
+    vec![
+        keys::alive("*", name),
+        format!("{}/{}/clock/{name}/*", keys::ROOT, "*"),
+        format!("{}/*/epoch/*/{name}", keys::ROOT),
+    ]
 }
 
 fn role_keys(role: Role) -> String {
@@ -129,6 +133,9 @@ mod tests {
         let of = |s: &str| pol.iter().find(|x| x["subjects"] == json!([s])).unwrap()["rules"].clone();
         assert!(of("router-operator").as_array().unwrap().contains(&json!("put-peer-station")));
         assert!(!of("sim-arm-right").as_array().unwrap().contains(&json!("put-station")));
-        assert!(!of("router-operator").as_array().unwrap().contains(&json!("put-arm")), "no arm keys from the other site");
+        assert!(
+            !of("router-operator").as_array().unwrap().contains(&json!("put-arm")),
+            "no arm keys from the other site"
+        );
     }
 }

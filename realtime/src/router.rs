@@ -53,7 +53,10 @@ pub struct RouterCli {
 
 impl RouterCli {
     pub fn acl(&self) -> Option<serde_json::Value> {
-        let (m, s) = (Site { role: Role::Master, arm: self.master_arm.clone() }, Site { role: Role::Slave, arm: self.slave_arm.clone() });
+        let (m, s) = (
+            Site { role: Role::Master, arm: self.master_arm.clone() },
+            Site { role: Role::Slave, arm: self.slave_arm.clone() },
+        );
         self.site.map(|site| match site {
             SiteName::Operator => acl::policy(&m, &s.arm),
             SiteName::Remote => acl::policy(&s, &m.arm),
@@ -158,7 +161,8 @@ pub fn router_main() -> Result<()> {
     init_logging();
     let cfg = cli.config()?;
     let stop = crate::cli::shutdown_flag(cli.die_with_parent)?;
-    let session = zenoh::Wait::wait(zenoh::open(cfg)).map_err(|e| anyhow::anyhow!("zenoh: cannot open the router: {e}"))?;
+    let session =
+        zenoh::Wait::wait(zenoh::open(cfg)).map_err(|e| anyhow::anyhow!("zenoh: cannot open the router: {e}"))?;
     tracing::info!(
         target: "teleop_router",
         zid = %session.zid(),

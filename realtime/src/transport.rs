@@ -101,7 +101,8 @@ impl TransportArgs {
             cfg.insert_json5("scouting/gossip/enabled", "false").map_err(|e| err("--no-multicast-scouting", e))?;
         }
         if self.zenoh_config.is_none() {
-            cfg.insert_json5("transport/link/tx/lease", &LEASE_MS.to_string()).map_err(|e| err("transport/link/tx/lease", e))?;
+            cfg.insert_json5("transport/link/tx/lease", &LEASE_MS.to_string())
+                .map_err(|e| err("transport/link/tx/lease", e))?;
         }
         self.tls(&mut cfg)?;
         Ok(cfg)

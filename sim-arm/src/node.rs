@@ -29,8 +29,9 @@ pub struct ArmReport {
 /// frame; known only to a simulated arm).
 /// The arm's own trace: the world's forces on the tool, and the tool's position in the arm's base
 /// frame (the arm's own record of where it went, whether or not its station is alive).
-pub const COLUMNS: [&str; 10] =
-    ["t", "hand_x", "hand_y", "hand_z", "contact_x", "contact_y", "contact_z", "tool_x", "tool_y", "tool_z"];
+/// `held`: 1 while the setpoint watchdog holds the arm (its station silent).
+pub const COLUMNS: [&str; 11] =
+    ["t", "hand_x", "hand_y", "hand_z", "contact_x", "contact_y", "contact_z", "tool_x", "tool_y", "tool_z", "held"];
 
 #[derive(Debug, Clone)]
 pub struct ArmNode {
@@ -54,7 +55,14 @@ pub struct Refused {
 
 impl ArmNode {
     pub fn new(sim: ArmSim) -> Self {
-        Self { sim, last_setpoint: None, last_setpoint_t: None, held: false, latest: None, report: ArmReport::default() }
+        Self {
+            sim,
+            last_setpoint: None,
+            last_setpoint_t: None,
+            held: false,
+            latest: None,
+            report: ArmReport::default(),
+        }
     }
 
     /// The joint-interface period, s.
@@ -107,11 +115,12 @@ impl ArmNode {
     }
 
     /// The trace row for the newest sample ([`COLUMNS`]).
-    pub fn row(&self) -> [f64; 10] {
+    pub fn row(&self) -> [f64; 11] {
         let w = self.sim.world_wrench();
         let (h, c) = (w.hand, w.contact);
         let p = self.sim.tool().0.p;
-        [self.sim.measurement().t, h[0], h[1], h[2], c[0], c[1], c[2], p.x, p.y, p.z]
+        let held = if self.held { 1.0 } else { 0.0 };
+        [self.sim.measurement().t, h[0], h[1], h[2], c[0], c[1], c[2], p.x, p.y, p.z, held]
     }
 
     pub fn report(&self) -> ArmReport {
@@ -142,7 +151,15 @@ mod watchdog_tests {
     #[test]
     fn a_silent_station_leaves_the_arm_where_it_is() {
         let model = itasc::pr2::try_arm(itasc::pr2::Side::Right).unwrap();
-        let q0 = DVector::from_vec(vec![0.0, 1.157263, 0.0, -2.135548, std::f64::consts::PI, -0.978285, std::f64::consts::PI]);
+        let q0 = DVector::from_vec(vec![
+            0.0,
+            1.157263,
+            0.0,
+            -2.135548,
+            std::f64::consts::PI,
+            -0.978285,
+            std::f64::consts::PI,
+        ]);
         let sim = ArmSim::new(model, crate::ArmConfig::default(), q0.clone(), crate::World::default()).unwrap();
         let mut node = ArmNode::new(sim);
         node.tick(0.0);

@@ -91,7 +91,8 @@ fn two_hosts_with_a_router_each_over_mutual_tls_share_one_epoch_and_run_stably()
         std::thread::sleep(Duration::from_millis(100));
     }
     assert!(op_done.unwrap().success() && re_done.unwrap().success(), "site.sh failed; logs in {}", out.display());
-    let dir_of = |name: &str| out.join(if name == "sim-arm-left" || name == "master-station" { "operator" } else { "remote" });
+    let dir_of =
+        |name: &str| out.join(if name == "sim-arm-left" || name == "master-station" { "operator" } else { "remote" });
     let mut epochs = Vec::new();
     let mut ends = Vec::new();
     for name in ["sim-arm-left", "master-station", "sim-arm-right", "slave-station"] {
@@ -120,7 +121,13 @@ fn two_hosts_with_a_router_each_over_mutual_tls_share_one_epoch_and_run_stably()
     assert!(!m.interrupted && !s.interrupted);
     // a stable run: the slave's real arm tracked its simulated robot within 2 cm throughout
     let tr = deploy::group::read_csv(&dir_of("slave-station").join("slave-station.csv")).unwrap();
-    let d = |k: usize| (0..3).map(|i| ["x", "y", "z"][i]).map(|a| (tr.col(&format!("s_real_{a}"))[k] - tr.col(&format!("s_sim_{a}"))[k]).powi(2)).sum::<f64>().sqrt();
+    let d = |k: usize| {
+        (0..3)
+            .map(|i| ["x", "y", "z"][i])
+            .map(|a| (tr.col(&format!("s_real_{a}"))[k] - tr.col(&format!("s_sim_{a}"))[k]).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    };
     let worst = (0..tr.len()).map(d).fold(0.0, f64::max);
     eprintln!("slave real - simulated tool, worst {:.2} mm", worst * 1000.0);
     assert!(worst.is_finite() && worst < 0.02, "{worst}");

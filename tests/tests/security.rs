@@ -37,7 +37,14 @@ impl Drop for Kids {
 
 fn tls(certs: &Path, name: &str) -> Vec<String> {
     let f = |ext: &str| certs.join(format!("{name}.{ext}")).display().to_string();
-    vec!["--tls-ca".into(), certs.join("ca.pem").display().to_string(), "--tls-cert".into(), f("pem"), "--tls-key".into(), f("key")]
+    vec![
+        "--tls-ca".into(),
+        certs.join("ca.pem").display().to_string(),
+        "--tls-cert".into(),
+        f("pem"),
+        "--tls-key".into(),
+        f("key"),
+    ]
 }
 
 fn spawn(bin: &str, args: &[String], log: &Path) -> Child {
@@ -74,7 +81,15 @@ fn publish_master_poses(args: &TransportArgs, session: &str, clock: realtime::Ru
     let mut seq = 1_000;
     while clock.now() < to {
         let t = clock.now();
-        let msg = PoseMsg { station: Role::Master, seq, t_send: t, p: [0.05, 0.0, 0.0], quat: [1.0, 0.0, 0.0, 0.0], v: [0.0; 3], w: [0.0; 3] };
+        let msg = PoseMsg {
+            station: Role::Master,
+            seq,
+            t_send: t,
+            p: [0.05, 0.0, 0.0],
+            quat: [1.0, 0.0, 0.0, 0.0],
+            v: [0.0; 3],
+            w: [0.0; 3],
+        };
         let _ = out.put(&msg);
         seq += 1;
         std::thread::sleep(Duration::from_millis(10));
@@ -100,7 +115,13 @@ fn only_the_masters_certificate_may_publish_master_poses() {
     let ep = |p: u16| format!("quic/127.0.0.1:{p}");
     let mut kids = Kids(Vec::new());
     let router = |site: &str, name: &str, listen: u16, connect: Option<u16>| {
-        let mut a = vec!["--site".into(), site.into(), "--listen".into(), format!("quic/127.0.0.1:{listen}"), "--no-multicast-scouting".into()];
+        let mut a = vec![
+            "--site".into(),
+            site.into(),
+            "--listen".into(),
+            format!("quic/127.0.0.1:{listen}"),
+            "--no-multicast-scouting".into(),
+        ];
         if let Some(c) = connect {
             a.extend(["--connect".into(), ep(c)]);
         }
@@ -141,9 +162,8 @@ fn only_the_masters_certificate_may_publish_master_poses() {
     // intruders on the remote router, t in [1, 4): the visitor, then a stolen arm certificate
     let visitor = client(&certs, Some("visitor"), &ep(p_re));
     let stolen = client(&certs, Some("sim-arm-right"), &ep(p_re));
-    let threads = [(visitor, 1.0, 4.0), (stolen, 1.0, 4.0)].map(|(args, a, b)| {
-        std::thread::spawn(move || publish_master_poses(&args, session, clock, a, b))
-    });
+    let threads = [(visitor, 1.0, 4.0), (stolen, 1.0, 4.0)]
+        .map(|(args, a, b)| std::thread::spawn(move || publish_master_poses(&args, session, clock, a, b)));
     for t in threads {
         t.join().unwrap();
     }
