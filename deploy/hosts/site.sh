@@ -27,7 +27,7 @@ mkdir -p "$OUT"
 tls() { echo --tls-ca "$CERTS/ca.pem" --tls-cert "$CERTS/$1.pem" --tls-key "$CERTS/$1.key"; }
 connect=()
 if [[ "$site" == remote ]]; then
-  : "${OPERATOR_HOST:?OPERATOR_HOST: the operator host's address}"
+  : "${OPERATOR_HOST:?OPERATOR_HOST: the address of the operator host}"
   connect=(--connect "quic/$OPERATOR_HOST:$PORT")
 fi
 pids=()
