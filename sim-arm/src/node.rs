@@ -148,8 +148,8 @@ impl JointInterface for ArmNode {
 mod watchdog_tests {
     use super::*;
 
-    #[test]
-    fn a_silent_station_leaves_the_arm_where_it_is() {
+    /// A setpoint 0.2 rad away on the shoulder at t = 0, then 3 s of silence: how far it went.
+    fn shoulder_after_silence(cfg: crate::ArmConfig) -> (f64, u64) {
         let model = itasc::pr2::try_arm(itasc::pr2::Side::Right).unwrap();
         let q0 = DVector::from_vec(vec![
             0.0,
@@ -160,22 +160,6 @@ mod watchdog_tests {
             -0.978285,
             std::f64::consts::PI,
         ]);
-        let sim = ArmSim::new(model, crate::ArmConfig::default(), q0.clone(), crate::World::default()).unwrap();
-        let mut node = ArmNode::new(sim);
-        node.tick(0.0);
-        // a setpoint 0.2 rad away on the shoulder, then silence: held where it was 50 ms later
-        let mut q = q0.as_slice().to_vec();
-        q[0] += 0.2;
-        node.apply(&JointSetpoint { seq: 1, t_send: 0.0, q }).unwrap();
-        for k in 1..=300 {
-            node.tick(k as f64 * 0.01);
-        }
-        let moved = node.sim.measurement().qr[0] - q0[0];
-        assert_eq!(node.report().watchdog_holds, 1);
-        assert!(moved > 0.0 && moved < 0.1, "held short of the 0.2 rad setpoint: {moved}");
-        // with the watchdog off it goes all the way
-        let model = itasc::pr2::try_arm(itasc::pr2::Side::Right).unwrap();
-        let cfg = crate::ArmConfig { setpoint_timeout_ms: 0.0, ..Default::default() };
         let mut node = ArmNode::new(ArmSim::new(model, cfg, q0.clone(), crate::World::default()).unwrap());
         node.tick(0.0);
         let mut q = q0.as_slice().to_vec();
@@ -184,7 +168,18 @@ mod watchdog_tests {
         for k in 1..=300 {
             node.tick(k as f64 * 0.01);
         }
-        let moved = node.sim.measurement().qr[0] - q0[0];
+        (node.sim.measurement().qr[0] - q0[0], node.report().watchdog_holds)
+    }
+
+    #[test]
+    fn a_silent_station_leaves_the_arm_where_it_is() {
+        let (moved, holds) = shoulder_after_silence(crate::ArmConfig::default());
+        assert_eq!(holds, 1);
+        assert!(moved > 0.0 && moved < 0.1, "held 50 ms after the last setpoint, short of 0.2 rad: {moved}");
+        // with the watchdog off it goes all the way
+        let (moved, holds) =
+            shoulder_after_silence(crate::ArmConfig { setpoint_timeout_ms: 0.0, ..Default::default() });
+        assert_eq!(holds, 0);
         assert!((moved - 0.2).abs() < 0.02, "{moved}");
     }
 }
