@@ -71,7 +71,7 @@ impl TraceFile {
         }
         self.pending.push(b'\n');
         self.rows += 1;
-        if self.rows % FLUSH_EVERY == 0 {
+        if self.rows.is_multiple_of(FLUSH_EVERY) {
             self.flush()?;
         }
         Ok(())

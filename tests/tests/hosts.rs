@@ -26,6 +26,8 @@ fn ip(args: &[&str]) -> bool {
     Command::new("ip").args(args).output().map(|o| o.status.success()).unwrap_or(false)
 }
 
+// Both children are reaped: by try_wait once they exit, or kill + wait before the deadline's panic.
+#[allow(clippy::zombie_processes)]
 #[test]
 fn two_hosts_with_a_router_each_over_mutual_tls_share_one_epoch_and_run_stably() {
     let id = std::process::id() % 10_000;
@@ -83,11 +85,11 @@ fn two_hosts_with_a_router_each_over_mutual_tls_share_one_epoch_and_run_stably()
     let (mut op_done, mut re_done) = (None, None);
     while op_done.is_none() || re_done.is_none() {
         if Instant::now() > deadline {
-            let _ = (operator.kill(), remote.kill());
+            let _ = (operator.kill(), remote.kill(), operator.wait(), remote.wait());
             panic!("the sites did not stop on their own; logs in {}", out.display());
         }
-        op_done = op_done.or(operator.try_wait().unwrap());
-        re_done = re_done.or(remote.try_wait().unwrap());
+        op_done = op_done.or(operator.try_wait().ok().flatten());
+        re_done = re_done.or(remote.try_wait().ok().flatten());
         std::thread::sleep(Duration::from_millis(100));
     }
     assert!(op_done.unwrap().success() && re_done.unwrap().success(), "site.sh failed; logs in {}", out.display());
