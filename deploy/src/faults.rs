@@ -73,13 +73,9 @@ pub struct FaultFigures {
     pub teleop_error_after_rms_m: Option<f64>,
 }
 
+/// A traced position, when the trace has it.
 fn v3(tr: &Trace, p: &str) -> Option<Vec<Vector3<f64>>> {
-    let names = [format!("{p}_x"), format!("{p}_y"), format!("{p}_z")];
-    if !names.iter().all(|n| tr.has(n)) {
-        return None;
-    }
-    let [x, y, z] = names.map(|n| tr.col(&n));
-    Some((0..x.len()).map(|i| Vector3::new(x[i], y[i], z[i])).collect())
+    tr.has(&format!("{p}_x")).then(|| crate::metrics::v3(tr, p))
 }
 
 fn max_from(t: &[f64], p: &[Vector3<f64>], from: f64, to: f64) -> Option<f64> {

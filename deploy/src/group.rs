@@ -186,10 +186,15 @@ impl ProcessGroup {
     }
 
     pub fn report<T: serde::de::DeserializeOwned>(&self, name: &str) -> Result<T> {
-        let path = self.dir.join(format!("{name}.json"));
-        let text = std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
-        serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))
+        read_report(&self.dir, name)
     }
+}
+
+/// `<dir>/<name>.json`, a process's report.
+pub fn read_report<T: serde::de::DeserializeOwned>(dir: &Path, name: &str) -> Result<T> {
+    let path = dir.join(format!("{name}.json"));
+    let text = std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
+    serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))
 }
 
 impl Drop for ProcessGroup {

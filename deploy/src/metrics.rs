@@ -66,7 +66,7 @@ pub struct Checks {
     pub master_wrench_pose_vs_torque_rms_n: f64,
 }
 
-fn v3(tr: &Trace, prefix: &str) -> Vec<Vector3<f64>> {
+pub(crate) fn v3(tr: &Trace, prefix: &str) -> Vec<Vector3<f64>> {
     let (x, y, z) = (tr.col(&format!("{prefix}_x")), tr.col(&format!("{prefix}_y")), tr.col(&format!("{prefix}_z")));
     (0..x.len()).map(|i| Vector3::new(x[i], y[i], z[i])).collect()
 }

@@ -4,7 +4,7 @@
 //! same outputs as a virtual-time run. Ctrl-C stops them all and keeps what ran.
 
 use crate::config::TeleopConfig;
-use crate::group::{binary, free_port, read_csv, ProcessGroup};
+use crate::group::{binary, free_port, read_csv, read_report as report, ProcessGroup};
 use crate::merge::{merge, time_base};
 use crate::plan::{binary_of, plan};
 use crate::progress::Progress;
@@ -12,7 +12,7 @@ use crate::request::RunRequest;
 use crate::scenario::{Rig, Scenario};
 use crate::summary::RunStats;
 use crate::trace::Trace;
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
 use sim_arm::ArmReport;
 use station::StationReport;
 use std::path::Path;
@@ -82,12 +82,6 @@ pub fn run(req: &RunRequest, cfg: &TeleopConfig, rig: &Rig, duration_s: f64, dir
     }
     let wall_s = clock.now().min(duration_s).max(0.0);
     collect(&group.dir, sc, wall_s, interrupted, dies > 0.0)
-}
-
-fn report<T: serde::de::DeserializeOwned>(dir: &Path, name: &str) -> Result<T> {
-    let path = dir.join(format!("{name}.json"));
-    let text = std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
-    serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))
 }
 
 /// The processes' traces (merged) and reports in `dir`, as one run; `master_dies` says the

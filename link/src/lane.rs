@@ -132,21 +132,28 @@ impl Lane {
         }
     }
 
-    /// When a chunk of `bytes` arriving at `t` may leave (before any cut is applied).
-    pub fn schedule(&mut self, s: &LinkSettings, t: f64, bytes: usize) -> f64 {
+    /// Serialisation at the bandwidth limit after what is ahead, then the delay with its jitter:
+    /// when a chunk of `bytes` arriving at `t` would leave, and whether it is lost once.
+    fn transit(&mut self, s: &LinkSettings, t: f64, bytes: usize) -> (f64, bool) {
         let start = t.max(self.busy_until);
         let wire = if s.rate_kbps > 0.0 { bytes as f64 * 8.0 / (s.rate_kbps * 1000.0) } else { 0.0 };
         self.busy_until = start + wire;
+        self.stats.chunks += 1;
+        self.stats.bytes += bytes as u64;
         let jitter = (2.0 * self.rng.uniform() - 1.0) * s.jitter_ms;
-        let mut leave = self.busy_until + ((s.delay_ms + jitter) / 1000.0).max(0.0);
-        if s.loss > 0.0 && self.rng.uniform() < s.loss {
+        let leave = self.busy_until + ((s.delay_ms + jitter) / 1000.0).max(0.0);
+        (leave, s.loss > 0.0 && self.rng.uniform() < s.loss)
+    }
+
+    /// TCP: when a chunk of `bytes` arriving at `t` may leave (before any cut is applied).
+    pub fn schedule(&mut self, s: &LinkSettings, t: f64, bytes: usize) -> f64 {
+        let (mut leave, lost) = self.transit(s, t, bytes);
+        if lost {
             leave += RTO_MIN_S;
             self.stats.retransmitted += 1;
         }
         leave = leave.max(self.last_leave);
         self.last_leave = leave;
-        self.stats.chunks += 1;
-        self.stats.bytes += bytes as u64;
         leave
     }
 
@@ -154,17 +161,12 @@ impl Lane {
     /// probability `loss`, really dropped: no retransmission here). Jitter may reorder datagrams,
     /// as on a real path.
     pub fn datagram(&mut self, s: &LinkSettings, t: f64, bytes: usize) -> Option<f64> {
-        let start = t.max(self.busy_until);
-        let wire = if s.rate_kbps > 0.0 { bytes as f64 * 8.0 / (s.rate_kbps * 1000.0) } else { 0.0 };
-        self.busy_until = start + wire;
-        self.stats.chunks += 1;
-        self.stats.bytes += bytes as u64;
-        let jitter = (2.0 * self.rng.uniform() - 1.0) * s.jitter_ms;
-        if s.loss > 0.0 && self.rng.uniform() < s.loss {
+        let (leave, lost) = self.transit(s, t, bytes);
+        if lost {
             self.stats.lost += 1;
             return None;
         }
-        Some(self.busy_until + ((s.delay_ms + jitter) / 1000.0).max(0.0))
+        Some(leave)
     }
 
     /// A chunk that arrived at `arrived` left at `left` (cuts included).

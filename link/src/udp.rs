@@ -12,6 +12,7 @@ use std::sync::Arc;
 use std::time::Duration;
 
 struct Due {
+    arrived: f64,
     leave: f64,
     seq: u64,
     to: Target,
@@ -62,12 +63,13 @@ fn delay_line(rx: Receiver<Due>, link: Arc<Link>, dir: Dir) {
                 Target::Client(s, a) => s.send_to(&d.data, a),
             };
             let now = link.now();
-            link.lock().lanes[dir as usize].left(now - (d.leave - now).max(0.0), now);
+            link.lock().lanes[dir as usize].left(d.arrived, now);
         }
     }
 }
 
-fn schedule(link: &Link, dir: Dir, n: usize) -> Option<f64> {
+/// `(arrived, leave)` of a datagram of `n` bytes arriving now, or `None` when it is dropped.
+fn schedule(link: &Link, dir: Dir, n: usize) -> Option<(f64, f64)> {
     let now = link.now();
     let mut st = link.lock();
     let s: LinkSettings = st.settings;
@@ -75,7 +77,7 @@ fn schedule(link: &Link, dir: Dir, n: usize) -> Option<f64> {
         st.lanes[dir as usize].stats.cut_dropped += 1;
         return None;
     }
-    st.lanes[dir as usize].datagram(&s, now, n)
+    st.lanes[dir as usize].datagram(&s, now, n).map(|leave| (now, leave))
 }
 
 /// Relay datagrams on `sock` to `upstream` and back, forever.
@@ -103,8 +105,8 @@ pub fn serve(sock: UdpSocket, upstream: String, link: Arc<Link>) {
             },
         };
         seq += 1;
-        if let Some(leave) = schedule(&link, Dir::ToUpstream, n) {
-            let _ = to_up.send(Due { leave, seq, to: Target::Upstream(up), data: buf[..n].to_vec() });
+        if let Some((arrived, leave)) = schedule(&link, Dir::ToUpstream, n) {
+            let _ = to_up.send(Due { arrived, leave, seq, to: Target::Upstream(up), data: buf[..n].to_vec() });
         }
     }
 }
@@ -130,8 +132,9 @@ fn open_session(
         let mut seq = 1u64 << 63;
         while let Ok(n) = reader.recv(&mut buf) {
             seq += 1;
-            if let Some(leave) = schedule(&link, Dir::FromUpstream, n) {
-                let due = Due { leave, seq, to: Target::Client(sock.clone(), client), data: buf[..n].to_vec() };
+            if let Some((arrived, leave)) = schedule(&link, Dir::FromUpstream, n) {
+                let due =
+                    Due { arrived, leave, seq, to: Target::Client(sock.clone(), client), data: buf[..n].to_vec() };
                 if to_client.send(due).is_err() {
                     return;
                 }

@@ -44,10 +44,7 @@ pub fn run(
             out.put(m).unwrap_or_else(|e| tracing::warn!("{e}"));
             let row = node.row();
             if let Some(f) = file.as_mut() {
-                if let Err(e) = f.push(&trace.names, &row) {
-                    tracing::error!("{e:#}: the trace is written at exit instead");
-                    file = None;
-                }
+                f.push(&trace.names, &row);
             }
             trace.push(row.to_vec());
         }
@@ -55,8 +52,8 @@ pub fn run(
         k = (k + 1).max((clock.now() / period).ceil() as u64);
         clock.sleep_until(k as f64 * period);
     }
-    if let Some(Err(e)) = file.as_mut().map(|f| f.finish()) {
-        tracing::error!("{e:#}");
+    if let Some(f) = file.as_mut() {
+        f.finish(&trace);
     }
     let mut report = node.report();
     report.setpoints_rejected = sp_inbox.rejected();

@@ -85,16 +85,8 @@ pub fn trace_file(args: &ProcessArgs, session: &str, clock: &crate::RunClock) ->
     args.trace.as_deref().map(|p| crate::tracefile::TraceFile::new(p, session, clock.epoch_unix))
 }
 
-/// Write the report; the trace too when it was not streamed (`streamed` false).
-pub fn write_outputs(
-    trace: &station::trace::Trace,
-    report: &impl serde::Serialize,
-    args: &ProcessArgs,
-    streamed: bool,
-) -> Result<()> {
-    if let (Some(p), false) = (&args.trace, streamed) {
-        trace.write_csv(p).with_context(|| format!("writing trace {}", p.display()))?;
-    }
+/// Write the report (the trace is the [`crate::tracefile::TraceFile`]'s).
+pub fn write_report(report: &impl serde::Serialize, args: &ProcessArgs) -> Result<()> {
     if let Some(p) = &args.report {
         std::fs::write(p, serde_json::to_string_pretty(report)? + "\n")
             .with_context(|| format!("writing report {}", p.display()))?;
@@ -126,6 +118,6 @@ pub fn station_main(
     let _alive = crate::net::alive(&z, protocol::keys::alive(&cfg.session, name))?;
     let Some(agreed) = agreed else { return Ok(()) };
     let file = trace_file(args, &cfg.session, &agreed.clock);
-    let (trace, report) = crate::station_loop::run(&cfg, node, &z, agreed.clock, &shutdown, file)?;
-    write_outputs(&trace, &report, args, true)
+    let (_, report) = crate::station_loop::run(&cfg, node, &z, agreed.clock, &shutdown, file)?;
+    write_report(&report, args)
 }

@@ -57,17 +57,14 @@ pub fn run(
                 trace = Trace::new(node.columns().to_vec());
             }
             if let Some(f) = file.as_mut() {
-                if let Err(e) = f.push(&trace.names, &row) {
-                    tracing::error!("{e:#}: the trace is written at exit instead");
-                    file = None;
-                }
+                f.push(&trace.names, &row);
             }
             trace.push(row);
         }
         std::thread::sleep(poll);
     }
-    if let Some(Err(e)) = file.as_mut().map(|f| f.finish()) {
-        tracing::error!("{e:#}");
+    if let Some(f) = file.as_mut() {
+        f.finish(&trace);
     }
     let mut report = node.report();
     report.poses_rejected = peer.inbox.rejected();

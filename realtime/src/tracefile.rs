@@ -1,6 +1,8 @@
 //! A process's trace written as it runs (CSV, flushed about once a second), so that a process
 //! that is killed leaves its trace up to then, and one restarted into the same run (same session
 //! and epoch, recorded beside the trace in `<trace>.run`) appends to it instead of erasing it.
+//! Should writing fail on the way, it stops trying and [`TraceFile::finish`] writes the whole
+//! in-memory trace at exit instead.
 
 use anyhow::{Context, Result};
 use std::io::{BufRead, Write};
@@ -14,6 +16,7 @@ pub struct TraceFile {
     /// torn row.
     pending: Vec<u8>,
     rows: usize,
+    failed: bool,
 }
 
 const FLUSH_EVERY: usize = 100;
@@ -27,7 +30,14 @@ impl TraceFile {
     /// A trace at `path` for the run `session` on `epoch_unix`; nothing is written before the
     /// first row (the columns come with it).
     pub fn new(path: &Path, session: &str, epoch_unix: f64) -> Self {
-        Self { path: path.into(), run: format!("{session} {epoch_unix:.3}"), out: None, pending: Vec::new(), rows: 0 }
+        Self {
+            path: path.into(),
+            run: format!("{session} {epoch_unix:.3}"),
+            out: None,
+            pending: Vec::new(),
+            rows: 0,
+            failed: false,
+        }
     }
 
     fn sidecar(&self) -> PathBuf {
@@ -59,7 +69,18 @@ impl TraceFile {
         Ok(())
     }
 
-    pub fn push(&mut self, names: &[String], row: &[f64]) -> Result<()> {
+    /// Append a row (the columns are written with the first).
+    pub fn push(&mut self, names: &[String], row: &[f64]) {
+        if self.failed {
+            return;
+        }
+        if let Err(e) = self.try_push(names, row) {
+            tracing::error!("{e:#}: the whole trace is written at exit instead");
+            self.failed = true;
+        }
+    }
+
+    fn try_push(&mut self, names: &[String], row: &[f64]) -> Result<()> {
         if self.out.is_none() {
             self.open(names)?;
         }
@@ -85,8 +106,17 @@ impl TraceFile {
         Ok(())
     }
 
-    pub fn finish(&mut self) -> Result<()> {
-        self.flush()
+    /// Write what is pending; after a failure, the whole trace `whole` instead.
+    pub fn finish(&mut self, whole: &station::trace::Trace) {
+        if !self.failed {
+            match self.flush() {
+                Ok(()) => return,
+                Err(e) => tracing::error!("{e:#}: writing the whole trace instead"),
+            }
+        }
+        if let Err(e) = whole.write_csv(&self.path) {
+            tracing::error!("writing trace {}: {e}", self.path.display());
+        }
     }
 }
 
@@ -101,15 +131,15 @@ mod tests {
         let p = dir.join("x.csv");
         let names = vec!["t".to_string(), "a".to_string()];
         let mut a = TraceFile::new(&p, "s", 100.0);
-        a.push(&names, &[0.0, 1.0]).unwrap();
-        a.finish().unwrap();
+        a.push(&names, &[0.0, 1.0]);
+        a.finish(&station::trace::Trace::default());
         let mut b = TraceFile::new(&p, "s", 100.0);
-        b.push(&names, &[5.0, 2.0]).unwrap();
-        b.finish().unwrap();
+        b.push(&names, &[5.0, 2.0]);
+        b.finish(&station::trace::Trace::default());
         assert_eq!(std::fs::read_to_string(&p).unwrap(), "t,a\n0.000000000,1.000000000\n5.000000000,2.000000000\n");
         let mut c = TraceFile::new(&p, "s", 200.0);
-        c.push(&names, &[0.0, 3.0]).unwrap();
-        c.finish().unwrap();
+        c.push(&names, &[0.0, 3.0]);
+        c.finish(&station::trace::Trace::default());
         assert_eq!(std::fs::read_to_string(&p).unwrap(), "t,a\n0.000000000,3.000000000\n");
         let _ = std::fs::remove_dir_all(&dir);
     }
