@@ -152,34 +152,6 @@ pub fn stability(tr: &Trace, rate_hz: f64) -> Stability {
     }
 }
 
-#[cfg(test)]
-mod verdict_tests {
-    use super::*;
-
-    fn calm(rows: usize) -> Trace {
-        let names = ["t", "m_meas_t", "m_real_x", "m_real_y", "m_real_z", "m_sim_x", "m_sim_y", "m_sim_z"];
-        let mut names: Vec<String> = names.iter().map(|s| s.to_string()).collect();
-        names.extend(["m_force_x", "m_force_y", "m_force_z", "m_speed_ratio"].iter().map(|s| s.to_string()));
-        let mut tr = Trace::new(names);
-        for k in 0..rows {
-            let t = k as f64 * 0.01;
-            let x = 0.01 * (t * 0.5).sin();
-            tr.push(vec![t, t, x, 0.0, 0.0, x, 0.0, 0.0, 0.1, 0.0, 0.0, 0.01]);
-        }
-        tr
-    }
-
-    #[test]
-    fn a_calm_run_is_stable_an_empty_one_and_a_nan_are_not() {
-        assert!(stability(&calm(500), 100.0).stable(), "the control: a slow 1 cm sine");
-        assert!(!stability(&calm(0), 100.0).stable(), "an empty trace proves nothing");
-        assert!(!stability(&Trace::new(vec!["t".into()]), 100.0).stable(), "no master columns");
-        let mut nan = calm(500);
-        nan.rows[250][5] = f64::NAN; // the simulated tool
-        assert!(!stability(&nan, 100.0).stable(), "a NaN anywhere in the tools or forces");
-    }
-}
-
 /// Everything summary.json reports about a run's behaviour.
 pub fn compute(scenario: Scenario, cfg: &TeleopConfig, tr: &Trace) -> (Metrics, Checks) {
     let mut m = Metrics::default();
@@ -259,4 +231,32 @@ pub fn compute(scenario: Scenario, cfg: &TeleopConfig, tr: &Trace) -> (Metrics, 
         c.stiffness_rel_error = Some((measured - predicted).abs() / predicted);
     }
     (m, c)
+}
+
+#[cfg(test)]
+mod verdict_tests {
+    use super::*;
+
+    fn calm(rows: usize) -> Trace {
+        let names = ["t", "m_meas_t", "m_real_x", "m_real_y", "m_real_z", "m_sim_x", "m_sim_y", "m_sim_z"];
+        let mut names: Vec<String> = names.iter().map(|s| s.to_string()).collect();
+        names.extend(["m_force_x", "m_force_y", "m_force_z", "m_speed_ratio"].iter().map(|s| s.to_string()));
+        let mut tr = Trace::new(names);
+        for k in 0..rows {
+            let t = k as f64 * 0.01;
+            let x = 0.01 * (t * 0.5).sin();
+            tr.push(vec![t, t, x, 0.0, 0.0, x, 0.0, 0.0, 0.1, 0.0, 0.0, 0.01]);
+        }
+        tr
+    }
+
+    #[test]
+    fn a_calm_run_is_stable_an_empty_one_and_a_nan_are_not() {
+        assert!(stability(&calm(500), 100.0).stable(), "the control: a slow 1 cm sine");
+        assert!(!stability(&calm(0), 100.0).stable(), "an empty trace proves nothing");
+        assert!(!stability(&Trace::new(vec!["t".into()]), 100.0).stable(), "no master columns");
+        let mut nan = calm(500);
+        nan.rows[250][5] = f64::NAN; // the simulated tool
+        assert!(!stability(&nan, 100.0).stable(), "a NaN anywhere in the tools or forces");
+    }
 }
