@@ -28,6 +28,8 @@ pub struct TeleopConfig {
     pub channel: Channels,
     /// Peer and arm timeouts, extrapolation, re-engagement ramp.
     pub supervision: station::Supervision,
+    /// The passivity layer on loop a's coupling (`teleop.passivity = "off" | "tdpa"`).
+    pub teleop: station::passivity::Passivity,
 }
 
 impl Default for TeleopConfig {
@@ -44,6 +46,7 @@ impl Default for TeleopConfig {
             scenario: ScenarioSettings::default(),
             channel: Channels::default(),
             supervision: station::Supervision::default(),
+            teleop: Default::default(),
         }
     }
 }
@@ -144,6 +147,7 @@ impl TeleopConfig {
         self.channel.to_master.validate().map_err(|e| e.within("channel.to_master"))?;
         self.scenario.validate()?;
         self.supervision.validate()?;
+        self.teleop.validate()?;
         let h = &self.hand;
         itasc::invalid::positive("hand.period_s", h.period_s)?;
         itasc::invalid::non_negative("hand.radius_m", h.radius_m)?;

@@ -27,6 +27,9 @@ pub mod run;
 pub mod scenario;
 pub mod settings;
 pub mod summary;
+pub mod sweep;
+pub mod sweep_out;
+pub mod verdict;
 
 pub use config::TeleopConfig;
 pub use request::RunRequest;

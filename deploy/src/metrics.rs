@@ -20,33 +20,10 @@ pub struct Metrics {
     pub predicted_admittance_m_per_s_per_n: Option<f64>,
     pub measured_stiffness_n_per_m: Option<f64>,
     pub predicted_stiffness_n_per_m: Option<f64>,
-}
-
-#[derive(Debug, Clone, Serialize, Default)]
-pub struct Stability {
-    /// Every traced position, force and speed is finite.
-    pub finite: bool,
-    /// Largest |qr_dot_i| / URDF velocity limit over both real arms (must stay ≤ 1).
-    pub max_joint_speed_ratio: f64,
-    /// Largest RMS real-tool acceleration over 1 s windows, m/s² (limit 5).
-    pub max_tool_accel_rms_mps2: f64,
-    /// The last three windows' RMS accelerations rise, the last over 3× the median window's
-    /// (and over 0.5 m/s²).
-    pub growing_oscillation: bool,
-    /// Rows of the trace with the master's real tool in them: a run with none proves nothing.
-    pub traced_rows: usize,
-}
-
-impl Stability {
-    pub const MAX_ACCEL_RMS: f64 = 5.0;
-
-    pub fn stable(&self) -> bool {
-        self.finite
-            && self.traced_rows > 0
-            && self.max_joint_speed_ratio <= 1.0
-            && self.max_tool_accel_rms_mps2 < Self::MAX_ACCEL_RMS
-            && !self.growing_oscillation
-    }
+    /// In contact (object force over 0.5 N): RMS of |master controller force − object force on
+    /// the slave| over the RMS object force (0: the operator feels exactly the contact).
+    pub force_fidelity_rel_error: Option<f64>,
+    pub contact_samples: Option<usize>,
 }
 
 /// Details behind the admittance and stiffness figures.
@@ -96,62 +73,6 @@ pub fn percentile(xs: &[f64], p: f64) -> f64 {
     station::percentile(&mut xs.to_vec(), p)
 }
 
-pub fn stability(tr: &Trace, rate_hz: f64) -> Stability {
-    let prefixes: Vec<&str> = ["m", "s"].into_iter().filter(|p| tr.has(&format!("{p}_real_x"))).collect();
-    let mut finite = true;
-    for p in &prefixes {
-        for c in ["real", "sim", "force"] {
-            for a in ["x", "y", "z"] {
-                finite &= tr.col(&format!("{p}_{c}_{a}")).iter().all(|v| v.is_finite());
-            }
-        }
-    }
-    let speed = prefixes.iter().flat_map(|p| tr.col(&format!("{p}_speed_ratio"))).fold(0.0, |m: f64, v| {
-        if v.is_finite() {
-            m.max(v)
-        } else {
-            f64::INFINITY
-        }
-    });
-    let win = (rate_hz.round() as usize).max(3);
-    let mut windows: Vec<f64> = Vec::new();
-    for p in &prefixes {
-        let pos = v3(tr, &format!("{p}_real"));
-        // second difference on the arm's own sample times (a process's cycles are not evenly
-        // spaced, and the real tool's position belongs to the sample, not to the cycle)
-        let t = tr.col(&format!("{p}_meas_t"));
-        let acc: Vec<f64> = (1..pos.len().saturating_sub(1))
-            .filter(|k| t[k + 1] > t[*k] && t[*k] > t[k - 1])
-            .map(|k| {
-                let v1 = (pos[k] - pos[k - 1]) / (t[k] - t[k - 1]);
-                let v2 = (pos[k + 1] - pos[k]) / (t[k + 1] - t[k]);
-                ((v2 - v1) / (0.5 * (t[k + 1] - t[k - 1]))).norm()
-            })
-            .collect();
-        let ws: Vec<f64> = acc.chunks(win).filter(|c| c.len() * 2 >= win).map(|c| rms(c.iter().copied())).collect();
-        // growing: the last three windows rise, and the last is well above the run's median
-        // (one late cycle of a process under load is a spike, not a growing oscillation)
-        if ws.len() >= 4 {
-            let n = ws.len();
-            let rising = ws[n - 3] < ws[n - 2] && ws[n - 2] < ws[n - 1];
-            let med = percentile(&ws, 0.5);
-            if rising && ws[n - 1] > 3.0 * med && ws[n - 1] > 0.5 {
-                windows.push(f64::INFINITY);
-            }
-        }
-        windows.extend(ws);
-    }
-    let growing = windows.iter().any(|w| w.is_infinite());
-    let max_acc = windows.iter().copied().filter(|w| w.is_finite()).fold(0.0, f64::max);
-    Stability {
-        finite,
-        max_joint_speed_ratio: speed,
-        max_tool_accel_rms_mps2: if finite { max_acc } else { f64::INFINITY },
-        growing_oscillation: growing,
-        traced_rows: if tr.has("m_real_x") { tr.len() } else { 0 },
-    }
-}
-
 /// Everything summary.json reports about a run's behaviour.
 pub fn compute(scenario: Scenario, cfg: &TeleopConfig, tr: &Trace) -> (Metrics, Checks) {
     let mut m = Metrics::default();
@@ -168,6 +89,20 @@ pub fn compute(scenario: Scenario, cfg: &TeleopConfig, tr: &Trace) -> (Metrics, 
         m.teleop_error_rms_m = Some(rms_diff(&s_sim, &m_sim));
         m.slave_real_error_rms_m = Some(rms_diff(&s_real, &m_real));
         m.slave_force_peak_n = Some(peak(&v3(tr, "s_force")));
+        if tr.has("s_contact_x") {
+            // the object's force on the slave, in the teleoperation frame, against the force
+            // the master's joint controller resists the operator with (the same sign in the paper's
+            // figures once the slave's controller force is inverted)
+            let r = cfg.slave.registration.pose().r.inverse();
+            let contact: Vec<Vector3<f64>> = v3(tr, "s_contact").iter().map(|f| r * f).collect();
+            let pairs: Vec<(Vector3<f64>, Vector3<f64>)> =
+                contact.iter().zip(&m_force).filter(|(c, _)| c.norm() > 0.5).map(|(c, f)| (*c, *f)).collect();
+            m.contact_samples = Some(pairs.len());
+            if !pairs.is_empty() {
+                let err = rms(pairs.iter().map(|(c, f)| (f - c).norm()));
+                m.force_fidelity_rel_error = Some(err / rms(pairs.iter().map(|(c, _)| c.norm())));
+            }
+        }
         if scenario == Scenario::Fixture {
             let dev = tr.col("s_fixture_dev");
             m.fixture_deviation_max_m = Some(dev.iter().copied().fold(0.0, f64::max));
@@ -233,30 +168,3 @@ pub fn compute(scenario: Scenario, cfg: &TeleopConfig, tr: &Trace) -> (Metrics, 
     (m, c)
 }
 
-#[cfg(test)]
-mod verdict_tests {
-    use super::*;
-
-    fn calm(rows: usize) -> Trace {
-        let names = ["t", "m_meas_t", "m_real_x", "m_real_y", "m_real_z", "m_sim_x", "m_sim_y", "m_sim_z"];
-        let mut names: Vec<String> = names.iter().map(|s| s.to_string()).collect();
-        names.extend(["m_force_x", "m_force_y", "m_force_z", "m_speed_ratio"].iter().map(|s| s.to_string()));
-        let mut tr = Trace::new(names);
-        for k in 0..rows {
-            let t = k as f64 * 0.01;
-            let x = 0.01 * (t * 0.5).sin();
-            tr.push(vec![t, t, x, 0.0, 0.0, x, 0.0, 0.0, 0.1, 0.0, 0.0, 0.01]);
-        }
-        tr
-    }
-
-    #[test]
-    fn a_calm_run_is_stable_an_empty_one_and_a_nan_are_not() {
-        assert!(stability(&calm(500), 100.0).stable(), "the control: a slow 1 cm sine");
-        assert!(!stability(&calm(0), 100.0).stable(), "an empty trace proves nothing");
-        assert!(!stability(&Trace::new(vec!["t".into()]), 100.0).stable(), "no master columns");
-        let mut nan = calm(500);
-        nan.rows[250][5] = f64::NAN; // the simulated tool
-        assert!(!stability(&nan, 100.0).stable(), "a NaN anywhere in the tools or forces");
-    }
-}

@@ -31,6 +31,7 @@ macro_rules! ok {
 pub struct Series {
     pub label: String,
     pub color: RGBColor,
+    /// Line width; 0 draws a cross at each point instead.
     pub width: u32,
     pub points: Vec<(f64, f64)>,
 }
@@ -80,6 +81,13 @@ pub fn panels(
             let pts: Vec<(f64, f64)> =
                 s.points.iter().copied().filter(|(x, y)| x.is_finite() && y.is_finite()).collect();
             let c = s.color;
+            if s.width == 0 {
+                // width 0: markers only (a cross per point)
+                ok!(chart.draw_series(pts.iter().map(|p| Cross::new(*p, 9, ShapeStyle::from(&c).stroke_width(3)))))
+                    .label(s.label.as_str())
+                    .legend(move |(x, y)| Cross::new((x + 12, y), 6, ShapeStyle::from(&c).stroke_width(2)));
+                continue;
+            }
             ok!(chart.draw_series(LineSeries::new(pts, style))).label(s.label.as_str()).legend(move |(x, y)| {
                 PathElement::new(vec![(x, y), (x + 24, y)], ShapeStyle::from(&c).stroke_width(3))
             });

@@ -86,6 +86,8 @@ pub fn node_settings(scenario: Scenario, cfg: &TeleopConfig, channel: station::C
         channel,
         // the admittance check starts the simulated robot away from the arm on purpose
         start_from_arm: scenario != Scenario::Admittance,
+        passivity: cfg.teleop,
+        coupling: cfg.loops.coupling_stiffness(),
     }
 }
 

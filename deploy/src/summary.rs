@@ -1,7 +1,8 @@
 //! summary.json: its schema, and how a run's trace and reports become one.
 
 use crate::config::TeleopConfig;
-use crate::metrics::{self, Checks, Metrics, Stability};
+use crate::metrics::{self, Checks, Metrics};
+use crate::verdict::{self, Stability};
 use crate::scenario::Scenario;
 use crate::trace::Trace;
 use serde::Serialize;
@@ -126,7 +127,7 @@ pub fn summarize(
     mode: &'static str,
 ) -> Summary {
     let (metrics, checks) = metrics::compute(scenario, cfg, tr);
-    let stability = metrics::stability(tr, cfg.rate_hz);
+    let stability = verdict::assess(tr, cfg);
     let physics_faults = stats.arms.iter().map(|a| a.physics_faults).sum();
     let none = StationReport::default();
     let slave = stats.slave.as_ref().unwrap_or(&none);

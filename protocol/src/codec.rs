@@ -6,7 +6,7 @@ use crate::{JointMeasurement, JointSetpoint, PoseMsg, StationStatus};
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 
-pub const PROTOCOL_VERSION: u8 = 1;
+pub const PROTOCOL_VERSION: u8 = 2;
 /// Larger payloads are rejected before they are parsed.
 pub const MAX_MESSAGE_BYTES: usize = 4096;
 /// Joint vectors longer than this are rejected (a serial arm, not a snake).
@@ -72,6 +72,7 @@ impl Message for PoseMsg {
         finite(n, "quat", &self.quat)?;
         finite(n, "v", &self.v)?;
         finite(n, "w", &self.w)?;
+        finite(n, "energy", &[self.energy])?;
         let norm = self.quat.iter().map(|x| x * x).sum::<f64>().sqrt();
         if (norm - 1.0).abs() > 1e-6 {
             return Err(DecodeError::Invalid {
@@ -160,6 +161,7 @@ mod tests {
             quat: [1.0, 0.0, 0.0, 0.0],
             v: [0.0, 0.01, 0.0],
             w: [0.0; 3],
+            energy: 0.75,
         }
     }
 
@@ -179,7 +181,8 @@ mod tests {
         let b = encode(&pose());
         assert_eq!(&b[..5], &[PROTOCOL_VERSION, 1, 0, 42, 0]); // version, kind, station=master, seq=42 (varint), t_send...
         assert_eq!(&b[4..12], &1.25f64.to_le_bytes());
-        assert_eq!(b.len(), 2 + 1 + 1 + 8 * (1 + 3 + 4 + 3 + 3));
+        assert_eq!(b.len(), 2 + 1 + 1 + 8 * (1 + 3 + 4 + 3 + 3 + 1)); // ..., energy
+        assert_eq!(&b[b.len() - 8..], &pose().energy.to_le_bytes());
     }
 
     #[test]

@@ -52,6 +52,10 @@ pub struct PoseMsg {
     /// Linear velocity of the tool point (m/s) and angular velocity (rad/s).
     pub v: [f64; 3],
     pub w: [f64; 3],
+    /// The energy this station has put into the network so far (J, cumulative; the passivity
+    /// observer's input at the peer, `station::passivity`). 0 from a station that does not
+    /// observe it.
+    pub energy: f64,
 }
 
 /// Joint position setpoint for an arm's position controller (the simulated robot's `q`).

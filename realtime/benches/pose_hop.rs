@@ -43,6 +43,7 @@ fn main() {
         quat: [1.0, 0.0, 0.0, 0.0],
         v: [0.0; 3],
         w: [0.0; 3],
+        energy: 0.0,
     };
     let payload = encode(&msg);
 

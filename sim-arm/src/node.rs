@@ -29,9 +29,14 @@ pub struct ArmReport {
 /// frame; known only to a simulated arm).
 /// The arm's own trace: the world's forces on the tool, and the tool's position in the arm's base
 /// frame (the arm's own record of where it went, whether or not its station is alive).
-/// `held`: 1 while the setpoint watchdog holds the arm (its station silent).
-pub const COLUMNS: [&str; 11] =
-    ["t", "hand_x", "hand_y", "hand_z", "contact_x", "contact_y", "contact_z", "tool_x", "tool_y", "tool_z", "held"];
+/// `held`: 1 while the setpoint watchdog holds the arm (its station silent). `tool_v*`: the tool
+/// point's velocity (m/s, base frame); `stored`: the energy the arm holds, kinetic plus its joint
+/// controller's spring `½ Σ Kq (q_set − q)²` (J): with the world's forces and the tool's
+/// velocity, the verdict's passivity observer.
+pub const COLUMNS: [&str; 15] = [
+    "t", "hand_x", "hand_y", "hand_z", "contact_x", "contact_y", "contact_z", "tool_x", "tool_y", "tool_z", "held",
+    "tool_vx", "tool_vy", "tool_vz", "stored",
+];
 
 #[derive(Debug, Clone)]
 pub struct ArmNode {
@@ -115,12 +120,18 @@ impl ArmNode {
     }
 
     /// The trace row for the newest sample ([`COLUMNS`]).
-    pub fn row(&self) -> [f64; 11] {
+    pub fn row(&self) -> [f64; 15] {
         let w = self.sim.world_wrench();
         let (h, c) = (w.hand, w.contact);
-        let p = self.sim.tool().0.p;
+        let (pose, twist) = self.sim.tool();
+        let (p, v) = (pose.p, twist.v);
         let held = if self.held { 1.0 } else { 0.0 };
-        [self.sim.measurement().t, h[0], h[1], h[2], c[0], c[1], c[2], p.x, p.y, p.z, held]
+        let (q, _) = self.sim.state();
+        let kq = &self.sim.config().kq;
+        let spring: f64 =
+            self.sim.setpoint().iter().zip(q.iter()).zip(kq).map(|((s, q), k)| 0.5 * k * (s - q).powi(2)).sum();
+        let stored = self.sim.kinetic_energy() + spring;
+        [self.sim.measurement().t, h[0], h[1], h[2], c[0], c[1], c[2], p.x, p.y, p.z, held, v.x, v.y, v.z, stored]
     }
 
     pub fn report(&self) -> ArmReport {

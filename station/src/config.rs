@@ -117,6 +117,16 @@ pub struct Loops {
     pub c: LoopC,
 }
 
+impl Loops {
+    /// The spring loop a makes between the two simulated tools, per translational axis (eq. 20:
+    /// `Ke = Kp,a w_a² / (𝒦p w_b²)`, N/m).
+    pub fn coupling_stiffness(&self) -> nalgebra::Vector3<f64> {
+        let k = self.a.kp.axes();
+        let s = self.a.weight.powi(2) / (self.b.admittance_lin * self.b.weight.powi(2));
+        nalgebra::Vector3::new(k[0], k[1], k[2]) * s
+    }
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Solver {

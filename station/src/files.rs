@@ -4,6 +4,7 @@
 use crate::channel::ChannelConfig;
 use crate::config::{Loops, Solver, StationArm};
 use crate::node::NodeSettings;
+use crate::passivity::Passivity;
 use crate::supervise::Supervision;
 use itasc::Invalid;
 use protocol::RunTiming;
@@ -33,6 +34,9 @@ pub struct StationProcessConfig {
     pub start_from_arm: bool,
     /// The run's epoch and duration, shared by every process.
     pub run: RunTiming,
+    /// The passivity layer on loop a (`teleop.*` of the run's configuration).
+    #[serde(default)]
+    pub passivity: Passivity,
 }
 
 fn yes() -> bool {
@@ -52,6 +56,7 @@ impl StationProcessConfig {
         }
         self.loops.validate()?;
         self.supervision.validate()?;
+        self.passivity.validate()?;
         self.channel.validate().map_err(|e| e.within("channel"))?;
         self.run.check().map_err(|e| Invalid::new(format!("run.{}", e.key), e.problem))
     }
@@ -63,6 +68,8 @@ impl StationProcessConfig {
             supervision: self.supervision,
             channel: self.channel,
             start_from_arm: self.start_from_arm,
+            passivity: self.passivity,
+            coupling: self.loops.coupling_stiffness(),
         }
     }
 }

@@ -8,6 +8,7 @@ pub mod channel;
 pub mod config;
 pub mod files;
 pub mod node;
+pub mod passivity;
 pub mod record;
 pub use protocol::rng;
 pub mod station;

@@ -17,6 +17,7 @@
 //! - a status message once a second.
 
 use crate::channel::{Channel, ChannelConfig, ChannelStats};
+use crate::passivity::{Passivity, Tdpa};
 use crate::record::{record, Measured};
 use crate::station::{base_to_msg, Station};
 use crate::supervise::{PeerLink, Supervision};
@@ -37,6 +38,9 @@ pub struct NodeSettings {
     pub channel: ChannelConfig,
     /// Start the simulated robot at the arm's first measured joints.
     pub start_from_arm: bool,
+    /// The passivity layer on loop a's coupling, and that coupling's stiffness (N/m per axis).
+    pub passivity: Passivity,
+    pub coupling: nalgebra::Vector3<f64>,
 }
 
 /// What the driver hands the node in one tick.
@@ -91,6 +95,7 @@ pub struct StationNode {
     kq: DVector<f64>,
     link: PeerLink,
     channel: Channel<PoseMsg>,
+    tdpa: Tdpa,
     pose_seq: u64,
     setpoint_seq: u64,
     status_seq: u64,
@@ -109,6 +114,7 @@ impl StationNode {
             kq: DVector::from_column_slice(&cfg.kq),
             link: PeerLink::new(cfg.supervision),
             channel: Channel::new(cfg.channel),
+            tdpa: Tdpa::new(cfg.passivity, cfg.coupling),
             station,
             cfg,
             pose_seq: 0,
@@ -159,7 +165,9 @@ impl StationNode {
             self.pose_seq += 1;
             let o2 = self.station.o2();
             let reg = &self.station.registration;
-            tick.pose = Some(base_to_msg(self.station.role, self.pose_seq, now, &o2, &Twist::zero(), reg));
+            let mut pose = base_to_msg(self.station.role, self.pose_seq, now, &o2, &Twist::zero(), reg);
+            pose.energy = self.tdpa.sent;
+            tick.pose = Some(pose);
         }
         if tick.pose.is_some() {
             self.report.poses_sent += 1;
@@ -184,17 +192,22 @@ impl StationNode {
         let qr_dot = DVector::from_column_slice(&m.qr_dot);
         let tau = DVector::from_column_slice(&m.tau);
         let target = self.link.target(now);
+        let x = self.station.registration.inverse().compose(&self.station.o2()).p;
+        let target = self.tdpa.filter(target, x, dt);
         let step = self.station.step(dt, &qr, &qr_dot, target.as_ref());
         self.setpoint_seq += 1;
         tick.setpoint =
             Some(JointSetpoint { seq: self.setpoint_seq, t_send: now, q: step.setpoint.as_slice().to_vec() });
         self.pose_seq += 1;
         let reg = &self.station.registration;
-        tick.pose = Some(base_to_msg(self.station.role, self.pose_seq, now + dt, &step.o2_next, &step.twist, reg));
+        let mut pose = base_to_msg(self.station.role, self.pose_seq, now + dt, &step.o2_next, &step.twist, reg);
+        pose.energy = self.tdpa.sent;
+        tick.pose = Some(pose);
         let mut row = RowBuilder::new(self.columns.is_empty());
         row.put("", "t", now);
         let measured = Measured { t: m.t, qr: &qr, qr_dot: &qr_dot, tau: &tau };
         record(&mut row, self.prefix(), &self.station, &step, &measured, &self.kq);
+        crate::record::record_passivity(&mut row, self.prefix(), &self.tdpa);
         if self.columns.is_empty() {
             self.columns = std::mem::take(&mut row.names);
         }

@@ -43,6 +43,18 @@ fn flag(b: bool) -> f64 {
     }
 }
 
+/// The passivity observer's columns (`{p}_pc_*`, J and m; `station::passivity`).
+pub fn record_passivity(row: &mut RowBuilder, prefix: &str, pc: &crate::passivity::Tdpa) {
+    row.put(prefix, "pc_sent", pc.sent);
+    row.put(prefix, "pc_received", pc.received);
+    row.put(prefix, "pc_peer_sent", pc.peer_sent);
+    row.put(prefix, "pc_dissipated", pc.dissipated);
+    row.put(prefix, "pc_engagement", pc.engagement);
+    row.put(prefix, "pc_observed", pc.observed());
+    row.put(prefix, "pc_alpha", pc.alpha);
+    row.put(prefix, "pc_drift", pc.drift());
+}
+
 /// Append this station's columns (prefix `m` or `s`) to `row`.
 pub fn record(row: &mut RowBuilder, prefix: &str, st: &Station, step: &StationStep, m: &Measured, kq: &DVector<f64>) {
     let reg_inv = st.registration.inverse();
@@ -67,6 +79,8 @@ pub fn record(row: &mut RowBuilder, prefix: &str, st: &Station, step: &StationSt
     let ratio = m.qr_dot.iter().zip(vlim.iter()).map(|(v, l)| v.abs() / l).fold(0.0, f64::max);
     row.put(prefix, "speed_ratio", ratio);
     row.put(prefix, "sigma_min", out.sigma_min);
+    // a non-finite controller output, which the simulated robot turns into a hold at its limit
+    row.put(prefix, "nonfinite", flag(out.qdot.iter().any(|v| !v.is_finite()) || !out.sigma_min.is_finite()));
     row.put(prefix, "sim_limited", flag(step.limits.velocity_scale < 1.0 || step.limits.joints_at_limit > 0));
     row.put(prefix, "fixture_dev", fixture_deviation(st, &out.o1b.p).unwrap_or(f64::NAN));
 }

@@ -62,6 +62,7 @@ pub fn base_to_msg(role: Role, seq: u64, t: f64, pose: &Pose, twist: &Twist, reg
         quat: [q.w, q.i, q.j, q.k],
         v: tw.v.into(),
         w: tw.w.into(),
+        energy: 0.0,
     }
 }
 

@@ -89,6 +89,7 @@ fn publish_master_poses(args: &TransportArgs, session: &str, clock: realtime::Ru
             quat: [1.0, 0.0, 0.0, 0.0],
             v: [0.0; 3],
             w: [0.0; 3],
+            energy: 0.0,
         };
         let _ = out.put(&msg);
         seq += 1;

@@ -111,6 +111,44 @@ enum Cmd {
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
     },
+    /// Run a scenario over a grid of one-way latencies (× seeds × `--vary` values): one run
+    /// per point, each with its folder and summary.json, then sweep.csv, sweep.md and sweep.png.
+    Sweep {
+        scenario: Scenario,
+        /// One-way latencies, ms, both directions (compose: in the link service).
+        #[arg(long, value_delimiter = ',', default_value = "0,5,10,20,50,100,200")]
+        latencies_ms: Vec<f64>,
+        #[arg(long, value_name = "J", default_value_t = 0.0)]
+        jitter_ms: f64,
+        #[arg(long, value_name = "P", default_value_t = 0.0)]
+        loss: f64,
+        /// Seeds 1..=N per point.
+        #[arg(long, value_name = "N", default_value_t = 1)]
+        seeds: u64,
+        /// A further grid dimension, e.g. `--vary loops.b.weight=1,0.5,0.1` (repeatable).
+        #[arg(long, value_name = "KEY=V1,V2,...")]
+        vary: Vec<deploy::sweep::Vary>,
+        #[arg(long, value_name = "S")]
+        duration: Option<f64>,
+        #[arg(long, value_name = "R")]
+        rate_hz: Option<f64>,
+        /// Virtual time, points in parallel (the default).
+        #[arg(long, conflicts_with_all = ["processes", "compose"])]
+        in_process: bool,
+        /// The four processes over Zenoh on loopback, one point after the other.
+        #[arg(long, conflicts_with = "compose")]
+        processes: bool,
+        /// The docker-compose stack, the delay in the link service.
+        #[arg(long)]
+        compose: bool,
+        /// In-process points at once (default: the machine's cores).
+        #[arg(long, value_name = "N")]
+        jobs: Option<usize>,
+        #[command(flatten)]
+        cfg: ConfigArgs,
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+    },
     /// Build the container images (itasc-teleop/<service>:latest, FROM scratch) from this
     /// workspace's binaries: sim-arm, master-station, slave-station, router, link.
     Images,
@@ -245,6 +283,53 @@ fn main() -> Result<()> {
             if summary.interrupted {
                 std::process::exit(130);
             }
+        }
+        Cmd::Sweep {
+            scenario,
+            latencies_ms,
+            jitter_ms,
+            loss,
+            seeds,
+            vary,
+            duration,
+            rate_hz,
+            in_process: _,
+            processes,
+            compose,
+            jobs,
+            cfg,
+            out,
+        } => {
+            use deploy::sweep::Mode;
+            let mode = if compose {
+                Mode::Compose
+            } else if processes {
+                Mode::Processes
+            } else {
+                Mode::InProcess
+            };
+            let out = match out {
+                Some(d) => d,
+                None => deploy::run::fresh_dir(&format!("sweep-{}", scenario.name()))?,
+            };
+            let cores = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
+            let req = deploy::sweep::SweepRequest {
+                scenario,
+                mode,
+                latencies_ms,
+                jitter_ms,
+                loss,
+                seeds,
+                vary,
+                duration_s: duration,
+                rate_hz,
+                config: cfg.config,
+                sets: cfg.sets,
+                out: out.clone(),
+                jobs: jobs.unwrap_or(cores),
+            };
+            deploy::sweep::run(&req)?;
+            eprintln!("[teleop] wrote {}", out.display());
         }
         Cmd::Images => {
             for name in deploy::images::build_all()? {

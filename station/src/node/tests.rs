@@ -23,6 +23,8 @@ fn slave() -> StationNode {
         supervision: Supervision::default(),
         channel: ChannelConfig::default(),
         start_from_arm: true,
+        passivity: Default::default(),
+        coupling: loops.coupling_stiffness(),
     };
     StationNode::new(st, cfg)
 }
@@ -40,6 +42,7 @@ fn peer_at(seq: u64, t: f64, x: f64) -> PoseMsg {
         quat: [1.0, 0.0, 0.0, 0.0],
         v: [0.0; 3],
         w: [0.0; 3],
+        energy: 0.0,
     }
 }
 

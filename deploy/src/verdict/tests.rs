@@ -1,0 +1,132 @@
+//! Each test feeds the verdict a synthetic trace that one of its parts must catch.
+
+use super::*;
+use std::f64::consts::TAU;
+
+type Path = Box<dyn Fn(f64) -> Vector3<f64>>;
+
+/// The operator's 5 cm, 8 s circles (the calm motion every trace starts from).
+fn circle(t: f64) -> Vector3<f64> {
+    Vector3::new(0.05 * (TAU * t / 8.0).cos() - 0.05, 0.05 * (TAU * t / 8.0).sin(), 0.0)
+}
+
+/// A two-station trace at 100 Hz: the master's and slave's real and simulated tools, the real
+/// tools' velocities (the station's and the arm's), the hand's force `hand(t, x, v)` on the master.
+fn trace(secs: f64, tools: [Path; 4], hand: impl Fn(f64, Vector3<f64>, Vector3<f64>) -> Vector3<f64>) -> Trace {
+    let mut names = vec!["t".to_string()];
+    for p in ["m", "s"] {
+        names.push(format!("{p}_meas_t"));
+        for c in ["real", "sim", "real_v", if p == "m" { "hand" } else { "contact" }] {
+            names.extend(["x", "y", "z"].iter().map(|a| format!("{p}_{c}_{a}")));
+        }
+        names.extend(["vx", "vy", "vz"].iter().map(|a| format!("{p}_tool_{a}")));
+        names.extend([format!("{p}_speed_ratio"), format!("{p}_nonfinite"), format!("{p}_fixture_dev")]);
+    }
+    let mut tr = Trace::new(names);
+    let dt = 0.01;
+    for k in 0..(secs / dt).round() as usize {
+        let t = k as f64 * dt;
+        let mut row = vec![t];
+        for (i, p) in [0, 2].iter().enumerate() {
+            let (real, sim) = (&tools[*p], &tools[p + 1]);
+            let v = (real(t + dt) - real(t)) / dt;
+            let f = if i == 0 { hand(t, real(t), v) } else { Vector3::zeros() };
+            row.push(t);
+            for x in [real(t), sim(t), v, f, v] {
+                row.extend(x.iter());
+            }
+            row.extend([0.01, 0.0, f64::NAN]);
+        }
+        tr.push(row);
+    }
+    tr
+}
+
+/// The operator pushes the master along its motion: a damper it drives, P = f·v ≥ 0.
+fn pushing(_: f64, _: Vector3<f64>, v: Vector3<f64>) -> Vector3<f64> {
+    v * 20.0
+}
+
+fn calm() -> [Path; 4] {
+    [Box::new(circle), Box::new(circle), Box::new(circle), Box::new(circle)]
+}
+
+fn verdict(tr: &Trace) -> Stability {
+    assess(tr, &TeleopConfig::default())
+}
+
+#[test]
+fn the_control_a_calm_run_is_stable() {
+    let s = verdict(&trace(30.0, calm(), pushing));
+    assert!(s.stable(), "{s:#?}");
+    assert!(s.oscillation_max_m < 0.003 && s.energy.ports_returned_max_j < 1e-9, "{s:#?}");
+}
+
+#[test]
+fn an_empty_trace_and_one_without_the_master_are_not_stable() {
+    let empty = trace(0.0, calm(), pushing);
+    assert!(!verdict(&empty).stable());
+    assert!(!verdict(&Trace::new(vec!["t".into()])).stable(), "no master columns");
+}
+
+#[test]
+fn a_diverging_oscillation_is_not_stable() {
+    let grow = |t: f64| circle(t) + Vector3::x() * 1e-4 * (0.3 * t).exp() * (TAU * 5.0 * t).sin();
+    let tr = trace(30.0, [Box::new(grow), Box::new(grow), Box::new(circle), Box::new(circle)], pushing);
+    let s = verdict(&tr);
+    assert!(!s.stable() && s.growing_oscillation, "{s:#?}");
+}
+
+#[test]
+fn a_small_limit_cycle_is_not_stable_though_its_acceleration_is_below_the_limit() {
+    // 2 cm at 1.5 Hz on both master tools: 1.3 m/s² RMS, under the 5 m/s² limit
+    let lc = |t: f64| circle(t) + Vector3::y() * 0.02 * (TAU * 1.5 * t).sin();
+    let tr = trace(30.0, [Box::new(lc), Box::new(lc), Box::new(circle), Box::new(circle)], pushing);
+    let s = verdict(&tr);
+    assert!(s.max_tool_accel_rms_mps2 < Stability::MAX_ACCEL_RMS, "{s:#?}");
+    assert!(!s.stable() && s.oscillation_max_m > Stability::MAX_OSCILLATION_M, "{s:#?}");
+}
+
+#[test]
+fn a_slow_drift_is_not_stable() {
+    // the slave's tools creep away from the master at 1 mm/s: calm, smooth, and wrong
+    let drift = |t: f64| circle(t) + Vector3::z() * 0.001 * t;
+    let tr = trace(60.0, [Box::new(circle), Box::new(circle), Box::new(drift), Box::new(drift)], pushing);
+    let s = verdict(&tr);
+    assert!(s.oscillation_max_m < Stability::MAX_OSCILLATION_M && s.max_tool_accel_rms_mps2 < 0.1, "{s:#?}");
+    assert!(!s.stable() && s.separation_max_m > Stability::MAX_SEPARATION_M, "{s:#?}");
+}
+
+#[test]
+fn a_simulated_robot_oscillating_under_a_calm_real_tool_is_not_stable() {
+    let sim = |t: f64| circle(t) + Vector3::x() * 0.01 * (TAU * 4.0 * t).sin();
+    let tr = trace(20.0, [Box::new(circle), Box::new(circle), Box::new(circle), Box::new(sim)], pushing);
+    let s = verdict(&tr);
+    assert!(s.max_tool_accel_rms_mps2 < 0.1, "the real tools are calm: {s:#?}");
+    assert!(!s.stable() && s.oscillation_tool == "s_sim", "{s:#?}");
+}
+
+#[test]
+fn a_run_that_pushes_energy_into_the_operator_is_not_stable() {
+    // a 1 mm, 3 Hz tremor that the hand's damping absorbs: too small for the bounds, but the
+    // teleoperator keeps handing energy to the operator
+    let tremor = |t: f64| circle(t) + Vector3::x() * 0.001 * (TAU * 3.0 * t).sin();
+    let hand = |t: f64, x: Vector3<f64>, v: Vector3<f64>| (circle(t) - x) * 600.0 - v * 20.0;
+    let tr = trace(60.0, [Box::new(tremor), Box::new(tremor), Box::new(circle), Box::new(circle)], hand);
+    let s = verdict(&tr);
+    assert!(s.oscillation_max_m < Stability::MAX_OSCILLATION_M, "{s:#?}");
+    assert!(!s.stable() && s.energy.ports_returned_max_j > Stability::MAX_RETURNED_J, "{s:#?}");
+}
+
+#[test]
+fn a_nan_in_the_controller_or_the_trace_is_not_stable() {
+    let mut tr = trace(10.0, calm(), pushing);
+    let i = tr.index("s_nonfinite").unwrap();
+    tr.rows[500][i] = 1.0; // the simulated robot held a NaN as "joint at limit"; the rest is calm
+    let s = verdict(&tr);
+    assert!(!s.stable() && s.nonfinite_cycles == 1 && s.finite, "{s:#?}");
+    let mut tr = trace(10.0, calm(), pushing);
+    let i = tr.index("m_hand_y").unwrap();
+    tr.rows[300][i] = f64::NAN;
+    assert!(!verdict(&tr).stable(), "a NaN in any column");
+}

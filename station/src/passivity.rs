@@ -1,0 +1,246 @@
+//! Time-domain passivity (TDPA: a passivity observer and controller) on loop a's coupling, for a
+//! delayed channel. Pure; time is an input.
+//!
+//! **The network.** Each station's loop a pulls its simulated tool toward the peer's pose. At
+//! the station that is a spring of stiffness `Ke = Kp,a w_a² / (𝒦p w_b²)` (eq. 20) between the
+//! simulated tool `x` and the target `x_t` (the peer's pose, carried to now), storing
+//! `H = ½ Σ Ke (x_t − x)²`. The springs are the stations' own, passive; the network is the two
+//! delay lines. At station i, over one step, two ends of it do work:
+//! - the input end of i → j: i's own motion changes `H` by `ΔH_own` (> 0: i stretched its spring,
+//!   energy *into* the network; < 0: the spring gave energy back to i, *out* of it);
+//! - the output end of j → i: the target's motion changes `H` by `ΔH_tgt` (> 0: the channel
+//!   stretched i's spring, energy *out*; < 0: energy back *in*).
+//!
+//! Station i sums what it put in (`sent`) and what it got (`received`) and sends `sent` with its
+//! pose (`PoseMsg::energy`), so it arrives with the channel's delay. The network stays passive if
+//! every station keeps `received(t) ≤ sent_peer(t − T)` (the sum over both stations of
+//! `sent − received` is then at least `sent(t) − sent(t − T) ≥ 0`).
+//!
+//! **The controller** (`teleop.passivity = "tdpa"`). The target end is admittance type (it gives
+//! the station a position), so the controller shapes the target's motion: each step it allows
+//! the target to stretch the spring by at most the observed margin,
+//! `min(sent_peer − received, reservoir)` plus what it dissipated; first it drops the drift
+//! compensation, then it scales the step (and the fed-forward twist) down, and with a deficit it
+//! moves the target toward `x`, burning stored energy. Scaling the target's steps leaves a
+//! *drift* `x_peer − x_t`; the compensation pulls it back at `1/drift_tau_s`, but only with
+//! energy the margin has. The margin is capped (`reservoir_j`): energy a long smooth motion
+//! banks cannot pay for a later oscillation. Translation only: the rotational coupling is not
+//! observed.
+//!
+//! With `passivity = "off"` the observer still runs (the trace shows the energies), the
+//! target is the peer's pose, and nothing is changed.
+
+use crate::supervise::PeerTarget;
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Mode {
+    /// Observe only.
+    #[default]
+    Off,
+    /// Observe and keep the network passive.
+    Tdpa,
+    /// Observe; with a deficit, damp the station's own motion.
+    Damp,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Passivity {
+    pub passivity: Mode,
+    /// Drift compensation time constant, s.
+    pub drift_tau_s: f64,
+    /// Largest margin the controller may spend, J.
+    pub reservoir_j: f64,
+}
+
+impl Default for Passivity {
+    fn default() -> Self {
+        Self { passivity: Mode::Off, drift_tau_s: 1.0, reservoir_j: 0.02 }
+    }
+}
+
+impl Passivity {
+    /// Keys are named as `teleop.<key>`.
+    pub fn validate(&self) -> Result<(), itasc::Invalid> {
+        itasc::invalid::positive("teleop.drift_tau_s", self.drift_tau_s)?;
+        itasc::invalid::positive("teleop.reservoir_j", self.reservoir_j)
+    }
+}
+
+/// The observer's and controller's state at one station.
+#[derive(Debug, Clone)]
+pub struct Tdpa {
+    cfg: Passivity,
+    ke: Vector3<f64>,
+    /// The (shaped) target, the peer's last raw position, and this station's tool at the last
+    /// step, all in the teleoperation frame.
+    target: Option<Vector3<f64>>,
+    peer_prev: Option<Vector3<f64>>,
+    own: Option<Vector3<f64>>,
+    prev_own: Option<Vector3<f64>>,
+    /// The margin the controller may spend (≤ sent_peer − received + dissipated, ≤ reservoir).
+    margin: f64,
+    pub sent: f64,
+    pub received: f64,
+    /// The peer's `sent`, as the newest pose brought it.
+    pub peer_sent: f64,
+    pub dissipated: f64,
+    /// Energy the spring got when the peer appeared (no one sent it: the engagement cap bounds it).
+    pub engagement: f64,
+    /// This step's scale on the target's motion (1: untouched).
+    pub alpha: f64,
+}
+
+impl Tdpa {
+    /// `ke`: the coupling stiffness per translational axis, N/m.
+    pub fn new(cfg: Passivity, ke: Vector3<f64>) -> Self {
+        Self {
+            cfg,
+            ke,
+            target: None,
+            peer_prev: None,
+            own: None,
+            prev_own: None,
+            margin: 0.0,
+            sent: 0.0,
+            received: 0.0,
+            peer_sent: 0.0,
+            dissipated: 0.0,
+            engagement: 0.0,
+            alpha: 1.0,
+        }
+    }
+
+    fn h(&self, target: &Vector3<f64>, x: &Vector3<f64>) -> f64 {
+        0.5 * (target - x).component_mul(&(target - x)).dot(&self.ke)
+    }
+
+    /// The target's distance from the peer's pose, m.
+    pub fn drift(&self) -> f64 {
+        match (self.target, self.peer_prev) {
+            (Some(t), Some(p)) => (p - t).norm(),
+            _ => 0.0,
+        }
+    }
+
+    /// The observed margin of this side: what the peer sent minus what this side received, plus
+    /// what the controller burnt (< 0: the network generated energy here).
+    pub fn observed(&self) -> f64 {
+        self.peer_sent - self.received + self.dissipated
+    }
+
+    fn gave(&mut self, dh_in: f64) {
+        if dh_in >= 0.0 {
+            self.sent += dh_in;
+        } else {
+            self.received -= dh_in;
+            self.margin += dh_in;
+        }
+    }
+
+    /// Shape loop a's target for this step of `dt`. `x` is the simulated tool now (teleoperation
+    /// frame), `peer` the link's target (`None`: the peer is gone, the spring is released).
+    pub fn filter(&mut self, peer: Option<PeerTarget>, x: Vector3<f64>, dt: f64) -> Option<PeerTarget> {
+        self.alpha = 1.0;
+        // the work this station's own last step did on its spring
+        if let (Some(t), Some(own)) = (self.target, self.own) {
+            let dh = self.h(&t, &x) - self.h(&t, &own);
+            self.gave(dh);
+        }
+        self.prev_own = self.own;
+        self.own = Some(x);
+        let Some(mut peer) = peer else {
+            self.target = None;
+            self.peer_prev = None;
+            return None;
+        };
+        let p = Vector3::from(peer.msg.p);
+        let grown = (peer.msg.energy - self.peer_sent).max(0.0);
+        self.peer_sent = self.peer_sent.max(peer.msg.energy);
+        self.margin = (self.margin + grown).min(self.cfg.reservoir_j);
+        let (Some(t0), Some(p0)) = (self.target, self.peer_prev) else {
+            // engagement: the spring starts at the peer's pose
+            self.engagement += self.h(&p, &x);
+            self.target = Some(p);
+            self.peer_prev = Some(p);
+            return Some(peer);
+        };
+        self.peer_prev = Some(p);
+        let h0 = self.h(&t0, &x);
+        let mut target = match self.cfg.passivity {
+            Mode::Off | Mode::Damp => p,
+            Mode::Tdpa => self.shape(t0, p - p0, (p0 - t0) * (dt / self.cfg.drift_tau_s).min(1.0), x, h0),
+        };
+        self.gave(h0 - self.h(&target, &x));
+        if self.cfg.passivity == Mode::Tdpa && self.margin < 0.0 {
+            // a deficit (the spring gave this side more than it was sent): burn stored energy
+            let h = self.h(&target, &x);
+            if h > 0.0 {
+                let burn = (-self.margin).min(h);
+                target = x + (target - x) * (1.0 - burn / h).max(0.0).sqrt();
+                self.dissipated += burn;
+                self.margin += burn;
+                self.alpha = 0.0;
+            }
+        }
+        self.target = Some(target);
+        peer.msg.p = target.into();
+        if self.cfg.passivity == Mode::Damp && self.margin < 0.0 {
+            if let Some(prev) = self.prev_own {
+                let v = (x - prev) / dt;
+                let vv = v.dot(&v);
+                if vv > 1e-12 {
+                    let beta = (-self.margin / (vv * dt)).min(0.05 * self.ke.min());
+                    let shift = -v.component_div(&self.ke) * beta;
+                    peer.msg.p = (target + shift).into();
+                    self.dissipated += beta * vv * dt;
+                    self.margin += beta * vv * dt;
+                    self.alpha = 0.0;
+                }
+            }
+        }
+        for v in peer.msg.v.iter_mut() {
+            *v *= self.alpha;
+        }
+        Some(peer)
+    }
+
+    /// The target's next position from `t0`: the peer's `step` plus the drift compensation
+    /// `comp`, as far as the margin pays for the energy it puts into the spring (compensation
+    /// dropped first, then the step scaled).
+    fn shape(&mut self, t0: Vector3<f64>, step: Vector3<f64>, comp: Vector3<f64>, x: Vector3<f64>, h0: f64) -> Vector3<f64> {
+        let budget = self.margin.max(0.0);
+        let fits = |c: Vector3<f64>| self.h(&c, &x) - h0 <= budget;
+        let with = t0 + step;
+        if fits(with + comp) {
+            with + comp
+        } else if fits(with) {
+            with + comp * largest(|s| fits(with + comp * s))
+        } else {
+            let a = largest(|a| fits(t0 + step * a));
+            self.alpha = a;
+            t0 + step * a
+        }
+    }
+}
+
+/// The largest `s` in [0, 1] with `ok(s)`, given `ok(0)` (bisection; `ok` holds on an interval
+/// from 0, as a convex energy below a budget does).
+fn largest(ok: impl Fn(f64) -> bool) -> f64 {
+    if ok(1.0) {
+        return 1.0;
+    }
+    let (mut lo, mut hi) = (0.0, 1.0);
+    for _ in 0..30 {
+        let mid = 0.5 * (lo + hi);
+        if ok(mid) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
+}
