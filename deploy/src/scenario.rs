@@ -87,7 +87,7 @@ pub fn node_settings(scenario: Scenario, cfg: &TeleopConfig, channel: station::C
         // the admittance check starts the simulated robot away from the arm on purpose
         start_from_arm: scenario != Scenario::Admittance,
         passivity: cfg.teleop,
-        coupling: cfg.loops.coupling_stiffness(),
+        coupling: station::passivity::Coupling::of(&cfg.loops),
     }
 }
 

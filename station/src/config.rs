@@ -67,11 +67,22 @@ pub struct LoopB {
     pub wrench: WrenchMode,
     /// Upper bound on each eigenvalue of `Kp,b · dt`.
     pub clip: f64,
+    /// Share of the real tool's twist fed forward (`t_u` of eq. 16; the printed method: 1.0).
+    /// Below 1 the station is closer to a pure admittance, which is passive at its coupling
+    /// port (see the README's delay findings).
+    pub feed_forward: f64,
 }
 
 impl Default for LoopB {
     fn default() -> Self {
-        Self { admittance_lin: 0.05, admittance_rot: 0.1, weight: 1.0, wrench: WrenchMode::Torque, clip: 1.0 }
+        Self {
+            admittance_lin: 0.05,
+            admittance_rot: 0.1,
+            weight: 1.0,
+            wrench: WrenchMode::Torque,
+            clip: 1.0,
+            feed_forward: 1.0,
+        }
     }
 }
 
@@ -124,6 +135,13 @@ impl Loops {
         let k = self.a.kp.axes();
         let s = self.a.weight.powi(2) / (self.b.admittance_lin * self.b.weight.powi(2));
         nalgebra::Vector3::new(k[0], k[1], k[2]) * s
+    }
+
+    /// Loop a's feed-forward share over its gain per translational axis, s.
+    pub fn coupling_lead(&self) -> nalgebra::Vector3<f64> {
+        let k = self.a.kp.axes();
+        let ff = self.a.feed_forward;
+        nalgebra::Vector3::new(k[0], k[1], k[2]).map(|k| if k > 0.0 { ff / k } else { 0.0 })
     }
 }
 
@@ -236,11 +254,10 @@ impl Loops {
         {
             itasc::invalid::positive(n, w)?;
         }
-        if !(0.0..=1.0).contains(&self.a.feed_forward) {
-            return Err(Invalid::new(
-                "loops.a.feed_forward",
-                format!("must be in [0, 1], got {}", self.a.feed_forward),
-            ));
+        for (n, ff) in [("loops.a.feed_forward", self.a.feed_forward), ("loops.b.feed_forward", self.b.feed_forward)] {
+            if !(0.0..=1.0).contains(&ff) {
+                return Err(Invalid::new(n, format!("must be in [0, 1], got {ff}")));
+            }
         }
         let b = &self.b;
         for (n, v) in [
@@ -286,7 +303,7 @@ impl Loops {
                 clip: b.clip,
             },
             weight: b.weight,
-            feed_forward: 1.0,
+            feed_forward: b.feed_forward,
         }
     }
 

@@ -69,7 +69,7 @@ impl StationProcessConfig {
             channel: self.channel,
             start_from_arm: self.start_from_arm,
             passivity: self.passivity,
-            coupling: self.loops.coupling_stiffness(),
+            coupling: crate::passivity::Coupling::of(&self.loops),
         }
     }
 }

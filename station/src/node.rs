@@ -17,7 +17,7 @@
 //! - a status message once a second.
 
 use crate::channel::{Channel, ChannelConfig, ChannelStats};
-use crate::passivity::{Passivity, Tdpa};
+use crate::passivity::{Coupling, Passivity, Tdpa};
 use crate::record::{record, Measured};
 use crate::station::{base_to_msg, Station};
 use crate::supervise::{PeerLink, Supervision};
@@ -38,9 +38,9 @@ pub struct NodeSettings {
     pub channel: ChannelConfig,
     /// Start the simulated robot at the arm's first measured joints.
     pub start_from_arm: bool,
-    /// The passivity layer on loop a's coupling, and that coupling's stiffness (N/m per axis).
+    /// The passivity layer on loop a's coupling, and that coupling as a spring.
     pub passivity: Passivity,
-    pub coupling: nalgebra::Vector3<f64>,
+    pub coupling: Coupling,
 }
 
 /// What the driver hands the node in one tick.

@@ -42,8 +42,6 @@ pub enum Mode {
     Off,
     /// Observe and keep the network passive.
     Tdpa,
-    /// Observe; with a deficit, damp the station's own motion.
-    Damp,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -70,17 +68,31 @@ impl Passivity {
     }
 }
 
+/// Loop a as a spring: its stiffness per translational axis (N/m) and the lead of its fed-forward
+/// twist (s): loop a pulls the simulated tool toward `p + lead · v` as a spring of stiffness `ke`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Coupling {
+    pub ke: Vector3<f64>,
+    pub lead: Vector3<f64>,
+}
+
+impl Coupling {
+    pub fn of(loops: &crate::config::Loops) -> Self {
+        Self { ke: loops.coupling_stiffness(), lead: loops.coupling_lead() }
+    }
+}
+
 /// The observer's and controller's state at one station.
 #[derive(Debug, Clone)]
 pub struct Tdpa {
     cfg: Passivity,
     ke: Vector3<f64>,
+    lead: Vector3<f64>,
     /// The (shaped) target, the peer's last raw position, and this station's tool at the last
     /// step, all in the teleoperation frame.
     target: Option<Vector3<f64>>,
     peer_prev: Option<Vector3<f64>>,
     own: Option<Vector3<f64>>,
-    prev_own: Option<Vector3<f64>>,
     /// The margin the controller may spend (≤ sent_peer − received + dissipated, ≤ reservoir).
     margin: f64,
     pub sent: f64,
@@ -95,15 +107,14 @@ pub struct Tdpa {
 }
 
 impl Tdpa {
-    /// `ke`: the coupling stiffness per translational axis, N/m.
-    pub fn new(cfg: Passivity, ke: Vector3<f64>) -> Self {
+    pub fn new(cfg: Passivity, coupling: Coupling) -> Self {
         Self {
             cfg,
-            ke,
+            ke: coupling.ke,
+            lead: coupling.lead,
             target: None,
             peer_prev: None,
             own: None,
-            prev_own: None,
             margin: 0.0,
             sent: 0.0,
             received: 0.0,
@@ -150,14 +161,15 @@ impl Tdpa {
             let dh = self.h(&t, &x) - self.h(&t, &own);
             self.gave(dh);
         }
-        self.prev_own = self.own;
         self.own = Some(x);
-        let Some(mut peer) = peer else {
+        let Some(peer) = peer else {
             self.target = None;
             self.peer_prev = None;
             return None;
         };
-        let p = Vector3::from(peer.msg.p);
+        // loop a's effective target: the peer's pose plus its fed-forward twist, `Kp,a (p − x) +
+        // ff v = Kp,a (p + lead v − x)`; the observer accounts for all of loop a's pull
+        let p = Vector3::from(peer.msg.p) + Vector3::from(peer.msg.v).component_mul(&self.lead);
         let grown = (peer.msg.energy - self.peer_sent).max(0.0);
         self.peer_sent = self.peer_sent.max(peer.msg.energy);
         self.margin = (self.margin + grown).min(self.cfg.reservoir_j);
@@ -166,12 +178,12 @@ impl Tdpa {
             self.engagement += self.h(&p, &x);
             self.target = Some(p);
             self.peer_prev = Some(p);
-            return Some(peer);
+            return Some(self.apply(peer, p));
         };
         self.peer_prev = Some(p);
         let h0 = self.h(&t0, &x);
         let mut target = match self.cfg.passivity {
-            Mode::Off | Mode::Damp => p,
+            Mode::Off => p,
             Mode::Tdpa => self.shape(t0, p - p0, (p0 - t0) * (dt / self.cfg.drift_tau_s).min(1.0), x, h0),
         };
         self.gave(h0 - self.h(&target, &x));
@@ -187,25 +199,18 @@ impl Tdpa {
             }
         }
         self.target = Some(target);
-        peer.msg.p = target.into();
-        if self.cfg.passivity == Mode::Damp && self.margin < 0.0 {
-            if let Some(prev) = self.prev_own {
-                let v = (x - prev) / dt;
-                let vv = v.dot(&v);
-                if vv > 1e-12 {
-                    let beta = (-self.margin / (vv * dt)).min(0.05 * self.ke.min());
-                    let shift = -v.component_div(&self.ke) * beta;
-                    peer.msg.p = (target + shift).into();
-                    self.dissipated += beta * vv * dt;
-                    self.margin += beta * vv * dt;
-                    self.alpha = 0.0;
-                }
-            }
+        Some(self.apply(peer, target))
+    }
+
+    /// Loop a's target with the effective `target` (the passivity layer's, or the peer's pose
+    /// untouched while it only observes).
+    fn apply(&self, mut peer: PeerTarget, target: Vector3<f64>) -> PeerTarget {
+        if self.cfg.passivity == Mode::Tdpa {
+            // the fed-forward twist is inside the effective target now
+            peer.msg.p = target.into();
+            peer.msg.v = [0.0; 3];
         }
-        for v in peer.msg.v.iter_mut() {
-            *v *= self.alpha;
-        }
-        Some(peer)
+        peer
     }
 
     /// The target's next position from `t0`: the peer's `step` plus the drift compensation

@@ -24,7 +24,7 @@ fn slave() -> StationNode {
         channel: ChannelConfig::default(),
         start_from_arm: true,
         passivity: Default::default(),
-        coupling: loops.coupling_stiffness(),
+        coupling: crate::passivity::Coupling::of(&loops),
     };
     StationNode::new(st, cfg)
 }
