@@ -17,7 +17,7 @@
 //! - a status message once a second.
 
 use crate::channel::{Channel, ChannelConfig, ChannelStats};
-use crate::passivity::{Coupling, Passivity, Tdpa};
+use crate::passivity::{Coupling, Passivity, StationPort, Tdpa};
 use crate::record::{record, Measured};
 use crate::station::{base_to_msg, Station};
 use crate::supervise::{PeerLink, Supervision};
@@ -96,6 +96,9 @@ pub struct StationNode {
     link: PeerLink,
     channel: Channel<PoseMsg>,
     tdpa: Tdpa,
+    port: StationPort,
+    /// Loop b's configured feed-forward (the station-port controller scales it).
+    ff_b: Option<(usize, f64)>,
     pose_seq: u64,
     setpoint_seq: u64,
     status_seq: u64,
@@ -115,6 +118,8 @@ impl StationNode {
             link: PeerLink::new(cfg.supervision),
             channel: Channel::new(cfg.channel),
             tdpa: Tdpa::new(cfg.passivity, cfg.coupling),
+            port: StationPort::new(cfg.passivity.reservoir_j),
+            ff_b: station.controller.loops.iter().position(|l| l.name == "b").map(|i| (i, station.controller.loops[i].feed_forward)),
             station,
             cfg,
             pose_seq: 0,
@@ -195,6 +200,11 @@ impl StationNode {
         let x = self.station.registration.inverse().compose(&self.station.o2()).p;
         let target = self.tdpa.filter(target, x, dt);
         let step = self.station.step(dt, &qr, &qr_dot, target.as_ref());
+        let f_ctrl = crate::record::controller_force(&self.station, &qr, &tau, &self.kq);
+        let scale = self.port.update(self.tdpa.own_work, &f_ctrl, &step.out.o1b_twist.v, &tau, &self.kq, dt);
+        if let (Some((i, ff)), true) = (self.ff_b, self.cfg.passivity.passivity.stations()) {
+            self.station.controller.loops[i].feed_forward = ff * scale;
+        }
         self.setpoint_seq += 1;
         tick.setpoint =
             Some(JointSetpoint { seq: self.setpoint_seq, t_send: now, q: step.setpoint.as_slice().to_vec() });
@@ -207,7 +217,7 @@ impl StationNode {
         row.put("", "t", now);
         let measured = Measured { t: m.t, qr: &qr, qr_dot: &qr_dot, tau: &tau };
         record(&mut row, self.prefix(), &self.station, &step, &measured, &self.kq);
-        crate::record::record_passivity(&mut row, self.prefix(), &self.tdpa);
+        crate::record::record_passivity(&mut row, self.prefix(), &self.tdpa, &self.port);
         if self.columns.is_empty() {
             self.columns = std::mem::take(&mut row.names);
         }

@@ -1,11 +1,19 @@
-//! Time-domain passivity (TDPA: a passivity observer and controller) on loop a's coupling, for a
-//! delayed channel. Pure; time is an input.
+//! Time-domain passivity (TDPA: passivity observers and controllers) for a delayed channel.
+//! Pure; time is an input. Two observers run at each station, always (the trace's `pc_*`
+//! columns); `teleop.passivity` chooses which controllers act.
 //!
-//! **The network.** Each station's loop a pulls its simulated tool toward the peer's pose. At
-//! the station that is a spring of stiffness `Ke = Kp,a w_a² / (𝒦p w_b²)` (eq. 20) between the
-//! simulated tool `x` and the target `x_t` (the peer's pose, carried to now), storing
-//! `H = ½ Σ Ke (x_t − x)²`. The springs are the stations' own, passive; the network is the two
-//! delay lines. At station i, over one step, two ends of it do work:
+//! **The station's ports** ([`StationPort`], `tdpa`). A station with its arm exchanges energy at
+//! the coupling (loop a) and at the physical port (the operator's hand, or the object). Loop b's
+//! feed-forward of the real tool's twist (`t_u`, eq. 16) makes it *active* below its arm's
+//! resonance (README, delay findings): that, not the channel, is what a delay turns into an
+//! oscillation. The controller fades the feed-forward while the station's observed energy is
+//! negative.
+//!
+//! **The channel** (`Tdpa` below; it acts with `tdpa_channel`). Each station's loop a pulls its
+//! simulated tool toward the peer's pose carried to now plus its fed-forward twist, `p + lead v`:
+//! a spring of stiffness `Ke = Kp,a w_a² / (𝒦p w_b²)` (eq. 20) storing `H = ½ Σ Ke (x_t − x)²`.
+//! The springs are the stations'; the network is the two delay lines. At station i, over one
+//! step, two ends of it do work:
 //! - the input end of i → j: i's own motion changes `H` by `ΔH_own` (> 0: i stretched its spring,
 //!   energy *into* the network; < 0: the spring gave energy back to i, *out* of it);
 //! - the output end of j → i: the target's motion changes `H` by `ΔH_tgt` (> 0: the channel
@@ -14,34 +22,45 @@
 //! Station i sums what it put in (`sent`) and what it got (`received`) and sends `sent` with its
 //! pose (`PoseMsg::energy`), so it arrives with the channel's delay. The network stays passive if
 //! every station keeps `received(t) ≤ sent_peer(t − T)` (the sum over both stations of
-//! `sent − received` is then at least `sent(t) − sent(t − T) ≥ 0`).
-//!
-//! **The controller** (`teleop.passivity = "tdpa"`). The target end is admittance type (it gives
-//! the station a position), so the controller shapes the target's motion: each step it allows
-//! the target to stretch the spring by at most the observed margin,
-//! `min(sent_peer − received, reservoir)` plus what it dissipated; first it drops the drift
-//! compensation, then it scales the step (and the fed-forward twist) down, and with a deficit it
-//! moves the target toward `x`, burning stored energy. Scaling the target's steps leaves a
-//! *drift* `x_peer − x_t`; the compensation pulls it back at `1/drift_tau_s`, but only with
-//! energy the margin has. The margin is capped (`reservoir_j`): energy a long smooth motion
-//! banks cannot pay for a later oscillation. Translation only: the rotational coupling is not
-//! observed.
-//!
-//! With `passivity = "off"` the observer still runs (the trace shows the energies), the
-//! target is the peer's pose, and nothing is changed.
+//! `sent − received` is then at least `sent(t) − sent(t − T) ≥ 0`). The target end is admittance
+//! type (it gives the station a position), so the controller shapes the target's motion: each
+//! step it lets the target stretch the spring by at most the observed margin; first it drops the
+//! drift compensation, then it scales the step down, and with a deficit it moves the target
+//! toward `x`, burning stored energy. Scaling the target's steps leaves a *drift*
+//! `x_peer − x_t`; the compensation pulls it back at `1/drift_tau_s`, but only with energy the
+//! margin has. Both margins are capped (`reservoir_j`): energy a long smooth motion banks cannot
+//! pay for a later oscillation. Translation only: the rotational coupling is not observed.
+
+mod station_port;
+pub use station_port::StationPort;
 
 use crate::supervise::PeerTarget;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "lowercase")]
+#[serde(rename_all = "snake_case")]
 pub enum Mode {
     /// Observe only.
     #[default]
     Off,
-    /// Observe and keep the network passive.
+    /// Keep each station passive at its ports ([`StationPort`]: loop b's feed-forward fades
+    /// while the station's observed energy is negative); the channel is observed only.
     Tdpa,
+    /// As `tdpa`, and keep the channel passive too (loop a's target shaped, see above).
+    TdpaChannel,
+}
+
+impl Mode {
+    /// The station-port controller acts.
+    pub fn stations(self) -> bool {
+        self != Mode::Off
+    }
+
+    /// The channel controller acts.
+    pub fn channel(self) -> bool {
+        self == Mode::TdpaChannel
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -56,7 +75,7 @@ pub struct Passivity {
 
 impl Default for Passivity {
     fn default() -> Self {
-        Self { passivity: Mode::Off, drift_tau_s: 1.0, reservoir_j: 0.02 }
+        Self { passivity: Mode::Off, drift_tau_s: 1.0, reservoir_j: 0.005 }
     }
 }
 
@@ -104,6 +123,8 @@ pub struct Tdpa {
     pub engagement: f64,
     /// This step's scale on the target's motion (1: untouched).
     pub alpha: f64,
+    /// The work loop a's spring did on this station's simulated tool over its last step, J.
+    pub own_work: f64,
 }
 
 impl Tdpa {
@@ -122,6 +143,7 @@ impl Tdpa {
             dissipated: 0.0,
             engagement: 0.0,
             alpha: 1.0,
+            own_work: 0.0,
         }
     }
 
@@ -157,8 +179,10 @@ impl Tdpa {
     pub fn filter(&mut self, peer: Option<PeerTarget>, x: Vector3<f64>, dt: f64) -> Option<PeerTarget> {
         self.alpha = 1.0;
         // the work this station's own last step did on its spring
+        self.own_work = 0.0;
         if let (Some(t), Some(own)) = (self.target, self.own) {
             let dh = self.h(&t, &x) - self.h(&t, &own);
+            self.own_work = -dh;
             self.gave(dh);
         }
         self.own = Some(x);
@@ -183,11 +207,11 @@ impl Tdpa {
         self.peer_prev = Some(p);
         let h0 = self.h(&t0, &x);
         let mut target = match self.cfg.passivity {
-            Mode::Off => p,
-            Mode::Tdpa => self.shape(t0, p - p0, (p0 - t0) * (dt / self.cfg.drift_tau_s).min(1.0), x, h0),
+            Mode::Off | Mode::Tdpa => p,
+            Mode::TdpaChannel => self.shape(t0, p - p0, (p0 - t0) * (dt / self.cfg.drift_tau_s).min(1.0), x, h0),
         };
         self.gave(h0 - self.h(&target, &x));
-        if self.cfg.passivity == Mode::Tdpa && self.margin < 0.0 {
+        if self.cfg.passivity.channel() && self.margin < 0.0 {
             // a deficit (the spring gave this side more than it was sent): burn stored energy
             let h = self.h(&target, &x);
             if h > 0.0 {
@@ -205,7 +229,7 @@ impl Tdpa {
     /// Loop a's target with the effective `target` (the passivity layer's, or the peer's pose
     /// untouched while it only observes).
     fn apply(&self, mut peer: PeerTarget, target: Vector3<f64>) -> PeerTarget {
-        if self.cfg.passivity == Mode::Tdpa {
+        if self.cfg.passivity.channel() {
             // the fed-forward twist is inside the effective target now
             peer.msg.p = target.into();
             peer.msg.v = [0.0; 3];

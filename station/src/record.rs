@@ -44,7 +44,12 @@ fn flag(b: bool) -> f64 {
 }
 
 /// The passivity observer's columns (`{p}_pc_*`, J and m; `station::passivity`).
-pub fn record_passivity(row: &mut RowBuilder, prefix: &str, pc: &crate::passivity::Tdpa) {
+pub fn record_passivity(
+    row: &mut RowBuilder,
+    prefix: &str,
+    pc: &crate::passivity::Tdpa,
+    port: &crate::passivity::StationPort,
+) {
     row.put(prefix, "pc_sent", pc.sent);
     row.put(prefix, "pc_received", pc.received);
     row.put(prefix, "pc_peer_sent", pc.peer_sent);
@@ -53,6 +58,8 @@ pub fn record_passivity(row: &mut RowBuilder, prefix: &str, pc: &crate::passivit
     row.put(prefix, "pc_observed", pc.observed());
     row.put(prefix, "pc_alpha", pc.alpha);
     row.put(prefix, "pc_drift", pc.drift());
+    row.put(prefix, "pc_station_margin", port.margin);
+    row.put(prefix, "pc_ffb_scale", port.scale);
 }
 
 /// Append this station's columns (prefix `m` or `s`) to `row`.
