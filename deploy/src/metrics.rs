@@ -24,6 +24,15 @@ pub struct Metrics {
     /// the slave| over the RMS object force (0: the operator feels exactly the contact).
     pub force_fidelity_rel_error: Option<f64>,
     pub contact_samples: Option<usize>,
+    /// Eq. 16 against the physical input: the simulated tool's approach to the real one over the
+    /// hand's impulse (the arm simulator's, integrated at its physics rate), along the gap, from
+    /// the first cycle the law holds (no joint limit on the simulated robot) to the end.
+    pub measured_admittance_hand_m_per_s_per_n: Option<f64>,
+    /// `backdrive`: the operator's force against the real tool's velocity (the arm's own), a
+    /// least-squares `f = b v + c` per axis in the circles' plane: the apparent damping `b` and
+    /// the RMS hand force, what the operator feels.
+    pub backdrive_damping_n_s_per_m: Option<f64>,
+    pub backdrive_hand_force_rms_n: Option<f64>,
 }
 
 /// Details behind the admittance and stiffness figures.
@@ -39,6 +48,10 @@ pub struct Checks {
     pub stiffness_applied_force_n: Option<f64>,
     pub stiffness_sim_gap_m: Option<f64>,
     pub stiffness_rel_error: Option<f64>,
+    /// The physical eq. 16 window: the real tool's speed where it starts and at the end (the arm's
+    /// momentum there is what the impulse does not account for), m/s.
+    pub admittance_hand_start_speed_mps: Option<f64>,
+    pub admittance_hand_end_speed_mps: Option<f64>,
     /// RMS difference between loop b's two wrench estimates (torque vs pose), master, N.
     pub master_wrench_pose_vs_torque_rms_n: f64,
 }
@@ -145,6 +158,37 @@ pub fn compute(scenario: Scenario, cfg: &TeleopConfig, tr: &Trace) -> (Metrics, 
         c.admittance_samples = Some(n);
         c.admittance_samples_velocity_limited = Some(skipped);
         c.admittance_rel_error = Some((measured - predicted).abs() / predicted);
+        if tr.has("m_hand_impulse_x") && tr.len() > 2 {
+            let gb = cfg.master.registration.pose().r * g;
+            let imp = v3(tr, "m_hand_impulse");
+            let tool_v: Vec<f64> = (0..tr.len())
+                .map(|k| Vector3::new(tr.col("m_tool_vx")[k], tr.col("m_tool_vy")[k], tr.col("m_tool_vz")[k]).dot(&gb))
+                .collect();
+            let k0 = limited.iter().rposition(|l| *l > 0.0).map_or(0, |k| k + 1).min(tr.len() - 1);
+            let n = tr.len() - 1;
+            let gap = |k: usize| (m_sim[k] - m_real[k]).dot(&g);
+            let impulse = (imp[n] - imp[k0]).dot(&gb);
+            m.measured_admittance_hand_m_per_s_per_n = Some((gap(n) - gap(k0)) / impulse);
+            c.admittance_hand_start_speed_mps = Some(tool_v[k0].abs());
+            c.admittance_hand_end_speed_mps = Some(tool_v[n].abs());
+        }
+    }
+    if scenario == Scenario::Backdrive && tr.has("m_hand_x") && tr.has("m_tool_vx") {
+        let (mut b, mut f2, mut axes) = (0.0, 0.0, 0);
+        for a in ["x", "y"] {
+            let (f, v) = (tr.col(&format!("m_hand_{a}")), tr.col(&format!("m_tool_v{a}")));
+            let n = f.len() as f64;
+            let (mf, mv) = (f.iter().sum::<f64>() / n, v.iter().sum::<f64>() / n);
+            let sxy: f64 = f.iter().zip(&v).map(|(f, v)| (f - mf) * (v - mv)).sum();
+            let sxx: f64 = v.iter().map(|v| (v - mv).powi(2)).sum();
+            if sxx > 0.0 {
+                b += sxy / sxx;
+                axes += 1;
+            }
+            f2 += f.iter().map(|f| f * f).sum::<f64>() / n;
+        }
+        m.backdrive_damping_n_s_per_m = (axes > 0).then(|| b / axes as f64);
+        m.backdrive_hand_force_rms_n = Some(f2.sqrt());
     }
     if scenario == Scenario::Stiffness {
         let a = axis("scenario.stiffness_axis", &sc.stiffness_axis).expect("validated");

@@ -128,7 +128,7 @@ pub fn build(scenario: Scenario, cfg: &TeleopConfig) -> Result<Rig, RigError> {
             * sc.admittance_gap_m;
         let target = Pose::new(m_anchor.p + gap, m_anchor.r);
         let (q, err) = m_model.inverse_kinematics(&m_q0, &target, 100);
-        if err > 1e-6 {
+        if err.is_nan() || err > 1e-6 {
             return Err(RigError::Unreachable { gap: sc.admittance_gap_m, err });
         }
         sim_q0 = q;

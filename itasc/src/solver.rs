@@ -41,7 +41,15 @@ pub fn solve(a: &DMatrix<f64>, rhs: &DVector<f64>, w: &DVector<f64>, cfg: &Solve
         row *= *wi;
     }
     let wb = rhs.component_mul(w);
-    let svd = wa.svd(true, true);
+    // nalgebra's SVD never returns on a non-finite matrix: a NaN in is a NaN answer out (the
+    // station counts it, the simulated robot holds), never a hung controller
+    let nan = || Solution { qdot: DVector::from_element(n, f64::NAN), sigma_min: f64::NAN, damping: f64::NAN };
+    if !(wa.iter().all(|x| x.is_finite()) && wb.iter().all(|x| x.is_finite())) {
+        return nan();
+    }
+    let Some(svd) = wa.try_svd(true, true, f64::EPSILON, 10_000) else {
+        return nan();
+    };
     let (u, vt) = (svd.u.as_ref().expect("u"), svd.v_t.as_ref().expect("v_t"));
     let mut sorted: Vec<f64> = svd.singular_values.iter().copied().collect();
     sorted.sort_by(|x, y| y.total_cmp(x));
@@ -63,6 +71,19 @@ pub fn solve(a: &DMatrix<f64>, rhs: &DVector<f64>, w: &DVector<f64>, cfg: &Solve
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A non-finite entry is a NaN answer, at once (nalgebra's SVD would loop for ever on it).
+    #[test]
+    fn a_nan_in_is_a_nan_out_not_a_hang() {
+        let mut a = DMatrix::from_element(12, 7, 0.5);
+        a[(3, 2)] = f64::NAN;
+        let s = solve(&a, &DVector::from_element(12, 1.0), &DVector::from_element(12, 1.0), &SolverConfig::default(), 6);
+        assert!(s.qdot.iter().all(|v| v.is_nan()) && s.sigma_min.is_nan());
+        let a = DMatrix::from_element(12, 7, 0.5);
+        let mut rhs = DVector::from_element(12, 1.0);
+        rhs[0] = f64::INFINITY;
+        assert!(solve(&a, &rhs, &DVector::from_element(12, 1.0), &SolverConfig::default(), 6).qdot[0].is_nan());
+    }
 
     /// Two rows on one unknown: the weighted mean, with weights squared.
     #[test]

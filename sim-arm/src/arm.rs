@@ -159,6 +159,9 @@ pub struct ArmSim {
     steps_per_sample: u64,
     latest: Measurement,
     last_wrench: WorldWrench,
+    /// The hand's force integrated at the physics rate since the start, N·s (base frame): what
+    /// the operator pushed, exactly, however fast the grasp rings between two samples.
+    hand_impulse: nalgebra::Vector3<f64>,
     /// Physics steps where `M(q)` failed to factorise (never seen; counted, not hidden).
     pub faults: u64,
 }
@@ -197,6 +200,7 @@ impl ArmSim {
             q: q0,
             steps: 0,
             last_wrench: WorldWrench::default(),
+            hand_impulse: nalgebra::Vector3::zeros(),
             faults: 0,
             model,
         };
@@ -266,6 +270,11 @@ impl ArmSim {
         self.last_wrench
     }
 
+    /// The hand's impulse since the start, N·s (base frame).
+    pub fn hand_impulse(&self) -> nalgebra::Vector3<f64> {
+        self.hand_impulse
+    }
+
     pub fn kinetic_energy(&self) -> f64 {
         self.dynamics.kinetic_energy(&self.q, &self.qd)
     }
@@ -313,6 +322,7 @@ impl ArmSim {
             let tw = &jac * &self.qd;
             let twist = Twist::from_stacked(tw.as_slice());
             self.last_wrench = self.world.wrench(self.time(), &pose, &twist);
+            self.hand_impulse += self.last_wrench.hand.fixed_rows::<3>(0) * dt;
             let w = self.last_wrench.total();
             tau += jac.transpose() * DVector::from_column_slice(w.as_slice());
         }

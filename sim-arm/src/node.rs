@@ -32,10 +32,11 @@ pub struct ArmReport {
 /// `held`: 1 while the setpoint watchdog holds the arm (its station silent). `tool_v*`: the tool
 /// point's velocity (m/s, base frame); `stored`: the energy the arm holds, kinetic plus its joint
 /// controller's spring `½ Σ Kq (q_set − q)²` (J): with the world's forces and the tool's
-/// velocity, the verdict's passivity observer.
-pub const COLUMNS: [&str; 15] = [
+/// velocity, the verdict's passivity observer. `hand_impulse_*`: the hand's force integrated at
+/// the physics rate (N·s, base frame), for eq. 16 against the physical input.
+pub const COLUMNS: [&str; 18] = [
     "t", "hand_x", "hand_y", "hand_z", "contact_x", "contact_y", "contact_z", "tool_x", "tool_y", "tool_z", "held",
-    "tool_vx", "tool_vy", "tool_vz", "stored",
+    "tool_vx", "tool_vy", "tool_vz", "stored", "hand_impulse_x", "hand_impulse_y", "hand_impulse_z",
 ];
 
 #[derive(Debug, Clone)]
@@ -120,7 +121,7 @@ impl ArmNode {
     }
 
     /// The trace row for the newest sample ([`COLUMNS`]).
-    pub fn row(&self) -> [f64; 15] {
+    pub fn row(&self) -> [f64; 18] {
         let w = self.sim.world_wrench();
         let (h, c) = (w.hand, w.contact);
         let (pose, twist) = self.sim.tool();
@@ -131,7 +132,27 @@ impl ArmNode {
         let spring: f64 =
             self.sim.setpoint().iter().zip(q.iter()).zip(kq).map(|((s, q), k)| 0.5 * k * (s - q).powi(2)).sum();
         let stored = self.sim.kinetic_energy() + spring;
-        [self.sim.measurement().t, h[0], h[1], h[2], c[0], c[1], c[2], p.x, p.y, p.z, held, v.x, v.y, v.z, stored]
+        let i = self.sim.hand_impulse();
+        [
+            self.sim.measurement().t,
+            h[0],
+            h[1],
+            h[2],
+            c[0],
+            c[1],
+            c[2],
+            p.x,
+            p.y,
+            p.z,
+            held,
+            v.x,
+            v.y,
+            v.z,
+            stored,
+            i.x,
+            i.y,
+            i.z,
+        ]
     }
 
     pub fn report(&self) -> ArmReport {

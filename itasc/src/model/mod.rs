@@ -184,6 +184,8 @@ impl ArmModel {
             let (t, j) = self.fk_jacobian(&q);
             let dp = target.p - t.p;
             let dr = (target.r * t.r.inverse()).scaled_axis();
+            // at a rotation error of a few ulps the axis is 0/0: no rotation error, not a NaN
+            let dr = if dr.iter().all(|v| v.is_finite()) { dr } else { nalgebra::Vector3::zeros() };
             let e = DVector::from_row_slice(&[dp.x, dp.y, dp.z, dr.x, dr.y, dr.z]);
             if e.norm() < 1e-12 {
                 break;
@@ -192,6 +194,9 @@ impl ArmModel {
             let Some(step) = jjt.cholesky().map(|c| j.transpose() * c.solve(&e)) else {
                 break;
             };
+            if !step.iter().all(|v| v.is_finite()) {
+                break;
+            }
             q += step;
             for i in 0..q.len() {
                 q[i] = q[i].clamp(lo[i], hi[i]);
