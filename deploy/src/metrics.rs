@@ -211,4 +211,3 @@ pub fn compute(scenario: Scenario, cfg: &TeleopConfig, tr: &Trace) -> (Metrics, 
     }
     (m, c)
 }
-

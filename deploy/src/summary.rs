@@ -2,9 +2,9 @@
 
 use crate::config::TeleopConfig;
 use crate::metrics::{self, Checks, Metrics};
-use crate::verdict::{self, Stability};
 use crate::scenario::Scenario;
 use crate::trace::Trace;
+use crate::verdict::{self, Stability};
 use serde::Serialize;
 use sim_arm::ArmReport;
 use station::StationReport;

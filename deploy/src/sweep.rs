@@ -213,7 +213,12 @@ pub fn run(req: &SweepRequest) -> Result<Vec<Row>> {
     std::fs::create_dir_all(&req.out).with_context(|| format!("creating {}", req.out.display()))?;
     let n = pts.len();
     let jobs = if req.mode == Mode::InProcess { req.jobs.max(1).min(n) } else { 1 };
-    eprintln!("[sweep] {} {}: {n} points, {jobs} at a time, into {}", req.scenario.name(), req.mode.name(), req.out.display());
+    eprintln!(
+        "[sweep] {} {}: {n} points, {jobs} at a time, into {}",
+        req.scenario.name(),
+        req.mode.name(),
+        req.out.display()
+    );
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
     let rows: Mutex<Vec<Option<Result<Row>>>> = Mutex::new((0..n).map(|_| None).collect());
@@ -258,7 +263,12 @@ pub fn run(req: &SweepRequest) -> Result<Vec<Row>> {
     // what ran is written even when a point failed
     crate::sweep_out::write(req, &out)?;
     if !failed.is_empty() {
-        bail!("{} of {n} sweep points failed (the others are in {}):\n{}", failed.len(), req.out.display(), failed.join("\n"));
+        bail!(
+            "{} of {n} sweep points failed (the others are in {}):\n{}",
+            failed.len(),
+            req.out.display(),
+            failed.join("\n")
+        );
     }
     Ok(out)
 }

@@ -106,7 +106,12 @@ pub fn plot(req: &SweepRequest, rows: &[Row], path: &std::path::Path) -> Result<
         let mut out = Vec::new();
         for (i, (label, g)) in groups.iter().enumerate() {
             let color = COLORS[i % COLORS.len()];
-            out.push(Series { label: label.clone(), color, width: 2, points: g.iter().map(|r| (r.latency_ms, f(r))).collect() });
+            out.push(Series {
+                label: label.clone(),
+                color,
+                width: 2,
+                points: g.iter().map(|r| (r.latency_ms, f(r))).collect(),
+            });
             let bad: Vec<(f64, f64)> = g.iter().filter(|r| !r.stable).map(|r| (r.latency_ms, f(r))).collect();
             if !bad.is_empty() {
                 out.push(Series { label: format!("{label}: unstable"), color, width: 0, points: bad });
@@ -115,12 +120,38 @@ pub fn plot(req: &SweepRequest, rows: &[Row], path: &std::path::Path) -> Result<
         out
     };
     let panels = vec![
-        ("teleop error (s.s. − m.s.), RMS".to_string(), "one-way latency [ms]", "mm".to_string(), metric(&|r| r.teleop_error_rms_m * 1e3)),
-        ("energy handed back at the ports (log10)".to_string(), "one-way latency [ms]", "log10 J".to_string(), metric(&|r| r.ports_returned_max_j.max(1e-6).log10())),
-        ("largest oscillation of a tool".to_string(), "one-way latency [ms]", "mm".to_string(), metric(&|r| r.oscillation_max_m * 1e3)),
-        ("force fidelity in contact (0: exact)".to_string(), "one-way latency [ms]", "relative error".to_string(), metric(&|r| r.force_fidelity_rel_error)),
+        (
+            "teleop error (s.s. − m.s.), RMS".to_string(),
+            "one-way latency [ms]",
+            "mm".to_string(),
+            metric(&|r| r.teleop_error_rms_m * 1e3),
+        ),
+        (
+            "energy handed back at the ports (log10)".to_string(),
+            "one-way latency [ms]",
+            "log10 J".to_string(),
+            metric(&|r| r.ports_returned_max_j.max(1e-6).log10()),
+        ),
+        (
+            "largest oscillation of a tool".to_string(),
+            "one-way latency [ms]",
+            "mm".to_string(),
+            metric(&|r| r.oscillation_max_m * 1e3),
+        ),
+        (
+            "force fidelity in contact (0: exact)".to_string(),
+            "one-way latency [ms]",
+            "relative error".to_string(),
+            metric(&|r| r.force_fidelity_rel_error),
+        ),
     ];
-    let title = format!("sweep: {} ({}), jitter {} ms, loss {}; crosses: unstable", req.scenario.name(), req.mode.name(), req.jitter_ms, req.loss);
+    let title = format!(
+        "sweep: {} ({}), jitter {} ms, loss {}; crosses: unstable",
+        req.scenario.name(),
+        req.mode.name(),
+        req.jitter_ms,
+        req.loss
+    );
     crate::plot::panels(path, &title, 2, &panels)
 }
 

@@ -142,7 +142,8 @@ fn energy(tr: &Trace, cfg: &TeleopConfig) -> Energy {
             return vec![0.0; t.len()];
         }
         let f = v3(tr, &format!("{p}_{force}"));
-        let (vx, vy, vz) = (tr.col(&format!("{p}_tool_vx")), tr.col(&format!("{p}_tool_vy")), tr.col(&format!("{p}_tool_vz")));
+        let (vx, vy, vz) =
+            (tr.col(&format!("{p}_tool_vx")), tr.col(&format!("{p}_tool_vy")), tr.col(&format!("{p}_tool_vz")));
         f.iter().enumerate().map(|(k, f)| f.dot(&Vector3::new(vx[k], vy[k], vz[k]))).collect()
     };
     let p_op = port("m", "hand");
@@ -189,11 +190,8 @@ fn energy(tr: &Trace, cfg: &TeleopConfig) -> Energy {
 
 /// The verdict's parts for one run's trace.
 pub fn assess(tr: &Trace, cfg: &TeleopConfig) -> Stability {
-    let mut s = Stability {
-        traced_rows: if tr.has("m_real_x") { tr.len() } else { 0 },
-        finite: true,
-        ..Default::default()
-    };
+    let mut s =
+        Stability { traced_rows: if tr.has("m_real_x") { tr.len() } else { 0 }, finite: true, ..Default::default() };
     if s.traced_rows == 0 {
         return s;
     }

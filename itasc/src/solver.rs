@@ -77,7 +77,8 @@ mod tests {
     fn a_nan_in_is_a_nan_out_not_a_hang() {
         let mut a = DMatrix::from_element(12, 7, 0.5);
         a[(3, 2)] = f64::NAN;
-        let s = solve(&a, &DVector::from_element(12, 1.0), &DVector::from_element(12, 1.0), &SolverConfig::default(), 6);
+        let s =
+            solve(&a, &DVector::from_element(12, 1.0), &DVector::from_element(12, 1.0), &SolverConfig::default(), 6);
         assert!(s.qdot.iter().all(|v| v.is_nan()) && s.sigma_min.is_nan());
         let a = DMatrix::from_element(12, 7, 0.5);
         let mut rhs = DVector::from_element(12, 1.0);

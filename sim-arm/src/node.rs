@@ -35,8 +35,24 @@ pub struct ArmReport {
 /// velocity, the verdict's passivity observer. `hand_impulse_*`: the hand's force integrated at
 /// the physics rate (N·s, base frame), for eq. 16 against the physical input.
 pub const COLUMNS: [&str; 18] = [
-    "t", "hand_x", "hand_y", "hand_z", "contact_x", "contact_y", "contact_z", "tool_x", "tool_y", "tool_z", "held",
-    "tool_vx", "tool_vy", "tool_vz", "stored", "hand_impulse_x", "hand_impulse_y", "hand_impulse_z",
+    "t",
+    "hand_x",
+    "hand_y",
+    "hand_z",
+    "contact_x",
+    "contact_y",
+    "contact_z",
+    "tool_x",
+    "tool_y",
+    "tool_z",
+    "held",
+    "tool_vx",
+    "tool_vy",
+    "tool_vz",
+    "stored",
+    "hand_impulse_x",
+    "hand_impulse_y",
+    "hand_impulse_z",
 ];
 
 #[derive(Debug, Clone)]

@@ -119,7 +119,12 @@ impl StationNode {
             channel: Channel::new(cfg.channel),
             tdpa: Tdpa::new(cfg.passivity, cfg.coupling),
             port: StationPort::new(cfg.passivity.reservoir_j),
-            ff_b: station.controller.loops.iter().position(|l| l.name == "b").map(|i| (i, station.controller.loops[i].feed_forward)),
+            ff_b: station
+                .controller
+                .loops
+                .iter()
+                .position(|l| l.name == "b")
+                .map(|i| (i, station.controller.loops[i].feed_forward)),
             station,
             cfg,
             pose_seq: 0,

@@ -240,7 +240,14 @@ impl Tdpa {
     /// The target's next position from `t0`: the peer's `step` plus the drift compensation
     /// `comp`, as far as the margin pays for the energy it puts into the spring (compensation
     /// dropped first, then the step scaled).
-    fn shape(&mut self, t0: Vector3<f64>, step: Vector3<f64>, comp: Vector3<f64>, x: Vector3<f64>, h0: f64) -> Vector3<f64> {
+    fn shape(
+        &mut self,
+        t0: Vector3<f64>,
+        step: Vector3<f64>,
+        comp: Vector3<f64>,
+        x: Vector3<f64>,
+        h0: f64,
+    ) -> Vector3<f64> {
         let budget = self.margin.max(0.0);
         let fits = |c: Vector3<f64>| self.h(&c, &x) - h0 <= budget;
         let with = t0 + step;

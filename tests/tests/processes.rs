@@ -40,7 +40,16 @@ fn wait_for(what: &str, timeout: Duration, mut f: impl FnMut() -> bool) {
 }
 
 fn pose(seq: u64, t: f64) -> PoseMsg {
-    PoseMsg { station: Role::Master, seq, t_send: t, p: [0.0; 3], quat: [1.0, 0.0, 0.0, 0.0], v: [0.0; 3], w: [0.0; 3], energy: 0.0 }
+    PoseMsg {
+        station: Role::Master,
+        seq,
+        t_send: t,
+        p: [0.0; 3],
+        quat: [1.0, 0.0, 0.0, 0.0],
+        v: [0.0; 3],
+        w: [0.0; 3],
+        energy: 0.0,
+    }
 }
 
 fn text<T: serde::Serialize>(v: &T) -> String {

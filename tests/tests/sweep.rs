@@ -33,9 +33,8 @@ fn virtual_time_sweep_catches_the_unstable_point_and_tdpa_recovers_it() {
     req.vary = vec!["teleop.passivity=off,tdpa".parse::<Vary>().unwrap()];
     let rows = run(&req).expect("sweep runs");
     assert_eq!(rows.len(), 4);
-    let at = |lat: f64, pc: &str| {
-        rows.iter().find(|r| r.latency_ms == lat && r.vary[0].1 == pc).expect("point ran").clone()
-    };
+    let at =
+        |lat: f64, pc: &str| rows.iter().find(|r| r.latency_ms == lat && r.vary[0].1 == pc).expect("point ran").clone();
     let (free, plain, tdpa) = (at(0.0, "off"), at(50.0, "off"), at(50.0, "tdpa"));
     eprintln!("{plain:?}\n{tdpa:?}");
     assert!(free.stable && !plain.stable && tdpa.stable);
@@ -68,7 +67,12 @@ fn processes_sweep_at_0_50_and_200_ms() {
         assert_eq!(s["latency_ms"], r.latency_ms);
         let net = &s["network"]["master_to_slave"];
         let (sent, delivered) = (net["sent"].as_f64().unwrap(), net["delivered"].as_f64().unwrap());
-        eprintln!("{} ms: stable {}, teleop error {:.2} mm, {delivered}/{sent} delivered", r.latency_ms, r.stable, r.teleop_error_rms_m * 1e3);
+        eprintln!(
+            "{} ms: stable {}, teleop error {:.2} mm, {delivered}/{sent} delivered",
+            r.latency_ms,
+            r.stable,
+            r.teleop_error_rms_m * 1e3
+        );
         assert!(delivered >= 0.9 * sent, "{net}");
         assert!(r.stable, "{r:?}");
     }
