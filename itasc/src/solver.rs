@@ -47,7 +47,7 @@ pub fn solve(a: &DMatrix<f64>, rhs: &DVector<f64>, w: &DVector<f64>, cfg: &Solve
     if !(wa.iter().all(|x| x.is_finite()) && wb.iter().all(|x| x.is_finite())) {
         return nan();
     }
-    let Some(svd) = wa.try_svd(true, true, f64::EPSILON, 10_000) else {
+    let Some(svd) = wa.try_svd(true, true, f64::EPSILON * 5.0, 100_000) else {
         return nan();
     };
     let (u, vt) = (svd.u.as_ref().expect("u"), svd.v_t.as_ref().expect("v_t"));
