@@ -9,7 +9,8 @@
 //!   largest drop of the ports' summed energy less what the arms and loop a's spring hold,
 //!   below its running maximum, must stay under [`Stability::MAX_RETURNED_J`].
 //! - **Bounds**: every tool within [`Stability::MAX_EXCURSION_M`] of the teleoperation origin,
-//!   each simulated tool within [`Stability::MAX_SEPARATION_M`] of its real tool and of its peer.
+//!   each simulated tool within [`Stability::MAX_SEPARATION_M`] of its real tool and of its peer
+//!   (while both loops a are on and the engagement ramp is over).
 //! - **Oscillation**: the RMS of each tool's (real and simulated) distance from its own moving
 //!   average over `hand.period_s / 8`, per 1 s window (the operator's circles leave ~2 mm).
 //! - **Growth**, anywhere in the run: three windows rising in a row up to 3× the run's median
@@ -103,8 +104,9 @@ fn grows(ws: &[f64], floor: f64) -> bool {
     ws.windows(3).any(|w| w[0] < w[1] && w[1] < w[2] && w[2] > 3.0 * med && w[2] > floor)
 }
 
-/// RMS of the distance from a centred moving average of `half` samples each side, per window.
-fn oscillation(x: &[Vector3<f64>], half: usize, win: usize) -> Vec<f64> {
+/// RMS of the distance from a centred moving average of `half` samples each side, per window,
+/// over the rows that are `settled`.
+fn oscillation(x: &[Vector3<f64>], settled: &[bool], half: usize, win: usize) -> Vec<f64> {
     if x.len() < 2 * half + 1 {
         return Vec::new();
     }
@@ -114,7 +116,9 @@ fn oscillation(x: &[Vector3<f64>], half: usize, win: usize) -> Vec<f64> {
         if k > half {
             sum += x[k + half] - x[k - half - 1];
         }
-        res.push((x[k] - sum / (2 * half + 1) as f64).norm());
+        if settled[k] {
+            res.push((x[k] - sum / (2 * half + 1) as f64).norm());
+        }
     }
     res.chunks(win).filter(|c| c.len() * 2 >= win).map(rms).collect()
 }
@@ -157,11 +161,24 @@ fn energy(tr: &Trace, cfg: &TeleopConfig) -> Energy {
             stored.iter_mut().zip(tr.col(&format!("{p}_stored"))).for_each(|(s, a)| *s += a);
         }
     }
+    // loop a's spring exists while the master's loop a is on; what it holds when the peer
+    // appears (after a partition, say) no port put in, and what it holds when the peer goes no
+    // port gets back: both are boundary terms, not energy handed back
+    let mut boundary = vec![0.0; t.len()];
     if tr.has("s_sim_x") && tr.has("m_peer_active") {
         let ke = cfg.loops.coupling_stiffness();
         let (m, s, on) = (v3(tr, "m_sim"), v3(tr, "s_sim"), tr.col("m_peer_active"));
+        let mut charged = 0.0;
         for k in 0..t.len() {
-            stored[k] += 0.5 * (m[k] - s[k]).component_mul(&(m[k] - s[k])).dot(&ke) * on[k];
+            let h = 0.5 * (m[k] - s[k]).component_mul(&(m[k] - s[k])).dot(&ke);
+            let was = k > 0 && on[k - 1] > 0.0;
+            if on[k] > 0.0 && !was && k > 0 {
+                charged += h;
+            } else if on[k] == 0.0 && was {
+                charged -= 0.5 * (m[k - 1] - s[k - 1]).component_mul(&(m[k - 1] - s[k - 1])).dot(&ke);
+            }
+            stored[k] += h * on[k];
+            boundary[k] = charged;
         }
     }
     // the energy stored at the start (a set-up that starts stretched) is the first reference
@@ -171,7 +188,7 @@ fn energy(tr: &Trace, cfg: &TeleopConfig) -> Energy {
         let dt = t[k] - t[k - 1];
         e.operator_in_j += p_op[k] * dt;
         e.environment_in_j += p_env[k] * dt;
-        sum = e.operator_in_j + e.environment_in_j - stored[k];
+        sum = e.operator_in_j + e.environment_in_j + boundary[k] - stored[k];
         top = top.max(sum);
         e.ports_returned_max_j = e.ports_returned_max_j.max(top - sum);
     }
@@ -186,6 +203,31 @@ fn energy(tr: &Trace, cfg: &TeleopConfig) -> Energy {
         }
     }
     e
+}
+
+/// Per row: both stations' loop a on (without `*_peer_active` columns: always), and not within
+/// `ramp_s` of an engagement (a re-engagement pulls the two simulated tools together at the
+/// capped speed: a transient, not an oscillation).
+fn engagement(tr: &Trace, ramp_s: f64) -> (Vec<bool>, Vec<bool>) {
+    let on = |p: &str| {
+        let c = format!("{p}_peer_active");
+        if tr.has(&c) {
+            tr.col(&c).iter().map(|v| *v > 0.0).collect()
+        } else {
+            vec![true; tr.len()]
+        }
+    };
+    let (m, s, t) = (on("m"), on("s"), tr.col("t"));
+    let paired = tr.has("s_real_x");
+    let engaged: Vec<bool> = (0..tr.len()).map(|k| m[k] && s[k]).collect();
+    let (mut settled, mut since) = (Vec::with_capacity(tr.len()), f64::NEG_INFINITY);
+    for k in 0..tr.len() {
+        if paired && k > 0 && engaged[k] && !engaged[k - 1] {
+            since = t[k];
+        }
+        settled.push(!paired || t[k] - since >= ramp_s || !engaged[k]);
+    }
+    (engaged, settled)
 }
 
 /// The verdict's parts for one run's trace.
@@ -209,6 +251,7 @@ pub fn assess(tr: &Trace, cfg: &TeleopConfig) -> Stability {
     let prefixes: Vec<&str> = ["m", "s"].into_iter().filter(|p| tr.has(&format!("{p}_real_x"))).collect();
     let speed = prefixes.iter().flat_map(|p| tr.col(&format!("{p}_speed_ratio")));
     s.max_joint_speed_ratio = speed.fold(0.0, |m: f64, v| if v.is_finite() { m.max(v) } else { f64::INFINITY });
+    let (engaged, settled) = engagement(tr, cfg.supervision.ramp_s);
     let mut growing = false;
     let sims: Vec<Vec<Vector3<f64>>> = prefixes.iter().map(|p| v3(tr, &format!("{p}_sim"))).collect();
     for (p, sim) in prefixes.iter().zip(&sims) {
@@ -217,7 +260,7 @@ pub fn assess(tr: &Trace, cfg: &TeleopConfig) -> Stability {
         s.max_tool_accel_rms_mps2 = acc.iter().copied().fold(s.max_tool_accel_rms_mps2, f64::max);
         growing |= grows(&acc, 0.5);
         for (tool, x) in [("real", &real), ("sim", sim)] {
-            let osc = oscillation(x, half, win);
+            let osc = oscillation(x, &settled, half, win);
             // over 3 mm: the operator's circles (and their ramp at the start) leave 2-2.5 mm
             growing |= grows(&osc, 0.003);
             let m = osc.iter().copied().fold(0.0, f64::max);
@@ -230,7 +273,11 @@ pub fn assess(tr: &Trace, cfg: &TeleopConfig) -> Stability {
         s.separation_max_m = real.iter().zip(sim).map(|(a, b)| (a - b).norm()).fold(s.separation_max_m, f64::max);
     }
     if let [m, sl] = sims.as_slice() {
-        s.separation_max_m = m.iter().zip(sl).map(|(a, b)| (a - b).norm()).fold(s.separation_max_m, f64::max);
+        // the peers apart only counts while both loops a are on and past the engagement ramp
+        // (after a partition the master has moved on; the cap brings them together at 5 cm/s)
+        for k in (0..m.len()).filter(|k| engaged[*k] && settled[*k]) {
+            s.separation_max_m = s.separation_max_m.max((m[k] - sl[k]).norm());
+        }
     }
     s.growing_oscillation = growing;
     s.energy = energy(tr, cfg);

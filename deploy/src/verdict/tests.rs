@@ -130,3 +130,33 @@ fn a_nan_in_the_controller_or_the_trace_is_not_stable() {
     tr.rows[300][i] = f64::NAN;
     assert!(!verdict(&tr).stable(), "a NaN in any column");
 }
+
+#[test]
+fn a_partition_and_its_capped_rejoin_are_not_instability() {
+    // the slave holds from 10 s to 12 s while the master moves on 7 cm; both loops a are off
+    // meanwhile; then the slave closes the gap at the 5 cm/s cap: a transient of the design
+    let hold = |t: f64| -> Vector3<f64> {
+        let (stop, back) = (circle(10.0), (t - 12.0).max(0.0) * 0.05);
+        if t < 10.0 {
+            circle(t)
+        } else {
+            let gap = circle(t) - stop;
+            let d = gap.norm();
+            if d <= back {
+                circle(t)
+            } else {
+                stop + gap * (back / d)
+            }
+        }
+    };
+    let mut tr = trace(30.0, [Box::new(circle), Box::new(circle), Box::new(hold), Box::new(hold)], pushing);
+    for p in ["m", "s"] {
+        tr.names.push(format!("{p}_peer_active"));
+    }
+    for row in tr.rows.iter_mut() {
+        let on = if (10.0..12.0).contains(&row[0]) { 0.0 } else { 1.0 };
+        row.extend([on, on]);
+    }
+    let s = verdict(&tr);
+    assert!(s.stable(), "{s:#?}");
+}
