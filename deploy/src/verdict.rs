@@ -14,7 +14,7 @@
 //! - **Oscillation**: the RMS of each tool's (real and simulated) distance from its own moving
 //!   average over `hand.period_s / 8`, per 1 s window (the operator's circles leave ~2 mm).
 //! - **Growth**, anywhere in the run: three windows rising in a row up to 3× the run's median
-//!   (and over 0.5 m/s² or 3 mm).
+//!   (and over 2 m/s², 40 % of the limit, or 3 mm).
 //! - **Finite**: every column of the trace but the fixture deviation (NaN without a fixture), and
 //!   no cycle whose controller output was not finite (the simulated robot would hold it).
 
@@ -258,7 +258,8 @@ pub fn assess(tr: &Trace, cfg: &TeleopConfig) -> Stability {
         let real = v3(tr, &format!("{p}_real"));
         let acc = accel_windows(&real, &tr.col(&format!("{p}_meas_t")), win);
         s.max_tool_accel_rms_mps2 = acc.iter().copied().fold(s.max_tool_accel_rms_mps2, f64::max);
-        growing |= grows(&acc, 0.5);
+        // growth toward the limit: past 40 % of it (a plateau at 1 m/s² under load is not growth)
+        growing |= grows(&acc, 0.4 * Stability::MAX_ACCEL_RMS);
         for (tool, x) in [("real", &real), ("sim", sim)] {
             let osc = oscillation(x, &settled, half, win);
             // over 3 mm: the operator's circles (and their ramp at the start) leave 2-2.5 mm

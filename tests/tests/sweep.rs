@@ -52,11 +52,18 @@ fn virtual_time_sweep_catches_the_unstable_point_and_tdpa_recovers_it() {
 }
 
 /// The real processes over Zenoh on loopback at 0, 50 and 200 ms one way, with the passivity
-/// layer on: each point is its own run with its own summary, all stable.
+/// layer on: each point is its own run with its own summary, all stable. Plain
+/// position-position at 50 ms goes unstable as processes too (measured: joints at 5.7 times
+/// their speed limit within 30 s).
 #[test]
 fn processes_sweep_at_0_50_and_200_ms() {
+    let mut plain = request(Mode::Processes, &[50.0], "sweep-proc-plain");
+    plain.duration_s = Some(30.0);
+    let rows = run(&plain).expect("sweep runs");
+    eprintln!("plain 50 ms: {:?}", rows[0]);
+    assert!(!rows[0].stable, "{:?}", rows[0]);
     let mut req = request(Mode::Processes, &[0.0, 50.0, 200.0], "sweep-proc");
-    req.duration_s = Some(10.0);
+    req.duration_s = Some(20.0);
     req.sets = vec!["teleop.passivity=tdpa".into()];
     let rows = run(&req).expect("sweep runs");
     assert_eq!(rows.len(), 3);
