@@ -28,8 +28,9 @@ pub struct TeleopConfig {
     pub channel: Channels,
     /// Peer and arm timeouts, extrapolation, re-engagement ramp.
     pub supervision: station::Supervision,
-    /// The passivity layer on loop a's coupling (`teleop.passivity = "off" | "tdpa"`).
-    pub teleop: station::passivity::Passivity,
+    /// The pair's own settings: the passivity layer (`teleop.passivity`) and motion scaling
+    /// (`teleop.scale`).
+    pub teleop: station::config::TeleopSettings,
 }
 
 impl Default for TeleopConfig {

@@ -47,6 +47,8 @@ pub struct Checks {
     pub stiffness_master_force_n: Option<f64>,
     pub stiffness_applied_force_n: Option<f64>,
     pub stiffness_sim_gap_m: Option<f64>,
+    /// The object's force on the slave along the push (N): `s` times the master's with scaling.
+    pub stiffness_slave_contact_force_n: Option<f64>,
     pub stiffness_rel_error: Option<f64>,
     /// The physical eq. 16 window: the real tool's speed where it starts and at the end (the arm's
     /// momentum there is what the impulse does not account for), m/s.
@@ -198,7 +200,17 @@ pub fn compute(scenario: Scenario, cfg: &TeleopConfig, tr: &Trace) -> (Metrics, 
         let range = tr.len() - w..tr.len();
         let mean = |xs: &[f64]| xs.iter().sum::<f64>() / xs.len() as f64;
         let f_m = mean(&range.clone().map(|k| -m_force[k].dot(&a)).collect::<Vec<_>>());
-        let gap = mean(&range.map(|k| (m_sim[k] - s_sim[k]).dot(&a)).collect::<Vec<_>>());
+        // with motion scaling s the master's spring pulls toward the slave's pose over s
+        let s_scale = cfg.teleop.scale;
+        let gap = mean(&range.clone().map(|k| (m_sim[k] - s_sim[k] / s_scale).dot(&a)).collect::<Vec<_>>());
+        if tr.has("s_contact_x") {
+            // the object's force on the slave against the master's: the operator feels the
+            // contact scaled by 1/s (both stations' springs are Ke)
+            let r = cfg.slave.registration.pose().r.inverse();
+            let contact = v3(tr, "s_contact");
+            let f_s = mean(&range.map(|k| -(r * contact[k]).dot(&a)).collect::<Vec<_>>());
+            c.stiffness_slave_contact_force_n = Some(f_s);
+        }
         let measured = f_m / gap;
         let l = &cfg.loops;
         let predicted = l.a.kp.axes()[ai] * l.a.weight.powi(2) / (l.b.admittance_lin * l.b.weight.powi(2));

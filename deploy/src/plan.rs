@@ -46,7 +46,7 @@ pub fn plan(
         fixture,
         start_from_arm: scenario != Scenario::Admittance,
         run: run.clone(),
-        passivity: cfg.teleop,
+        teleop_settings: cfg.teleop,
     };
     let m_q = rig.master.station.robot.q.as_slice().to_vec();
     let master = station(&cfg.master, &m_q, cfg.channel.to_master, scenario.has_slave(), false);

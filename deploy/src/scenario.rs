@@ -86,7 +86,7 @@ pub fn node_settings(scenario: Scenario, cfg: &TeleopConfig, channel: station::C
         channel,
         // the admittance check starts the simulated robot away from the arm on purpose
         start_from_arm: scenario != Scenario::Admittance,
-        passivity: cfg.teleop,
+        teleop: cfg.teleop,
         coupling: station::passivity::Coupling::of(&cfg.loops),
     }
 }

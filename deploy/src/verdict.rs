@@ -167,7 +167,10 @@ fn energy(tr: &Trace, cfg: &TeleopConfig) -> Energy {
     let mut boundary = vec![0.0; t.len()];
     if tr.has("s_sim_x") && tr.has("m_peer_active") {
         let ke = cfg.loops.coupling_stiffness();
-        let (m, s, on) = (v3(tr, "m_sim"), v3(tr, "s_sim"), tr.col("m_peer_active"));
+        // with motion scaling the master's spring is between its tool and the slave's over s
+        let inv = 1.0 / cfg.teleop.scale;
+        let (m, on) = (v3(tr, "m_sim"), tr.col("m_peer_active"));
+        let s: Vec<Vector3<f64>> = v3(tr, "s_sim").iter().map(|v| v * inv).collect();
         let mut charged = 0.0;
         for k in 0..t.len() {
             let h = 0.5 * (m[k] - s[k]).component_mul(&(m[k] - s[k])).dot(&ke);
@@ -276,8 +279,9 @@ pub fn assess(tr: &Trace, cfg: &TeleopConfig) -> Stability {
     if let [m, sl] = sims.as_slice() {
         // the peers apart only counts while both loops a are on and past the engagement ramp
         // (after a partition the master has moved on; the cap brings them together at 5 cm/s)
+        let inv = 1.0 / cfg.teleop.scale;
         for k in (0..m.len()).filter(|k| engaged[*k] && settled[*k]) {
-            s.separation_max_m = s.separation_max_m.max((m[k] - sl[k]).norm());
+            s.separation_max_m = s.separation_max_m.max((m[k] - sl[k] * inv).norm());
         }
     }
     s.growing_oscillation = growing;

@@ -331,3 +331,45 @@ impl Loops {
         }
     }
 }
+
+/// The teleoperation pair's own settings (`teleop.*`): the passivity layer and motion scaling.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TeleopSettings {
+    /// `off`, `tdpa` or `tdpa_channel` (`crate::passivity`).
+    pub passivity: crate::passivity::Mode,
+    /// Drift compensation time constant of the channel controller, s.
+    pub drift_tau_s: f64,
+    /// Largest margin the passivity controllers may spend, J.
+    pub reservoir_j: f64,
+    /// Motion scaling s in (0, 1]: the slave's translation is s times the master's (in the
+    /// teleoperation frame, about its origin), and the master's target from the slave 1/s times
+    /// the slave's. Rotations are not scaled.
+    pub scale: f64,
+}
+
+impl Default for TeleopSettings {
+    fn default() -> Self {
+        Self { passivity: crate::passivity::Mode::Off, drift_tau_s: 1.0, reservoir_j: 0.005, scale: 1.0 }
+    }
+}
+
+impl TeleopSettings {
+    /// Keys are named as `teleop.<key>`.
+    pub fn validate(&self) -> Result<(), Invalid> {
+        itasc::invalid::positive("teleop.drift_tau_s", self.drift_tau_s)?;
+        itasc::invalid::positive("teleop.reservoir_j", self.reservoir_j)?;
+        if !(self.scale > 0.0 && self.scale <= 1.0) {
+            return Err(Invalid::new("teleop.scale", format!("must be in (0, 1], got {}", self.scale)));
+        }
+        Ok(())
+    }
+
+    /// What this station multiplies the peer's translation by: s at the slave, 1/s at the master.
+    pub fn peer_scale(&self, role: protocol::Role) -> f64 {
+        match role {
+            protocol::Role::Master => 1.0 / self.scale,
+            protocol::Role::Slave => self.scale,
+        }
+    }
+}

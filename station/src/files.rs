@@ -2,9 +2,9 @@
 //! reading the file is the driver's business.
 
 use crate::channel::ChannelConfig;
+use crate::config::TeleopSettings;
 use crate::config::{Loops, Solver, StationArm};
 use crate::node::NodeSettings;
-use crate::passivity::Passivity;
 use crate::supervise::Supervision;
 use itasc::Invalid;
 use protocol::RunTiming;
@@ -34,9 +34,9 @@ pub struct StationProcessConfig {
     pub start_from_arm: bool,
     /// The run's epoch and duration, shared by every process.
     pub run: RunTiming,
-    /// The passivity layer on loop a (`teleop.*` of the run's configuration).
+    /// The pair's settings (`teleop.*` of the run's configuration: passivity layer, scaling).
     #[serde(default)]
-    pub passivity: Passivity,
+    pub teleop_settings: TeleopSettings,
 }
 
 fn yes() -> bool {
@@ -56,7 +56,7 @@ impl StationProcessConfig {
         }
         self.loops.validate()?;
         self.supervision.validate()?;
-        self.passivity.validate()?;
+        self.teleop_settings.validate()?;
         self.channel.validate().map_err(|e| e.within("channel"))?;
         self.run.check().map_err(|e| Invalid::new(format!("run.{}", e.key), e.problem))
     }
@@ -68,7 +68,7 @@ impl StationProcessConfig {
             supervision: self.supervision,
             channel: self.channel,
             start_from_arm: self.start_from_arm,
-            passivity: self.passivity,
+            teleop: self.teleop_settings,
             coupling: crate::passivity::Coupling::of(&self.loops),
         }
     }

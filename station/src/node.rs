@@ -17,7 +17,8 @@
 //! - a status message once a second.
 
 use crate::channel::{Channel, ChannelConfig, ChannelStats};
-use crate::passivity::{Coupling, Passivity, StationPort, Tdpa};
+use crate::config::TeleopSettings;
+use crate::passivity::{Coupling, StationPort, Tdpa};
 use crate::record::{record, Measured};
 use crate::station::{base_to_msg, Station};
 use crate::supervise::{PeerLink, Supervision};
@@ -39,7 +40,7 @@ pub struct NodeSettings {
     /// Start the simulated robot at the arm's first measured joints.
     pub start_from_arm: bool,
     /// The passivity layer on loop a's coupling, and that coupling as a spring.
-    pub passivity: Passivity,
+    pub teleop: TeleopSettings,
     pub coupling: Coupling,
 }
 
@@ -117,8 +118,8 @@ impl StationNode {
             kq: DVector::from_column_slice(&cfg.kq),
             link: PeerLink::new(cfg.supervision),
             channel: Channel::new(cfg.channel),
-            tdpa: Tdpa::new(cfg.passivity, cfg.coupling),
-            port: StationPort::new(cfg.passivity.reservoir_j),
+            tdpa: Tdpa::new(cfg.teleop, cfg.coupling),
+            port: StationPort::new(cfg.teleop.reservoir_j),
             ff_b: station
                 .controller
                 .loops
@@ -153,9 +154,14 @@ impl StationNode {
 
     /// One tick at time `now` (the run's clock).
     pub fn tick(&mut self, now: f64, inp: Inputs) -> Tick {
+        let scale = self.cfg.teleop.peer_scale(self.station.role);
         for (msg, at) in inp.peer_poses {
             self.report.poses_received += 1;
-            self.channel.send(*at, *msg);
+            // motion scaling: the peer's translation about the teleoperation frame's origin
+            let mut m = *msg;
+            m.p = m.p.map(|x| x * scale);
+            m.v = m.v.map(|x| x * scale);
+            self.channel.send(*at, m);
         }
         if let Some(m) = self.channel.recv(now) {
             self.link.observe(m, now);
@@ -207,7 +213,7 @@ impl StationNode {
         let step = self.station.step(dt, &qr, &qr_dot, target.as_ref());
         let f_ctrl = crate::record::controller_force(&self.station, &qr, &tau, &self.kq);
         let scale = self.port.update(self.tdpa.own_work, &f_ctrl, &step.out.o1b_twist.v, &tau, &self.kq, dt);
-        if let (Some((i, ff)), true) = (self.ff_b, self.cfg.passivity.passivity.stations()) {
+        if let (Some((i, ff)), true) = (self.ff_b, self.cfg.teleop.passivity.stations()) {
             self.station.controller.loops[i].feed_forward = ff * scale;
         }
         self.setpoint_seq += 1;

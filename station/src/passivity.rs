@@ -34,6 +34,7 @@
 mod station_port;
 pub use station_port::StationPort;
 
+use crate::config::TeleopSettings;
 use crate::supervise::PeerTarget;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -63,30 +64,6 @@ impl Mode {
     }
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct Passivity {
-    pub passivity: Mode,
-    /// Drift compensation time constant, s.
-    pub drift_tau_s: f64,
-    /// Largest margin the controller may spend, J.
-    pub reservoir_j: f64,
-}
-
-impl Default for Passivity {
-    fn default() -> Self {
-        Self { passivity: Mode::Off, drift_tau_s: 1.0, reservoir_j: 0.005 }
-    }
-}
-
-impl Passivity {
-    /// Keys are named as `teleop.<key>`.
-    pub fn validate(&self) -> Result<(), itasc::Invalid> {
-        itasc::invalid::positive("teleop.drift_tau_s", self.drift_tau_s)?;
-        itasc::invalid::positive("teleop.reservoir_j", self.reservoir_j)
-    }
-}
-
 /// Loop a as a spring: its stiffness per translational axis (N/m) and the lead of its fed-forward
 /// twist (s): loop a pulls the simulated tool toward `p + lead · v` as a spring of stiffness `ke`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -104,7 +81,7 @@ impl Coupling {
 /// The observer's and controller's state at one station.
 #[derive(Debug, Clone)]
 pub struct Tdpa {
-    cfg: Passivity,
+    cfg: TeleopSettings,
     ke: Vector3<f64>,
     lead: Vector3<f64>,
     /// The (shaped) target, the peer's last raw position, and this station's tool at the last
@@ -128,7 +105,7 @@ pub struct Tdpa {
 }
 
 impl Tdpa {
-    pub fn new(cfg: Passivity, coupling: Coupling) -> Self {
+    pub fn new(cfg: TeleopSettings, coupling: Coupling) -> Self {
         Self {
             cfg,
             ke: coupling.ke,

@@ -143,3 +143,23 @@ fn backdrive_apparent_damping() {
     assert!(b > 0.0 && b_late > b, "{b} {b_late}");
     assert!(metric(&j, "master_force_peak_n") < 0.05 * metric(&j, "backdrive_hand_force_rms_n"));
 }
+
+/// Motion scaling (`teleop.scale` = s): the slave moves s times the master, the master's target
+/// is the slave's pose over s. Against the object the operator then feels eq. 20's `Ke` in the
+/// master's own coordinates, `f_m = Ke (y_m − y_s / s)`, and the slave presses s times the
+/// master's force.
+#[test]
+fn scaled_stiffness_is_eq20_in_the_masters_coordinates() {
+    for s in [0.5, 0.2] {
+        let (_, j) = run(Scenario::Stiffness, &format!("scaled-{s}"), &[&format!("teleop.scale={s}")], |_| {});
+        within(metric(&j, "measured_stiffness_n_per_m"), 400.0, 0.05, &format!("Ke with scale {s}"));
+        let (f_m, f_s) = (
+            j["checks"]["stiffness_master_force_n"].as_f64().unwrap(),
+            j["checks"]["stiffness_slave_contact_force_n"].as_f64().unwrap(),
+        );
+        eprintln!("scale {s}: master {f_m:.3} N, slave contact {f_s:.3} N, stable {}", j["stable"]);
+        if s == 0.5 {
+            within(f_s / f_m, s, 0.05, "slave force over master force, s = 0.5");
+        }
+    }
+}

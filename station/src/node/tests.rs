@@ -23,7 +23,7 @@ fn slave() -> StationNode {
         supervision: Supervision::default(),
         channel: ChannelConfig::default(),
         start_from_arm: true,
-        passivity: Default::default(),
+        teleop: Default::default(),
         coupling: crate::passivity::Coupling::of(&loops),
     };
     StationNode::new(st, cfg)
