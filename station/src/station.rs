@@ -10,9 +10,6 @@ use itasc::sim_robot::{LimitReport, SimRobot};
 use nalgebra::{DVector, Quaternion, UnitQuaternion, Vector3};
 use protocol::{PoseMsg, Role};
 
-/// The engagement cap's lever: the tool's angular speed is capped at the linear cap over it.
-pub const ENGAGE_LEVER_M: f64 = 0.1;
-
 #[derive(Debug, Clone)]
 pub struct Station {
     pub role: Role,
@@ -141,15 +138,11 @@ impl Station {
             Some(_) => {}
         }
         if let Some(cap) = self.engage_cap {
-            // the tool's angular speed too, at the same speed at a 10 cm lever (0.5 rad/s for
-            // 0.05 m/s): a registration that turns the frame must not swing the arm round
-            let cap_rot = cap / ENGAGE_LEVER_M;
             let v = (out.jacobian.rows(0, 3) * &qdot).norm();
-            let w = (out.jacobian.rows(3, 3) * &qdot).norm();
-            let k = (if v > cap { cap / v } else { 1.0 }).min(if w > cap_rot { cap_rot / w } else { 1.0 });
-            qdot *= k;
-            let settled = self.peer_pull(&out).is_some_and(|(lin, rot)| lin < cap && rot < cap_rot);
-            if peer.is_some_and(|p| p.speed_cap.is_none()) && settled {
+            if v > cap {
+                qdot *= cap / v;
+            }
+            if peer.is_some_and(|p| p.speed_cap.is_none()) && self.peer_pull(&out).is_some_and(|p| p < cap) {
                 self.engage_cap = None;
             }
         }
@@ -160,14 +153,12 @@ impl Station {
         StationStep { setpoint: self.robot.q.clone(), o2_next, twist, out, limits }
     }
 
-    /// Loop a's pull on the simulated tool while it is active: `Kp,a |p_error|` (m/s) and
-    /// `Kp,a |angle error|` (rad/s).
-    fn peer_pull(&self, out: &ControllerOutput) -> Option<(f64, f64)> {
+    /// Loop a's pull on the simulated tool, `Kp,a |p_error|` (m/s), while it is active.
+    fn peer_pull(&self, out: &ControllerOutput) -> Option<f64> {
         self.controller.loops.iter().zip(&out.loops).find_map(|(spec, rep)| match (&spec.gain, rep.active) {
-            (itasc::Gain::Fixed(kp), true) if spec.source == itasc::Source::Peer => Some((
-                kp[0].max(kp[1]).max(kp[2]) * rep.chi.fixed_rows::<3>(0).norm(),
-                kp[3].max(kp[4]).max(kp[5]) * rep.chi.fixed_rows::<3>(3).norm(),
-            )),
+            (itasc::Gain::Fixed(kp), true) if spec.source == itasc::Source::Peer => {
+                Some(kp[0].max(kp[1]).max(kp[2]) * rep.chi.fixed_rows::<3>(0).norm())
+            }
             _ => None,
         })
     }
