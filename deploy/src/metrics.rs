@@ -163,16 +163,15 @@ pub fn compute(scenario: Scenario, cfg: &TeleopConfig, tr: &Trace) -> (Metrics, 
         if tr.has("m_hand_impulse_x") && tr.len() > 2 {
             let gb = cfg.master.registration.pose().r * g;
             let imp = v3(tr, "m_hand_impulse");
-            let tool_v: Vec<f64> = (0..tr.len())
-                .map(|k| Vector3::new(tr.col("m_tool_vx")[k], tr.col("m_tool_vy")[k], tr.col("m_tool_vz")[k]).dot(&gb))
-                .collect();
+            let (vx, vy, vz) = (tr.col("m_tool_vx"), tr.col("m_tool_vy"), tr.col("m_tool_vz"));
+            let tool_v = |k: usize| Vector3::new(vx[k], vy[k], vz[k]).dot(&gb);
             let k0 = limited.iter().rposition(|l| *l > 0.0).map_or(0, |k| k + 1).min(tr.len() - 1);
             let n = tr.len() - 1;
             let gap = |k: usize| (m_sim[k] - m_real[k]).dot(&g);
             let impulse = (imp[n] - imp[k0]).dot(&gb);
             m.measured_admittance_hand_m_per_s_per_n = Some((gap(n) - gap(k0)) / impulse);
-            c.admittance_hand_start_speed_mps = Some(tool_v[k0].abs());
-            c.admittance_hand_end_speed_mps = Some(tool_v[n].abs());
+            c.admittance_hand_start_speed_mps = Some(tool_v(k0).abs());
+            c.admittance_hand_end_speed_mps = Some(tool_v(n).abs());
         }
     }
     if scenario == Scenario::Backdrive && tr.has("m_hand_x") && tr.has("m_tool_vx") {
@@ -212,8 +211,8 @@ pub fn compute(scenario: Scenario, cfg: &TeleopConfig, tr: &Trace) -> (Metrics, 
             c.stiffness_slave_contact_force_n = Some(f_s);
         }
         let measured = f_m / gap;
-        let l = &cfg.loops;
-        let predicted = l.a.kp.axes()[ai] * l.a.weight.powi(2) / (l.b.admittance_lin * l.b.weight.powi(2));
+        // eq. 20: Kp,a w_a² / (𝒦p w_b²) on this axis
+        let predicted = cfg.loops.coupling_stiffness()[ai];
         m.measured_stiffness_n_per_m = Some(measured);
         m.predicted_stiffness_n_per_m = Some(predicted);
         c.stiffness_master_force_n = Some(f_m);

@@ -5,7 +5,6 @@
 
 use crate::compose::ComposeRequest;
 use crate::request::RunRequest;
-use crate::scenario::Scenario;
 use crate::summary::Summary;
 use anyhow::{bail, Context, Result};
 use serde::Serialize;
@@ -54,17 +53,15 @@ impl std::str::FromStr for Vary {
 
 #[derive(Debug, Clone)]
 pub struct SweepRequest {
-    pub scenario: Scenario,
+    /// What every point shares: scenario, duration, rate, configuration file and `--set`s (its
+    /// channel, seed, output and mode are the sweep's per point).
+    pub base: RunRequest,
     pub mode: Mode,
     pub latencies_ms: Vec<f64>,
     pub jitter_ms: f64,
     pub loss: f64,
     pub seeds: u64,
     pub vary: Vec<Vary>,
-    pub duration_s: Option<f64>,
-    pub rate_hz: Option<f64>,
-    pub config: Option<PathBuf>,
-    pub sets: Vec<String>,
     pub out: PathBuf,
     /// In-process points run at once (default: the cores).
     pub jobs: usize,
@@ -153,12 +150,8 @@ fn point_dir(req: &SweepRequest, k: usize, p: &Point) -> PathBuf {
 }
 
 fn run_request(req: &SweepRequest, p: &Point, dir: &Path) -> RunRequest {
-    let mut r = RunRequest::new(req.scenario);
+    let mut r = req.base.clone();
     r.in_process = req.mode == Mode::InProcess;
-    r.duration_s = req.duration_s;
-    r.rate_hz = req.rate_hz;
-    r.config = req.config.clone();
-    r.sets = req.sets.clone();
     r.sets.extend(p.vary.iter().map(|(k, v)| format!("{k}={v}")));
     r.seed = Some(p.seed);
     if req.mode != Mode::Compose {
@@ -215,7 +208,7 @@ pub fn run(req: &SweepRequest) -> Result<Vec<Row>> {
     let jobs = if req.mode == Mode::InProcess { req.jobs.max(1).min(n) } else { 1 };
     eprintln!(
         "[sweep] {} {}: {n} points, {jobs} at a time, into {}",
-        req.scenario.name(),
+        req.base.scenario.name(),
         req.mode.name(),
         req.out.display()
     );

@@ -54,7 +54,7 @@ pub fn csv(rows: &[Row]) -> String {
 pub fn markdown(req: &SweepRequest, rows: &[Row]) -> String {
     let mut s = format!(
         "# sweep: {} ({}), jitter {} ms, loss {}\n\n",
-        req.scenario.name(),
+        req.base.scenario.name(),
         req.mode.name(),
         req.jitter_ms,
         req.loss
@@ -147,7 +147,7 @@ pub fn plot(req: &SweepRequest, rows: &[Row], path: &std::path::Path) -> Result<
     ];
     let title = format!(
         "sweep: {} ({}), jitter {} ms, loss {}; crosses: unstable",
-        req.scenario.name(),
+        req.base.scenario.name(),
         req.mode.name(),
         req.jitter_ms,
         req.loss

@@ -166,22 +166,22 @@ fn energy(tr: &Trace, cfg: &TeleopConfig) -> Energy {
     // port gets back: both are boundary terms, not energy handed back
     let mut boundary = vec![0.0; t.len()];
     if tr.has("s_sim_x") && tr.has("m_peer_active") {
-        let ke = cfg.loops.coupling_stiffness();
+        let spring = station::passivity::Coupling::of(&cfg.loops);
         // with motion scaling the master's spring is between its tool and the slave's over s
         let inv = 1.0 / cfg.teleop.scale;
-        let (m, on) = (v3(tr, "m_sim"), tr.col("m_peer_active"));
-        let s: Vec<Vector3<f64>> = v3(tr, "s_sim").iter().map(|v| v * inv).collect();
-        let mut charged = 0.0;
+        let (m, s, on) = (v3(tr, "m_sim"), v3(tr, "s_sim"), tr.col("m_peer_active"));
+        let (mut charged, mut h_prev) = (0.0, 0.0);
         for k in 0..t.len() {
-            let h = 0.5 * (m[k] - s[k]).component_mul(&(m[k] - s[k])).dot(&ke);
-            let was = k > 0 && on[k - 1] > 0.0;
-            if on[k] > 0.0 && !was && k > 0 {
+            let h = spring.energy(&(m[k] - s[k] * inv));
+            let (now, was) = (on[k] > 0.0, k > 0 && on[k - 1] > 0.0);
+            if now && !was && k > 0 {
                 charged += h;
-            } else if on[k] == 0.0 && was {
-                charged -= 0.5 * (m[k - 1] - s[k - 1]).component_mul(&(m[k - 1] - s[k - 1])).dot(&ke);
+            } else if !now && was {
+                charged -= h_prev;
             }
             stored[k] += h * on[k];
             boundary[k] = charged;
+            h_prev = h;
         }
     }
     // the energy stored at the start (a set-up that starts stretched) is the first reference

@@ -211,6 +211,7 @@ impl StationNode {
         let x = self.station.registration.inverse().compose(&self.station.o2()).p;
         let target = self.tdpa.filter(target, x, dt);
         let step = self.station.step(dt, &qr, &qr_dot, target.as_ref());
+        // the joint controller's tool force, once per step: the station port's input and the trace's
         let f_ctrl = crate::record::controller_force(&self.station, &qr, &tau, &self.kq);
         let scale = self.port.update(self.tdpa.own_work, &f_ctrl, &step.out.o1b_twist.v, &tau, &self.kq, dt);
         if let (Some((i, ff)), true) = (self.ff_b, self.cfg.teleop.passivity.stations()) {
@@ -226,8 +227,8 @@ impl StationNode {
         tick.pose = Some(pose);
         let mut row = RowBuilder::new(self.columns.is_empty());
         row.put("", "t", now);
-        let measured = Measured { t: m.t, qr: &qr, qr_dot: &qr_dot, tau: &tau };
-        record(&mut row, self.prefix(), &self.station, &step, &measured, &self.kq);
+        let measured = Measured { t: m.t, qr: &qr, qr_dot: &qr_dot, tau: &tau, force: f_ctrl };
+        record(&mut row, self.prefix(), &self.station, &step, &measured);
         crate::record::record_passivity(&mut row, self.prefix(), &self.tdpa, &self.port);
         if self.columns.is_empty() {
             self.columns = std::mem::take(&mut row.names);

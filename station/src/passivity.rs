@@ -76,14 +76,18 @@ impl Coupling {
     pub fn of(loops: &crate::config::Loops) -> Self {
         Self { ke: loops.coupling_stiffness(), lead: loops.coupling_lead() }
     }
+
+    /// The spring's energy at a stretch `d` (target − tool), J.
+    pub fn energy(&self, d: &Vector3<f64>) -> f64 {
+        0.5 * d.component_mul(d).dot(&self.ke)
+    }
 }
 
 /// The observer's and controller's state at one station.
 #[derive(Debug, Clone)]
 pub struct Tdpa {
     cfg: TeleopSettings,
-    ke: Vector3<f64>,
-    lead: Vector3<f64>,
+    coupling: Coupling,
     /// The (shaped) target, the peer's last raw position, and this station's tool at the last
     /// step, all in the teleoperation frame.
     target: Option<Vector3<f64>>,
@@ -108,8 +112,7 @@ impl Tdpa {
     pub fn new(cfg: TeleopSettings, coupling: Coupling) -> Self {
         Self {
             cfg,
-            ke: coupling.ke,
-            lead: coupling.lead,
+            coupling,
             target: None,
             peer_prev: None,
             own: None,
@@ -125,7 +128,7 @@ impl Tdpa {
     }
 
     fn h(&self, target: &Vector3<f64>, x: &Vector3<f64>) -> f64 {
-        0.5 * (target - x).component_mul(&(target - x)).dot(&self.ke)
+        self.coupling.energy(&(target - x))
     }
 
     /// The target's distance from the peer's pose, m.
@@ -170,7 +173,7 @@ impl Tdpa {
         };
         // loop a's effective target: the peer's pose plus its fed-forward twist, `Kp,a (p − x) +
         // ff v = Kp,a (p + lead v − x)`; the observer accounts for all of loop a's pull
-        let p = Vector3::from(peer.msg.p) + Vector3::from(peer.msg.v).component_mul(&self.lead);
+        let p = Vector3::from(peer.msg.p) + Vector3::from(peer.msg.v).component_mul(&self.coupling.lead);
         let grown = (peer.msg.energy - self.peer_sent).max(0.0);
         self.peer_sent = self.peer_sent.max(peer.msg.energy);
         self.margin = (self.margin + grown).min(self.cfg.reservoir_j);

@@ -15,6 +15,8 @@ pub struct Measured<'a> {
     pub qr: &'a DVector<f64>,
     pub qr_dot: &'a DVector<f64>,
     pub tau: &'a DVector<f64>,
+    /// The joint controller's force at the tool from `tau` ([`controller_force`]), arm base frame.
+    pub force: Vector3<f64>,
 }
 
 /// The force (N) the joint controller exerts at the tool, from the measured torques.
@@ -63,7 +65,7 @@ pub fn record_passivity(
 }
 
 /// Append this station's columns (prefix `m` or `s`) to `row`.
-pub fn record(row: &mut RowBuilder, prefix: &str, st: &Station, step: &StationStep, m: &Measured, kq: &DVector<f64>) {
+pub fn record(row: &mut RowBuilder, prefix: &str, st: &Station, step: &StationStep, m: &Measured) {
     let reg_inv = st.registration.inverse();
     let to_tele = |p: &Pose| reg_inv.compose(p).p;
     let out = &step.out;
@@ -74,7 +76,7 @@ pub fn record(row: &mut RowBuilder, prefix: &str, st: &Station, step: &StationSt
     row.put3(prefix, "real", &to_tele(&out.o1b));
     row.put3(prefix, "sim", &to_tele(&out.o2));
     row.put3(prefix, "real_v", &(reg_inv.r * out.o1b_twist.v));
-    row.put3(prefix, "force", &(reg_inv.r * controller_force(st, m.qr, m.tau, kq)));
+    row.put3(prefix, "force", &(reg_inv.r * m.force));
     row.put3(prefix, "west_torque", &rot(b.and_then(|l| l.wrench_torque)));
     row.put3(prefix, "west_pose", &rot(b.and_then(|l| l.wrench_pose)));
     row.put(prefix, "clip", flag(out.loops.iter().any(|l| l.clipped)));

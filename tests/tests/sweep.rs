@@ -8,17 +8,13 @@ fn request(mode: Mode, latencies: &[f64], name: &str) -> SweepRequest {
     let out = std::env::temp_dir().join(format!("teleop-test-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
     SweepRequest {
-        scenario: Scenario::Teleop,
+        base: deploy::RunRequest::new(Scenario::Teleop),
         mode,
         latencies_ms: latencies.to_vec(),
         jitter_ms: 0.0,
         loss: 0.0,
         seeds: 1,
         vary: Vec::new(),
-        duration_s: None,
-        rate_hz: None,
-        config: None,
-        sets: Vec::new(),
         out,
         jobs: 2,
     }
@@ -29,7 +25,7 @@ fn request(mode: Mode, latencies: &[f64], name: &str) -> SweepRequest {
 #[test]
 fn virtual_time_sweep_catches_the_unstable_point_and_tdpa_recovers_it() {
     let mut req = request(Mode::InProcess, &[0.0, 50.0], "sweep-vt");
-    req.duration_s = Some(40.0);
+    req.base.duration_s = Some(40.0);
     req.vary = vec!["teleop.passivity=off,tdpa".parse::<Vary>().unwrap()];
     let rows = run(&req).expect("sweep runs");
     assert_eq!(rows.len(), 4);
@@ -58,13 +54,13 @@ fn virtual_time_sweep_catches_the_unstable_point_and_tdpa_recovers_it() {
 #[test]
 fn processes_sweep_at_0_50_and_200_ms() {
     let mut plain = request(Mode::Processes, &[50.0], "sweep-proc-plain");
-    plain.duration_s = Some(30.0);
+    plain.base.duration_s = Some(30.0);
     let rows = run(&plain).expect("sweep runs");
     eprintln!("plain 50 ms: {:?}", rows[0]);
     assert!(!rows[0].stable, "{:?}", rows[0]);
     let mut req = request(Mode::Processes, &[0.0, 50.0, 200.0], "sweep-proc");
-    req.duration_s = Some(20.0);
-    req.sets = vec!["teleop.passivity=tdpa".into()];
+    req.base.duration_s = Some(20.0);
+    req.base.sets = vec!["teleop.passivity=tdpa".into()];
     let rows = run(&req).expect("sweep runs");
     assert_eq!(rows.len(), 3);
     for r in &rows {

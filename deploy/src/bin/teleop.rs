@@ -313,18 +313,19 @@ fn main() -> Result<()> {
                 None => deploy::run::fresh_dir(&format!("sweep-{}", scenario.name()))?,
             };
             let cores = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
+            let mut base = RunRequest::new(scenario);
+            base.duration_s = duration;
+            base.rate_hz = rate_hz;
+            base.config = cfg.config;
+            base.sets = cfg.sets;
             let req = deploy::sweep::SweepRequest {
-                scenario,
+                base,
                 mode,
                 latencies_ms,
                 jitter_ms,
                 loss,
                 seeds,
                 vary,
-                duration_s: duration,
-                rate_hz,
-                config: cfg.config,
-                sets: cfg.sets,
                 out: out.clone(),
                 jobs: jobs.unwrap_or(cores),
             };
