@@ -2,23 +2,32 @@
 //! clock. The nodes are the ones the processes run; only the clock and the transport (here the
 //! poses handed straight to the other node, whose injected channel delays them) differ.
 
+use crate::clutch::ClutchScript;
 use crate::progress::Progress;
 use crate::scenario::Rig;
 use crate::settings::ScenarioSettings;
 use crate::summary::RunStats;
-use protocol::{JointInterface, PoseMsg};
+use protocol::{ClutchCmd, JointInterface, PoseMsg};
 use sim_arm::ArmNode;
 use station::trace::Trace;
 use station::{Inputs, StationNode, Tick};
 use std::time::Instant;
 
 /// Tick an arm and its station at `now`; the setpoint goes to the arm.
-fn tick(node: &mut StationNode, arm: &mut ArmNode, now: f64, peer: &[(PoseMsg, f64)], us: &mut Vec<f64>) -> Tick {
+fn tick(
+    node: &mut StationNode,
+    arm: &mut ArmNode,
+    now: f64,
+    peer: &[(PoseMsg, f64)],
+    clutch: Option<ClutchCmd>,
+    us: &mut Vec<f64>,
+) -> Tick {
     arm.tick(now);
     let meas = arm.read();
     let t0 = Instant::now();
-    let tick = node
-        .tick(now, Inputs { measurement: meas.as_ref().map(|(m, a)| (m, *a)), peer_poses: peer, poses_rejected: 0 });
+    let inputs =
+        Inputs { measurement: meas.as_ref().map(|(m, a)| (m, *a)), peer_poses: peer, poses_rejected: 0, clutch };
+    let tick = node.tick(now, inputs);
     us.push(t0.elapsed().as_secs_f64() * 1e6);
     if let Some(sp) = &tick.setpoint {
         let _ = arm.write(sp); // refused setpoints are counted in the arm's report
@@ -51,10 +60,13 @@ pub fn run_in_process(
     let (mut trace, mut us) = (Trace::default(), Vec::new());
     let wall = Instant::now();
     let mut last_m: Vec<f64> = Vec::new();
+    let mut clutch = ClutchScript::new(&sc.clutch);
     for k in 0..n {
         let t = k as f64 * dt;
+        // the operator's clutch reaches both stations in this period
+        let cmd = clutch.due(t);
         let m = if t < dies {
-            tick(&mut rig.master, &mut rig.m_arm, t, &to_master, &mut us)
+            tick(&mut rig.master, &mut rig.m_arm, t, &to_master, cmd, &mut us)
         } else {
             rig.m_arm.tick(t);
             // its last row stands, as the merge of the processes' traces keeps it
@@ -71,7 +83,7 @@ pub fn run_in_process(
         row.extend_from_slice(&rig.m_arm.row()[1..]);
         if let Some((slave, s_arm)) = rig.slave.as_mut() {
             let ts = t + slave_phase_s;
-            let s = tick(slave, s_arm, ts, &to_slave, &mut us);
+            let s = tick(slave, s_arm, ts, &to_slave, cmd, &mut us);
             to_slave.clear();
             to_master.extend(s.pose.map(|p| (p, ts)));
             row.extend_from_slice(&s.row.unwrap_or_default()[1..]);

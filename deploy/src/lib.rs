@@ -9,6 +9,7 @@
 //! - [`summary`] (schema), [`metrics`] (figures and the stability verdict), [`outputs`] and
 //!   [`plot`] (the run's folder), [`progress`].
 
+pub mod clutch;
 pub mod compose;
 pub mod config;
 pub mod faults;

@@ -33,6 +33,9 @@ pub struct Metrics {
     /// the RMS hand force, what the operator feels.
     pub backdrive_damping_n_s_per_m: Option<f64>,
     pub backdrive_hand_force_rms_n: Option<f64>,
+    /// The largest contact force on the slave's tool (the arm simulator's object force, not
+    /// the estimate loop f acts on), N.
+    pub slave_contact_force_peak_n: Option<f64>,
 }
 
 /// Details behind the admittance and stiffness figures.
@@ -54,6 +57,12 @@ pub struct Checks {
     /// momentum there is what the impulse does not account for), m/s.
     pub admittance_hand_start_speed_mps: Option<f64>,
     pub admittance_hand_end_speed_mps: Option<f64>,
+    /// Force limit: loop f's threshold (N; none when off), and over the last `settle_window_s`
+    /// the object's force on the slave and the hand's on the master (both from the arm
+    /// simulators), N.
+    pub force_limit_threshold_n: Option<f64>,
+    pub force_limit_slave_contact_end_n: Option<f64>,
+    pub force_limit_master_hand_end_n: Option<f64>,
     /// RMS difference between loop b's two wrench estimates (torque vs pose), master, N.
     pub master_wrench_pose_vs_torque_rms_n: f64,
 }
@@ -112,6 +121,7 @@ pub fn compute(scenario: Scenario, cfg: &TeleopConfig, tr: &Trace) -> (Metrics, 
             let contact: Vec<Vector3<f64>> = v3(tr, "s_contact").iter().map(|f| r * f).collect();
             let pairs: Vec<(Vector3<f64>, Vector3<f64>)> =
                 contact.iter().zip(&m_force).filter(|(c, _)| c.norm() > 0.5).map(|(c, f)| (*c, *f)).collect();
+            m.slave_contact_force_peak_n = Some(peak(&contact));
             m.contact_samples = Some(pairs.len());
             if !pairs.is_empty() {
                 let err = rms(pairs.iter().map(|(c, f)| (f - c).norm()));
@@ -190,6 +200,13 @@ pub fn compute(scenario: Scenario, cfg: &TeleopConfig, tr: &Trace) -> (Metrics, 
         }
         m.backdrive_damping_n_s_per_m = (axes > 0).then(|| b / axes as f64);
         m.backdrive_hand_force_rms_n = Some(f2.sqrt());
+    }
+    if scenario == Scenario::ForceLimit && tr.has("s_contact_x") {
+        let w = ((sc.settle_window_s * cfg.rate_hz).round() as usize).clamp(1, tr.len());
+        let end = |xs: &[Vector3<f64>]| xs[xs.len() - w..].iter().map(|v| v.norm()).sum::<f64>() / w as f64;
+        c.force_limit_threshold_n = (cfg.loops.f.threshold_n > 0.0).then_some(cfg.loops.f.threshold_n);
+        c.force_limit_slave_contact_end_n = Some(end(&v3(tr, "s_contact")));
+        c.force_limit_master_hand_end_n = Some(end(&v3(tr, "m_hand")));
     }
     if scenario == Scenario::Stiffness {
         let a = axis("scenario.stiffness_axis", &sc.stiffness_axis).expect("validated");

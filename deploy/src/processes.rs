@@ -56,8 +56,12 @@ pub fn run(req: &RunRequest, cfg: &TeleopConfig, rig: &Rig, duration_s: f64, dir
     let mut progress = Progress::new("processes", duration_s, "real time", req.progress);
     let mut failed = None;
     let dies = cfg.scenario.master_dies_s;
+    let mut clutch = Clutch::open(&cfg.scenario.clutch, &session, &ports)?;
     while clock.now() < duration_s + 5.0 && !stop.load(Ordering::Relaxed) && !group.all_exited() {
-        std::thread::sleep(Duration::from_millis(100));
+        std::thread::sleep(Duration::from_millis(if clutch.is_some() { 5 } else { 100 }));
+        if let Some(c) = clutch.as_mut() {
+            c.tick(clock.now());
+        }
         if dies > 0.0 && clock.now() >= dies && group.procs.iter().any(|p| p.name == "master-station") {
             // scenario.master_dies_s: stopped (SIGINT, so that it leaves its trace up to then);
             // to the slave that is the same as a crash: its poses stop
@@ -82,6 +86,37 @@ pub fn run(req: &RunRequest, cfg: &TeleopConfig, rig: &Rig, duration_s: f64, dir
     }
     let wall_s = clock.now().min(duration_s).max(0.0);
     collect(&group.dir, sc, wall_s, interrupted, dies > 0.0)
+}
+
+/// The scripted clutch as processes: a client session of the launcher's (loopback, the
+/// processes' ports) that publishes each command on the clutch key when it comes due.
+struct Clutch {
+    script: crate::clutch::ClutchScript,
+    sender: realtime::clutch::ClutchSender,
+}
+
+impl Clutch {
+    fn open(windows: &[[f64; 2]], session: &str, ports: &[u16]) -> Result<Option<Self>> {
+        if windows.is_empty() {
+            return Ok(None);
+        }
+        let t = realtime::TransportArgs {
+            connect: ports.iter().map(|p| format!("tcp/127.0.0.1:{p}")).collect(),
+            no_multicast_scouting: true,
+            ..Default::default()
+        };
+        let sender = realtime::clutch::ClutchSender::open(&t, session)?;
+        Ok(Some(Self { script: crate::clutch::ClutchScript::new(windows), sender }))
+    }
+
+    fn tick(&mut self, now: f64) {
+        if let Some(cmd) = self.script.due(now) {
+            match self.sender.send(cmd.clutched) {
+                Ok(_) => tracing::info!(t = now, clutched = cmd.clutched, "clutch sent"),
+                Err(e) => tracing::warn!("clutch: {e}"),
+            }
+        }
+    }
 }
 
 /// The processes' traces (merged) and reports in `dir`, as one run; `master_dies` says the

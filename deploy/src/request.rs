@@ -66,6 +66,7 @@ impl RunRequest {
             cfg.channel.to_slave.seed = s;
             cfg.channel.to_master.seed = s.wrapping_add(1);
         }
+        self.scenario.adjust(&mut cfg);
         cfg.validate()?;
         Ok(cfg)
     }

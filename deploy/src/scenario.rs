@@ -23,6 +23,9 @@ pub enum Scenario {
     Admittance,
     /// Eq. 20: both real arms held still (master pushed with a known force, slave on the object).
     Stiffness,
+    /// Loop f: the stiffness set-up with the master pushed at twice the slave's force limit.
+    #[serde(rename = "force-limit")]
+    ForceLimit,
 }
 
 impl Scenario {
@@ -33,6 +36,7 @@ impl Scenario {
             Scenario::Fixture => "fixture",
             Scenario::Admittance => "admittance",
             Scenario::Stiffness => "stiffness",
+            Scenario::ForceLimit => "force-limit",
         }
     }
 
@@ -43,6 +47,15 @@ impl Scenario {
             Scenario::Fixture => 80.0,
             Scenario::Admittance => 1.0,
             Scenario::Stiffness => 20.0,
+            Scenario::ForceLimit => 20.0,
+        }
+    }
+
+    /// What the scenario itself sets in the configuration: the force-limit scenario turns loop f
+    /// on at `scenario.force_limit_n` (unless `scenario.force_limit_on = false`, its control run).
+    pub fn adjust(self, cfg: &mut TeleopConfig) {
+        if self == Scenario::ForceLimit && cfg.scenario.force_limit_on {
+            cfg.loops.f.threshold_n = cfg.scenario.force_limit_n;
         }
     }
 
@@ -111,11 +124,13 @@ pub fn build(scenario: Scenario, cfg: &TeleopConfig) -> Result<Rig, RigError> {
         Scenario::Teleop => (circles(teleop_shift(cfg, sc.teleop_contact_s)), cfg.hand.grasp),
         Scenario::Fixture => (circles(teleop_shift(cfg, sc.fixture_contact_s)), cfg.hand.grasp),
         Scenario::Admittance => (HandMotion::Hold { offset: Vector3::zeros() }, sc.hold_grasp),
-        Scenario::Stiffness => {
-            let f = cfg.master.registration.pose().r
-                * axis("scenario.stiffness_axis", &sc.stiffness_axis)?
-                * sc.stiffness_force_n;
-            (HandMotion::Force { force: f, ramp_s: 1.0 }, cfg.hand.grasp)
+        Scenario::Stiffness | Scenario::ForceLimit => {
+            let (f, ramp_s) = match scenario {
+                Scenario::Stiffness => (sc.stiffness_force_n, 1.0),
+                _ => (sc.force_limit_push * sc.force_limit_n, sc.force_limit_ramp_s),
+            };
+            let f = cfg.master.registration.pose().r * axis("scenario.stiffness_axis", &sc.stiffness_axis)? * f;
+            (HandMotion::Force { force: f, ramp_s }, cfg.hand.grasp)
         }
     };
     let m_world = World { hand: Some(Hand { grasp, motion, anchor: m_anchor }), object: None };
@@ -142,7 +157,7 @@ pub fn build(scenario: Scenario, cfg: &TeleopConfig) -> Result<Rig, RigError> {
     let slave = if scenario.has_slave() {
         let s_q0 = DVector::from_column_slice(&cfg.slave.q0);
         let object = match scenario {
-            Scenario::Stiffness => {
+            Scenario::Stiffness | Scenario::ForceLimit => {
                 let reg = cfg.slave.registration.pose();
                 let a = reg.r * axis("scenario.stiffness_axis", &sc.stiffness_axis)?;
                 let p = s_model.fk(&s_q0).p + a * sc.stiffness_object_gap_m;

@@ -52,6 +52,12 @@ pub struct ScenarioSettings {
     pub stiffness_force_n: f64,
     pub stiffness_axis: String,
     pub stiffness_object_gap_m: f64,
+    /// Force limit: the slave's threshold (loop f's `F_max`, N), the push on the master as a
+    /// multiple of it, the push's ramp time (s), and whether loop f is on (off: the control run).
+    pub force_limit_n: f64,
+    pub force_limit_push: f64,
+    pub force_limit_ramp_s: f64,
+    pub force_limit_on: bool,
     /// Averaging window at the end of a stiffness run, s.
     pub settle_window_s: f64,
     /// In virtual time, how long after the master the slave steps within each period, s.
@@ -59,6 +65,8 @@ pub struct ScenarioSettings {
     /// The master station dies at this time, s (0: never): in virtual time it stops ticking,
     /// as processes the launcher kills `master-station`. The slave is then alone.
     pub master_dies_s: f64,
+    /// The operator's clutch: pressed over each `[t_on, t_off]` (s), sent on the clutch key.
+    pub clutch: Vec<[f64; 2]>,
 }
 
 impl Default for ScenarioSettings {
@@ -74,9 +82,14 @@ impl Default for ScenarioSettings {
             stiffness_force_n: 2.0,
             stiffness_axis: "y".into(),
             stiffness_object_gap_m: 0.01,
+            force_limit_n: 3.0,
+            force_limit_push: 2.0,
+            force_limit_ramp_s: 5.0,
+            force_limit_on: true,
             settle_window_s: 2.0,
             slave_phase_s: 0.005,
             master_dies_s: 0.0,
+            clutch: Vec::new(),
         }
     }
 }
@@ -108,6 +121,10 @@ impl ScenarioSettings {
             ));
         }
         itasc::invalid::non_negative("scenario.master_dies_s", self.master_dies_s)?;
+        crate::clutch::validate(&self.clutch)?;
+        itasc::invalid::positive("scenario.force_limit_n", self.force_limit_n)?;
+        itasc::invalid::positive("scenario.force_limit_push", self.force_limit_push)?;
+        itasc::invalid::non_negative("scenario.force_limit_ramp_s", self.force_limit_ramp_s)?;
         itasc::invalid::positive("scenario.settle_window_s", self.settle_window_s)
     }
 }

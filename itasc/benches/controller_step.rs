@@ -47,6 +47,7 @@ fn controller(with_fixture: bool) -> Controller {
         loops,
         kq: DVector::from_row_slice(&[240.0, 120.0, 100.0, 70.0, 30.0, 30.0, 30.0]),
         solver: Default::default(),
+        force_limit: None,
     }
 }
 

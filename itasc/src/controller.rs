@@ -2,6 +2,7 @@
 //! `C_i Jchi_i qdot = C_i (ydot_d,i - u_i)`; the rows are stacked and solved together.
 
 use crate::features::{self, LoopFeatures};
+use crate::force_limit::{ForceLimit, ForceLimitReport};
 use crate::loops::{Gain, LoopSpec, ObjectFrame, Source, WrenchEstimate};
 use crate::model::ArmModel;
 use crate::pose::{Pose, Twist};
@@ -17,6 +18,8 @@ pub struct Controller {
     pub loops: Vec<LoopSpec>,
     pub kq: DVector<f64>,
     pub solver: SolverConfig,
+    /// Loop f, the force limit (one row on loop b's torque wrench), when configured.
+    pub force_limit: Option<ForceLimit>,
 }
 
 /// Inputs of one step. Poses are in this arm's base frame.
@@ -60,6 +63,8 @@ pub struct ControllerOutput {
     pub loops: Vec<LoopReport>,
     pub sigma_min: f64,
     pub damping: f64,
+    /// Loop f, when configured (the estimated force and the row's weight this step).
+    pub force_limit: Option<ForceLimitReport>,
 }
 
 impl Controller {
@@ -71,17 +76,27 @@ impl Controller {
         let dq = inp.q - inp.qr;
 
         let n = self.model.dof();
-        let total_rows: usize = self.loops.iter().map(|l| l.selection.count()).sum();
+        let total_rows: usize =
+            self.loops.iter().map(|l| l.selection.count()).sum::<usize>() + usize::from(self.force_limit.is_some());
         let mut a = DMatrix::zeros(total_rows, n);
         let mut rhs = DVector::zeros(total_rows);
         let mut w = DVector::zeros(total_rows);
         let mut used = 0;
         let mut reports = Vec::with_capacity(self.loops.len());
+        // loop f, before the loops: its estimate bounds loop a's target (see `force_limit`)
+        let limit = self.force_limit.as_ref().map(|fl| {
+            let w = wrench::tool_wrench(&jac_r, &self.kq, &self.kq.component_mul(&dq));
+            (fl, fl.assess(&-w))
+        });
+        let peer = inp.peer.map(|(p, t)| match &limit {
+            Some((fl, est)) => fl.bound_target(est, &o2.p, p, t),
+            None => (p, t),
+        });
 
         for spec in &self.loops {
             let frame = match &spec.source {
                 Source::Real => Some(ObjectFrame::from_pose(&o1b, o1b_twist)),
-                Source::Peer => inp.peer.map(|(p, t)| ObjectFrame::from_pose(&p, t)),
+                Source::Peer => peer.map(|(p, t)| ObjectFrame::from_pose(&p, t)),
                 Source::Fixture { line, hold } => {
                     Some(ObjectFrame { p: line.p, r_lin: line.r, r_rot: *hold, twist: Twist::zero() })
                 }
@@ -119,6 +134,15 @@ impl Controller {
             }
             reports.push(report);
         }
+        let force_limit = limit.map(|(fl, est)| {
+            if let Some(row) = fl.row(&est, &jac) {
+                a.row_mut(used).copy_from(&row.a);
+                rhs[used] = row.rhs;
+                w[used] = row.w;
+                used += 1;
+            }
+            est.report
+        });
         let a = a.rows(0, used).into_owned();
         let rhs = rhs.rows(0, used).into_owned();
         let w = w.rows(0, used).into_owned();
@@ -132,6 +156,7 @@ impl Controller {
             loops: reports,
             sigma_min: sol.sigma_min,
             damping: sol.damping,
+            force_limit,
         }
     }
 

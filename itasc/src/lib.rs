@@ -15,6 +15,7 @@
 pub mod angles;
 pub mod controller;
 pub mod features;
+pub mod force_limit;
 pub mod invalid;
 pub mod loops;
 pub mod model;

@@ -27,7 +27,8 @@ pub fn build(
     solver: SolverConfig,
     teleop: bool,
 ) -> Station {
-    let controller = Controller { model, loops: loops(cfg, teleop), kq: DVector::from_column_slice(kq), solver };
+    let controller =
+        Controller { model, loops: loops(cfg, teleop), kq: DVector::from_column_slice(kq), solver, force_limit: None };
     Station::new(Role::Master, controller, DVector::from_column_slice(&arm.q0), arm.registration.pose())
 }
 

@@ -14,6 +14,7 @@ fn bench(c: &mut Criterion) {
         v: [0.01; 3],
         w: [0.02; 3],
         energy: 0.0,
+        clutched: false,
     };
     let pb = encode(&p);
     c.bench_function("pose_encode", |b| b.iter(|| black_box(encode(black_box(&p)))));

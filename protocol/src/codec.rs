@@ -2,11 +2,11 @@
 //! postcard (varint integers, little-endian IEEE-754 `f64`, length-prefixed sequences). Decoding
 //! checks the version, the kind, the size, that no bytes trail, and that every number is finite.
 
-use crate::{JointMeasurement, JointSetpoint, PoseMsg, StationStatus};
+use crate::{ClutchCmd, JointMeasurement, JointSetpoint, PoseMsg, StationStatus};
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 
-pub const PROTOCOL_VERSION: u8 = 2;
+pub const PROTOCOL_VERSION: u8 = 3;
 /// Larger payloads are rejected before they are parsed.
 pub const MAX_MESSAGE_BYTES: usize = 4096;
 /// Joint vectors longer than this are rejected (a serial arm, not a snake).
@@ -113,6 +113,14 @@ impl Message for StationStatus {
     }
 }
 
+impl Message for ClutchCmd {
+    const KIND: u8 = 5;
+    const NAME: &'static str = "ClutchCmd";
+    fn check(&self) -> Result<(), DecodeError> {
+        Ok(())
+    }
+}
+
 /// `[version, kind, postcard(msg)]`.
 pub fn encode<M: Message>(msg: &M) -> Vec<u8> {
     let mut out = vec![PROTOCOL_VERSION, M::KIND];
@@ -162,6 +170,7 @@ mod tests {
             v: [0.0, 0.01, 0.0],
             w: [0.0; 3],
             energy: 0.75,
+            clutched: false,
         }
     }
 
@@ -181,8 +190,19 @@ mod tests {
         let b = encode(&pose());
         assert_eq!(&b[..5], &[PROTOCOL_VERSION, 1, 0, 42, 0]); // version, kind, station=master, seq=42 (varint), t_send...
         assert_eq!(&b[4..12], &1.25f64.to_le_bytes());
-        assert_eq!(b.len(), 2 + 1 + 1 + 8 * (1 + 3 + 4 + 3 + 3 + 1)); // ..., energy
-        assert_eq!(&b[b.len() - 8..], &pose().energy.to_le_bytes());
+        assert_eq!(b.len(), 2 + 1 + 1 + 8 * (1 + 3 + 4 + 3 + 3 + 1) + 1); // ..., energy, clutched
+        assert_eq!(&b[b.len() - 9..b.len() - 1], &pose().energy.to_le_bytes());
+        assert_eq!(b[b.len() - 1], 0);
+        let mut c = pose();
+        c.clutched = true;
+        assert_eq!(*encode(&c).last().unwrap(), 1);
+        // a clutched flag that is not 0 or 1 is malformed, not "true"
+        let mut bad = encode(&c);
+        *bad.last_mut().unwrap() = 2;
+        assert!(matches!(decode::<PoseMsg>(&bad), Err(DecodeError::Malformed { .. })));
+        let cmd = ClutchCmd { seq: 3, clutched: true };
+        assert_eq!(encode(&cmd), vec![PROTOCOL_VERSION, 5, 3, 1]);
+        assert_eq!(decode::<ClutchCmd>(&encode(&cmd)).unwrap(), cmd);
     }
 
     #[test]
@@ -223,7 +243,7 @@ mod tests {
                     if i == 0 {
                         PROTOCOL_VERSION
                     } else if i == 1 {
-                        (x % 5) as u8
+                        (x % 6) as u8
                     } else {
                         x as u8
                     }
@@ -233,6 +253,7 @@ mod tests {
             let _ = decode::<JointMeasurement>(&bytes);
             let _ = decode::<JointSetpoint>(&bytes);
             let _ = decode::<StationStatus>(&bytes);
+            let _ = decode::<ClutchCmd>(&bytes);
         }
     }
 }

@@ -7,6 +7,7 @@
 //! | `teleop/<s>/<left\|right>/setpoint` | station → its sim-arm | [`crate::JointSetpoint`] |
 //! | `teleop/<s>/<left\|right>/measurement` | sim-arm → its station | [`crate::JointMeasurement`] |
 //! | `teleop/<s>/<master\|slave>/status` | station → anyone | [`crate::StationStatus`] |
+//! | `teleop/<s>/cmd/clutch` | any client (`teleop clutch`, a scenario's script) → both stations | [`crate::ClutchCmd`] |
 //! | `teleop/<s>/alive/<name>` | liveliness token of each process | — |
 //! | `teleop/<s>/clock/<name>/<start_ms>` | liveliness token: a process waiting for the run's epoch | — |
 //! | `teleop/<s>/epoch/<epoch_ms>/<name>` | liveliness token: the epoch a process runs on | — |
@@ -41,6 +42,11 @@ pub fn pose(session: &str, from: Role) -> String {
 
 pub fn status(session: &str, station: Role) -> String {
     format!("{ROOT}/{session}/{}/status", station.name())
+}
+
+/// The clutch command both stations of a session subscribe to.
+pub fn clutch(session: &str) -> String {
+    format!("{ROOT}/{session}/cmd/clutch")
 }
 
 pub fn setpoint(session: &str, arm: &str) -> String {

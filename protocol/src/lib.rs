@@ -56,6 +56,18 @@ pub struct PoseMsg {
     /// observer's input at the peer, `station::passivity`). 0 from a station that does not
     /// observe it.
     pub energy: f64,
+    /// The sender is clutched (its operator disengaged it): the receiver does not follow it.
+    pub clutched: bool,
+}
+
+/// A clutch command, on its own key (`keys::clutch`), to both stations of a session; any client
+/// may send one (`teleop clutch on|off`). While clutched the master moves freely (loop b only)
+/// and the slave holds; on release the master takes the offset between the two stations anew.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ClutchCmd {
+    /// Increases with every command from one client (for the record; the newest arrival wins).
+    pub seq: u64,
+    pub clutched: bool,
 }
 
 /// Joint position setpoint for an arm's position controller (the simulated robot's `q`).
@@ -88,6 +100,8 @@ pub struct StationStatus {
     pub engage_ramp: f64,
     /// The arm's measurements are fresh.
     pub arm_present: bool,
+    /// The clutch is pressed (this station's own command state).
+    pub clutched: bool,
     pub cycles: u64,
     pub clip_cycles: u64,
     /// Pose messages from the peer: received, dropped as stale, rejected by the decoder,

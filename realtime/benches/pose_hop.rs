@@ -44,6 +44,7 @@ fn main() {
         v: [0.0; 3],
         w: [0.0; 3],
         energy: 0.0,
+        clutched: false,
     };
     let payload = encode(&msg);
 

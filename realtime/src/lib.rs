@@ -8,6 +8,7 @@ pub mod acl;
 pub mod arm_loop;
 pub mod cli;
 pub mod clock;
+pub mod clutch;
 pub mod joints;
 pub mod net;
 pub mod router;

@@ -7,7 +7,7 @@ use crate::joints::ZenohJoints;
 use crate::net::{NetError, Outbox, Queue};
 use crate::time::RunClock;
 use crate::tracefile::TraceFile;
-use protocol::{keys, JointInterface, PoseMsg, StationStatus};
+use protocol::{keys, ClutchCmd, JointInterface, PoseMsg, StationStatus};
 use station::trace::Trace;
 use station::{Inputs, StationNode, StationProcessConfig, StationReport};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -25,6 +25,8 @@ pub fn run(
     let role = node.station.role;
     let mut joints = ZenohJoints::declare(z, &cfg.session, cfg.arm.side.name(), clock)?;
     let peer = Queue::<PoseMsg>::declare(z, keys::pose(&cfg.session, role.peer()), clock)?;
+    // the clutch: any client's command on the session's key (the newest wins)
+    let (_clutch_sub, clutch) = crate::net::latest::<ClutchCmd>(z, keys::clutch(&cfg.session), clock)?;
     let mut pose_out = Outbox::<PoseMsg>::declare(z, keys::pose(&cfg.session, role))?;
     let mut status_out = Outbox::<StationStatus>::declare(z, keys::status(&cfg.session, role))?;
     clock.sleep_until(0.0);
@@ -38,10 +40,14 @@ pub fn run(
         peer.drain(&mut poses);
         let started = Instant::now();
         let rejected = peer.inbox.rejected();
-        let tick = node.tick(
-            now,
-            Inputs { measurement: meas.as_ref().map(|(m, a)| (m, *a)), peer_poses: &poses, poses_rejected: rejected },
-        );
+        let clutch = clutch.lock().ok().and_then(|mut g| g.take()).map(|(c, _)| c);
+        let inputs = Inputs {
+            measurement: meas.as_ref().map(|(m, a)| (m, *a)),
+            peer_poses: &poses,
+            poses_rejected: rejected,
+            clutch,
+        };
+        let tick = node.tick(now, inputs);
         if let Some(sp) = &tick.setpoint {
             step_us.push(started.elapsed().as_secs_f64() * 1e6);
             joints.write(sp).unwrap_or_else(|e| tracing::warn!("{e}"));

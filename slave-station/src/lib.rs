@@ -26,7 +26,13 @@ pub fn build(
     fixture: bool,
 ) -> Station {
     let reg = arm.registration.pose();
-    let controller = Controller { model, loops: loops(cfg, &reg, fixture), kq: DVector::from_column_slice(kq), solver };
+    let controller = Controller {
+        model,
+        loops: loops(cfg, &reg, fixture),
+        kq: DVector::from_column_slice(kq),
+        solver,
+        force_limit: cfg.f.to_core(),
+    };
     let mut st = Station::new(Role::Slave, controller, DVector::from_column_slice(&arm.q0), reg);
     // without its master the slave holds its pose (the master falls back to backdrivability)
     st.hold_on_loss = true;

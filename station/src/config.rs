@@ -120,12 +120,44 @@ impl Default for LoopC {
     }
 }
 
+/// Loop f, the force limit (slave only; `itasc::force_limit`): off while `threshold_n` is 0.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LoopF {
+    /// `F_max`, N: the contact force the slave may exert (0: no limit).
+    pub threshold_n: f64,
+    /// `𝒦f`, m/(s·N) (the same order as loop b's 𝒦p).
+    pub admittance: f64,
+    /// `w_f` (as loop c's fixture weight: it must outweigh loop a).
+    pub weight: f64,
+    /// The row fades in over `[(1 - band) F_max, F_max]`.
+    pub band: f64,
+}
+
+impl Default for LoopF {
+    fn default() -> Self {
+        Self { threshold_n: 0.0, admittance: 0.05, weight: 35.0, band: 0.2 }
+    }
+}
+
+impl LoopF {
+    pub fn to_core(&self) -> Option<itasc::force_limit::ForceLimit> {
+        (self.threshold_n > 0.0).then_some(itasc::force_limit::ForceLimit {
+            threshold: self.threshold_n,
+            admittance: self.admittance,
+            weight: self.weight,
+            band: self.band,
+        })
+    }
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
 pub struct Loops {
     pub a: LoopA,
     pub b: LoopB,
     pub c: LoopC,
+    pub f: LoopF,
 }
 
 impl Loops {
@@ -270,6 +302,12 @@ impl Loops {
         if let Some(bad) = self.c.translations.iter().find(|t| !["x", "y", "z"].contains(&t.as_str())) {
             return Err(Invalid::new("loops.c.translations", format!("'{bad}' is not a translation axis (x, y or z)")));
         }
+        itasc::invalid::non_negative("loops.f.threshold_n", self.f.threshold_n)?;
+        itasc::invalid::positive("loops.f.admittance", self.f.admittance)?;
+        itasc::invalid::positive("loops.f.weight", self.f.weight)?;
+        if !(0.0..1.0).contains(&self.f.band) {
+            return Err(Invalid::new("loops.f.band", format!("must be in [0, 1), got {}", self.f.band)));
+        }
         if self.c.translations.is_empty() && !self.c.hold_rotation {
             return Err(Invalid::new("loops.c", "constrains nothing: give translations or hold_rotation = true"));
         }
@@ -332,7 +370,58 @@ impl Loops {
     }
 }
 
-/// The teleoperation pair's own settings (`teleop.*`): the passivity layer and motion scaling.
+/// The registration between the two teleoperation frames (`teleop.registration`): the master's
+/// frame in the slave's, `R = Rrpy(rpy) · rotation` and `xyz`. Give the rotation as roll-pitch-yaw
+/// or as a matrix (rows); a matrix that is not a rotation is refused, not orthonormalised.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Registration {
+    pub xyz: [f64; 3],
+    pub rpy: [f64; 3],
+    pub rotation: [[f64; 3]; 3],
+}
+
+impl Default for Registration {
+    fn default() -> Self {
+        Self { xyz: [0.0; 3], rpy: [0.0; 3], rotation: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]] }
+    }
+}
+
+impl Registration {
+    /// Keys are named as `teleop.registration.<key>`.
+    pub fn validate(&self) -> Result<(), Invalid> {
+        for (k, v) in [("xyz", &self.xyz), ("rpy", &self.rpy)] {
+            if v.iter().any(|x| !x.is_finite()) {
+                return Err(Invalid::new(format!("teleop.registration.{k}"), format!("must be finite, got {v:?}")));
+            }
+        }
+        let key = "teleop.registration.rotation";
+        let m = nalgebra::Matrix3::from_fn(|r, c| self.rotation[r][c]);
+        if m.iter().any(|x| !x.is_finite()) {
+            return Err(Invalid::new(key, format!("must be finite, got {:?}", self.rotation)));
+        }
+        let err = (m.transpose() * m - nalgebra::Matrix3::identity()).abs().max();
+        if err > 1e-6 {
+            return Err(Invalid::new(
+                key,
+                format!("is not orthonormal (|RᵀR - I| = {err:.2e} > 1e-6), got {:?}", self.rotation),
+            ));
+        }
+        if m.determinant() < 0.0 {
+            return Err(Invalid::new(key, format!("is a reflection (det = -1), not a rotation: {:?}", self.rotation)));
+        }
+        Ok(())
+    }
+
+    pub fn pose(&self) -> Pose {
+        let m = nalgebra::Matrix3::from_fn(|r, c| self.rotation[r][c]);
+        let r = pose_from(&[0.0; 3], &self.rpy).r * Rotation3::from_matrix_unchecked(m);
+        Pose::new(Vector3::from(self.xyz), r)
+    }
+}
+
+/// The teleoperation pair's own settings (`teleop.*`): the passivity layer, motion scaling and
+/// the registration between the two stations' frames.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TeleopSettings {
@@ -346,11 +435,19 @@ pub struct TeleopSettings {
     /// teleoperation frame, about its origin), and the master's target from the slave 1/s times
     /// the slave's. Rotations are not scaled.
     pub scale: f64,
+    /// The master's teleoperation frame in the slave's (`crate::mapping`).
+    pub registration: Registration,
 }
 
 impl Default for TeleopSettings {
     fn default() -> Self {
-        Self { passivity: crate::passivity::Mode::Off, drift_tau_s: 1.0, reservoir_j: 0.005, scale: 1.0 }
+        Self {
+            passivity: crate::passivity::Mode::Off,
+            drift_tau_s: 1.0,
+            reservoir_j: 0.005,
+            scale: 1.0,
+            registration: Registration::default(),
+        }
     }
 }
 
@@ -362,14 +459,6 @@ impl TeleopSettings {
         if !(self.scale > 0.0 && self.scale <= 1.0) {
             return Err(Invalid::new("teleop.scale", format!("must be in (0, 1], got {}", self.scale)));
         }
-        Ok(())
-    }
-
-    /// What this station multiplies the peer's translation by: s at the slave, 1/s at the master.
-    pub fn peer_scale(&self, role: protocol::Role) -> f64 {
-        match role {
-            protocol::Role::Master => 1.0 / self.scale,
-            protocol::Role::Slave => self.scale,
-        }
+        self.registration.validate()
     }
 }

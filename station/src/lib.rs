@@ -7,6 +7,7 @@
 pub mod channel;
 pub mod config;
 pub mod files;
+pub mod mapping;
 pub mod node;
 pub mod passivity;
 pub mod record;

@@ -18,14 +18,16 @@
 
 use crate::channel::{Channel, ChannelConfig, ChannelStats};
 use crate::config::TeleopSettings;
+use crate::mapping::{Mapping, Offset};
 use crate::passivity::{Coupling, StationPort, Tdpa};
 use crate::record::{record, Measured};
 use crate::station::{base_to_msg, Station};
 use crate::supervise::{PeerLink, Supervision};
 use crate::trace::RowBuilder;
+use itasc::pose::Pose;
 use itasc::pose::Twist;
 use nalgebra::DVector;
-use protocol::{JointMeasurement, JointSetpoint, PoseMsg, StationStatus};
+use protocol::{ClutchCmd, JointMeasurement, JointSetpoint, PoseMsg, Role, StationStatus};
 use serde::{Deserialize, Serialize};
 
 /// The node's own settings (the rest of a station is its [`Station`]).
@@ -54,6 +56,8 @@ pub struct Inputs<'a> {
     pub peer_poses: &'a [(PoseMsg, f64)],
     /// Peer payloads the driver's decoder refused so far (for the status).
     pub poses_rejected: u64,
+    /// The newest clutch command that arrived since the last tick.
+    pub clutch: Option<ClutchCmd>,
 }
 
 /// What one tick produced; the driver sends each part that is there.
@@ -98,6 +102,13 @@ pub struct StationNode {
     channel: Channel<PoseMsg>,
     tdpa: Tdpa,
     port: StationPort,
+    /// Registration and scaling between the two stations' frames.
+    mapping: Mapping,
+    /// The clutch: pressed (this station's command state); the master's offset, and whether it
+    /// is to be taken anew at the next engagement (after a release).
+    clutched: bool,
+    offset: Offset,
+    take_offset: bool,
     /// Loop b's configured feed-forward (the station-port controller scales it).
     ff_b: Option<(usize, f64)>,
     pose_seq: u64,
@@ -112,7 +123,8 @@ pub struct StationNode {
 }
 
 impl StationNode {
-    pub fn new(station: Station, cfg: NodeSettings) -> Self {
+    pub fn new(mut station: Station, cfg: NodeSettings) -> Self {
+        station.hold_damping_n_s_per_m = cfg.supervision.hold_damping_n_s_per_m;
         Self {
             dt: 1.0 / cfg.rate_hz,
             kq: DVector::from_column_slice(&cfg.kq),
@@ -120,6 +132,10 @@ impl StationNode {
             channel: Channel::new(cfg.channel),
             tdpa: Tdpa::new(cfg.teleop, cfg.coupling),
             port: StationPort::new(cfg.teleop.reservoir_j),
+            mapping: Mapping::of(&cfg.teleop),
+            clutched: false,
+            offset: Offset::default(),
+            take_offset: false,
             ff_b: station
                 .controller
                 .loops
@@ -154,14 +170,13 @@ impl StationNode {
 
     /// One tick at time `now` (the run's clock).
     pub fn tick(&mut self, now: f64, inp: Inputs) -> Tick {
-        let scale = self.cfg.teleop.peer_scale(self.station.role);
+        if let Some(c) = inp.clutch {
+            self.clutched = c.clutched;
+        }
         for (msg, at) in inp.peer_poses {
             self.report.poses_received += 1;
-            // motion scaling: the peer's translation about the teleoperation frame's origin
-            let mut m = *msg;
-            m.p = m.p.map(|x| x * scale);
-            m.v = m.v.map(|x| x * scale);
-            self.channel.send(*at, m);
+            // registration and motion scaling: the peer's pose in this station's frame
+            self.channel.send(*at, self.mapping.to_own(self.station.role, msg));
         }
         if let Some(m) = self.channel.recv(now) {
             self.link.observe(m, now);
@@ -180,10 +195,7 @@ impl StationNode {
             self.report.held_cycles += 1;
             self.pose_seq += 1;
             let o2 = self.station.o2();
-            let reg = &self.station.registration;
-            let mut pose = base_to_msg(self.station.role, self.pose_seq, now, &o2, &Twist::zero(), reg);
-            pose.energy = self.tdpa.sent;
-            tick.pose = Some(pose);
+            tick.pose = Some(self.outgoing(now, &o2, &Twist::zero()));
         }
         if tick.pose.is_some() {
             self.report.poses_sent += 1;
@@ -207,7 +219,7 @@ impl StationNode {
         self.last_step_t = now;
         let qr_dot = DVector::from_column_slice(&m.qr_dot);
         let tau = DVector::from_column_slice(&m.tau);
-        let target = self.link.target(now);
+        let target = self.peer_target(now);
         let x = self.station.registration.inverse().compose(&self.station.o2()).p;
         let target = self.tdpa.filter(target, x, dt);
         let step = self.station.step(dt, &qr, &qr_dot, target.as_ref());
@@ -221,19 +233,54 @@ impl StationNode {
         tick.setpoint =
             Some(JointSetpoint { seq: self.setpoint_seq, t_send: now, q: step.setpoint.as_slice().to_vec() });
         self.pose_seq += 1;
-        let reg = &self.station.registration;
-        let mut pose = base_to_msg(self.station.role, self.pose_seq, now + dt, &step.o2_next, &step.twist, reg);
-        pose.energy = self.tdpa.sent;
-        tick.pose = Some(pose);
+        tick.pose = Some(self.outgoing(now + dt, &step.o2_next, &step.twist));
         let mut row = RowBuilder::new(self.columns.is_empty());
         row.put("", "t", now);
         let measured = Measured { t: m.t, qr: &qr, qr_dot: &qr_dot, tau: &tau, force: f_ctrl };
         record(&mut row, self.prefix(), &self.station, &step, &measured);
         crate::record::record_passivity(&mut row, self.prefix(), &self.tdpa, &self.port);
+        crate::record::record_clutch(&mut row, self.prefix(), self.clutched, &self.offset);
+        // the watchdog's input: how long since the peer's newest pose arrived
+        row.put(self.prefix(), "peer_age", self.link.age(now).min(1e3));
+        crate::record::record_force_limit(&mut row, self.prefix(), &step.out);
         if self.columns.is_empty() {
             self.columns = std::mem::take(&mut row.names);
         }
         tick.row = Some(row.values);
+    }
+
+    /// Loop a's target this cycle: none while clutched (the master moves freely, the slave
+    /// holds) or while the peer is gone. The master's first target after a release sets the
+    /// offset anew (the slave held still meanwhile, so its pose is exact), so neither arm jumps;
+    /// the link's engagement cap bounds the speed as after any absence.
+    fn peer_target(&mut self, now: f64) -> Option<crate::supervise::PeerTarget> {
+        let role = self.station.role;
+        if self.clutched || (role == Role::Slave && self.link.peer_clutched()) {
+            self.link.disengage();
+            self.take_offset = role == Role::Master;
+            return None;
+        }
+        let mut target = self.link.target(now)?;
+        if std::mem::take(&mut self.take_offset) {
+            let own = base_to_msg(role, 0, now, &self.station.o2(), &Twist::zero(), &self.station.registration);
+            self.offset = Offset::between(&own, &target.msg);
+        }
+        self.offset.remove(&mut target.msg);
+        Some(target)
+    }
+
+    /// This station's pose message (its own frame, the master's with the clutch offset).
+    fn outgoing(&self, t: f64, o2: &Pose, twist: &Twist) -> PoseMsg {
+        let mut pose = base_to_msg(self.station.role, self.pose_seq, t, o2, twist, &self.station.registration);
+        pose.energy = self.tdpa.sent;
+        pose.clutched = self.clutched;
+        self.offset.apply(&mut pose);
+        pose
+    }
+
+    /// Whether the clutch is pressed at this station.
+    pub fn clutched(&self) -> bool {
+        self.clutched
     }
 
     fn status(&mut self, now: f64, arm_present: bool, rejected: u64) -> StationStatus {
@@ -246,6 +293,7 @@ impl StationNode {
             peer_engaged: self.link.present(now),
             engage_ramp: self.link.ramp_progress(now),
             arm_present,
+            clutched: self.clutched,
             cycles: self.station.cycles,
             clip_cycles: self.station.clip_cycles,
             received: c.received,

@@ -64,6 +64,19 @@ pub fn record_passivity(
     row.put(prefix, "pc_ffb_scale", port.scale);
 }
 
+/// The clutch: pressed, and the master's offset (teleoperation frame; zero at the slave).
+pub fn record_clutch(row: &mut RowBuilder, prefix: &str, clutched: bool, offset: &crate::mapping::Offset) {
+    row.put(prefix, "clutched", flag(clutched));
+    row.put3(prefix, "offset", &offset.dp);
+}
+
+/// Loop f: the estimated force it acts on and its row's weight (0 when off or below the band).
+pub fn record_force_limit(row: &mut RowBuilder, prefix: &str, out: &itasc::ControllerOutput) {
+    let f = out.force_limit.unwrap_or_default();
+    row.put(prefix, "flimit_force", f.force);
+    row.put(prefix, "flimit_weight", f.weight);
+}
+
 /// Append this station's columns (prefix `m` or `s`) to `row`.
 pub fn record(row: &mut RowBuilder, prefix: &str, st: &Station, step: &StationStep, m: &Measured) {
     let reg_inv = st.registration.inverse();

@@ -21,6 +21,11 @@ pub struct Station {
     engage_cap: Option<f64>,
     /// Hold still rather than backdrive alone while the peer is gone.
     pub hold_on_loss: bool,
+    /// While holding, Cartesian damping `c` (N·s/m) through the setpoint: the setpoint is offset
+    /// from the hold point by the joint displacements whose P torques brake the real tool,
+    /// `q_hold - c Kq⁻¹ J_vᵀ v_tool`. The arm's own joint controller then brakes like a PD one
+    /// and comes to rest at the hold point (where `v_tool = 0`, the setpoint is the hold).
+    pub hold_damping_n_s_per_m: f64,
     holding: bool,
     /// Cycles run, and cycles where loop b's gain clip was active.
     pub cycles: u64,
@@ -63,6 +68,7 @@ pub fn base_to_msg(role: Role, seq: u64, t: f64, pose: &Pose, twist: &Twist, reg
         v: tw.v.into(),
         w: tw.w.into(),
         energy: 0.0,
+        clutched: false,
     }
 }
 
@@ -77,6 +83,7 @@ impl Station {
             registration,
             engage_cap: None,
             hold_on_loss: false,
+            hold_damping_n_s_per_m: 0.0,
             holding: false,
             cycles: 0,
             clip_cycles: 0,
@@ -126,7 +133,12 @@ impl Station {
             let o2 = out.o2;
             // nothing integrated, so no limit acted (the default report's scale of 0 would say one did)
             let limits = LimitReport { velocity_scale: 1.0, joints_at_limit: 0 };
-            return StationStep { setpoint: q, o2_next: o2, twist: Twist::zero(), out, limits };
+            // Cartesian damping through the setpoint: the joint offsets whose P torques are
+            // `Jᵀ (-c v_tool)`, `dq = -c Kq⁻¹ J_vᵀ J_v qr_dot` (J at the hold, next to the arm)
+            let jv = out.jacobian.rows(0, 3);
+            let tau = jv.transpose() * (jv * qr_dot) * (-self.hold_damping_n_s_per_m);
+            let setpoint = &q + tau.component_div(&self.controller.kq);
+            return StationStep { setpoint, o2_next: o2, twist: Twist::zero(), out, limits };
         }
         let mut qdot = out.qdot.clone();
         // Engagement: cap the simulated tool's speed from the peer's arrival until the ramp time

@@ -32,11 +32,20 @@ pub struct Supervision {
     /// Re-engagement ramp duration, s, and the tool speed cap during it, m/s.
     pub ramp_s: f64,
     pub ramp_max_speed: f64,
+    /// The hold's Cartesian damping through the setpoint (`Station::hold_damping_n_s_per_m`), N·s/m.
+    pub hold_damping_n_s_per_m: f64,
 }
 
 impl Default for Supervision {
     fn default() -> Self {
-        Self { peer_timeout_s: 0.2, arm_timeout_s: 0.1, extrapolate_s: 0.025, ramp_s: 2.0, ramp_max_speed: 0.05 }
+        Self {
+            peer_timeout_s: 0.05,
+            arm_timeout_s: 0.1,
+            extrapolate_s: 0.025,
+            ramp_s: 2.0,
+            ramp_max_speed: 0.05,
+            hold_damping_n_s_per_m: 80.0,
+        }
     }
 }
 
@@ -48,6 +57,7 @@ impl Supervision {
         positive("supervision.arm_timeout_s", self.arm_timeout_s)?;
         positive("supervision.ramp_max_speed", self.ramp_max_speed)?;
         non_negative("supervision.extrapolate_s", self.extrapolate_s)?;
+        non_negative("supervision.hold_damping_n_s_per_m", self.hold_damping_n_s_per_m)?;
         non_negative("supervision.ramp_s", self.ramp_s)
     }
 }
@@ -74,9 +84,25 @@ impl PeerLink {
         Self { cfg, last: None, engaged_at: None, losses: 0 }
     }
 
+    /// How long since the newest pose arrived at `t` (infinite before the first), s.
+    pub fn age(&self, t: f64) -> f64 {
+        self.last.map_or(f64::INFINITY, |(_, tr)| t - tr)
+    }
+
     /// A pose arrived at time `t` (the run's clock, the one `t_send` is on).
     pub fn observe(&mut self, msg: PoseMsg, t: f64) {
         self.last = Some((msg, t));
+    }
+
+    /// The peer's newest pose says it is clutched.
+    pub fn peer_clutched(&self) -> bool {
+        self.last.is_some_and(|(m, _)| m.clutched)
+    }
+
+    /// End the current engagement without counting a loss (the clutch): the next target starts
+    /// a new one, with its speed cap.
+    pub fn disengage(&mut self) {
+        self.engaged_at = None;
     }
 
     pub fn present(&self, t: f64) -> bool {
@@ -133,6 +159,7 @@ mod tests {
             v: [vx, 0.0, 0.0],
             w: [0.0; 3],
             energy: 0.0,
+            clutched: false,
         }
     }
 

@@ -30,6 +30,7 @@ fn peer(k: u64, t: f64) -> PoseMsg {
         v: [0.0; 3],
         w: [0.0; 3],
         energy: 0.0,
+        clutched: false,
     }
 }
 
@@ -46,7 +47,8 @@ fn in_memory_and_zenoh_drivers_give_the_same_setpoints() {
         arm.tick(t);
         let (m, at) = arm.read().unwrap();
         let p = peer(k, t);
-        let tick = node.tick(t, Inputs { measurement: Some((&m, at)), peer_poses: &[(p, t)], poses_rejected: 0 });
+        let tick = node
+            .tick(t, Inputs { measurement: Some((&m, at)), peer_poses: &[(p, t)], poses_rejected: 0, clutch: None });
         let sp = tick.setpoint.expect("a step per measurement");
         arm.write(&sp).unwrap();
         want.push(sp.q);

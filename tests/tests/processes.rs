@@ -49,6 +49,7 @@ fn pose(seq: u64, t: f64) -> PoseMsg {
         v: [0.0; 3],
         w: [0.0; 3],
         energy: 0.0,
+        clutched: false,
     }
 }
 

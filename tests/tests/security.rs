@@ -90,6 +90,7 @@ fn publish_master_poses(args: &TransportArgs, session: &str, clock: realtime::Ru
             v: [0.0; 3],
             w: [0.0; 3],
             energy: 0.0,
+            clutched: false,
         };
         let _ = out.put(&msg);
         seq += 1;

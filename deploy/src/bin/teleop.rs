@@ -22,6 +22,12 @@ struct ConfigArgs {
     sets: Vec<String>,
 }
 
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum ClutchState {
+    On,
+    Off,
+}
+
 #[derive(Subcommand)]
 enum Cmd {
     /// Run a scenario and write summary.json, trace.csv and plots to DIR.
@@ -149,6 +155,21 @@ enum Cmd {
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
     },
+    /// Press (`on`) or release (`off`) the clutch of a running session: one command on its
+    /// clutch key (`teleop/<session>/cmd/clutch`), to both stations. While pressed the master
+    /// moves freely and the slave holds; on release the master takes the offset anew.
+    Clutch {
+        #[arg(value_enum)]
+        state: ClutchState,
+        /// The session of the stations (as in `teleop plan --session`).
+        #[arg(long, default_value = "lab")]
+        session: String,
+        /// Give up when no station subscribes within this long, s.
+        #[arg(long, default_value_t = 5.0)]
+        timeout: f64,
+        #[command(flatten)]
+        transport: realtime::TransportArgs,
+    },
     /// Build the container images (itasc-teleop/<service>:latest, FROM scratch) from this
     /// workspace's binaries: sim-arm, master-station, slave-station, router, link.
     Images,
@@ -224,10 +245,22 @@ fn main() -> Result<()> {
                 std::process::exit(130);
             }
         }
+        Cmd::Clutch { state, session, timeout, transport } => {
+            anyhow::ensure!(timeout.is_finite() && timeout > 0.0, "--timeout {timeout}: must be > 0");
+            let mut sender = realtime::clutch::ClutchSender::open(&transport, &session)?;
+            if !sender.wait_matched(std::time::Duration::from_secs_f64(timeout)) {
+                anyhow::bail!("no station of session '{session}' subscribes to its clutch within {timeout} s (give --connect to a station or router)");
+            }
+            let cmd = sender.send(matches!(state, ClutchState::On))?;
+            // let the reliable put leave before the session closes
+            std::thread::sleep(std::time::Duration::from_millis(200));
+            eprintln!("[teleop] clutch {} sent to session '{session}'", if cmd.clutched { "on" } else { "off" });
+        }
         Cmd::Plan { scenario, session, duration, cfg, out } => {
             protocol::keys::check_session(&session).context("--session")?;
             anyhow::ensure!(duration.is_finite() && duration >= 0.0, "--duration {duration}: must be >= 0");
-            let cfg = TeleopConfig::load(cfg.config.as_deref(), &cfg.sets)?;
+            let mut cfg = TeleopConfig::load(cfg.config.as_deref(), &cfg.sets)?;
+            scenario.adjust(&mut cfg);
             let rig = deploy::scenario::build(scenario, &cfg)?;
             // epoch 0: the processes agree on one when they are all up
             let plan = deploy::plan::plan(scenario, &cfg, &rig, &session, duration, 0.0);

@@ -24,7 +24,7 @@ fn loop_b(mode: WrenchEstimate) -> LoopSpec {
 }
 
 fn controller(loops: Vec<LoopSpec>) -> Controller {
-    Controller { model: pr2::arm(Side::Right), loops, kq: kq(), solver: Default::default() }
+    Controller { model: pr2::arm(Side::Right), loops, kq: kq(), solver: Default::default(), force_limit: None }
 }
 
 /// Loop a alone drives the simulated tool onto a fixed target exponentially at rate Kp.

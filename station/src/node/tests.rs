@@ -14,6 +14,7 @@ fn slave() -> StationNode {
         loops: vec![loops.loop_a(), loops.loop_b()],
         kq: DVector::from_column_slice(&kq),
         solver: Default::default(),
+        force_limit: None,
     };
     let mut st = Station::new(Role::Slave, controller, DVector::from_column_slice(&arm.q0), arm.registration.pose());
     st.hold_on_loss = true;
@@ -43,6 +44,7 @@ fn peer_at(seq: u64, t: f64, x: f64) -> PoseMsg {
         v: [0.0; 3],
         w: [0.0; 3],
         energy: 0.0,
+        clutched: false,
     }
 }
 
@@ -95,7 +97,7 @@ fn the_first_engagement_is_speed_capped() {
         let m = meas(k + 1, t, &q0);
         // the master's tool 5 cm away from the first cycle on
         let peer = [(peer_at(k + 1, t, 0.05), t)];
-        let tick = n.tick(t, Inputs { measurement: Some((&m, t)), peer_poses: &peer, poses_rejected: 0 });
+        let tick = n.tick(t, Inputs { measurement: Some((&m, t)), peer_poses: &peer, poses_rejected: 0, clutch: None });
         let p = tick.pose.unwrap().p;
         if let Some(q) = prev {
             let d = ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt();
@@ -118,7 +120,7 @@ fn without_its_peer_the_slave_holds_its_setpoint() {
         q[1] += 0.001 * (t * 3.0).sin(); // the arm moves a little
         let m = meas(k + 1, t, &q);
         let peer = if t < 1.0 { vec![(peer_at(k + 1, t, 0.0), t)] } else { vec![] };
-        let tick = n.tick(t, Inputs { measurement: Some((&m, t)), peer_poses: &peer, poses_rejected: 0 });
+        let tick = n.tick(t, Inputs { measurement: Some((&m, t)), peer_poses: &peer, poses_rejected: 0, clutch: None });
         let sp = tick.setpoint.unwrap().q;
         if t > 1.3 {
             // the peer is gone (0.2 s timeout): the setpoint is the arm's joints at the loss, constant
