@@ -275,7 +275,7 @@ pub fn run(req: &ComposeRequest, dir: &Path) -> Result<Summary> {
             f.end_s = f.end_s.max(b);
         }
     }
-    summary.faults = Some(faults::figures(&faults, &trace, &slave, &cfg.supervision, duration_s));
+    summary.faults = Some(faults::figures(&faults, &trace, &slave, &cfg, duration_s));
     crate::outputs::write_outputs(dir, sc, &cfg, &trace, &summary)?;
     faults::plot(&trace, &slave, &faults, &cfg.supervision, &dir.join("faults.png"))?;
     Ok(summary)

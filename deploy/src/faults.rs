@@ -71,6 +71,11 @@ pub struct FaultFigures {
     pub speed_cap_mps: f64,
     /// RMS distance between the two simulated tools from the ramp's end, for up to 10 s, m.
     pub teleop_error_after_rms_m: Option<f64>,
+    /// The same from 2 s after the rejoin, for up to 10 s, and over the 10 s before the fault
+    /// (the pair's usual level), m (the slave in the master's frame: registration, scale and
+    /// clutch offset).
+    pub teleop_error_after_2s_rms_m: Option<f64>,
+    pub teleop_error_before_rms_m: Option<f64>,
 }
 
 /// A traced position, when the trace has it.
@@ -92,11 +97,24 @@ fn speeds(tr: &Trace, prefix: &str, w: usize) -> Vec<(f64, f64)> {
 }
 
 /// Each fault's figures from the merged trace `tr` and the slave station's own trace `slave`.
-pub fn figures(faults: &[Fault], tr: &Trace, slave: &Trace, sup: &Supervision, duration_s: f64) -> Vec<FaultFigures> {
+pub fn figures(
+    faults: &[Fault],
+    tr: &Trace,
+    slave: &Trace,
+    cfg: &crate::config::TeleopConfig,
+    duration_s: f64,
+) -> Vec<FaultFigures> {
+    let sup = &cfg.supervision;
     let t = tr.col("t");
     let sim_speed = speeds(slave, "s_sim", 10);
     let tool = v3(tr, "s_tool");
-    let (s_sim, m_sim) = (v3(tr, "s_sim"), v3(tr, "m_sim"));
+    let s_sim = tr.has("s_sim_x").then(|| crate::frames::slave_in_master(tr, cfg, "s_sim"));
+    let m_sim = v3(tr, "m_sim");
+    let rms_between = |a: f64, b: f64| {
+        let (s, m) = (s_sim.as_ref()?, m_sim.as_ref()?);
+        let e: Vec<f64> = (0..t.len()).filter(|k| t[*k] >= a && t[*k] <= b).map(|k| (s[k] - m[k]).norm()).collect();
+        (!e.is_empty()).then(|| (e.iter().map(|v| v * v).sum::<f64>() / e.len() as f64).sqrt())
+    };
     // the slave station's own rows: the merged trace keeps a dead station's last row
     let (st, active) = (slave.col("t"), slave.has("s_peer_active").then(|| slave.col("s_peer_active")));
     faults
@@ -109,12 +127,8 @@ pub fn figures(faults: &[Fault], tr: &Trace, slave: &Trace, sup: &Supervision, d
             let speed = rejoin_s.map(|r| {
                 sim_speed.iter().filter(|(ts, _)| *ts > r && *ts <= r + sup.ramp_s).map(|p| p.1).fold(0.0, f64::max)
             });
-            let after = rejoin_s.zip(s_sim.as_ref().zip(m_sim.as_ref())).and_then(|(r, (s, m))| {
-                let (a, b) = (r + sup.ramp_s, (r + sup.ramp_s + 10.0).min(duration_s));
-                let e: Vec<f64> =
-                    (0..t.len()).filter(|k| t[*k] >= a && t[*k] <= b).map(|k| (s[k] - m[k]).norm()).collect();
-                (!e.is_empty()).then(|| (e.iter().map(|v| v * v).sum::<f64>() / e.len() as f64).sqrt())
-            });
+            let after = rejoin_s.and_then(|r| rms_between(r + sup.ramp_s, (r + sup.ramp_s + 10.0).min(duration_s)));
+            let after_2s = rejoin_s.and_then(|r| rms_between(r + 2.0, (r + 12.0).min(duration_s)));
             FaultFigures {
                 fault: f.clone(),
                 slave_real_motion_max_m: motion(f.start_s).unwrap_or(f64::NAN),
@@ -123,6 +137,8 @@ pub fn figures(faults: &[Fault], tr: &Trace, slave: &Trace, sup: &Supervision, d
                 rejoin_sim_speed_max_mps: speed,
                 speed_cap_mps: sup.ramp_max_speed,
                 teleop_error_after_rms_m: after,
+                teleop_error_after_2s_rms_m: after_2s,
+                teleop_error_before_rms_m: rms_between(f.start_s - 10.0, f.start_s),
             }
         })
         .collect()

@@ -13,6 +13,7 @@ pub mod clutch;
 pub mod compose;
 pub mod config;
 pub mod faults;
+pub mod frames;
 pub mod group;
 pub mod harness;
 pub mod images;

@@ -108,10 +108,16 @@ pub fn compute(scenario: Scenario, cfg: &TeleopConfig, tr: &Trace) -> (Metrics, 
     m.master_force_peak_n = peak(&m_force);
     c.master_wrench_pose_vs_torque_rms_n = rms_diff(&v3(tr, "m_west_torque"), &v3(tr, "m_west_pose"));
     if tr.has("s_real_x") {
-        let s_real = v3(tr, "s_real");
-        let s_sim = v3(tr, "s_sim");
-        m.teleop_error_rms_m = Some(rms_diff(&s_sim, &m_sim));
-        m.slave_real_error_rms_m = Some(rms_diff(&s_real, &m_real));
+        // the slave in the master's frame (registration, scale, clutch offset)
+        let s_real = crate::frames::slave_in_master(tr, cfg, "s_real");
+        let s_sim = crate::frames::slave_in_master(tr, cfg, "s_sim");
+        // while clutched the master moves on its own: not a teleoperation error
+        let clutched = |p: &str| tr.has(&format!("{p}_clutched")).then(|| tr.col(&format!("{p}_clutched")));
+        let (mc, sc) = (clutched("m"), clutched("s"));
+        let on = |k: &usize| mc.as_ref().is_none_or(|c| c[*k] == 0.0) && sc.as_ref().is_none_or(|c| c[*k] == 0.0);
+        let engaged = |a: &[Vector3<f64>], b: &[Vector3<f64>]| rms((0..a.len()).filter(on).map(|k| (a[k] - b[k]).norm()));
+        m.teleop_error_rms_m = Some(engaged(&s_sim, &m_sim));
+        m.slave_real_error_rms_m = Some(engaged(&s_real, &m_real));
         m.slave_force_peak_n = Some(peak(&v3(tr, "s_force")));
         if tr.has("s_contact_x") {
             // the object's force on the slave, in the teleoperation frame, against the force
@@ -212,13 +218,12 @@ pub fn compute(scenario: Scenario, cfg: &TeleopConfig, tr: &Trace) -> (Metrics, 
         let a = axis("scenario.stiffness_axis", &sc.stiffness_axis).expect("validated");
         let ai = ["x", "y", "z"].iter().position(|n| *n == sc.stiffness_axis).expect("validated");
         let w = ((sc.settle_window_s * cfg.rate_hz).round() as usize).clamp(1, tr.len());
-        let s_sim = v3(tr, "s_sim");
+        let s_sim = crate::frames::slave_in_master(tr, cfg, "s_sim");
         let range = tr.len() - w..tr.len();
         let mean = |xs: &[f64]| xs.iter().sum::<f64>() / xs.len() as f64;
         let f_m = mean(&range.clone().map(|k| -m_force[k].dot(&a)).collect::<Vec<_>>());
         // with motion scaling s the master's spring pulls toward the slave's pose over s
-        let s_scale = cfg.teleop.scale;
-        let gap = mean(&range.clone().map(|k| (m_sim[k] - s_sim[k] / s_scale).dot(&a)).collect::<Vec<_>>());
+        let gap = mean(&range.clone().map(|k| (m_sim[k] - s_sim[k]).dot(&a)).collect::<Vec<_>>());
         if tr.has("s_contact_x") {
             // the object's force on the slave against the master's: the operator feels the
             // contact scaled by 1/s (both stations' springs are Ke)

@@ -31,6 +31,20 @@ pub fn fresh_dir(stem: &str) -> Result<PathBuf> {
     bail!("cannot find a fresh folder under runs/")
 }
 
+/// The scripted clutch windows as the slave station lived them: from its first clutched row
+/// (the command's arrival) to its first row released again.
+fn clutch_windows(script: &[[f64; 2]], slave: &crate::trace::Trace) -> Vec<crate::faults::Fault> {
+    let (t, c) = (slave.col("t"), slave.col("s_clutched"));
+    script
+        .iter()
+        .map(|[on, off]| {
+            let start = (0..t.len()).find(|k| t[*k] >= *on && c[*k] > 0.5).map_or(*on, |k| t[k]);
+            let end = (0..t.len()).find(|k| t[*k] >= off.max(start) && c[*k] < 0.5).map_or(*off, |k| t[k]);
+            crate::faults::Fault::new("clutch", start, end)
+        })
+        .collect()
+}
+
 /// Run a scenario and write its outputs. Returns where they went.
 pub fn run(req: &RunRequest) -> Result<RunOutput> {
     let cfg = req.config()?;
@@ -56,6 +70,17 @@ pub fn run(req: &RunRequest) -> Result<RunOutput> {
     let mut summary = summarize(req.scenario, &cfg, duration_s, &trace, &stats, mode);
     if mode == "processes" {
         summary.timing.realtime_factor = 1.0;
+    }
+    if !cfg.scenario.clutch.is_empty() && req.scenario.has_slave() {
+        // the slave station's own rows (as processes the merged trace samples it on the master's)
+        let own = match mode {
+            "processes" => Some(crate::group::read_csv(&dir.join("processes/slave-station.csv"))?),
+            _ => None,
+        };
+        let slave = own.as_ref().unwrap_or(&trace);
+        let windows = clutch_windows(&cfg.scenario.clutch, slave);
+        summary.clutch = Some(crate::faults::figures(&windows, &trace, slave, &cfg, duration_s));
+        crate::faults::plot(&trace, slave, &windows, &cfg.supervision, &dir.join("clutch.png"))?;
     }
     write_outputs(&dir, req.scenario, &cfg, &trace, &summary)?;
     if summary.interrupted {

@@ -112,6 +112,10 @@ pub struct Summary {
     /// `teleop compose`: what each fault did.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub faults: Option<Vec<crate::faults::FaultFigures>>,
+    /// `scenario.clutch`: what each clutch window did (the slave's real tool while clutched,
+    /// its simulated tool's speed on re-engaging, the teleop error before and after).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub clutch: Option<Vec<crate::faults::FaultFigures>>,
 }
 
 fn col_max(tr: &Trace, name: &str) -> Option<f64> {
@@ -170,5 +174,6 @@ pub fn summarize(
         physics_faults,
         link: None,
         faults: None,
+        clutch: None,
     }
 }

@@ -167,12 +167,12 @@ fn energy(tr: &Trace, cfg: &TeleopConfig) -> Energy {
     let mut boundary = vec![0.0; t.len()];
     if tr.has("s_sim_x") && tr.has("m_peer_active") {
         let spring = station::passivity::Coupling::of(&cfg.loops);
-        // with motion scaling the master's spring is between its tool and the slave's over s
-        let inv = 1.0 / cfg.teleop.scale;
-        let (m, s, on) = (v3(tr, "m_sim"), v3(tr, "s_sim"), tr.col("m_peer_active"));
+        // the master's spring is between its tool and the slave's in its frame (over s, rotated
+        // back, less the clutch offset)
+        let (m, s, on) = (v3(tr, "m_sim"), crate::frames::slave_in_master(tr, cfg, "s_sim"), tr.col("m_peer_active"));
         let (mut charged, mut h_prev) = (0.0, 0.0);
         for k in 0..t.len() {
-            let h = spring.energy(&(m[k] - s[k] * inv));
+            let h = spring.energy(&(m[k] - s[k]));
             let (now, was) = (on[k] > 0.0, k > 0 && on[k - 1] > 0.0);
             if now && !was && k > 0 {
                 charged += h;
@@ -276,12 +276,13 @@ pub fn assess(tr: &Trace, cfg: &TeleopConfig) -> Stability {
         }
         s.separation_max_m = real.iter().zip(sim).map(|(a, b)| (a - b).norm()).fold(s.separation_max_m, f64::max);
     }
-    if let [m, sl] = sims.as_slice() {
+    if let [m, _] = sims.as_slice() {
         // the peers apart only counts while both loops a are on and past the engagement ramp
-        // (after a partition the master has moved on; the cap brings them together at 5 cm/s)
-        let inv = 1.0 / cfg.teleop.scale;
+        // (after a partition the master has moved on; the cap brings them together at 5 cm/s);
+        // the slave in the master's frame
+        let sl = crate::frames::slave_in_master(tr, cfg, "s_sim");
         for k in (0..m.len()).filter(|k| engaged[*k] && settled[*k]) {
-            s.separation_max_m = s.separation_max_m.max((m[k] - sl[k] * inv).norm());
+            s.separation_max_m = s.separation_max_m.max((m[k] - sl[k]).norm());
         }
     }
     s.growing_oscillation = growing;

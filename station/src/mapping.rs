@@ -138,6 +138,12 @@ mod tests {
         }
     }
 
+    /// A rotation's angle (through the quaternion: `Rotation3::angle`'s acos is NaN a few ulps
+    /// past identity).
+    fn ang(r: Rotation3<f64>) -> f64 {
+        UnitQuaternion::from_rotation_matrix(&r).angle()
+    }
+
     #[test]
     fn the_offset_makes_the_master_the_slave_and_keeps_increments() {
         let own = msg([0.1, 0.2, 0.0], Rotation3::from_euler_angles(0.1, 0.0, 0.5), [0.0; 3]);
@@ -146,16 +152,16 @@ mod tests {
         let mut sent = own;
         off.apply(&mut sent);
         assert!((Vector3::from(sent.p) - Vector3::from(peer.p)).norm() < 1e-12);
-        assert!((rot(&sent.quat).inverse() * rot(&peer.quat)).angle() < 1e-9);
+        assert!(ang(rot(&sent.quat).inverse() * rot(&peer.quat)) < 1e-9);
         // a rotation of the master about the frame's z is the same rotation of what it sends
         let turn = Rotation3::from_euler_angles(0.0, 0.0, 0.4);
         let mut moved = own;
         moved.quat = quat(&(turn * rot(&own.quat)));
         off.apply(&mut moved);
-        assert!((rot(&moved.quat) * rot(&peer.quat).inverse()).angle() - 0.4 < 1e-9);
+        assert!((ang(rot(&moved.quat) * rot(&peer.quat).inverse()) - 0.4).abs() < 1e-9);
         let mut back = sent;
         off.remove(&mut back);
         assert!((Vector3::from(back.p) - Vector3::from(own.p)).norm() < 1e-12);
-        assert!((rot(&back.quat).inverse() * rot(&own.quat)).angle() < 1e-9);
+        assert!(ang(rot(&back.quat).inverse() * rot(&own.quat)) < 1e-9);
     }
 }

@@ -165,7 +165,7 @@ mod tests {
 
     #[test]
     fn carries_the_pose_to_now_then_holds() {
-        let mut l = PeerLink::new(Supervision::default());
+        let mut l = PeerLink::new(Supervision { peer_timeout_s: 0.2, ..Default::default() });
         l.observe(msg(1, 0.0, 0.1), 0.0);
         let a = l.target(0.01).unwrap();
         assert!((a.msg.p[0] - 0.001).abs() < 1e-12 && a.msg.v[0] == 0.1);
@@ -183,7 +183,7 @@ mod tests {
 
     #[test]
     fn engages_with_a_speed_cap_first_and_after_an_absence() {
-        let mut l = PeerLink::new(Supervision::default());
+        let mut l = PeerLink::new(Supervision { peer_timeout_s: 0.2, ..Default::default() });
         l.observe(msg(1, 0.0, 0.0), 0.0);
         assert_eq!(l.target(0.0).unwrap().speed_cap, Some(0.05), "first engagement: capped too");
         l.observe(msg(2, 0.0, 0.0), 2.1);

@@ -1,0 +1,23 @@
+//! The slave's traced positions in the master's teleoperation frame: through the registration
+//! and the motion scale between the two frames (`teleop.registration`, `teleop.scale`), less the
+//! master's clutch offset at that row (`m_offset_*`). Every figure that compares the two
+//! stations (teleop error, separation, the coupling spring, eq. 20's gap, the plots) compares
+//! them here, so that a scaled, rotated or re-clutched pair is judged as the operator sees it.
+
+use crate::config::TeleopConfig;
+use crate::metrics::v3;
+use crate::trace::Trace;
+use nalgebra::Vector3;
+use station::mapping::Mapping;
+
+/// `prefix` (`s_sim`, `s_real`) in the master's frame, row by row.
+pub fn slave_in_master(tr: &Trace, cfg: &TeleopConfig, prefix: &str) -> Vec<Vector3<f64>> {
+    let map = Mapping::of(&cfg.teleop);
+    let (r, t, s) = (map.registration.r.inverse(), map.registration.p, map.scale);
+    let offset = tr.has("m_offset_x").then(|| v3(tr, "m_offset"));
+    v3(tr, prefix)
+        .into_iter()
+        .enumerate()
+        .map(|(k, p)| r * (p - t) / s - offset.as_ref().map_or(Vector3::zeros(), |o| o[k]))
+        .collect()
+}
