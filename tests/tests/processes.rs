@@ -198,6 +198,17 @@ fn slave_holds_alone_for_60_s_and_reengages_gently() {
         from_rest * 1e3,
         drift * 1e3
     );
+    // the hold's braking (Cartesian damping through the setpoint): from the detection the real
+    // tool moves < 1 mm; from the kill, what the 50 ms watchdog lets it
+    let k_kill = t.iter().position(|v| *v >= t_kill).unwrap();
+    let moved = |k0: usize| (k0..k_back).map(|k| dist(at(k), at(k0))).fold(0.0, f64::max);
+    eprintln!(
+        "hold: detected {:.3} s after the kill; real tool moved {:.3} mm from the detection, {:.3} mm from the kill",
+        t[k_lost] - t_kill,
+        moved(k_lost) * 1e3,
+        moved(k_kill) * 1e3
+    );
+    assert!(moved(k_lost) < 1e-3, "< 1 mm from the detection ({} m)", moved(k_lost));
     assert!(t[k_back] - t[k_lost] >= 60.0);
     assert!(hold[k_lost..k_back].iter().all(|h| *h == 1.0), "held throughout");
     assert!(drift < 0.5e-3, "once stopped, the real tool stays within 0.5 mm ({drift} m)");
