@@ -115,7 +115,8 @@ pub fn compute(scenario: Scenario, cfg: &TeleopConfig, tr: &Trace) -> (Metrics, 
         let clutched = |p: &str| tr.has(&format!("{p}_clutched")).then(|| tr.col(&format!("{p}_clutched")));
         let (mc, sc) = (clutched("m"), clutched("s"));
         let on = |k: &usize| mc.as_ref().is_none_or(|c| c[*k] == 0.0) && sc.as_ref().is_none_or(|c| c[*k] == 0.0);
-        let engaged = |a: &[Vector3<f64>], b: &[Vector3<f64>]| rms((0..a.len()).filter(on).map(|k| (a[k] - b[k]).norm()));
+        let engaged =
+            |a: &[Vector3<f64>], b: &[Vector3<f64>]| rms((0..a.len()).filter(on).map(|k| (a[k] - b[k]).norm()));
         m.teleop_error_rms_m = Some(engaged(&s_sim, &m_sim));
         m.slave_real_error_rms_m = Some(engaged(&s_real, &m_real));
         m.slave_force_peak_n = Some(peak(&v3(tr, "s_force")));

@@ -19,13 +19,18 @@ pub fn write_outputs(
     std::fs::write(dir.join("summary.json"), json + "\n").context("writing summary.json")?;
     trace.write_csv(&dir.join("trace.csv")).context("writing trace.csv")?;
     std::fs::write(dir.join("config.toml"), cfg.to_toml()).context("writing config.toml")?;
+    // the slave drawn in the master's frame when the two differ (scale, registration, clutch)
+    let mapped = !crate::frames::identity(trace, cfg);
+    let shown = if mapped { crate::frames::for_plots(trace, cfg) } else { trace.clone() };
+    let trace = &shown;
     let title = format!(
-        "{} ({}), {} Hz, latency {} ms: stable = {}",
+        "{} ({}), {} Hz, latency {} ms: stable = {}{}",
         scenario.name(),
         summary.mode,
         cfg.rate_hz,
         cfg.channel.to_slave.latency_ms,
-        summary.stable
+        summary.stable,
+        if mapped { format!(" (s.s., s.r. in the master's frame: / s = {})", cfg.teleop.scale) } else { String::new() }
     );
     let fixture = (scenario == Scenario::Fixture).then(|| {
         let c = &cfg.loops.c;
@@ -35,6 +40,7 @@ pub fn write_outputs(
     match scenario {
         Scenario::Admittance => plot_admittance(dir, cfg, trace, summary)?,
         Scenario::Stiffness => plot_stiffness(dir, cfg, trace, summary)?,
+        Scenario::ForceLimit => plot_force_limit(dir, cfg, trace, summary)?,
         _ => {}
     }
     Ok(())
@@ -97,4 +103,55 @@ fn plot_stiffness(dir: &Path, cfg: &TeleopConfig, tr: &Trace, s: &Summary) -> Re
         ("balanced forces".to_string(), "time [s]", format!("f{a} [N]"), force),
     ];
     Ok(plot::panels(&dir.join("stiffness.png"), &title, 2, &panels)?)
+}
+
+/// force_limit.png: the object's force on the slave (the arm simulator's) against loop f's
+/// threshold, loop f's estimate, and the operator's push on the master.
+fn plot_force_limit(dir: &Path, cfg: &TeleopConfig, tr: &Trace, s: &Summary) -> Result<()> {
+    let t = tr.col("t");
+    let norm = |p: &str| -> Vec<(f64, f64)> {
+        let v = crate::metrics::v3(tr, p);
+        t.iter().zip(&v).map(|(a, b)| (*a, b.norm())).collect()
+    };
+    let end = *t.last().unwrap_or(&0.0);
+    let mut forces = vec![
+        Series { label: "object on s.r. (simulator)".into(), color: plot::SR, width: 2, points: norm("s_contact") },
+        Series { label: "hand on m.r. (simulator)".into(), color: plot::MR, width: 2, points: norm("m_hand") },
+    ];
+    if tr.has("s_flimit_force") {
+        forces.push(plot::series(tr, "s_flimit_force", "loop f estimate", plot::SS, 1.0));
+    }
+    let limit = cfg.loops.f.threshold_n;
+    if limit > 0.0 {
+        forces.push(Series {
+            label: "threshold".into(),
+            color: plot::VF,
+            width: 1,
+            points: vec![(0.0, limit), (end, limit)],
+        });
+        forces.push(Series {
+            label: "1.1 x threshold".into(),
+            color: plot::VF,
+            width: 1,
+            points: vec![(0.0, 1.1 * limit), (end, 1.1 * limit)],
+        });
+    }
+    let a = &cfg.scenario.stiffness_axis;
+    let pos = vec![
+        plot::series(tr, &format!("m_real_{a}"), "m.r.", plot::MR, 1.0),
+        plot::series(tr, &format!("m_sim_{a}"), "m.s.", plot::MS, 1.0),
+        plot::series(tr, &format!("s_sim_{a}"), "s.s.", plot::SS, 1.0),
+        plot::series(tr, &format!("s_real_{a}"), "s.r.", plot::SR, 1.0),
+    ];
+    let title = format!(
+        "force limit {}: contact peak {:.2} N, push {:.1} N",
+        if limit > 0.0 { format!("{limit} N") } else { "off".into() },
+        s.metrics.slave_contact_force_peak_n.unwrap_or(f64::NAN),
+        cfg.scenario.force_limit_push * cfg.scenario.force_limit_n
+    );
+    let panels = vec![
+        ("forces [N]".to_string(), "time [s]", "|f| [N]".to_string(), forces),
+        ("positions along the push".to_string(), "time [s]", format!("{a} [m]"), pos),
+    ];
+    Ok(plot::panels(&dir.join("force_limit.png"), &title, 2, &panels)?)
 }

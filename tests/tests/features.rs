@@ -106,9 +106,10 @@ fn force_limit_on_and_off() {
 #[test]
 fn hold_brakes_within_1_mm_of_detection() {
     for kill in [20.0, 21.3] {
-        let (out, j) = run(Scenario::Teleop, &format!("hold-{kill}"), &[&format!("scenario.master_dies_s={kill}")], |r| {
-            r.duration_s = Some(kill + 6.0)
-        });
+        let (out, j) =
+            run(Scenario::Teleop, &format!("hold-{kill}"), &[&format!("scenario.master_dies_s={kill}")], |r| {
+                r.duration_s = Some(kill + 6.0)
+            });
         assert_eq!(j["stable"], true, "{}", j["stability"]);
         let tr = &out.trace;
         let (t, hold, p) = (tr.col("t"), tr.col("s_holding"), v3(tr, "s_real"));

@@ -34,7 +34,12 @@ fn clutch_as_processes() {
 #[test]
 fn scaled_stiffness_as_processes() {
     let j = processes(Scenario::Stiffness, "p-scaled", &["teleop.scale=0.5"], 20.0);
-    within(metric(&j, "measured_stiffness_n_per_m"), metric(&j, "predicted_stiffness_n_per_m"), 0.05, "Ke, s = 0.5, processes");
+    within(
+        metric(&j, "measured_stiffness_n_per_m"),
+        metric(&j, "predicted_stiffness_n_per_m"),
+        0.05,
+        "Ke, s = 0.5, processes",
+    );
     let (fs, fm) = (
         j["checks"]["stiffness_slave_contact_force_n"].as_f64().unwrap(),
         j["checks"]["stiffness_master_force_n"].as_f64().unwrap(),

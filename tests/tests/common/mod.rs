@@ -52,7 +52,6 @@ pub fn slave_q0_turned(yaw: f64) -> Vec<f64> {
     q.as_slice().to_vec()
 }
 
-
 /// Clutch pressed for 1 s mid-circle: the slave's real tool moves < 1 mm while clutched; on
 /// release the master takes the offset anew, so the slave's simulated tool re-engages under the
 /// cap, and 2 s later the teleop error is back to its level before the clutch.
@@ -77,4 +76,3 @@ pub fn check_clutch(j: &serde_json::Value, what: &str) {
         "{what}: the teleop error settles back within 2 s"
     );
 }
-
