@@ -81,14 +81,19 @@ fn plot_admittance(dir: &Path, cfg: &TeleopConfig, tr: &Trace, s: &Summary) -> R
     Ok(plot::panels(&dir.join("admittance.png"), &title, 2, &panels)?)
 }
 
-fn plot_stiffness(dir: &Path, cfg: &TeleopConfig, tr: &Trace, s: &Summary) -> Result<()> {
-    let a = &cfg.scenario.stiffness_axis;
-    let pos = vec![
+/// The four tools' positions along axis `a`: m.r., m.s., s.s., s.r.
+fn four_tools(tr: &Trace, a: &str) -> Vec<Series> {
+    vec![
         plot::series(tr, &format!("m_real_{a}"), "m.r.", plot::MR, 1.0),
         plot::series(tr, &format!("m_sim_{a}"), "m.s.", plot::MS, 1.0),
         plot::series(tr, &format!("s_sim_{a}"), "s.s.", plot::SS, 1.0),
         plot::series(tr, &format!("s_real_{a}"), "s.r.", plot::SR, 1.0),
-    ];
+    ]
+}
+
+fn plot_stiffness(dir: &Path, cfg: &TeleopConfig, tr: &Trace, s: &Summary) -> Result<()> {
+    let a = &cfg.scenario.stiffness_axis;
+    let pos = four_tools(tr, a);
     let force = vec![
         plot::series(tr, &format!("m_force_{a}"), "master", plot::MR, -1.0),
         plot::series(tr, &format!("s_force_{a}"), "slave", plot::SR, 1.0),
@@ -137,12 +142,7 @@ fn plot_force_limit(dir: &Path, cfg: &TeleopConfig, tr: &Trace, s: &Summary) -> 
         });
     }
     let a = &cfg.scenario.stiffness_axis;
-    let pos = vec![
-        plot::series(tr, &format!("m_real_{a}"), "m.r.", plot::MR, 1.0),
-        plot::series(tr, &format!("m_sim_{a}"), "m.s.", plot::MS, 1.0),
-        plot::series(tr, &format!("s_sim_{a}"), "s.s.", plot::SS, 1.0),
-        plot::series(tr, &format!("s_real_{a}"), "s.r.", plot::SR, 1.0),
-    ];
+    let pos = four_tools(tr, a);
     let title = format!(
         "force limit {}: contact peak {:.2} N, push {:.1} N",
         if limit > 0.0 { format!("{limit} N") } else { "off".into() },
