@@ -70,7 +70,7 @@ fn misregistration_is_rejected_with_the_key_named() {
 #[test]
 fn clutch_mid_motion_in_virtual_time() {
     let (_, j) = run(Scenario::Teleop, "clutch", &["scenario.clutch=[[20, 21]]"], |r| r.duration_s = Some(34.0));
-    check_clutch(&j, "clutch, virtual time");
+    check_clutch(&j, "clutch, virtual time", 1.0);
 }
 
 /// Loop f: pushing the master with twice the threshold, the slave's contact force (the object's,

@@ -24,7 +24,7 @@ fn processes(scenario: Scenario, name: &str, sets: &[&str], duration_s: f64) -> 
 #[test]
 fn clutch_as_processes() {
     let j = processes(Scenario::Teleop, "p-clutch", &["scenario.clutch=[[20, 21]]"], 30.0);
-    check_clutch(&j, "clutch, processes");
+    check_clutch(&j, "clutch, processes", 1.3);
     let c = &j["clutch"][0];
     assert!(c["start_s"].as_f64().unwrap() - 20.0 < 0.05, "the command arrived within 50 ms: {c}");
 }

@@ -55,7 +55,9 @@ pub fn slave_q0_turned(yaw: f64) -> Vec<f64> {
 /// Clutch pressed for 1 s mid-circle: the slave's real tool moves < 1 mm while clutched; on
 /// release the master takes the offset anew, so the slave's simulated tool re-engages under the
 /// cap, and 2 s later the teleop error is back to its level before the clutch.
-pub fn check_clutch(j: &serde_json::Value, what: &str) {
+/// `cap_slack`: 1 in virtual time; as processes the speed is taken over 0.1 s windows of tick
+/// times that jitter by a few ms on two shared cores (the compose and kill tests allow 1.3 too).
+pub fn check_clutch(j: &serde_json::Value, what: &str, cap_slack: f64) {
     assert_eq!(j["stable"], true, "{what}: {}", j["stability"]);
     let c = &j["clutch"][0];
     let f = |k: &str| c[k].as_f64().unwrap_or_else(|| panic!("{what}: clutch.{k} in {c}"));
@@ -70,7 +72,7 @@ pub fn check_clutch(j: &serde_json::Value, what: &str) {
         f("teleop_error_after_2s_rms_m") * 1e3
     );
     assert!(f("slave_real_motion_max_m") < 1e-3, "{what}: < 1 mm while clutched");
-    assert!(f("rejoin_sim_speed_max_mps") <= f("speed_cap_mps"), "{what}: re-engagement under the cap");
+    assert!(f("rejoin_sim_speed_max_mps") <= cap_slack * f("speed_cap_mps"), "{what}: re-engagement under the cap");
     assert!(
         f("teleop_error_after_2s_rms_m") <= 1.2 * f("teleop_error_before_rms_m"),
         "{what}: the teleop error settles back within 2 s"
