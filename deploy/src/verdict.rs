@@ -209,8 +209,9 @@ fn energy(tr: &Trace, cfg: &TeleopConfig) -> Energy {
 }
 
 /// Per row: both stations' loop a on (without `*_peer_active` columns: always), and not within
-/// `ramp_s` of an engagement (a re-engagement pulls the two simulated tools together at the
-/// capped speed: a transient, not an oscillation).
+/// `ramp_s` of a change of engagement: a re-engagement pulls the two simulated tools together at
+/// the capped speed, and a loss drops loop a's pull at once (the master's simulated tool steps
+/// back onto its real one, the slave brakes into its hold): transients, not oscillations.
 fn engagement(tr: &Trace, ramp_s: f64) -> (Vec<bool>, Vec<bool>) {
     let on = |p: &str| {
         let c = format!("{p}_peer_active");
@@ -225,10 +226,10 @@ fn engagement(tr: &Trace, ramp_s: f64) -> (Vec<bool>, Vec<bool>) {
     let engaged: Vec<bool> = (0..tr.len()).map(|k| m[k] && s[k]).collect();
     let (mut settled, mut since) = (Vec::with_capacity(tr.len()), f64::NEG_INFINITY);
     for k in 0..tr.len() {
-        if paired && k > 0 && engaged[k] && !engaged[k - 1] {
+        if paired && k > 0 && engaged[k] != engaged[k - 1] {
             since = t[k];
         }
-        settled.push(!paired || t[k] - since >= ramp_s || !engaged[k]);
+        settled.push(!paired || t[k] - since >= ramp_s);
     }
     (engaged, settled)
 }
