@@ -208,10 +208,12 @@ fn energy(tr: &Trace, cfg: &TeleopConfig) -> Energy {
     e
 }
 
-/// Per row: both stations' loop a on (without `*_peer_active` columns: always), and not within
-/// `ramp_s` of a change of engagement: a re-engagement pulls the two simulated tools together at
-/// the capped speed, and a loss drops loop a's pull at once (the master's simulated tool steps
-/// back onto its real one, the slave brakes into its hold): transients, not oscillations.
+/// Per row: both stations' loop a on (without `*_peer_active` columns: always), and settled: not
+/// within `ramp_s` of a change of engagement, nor while either station's engagement cap is on
+/// (`*_engage_capped`; it stays on until loop a's own pull is below the cap). A re-engagement
+/// pulls the two simulated tools together at the capped speed, and a loss drops loop a's pull
+/// at once (the master's simulated tool steps back onto its real one, the slave brakes into its
+/// hold): transients, not oscillations.
 fn engagement(tr: &Trace, ramp_s: f64) -> (Vec<bool>, Vec<bool>) {
     let on = |p: &str| {
         let c = format!("{p}_peer_active");
@@ -222,6 +224,12 @@ fn engagement(tr: &Trace, ramp_s: f64) -> (Vec<bool>, Vec<bool>) {
         }
     };
     let (m, s, t) = (on("m"), on("s"), tr.col("t"));
+    let capped = |p: &str| {
+        let c = format!("{p}_engage_capped");
+        tr.has(&c).then(|| tr.col(&c))
+    };
+    let (mc, sc) = (capped("m"), capped("s"));
+    let cap_on = |k: usize| [&mc, &sc].iter().any(|c| c.as_ref().is_some_and(|c| c[k] > 0.0));
     let paired = tr.has("s_real_x");
     let engaged: Vec<bool> = (0..tr.len()).map(|k| m[k] && s[k]).collect();
     let (mut settled, mut since) = (Vec::with_capacity(tr.len()), f64::NEG_INFINITY);
@@ -229,7 +237,7 @@ fn engagement(tr: &Trace, ramp_s: f64) -> (Vec<bool>, Vec<bool>) {
         if paired && k > 0 && engaged[k] != engaged[k - 1] {
             since = t[k];
         }
-        settled.push(!paired || t[k] - since >= ramp_s);
+        settled.push(!paired || (t[k] - since >= ramp_s && !cap_on(k)));
     }
     (engaged, settled)
 }

@@ -97,6 +97,7 @@ pub fn record(row: &mut RowBuilder, prefix: &str, st: &Station, step: &StationSt
     // the peer's pose drove loop a
     row.put(prefix, "peer_active", flag(out.loops.iter().any(|l| l.name == "a" && l.active)));
     row.put(prefix, "holding", flag(st.holding()));
+    row.put(prefix, "engage_capped", flag(st.engage_capped()));
     let vlim = st.controller.model.velocity_limits();
     let ratio = m.qr_dot.iter().zip(vlim.iter()).map(|(v, l)| v.abs() / l).fold(0.0, f64::max);
     row.put(prefix, "speed_ratio", ratio);

@@ -90,6 +90,11 @@ impl Station {
         }
     }
 
+    /// Whether an engagement's tool-speed cap is on.
+    pub fn engage_capped(&self) -> bool {
+        self.engage_cap.is_some()
+    }
+
     /// Whether the station is holding still (peer gone, `hold_on_loss`).
     pub fn holding(&self) -> bool {
         self.holding
