@@ -210,7 +210,7 @@ fn energy(tr: &Trace, cfg: &TeleopConfig) -> Energy {
 
 /// Per row: both stations' loop a on (without `*_peer_active` columns: always), and settled: not
 /// within `ramp_s` of a change of engagement, nor while either station's engagement cap is on
-/// (`*_engage_capped`; it stays on until loop a's own pull is below the cap). A re-engagement
+/// (`*_engage_capped`; it stays on until loop a's own pull is below the cap) up to `2 ramp_s`. A re-engagement
 /// pulls the two simulated tools together at the capped speed, and a loss drops loop a's pull
 /// at once (the master's simulated tool steps back onto its real one, the slave brakes into its
 /// hold): transients, not oscillations.
@@ -237,7 +237,10 @@ fn engagement(tr: &Trace, ramp_s: f64) -> (Vec<bool>, Vec<bool>) {
         if paired && k > 0 && engaged[k] != engaged[k - 1] {
             since = t[k];
         }
-        settled.push(!paired || (t[k] - since >= ramp_s && !cap_on(k)));
+        // an engagement cap that never lifts (a weak loop a in contact) is no transient: the
+        // skip ends at twice the ramp whatever the cap does
+        let since_s = t[k] - since;
+        settled.push(!paired || (since_s >= ramp_s && !(cap_on(k) && since_s < 2.0 * ramp_s)));
     }
     (engaged, settled)
 }
