@@ -231,3 +231,49 @@ fn slave_holds_alone_for_60_s_and_reengages_gently() {
     let gap = (x[k_end] - mx[km]).abs();
     assert!(gap < 0.02, "the slave follows the master again ({gap} m in x)");
 }
+
+/// `teleop clutch on|off` is a client like any other: it connects to a station's endpoint and
+/// publishes on the session's clutch key, and a station that subscribes gets the command. With
+/// no station there it says so and fails, naming the session.
+#[test]
+fn teleop_clutch_sends_on_the_clutch_key() {
+    let _serial = serial();
+    let port = free_port().unwrap();
+    let mut c = zenoh::Config::default();
+    c.insert_json5("mode", "\"peer\"").unwrap();
+    c.insert_json5("scouting/multicast/enabled", "false").unwrap();
+    c.insert_json5("scouting/gossip/enabled", "false").unwrap();
+    c.insert_json5("listen/endpoints", &format!("[\"tcp/127.0.0.1:{port}\"]")).unwrap();
+    let z = zenoh::open(c).wait().unwrap();
+    let got = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
+    let g = got.clone();
+    let _sub = z
+        .declare_subscriber(keys::clutch("clutch-cli"))
+        .callback(move |s| g.lock().unwrap().push(protocol::decode::<protocol::ClutchCmd>(&s.payload().to_bytes())))
+        .wait()
+        .unwrap();
+    let teleop = deploy::group::binary("teleop").unwrap();
+    let run = |state: &str, session: &str| {
+        std::process::Command::new(&teleop)
+            .args(["clutch", state, "--session", session, "--timeout", "5", "--no-multicast-scouting"])
+            .args(["--connect", &format!("tcp/127.0.0.1:{port}")])
+            .output()
+            .unwrap()
+    };
+    for state in ["on", "off"] {
+        let out = run(state, "clutch-cli");
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    }
+    wait_for("both commands", Duration::from_secs(5), || got.lock().unwrap().len() == 2);
+    let cmds: Vec<bool> = got.lock().unwrap().iter().map(|c| c.as_ref().unwrap().clutched).collect();
+    assert_eq!(cmds, [true, false]);
+    let out = std::process::Command::new(&teleop)
+        .args(["clutch", "on", "--session", "nobody-here", "--timeout", "0.5", "--no-multicast-scouting"])
+        .args(["--connect", &format!("tcp/127.0.0.1:{port}")])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("nobody-here"), "{err}");
+    let out = run("on", "bad/session");
+    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("--session"));
+}

@@ -138,3 +138,31 @@ fn without_its_peer_the_slave_holds_its_setpoint() {
     assert_eq!(row[i], 0.0, "holding is not a simulated-robot limit");
     assert_eq!(n.report().peer_losses, 1);
 }
+
+/// The clutch: the slave holds while its command says so, and also while the master's poses say
+/// the master is clutched (before its own command arrives); its status and pose report it.
+#[test]
+fn the_clutch_holds_the_slave_and_is_reported() {
+    let mut n = slave();
+    let q0 = StationArm::paper(Side::Right).q0;
+    let on = protocol::ClutchCmd { seq: 1, clutched: true };
+    let m = meas(1, 0.0, &q0);
+    let peer = [(peer_at(1, 0.0, 0.0), 0.0)];
+    let t =
+        n.tick(0.0, Inputs { measurement: Some((&m, 0.0)), peer_poses: &peer, clutch: Some(on), ..Default::default() });
+    assert!(t.status.expect("first status").clutched && n.clutched());
+    assert!(t.pose.unwrap().clutched);
+    assert!(n.station.holding(), "held while clutched, the master present");
+    // released: the master's pose (present, not clutched) engages loop a again
+    let off = protocol::ClutchCmd { seq: 2, clutched: false };
+    let m2 = meas(2, 0.01, &q0);
+    let peer = [(peer_at(2, 0.01, 0.0), 0.01)];
+    n.tick(0.01, Inputs { measurement: Some((&m2, 0.01)), peer_poses: &peer, clutch: Some(off), ..Default::default() });
+    assert!(!n.station.holding() && !n.clutched());
+    // the master says it is clutched: the slave holds though its own command is off
+    let mut p = peer_at(3, 0.02, 0.0);
+    p.clutched = true;
+    let m3 = meas(3, 0.02, &q0);
+    n.tick(0.02, Inputs { measurement: Some((&m3, 0.02)), peer_poses: &[(p, 0.02)], ..Default::default() });
+    assert!(n.station.holding(), "the master let go first");
+}
