@@ -13,12 +13,11 @@ use station::mapping::Mapping;
 /// `prefix` (`s_sim`, `s_real`) in the master's frame, row by row.
 pub fn slave_in_master(tr: &Trace, cfg: &TeleopConfig, prefix: &str) -> Vec<Vector3<f64>> {
     let map = Mapping::of(&cfg.teleop);
-    let (r, t, s) = (map.registration.r.inverse(), map.registration.p, map.scale);
     let offset = tr.has("m_offset_x").then(|| v3(tr, "m_offset"));
     v3(tr, prefix)
         .into_iter()
         .enumerate()
-        .map(|(k, p)| r * (p - t) / s - offset.as_ref().map_or(Vector3::zeros(), |o| o[k]))
+        .map(|(k, p)| map.slave_to_master(&p) - offset.as_ref().map_or(Vector3::zeros(), |o| o[k]))
         .collect()
 }
 

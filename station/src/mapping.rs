@@ -53,7 +53,7 @@ impl Mapping {
             // the slave's pose, at the master
             Role::Master => {
                 let ri = r.inverse();
-                (ri * (p - t) / s, ri * rot(&m.quat), ri * v / s, ri * w)
+                (self.slave_to_master(&p), ri * rot(&m.quat), ri * v / s, ri * w)
             }
         };
         out.p = p.into();
@@ -63,9 +63,9 @@ impl Mapping {
         out
     }
 
-    /// A master position (master frame) in the slave's frame.
-    pub fn master_to_slave(&self, p: &Vector3<f64>) -> Vector3<f64> {
-        self.registration.r * (p * self.scale) + self.registration.p
+    /// A slave position (slave frame) in the master's frame.
+    pub fn slave_to_master(&self, p: &Vector3<f64>) -> Vector3<f64> {
+        self.registration.r.inverse() * (p - self.registration.p) / self.scale
     }
 }
 

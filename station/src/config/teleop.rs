@@ -1,0 +1,101 @@
+//! The teleoperation pair's own settings (`teleop.*`): what both stations of a pair agree on,
+//! as against one station's loops and arm (the rest of `config`).
+
+use super::pose_from;
+use itasc::pose::Pose;
+use itasc::Invalid;
+use nalgebra::{Rotation3, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// The registration between the two teleoperation frames (`teleop.registration`): the master's
+/// frame in the slave's, `R = Rrpy(rpy) · rotation` and `xyz`. Give the rotation as roll-pitch-yaw
+/// or as a matrix (rows); a matrix that is not a rotation is refused, not orthonormalised.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Registration {
+    pub xyz: [f64; 3],
+    pub rpy: [f64; 3],
+    pub rotation: [[f64; 3]; 3],
+}
+
+impl Default for Registration {
+    fn default() -> Self {
+        Self { xyz: [0.0; 3], rpy: [0.0; 3], rotation: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]] }
+    }
+}
+
+impl Registration {
+    /// Keys are named as `teleop.registration.<key>`.
+    pub fn validate(&self) -> Result<(), Invalid> {
+        for (k, v) in [("xyz", &self.xyz), ("rpy", &self.rpy)] {
+            if v.iter().any(|x| !x.is_finite()) {
+                return Err(Invalid::new(format!("teleop.registration.{k}"), format!("must be finite, got {v:?}")));
+            }
+        }
+        let key = "teleop.registration.rotation";
+        let m = nalgebra::Matrix3::from_fn(|r, c| self.rotation[r][c]);
+        if m.iter().any(|x| !x.is_finite()) {
+            return Err(Invalid::new(key, format!("must be finite, got {:?}", self.rotation)));
+        }
+        let err = (m.transpose() * m - nalgebra::Matrix3::identity()).abs().max();
+        if err > 1e-6 {
+            return Err(Invalid::new(
+                key,
+                format!("is not orthonormal (|RᵀR - I| = {err:.2e} > 1e-6), got {:?}", self.rotation),
+            ));
+        }
+        if m.determinant() < 0.0 {
+            return Err(Invalid::new(key, format!("is a reflection (det = -1), not a rotation: {:?}", self.rotation)));
+        }
+        Ok(())
+    }
+
+    pub fn pose(&self) -> Pose {
+        let m = nalgebra::Matrix3::from_fn(|r, c| self.rotation[r][c]);
+        let r = pose_from(&[0.0; 3], &self.rpy).r * Rotation3::from_matrix_unchecked(m);
+        Pose::new(Vector3::from(self.xyz), r)
+    }
+}
+
+/// The teleoperation pair's own settings (`teleop.*`): the passivity layer, motion scaling and
+/// the registration between the two stations' frames.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TeleopSettings {
+    /// `off`, `tdpa` or `tdpa_channel` (`crate::passivity`).
+    pub passivity: crate::passivity::Mode,
+    /// Drift compensation time constant of the channel controller, s.
+    pub drift_tau_s: f64,
+    /// Largest margin the passivity controllers may spend, J.
+    pub reservoir_j: f64,
+    /// Motion scaling s in (0, 1]: the slave's translation is s times the master's (in the
+    /// teleoperation frame, about its origin), and the master's target from the slave 1/s times
+    /// the slave's. Rotations are not scaled.
+    pub scale: f64,
+    /// The master's teleoperation frame in the slave's (`crate::mapping`).
+    pub registration: Registration,
+}
+
+impl Default for TeleopSettings {
+    fn default() -> Self {
+        Self {
+            passivity: crate::passivity::Mode::Off,
+            drift_tau_s: 1.0,
+            reservoir_j: 0.005,
+            scale: 1.0,
+            registration: Registration::default(),
+        }
+    }
+}
+
+impl TeleopSettings {
+    /// Keys are named as `teleop.<key>`.
+    pub fn validate(&self) -> Result<(), Invalid> {
+        itasc::invalid::positive("teleop.drift_tau_s", self.drift_tau_s)?;
+        itasc::invalid::positive("teleop.reservoir_j", self.reservoir_j)?;
+        if !(self.scale > 0.0 && self.scale <= 1.0) {
+            return Err(Invalid::new("teleop.scale", format!("must be in (0, 1], got {}", self.scale)));
+        }
+        self.registration.validate()
+    }
+}
