@@ -30,6 +30,51 @@ pub struct Timing {
     pub controller_step_us_p99: f64,
     /// Virtual seconds simulated per wall-clock second (1 for processes).
     pub realtime_factor: f64,
+    /// The real-time loops' timing, per process (processes only; see [`protocol::LoopTiming`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub master: Option<LoopFigures>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub slave: Option<LoopFigures>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sim_left: Option<LoopFigures>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sim_right: Option<LoopFigures>,
+}
+
+/// One process's loop timing in summary.json: the period jitter and overruns, and the latency
+/// that process sees (an arm: measurement stamp to setpoint arrival; a station: peer pose age).
+#[derive(Debug, Clone, Serialize)]
+pub struct LoopFigures {
+    pub cycles: u64,
+    pub period_jitter_us_p50: f64,
+    pub period_jitter_us_p99: f64,
+    pub period_jitter_us_max: f64,
+    pub overruns: u64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub meas_to_setpoint_us_p50: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub meas_to_setpoint_us_p99: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pose_age_us_p50: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pose_age_us_p99: Option<f64>,
+}
+
+impl LoopFigures {
+    /// `None` for a loop that was not timed (virtual time); `arm` picks the latency it reports.
+    pub fn of(t: &protocol::LoopTiming, arm: bool) -> Option<Self> {
+        (t.cycles > 0).then(|| Self {
+            cycles: t.cycles,
+            period_jitter_us_p50: t.period_jitter_us_p50,
+            period_jitter_us_p99: t.period_jitter_us_p99,
+            period_jitter_us_max: t.period_jitter_us_max,
+            overruns: t.overruns,
+            meas_to_setpoint_us_p50: arm.then_some(t.meas_to_setpoint_us_p50),
+            meas_to_setpoint_us_p99: arm.then_some(t.meas_to_setpoint_us_p99),
+            pose_age_us_p50: (!arm).then_some(t.pose_age_us_p50),
+            pose_age_us_p99: (!arm).then_some(t.pose_age_us_p99),
+        })
+    }
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -152,6 +197,10 @@ pub fn summarize(
             controller_step_us_p50: stats.step_us_p50,
             controller_step_us_p99: stats.step_us_p99,
             realtime_factor: duration_s / stats.wall_s.max(1e-9),
+            master: LoopFigures::of(&stats.master.timing, false),
+            slave: stats.slave.as_ref().and_then(|s| LoopFigures::of(&s.timing, false)),
+            sim_left: stats.arms.first().and_then(|a| LoopFigures::of(&a.timing, true)),
+            sim_right: stats.arms.get(1).and_then(|a| LoopFigures::of(&a.timing, true)),
         },
         stability,
         checks,

@@ -1,5 +1,6 @@
 //! The hot step: one iTaSC controller cycle for the master (loops a + b, 12 rows) and for the
-//! slave with the fixture (a + b + c, 17 rows), on the PR2 arm.
+//! slave with the fixture (a + b + c, 17 rows), on the PR2 arm, into a reused output as the
+//! stations run it.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use itasc::loops::{Gain, LoopSpec, Selection, Source, WrenchEstimate};
@@ -59,15 +60,13 @@ fn bench(c: &mut Criterion) {
         let ctl = controller(fixture);
         let peer = ctl.model.fk(&qr);
         let tw = Twist { v: Vector3::new(0.01, 0.02, 0.0), w: Vector3::zeros() };
+        let inp = ControllerInput { q: &q, qr: &qr, qr_dot: &qr_dot, peer: Some((peer, tw)), dt: 0.01 };
+        // the step as the stations run it: into a reused output (no allocation)
+        let mut out = ctl.step(&inp);
         c.bench_function(name, |b| {
             b.iter(|| {
-                black_box(ctl.step(&ControllerInput {
-                    q: &q,
-                    qr: &qr,
-                    qr_dot: &qr_dot,
-                    peer: Some((peer, tw)),
-                    dt: 0.01,
-                }))
+                ctl.step_into(black_box(&inp), &mut out);
+                black_box(out.qdot[0])
             })
         });
     }

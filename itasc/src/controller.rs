@@ -8,7 +8,7 @@ use crate::model::ArmModel;
 use crate::pose::{Pose, Twist};
 use crate::solver::{self, SolverConfig};
 use crate::wrench;
-use nalgebra::{DMatrix, DVector, Matrix6, Vector6};
+use nalgebra::{DMatrix, DVector, Matrix6, Vector3, Vector6};
 
 /// A station's iTaSC controller: the arm model, the constraint set, the joint gains `Kq` of the
 /// real arm's position controller (loop b needs them for `Ko`), and the solver settings.
@@ -58,34 +58,115 @@ pub struct ControllerOutput {
     /// Simulated tool `o2` and real tool `o1b` at this step, with the real tool's twist.
     pub o2: Pose,
     pub jacobian: DMatrix<f64>,
+    /// The Jacobian at the real arm's joints `qr`.
+    pub jacobian_real: DMatrix<f64>,
     pub o1b: Pose,
     pub o1b_twist: Twist,
     pub loops: Vec<LoopReport>,
+    /// The smallest task singular value of the weighted stack: exact near the damping
+    /// threshold, else a certified lower bound within √6 of it ([`solver::TaskRows`]).
     pub sigma_min: f64,
     pub damping: f64,
     /// Loop f, when configured (the estimated force and the row's weight this step).
     pub force_limit: Option<ForceLimitReport>,
+    scratch: Scratch,
+}
+
+/// The step's working buffers, kept with its output so that a step allocates nothing.
+#[derive(Debug, Clone)]
+struct Scratch {
+    dq: DVector<f64>,
+    /// Loop b's `J(qr)` in `o1b` coordinates, and the top eigenvector of its scaled stiffness
+    /// (the warm start of `max_rate`'s power iteration, [`wrench::admittance_gain_warm`]).
+    j1: DMatrix<f64>,
+    rate_vec: Vector6<f64>,
+    rows: solver::TaskRows,
+}
+
+impl ControllerOutput {
+    /// Buffers for `n` joints and `loops` loops (a step resizes them if the controller differs).
+    pub fn new(n: usize, loops: &[LoopSpec]) -> Self {
+        Self {
+            qdot: DVector::zeros(n),
+            o2: Pose::identity(),
+            jacobian: DMatrix::zeros(6, n),
+            jacobian_real: DMatrix::zeros(6, n),
+            o1b: Pose::identity(),
+            o1b_twist: Twist::zero(),
+            loops: loops.iter().map(|l| LoopReport::idle(&l.name)).collect(),
+            sigma_min: f64::INFINITY,
+            damping: 0.0,
+            force_limit: None,
+            scratch: Scratch {
+                dq: DVector::zeros(n),
+                j1: DMatrix::zeros(6, n),
+                rate_vec: Vector6::zeros(),
+                rows: solver::TaskRows::new(),
+            },
+        }
+    }
+
+    fn fits(&self, n: usize, loops: &[LoopSpec]) -> bool {
+        self.qdot.len() == n && self.loops.len() == loops.len() && self.scratch.j1.ncols() == n
+    }
+}
+
+impl LoopReport {
+    fn idle(name: &str) -> Self {
+        Self {
+            name: name.to_string(),
+            active: false,
+            chi: Vector6::zeros(),
+            clipped: false,
+            max_rate: 0.0,
+            wrench_torque: None,
+            wrench_pose: None,
+        }
+    }
+
+    fn reset(&mut self, name: &str) {
+        if self.name != name {
+            self.name = name.to_string();
+        }
+        self.active = false;
+        self.chi = Vector6::zeros();
+        self.clipped = false;
+        self.max_rate = 0.0;
+        self.wrench_torque = None;
+        self.wrench_pose = None;
+    }
 }
 
 impl Controller {
+    /// One step, into a fresh output (allocates; [`Controller::step_into`] reuses one).
     pub fn step(&self, inp: &ControllerInput) -> ControllerOutput {
-        let (o2, jac) = self.model.fk_jacobian(inp.q);
-        let (o1b, jac_r) = self.model.fk_jacobian(inp.qr);
-        let tr = &jac_r * inp.qr_dot;
-        let o1b_twist = Twist::from_stacked(tr.as_slice());
-        let dq = inp.q - inp.qr;
+        let mut out = ControllerOutput::new(self.model.dof(), &self.loops);
+        self.step_into(inp, &mut out);
+        out
+    }
 
+    /// One step into `out`, whose buffers are reused: no allocation once `out` fits this
+    /// controller (a 7-joint arm; see [`solver::Rows`]).
+    pub fn step_into(&self, inp: &ControllerInput, out: &mut ControllerOutput) {
         let n = self.model.dof();
-        let total_rows: usize =
-            self.loops.iter().map(|l| l.selection.count()).sum::<usize>() + usize::from(self.force_limit.is_some());
-        let mut a = DMatrix::zeros(total_rows, n);
-        let mut rhs = DVector::zeros(total_rows);
-        let mut w = DVector::zeros(total_rows);
-        let mut used = 0;
-        let mut reports = Vec::with_capacity(self.loops.len());
+        if !out.fits(n, &self.loops) {
+            *out = ControllerOutput::new(n, &self.loops);
+        }
+        let o2 = self.model.fk_jacobian_into(inp.q, &mut out.jacobian);
+        let o1b = self.model.fk_jacobian_into(inp.qr, &mut out.jacobian_real);
+        let (jac, jac_r) = (&out.jacobian, &out.jacobian_real);
+        let mut tr = Vector6::zeros();
+        for c in 0..n {
+            tr += jac_r.fixed_view::<6, 1>(0, c) * inp.qr_dot[c];
+        }
+        let o1b_twist = Twist::from_stacked(tr.as_slice());
+        let sc = &mut out.scratch;
+        sc.dq.copy_from(inp.q);
+        sc.dq -= inp.qr;
+        sc.rows.clear();
         // loop f, before the loops: its estimate bounds loop a's target (see `force_limit`)
         let limit = self.force_limit.as_ref().map(|fl| {
-            let w = wrench::tool_wrench(&jac_r, &self.kq, &self.kq.component_mul(&dq));
+            let w = wrench::tool_wrench_of_displacement(jac_r, &self.kq, &sc.dq);
             (fl, fl.assess(&-w))
         });
         let peer = inp.peer.map(|(p, t)| match &limit {
@@ -93,7 +174,8 @@ impl Controller {
             None => (p, t),
         });
 
-        for spec in &self.loops {
+        for (spec, report) in self.loops.iter().zip(out.loops.iter_mut()) {
+            report.reset(&spec.name);
             let frame = match &spec.source {
                 Source::Real => Some(ObjectFrame::from_pose(&o1b, o1b_twist)),
                 Source::Peer => peer.map(|(p, t)| ObjectFrame::from_pose(&p, t)),
@@ -101,63 +183,39 @@ impl Controller {
                     Some(ObjectFrame { p: line.p, r_lin: line.r, r_rot: *hold, twist: Twist::zero() })
                 }
             };
-            let mut report = LoopReport {
-                name: spec.name.clone(),
-                active: false,
-                chi: Vector6::zeros(),
-                clipped: false,
-                max_rate: 0.0,
-                wrench_torque: None,
-                wrench_pose: None,
-            };
-            let Some(frame) = frame else {
-                reports.push(report);
-                continue;
-            };
-            let Some(f) = features::loop_features(&o2, &jac, &frame) else {
-                reports.push(report);
-                continue;
-            };
+            let Some(frame) = frame else { continue };
+            let Some(f) = features::features(&o2, &frame) else { continue };
             report.active = true;
             report.chi = f.chi;
             let ydot_d = match &spec.gain {
                 Gain::Fixed(kp) => -f.chi.component_mul(&Vector6::from_column_slice(kp)),
                 Gain::Admittance { lin, rot, wrench: mode, clip } => {
-                    self.admittance_rate(&f, &frame, &jac_r, &dq, (*lin, *rot, *mode, *clip), inp.dt, &mut report)
+                    let gains = (*lin, *rot, *mode, *clip);
+                    let bufs = (&mut sc.j1, &mut sc.rate_vec);
+                    self.admittance_rate(&f, &frame, jac_r, &sc.dq, bufs, gains, inp.dt, report)
                 }
             };
             for r in spec.selection.rows() {
-                a.row_mut(used).copy_from(&f.jchi.row(r));
-                rhs[used] = ydot_d[r] - spec.feed_forward * f.u[r];
-                w[used] = spec.weight;
-                used += 1;
+                // row r of Jchi is b's row r times J; b is block-diagonal (linear, angular)
+                let half = r / 3;
+                let c3: Vector3<f64> = f.b.fixed_view::<1, 3>(r, 3 * half).transpose();
+                debug_assert!(f.b.fixed_view::<1, 3>(r, 3 * (1 - half)).iter().all(|x| *x == 0.0));
+                sc.rows.push_half(half, &c3, ydot_d[r] - spec.feed_forward * f.u[r], spec.weight);
             }
-            reports.push(report);
         }
-        let force_limit = limit.map(|(fl, est)| {
-            if let Some(row) = fl.row(&est, &jac) {
-                a.row_mut(used).copy_from(&row.a);
-                rhs[used] = row.rhs;
-                w[used] = row.w;
-                used += 1;
+        out.force_limit = limit.map(|(fl, est)| {
+            if let Some((rhs, w)) = fl.row_target(&est) {
+                let n = est.n;
+                sc.rows.push(&Vector6::new(n.x, n.y, n.z, 0.0, 0.0, 0.0), rhs, w);
             }
             est.report
         });
-        let a = a.rows(0, used).into_owned();
-        let rhs = rhs.rows(0, used).into_owned();
-        let w = w.rows(0, used).into_owned();
-        let sol = solver::solve(&a, &rhs, &w, &self.solver, 6);
-        ControllerOutput {
-            qdot: sol.qdot,
-            o2,
-            jacobian: jac,
-            o1b,
-            o1b_twist,
-            loops: reports,
-            sigma_min: sol.sigma_min,
-            damping: sol.damping,
-            force_limit,
-        }
+        let sol = sc.rows.solve(jac, &self.solver, 6, &mut out.qdot);
+        out.o2 = o2;
+        out.o1b = o1b;
+        out.o1b_twist = o1b_twist;
+        out.sigma_min = sol.sigma_min;
+        out.damping = sol.damping;
     }
 
     /// Loop b's desired output rates: `ydot_d = -Jf⁻¹ (𝒦p Ko)_clipped dy`, with `dy` the
@@ -170,15 +228,19 @@ impl Controller {
         frame: &ObjectFrame,
         jac_r: &DMatrix<f64>,
         dq: &DVector<f64>,
+        (j1, warm): (&mut DMatrix<f64>, &mut Vector6<f64>),
         (lin, rot, mode, clip): (f64, f64, WrenchEstimate, f64),
         dt: f64,
         report: &mut LoopReport,
     ) -> Vector6<f64> {
         let to_o1 = features::to_object(frame);
-        let j1 = DMatrix::from_fn(6, jac_r.ncols(), |r, c| (0..6).map(|k| to_o1[(r, k)] * jac_r[(k, c)]).sum());
-        let g = wrench::admittance_gain(&j1, &self.kq, lin, rot, clip, dt);
-        let jdq = &j1 * dq;
-        let dy_torque = Vector6::from_iterator(jdq.iter().copied());
+        let mut dy_torque = Vector6::zeros();
+        for c in 0..jac_r.ncols() {
+            let col = to_o1 * jac_r.fixed_view::<6, 1>(0, c);
+            j1.fixed_view_mut::<6, 1>(0, c).copy_from(&col);
+            dy_torque += col * dq[c];
+        }
+        let g = wrench::admittance_gain_warm(j1, &self.kq, (lin, rot), clip, dt, warm);
         let dy_pose = f.jf * f.chi;
         let back: Matrix6<f64> = to_o1.transpose();
         report.clipped = g.clipped;

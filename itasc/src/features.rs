@@ -17,15 +17,22 @@ use nalgebra::{DMatrix, Matrix3, Matrix6, Vector3, Vector6};
 #[derive(Debug, Clone)]
 pub struct LoopFeatures {
     pub chi: Vector6<f64>,
-    /// 6 x n.
-    pub jchi: DMatrix<f64>,
+    /// `Jchi = b J`: `b = diag(R1ᵀ, E⁻¹ R1rᵀ)`, the map from the tool twist to `chidot`.
+    pub b: Matrix6<f64>,
     pub u: Vector6<f64>,
     pub jf: Matrix6<f64>,
     pub jf_inv: Matrix6<f64>,
 }
 
-/// `None` at the Euler-angle singularity (relative pitch of ±90°).
-pub fn loop_features(o2: &Pose, jac: &DMatrix<f64>, o1: &ObjectFrame) -> Option<LoopFeatures> {
+/// The features and `Jchi` (6 x n). `None` at the Euler-angle singularity (relative pitch of ±90°).
+pub fn loop_features(o2: &Pose, jac: &DMatrix<f64>, o1: &ObjectFrame) -> Option<(LoopFeatures, DMatrix<f64>)> {
+    let f = features(o2, o1)?;
+    let jchi = DMatrix::from_fn(6, jac.ncols(), |r, c| f.b.row(r).dot(&jac.column(c).transpose()));
+    Some((f, jchi))
+}
+
+/// The features without `Jchi` (its rows are `b`'s times the tool Jacobian; no allocation).
+pub fn features(o2: &Pose, o1: &ObjectFrame) -> Option<LoopFeatures> {
     let r1t = o1.r_lin.inverse();
     let rr_t = o1.r_rot.inverse();
     let d = o2.p - o1.p;
@@ -33,17 +40,11 @@ pub fn loop_features(o2: &Pose, jac: &DMatrix<f64>, o1: &ObjectFrame) -> Option<
     let angles = angles::zyx_from_rotation(&(rr_t * o2.r));
     let e = angles::rate_matrix(&angles);
     let e_inv = angles::rate_matrix_inverse(&angles)?;
-
-    let n = jac.ncols();
-    let mut jchi = DMatrix::zeros(6, n);
     let rl = r1t.matrix();
     let rr = e_inv * rr_t.matrix();
-    for c in 0..n {
-        let jv: Vector3<f64> = jac.fixed_view::<3, 1>(0, c).into();
-        let jw: Vector3<f64> = jac.fixed_view::<3, 1>(3, c).into();
-        jchi.fixed_view_mut::<3, 1>(0, c).copy_from(&(rl * jv));
-        jchi.fixed_view_mut::<3, 1>(3, c).copy_from(&(rr * jw));
-    }
+    let mut b = Matrix6::zeros();
+    b.fixed_view_mut::<3, 3>(0, 0).copy_from(rl);
+    b.fixed_view_mut::<3, 3>(3, 3).copy_from(&rr);
     let t = &o1.twist;
     let u_lin = -(rl * (t.v + t.w.cross(&d)));
     let u_rot = -(rr * t.w);
@@ -52,7 +53,7 @@ pub fn loop_features(o2: &Pose, jac: &DMatrix<f64>, o1: &ObjectFrame) -> Option<
     jf.fixed_view_mut::<3, 3>(3, 3).copy_from(&e);
     let mut jf_inv = Matrix6::identity();
     jf_inv.fixed_view_mut::<3, 3>(3, 3).copy_from(&e_inv);
-    Some(LoopFeatures { chi: stack(&p_rel, &angles), jchi, u: stack(&u_lin, &u_rot), jf, jf_inv })
+    Some(LoopFeatures { chi: stack(&p_rel, &angles), b, u: stack(&u_lin, &u_rot), jf, jf_inv })
 }
 
 pub fn stack(a: &Vector3<f64>, b: &Vector3<f64>) -> Vector6<f64> {
@@ -99,9 +100,9 @@ mod tests {
             loop_features(&o2, &jac, &frame(t)).unwrap()
         };
         let h = 1e-6;
-        let fd = (chi_at(h).chi - chi_at(-h).chi) / (2.0 * h);
-        let f0 = chi_at(0.0);
-        let model = &f0.jchi * &qdot;
+        let fd = (chi_at(h).0.chi - chi_at(-h).0.chi) / (2.0 * h);
+        let (f0, jchi0) = chi_at(0.0);
+        let model = &jchi0 * &qdot;
         let pred = Vector6::from_iterator(model.iter().copied()) + f0.u;
         assert!((pred - fd).norm() < 1e-7, "predicted {pred:?}\nnumerical {fd:?}");
     }

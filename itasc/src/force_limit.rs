@@ -98,11 +98,13 @@ impl ForceLimit {
     /// The row for the estimate `est` and the simulated tool's Jacobian `jac` (rows `[v; w]`,
     /// world frame); `None` while inactive.
     pub fn row(&self, est: &Estimate, jac: &DMatrix<f64>) -> Option<Row> {
-        if est.ramp <= 0.0 {
-            return None;
-        }
-        let a = est.n.transpose() * jac.rows(0, 3);
-        Some(Row { a, rhs: self.admittance * (est.report.force - self.threshold), w: est.report.weight })
+        let (rhs, w) = self.row_target(est)?;
+        Some(Row { a: est.n.transpose() * jac.rows(0, 3), rhs, w })
+    }
+
+    /// The row's right-hand side and weight (its coefficients are `nᵀ J_v`), `None` while inactive.
+    pub fn row_target(&self, est: &Estimate) -> Option<(f64, f64)> {
+        (est.ramp > 0.0).then(|| (self.admittance * (est.report.force - self.threshold), est.report.weight))
     }
 }
 

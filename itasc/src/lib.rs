@@ -8,6 +8,7 @@
 //! - [`features`]: feature coordinates `chi` and the loop Jacobians (equations.md §3).
 //! - [`loops`]: loops a/b/c as data: selection, gain, weight.
 //! - [`solver`]: weighted, damped least squares (eq. 12, weights squared as in eq. 19).
+//! - [`spd`]: the 6 × 6 Cholesky the hot path solves with.
 //! - [`wrench`]: operational stiffness `Ko` (eq. 18) and the joint controller's tool wrench.
 //! - [`controller`]: one iTaSC step for one station.
 //! - [`sim_robot`]: the simulated robot, an integrator with limits.
@@ -23,6 +24,7 @@ pub mod pose;
 pub mod pr2;
 pub mod sim_robot;
 pub mod solver;
+pub mod spd;
 pub mod wrench;
 
 pub use invalid::Invalid;

@@ -28,6 +28,13 @@ impl SimRobot {
     /// Integrate one step. Velocity is scaled uniformly (direction kept) to the tightest limit;
     /// a joint that would cross a position limit stops on it. Returns the velocity applied.
     pub fn step(&mut self, qdot: &DVector<f64>, dt: f64) -> (DVector<f64>, LimitReport) {
+        let mut applied = qdot.clone();
+        let report = self.step_into(&mut applied, dt);
+        (applied, report)
+    }
+
+    /// [`SimRobot::step`] in place: `qdot` becomes the velocity applied (no allocation).
+    pub fn step_into(&mut self, qdot: &mut DVector<f64>, dt: f64) -> LimitReport {
         let mut scale: f64 = 1.0;
         for (v, m) in qdot.iter().zip(self.vmax.iter()) {
             if v.abs() > *m {
@@ -37,7 +44,8 @@ impl SimRobot {
         if !scale.is_finite() {
             scale = 0.0;
         }
-        let mut applied = qdot * scale;
+        *qdot *= scale;
+        let applied = qdot;
         let mut at_limit = 0;
         for i in 0..self.q.len() {
             let next = self.q[i] + applied[i] * dt;
@@ -51,7 +59,7 @@ impl SimRobot {
                 self.q[i] = next;
             }
         }
-        (applied, LimitReport { velocity_scale: scale, joints_at_limit: at_limit })
+        LimitReport { velocity_scale: scale, joints_at_limit: at_limit }
     }
 }
 

@@ -6,7 +6,7 @@ use crate::{ClutchCmd, JointMeasurement, JointSetpoint, PoseMsg, StationStatus};
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 
-pub const PROTOCOL_VERSION: u8 = 3;
+pub const PROTOCOL_VERSION: u8 = 4;
 /// Larger payloads are rejected before they are parsed.
 pub const MAX_MESSAGE_BYTES: usize = 4096;
 /// Joint vectors longer than this are rejected (a serial arm, not a snake).
@@ -89,6 +89,7 @@ impl Message for JointSetpoint {
     const NAME: &'static str = "JointSetpoint";
     fn check(&self) -> Result<(), DecodeError> {
         finite(Self::NAME, "t_send", &[self.t_send])?;
+        finite(Self::NAME, "t_meas", &[self.t_meas])?;
         joints(Self::NAME, "q", &self.q, None)
     }
 }
@@ -109,7 +110,21 @@ impl Message for StationStatus {
     const NAME: &'static str = "StationStatus";
     fn check(&self) -> Result<(), DecodeError> {
         finite(Self::NAME, "t", &[self.t])?;
-        finite(Self::NAME, "engage_ramp", &[self.engage_ramp])
+        finite(Self::NAME, "engage_ramp", &[self.engage_ramp])?;
+        let t = &self.timing;
+        finite(
+            Self::NAME,
+            "timing",
+            &[
+                t.period_jitter_us_p50,
+                t.period_jitter_us_p99,
+                t.period_jitter_us_max,
+                t.meas_to_setpoint_us_p50,
+                t.meas_to_setpoint_us_p99,
+                t.pose_age_us_p50,
+                t.pose_age_us_p99,
+            ],
+        )
     }
 }
 
@@ -180,7 +195,7 @@ mod tests {
         assert_eq!(decode::<PoseMsg>(&encode(&p)).unwrap(), p);
         let m = JointMeasurement { seq: 7, t: 0.5, qr: vec![0.1; 7], qr_dot: vec![0.0; 7], tau: vec![-1.0; 7] };
         assert_eq!(decode::<JointMeasurement>(&encode(&m)).unwrap(), m);
-        let s = JointSetpoint { seq: 1, t_send: 0.0, q: vec![0.2; 7] };
+        let s = JointSetpoint { seq: 1, t_send: 0.0, t_meas: 0.0, q: vec![0.2; 7] };
         assert_eq!(decode::<JointSetpoint>(&encode(&s)).unwrap(), s);
     }
 
@@ -226,7 +241,7 @@ mod tests {
         assert!(matches!(decode::<PoseMsg>(&encode(&q)), Err(DecodeError::Invalid { .. })));
         let m = JointMeasurement { seq: 7, t: 0.5, qr: vec![0.1; 7], qr_dot: vec![0.0; 6], tau: vec![-1.0; 7] };
         assert!(decode::<JointMeasurement>(&encode(&m)).unwrap_err().to_string().contains("qr_dot"));
-        let huge = JointSetpoint { seq: 1, t_send: 0.0, q: vec![0.0; 40] };
+        let huge = JointSetpoint { seq: 1, t_send: 0.0, t_meas: 0.0, q: vec![0.0; 40] };
         assert!(matches!(decode::<JointSetpoint>(&encode(&huge)), Err(DecodeError::Invalid { .. })));
     }
 

@@ -75,6 +75,9 @@ pub struct ClutchCmd {
 pub struct JointSetpoint {
     pub seq: u64,
     pub t_send: f64,
+    /// The stamp `t` of the measurement this setpoint answers (the arm measures the latency
+    /// from it to the setpoint's arrival: `meas_to_setpoint_us`).
+    pub t_meas: f64,
     pub q: Vec<f64>,
 }
 
@@ -110,6 +113,30 @@ pub struct StationStatus {
     pub dropped_stale: u64,
     pub rejected: u64,
     pub lost_injected: u64,
+    /// The station's loop timing so far (wall clock; zeros in virtual time).
+    pub timing: LoopTiming,
+}
+
+/// A real-time loop's timing, over its run so far (wall clock, µs). Period jitter is
+/// `|t_k - t_(k-1) - T|` between consecutive cycles (for a station, consecutive steps).
+/// An overrun: for an arm, a period whose deadline passed before its cycle ran (the cycle is
+/// skipped, not bunched); for a station, a measurement it never stepped on (a sequence gap).
+/// `meas_to_setpoint`: at an arm, from a measurement's stamp to the arrival of the setpoint that
+/// answers it. `pose_age`: at a station, from the peer's publication of a pose (its stamp less
+/// one period: a pose is stamped for the time it is valid at) to the step that used it.
+/// A figure with no samples is 0.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default)]
+pub struct LoopTiming {
+    pub cycles: u64,
+    pub period_jitter_us_p50: f64,
+    pub period_jitter_us_p99: f64,
+    pub period_jitter_us_max: f64,
+    pub overruns: u64,
+    pub meas_to_setpoint_us_p50: f64,
+    pub meas_to_setpoint_us_p99: f64,
+    pub pose_age_us_p50: f64,
+    pub pose_age_us_p99: f64,
 }
 
 /// When a run starts and how long it lasts: the same in every process's configuration file.

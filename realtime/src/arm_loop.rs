@@ -5,13 +5,14 @@
 
 use crate::net::{self, NetError, Outbox};
 use crate::time::RunClock;
+use crate::timing::{Histogram, PeriodMeter};
 use crate::tracefile::TraceFile;
 use protocol::{keys, JointMeasurement, JointSetpoint};
 use sim_arm::node::COLUMNS;
 use sim_arm::{ArmNode, ArmProcessConfig, ArmReport};
-use station::trace::Trace;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
+use std::time::Instant;
 
 pub fn run(
     cfg: &ArmProcessConfig,
@@ -20,19 +21,28 @@ pub fn run(
     clock: RunClock,
     shutdown: &Arc<AtomicBool>,
     mut file: Option<TraceFile>,
-) -> Result<(Trace, ArmReport), NetError> {
+) -> Result<ArmReport, NetError> {
     let name = cfg.side.name();
     let (sp_inbox, sp_slot) = net::latest::<JointSetpoint>(z, keys::setpoint(&cfg.session, name), clock)?;
     let mut out = Outbox::<JointMeasurement>::declare(z, keys::measurement(&cfg.session, name))?;
-    let mut trace = Trace::new(COLUMNS.iter().map(|s| s.to_string()).collect());
+    let names: Vec<String> = COLUMNS.iter().map(|s| s.to_string()).collect();
     let period = node.period();
     let end = cfg.run.duration_s;
     clock.sleep_until(0.0);
+    crate::timing::tight_timer_slack();
     tracing::info!(arm = name, session = %cfg.session, "sim-arm running");
+    let (mut meter, mut meas_to_setpoint) = (PeriodMeter::new(period), Histogram::new());
+    let started_at = Instant::now();
     let mut k = (clock.now() / period).ceil().max(0.0) as u64;
-    let mut refused = 0u64;
+    let (mut refused, mut skipped, mut last_sp) = (0u64, 0u64, None::<u64>);
     while !shutdown.load(Ordering::Relaxed) && (end <= 0.0 || clock.now() < end) {
-        if let Some((sp, _)) = sp_slot.lock().ok().and_then(|g| g.clone()) {
+        meter.cycle(started_at.elapsed().as_secs_f64(), skipped);
+        let newest = sp_slot.lock().ok().and_then(|mut g| g.take());
+        if let Some((sp, arrived)) = newest {
+            if last_sp != Some(sp.seq) {
+                last_sp = Some(sp.seq);
+                meas_to_setpoint.record((arrived - sp.t_meas) * 1e6);
+            }
             if let Err(e) = node.apply(&sp) {
                 refused += 1;
                 if refused <= 10 || refused.is_power_of_two() {
@@ -44,19 +54,22 @@ pub fn run(
             out.put(m).unwrap_or_else(|e| tracing::warn!("{e}"));
             let row = node.row();
             if let Some(f) = file.as_mut() {
-                f.push(&trace.names, &row);
+                f.push(&names, &row);
             }
-            trace.push(row.to_vec());
         }
-        // the next period on absolute deadlines; after an overrun, the next one ahead (no burst)
-        k = (k + 1).max((clock.now() / period).ceil() as u64);
-        clock.sleep_until(k as f64 * period);
+        // the next period on absolute deadlines; after an overrun, the next one ahead (no
+        // burst), the periods passed over counted
+        let due = (clock.now() / period).ceil() as u64;
+        skipped = due.saturating_sub(k + 1);
+        k = (k + 1).max(due);
+        crate::timing::sleep_until_unix(clock.epoch_unix + k as f64 * period);
     }
     if let Some(f) = file.as_mut() {
-        f.finish(&trace);
+        f.finish();
     }
     let mut report = node.report();
     report.setpoints_rejected = sp_inbox.rejected();
     report.interrupted = end > 0.0 && clock.now() < end;
-    Ok((trace, report))
+    report.timing = meter.figures(Some(&meas_to_setpoint), None);
+    Ok(report)
 }

@@ -118,6 +118,6 @@ pub fn station_main(
     let _alive = crate::net::alive(&z, protocol::keys::alive(&cfg.session, name))?;
     let Some(agreed) = agreed else { return Ok(()) };
     let file = trace_file(args, &cfg.session, &agreed.clock);
-    let (_, report) = crate::station_loop::run(&cfg, node, &z, agreed.clock, &shutdown, file)?;
+    let report = crate::station_loop::run(&cfg, node, &z, agreed.clock, &shutdown, file)?;
     write_report(&report, args)
 }

@@ -7,6 +7,8 @@ use protocol::{keys, JointInterface, JointMeasurement, JointSetpoint};
 
 pub struct ZenohJoints {
     pub measurements: Inbox,
+    /// Raised on every measurement that arrives: the station's loop wakes on it.
+    pub arrivals: net::Signal,
     latest: Latest<JointMeasurement>,
     setpoints: Outbox<JointSetpoint>,
 }
@@ -14,9 +16,11 @@ pub struct ZenohJoints {
 impl ZenohJoints {
     /// Subscribe to `arm`'s measurements and publish its setpoints, in session `session`.
     pub fn declare(z: &zenoh::Session, session: &str, arm: &str, clock: RunClock) -> Result<Self, NetError> {
-        let (measurements, latest) = net::latest(z, keys::measurement(session, arm), clock)?;
+        let arrivals = net::Signal::default();
+        let (measurements, latest) =
+            net::latest_waking(z, keys::measurement(session, arm), clock, Some(arrivals.clone()))?;
         let setpoints = Outbox::declare(z, keys::setpoint(session, arm))?;
-        Ok(Self { measurements, latest, setpoints })
+        Ok(Self { measurements, arrivals, latest, setpoints })
     }
 
     /// Whether the arm has been heard.

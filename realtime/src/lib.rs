@@ -14,6 +14,7 @@ pub mod net;
 pub mod router;
 pub mod station_loop;
 pub mod time;
+pub mod timing;
 pub mod tracefile;
 pub mod transport;
 

@@ -5,7 +5,8 @@
 use crate::time::RunClock;
 use protocol::{decode, encode, Message};
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Condvar, Mutex};
+use std::time::Duration;
 use zenoh::qos::{CongestionControl, Priority};
 use zenoh::Wait;
 
@@ -124,11 +125,51 @@ pub fn latest<M: Message + Send + 'static>(
     key: String,
     clock: RunClock,
 ) -> Result<(Inbox, Latest<M>), NetError> {
+    latest_waking(session, key, clock, None)
+}
+
+/// A wake-up for a loop that waits on arrivals: a counter of samples and its condition variable.
+#[derive(Clone, Default)]
+pub struct Signal(Arc<(Mutex<u64>, Condvar)>);
+
+impl Signal {
+    fn raise(&self) {
+        if let Ok(mut n) = self.0 .0.lock() {
+            *n += 1;
+            self.0 .1.notify_all();
+        }
+    }
+
+    /// The number of samples so far.
+    pub fn count(&self) -> u64 {
+        self.0 .0.lock().map(|n| *n).unwrap_or(0)
+    }
+
+    /// Wait until the count passes `seen` or `timeout` elapses; returns the count.
+    pub fn wait_past(&self, seen: u64, timeout: Duration) -> u64 {
+        let Ok(g) = self.0 .0.lock() else { return seen };
+        match self.0 .1.wait_timeout_while(g, timeout, |n| *n <= seen) {
+            Ok((n, _)) => *n,
+            Err(_) => seen,
+        }
+    }
+}
+
+/// [`latest`], raising `signal` on every good sample (after the slot holds it).
+pub fn latest_waking<M: Message + Send + 'static>(
+    session: &zenoh::Session,
+    key: String,
+    clock: RunClock,
+    signal: Option<Signal>,
+) -> Result<(Inbox, Latest<M>), NetError> {
     let slot: Latest<M> = Arc::new(Mutex::new(None));
     let s = slot.clone();
     let inbox = Inbox::declare(session, key, clock, move |m: M, t| {
         if let Ok(mut g) = s.lock() {
             *g = Some((m, t));
+        }
+        if let Some(sig) = &signal {
+            sig.raise();
         }
     })?;
     Ok((inbox, slot))

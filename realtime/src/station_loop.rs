@@ -1,15 +1,17 @@
 //! The station process's driver: the run's clock and Zenoh around one [`StationNode`]. Reads
 //! the newest arm measurement and then the peer poses that arrived (in that order, so a pose
 //! published before a measurement is seen with it), ticks the node, sends what it produced, and
-//! streams the trace row to its file.
+//! streams the trace row to its file. Wakes on the arm's measurement (the subscriber's
+//! [`crate::net::Signal`]), not on a polling sleep, and measures its period jitter, the
+//! measurements it missed, and the age of the peer poses it used ([`crate::timing`]).
 
 use crate::joints::ZenohJoints;
 use crate::net::{NetError, Outbox, Queue};
 use crate::time::RunClock;
+use crate::timing::{Histogram, PeriodMeter};
 use crate::tracefile::TraceFile;
 use protocol::{keys, ClutchCmd, JointInterface, PoseMsg, StationStatus};
-use station::trace::Trace;
-use station::{Inputs, StationNode, StationProcessConfig, StationReport};
+use station::{Inputs, StationNode, StationProcessConfig, StationReport, Tick};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -21,7 +23,7 @@ pub fn run(
     clock: RunClock,
     shutdown: &Arc<AtomicBool>,
     mut file: Option<TraceFile>,
-) -> Result<(Trace, StationReport), NetError> {
+) -> Result<StationReport, NetError> {
     let role = node.station.role;
     let mut joints = ZenohJoints::declare(z, &cfg.session, cfg.arm.side.name(), clock)?;
     let peer = Queue::<PoseMsg>::declare(z, keys::pose(&cfg.session, role.peer()), clock)?;
@@ -30,11 +32,21 @@ pub fn run(
     let mut pose_out = Outbox::<PoseMsg>::declare(z, keys::pose(&cfg.session, role))?;
     let mut status_out = Outbox::<StationStatus>::declare(z, keys::status(&cfg.session, role))?;
     clock.sleep_until(0.0);
+    crate::timing::tight_timer_slack();
     tracing::info!(role = role.name(), session = %cfg.session, "station running");
-    let (mut trace, mut step_us, mut poses) = (Trace::default(), Vec::new(), Vec::new());
-    let poll = Duration::from_secs_f64((0.25 / cfg.rate_hz).min(0.0005));
+    let mut poses = Vec::new();
+    let (mut names, mut step_us) = (Vec::new(), Histogram::new());
+    let period = 1.0 / cfg.rate_hz;
+    let (mut meter, mut pose_age) = (PeriodMeter::new(period), Histogram::new());
+    let started_at = Instant::now();
+    // Event-driven: wake on the arm's measurement. Without one for a period (the arm silent),
+    // tick anyway: the node holds, republishes its pose, and its status stays due.
+    let wait = Duration::from_secs_f64(period);
+    let (mut seen, mut last_seq) = (0u64, None::<u64>);
+    let mut tick = Tick::default();
     let end = cfg.run.duration_s;
     while !shutdown.load(Ordering::Relaxed) && (end <= 0.0 || clock.now() < end) {
+        seen = joints.arrivals.wait_past(seen, wait);
         let now = clock.now();
         let meas = joints.read();
         peer.drain(&mut poses);
@@ -47,37 +59,46 @@ pub fn run(
             poses_rejected: rejected,
             clutch,
         };
-        let tick = node.tick(now, inputs);
+        node.tick_into(now, inputs, &mut tick);
         if let Some(sp) = &tick.setpoint {
-            step_us.push(started.elapsed().as_secs_f64() * 1e6);
+            step_us.record(started.elapsed().as_secs_f64() * 1e6);
             joints.write(sp).unwrap_or_else(|e| tracing::warn!("{e}"));
+            let seq = meas.as_ref().map_or(0, |(m, _)| m.seq);
+            let skipped = last_seq.map_or(0, |l| seq.saturating_sub(l + 1));
+            last_seq = Some(seq);
+            meter.cycle(started_at.elapsed().as_secs_f64(), skipped);
+            if let Some(stamp) = tick.peer_stamp {
+                // from the peer's publication: a pose is stamped for one period after it
+                pose_age.record((now - (stamp - period)) * 1e6);
+            }
         }
         if let Some(p) = &tick.pose {
             pose_out.put(p).unwrap_or_else(|e| tracing::warn!("{e}"));
         }
-        if let Some(s) = &tick.status {
+        if let Some(s) = tick.status.as_mut() {
+            s.timing = meter.figures(None, Some(&pose_age));
             status_out.put(s).unwrap_or_else(|e| tracing::warn!("{e}"));
         }
-        if let Some(row) = tick.row {
-            if trace.names.is_empty() {
-                trace = Trace::new(node.columns().to_vec());
+        if let Some(row) = &tick.row {
+            if names.is_empty() {
+                names = node.columns().to_vec();
             }
+            // streamed: the process keeps no trace in memory
             if let Some(f) = file.as_mut() {
-                f.push(&trace.names, &row);
+                f.push(&names, row);
             }
-            trace.push(row);
         }
-        std::thread::sleep(poll);
     }
     if let Some(f) = file.as_mut() {
-        f.finish(&trace);
+        f.finish();
     }
     let mut report = node.report();
     report.poses_rejected = peer.inbox.rejected();
     report.measurements_rejected = joints.measurements.rejected();
-    report.step_us_p50 = station::percentile(&mut step_us, 0.5);
-    report.step_us_p99 = station::percentile(&mut step_us, 0.99);
+    report.step_us_p50 = step_us.percentile(0.5);
+    report.step_us_p99 = step_us.percentile(0.99);
+    report.timing = meter.figures(None, Some(&pose_age));
     report.interrupted = end > 0.0 && clock.now() < end;
     tracing::info!(role = role.name(), cycles = report.cycles, "station stopped");
-    Ok((trace, report))
+    Ok(report)
 }

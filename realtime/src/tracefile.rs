@@ -1,8 +1,9 @@
 //! A process's trace written as it runs (CSV, flushed about once a second), so that a process
 //! that is killed leaves its trace up to then, and one restarted into the same run (same session
 //! and epoch, recorded beside the trace in `<trace>.run`) appends to it instead of erasing it.
-//! Should writing fail on the way, it stops trying and [`TraceFile::finish`] writes the whole
-//! in-memory trace at exit instead.
+//! Nothing is kept in memory beyond the rows of one flush, so memory stays flat however long
+//! the run. Should writing fail on the way, the rows are kept (in memory, as text) and written
+//! once it works again, or at [`TraceFile::finish`]; what cannot be written by then is reported.
 
 use anyhow::{Context, Result};
 use std::io::{BufRead, Write};
@@ -17,6 +18,8 @@ pub struct TraceFile {
     pending: Vec<u8>,
     rows: usize,
     failed: bool,
+    /// The columns, for a retried open.
+    header: Vec<String>,
 }
 
 const FLUSH_EVERY: usize = 100;
@@ -37,6 +40,7 @@ impl TraceFile {
             pending: Vec::new(),
             rows: 0,
             failed: false,
+            header: Vec::new(),
         }
     }
 
@@ -71,34 +75,41 @@ impl TraceFile {
 
     /// Append a row (the columns are written with the first).
     pub fn push(&mut self, names: &[String], row: &[f64]) {
-        if self.failed {
-            return;
+        if self.header.is_empty() {
+            self.header = names.to_vec();
         }
-        if let Err(e) = self.try_push(names, row) {
-            tracing::error!("{e:#}: the whole trace is written at exit instead");
-            self.failed = true;
+        self.append(row);
+        if self.rows.is_multiple_of(FLUSH_EVERY) {
+            match self.try_flush() {
+                Ok(()) => self.failed = false,
+                Err(e) if !self.failed => {
+                    tracing::error!("{e:#}: keeping the rows and trying again");
+                    self.failed = true;
+                }
+                Err(_) => {}
+            }
         }
     }
 
-    fn try_push(&mut self, names: &[String], row: &[f64]) -> Result<()> {
-        if self.out.is_none() {
-            self.open(names)?;
-        }
+    fn append(&mut self, row: &[f64]) {
         for (i, v) in row.iter().enumerate() {
             if i > 0 {
                 self.pending.push(b',');
             }
-            write!(self.pending, "{v:.9}")?;
+            // writing to a Vec cannot fail
+            let _ = write!(self.pending, "{v:.9}");
         }
         self.pending.push(b'\n');
         self.rows += 1;
-        if self.rows.is_multiple_of(FLUSH_EVERY) {
-            self.flush()?;
-        }
-        Ok(())
     }
 
-    fn flush(&mut self) -> Result<()> {
+    fn try_flush(&mut self) -> Result<()> {
+        if self.out.is_none() {
+            let header = std::mem::take(&mut self.header);
+            let opened = self.open(&header);
+            self.header = header;
+            opened?;
+        }
         if let Some(out) = self.out.as_mut() {
             out.write_all(&self.pending).with_context(|| format!("writing trace {}", self.path.display()))?;
             self.pending.clear();
@@ -106,16 +117,14 @@ impl TraceFile {
         Ok(())
     }
 
-    /// Write what is pending; after a failure, the whole trace `whole` instead.
-    pub fn finish(&mut self, whole: &station::trace::Trace) {
-        if !self.failed {
-            match self.flush() {
-                Ok(()) => return,
-                Err(e) => tracing::error!("{e:#}: writing the whole trace instead"),
-            }
+    /// Write what is pending (a last try after a failure: what cannot be written is reported).
+    pub fn finish(&mut self) {
+        if self.rows == 0 {
+            return;
         }
-        if let Err(e) = whole.write_csv(&self.path) {
-            tracing::error!("writing trace {}: {e}", self.path.display());
+        if let Err(e) = self.try_flush() {
+            let lost = self.pending.iter().filter(|b| **b == b'\n').count();
+            tracing::error!("{e:#}: {lost} rows of trace {} could not be written", self.path.display());
         }
     }
 }
@@ -132,14 +141,14 @@ mod tests {
         let names = vec!["t".to_string(), "a".to_string()];
         let mut a = TraceFile::new(&p, "s", 100.0);
         a.push(&names, &[0.0, 1.0]);
-        a.finish(&station::trace::Trace::default());
+        a.finish();
         let mut b = TraceFile::new(&p, "s", 100.0);
         b.push(&names, &[5.0, 2.0]);
-        b.finish(&station::trace::Trace::default());
+        b.finish();
         assert_eq!(std::fs::read_to_string(&p).unwrap(), "t,a\n0.000000000,1.000000000\n5.000000000,2.000000000\n");
         let mut c = TraceFile::new(&p, "s", 200.0);
         c.push(&names, &[0.0, 3.0]);
-        c.finish(&station::trace::Trace::default());
+        c.finish();
         assert_eq!(std::fs::read_to_string(&p).unwrap(), "t,a\n0.000000000,3.000000000\n");
         let _ = std::fs::remove_dir_all(&dir);
     }

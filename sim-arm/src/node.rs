@@ -23,6 +23,9 @@ pub struct ArmReport {
     /// Times the setpoint watchdog held the arm where it was (its station went silent).
     #[serde(default)]
     pub watchdog_holds: u64,
+    /// Filled in by a real-time driver: the loop's wall-clock timing (zeros in virtual time).
+    #[serde(default)]
+    pub timing: protocol::LoopTiming,
 }
 
 /// The arm trace's columns: the sample time, then the world's forces at the tool (N, arm base
@@ -212,7 +215,7 @@ mod watchdog_tests {
         node.tick(0.0);
         let mut q = q0.as_slice().to_vec();
         q[0] += 0.2;
-        node.apply(&JointSetpoint { seq: 1, t_send: 0.0, q }).unwrap();
+        node.apply(&JointSetpoint { seq: 1, t_send: 0.0, t_meas: 0.0, q }).unwrap();
         for k in 1..=300 {
             node.tick(k as f64 * 0.01);
         }

@@ -67,6 +67,8 @@ pub struct Tick {
     pub status: Option<StationStatus>,
     /// One trace row (columns: [`StationNode::columns`]) when the station stepped.
     pub row: Option<Vec<f64>>,
+    /// The stamp (`t_send`) of the peer pose loop a followed in this step, if it did.
+    pub peer_stamp: Option<f64>,
 }
 
 /// What a station did over a run.
@@ -87,6 +89,9 @@ pub struct StationReport {
     /// Filled in by the driver: wall time of a tick that stepped, µs.
     pub step_us_p50: f64,
     pub step_us_p99: f64,
+    /// Filled in by a real-time driver: the loop's wall-clock timing (zeros in virtual time).
+    #[serde(default)]
+    pub timing: protocol::LoopTiming,
     /// Set when the run was cut short (Ctrl-C before the duration).
     #[serde(default)]
     pub interrupted: bool,
@@ -119,10 +124,19 @@ pub struct StationNode {
     last_status_t: f64,
     columns: Vec<String>,
     report: StationReport,
+    /// The measurement as vectors, the row being built, and the setpoint and row buffers a
+    /// driver handed back (a tick reuses them: no allocation once warm).
+    qr: DVector<f64>,
+    qr_dot: DVector<f64>,
+    tau: DVector<f64>,
+    row: RowBuilder,
+    spare_setpoint: Option<JointSetpoint>,
+    spare_row: Option<Vec<f64>>,
 }
 
 impl StationNode {
     pub fn new(mut station: Station, cfg: NodeSettings) -> Self {
+        let dof = cfg.kq.len();
         station.hold_damping_n_s_per_m = cfg.supervision.hold_damping_n_s_per_m;
         Self {
             dt: 1.0 / cfg.rate_hz,
@@ -152,6 +166,12 @@ impl StationNode {
             last_status_t: f64::NEG_INFINITY,
             columns: Vec::new(),
             report: StationReport::default(),
+            qr: DVector::zeros(dof),
+            qr_dot: DVector::zeros(dof),
+            tau: DVector::zeros(dof),
+            row: RowBuilder::new(true),
+            spare_setpoint: None,
+            spare_row: None,
         }
     }
 
@@ -169,6 +189,23 @@ impl StationNode {
 
     /// One tick at time `now` (the run's clock).
     pub fn tick(&mut self, now: f64, inp: Inputs) -> Tick {
+        let mut tick = Tick::default();
+        self.tick_into(now, inp, &mut tick);
+        tick
+    }
+
+    /// [`StationNode::tick`] into `tick`, whose setpoint and row buffers are taken back and
+    /// reused: a driver that keeps one `Tick` allocates nothing per tick once warm.
+    pub fn tick_into(&mut self, now: f64, inp: Inputs, tick: &mut Tick) {
+        if let Some(sp) = tick.setpoint.take() {
+            self.spare_setpoint = Some(sp);
+        }
+        if let Some(r) = tick.row.take() {
+            self.spare_row = Some(r);
+        }
+        tick.pose = None;
+        tick.status = None;
+        tick.peer_stamp = None;
         if let Some(c) = inp.clutch {
             self.clutched = c.clutched;
         }
@@ -180,7 +217,6 @@ impl StationNode {
         if let Some(m) = self.channel.recv(now) {
             self.link.observe(m, now);
         }
-        let mut tick = Tick::default();
         let dof = self.kq.len();
         let fresh = inp.measurement.filter(|(m, at)| {
             now - at <= self.cfg.supervision.arm_timeout_s && m.qr.len() == dof && m.tau.len() == dof
@@ -188,7 +224,7 @@ impl StationNode {
         let new = fresh
             .filter(|(m, _)| self.last_meas.is_none_or(|(s, _)| m.seq != s) && now - self.last_step_t >= 0.9 * self.dt);
         if let Some((m, _)) = new {
-            self.step(now, m, &mut tick);
+            self.step(now, m, tick);
         } else if fresh.is_none() && now - self.last_hold_t >= 0.9 * self.dt {
             self.last_hold_t = now;
             self.report.held_cycles += 1;
@@ -203,49 +239,65 @@ impl StationNode {
             self.last_status_t = now;
             tick.status = Some(self.status(now, fresh.is_some(), inp.poses_rejected));
         }
-        tick
     }
 
     fn step(&mut self, now: f64, m: &JointMeasurement, tick: &mut Tick) {
-        let qr = DVector::from_column_slice(&m.qr);
+        self.qr.copy_from_slice(&m.qr);
+        self.qr_dot.copy_from_slice(&m.qr_dot);
+        self.tau.copy_from_slice(&m.tau);
         if self.last_meas.is_none() && self.cfg.start_from_arm {
             // start where the arm is: a station (re)started while its arm was moved away from
             // its configured start must not yank it back
-            self.station.robot.q.copy_from(&qr);
+            self.station.robot.q.copy_from(&self.qr);
         }
         let dt = self.last_meas.map_or(self.dt, |(_, tm)| (m.t - tm).clamp(0.25 * self.dt, 2.0 * self.dt));
         self.last_meas = Some((m.seq, m.t));
         self.last_step_t = now;
-        let qr_dot = DVector::from_column_slice(&m.qr_dot);
-        let tau = DVector::from_column_slice(&m.tau);
         let target = self.peer_target(now);
+        tick.peer_stamp = target.as_ref().map(|t| t.msg.t_send);
         let x = self.station.registration.inverse().compose(&self.station.o2()).p;
         let target = self.tdpa.filter(target, x, dt);
-        let step = self.station.step(dt, &qr, &qr_dot, target.as_ref());
+        self.station.step(dt, &self.qr, &self.qr_dot, target.as_ref());
+        let step = self.station.last();
         // the joint controller's tool force, once per step: the station port's input and the trace's
-        let f_ctrl = crate::record::controller_force(&self.station, &qr, &tau, &self.kq);
-        let scale = self.port.update(self.tdpa.own_work, &f_ctrl, &step.out.o1b_twist.v, &tau, &self.kq, dt);
+        let f_ctrl = crate::record::controller_force(&step.out, &self.tau, &self.kq);
+        let scale = self.port.update(self.tdpa.own_work, &f_ctrl, &step.out.o1b_twist.v, &self.tau, &self.kq, dt);
         if let (Some((i, ff)), true) = (self.ff_b, self.cfg.teleop.passivity.stations()) {
             self.station.controller.loops[i].feed_forward = ff * scale;
         }
+        let step = self.station.last();
         self.setpoint_seq += 1;
-        tick.setpoint =
-            Some(JointSetpoint { seq: self.setpoint_seq, t_send: now, q: step.setpoint.as_slice().to_vec() });
+        let mut sp = self.spare_setpoint.take().unwrap_or_else(|| JointSetpoint {
+            seq: 0,
+            t_send: 0.0,
+            t_meas: 0.0,
+            q: Vec::with_capacity(step.setpoint.len()),
+        });
+        sp.seq = self.setpoint_seq;
+        sp.t_send = now;
+        sp.t_meas = m.t;
+        sp.q.clear();
+        sp.q.extend_from_slice(step.setpoint.as_slice());
+        tick.setpoint = Some(sp);
         self.pose_seq += 1;
         tick.pose = Some(self.outgoing(now + dt, &step.o2_next, &step.twist));
-        let mut row = RowBuilder::new(self.columns.is_empty());
+        let naming = self.columns.is_empty();
+        let prefix = self.prefix();
+        let row = &mut self.row;
+        row.reset(naming, self.spare_row.take());
         row.put("", "t", now);
-        let measured = Measured { t: m.t, qr: &qr, qr_dot: &qr_dot, tau: &tau, force: f_ctrl };
-        record(&mut row, self.prefix(), &self.station, &step, &measured);
-        crate::record::record_passivity(&mut row, self.prefix(), &self.tdpa, &self.port);
-        crate::record::record_clutch(&mut row, self.prefix(), self.clutched, &self.offset);
+        let measured = Measured { t: m.t, qr: &self.qr, qr_dot: &self.qr_dot, tau: &self.tau, force: f_ctrl };
+        let step = self.station.last();
+        record(row, prefix, &self.station, step, &measured);
+        crate::record::record_passivity(row, prefix, &self.tdpa, &self.port);
+        crate::record::record_clutch(row, prefix, self.clutched, &self.offset);
         // the watchdog's input: how long since the peer's newest pose arrived
-        row.put(self.prefix(), "peer_age", self.link.age(now).min(1e3));
-        crate::record::record_force_limit(&mut row, self.prefix(), &step.out);
-        if self.columns.is_empty() {
+        row.put(prefix, "peer_age", self.link.age(now).min(1e3));
+        crate::record::record_force_limit(row, prefix, &step.out);
+        if naming {
             self.columns = std::mem::take(&mut row.names);
         }
-        tick.row = Some(row.values);
+        tick.row = Some(row.take_values());
     }
 
     /// Loop a's target this cycle: none while clutched (the master moves freely, the slave
@@ -299,6 +351,7 @@ impl StationNode {
             dropped_stale: c.dropped_stale,
             rejected,
             lost_injected: c.lost_injected,
+            timing: protocol::LoopTiming::default(),
         }
     }
 

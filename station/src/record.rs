@@ -19,10 +19,10 @@ pub struct Measured<'a> {
     pub force: Vector3<f64>,
 }
 
-/// The force (N) the joint controller exerts at the tool, from the measured torques.
-pub fn controller_force(st: &Station, qr: &DVector<f64>, tau: &DVector<f64>, kq: &DVector<f64>) -> Vector3<f64> {
-    let j = st.controller.model.jacobian(qr);
-    let w = itasc::wrench::tool_wrench(&j, kq, tau);
+/// The force (N) the joint controller exerts at the tool, from the measured torques (with the
+/// step's Jacobian at the measured joints).
+pub fn controller_force(out: &itasc::ControllerOutput, tau: &DVector<f64>, kq: &DVector<f64>) -> Vector3<f64> {
+    let w = itasc::wrench::tool_wrench(&out.jacobian_real, kq, tau);
     Vector3::new(w[0], w[1], w[2])
 }
 
@@ -98,8 +98,8 @@ pub fn record(row: &mut RowBuilder, prefix: &str, st: &Station, step: &StationSt
     row.put(prefix, "peer_active", flag(out.loops.iter().any(|l| l.name == "a" && l.active)));
     row.put(prefix, "holding", flag(st.holding()));
     row.put(prefix, "engage_capped", flag(st.engage_capped()));
-    let vlim = st.controller.model.velocity_limits();
-    let ratio = m.qr_dot.iter().zip(vlim.iter()).map(|(v, l)| v.abs() / l).fold(0.0, f64::max);
+    let joints = &st.controller.model.joints;
+    let ratio = m.qr_dot.iter().zip(joints).map(|(v, j)| v.abs() / j.velocity).fold(0.0, f64::max);
     row.put(prefix, "speed_ratio", ratio);
     row.put(prefix, "sigma_min", out.sigma_min);
     // a non-finite controller output, which the simulated robot turns into a hold at its limit

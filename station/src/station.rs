@@ -27,6 +27,8 @@ pub struct Station {
     /// and comes to rest at the hold point (where `v_tool = 0`, the setpoint is the hold).
     pub hold_damping_n_s_per_m: f64,
     holding: bool,
+    /// The last step's output, whose buffers the next step reuses.
+    last: StationStep,
     /// Cycles run, and cycles where loop b's gain clip was active.
     pub cycles: u64,
     pub clip_cycles: u64,
@@ -37,6 +39,8 @@ pub struct Station {
 pub struct StationStep {
     /// The new simulated-robot joints: the arm's next setpoint.
     pub setpoint: DVector<f64>,
+    /// The joint velocity applied to the simulated robot.
+    pub qdot: DVector<f64>,
     /// This station's simulated tool after the step and its twist, arm base frame.
     pub o2_next: Pose,
     pub twist: Twist,
@@ -75,8 +79,18 @@ pub fn base_to_msg(role: Role, seq: u64, t: f64, pose: &Pose, twist: &Twist, reg
 impl Station {
     pub fn new(role: Role, controller: Controller, q0: DVector<f64>, registration: Pose) -> Self {
         let m = &controller.model;
-        let robot = SimRobot::new(q0, m.lower_limits(), m.upper_limits(), m.velocity_limits());
+        let n = m.dof();
+        let robot = SimRobot::new(q0.clone(), m.lower_limits(), m.upper_limits(), m.velocity_limits());
+        let last = StationStep {
+            setpoint: q0,
+            qdot: DVector::zeros(n),
+            o2_next: Pose::identity(),
+            twist: Twist::zero(),
+            out: ControllerOutput::new(n, &controller.loops),
+            limits: LimitReport::default(),
+        };
         Self {
+            last,
             role,
             controller,
             robot,
@@ -105,8 +119,9 @@ impl Station {
         self.controller.model.fk(&self.robot.q)
     }
 
-    /// One cycle with period `dt`. `peer` is loop a's target (the other station's pose,
-    /// teleoperation frame), or `None` while it is absent: loop a then drops out.
+    /// One cycle with period `dt`, into [`Station::last`]. `peer` is loop a's target (the other
+    /// station's pose, teleoperation frame), or `None` while it is absent: loop a then drops out.
+    /// Allocates nothing (the buffers are the last step's).
     ///
     /// Without a peer, a holding station (the slave) holds still: its simulated robot is set
     /// to the real arm's joints once, when the peer goes, and stays there, so the setpoint is
@@ -114,38 +129,41 @@ impl Station {
     /// loop a on the real tool's pose at the loss together with loop b, grew a 4.3 Hz
     /// oscillation over tens of seconds in the processes; a constant setpoint on the arm's own
     /// joint controller cannot.) The controller still runs, for the trace, but is not applied.
-    pub fn step(
-        &mut self,
-        dt: f64,
-        qr: &DVector<f64>,
-        qr_dot: &DVector<f64>,
-        peer: Option<&PeerTarget>,
-    ) -> StationStep {
+    pub fn step(&mut self, dt: f64, qr: &DVector<f64>, qr_dot: &DVector<f64>, peer: Option<&PeerTarget>) {
         let hold = peer.is_none() && self.hold_on_loss;
         if hold && !self.holding {
             self.robot.q.copy_from(qr);
         }
         self.holding = hold;
         let peer_base = peer.map(|p| msg_to_base(&p.msg, &self.registration));
-        let q = self.robot.q.clone();
-        let out = self.controller.step(&ControllerInput { q: &q, qr, qr_dot, peer: peer_base, dt });
+        let last = &mut self.last;
+        let inp = ControllerInput { q: &self.robot.q, qr, qr_dot, peer: peer_base, dt };
+        self.controller.step_into(&inp, &mut last.out);
         self.cycles += 1;
+        let out = &last.out;
         if out.loops.iter().any(|l| l.clipped) {
             self.clip_cycles += 1;
         }
         if hold {
             self.engage_cap = None;
-            let o2 = out.o2;
+            last.o2_next = out.o2;
+            last.twist = Twist::zero();
             // nothing integrated, so no limit acted (the default report's scale of 0 would say one did)
-            let limits = LimitReport { velocity_scale: 1.0, joints_at_limit: 0 };
+            last.limits = LimitReport { velocity_scale: 1.0, joints_at_limit: 0 };
             // Cartesian damping through the setpoint: the joint offsets whose P torques are
             // `Jᵀ (-c v_tool)`, `dq = -c Kq⁻¹ J_vᵀ J_v qr_dot` (J at the hold, next to the arm)
-            let jv = out.jacobian.rows(0, 3);
-            let tau = jv.transpose() * (jv * qr_dot) * (-self.hold_damping_n_s_per_m);
-            let setpoint = &q + tau.component_div(&self.controller.kq);
-            return StationStep { setpoint, o2_next: o2, twist: Twist::zero(), out, limits };
+            let jv = out.jacobian.fixed_rows::<3>(0);
+            let mut v_tool = nalgebra::Vector3::zeros();
+            for (c, v) in qr_dot.iter().enumerate() {
+                v_tool += jv.column(c) * *v;
+            }
+            let c = self.hold_damping_n_s_per_m;
+            for (i, sp) in last.setpoint.iter_mut().enumerate() {
+                *sp = self.robot.q[i] - c * jv.column(i).dot(&v_tool) / self.controller.kq[i];
+            }
+            return;
         }
-        let mut qdot = out.qdot.clone();
+        last.qdot.copy_from(&out.qdot);
         // Engagement: cap the simulated tool's speed from the peer's arrival until the ramp time
         // is over *and* loop a's own pull (Kp,a |p_error|) is below the cap, so that lifting the
         // cap is not a jump either.
@@ -155,30 +173,48 @@ impl Station {
             Some(_) => {}
         }
         if let Some(cap) = self.engage_cap {
-            let v = (out.jacobian.rows(0, 3) * &qdot).norm();
+            let v = tool_speed(&out.jacobian, &last.qdot);
             if v > cap {
-                qdot *= cap / v;
+                last.qdot *= cap / v;
             }
-            if peer.is_some_and(|p| p.speed_cap.is_none()) && self.peer_pull(&out).is_some_and(|p| p < cap) {
+            let pull = peer_pull(&self.controller, out);
+            if peer.is_some_and(|p| p.speed_cap.is_none()) && pull.is_some_and(|p| p < cap) {
                 self.engage_cap = None;
             }
         }
-        let (applied, limits) = self.robot.step(&qdot, dt);
-        let tw = &out.jacobian * &applied;
-        let twist = Twist::from_stacked(tw.as_slice());
-        let o2_next = self.controller.model.fk(&self.robot.q);
-        StationStep { setpoint: self.robot.q.clone(), o2_next, twist, out, limits }
+        last.limits = self.robot.step_into(&mut last.qdot, dt);
+        let mut tw = nalgebra::Vector6::zeros();
+        for (c, v) in last.qdot.iter().enumerate() {
+            tw += out.jacobian.fixed_view::<6, 1>(0, c) * *v;
+        }
+        last.twist = Twist::from_stacked(tw.as_slice());
+        last.o2_next = self.controller.model.fk(&self.robot.q);
+        last.setpoint.copy_from(&self.robot.q);
     }
 
-    /// Loop a's pull on the simulated tool, `Kp,a |p_error|` (m/s), while it is active.
-    fn peer_pull(&self, out: &ControllerOutput) -> Option<f64> {
-        self.controller.loops.iter().zip(&out.loops).find_map(|(spec, rep)| match (&spec.gain, rep.active) {
-            (itasc::Gain::Fixed(kp), true) if spec.source == itasc::Source::Peer => {
-                Some(kp[0].max(kp[1]).max(kp[2]) * rep.chi.fixed_rows::<3>(0).norm())
-            }
-            _ => None,
-        })
+    /// What the last [`Station::step`] produced.
+    pub fn last(&self) -> &StationStep {
+        &self.last
     }
+}
+
+/// `|J_v qdot|`, the tool point's speed.
+fn tool_speed(jac: &nalgebra::DMatrix<f64>, qdot: &DVector<f64>) -> f64 {
+    let mut v = nalgebra::Vector3::zeros();
+    for (c, q) in qdot.iter().enumerate() {
+        v += jac.fixed_view::<3, 1>(0, c) * *q;
+    }
+    v.norm()
+}
+
+/// Loop a's pull on the simulated tool, `Kp,a |p_error|` (m/s), while it is active.
+fn peer_pull(controller: &Controller, out: &ControllerOutput) -> Option<f64> {
+    controller.loops.iter().zip(&out.loops).find_map(|(spec, rep)| match (&spec.gain, rep.active) {
+        (itasc::Gain::Fixed(kp), true) if spec.source == itasc::Source::Peer => {
+            Some(kp[0].max(kp[1]).max(kp[2]) * rep.chi.fixed_rows::<3>(0).norm())
+        }
+        _ => None,
+    })
 }
 
 #[cfg(test)]

@@ -64,6 +64,21 @@ impl RowBuilder {
         Self { naming, names: Vec::new(), values: Vec::with_capacity(128) }
     }
 
+    /// Start another row, in `values` if given (a buffer handed back, so no allocation).
+    pub fn reset(&mut self, naming: bool, values: Option<Vec<f64>>) {
+        self.naming = naming;
+        self.names.clear();
+        if let Some(v) = values {
+            self.values = v;
+        }
+        self.values.clear();
+    }
+
+    /// The row's values, leaving an empty buffer behind.
+    pub fn take_values(&mut self) -> Vec<f64> {
+        std::mem::take(&mut self.values)
+    }
+
     /// Column `{prefix}_{name}` (or just `name` with an empty prefix).
     pub fn put(&mut self, prefix: &str, name: &str, v: f64) -> &mut Self {
         if self.naming {

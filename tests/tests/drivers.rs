@@ -116,7 +116,7 @@ fn in_memory_and_zenoh_drivers_give_the_same_setpoints() {
     }
     let elapsed = clock.now() - t_first;
     shutdown.store(true, Ordering::Relaxed);
-    let (_, report) = driver.join().unwrap().unwrap();
+    let report = driver.join().unwrap().unwrap();
     assert!(elapsed < cfg.supervision.ramp_s, "the Zenoh run stayed inside the engagement ramp ({elapsed:.2} s)");
     assert_eq!(report.cycles, N, "one step per measurement");
     let first_diff = (0..N as usize).find(|k| got[*k] != want[*k]);

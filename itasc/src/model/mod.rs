@@ -106,7 +106,10 @@ impl ArmModel {
     pub fn joint_motion(&self, i: usize, qi: f64) -> Pose {
         let j = &self.joints[i];
         match j.kind {
-            JointKind::Revolute => Pose::new(Vector3::zeros(), Rotation3::from_scaled_axis(j.axis * qi)),
+            // the axis is a unit vector (the URDF reader normalises it)
+            JointKind::Revolute => {
+                Pose::new(Vector3::zeros(), Rotation3::from_axis_angle(&nalgebra::Unit::new_unchecked(j.axis), qi))
+            }
             JointKind::Prismatic => Pose::from_translation(j.axis * qi),
         }
     }
@@ -122,28 +125,72 @@ impl ArmModel {
         frames
     }
 
+    /// `t ← t · origin_i · motion_i(qi)`, the next joint's frame: the same as composing with
+    /// [`ArmModel::joint_motion`], with the fixed origin's rotation skipped when it is the
+    /// identity and a rotation about a principal axis (every PR2 joint) applied to the two
+    /// columns it changes.
+    fn advance(&self, t: &mut Pose, i: usize, qi: f64) {
+        let j = &self.joints[i];
+        t.p += t.r * j.origin.p;
+        if j.origin.r != Rotation3::identity() {
+            t.r *= j.origin.r;
+        }
+        match j.kind {
+            JointKind::Prismatic => t.p += t.r * (j.axis * qi),
+            JointKind::Revolute => {
+                let principal = (0..3).find(|k| j.axis[*k].abs() == 1.0);
+                let Some(k) = principal else {
+                    t.r *= self.joint_motion(i, qi).r;
+                    return;
+                };
+                let (s, c) = (qi * j.axis[k]).sin_cos();
+                let (a, b) = ((k + 1) % 3, (k + 2) % 3);
+                let m = t.r.matrix_mut_unchecked();
+                let (ca, cb): (Vector3<f64>, Vector3<f64>) = (m.column(a).into(), m.column(b).into());
+                m.set_column(a, &(ca * c + cb * s));
+                m.set_column(b, &(cb * c - ca * s));
+            }
+        }
+    }
+
     /// Pose of the tip (tool) frame in the base.
     pub fn fk(&self, q: &DVector<f64>) -> Pose {
-        let frames = self.joint_frames(q);
-        frames.last().map_or(Pose::identity(), |t| t.compose(&self.tip_offset))
+        let mut t = Pose::identity();
+        for i in 0..self.dof() {
+            self.advance(&mut t, i, q[i]);
+        }
+        t.compose(&self.tip_offset)
     }
 
     /// Tool pose and geometric Jacobian (6 x n, rows `[v; w]` in the base frame, `v` the linear
     /// velocity of the tool frame's origin).
     pub fn fk_jacobian(&self, q: &DVector<f64>) -> (Pose, DMatrix<f64>) {
-        let frames = self.joint_frames(q);
-        let tool = frames.last().map_or(Pose::identity(), |t| t.compose(&self.tip_offset));
         let mut jac = DMatrix::zeros(6, self.dof());
-        for (i, (j, f)) in self.joints.iter().zip(&frames).enumerate() {
-            let z = f.r * j.axis;
+        let tool = self.fk_jacobian_into(q, &mut jac);
+        (tool, jac)
+    }
+
+    /// [`ArmModel::fk_jacobian`] into `jac` (6 x n), allocating nothing: a first pass leaves
+    /// each joint's origin and axis in its column, a second turns them into `[z × (p_tool - p); z]`.
+    pub fn fk_jacobian_into(&self, q: &DVector<f64>, jac: &mut DMatrix<f64>) -> Pose {
+        let mut t = Pose::identity();
+        for (i, j) in self.joints.iter().enumerate() {
+            self.advance(&mut t, i, q[i]);
+            jac.fixed_view_mut::<3, 1>(0, i).copy_from(&t.p);
+            jac.fixed_view_mut::<3, 1>(3, i).copy_from(&(t.r * j.axis));
+        }
+        let tool = t.compose(&self.tip_offset);
+        for (i, j) in self.joints.iter().enumerate() {
+            let p: Vector3<f64> = jac.fixed_view::<3, 1>(0, i).into();
+            let z: Vector3<f64> = jac.fixed_view::<3, 1>(3, i).into();
             let (v, w) = match j.kind {
-                JointKind::Revolute => (z.cross(&(tool.p - f.p)), z),
+                JointKind::Revolute => (z.cross(&(tool.p - p)), z),
                 JointKind::Prismatic => (z, Vector3::zeros()),
             };
             jac.fixed_view_mut::<3, 1>(0, i).copy_from(&v);
             jac.fixed_view_mut::<3, 1>(3, i).copy_from(&w);
         }
-        (tool, jac)
+        tool
     }
 
     pub fn jacobian(&self, q: &DVector<f64>) -> DMatrix<f64> {

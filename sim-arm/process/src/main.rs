@@ -34,6 +34,6 @@ fn main() -> anyhow::Result<()> {
     let _alive = realtime::net::alive(&z, protocol::keys::alive(&cfg.session, &me))?;
     let Some(agreed) = agreed else { return Ok(()) };
     let file = cli::trace_file(args, &cfg.session, &agreed.clock);
-    let (_, report) = realtime::arm_loop::run(&cfg, node, &z, agreed.clock, &shutdown, file)?;
+    let report = realtime::arm_loop::run(&cfg, node, &z, agreed.clock, &shutdown, file)?;
     cli::write_report(&report, args)
 }

@@ -1,0 +1,166 @@
+//! After warm-up, the controller step and the station node's tick allocate nothing: counted by a
+//! global allocator that tallies this thread's allocations, around exactly those calls, on the
+//! real rig (the teleoperation scenario's stations and arms, loops a + b on the master,
+//! a + b + c on the fixture's slave, loop f on a force-limited slave), in virtual time.
+
+use deploy::{Scenario, TeleopConfig};
+use protocol::{JointInterface, PoseMsg};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+struct Counting;
+static TRACE: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+thread_local! {
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+    static COUNT: Cell<u64> = const { Cell::new(0) };
+}
+
+// SAFETY: every call is forwarded to the system allocator unchanged; the counter is a
+// thread-local Cell (no allocation, no lock).
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        tally();
+        unsafe { System.alloc(l) }
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        unsafe { System.dealloc(p, l) }
+    }
+    unsafe fn alloc_zeroed(&self, l: Layout) -> *mut u8 {
+        tally();
+        unsafe { System.alloc_zeroed(l) }
+    }
+    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
+        tally();
+        unsafe { System.realloc(p, l, n) }
+    }
+}
+
+fn tally() {
+    // try_with: the thread-locals may already be gone while a thread exits
+    let _ = COUNTING.try_with(|c| {
+        if c.get() {
+            let _ = COUNT.try_with(|n| n.set(n.get() + 1));
+            if TRACE.load(std::sync::atomic::Ordering::Relaxed) {
+                c.set(false);
+                eprintln!("{}", std::backtrace::Backtrace::force_capture());
+                std::process::exit(3);
+            }
+        }
+    });
+}
+
+#[global_allocator]
+static ALLOC: Counting = Counting;
+
+/// Allocations made by `f` on this thread.
+fn allocations<R>(f: impl FnOnce() -> R) -> (R, u64) {
+    COUNT.with(|n| n.set(0));
+    COUNTING.with(|c| c.set(true));
+    let r = f();
+    COUNTING.with(|c| c.set(false));
+    (r, COUNT.with(|n| n.get()))
+}
+
+/// Run `scenario` for `seconds` of virtual time at `rate_hz`; returns the allocations counted in
+/// the node ticks and the controller steps after the first `warm_s`, and the ticks counted.
+fn run(scenario: Scenario, set: &[&str], rate_hz: f64, seconds: f64, warm_s: f64) -> (u64, u64, u64) {
+    TRACE.store(std::env::var_os("ALLOC_TRACE").is_some(), std::sync::atomic::Ordering::Relaxed);
+    let mut cfg = TeleopConfig::default();
+    cfg.rate_hz = rate_hz;
+    cfg.arm.interface_hz = rate_hz;
+    for s in set {
+        cfg = cfg.with_set(s).unwrap();
+    }
+    scenario.adjust(&mut cfg);
+    let mut rig = deploy::scenario::build(scenario, &cfg).unwrap();
+    let (mut to_slave, mut to_master): (Vec<(PoseMsg, f64)>, Vec<(PoseMsg, f64)>) = (Vec::new(), Vec::new());
+    let (mut tick_m, mut tick_s) = (station::Tick::default(), station::Tick::default());
+    let (mut in_ticks, mut in_steps, mut ticks) = (0, 0, 0);
+    let dt = 1.0 / rate_hz;
+    let mut out = None;
+    for k in 0..(seconds * rate_hz) as u64 {
+        let t = k as f64 * dt;
+        let counted = t >= warm_s;
+        rig.m_arm.tick(t);
+        let meas = rig.m_arm.read();
+        let inputs = station::Inputs {
+            measurement: meas.as_ref().map(|(m, a)| (m, *a)),
+            peer_poses: &to_master,
+            ..Default::default()
+        };
+        let mut n = 0;
+        if counted {
+            n = allocations(|| rig.master.tick_into(t, inputs, &mut tick_m)).1;
+        } else {
+            rig.master.tick_into(t, inputs, &mut tick_m);
+        }
+        if let Some(sp) = &tick_m.setpoint {
+            rig.m_arm.write(sp).unwrap();
+        }
+        to_master.clear();
+        to_slave.extend(tick_m.pose.map(|p| (p, t)));
+        let mut n_s = 0;
+        if let Some((slave, arm)) = rig.slave.as_mut() {
+            arm.tick(t);
+            let meas = arm.read();
+            let inputs = station::Inputs {
+                measurement: meas.as_ref().map(|(m, a)| (m, *a)),
+                peer_poses: &to_slave,
+                ..Default::default()
+            };
+            if counted {
+                n_s = allocations(|| slave.tick_into(t, inputs, &mut tick_s)).1;
+            } else {
+                slave.tick_into(t, inputs, &mut tick_s);
+            }
+            if let Some(sp) = &tick_s.setpoint {
+                arm.write(sp).unwrap();
+            }
+            to_slave.clear();
+            to_master.extend(tick_s.pose.map(|p| (p, t)));
+            // the controller step alone, on the slave's own state
+            let st = &slave.station;
+            let m = meas.as_ref().unwrap().0.clone();
+            let (qr, qr_dot) = (nalgebra::DVector::from_vec(m.qr), nalgebra::DVector::from_vec(m.qr_dot));
+            let peer = Some((st.o2(), itasc::Twist::zero()));
+            let inp = itasc::ControllerInput { q: &st.robot.q, qr: &qr, qr_dot: &qr_dot, peer, dt };
+            let o = out.get_or_insert_with(|| st.controller.step(&inp));
+            if counted {
+                in_steps += allocations(|| st.controller.step_into(&inp, o)).1;
+            }
+        }
+        if counted {
+            in_ticks += n + n_s;
+            ticks += 1;
+        }
+    }
+    (in_ticks, in_steps, ticks)
+}
+
+#[test]
+fn the_counter_sees_an_allocation() {
+    let (v, n) = allocations(|| std::hint::black_box(vec![1.0f64; 7]));
+    assert_eq!((v.len(), n), (7, 1), "the counting allocator counts");
+}
+
+#[test]
+fn teleop_ticks_and_steps_allocate_nothing_after_warm_up() {
+    // through the contact (30 s) at 100 Hz; at 1 kHz a shorter stretch of the circles
+    for (rate, seconds, warm) in [(100.0, 34.0, 1.0), (1000.0, 4.0, 1.0)] {
+        let (ticks, steps, n) = run(Scenario::Teleop, &[], rate, seconds, warm);
+        eprintln!("teleop {rate} Hz: {n} ticks, {ticks} allocations in ticks, {steps} in controller steps");
+        assert!(n > 2000, "{n} ticks counted");
+        assert_eq!((ticks, steps), (0, 0), "allocations after warm-up at {rate} Hz");
+    }
+}
+
+#[test]
+fn fixture_and_force_limit_allocate_nothing_after_warm_up() {
+    let (ticks, steps, n) = run(Scenario::Fixture, &[], 100.0, 10.0, 1.0);
+    assert!(n > 800);
+    assert_eq!((ticks, steps), (0, 0), "fixture (17 rows on the slave)");
+    let (ticks, steps, n) = run(Scenario::ForceLimit, &[], 100.0, 10.0, 1.0);
+    assert!(n > 800);
+    assert_eq!((ticks, steps), (0, 0), "force limit (loop f's row)");
+}
