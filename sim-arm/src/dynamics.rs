@@ -4,7 +4,7 @@
 
 use itasc::model::{ArmModel, JointKind};
 use itasc::pose::Pose;
-use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Vector3, Vector6};
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
 /// Per-joint constants, in the joint's own frame.
 #[derive(Debug, Clone)]
@@ -15,8 +15,6 @@ struct Link {
     mass: f64,
     com: Vector3<f64>,
     inertia: Matrix3<f64>,
-    /// Spatial inertia about the joint frame's origin, `[w; v]` ordering.
-    spatial: Matrix6<f64>,
 }
 
 /// Parent → joint transforms of every joint at one configuration, computed once per physics step
@@ -45,22 +43,13 @@ impl Dynamics {
             .joints
             .iter()
             .zip(&model.bodies)
-            .map(|(j, b)| {
-                let cx = skew(&b.com);
-                let mut s = Matrix6::zeros();
-                s.fixed_view_mut::<3, 3>(0, 0).copy_from(&(b.inertia + cx * cx.transpose() * b.mass));
-                s.fixed_view_mut::<3, 3>(0, 3).copy_from(&(cx * b.mass));
-                s.fixed_view_mut::<3, 3>(3, 0).copy_from(&(cx.transpose() * b.mass));
-                s.fixed_view_mut::<3, 3>(3, 3).copy_from(&(Matrix3::identity() * b.mass));
-                Link {
-                    kind: j.kind,
-                    origin: j.origin,
-                    axis: j.axis,
-                    mass: b.mass,
-                    com: b.com,
-                    inertia: b.inertia,
-                    spatial: s,
-                }
+            .map(|(j, b)| Link {
+                kind: j.kind,
+                origin: j.origin,
+                axis: j.axis,
+                mass: b.mass,
+                com: b.com,
+                inertia: b.inertia,
             })
             .collect();
         Self { links, tip: model.tip_offset, gravity }
@@ -105,7 +94,8 @@ impl Dynamics {
         let l = &self.links[i];
         match l.kind {
             JointKind::Revolute => {
-                let r = l.origin.r * nalgebra::Rotation3::from_scaled_axis(l.axis * qi);
+                // the axis is a unit vector (the URDF reader normalises it)
+                let r = l.origin.r * nalgebra::Rotation3::from_axis_angle(&nalgebra::Unit::new_unchecked(l.axis), qi);
                 (*r.matrix(), l.origin.p)
             }
             JointKind::Prismatic => (*l.origin.r.matrix(), l.origin.p + l.origin.r * (l.axis * qi)),
@@ -177,43 +167,60 @@ impl Dynamics {
     }
 
     pub fn mass_matrix_k(&self, k: &Kinematics) -> DMatrix<f64> {
+        let mut m = DMatrix::zeros(self.dof(), self.dof());
+        self.mass_matrix_into(k, &mut m);
+        m
+    }
+
+    /// CRBA into `m` (n x n), with each composite inertia kept as its mass `m`, first moment
+    /// `h = m c` and rotational inertia `A` about the joint origin (the spatial inertia
+    /// `[[A, h̃], [h̃ᵀ, m I]]`): carried to the parent frame by a rotation and the parallel-axis
+    /// shift `A + h̃ p̃ᵀ + p̃ h̃ᵀ + m p̃ p̃ᵀ`, `h + m p`, and the joint forces carried back by
+    /// `[r f_w + p × r f_v; r f_v]`, instead of 6 × 6 spatial transforms.
+    pub fn mass_matrix_into(&self, k: &Kinematics, m: &mut DMatrix<f64>) {
         let n = self.dof();
-        // motion transforms ^iX_parent and subspaces S_i
-        let mut xs = Vec::with_capacity(n);
-        let mut ss = Vec::with_capacity(n);
-        for i in 0..n {
-            let (r, p) = (k.rot[i], k.pos[i]);
-            let e = r.transpose();
-            let mut x = Matrix6::zeros();
-            x.fixed_view_mut::<3, 3>(0, 0).copy_from(&e);
-            x.fixed_view_mut::<3, 3>(3, 3).copy_from(&e);
-            x.fixed_view_mut::<3, 3>(3, 0).copy_from(&(-e * skew(&p)));
-            xs.push(x);
-            let ax = self.links[i].axis;
-            ss.push(match self.links[i].kind {
-                JointKind::Revolute => Vector6::new(ax.x, ax.y, ax.z, 0.0, 0.0, 0.0),
-                JointKind::Prismatic => Vector6::new(0.0, 0.0, 0.0, ax.x, ax.y, ax.z),
-            });
-        }
-        let mut ic: Vec<Matrix6<f64>> = self.links.iter().map(|l| l.spatial).collect();
+        let mut ic: Vec<(f64, Vector3<f64>, Matrix3<f64>)> = self
+            .links
+            .iter()
+            .map(|l| (l.mass, l.com * l.mass, l.inertia + skew(&l.com) * skew(&l.com).transpose() * l.mass))
+            .collect();
         for i in (1..n).rev() {
-            let add = xs[i].transpose() * ic[i] * xs[i];
-            ic[i - 1] += add;
+            let (r, p) = (k.rot[i], k.pos[i]);
+            let (mass, h, a) = ic[i];
+            let h = r * h;
+            let a = r * a * r.transpose();
+            let (hx, px) = (skew(&h), skew(&p));
+            let a = a + hx * px.transpose() + px * hx.transpose() + px * px.transpose() * mass;
+            let parent = &mut ic[i - 1];
+            parent.0 += mass;
+            parent.1 += h + p * mass;
+            parent.2 += a;
         }
-        let mut m = DMatrix::zeros(n, n);
         for i in 0..n {
-            let mut f = ic[i] * ss[i];
-            m[(i, i)] = ss[i].dot(&f);
+            let (mass, h, a) = ic[i];
+            let ax = self.links[i].axis;
+            // f = I_c S_i, S = [axis; 0] (revolute) or [0; axis] (prismatic)
+            let (mut fw, mut fv) = match self.links[i].kind {
+                JointKind::Revolute => (a * ax, ax.cross(&h)),
+                JointKind::Prismatic => (h.cross(&ax), ax * mass),
+            };
+            let sdot = |j: usize, fw: &Vector3<f64>, fv: &Vector3<f64>| match self.links[j].kind {
+                JointKind::Revolute => self.links[j].axis.dot(fw),
+                JointKind::Prismatic => self.links[j].axis.dot(fv),
+            };
+            m[(i, i)] = sdot(i, &fw, &fv);
             let mut j = i;
             while j > 0 {
-                f = xs[j].transpose() * f;
+                let (r, p) = (k.rot[j], k.pos[j]);
+                let rv = r * fv;
+                fw = r * fw + p.cross(&rv);
+                fv = rv;
                 j -= 1;
-                let v = f.dot(&ss[j]);
+                let v = sdot(j, &fw, &fv);
                 m[(i, j)] = v;
                 m[(j, i)] = v;
             }
         }
-        m
     }
 
     /// Forward dynamics: `qdd = M⁻¹ (tau - h)`. `None` if `M` is not positive definite.
