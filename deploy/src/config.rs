@@ -31,6 +31,24 @@ pub struct TeleopConfig {
     /// The pair's own settings: the passivity layer (`teleop.passivity`) and motion scaling
     /// (`teleop.scale`).
     pub teleop: station::config::TeleopSettings,
+    /// How the processes schedule their loops (`realtime.priority`).
+    pub realtime: RealtimeSettings,
+}
+
+/// The processes' loop threads: `priority` > 0 runs each process's loop thread under
+/// `SCHED_FIFO` at that priority (1..=99; Linux, needs root or `CAP_SYS_NICE`, else the process
+/// warns and runs normally); 0 leaves them to the normal scheduler. Only the loop thread: zenoh's
+/// own threads keep the normal policy.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RealtimeSettings {
+    pub priority: u8,
+}
+
+impl Default for RealtimeSettings {
+    fn default() -> Self {
+        Self { priority: 20 }
+    }
 }
 
 impl Default for TeleopConfig {
@@ -48,6 +66,7 @@ impl Default for TeleopConfig {
             channel: Channels::default(),
             supervision: station::Supervision::default(),
             teleop: Default::default(),
+            realtime: RealtimeSettings::default(),
         }
     }
 }
@@ -149,6 +168,10 @@ impl TeleopConfig {
         self.scenario.validate()?;
         self.supervision.validate()?;
         self.teleop.validate()?;
+        if self.realtime.priority > 99 {
+            let p = self.realtime.priority;
+            return Err(Invalid::new("realtime.priority", format!("must be 0 (off) or 1..=99, got {p}")).into());
+        }
         let h = &self.hand;
         itasc::invalid::positive("hand.period_s", h.period_s)?;
         itasc::invalid::non_negative("hand.radius_m", h.radius_m)?;

@@ -76,12 +76,14 @@ pub struct Proc {
 pub struct ProcessGroup {
     pub dir: PathBuf,
     pub procs: Vec<Proc>,
+    /// Arguments given to every process started (e.g. `--rt-priority 20`).
+    pub common_args: Vec<String>,
 }
 
 impl ProcessGroup {
     pub fn new(dir: &Path) -> Result<Self> {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-        Ok(Self { dir: dir.to_path_buf(), procs: Vec::new() })
+        Ok(Self { dir: dir.to_path_buf(), procs: Vec::new(), common_args: Vec::new() })
     }
 
     /// Start `bin` as `name` with `cfg_text` as its file, listening on `listen` and connecting
@@ -121,6 +123,7 @@ impl ProcessGroup {
         cmd.arg("--trace").arg(self.dir.join(format!("{name}.csv")));
         cmd.arg("--report").arg(self.dir.join(format!("{name}.json")));
         cmd.args(args);
+        cmd.args(&self.common_args);
         cmd.stdin(Stdio::null()).stdout(log.try_clone()?).stderr(log);
         let child = cmd.spawn().with_context(|| format!("starting {}", exe.display()))?;
         self.procs.push(Proc { name: name.into(), child });

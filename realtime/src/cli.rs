@@ -26,6 +26,10 @@ pub struct ProcessArgs {
     /// (`nohup ... &` from a shell that then exits would otherwise end it).
     #[arg(long)]
     pub die_with_parent: bool,
+    /// Run the loop thread under SCHED_FIFO at this priority (1..=99; 0: the normal scheduler).
+    /// Needs root or CAP_SYS_NICE; without it the process says so and runs normally.
+    #[arg(long, value_name = "N", default_value_t = 0, value_parser = clap::value_parser!(u8).range(0..=99))]
+    pub rt_priority: u8,
     #[command(flatten)]
     pub transport: TransportArgs,
 }
@@ -118,6 +122,7 @@ pub fn station_main(
     let _alive = crate::net::alive(&z, protocol::keys::alive(&cfg.session, name))?;
     let Some(agreed) = agreed else { return Ok(()) };
     let file = trace_file(args, &cfg.session, &agreed.clock);
+    crate::timing::loop_priority(args.rt_priority);
     let report = crate::station_loop::run(&cfg, node, &z, agreed.clock, &shutdown, file)?;
     write_report(&report, args)
 }

@@ -153,6 +153,28 @@ pub fn tight_timer_slack() {
     }
 }
 
+/// Put this thread under `SCHED_FIFO` at `priority` (0: leave it). A refusal (no privilege, not
+/// Linux) is logged and the thread runs on under the normal scheduler.
+pub fn loop_priority(priority: u8) {
+    if priority == 0 {
+        return;
+    }
+    #[cfg(target_os = "linux")]
+    {
+        let param = libc::sched_param { sched_priority: i32::from(priority) };
+        // SAFETY: sched_setscheduler on pid 0 (this thread) with a valid sched_param.
+        let r = unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) };
+        if r == 0 {
+            tracing::info!(priority, "loop thread under SCHED_FIFO");
+        } else {
+            let e = std::io::Error::last_os_error();
+            tracing::warn!("--rt-priority {priority}: SCHED_FIFO refused ({e}); running under the normal scheduler");
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    tracing::warn!("--rt-priority {priority}: SCHED_FIFO is Linux only; running under the normal scheduler");
+}
+
 /// Sleep until Unix time `unix_s` (returns at once if it has passed). On Linux an absolute
 /// `clock_nanosleep` on the realtime clock: no drift from computing a relative wait, and an
 /// interrupted sleep resumes to the same deadline.

@@ -7,7 +7,9 @@
 //! - peer poses go through the injected [`Channel`] (latency, jitter, loss; newest wins) into
 //!   the [`PeerLink`] (presence, carry-to-now, engagement cap);
 //! - a *fresh* measurement (arrived within `arm_timeout_s`, the arm's joint count, a new
-//!   sequence number, at most one per 0.9 period) runs one [`Station::step`]; the first one
+//!   sequence number: every one, even two that arrive bunched, as the event-driven loop hands
+//!   them over; an earlier rule of at most one per 0.9 period dropped a third of the 1 kHz
+//!   measurements on a jittery host) runs one [`Station::step`]; the first one
 //!   places the simulated robot at the arm's joints (`start_from_arm`); `dt` is the time between
 //!   the measurements' own stamps, clamped to [0.25, 2] periods so a stall is no jump;
 //! - the step's setpoint and pose are stamped here, and only here: pose `t_send` = now + dt,
@@ -119,7 +121,6 @@ pub struct StationNode {
     setpoint_seq: u64,
     status_seq: u64,
     last_meas: Option<(u64, f64)>,
-    last_step_t: f64,
     last_hold_t: f64,
     last_status_t: f64,
     columns: Vec<String>,
@@ -161,7 +162,6 @@ impl StationNode {
             setpoint_seq: 0,
             status_seq: 0,
             last_meas: None,
-            last_step_t: f64::NEG_INFINITY,
             last_hold_t: f64::NEG_INFINITY,
             last_status_t: f64::NEG_INFINITY,
             columns: Vec::new(),
@@ -222,7 +222,7 @@ impl StationNode {
             now - at <= self.cfg.supervision.arm_timeout_s && m.qr.len() == dof && m.tau.len() == dof
         });
         let new = fresh
-            .filter(|(m, _)| self.last_meas.is_none_or(|(s, _)| m.seq != s) && now - self.last_step_t >= 0.9 * self.dt);
+            .filter(|(m, _)| self.last_meas.is_none_or(|(s, _)| m.seq != s));
         if let Some((m, _)) = new {
             self.step(now, m, tick);
         } else if fresh.is_none() && now - self.last_hold_t >= 0.9 * self.dt {
@@ -252,7 +252,6 @@ impl StationNode {
         }
         let dt = self.last_meas.map_or(self.dt, |(_, tm)| (m.t - tm).clamp(0.25 * self.dt, 2.0 * self.dt));
         self.last_meas = Some((m.seq, m.t));
-        self.last_step_t = now;
         let target = self.peer_target(now);
         tick.peer_stamp = target.as_ref().map(|t| t.msg.t_send);
         let x = self.station.registration.inverse().compose(&self.station.o2()).p;

@@ -112,7 +112,7 @@ fn in_memory_and_zenoh_drivers_give_the_same_setpoints() {
         meas_pub.put(encode(m)).wait().unwrap();
         let sp = rx.recv_timeout(Duration::from_secs(2)).expect("a setpoint for each measurement");
         got.push(sp.q);
-        std::thread::sleep(Duration::from_millis(10)); // one step per 0.9 period at most
+        std::thread::sleep(Duration::from_millis(10)); // paced as the arm would
     }
     let elapsed = clock.now() - t_first;
     shutdown.store(true, Ordering::Relaxed);

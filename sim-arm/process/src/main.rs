@@ -34,6 +34,7 @@ fn main() -> anyhow::Result<()> {
     let _alive = realtime::net::alive(&z, protocol::keys::alive(&cfg.session, &me))?;
     let Some(agreed) = agreed else { return Ok(()) };
     let file = cli::trace_file(args, &cfg.session, &agreed.clock);
+    realtime::timing::loop_priority(args.rt_priority);
     let report = realtime::arm_loop::run(&cfg, node, &z, agreed.clock, &shutdown, file)?;
     cli::write_report(&report, args)
 }
