@@ -24,6 +24,7 @@ pub mod plan;
 pub mod plot;
 pub mod processes;
 pub mod progress;
+pub mod recording;
 pub mod request;
 pub mod run;
 pub mod scenario;

@@ -83,6 +83,7 @@ pub fn run(req: &RunRequest) -> Result<RunOutput> {
         crate::faults::plot(&trace, slave, &windows, &cfg.supervision, &dir.join("clutch.png"))?;
     }
     write_outputs(&dir, req.scenario, &cfg, &trace, &summary)?;
+    crate::recording::write(&dir.join("run.mcap"), &trace, &summary)?;
     if summary.interrupted {
         eprintln!("[teleop] interrupted: wrote what ran to {}", dir.display());
     }

@@ -106,4 +106,11 @@ pub fn record(row: &mut RowBuilder, prefix: &str, st: &Station, step: &StationSt
     row.put(prefix, "nonfinite", flag(out.qdot.iter().any(|v| !v.is_finite()) || !out.sigma_min.is_finite()));
     row.put(prefix, "sim_limited", flag(step.limits.velocity_scale < 1.0 || step.limits.joints_at_limit > 0));
     row.put(prefix, "fixture_dev", fixture_deviation(st, &out.o1b.p).unwrap_or(f64::NAN));
+    // the tools' orientations (teleoperation frame) and the joints: measured, setpoint, torque
+    row.put_quat(prefix, "real", &(reg_inv.r * out.o1b.r));
+    row.put_quat(prefix, "sim", &(reg_inv.r * out.o2.r));
+    row.put_joints(prefix, "qr", m.qr.as_slice());
+    row.put_joints(prefix, "qr_dot", m.qr_dot.as_slice());
+    row.put_joints(prefix, "tau", m.tau.as_slice());
+    row.put_joints(prefix, "q", step.setpoint.as_slice());
 }

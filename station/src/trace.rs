@@ -88,6 +88,29 @@ impl RowBuilder {
         self
     }
 
+    /// Columns `{prefix}_{name}_0`, `_1`, ... (one per joint; names built only when naming).
+    pub fn put_joints(&mut self, prefix: &str, name: &str, v: &[f64]) -> &mut Self {
+        for (i, x) in v.iter().enumerate() {
+            if self.naming {
+                self.names.push(format!("{prefix}_{name}_{i}"));
+            }
+            self.values.push(*x);
+        }
+        self
+    }
+
+    /// Columns `{prefix}_{name}_qw`, `_qx`, `_qy`, `_qz`: a rotation as a unit quaternion.
+    pub fn put_quat(&mut self, prefix: &str, name: &str, r: &nalgebra::Rotation3<f64>) -> &mut Self {
+        let q = nalgebra::UnitQuaternion::from_rotation_matrix(r);
+        for (axis, x) in ["qw", "qx", "qy", "qz"].iter().zip([q.w, q.i, q.j, q.k]) {
+            if self.naming {
+                self.names.push(format!("{prefix}_{name}_{axis}"));
+            }
+            self.values.push(x);
+        }
+        self
+    }
+
     /// Columns `{prefix}_{name}_x`, `_y`, `_z`.
     pub fn put3(&mut self, prefix: &str, name: &str, v: &nalgebra::Vector3<f64>) -> &mut Self {
         for (axis, x) in ["x", "y", "z"].iter().zip(v.iter()) {

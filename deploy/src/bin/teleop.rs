@@ -170,6 +170,13 @@ enum Cmd {
         #[command(flatten)]
         transport: realtime::TransportArgs,
     },
+    /// Re-plot a recording (a run's run.mcap): positions_forces.png from its poses and forces.
+    Replay {
+        file: PathBuf,
+        /// Where to write the plot (default: a `replay/` folder beside FILE).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Build the container images (itasc-teleop/<service>:latest, FROM scratch) from this
     /// workspace's binaries: sim-arm, master-station, slave-station, router, link.
     Images,
@@ -255,6 +262,11 @@ fn main() -> Result<()> {
             // let the reliable put leave before the session closes
             std::thread::sleep(std::time::Duration::from_millis(200));
             eprintln!("[teleop] clutch {} sent to session '{session}'", if cmd.clutched { "on" } else { "off" });
+        }
+        Cmd::Replay { file, out } => {
+            let out = out.unwrap_or_else(|| file.parent().unwrap_or(std::path::Path::new(".")).join("replay"));
+            let png = deploy::recording::replay(&file, &out)?;
+            println!("{}", png.display());
         }
         Cmd::Plan { scenario, session, duration, cfg, out } => {
             protocol::keys::check_session(&session).context("--session")?;
