@@ -78,12 +78,14 @@ pub struct ProcessGroup {
     pub procs: Vec<Proc>,
     /// Arguments given to every process started (e.g. `--rt-priority 20`).
     pub common_args: Vec<String>,
+    /// Whether the processes write their traces (a soak does not: an hour at 1 kHz is GBs).
+    pub traces: bool,
 }
 
 impl ProcessGroup {
     pub fn new(dir: &Path) -> Result<Self> {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-        Ok(Self { dir: dir.to_path_buf(), procs: Vec::new(), common_args: Vec::new() })
+        Ok(Self { dir: dir.to_path_buf(), procs: Vec::new(), common_args: Vec::new(), traces: true })
     }
 
     /// Start `bin` as `name` with `cfg_text` as its file, listening on `listen` and connecting
@@ -120,7 +122,9 @@ impl ProcessGroup {
             _ => Command::new(&exe),
         };
         cmd.arg("--config").arg(&cfg).arg("--die-with-parent");
-        cmd.arg("--trace").arg(self.dir.join(format!("{name}.csv")));
+        if self.traces {
+            cmd.arg("--trace").arg(self.dir.join(format!("{name}.csv")));
+        }
         cmd.arg("--report").arg(self.dir.join(format!("{name}.json")));
         cmd.args(args);
         cmd.args(&self.common_args);

@@ -29,6 +29,7 @@ pub mod request;
 pub mod run;
 pub mod scenario;
 pub mod settings;
+pub mod soak;
 pub mod summary;
 pub mod sweep;
 pub mod sweep_out;

@@ -87,8 +87,10 @@ pub fn write(path: &Path, trace: &Trace, summary: &Summary) -> Result<()> {
         w.write_to_known_channel(&header, &serde_json::to_vec(v)?)?;
         Ok(())
     };
-    let stations: Vec<(&str, &str, &str)> =
-        [("m", "master", "hand"), ("s", "slave", "contact")].into_iter().filter(|(p, _, _)| trace.has(&format!("{p}_real_x"))).collect();
+    let stations: Vec<(&str, &str, &str)> = [("m", "master", "hand"), ("s", "slave", "contact")]
+        .into_iter()
+        .filter(|(p, _, _)| trace.has(&format!("{p}_real_x")))
+        .collect();
     for row in &trace.rows {
         let t = row[t_col];
         for &(p, who, world) in &stations {
@@ -113,7 +115,17 @@ pub fn write(path: &Path, trace: &Trace, summary: &Summary) -> Result<()> {
                 }
             }
             let mut status = serde_json::Map::new();
-            for name in ["peer_active", "holding", "engage_capped", "clutched", "clip", "sigma_min", "kb_max_rate", "peer_age", "speed_ratio"] {
+            for name in [
+                "peer_active",
+                "holding",
+                "engage_capped",
+                "clutched",
+                "clip",
+                "sigma_min",
+                "kb_max_rate",
+                "peer_age",
+                "speed_ratio",
+            ] {
                 if let Some(i) = trace.index(&format!("{p}_{name}")) {
                     status.insert(name.into(), json!(row[i]));
                 }
@@ -150,7 +162,10 @@ pub fn read(path: &Path) -> Result<Trace> {
         let v: Value = serde_json::from_slice(&m.data).with_context(|| format!("{topic}: not JSON"))?;
         let xyz = if col == "force" { &v } else { &v["pose"]["position"] };
         let get = |a: &str| xyz[a].as_f64().unwrap_or(f64::NAN);
-        series.entry(format!("{p}_{col}")).or_default().push((m.log_time as f64 * 1e-9, [get("x"), get("y"), get("z")]));
+        series
+            .entry(format!("{p}_{col}"))
+            .or_default()
+            .push((m.log_time as f64 * 1e-9, [get("x"), get("y"), get("z")]));
     }
     let Some(base) = series.get("m_real") else { bail!("{}: no /master/real_pose messages", path.display()) };
     let n = base.len();

@@ -104,7 +104,7 @@ impl ForceLimit {
 
     /// The row's right-hand side and weight (its coefficients are `nᵀ J_v`), `None` while inactive.
     pub fn row_target(&self, est: &Estimate) -> Option<(f64, f64)> {
-        (est.ramp > 0.0).then(|| (self.admittance * (est.report.force - self.threshold), est.report.weight))
+        (est.ramp > 0.0).then_some((self.admittance * (est.report.force - self.threshold), est.report.weight))
     }
 }
 

@@ -16,8 +16,8 @@ impl Chol6 {
         let mut l = [[0.0; 6]; 6];
         for j in 0..6 {
             let mut d = a[(j, j)];
-            for k in 0..j {
-                d -= l[j][k] * l[j][k];
+            for x in &l[j][..j] {
+                d -= x * x;
             }
             if !(d > 0.0 && d.is_finite()) {
                 return None;
@@ -26,8 +26,8 @@ impl Chol6 {
             l[j][j] = d;
             for i in j + 1..6 {
                 let mut s = a[(i, j)];
-                for k in 0..j {
-                    s -= l[i][k] * l[j][k];
+                for (x, y) in l[i][..j].iter().zip(&l[j][..j]) {
+                    s -= x * y;
                 }
                 l[i][j] = s / d;
             }
@@ -75,10 +75,7 @@ impl Chol6 {
         let mut inv = Matrix6::zeros();
         for i in 0..6 {
             for j in 0..=i {
-                let mut s = 0.0;
-                for k in i..6 {
-                    s += m[k][i] * m[k][j];
-                }
+                let s: f64 = m[i..].iter().map(|r| r[i] * r[j]).sum();
                 inv[(i, j)] = s;
                 inv[(j, i)] = s;
             }

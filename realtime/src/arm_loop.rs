@@ -21,6 +21,7 @@ pub fn run(
     clock: RunClock,
     shutdown: &Arc<AtomicBool>,
     mut file: Option<TraceFile>,
+    window_s: f64,
 ) -> Result<ArmReport, NetError> {
     let name = cfg.side.name();
     let (sp_inbox, sp_slot) = net::latest::<JointSetpoint>(z, keys::setpoint(&cfg.session, name), clock)?;
@@ -33,10 +34,14 @@ pub fn run(
     tracing::info!(arm = name, session = %cfg.session, "sim-arm running");
     let (mut meter, mut meas_to_setpoint) = (PeriodMeter::new(period), Histogram::new());
     let started_at = Instant::now();
+    let label = if name == "left" { "sim-arm-left" } else { "sim-arm-right" };
+    let mut window = crate::timing::Window::new(label, window_s, period);
     let mut k = (clock.now() / period).ceil().max(0.0) as u64;
     let (mut refused, mut skipped, mut last_sp) = (0u64, 0u64, None::<u64>);
     while !shutdown.load(Ordering::Relaxed) && (end <= 0.0 || clock.now() < end) {
+        let cycle_start = Instant::now();
         meter.cycle(started_at.elapsed().as_secs_f64(), skipped);
+        window.cycle(started_at.elapsed().as_secs_f64(), skipped, clock.now());
         let newest = sp_slot.lock().ok().and_then(|mut g| g.take());
         if let Some((sp, arrived)) = newest {
             if last_sp != Some(sp.seq) {
@@ -57,6 +62,7 @@ pub fn run(
                 f.push(&names, &row);
             }
         }
+        window.step_us.record(cycle_start.elapsed().as_secs_f64() * 1e6);
         // the next period on absolute deadlines; after an overrun, the next one ahead (no
         // burst), the periods passed over counted
         let due = (clock.now() / period).ceil() as u64;

@@ -30,6 +30,10 @@ pub struct ProcessArgs {
     /// Needs root or CAP_SYS_NICE; without it the process says so and runs normally.
     #[arg(long, value_name = "N", default_value_t = 0, value_parser = clap::value_parser!(u8).range(0..=99))]
     pub rt_priority: u8,
+    /// Print the loop's timing and resident memory to stderr every S seconds (`[timing] ...`
+    /// lines; 0: never).
+    #[arg(long, value_name = "S", default_value_t = 60.0)]
+    pub timing_window: f64,
     #[command(flatten)]
     pub transport: TransportArgs,
 }
@@ -78,6 +82,11 @@ pub fn start(
     me: &str,
     timing: &protocol::RunTiming,
 ) -> Result<(zenoh::Session, Arc<AtomicBool>, Option<Agreed>)> {
+    anyhow::ensure!(
+        args.timing_window.is_finite() && args.timing_window >= 0.0,
+        "--timing-window {}: must be a number of seconds >= 0 (0: never)",
+        args.timing_window
+    );
     let shutdown = shutdown_flag(args.die_with_parent)?;
     let z = args.transport.open()?;
     let agreed = clock::agree(&z, session, me, timing, &shutdown)?;
@@ -123,6 +132,6 @@ pub fn station_main(
     let Some(agreed) = agreed else { return Ok(()) };
     let file = trace_file(args, &cfg.session, &agreed.clock);
     crate::timing::loop_priority(args.rt_priority);
-    let report = crate::station_loop::run(&cfg, node, &z, agreed.clock, &shutdown, file)?;
+    let report = crate::station_loop::run(&cfg, node, &z, agreed.clock, &shutdown, file, args.timing_window)?;
     write_report(&report, args)
 }

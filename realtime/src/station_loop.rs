@@ -23,6 +23,7 @@ pub fn run(
     clock: RunClock,
     shutdown: &Arc<AtomicBool>,
     mut file: Option<TraceFile>,
+    window_s: f64,
 ) -> Result<StationReport, NetError> {
     let role = node.station.role;
     let mut joints = ZenohJoints::declare(z, &cfg.session, cfg.arm.side.name(), clock)?;
@@ -39,6 +40,7 @@ pub fn run(
     let period = 1.0 / cfg.rate_hz;
     let (mut meter, mut pose_age) = (PeriodMeter::new(period), Histogram::new());
     let started_at = Instant::now();
+    let mut window = crate::timing::Window::new(role.name(), window_s, period);
     // Event-driven: wake on the arm's measurement. Without one for a period (the arm silent),
     // tick anyway: the node holds, republishes its pose, and its status stays due.
     let wait = Duration::from_secs_f64(period);
@@ -61,12 +63,15 @@ pub fn run(
         };
         node.tick_into(now, inputs, &mut tick);
         if let Some(sp) = &tick.setpoint {
-            step_us.record(started.elapsed().as_secs_f64() * 1e6);
+            let us = started.elapsed().as_secs_f64() * 1e6;
+            step_us.record(us);
+            window.step_us.record(us);
             joints.write(sp).unwrap_or_else(|e| tracing::warn!("{e}"));
             let seq = meas.as_ref().map_or(0, |(m, _)| m.seq);
             let skipped = last_seq.map_or(0, |l| seq.saturating_sub(l + 1));
             last_seq = Some(seq);
             meter.cycle(started_at.elapsed().as_secs_f64(), skipped);
+            window.cycle(started_at.elapsed().as_secs_f64(), skipped, now);
             if let Some(stamp) = tick.peer_stamp {
                 // from the peer's publication: a pose is stamped for one period after it
                 pose_age.record((now - (stamp - period)) * 1e6);

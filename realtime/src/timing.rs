@@ -59,6 +59,13 @@ impl Histogram {
         Self { counts: Box::new([0; BINS]), n: 0, max: 0.0 }
     }
 
+    /// Forget every sample (no allocation).
+    pub fn clear(&mut self) {
+        self.counts.fill(0);
+        self.n = 0;
+        self.max = 0.0;
+    }
+
     pub fn record(&mut self, us: f64) {
         if us.is_nan() {
             return;
@@ -126,6 +133,14 @@ impl PeriodMeter {
         self.last = Some(t_s);
     }
 
+    /// Start over (no allocation).
+    pub fn reset(&mut self) {
+        self.last = None;
+        self.jitter.clear();
+        self.overruns = 0;
+        self.cycles = 0;
+    }
+
     /// The loop's figures, with the latency histograms that apply (others stay 0).
     pub fn figures(&self, meas_to_setpoint: Option<&Histogram>, pose_age: Option<&Histogram>) -> LoopTiming {
         let p = |h: Option<&Histogram>, q| h.map_or(0.0, |h| h.percentile(q));
@@ -141,6 +156,62 @@ impl PeriodMeter {
             pose_age_us_p99: p(pose_age, 0.99),
         }
     }
+}
+
+/// A loop's timing over windows of `window_s` (wall clock), printed to stderr as one line per
+/// window (`[timing] ...`, the soak's record; the launcher keeps stderr as the process's log):
+/// step time, period jitter, overruns, and the process's resident memory.
+pub struct Window {
+    name: &'static str,
+    window_s: f64,
+    start: Option<f64>,
+    pub step_us: Histogram,
+    jitter: PeriodMeter,
+}
+
+impl Window {
+    /// `window_s` 0: never prints.
+    pub fn new(name: &'static str, window_s: f64, period_s: f64) -> Self {
+        Self { name, window_s, start: None, step_us: Histogram::new(), jitter: PeriodMeter::new(period_s) }
+    }
+
+    /// A cycle at wall time `wall_s` (`skipped` as [`PeriodMeter::cycle`]), the run's time `t`.
+    pub fn cycle(&mut self, wall_s: f64, skipped: u64, t: f64) {
+        if self.window_s <= 0.0 {
+            return;
+        }
+        let start = *self.start.get_or_insert(wall_s);
+        self.jitter.cycle(wall_s, skipped);
+        if wall_s - start >= self.window_s {
+            let f = self.jitter.figures(None, None);
+            eprintln!(
+                "[timing] {} t={t:.1} window_s={:.1} cycles={} step_us_p50={:.1} step_us_p99={:.1} jitter_us_p50={:.1} jitter_us_p99={:.1} jitter_us_max={:.1} overruns={} rss_kb={}",
+                self.name,
+                wall_s - start,
+                f.cycles,
+                self.step_us.percentile(0.5),
+                self.step_us.percentile(0.99),
+                f.period_jitter_us_p50,
+                f.period_jitter_us_p99,
+                f.period_jitter_us_max,
+                f.overruns,
+                rss_kb().unwrap_or(0),
+            );
+            self.start = Some(wall_s);
+            self.step_us.clear();
+            self.jitter.reset();
+            self.jitter.cycle(wall_s, 0);
+        }
+    }
+}
+
+/// This process's resident memory, kB (Linux `/proc/self/statm`; `None` elsewhere).
+pub fn rss_kb() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/self/statm").ok()?;
+    let pages: u64 = s.split_whitespace().nth(1)?.parse().ok()?;
+    // SAFETY: sysconf takes a constant and touches no memory.
+    let page = unsafe { libc::sysconf(libc::_SC_PAGESIZE) };
+    Some(pages * page.max(1) as u64 / 1024)
 }
 
 /// Set this thread's timer slack to 1 ns (Linux; elsewhere nothing), so that a timed sleep

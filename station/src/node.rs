@@ -221,8 +221,7 @@ impl StationNode {
         let fresh = inp.measurement.filter(|(m, at)| {
             now - at <= self.cfg.supervision.arm_timeout_s && m.qr.len() == dof && m.tau.len() == dof
         });
-        let new = fresh
-            .filter(|(m, _)| self.last_meas.is_none_or(|(s, _)| m.seq != s));
+        let new = fresh.filter(|(m, _)| self.last_meas.is_none_or(|(s, _)| m.seq != s));
         if let Some((m, _)) = new {
             self.step(now, m, tick);
         } else if fresh.is_none() && now - self.last_hold_t >= 0.9 * self.dt {

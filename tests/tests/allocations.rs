@@ -66,8 +66,7 @@ fn allocations<R>(f: impl FnOnce() -> R) -> (R, u64) {
 /// the node ticks and the controller steps after the first `warm_s`, and the ticks counted.
 fn run(scenario: Scenario, set: &[&str], rate_hz: f64, seconds: f64, warm_s: f64) -> (u64, u64, u64) {
     TRACE.store(std::env::var_os("ALLOC_TRACE").is_some(), std::sync::atomic::Ordering::Relaxed);
-    let mut cfg = TeleopConfig::default();
-    cfg.rate_hz = rate_hz;
+    let mut cfg = TeleopConfig { rate_hz, ..Default::default() };
     cfg.arm.interface_hz = rate_hz;
     for s in set {
         cfg = cfg.with_set(s).unwrap();

@@ -77,7 +77,8 @@ fn in_memory_and_zenoh_drivers_give_the_same_setpoints() {
     let stop = shutdown.clone();
     let scfg = plan.slave.clone();
     let clock = realtime::RunClock { epoch_unix: epoch };
-    let driver = std::thread::spawn(move || realtime::station_loop::run(&scfg, node, &z_station, clock, &stop, None));
+    let driver =
+        std::thread::spawn(move || realtime::station_loop::run(&scfg, node, &z_station, clock, &stop, None, 0.0));
     let test_args = realtime::TransportArgs {
         connect: vec![format!("tcp/127.0.0.1:{port}")],
         no_multicast_scouting: true,

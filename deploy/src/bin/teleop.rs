@@ -170,6 +170,23 @@ enum Cmd {
         #[command(flatten)]
         transport: realtime::TransportArgs,
     },
+    /// The real processes at 1 kHz for a long time without traces; every window each process's
+    /// resident memory, step time and jitter (soak.csv, soak.png, soak.json). Fails on memory growth.
+    Soak {
+        #[arg(long, default_value_t = 60.0)]
+        minutes: f64,
+        #[arg(long, default_value_t = 60.0)]
+        window_s: f64,
+        #[arg(long, default_value_t = 1000.0)]
+        rate_hz: f64,
+        /// Allowed memory growth, second window to last: the larger of this percentage and --max-growth-kb.
+        #[arg(long, default_value_t = 10.0)]
+        max_growth_pct: f64,
+        #[arg(long, default_value_t = 2048.0)]
+        max_growth_kb: f64,
+        #[arg(long, default_value = "runs/soak")]
+        out: PathBuf,
+    },
     /// Re-plot a recording (a run's run.mcap): positions_forces.png from its poses and forces.
     Replay {
         file: PathBuf,
@@ -262,6 +279,10 @@ fn main() -> Result<()> {
             // let the reliable put leave before the session closes
             std::thread::sleep(std::time::Duration::from_millis(200));
             eprintln!("[teleop] clutch {} sent to session '{session}'", if cmd.clutched { "on" } else { "off" });
+        }
+        Cmd::Soak { minutes, window_s, rate_hz, max_growth_pct, max_growth_kb, out } => {
+            let req = deploy::soak::SoakRequest { minutes, window_s, rate_hz, max_growth_pct, max_growth_kb, out };
+            deploy::soak::run(&req)?;
         }
         Cmd::Replay { file, out } => {
             let out = out.unwrap_or_else(|| file.parent().unwrap_or(std::path::Path::new(".")).join("replay"));

@@ -35,6 +35,6 @@ fn main() -> anyhow::Result<()> {
     let Some(agreed) = agreed else { return Ok(()) };
     let file = cli::trace_file(args, &cfg.session, &agreed.clock);
     realtime::timing::loop_priority(args.rt_priority);
-    let report = realtime::arm_loop::run(&cfg, node, &z, agreed.clock, &shutdown, file)?;
+    let report = realtime::arm_loop::run(&cfg, node, &z, agreed.clock, &shutdown, file, args.timing_window)?;
     cli::write_report(&report, args)
 }
