@@ -73,7 +73,8 @@ fn run(scenario: Scenario, set: &[&str], rate_hz: f64, seconds: f64, warm_s: f64
     }
     scenario.adjust(&mut cfg);
     let mut rig = deploy::scenario::build(scenario, &cfg).unwrap();
-    let (mut to_slave, mut to_master): (Vec<(PoseMsg, f64)>, Vec<(PoseMsg, f64)>) = (Vec::new(), Vec::new());
+    let mut to_slave: Vec<(PoseMsg, f64)> = Vec::new();
+    let mut to_master: Vec<(PoseMsg, f64)> = Vec::new();
     let (mut tick_m, mut tick_s) = (station::Tick::default(), station::Tick::default());
     let (mut in_ticks, mut in_steps, mut ticks) = (0, 0, 0);
     let dt = 1.0 / rate_hz;
