@@ -108,6 +108,16 @@ pub struct TaskSolution {
 /// 1e-16 of the largest) would otherwise be divided by itself.
 const RELATIVE_ZERO: f64 = 1e-12;
 
+/// From the normal matrix's eigenvalues (sorted here, largest first): `sigma_min` (the `r`-th
+/// singular value), the damping² due at it ([`solve`]'s rule), and the structural-zero cut.
+fn spectrum(eigenvalues: &mut [f64], r: usize, cfg: &SolverConfig) -> (f64, f64, f64) {
+    eigenvalues.sort_by(|x, y| y.total_cmp(x));
+    let sigma_min = eigenvalues[r - 1].max(0.0).sqrt();
+    let ratio = (sigma_min / cfg.sigma_threshold).min(1.0);
+    let damping2 = if sigma_min < cfg.sigma_threshold { (1.0 - ratio * ratio) * cfg.max_damping.powi(2) } else { 0.0 };
+    (sigma_min, damping2, eigenvalues[0] * RELATIVE_ZERO)
+}
+
 impl TaskRows {
     pub fn new() -> Self {
         Self { count: 0, g: Matrix6::zeros(), gv: Vector6::zeros(), finite: true }
@@ -214,25 +224,13 @@ impl TaskRows {
     ) -> TaskSolution {
         let n = jac.ncols();
         let r = self.count.min(n).min(task_rank).max(1);
-        let damping_for = |sigma_min: f64| {
-            let ratio = (sigma_min / cfg.sigma_threshold).min(1.0);
-            if sigma_min < cfg.sigma_threshold {
-                (1.0 - ratio * ratio) * cfg.max_damping.powi(2)
-            } else {
-                0.0
-            }
-        };
-        let gj = g * jac;
-        let b = jac.transpose() * self.gv;
         if n == FAST_DOF {
-            let m = SMatrix::<f64, FAST_DOF, FAST_DOF>::from_fn(|i, k| jac.column(i).dot(&gj.column(k)));
-            let b = SVector::<f64, FAST_DOF>::from_iterator(b.iter().copied());
-            let eig = SymmetricEigen::new(m);
+            // fixed-size: no allocation on this path either
+            let j = SMatrix::<f64, 6, FAST_DOF>::from_fn(|a, c| jac[(a, c)]);
+            let eig = SymmetricEigen::new(j.transpose() * g * j);
+            let b = j.transpose() * self.gv;
             let mut sorted: [f64; FAST_DOF] = eig.eigenvalues.into();
-            sorted.sort_by(|x, y| y.total_cmp(x));
-            let sigma_min = sorted[r - 1].max(0.0).sqrt();
-            let damping2 = damping_for(sigma_min);
-            let zero = sorted[0] * RELATIVE_ZERO;
+            let (sigma_min, damping2, zero) = spectrum(&mut sorted, r, cfg);
             let mut x = SVector::<f64, FAST_DOF>::zeros();
             for (i, l) in eig.eigenvalues.iter().enumerate() {
                 if *l > zero && *l > 0.0 {
@@ -243,13 +241,10 @@ impl TaskRows {
             qdot.copy_from_slice(x.as_slice());
             return TaskSolution { sigma_min, damping: damping2.sqrt(), exact_sigma: true };
         }
-        let m = jac.transpose() * gj;
-        let eig = SymmetricEigen::new(m);
+        let eig = SymmetricEigen::new(jac.transpose() * g * jac);
+        let b = jac.transpose() * self.gv;
         let mut sorted: Vec<f64> = eig.eigenvalues.iter().copied().collect();
-        sorted.sort_by(|x, y| y.total_cmp(x));
-        let sigma_min = sorted[r - 1].max(0.0).sqrt();
-        let damping2 = damping_for(sigma_min);
-        let zero = sorted[0] * RELATIVE_ZERO;
+        let (sigma_min, damping2, zero) = spectrum(&mut sorted, r, cfg);
         qdot.fill(0.0);
         for (i, l) in eig.eigenvalues.iter().enumerate() {
             if *l > zero && *l > 0.0 {

@@ -163,4 +163,8 @@ fn fixture_and_force_limit_allocate_nothing_after_warm_up() {
     let (ticks, steps, n) = run(Scenario::ForceLimit, &[], 100.0, 10.0, 1.0);
     assert!(n > 800);
     assert_eq!((ticks, steps), (0, 0), "force limit (loop f's row)");
+    // a threshold above every singular value: the damped eigen path on every step
+    let (ticks, steps, n) = run(Scenario::Teleop, &["solver.sigma_threshold=10"], 100.0, 6.0, 1.0);
+    assert!(n > 400);
+    assert_eq!((ticks, steps), (0, 0), "the eigen path (near a singularity)");
 }
