@@ -40,8 +40,9 @@ pub fn run(
     let (mut refused, mut skipped, mut last_sp) = (0u64, 0u64, None::<u64>);
     while !shutdown.load(Ordering::Relaxed) && (end <= 0.0 || clock.now() < end) {
         let cycle_start = Instant::now();
-        meter.cycle(started_at.elapsed().as_secs_f64(), skipped);
-        window.cycle(started_at.elapsed().as_secs_f64(), skipped, clock.now());
+        let wall = started_at.elapsed().as_secs_f64();
+        meter.cycle(wall, skipped);
+        window.cycle(wall, skipped, clock.now());
         let newest = sp_slot.lock().ok().and_then(|mut g| g.take());
         if let Some((sp, arrived)) = newest {
             if last_sp != Some(sp.seq) {

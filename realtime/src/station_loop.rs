@@ -70,8 +70,9 @@ pub fn run(
             let seq = meas.as_ref().map_or(0, |(m, _)| m.seq);
             let skipped = last_seq.map_or(0, |l| seq.saturating_sub(l + 1));
             last_seq = Some(seq);
-            meter.cycle(started_at.elapsed().as_secs_f64(), skipped);
-            window.cycle(started_at.elapsed().as_secs_f64(), skipped, now);
+            let wall = started_at.elapsed().as_secs_f64();
+            meter.cycle(wall, skipped);
+            window.cycle(wall, skipped, now);
             if let Some(stamp) = tick.peer_stamp {
                 // from the peer's publication: a pose is stamped for one period after it
                 pose_age.record((now - (stamp - period)) * 1e6);

@@ -114,8 +114,13 @@ impl Station {
         self.holding
     }
 
-    /// The simulated tool as it is, arm base frame.
+    /// The simulated tool as it is, arm base frame: the last step's `o2_next` while the
+    /// simulated robot is where that step left it (the node reads it once per step, before
+    /// stepping), else its FK.
     pub fn o2(&self) -> Pose {
+        if self.last.setpoint == self.robot.q && self.cycles > 0 && !self.holding {
+            return self.last.o2_next;
+        }
         self.controller.model.fk(&self.robot.q)
     }
 
