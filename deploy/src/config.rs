@@ -35,19 +35,46 @@ pub struct TeleopConfig {
     pub realtime: RealtimeSettings,
 }
 
-/// The processes' loop threads: `priority` > 0 runs each process's loop thread under
+/// How the processes schedule themselves. `priority` > 0 runs each process's loop thread under
 /// `SCHED_FIFO` at that priority (1..=99; Linux, needs root or `CAP_SYS_NICE`, else the process
-/// warns and runs normally); 0 leaves them to the normal scheduler. Only the loop thread: zenoh's
-/// own threads keep the normal policy.
+/// warns and runs normally); 0 leaves it to the normal scheduler. `all_threads` puts every thread
+/// of the process there (`--rt-threads-priority`: zenoh's receive and transmit threads too, which
+/// the loop waits on). An arm's loop thread runs at `arm_priority` (`--rt-priority`), above every
+/// other thread: its deadlines are the rig's clock, as the PR2's own real-time loop is. `cpus_awake` holds the CPUs' idle-exit latency at 0 µs while each process runs
+/// (`--cpu-latency-us 0`, [`realtime::idle::CpuLatency`]): no CPU halts, so no wake-up waits for a
+/// halted (virtual) CPU; it burns the machine's idle time meanwhile.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RealtimeSettings {
     pub priority: u8,
+    pub arm_priority: u8,
+    pub all_threads: bool,
+    pub cpus_awake: bool,
 }
 
 impl Default for RealtimeSettings {
     fn default() -> Self {
-        Self { priority: 20 }
+        Self { priority: 20, arm_priority: 30, all_threads: true, cpus_awake: true }
+    }
+}
+
+impl RealtimeSettings {
+    /// The normal scheduler, CPUs free to idle.
+    pub fn off() -> Self {
+        Self { priority: 0, arm_priority: 30, all_threads: false, cpus_awake: false }
+    }
+
+    /// The flags a process of a run is started with (`arm`: a `sim-arm`).
+    pub fn process_args(&self, arm: bool) -> Vec<String> {
+        let own = if arm && self.priority > 0 { self.arm_priority } else { self.priority };
+        let mut a = vec!["--rt-priority".to_string(), own.to_string()];
+        if self.all_threads && self.priority > 0 {
+            a.extend(["--rt-threads-priority".to_string(), self.priority.to_string()]);
+        }
+        if self.cpus_awake {
+            a.extend(["--cpu-latency-us".to_string(), "0".to_string()]);
+        }
+        a
     }
 }
 
@@ -171,6 +198,10 @@ impl TeleopConfig {
         if self.realtime.priority > 99 {
             let p = self.realtime.priority;
             return Err(Invalid::new("realtime.priority", format!("must be 0 (off) or 1..=99, got {p}")).into());
+        }
+        if !(1..=99).contains(&self.realtime.arm_priority) {
+            let p = self.realtime.arm_priority;
+            return Err(Invalid::new("realtime.arm_priority", format!("must be 1..=99, got {p}")).into());
         }
         let h = &self.hand;
         itasc::invalid::positive("hand.period_s", h.period_s)?;

@@ -2,6 +2,7 @@
 //! early exits, stop them all (SIGINT, then SIGKILL after a grace period), collect their
 //! traces and reports. Used by the launcher and by the integration tests.
 
+use crate::config::RealtimeSettings;
 use crate::trace::Trace;
 use anyhow::{bail, Context, Result};
 use std::path::{Path, PathBuf};
@@ -78,6 +79,9 @@ pub struct ProcessGroup {
     pub procs: Vec<Proc>,
     /// Arguments given to every process started (e.g. `--rt-priority 20`).
     pub common_args: Vec<String>,
+    /// How the processes schedule themselves (flags from [`RealtimeSettings::process_args`];
+    /// [`RealtimeSettings::off`] unless set).
+    pub realtime: RealtimeSettings,
     /// Whether the processes write their traces (a soak does not: an hour at 1 kHz is GBs).
     pub traces: bool,
 }
@@ -85,7 +89,13 @@ pub struct ProcessGroup {
 impl ProcessGroup {
     pub fn new(dir: &Path) -> Result<Self> {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-        Ok(Self { dir: dir.to_path_buf(), procs: Vec::new(), common_args: Vec::new(), traces: true })
+        Ok(Self {
+            dir: dir.to_path_buf(),
+            procs: Vec::new(),
+            common_args: Vec::new(),
+            realtime: RealtimeSettings::off(),
+            traces: true,
+        })
     }
 
     /// Start `bin` as `name` with `cfg_text` as its file, listening on `listen` and connecting
@@ -127,6 +137,7 @@ impl ProcessGroup {
         }
         cmd.arg("--report").arg(self.dir.join(format!("{name}.json")));
         cmd.args(args);
+        cmd.args(self.realtime.process_args(bin == "sim-arm"));
         cmd.args(&self.common_args);
         cmd.stdin(Stdio::null()).stdout(log.try_clone()?).stderr(log);
         let child = cmd.spawn().with_context(|| format!("starting {}", exe.display()))?;

@@ -45,7 +45,7 @@ pub fn run(req: &RunRequest, cfg: &TeleopConfig, rig: &Rig, duration_s: f64, dir
     let session = format!("run-{}-{}", std::process::id(), epoch as u64);
     let files = plan(sc, cfg, rig, &session, duration_s, epoch).files(sc)?;
     let mut group = ProcessGroup::new(&dir.join("processes"))?;
-    group.common_args = vec!["--rt-priority".into(), cfg.realtime.priority.to_string()];
+    group.realtime = cfg.realtime;
     group.common_args.extend(["--timing-window".into(), "10".into()]);
     let ports: Vec<u16> = files.iter().map(|_| free_port()).collect::<Result<_>>()?;
     let stop = interrupt_flag();

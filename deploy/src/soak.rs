@@ -170,12 +170,8 @@ pub fn run(req: &SoakRequest) -> Result<Vec<ProcessSoak>> {
     let dir = req.out.join("processes");
     let mut group = ProcessGroup::new(&dir)?;
     group.traces = false;
-    group.common_args = vec![
-        "--rt-priority".into(),
-        cfg.realtime.priority.to_string(),
-        "--timing-window".into(),
-        req.window_s.to_string(),
-    ];
+    group.realtime = cfg.realtime;
+    group.common_args.extend(["--timing-window".into(), req.window_s.to_string()]);
     let ports: Vec<u16> = files.iter().map(|_| free_port()).collect::<Result<_>>()?;
     let stop = crate::processes::interrupt_flag();
     for (i, (name, text)) in files.iter().enumerate() {

@@ -30,6 +30,16 @@ pub struct ProcessArgs {
     /// Needs root or CAP_SYS_NICE; without it the process says so and runs normally.
     #[arg(long, value_name = "N", default_value_t = 0, value_parser = clap::value_parser!(u8).range(0..=99))]
     pub rt_priority: u8,
+    /// Put every thread of the process under SCHED_FIFO at this priority, zenoh's receive and
+    /// transmit threads too (set before the session opens: the threads it starts inherit it);
+    /// the loop thread then goes to `--rt-priority`. 0: only the loop thread is real-time.
+    #[arg(long, value_name = "N", default_value_t = 0, value_parser = clap::value_parser!(u8).range(0..=99))]
+    pub rt_threads_priority: u8,
+    /// Hold the CPUs' idle-exit latency at this many µs while the loop runs (Linux PM QoS,
+    /// `/dev/cpu_dma_latency`; 0: the idle loop polls, no CPU halts). Absent: the CPUs idle as
+    /// they like. Needs root; without it the process says so and runs on.
+    #[arg(long, value_name = "US")]
+    pub cpu_latency_us: Option<u32>,
     /// Print the loop's timing and resident memory to stderr every S seconds (`[timing] ...`
     /// lines; 0: never).
     #[arg(long, value_name = "S", default_value_t = 60.0)]
@@ -87,6 +97,8 @@ pub fn start(
         "--timing-window {}: must be a number of seconds >= 0 (0: never)",
         args.timing_window
     );
+    // before any thread starts (the signal handler's, zenoh's): they inherit the policy
+    crate::timing::loop_priority(args.rt_threads_priority);
     let shutdown = shutdown_flag(args.die_with_parent)?;
     let z = args.transport.open()?;
     let agreed = clock::agree(&z, session, me, timing, &shutdown)?;
@@ -132,6 +144,7 @@ pub fn station_main(
     let Some(agreed) = agreed else { return Ok(()) };
     let file = trace_file(args, &cfg.session, &agreed.clock);
     crate::timing::loop_priority(args.rt_priority);
+    let _awake = args.cpu_latency_us.and_then(crate::idle::CpuLatency::hold);
     let report = crate::station_loop::run(&cfg, node, &z, agreed.clock, &shutdown, file, args.timing_window)?;
     write_report(&report, args)
 }

@@ -9,6 +9,7 @@ pub mod arm_loop;
 pub mod cli;
 pub mod clock;
 pub mod clutch;
+pub mod idle;
 pub mod joints;
 pub mod net;
 pub mod router;

@@ -35,6 +35,7 @@ fn main() -> anyhow::Result<()> {
     let Some(agreed) = agreed else { return Ok(()) };
     let file = cli::trace_file(args, &cfg.session, &agreed.clock);
     realtime::timing::loop_priority(args.rt_priority);
+    let _awake = args.cpu_latency_us.and_then(realtime::idle::CpuLatency::hold);
     let report = realtime::arm_loop::run(&cfg, node, &z, agreed.clock, &shutdown, file, args.timing_window)?;
     cli::write_report(&report, args)
 }
