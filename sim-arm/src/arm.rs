@@ -3,7 +3,7 @@
 //! joint damping, joint stops, and the world's wrenches. Measurements (`qr`, `qr_dot`, the
 //! controller torque) are sampled at the joint-interface rate. Time is an input: `advance_to(t)`.
 
-use crate::dynamics::Dynamics;
+use crate::dynamics::{Dynamics, Workspace};
 use crate::world::{World, WorldWrench};
 use itasc::model::ArmModel;
 use itasc::pose::{Pose, Twist};
@@ -164,6 +164,10 @@ pub struct ArmSim {
     hand_impulse: nalgebra::Vector3<f64>,
     /// Physics steps where `M(q)` failed to factorise (never seen; counted, not hidden).
     pub faults: u64,
+    /// A physics step's buffers (no allocation per step).
+    ws: Workspace,
+    tau: DVector<f64>,
+    qdd: DVector<f64>,
 }
 
 impl ArmSim {
@@ -179,6 +183,7 @@ impl ArmSim {
             Gravity::Compensated => Vector3::new(0.0, 0.0, -9.81),
         };
         let dynamics = Dynamics::new(&model, g);
+        let ws = dynamics.workspace();
         let damping = if cfg.urdf_damping {
             DVector::from_iterator(n, model.joints.iter().map(|j| j.damping))
         } else {
@@ -202,6 +207,9 @@ impl ArmSim {
             last_wrench: WorldWrench::default(),
             hand_impulse: nalgebra::Vector3::zeros(),
             faults: 0,
+            ws,
+            tau: DVector::zeros(n),
+            qdd: DVector::zeros(n),
             model,
         };
         sim.latest = sim.sample();
@@ -285,15 +293,31 @@ impl ArmSim {
 
     /// The joint controller's torque at the current state.
     fn control_torque(&self) -> DVector<f64> {
-        let mut tau = (&self.q_set - &self.q).component_mul(&self.kq) - self.qd.component_mul(&self.kd);
-        for (t, e) in tau.iter_mut().zip(self.effort.iter()) {
-            *t = t.clamp(-e, *e);
-        }
+        let mut tau = DVector::zeros(self.q.len());
+        self.control_torque_into(&mut tau);
         tau
+    }
+
+    /// [`ArmSim::control_torque`] into `tau`: `Kq (q_set - q) - Kd qd`, clamped to the efforts.
+    fn control_torque_into(&self, tau: &mut DVector<f64>) {
+        for i in 0..tau.len() {
+            let t = (self.q_set[i] - self.q[i]) * self.kq[i] - self.qd[i] * self.kd[i];
+            tau[i] = t.clamp(-self.effort[i], self.effort[i]);
+        }
     }
 
     fn sample(&self) -> Measurement {
         Measurement { t: self.time(), qr: self.q.clone(), qr_dot: self.qd.clone(), tau: self.control_torque() }
+    }
+
+    /// Take the joint-interface sample into `latest`, reusing its buffers.
+    fn sample_in_place(&mut self) {
+        self.latest.t = self.time();
+        self.latest.qr.copy_from(&self.q);
+        self.latest.qr_dot.copy_from(&self.qd);
+        let mut tau = std::mem::take(&mut self.latest.tau);
+        self.control_torque_into(&mut tau);
+        self.latest.tau = tau;
     }
 
     fn physics_step(&mut self) {
@@ -302,7 +326,11 @@ impl ArmSim {
             self.q_set = q;
         }
         let dt = 1.0 / self.cfg.physics_hz;
-        let mut tau = self.control_torque() - self.qd.component_mul(&self.damping);
+        let mut tau = std::mem::take(&mut self.tau);
+        self.control_torque_into(&mut tau);
+        for i in 0..tau.len() {
+            tau[i] -= self.qd[i] * self.damping[i];
+        }
         if self.cfg.gravity == Gravity::Compensated {
             tau += self.dynamics.gravity_torque(&self.q);
         }
@@ -316,26 +344,26 @@ impl ArmSim {
                 tau[i] += self.cfg.stop_stiffness * (j.upper - q) - self.cfg.stop_damping * v.max(0.0);
             }
         }
-        let kin = self.dynamics.kinematics(&self.q);
+        self.dynamics.kinematics_into(&self.q, &mut self.ws.kin);
         if !self.world.is_empty() {
-            let (pose, jac) = self.dynamics.tool_jacobian(&kin);
-            let tw = &jac * &self.qd;
+            let pose = self.dynamics.tool_into(&mut self.ws);
+            let tw: nalgebra::Vector6<f64> = &self.ws.jac * &self.qd;
             let twist = Twist::from_stacked(tw.as_slice());
             self.last_wrench = self.world.wrench(self.time(), &pose, &twist);
             self.hand_impulse += self.last_wrench.hand.fixed_rows::<3>(0) * dt;
             let w = self.last_wrench.total();
-            tau += jac.transpose() * DVector::from_column_slice(w.as_slice());
+            tau.gemv_tr(1.0, &self.ws.jac, &w, 1.0);
         }
-        match self.dynamics.forward_k(&kin, &self.qd, &tau) {
-            Some(qdd) => {
-                self.qd += qdd * dt;
-                self.q += &self.qd * dt;
-            }
-            None => self.faults += 1,
+        if self.dynamics.forward_into(&mut self.ws, &self.qd, &tau, &mut self.qdd) {
+            self.qd.axpy(dt, &self.qdd, 1.0);
+            self.q.axpy(dt, &self.qd, 1.0);
+        } else {
+            self.faults += 1;
         }
+        self.tau = tau;
         self.steps += 1;
         if self.steps.is_multiple_of(self.steps_per_sample) {
-            self.latest = self.sample();
+            self.sample_in_place();
         }
     }
 

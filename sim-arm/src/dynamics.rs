@@ -4,17 +4,21 @@
 
 use itasc::model::{ArmModel, JointKind};
 use itasc::pose::Pose;
-use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, Matrix6xX, Vector3};
 
 /// Per-joint constants, in the joint's own frame.
 #[derive(Debug, Clone)]
 struct Link {
     kind: JointKind,
     origin: Pose,
+    /// A revolute joint about a principal axis (every PR2 joint): its index and sign.
+    principal: Option<(usize, f64)>,
     axis: Vector3<f64>,
     mass: f64,
     com: Vector3<f64>,
     inertia: Matrix3<f64>,
+    /// The rotational inertia about the joint origin, `I + m c̃ c̃ᵀ` (the CRBA's start).
+    inertia_origin: Matrix3<f64>,
 }
 
 /// Parent → joint transforms of every joint at one configuration, computed once per physics step
@@ -23,6 +27,23 @@ struct Link {
 pub struct Kinematics {
     pub rot: Vec<Matrix3<f64>>,
     pub pos: Vec<Vector3<f64>>,
+}
+
+/// Everything a physics step computes, allocated once ([`Dynamics::workspace`]) and reused:
+/// no allocation per step.
+#[derive(Debug, Clone)]
+pub struct Workspace {
+    pub kin: Kinematics,
+    force: Vec<Vector3<f64>>,
+    moment: Vec<Vector3<f64>>,
+    composite: Vec<(f64, Vector3<f64>, Matrix3<f64>)>,
+    frames: Vec<(Matrix3<f64>, Vector3<f64>)>,
+    /// `M(q)`, then its Cholesky factor (lower triangle).
+    pub m: DMatrix<f64>,
+    /// The bias forces `h(q, qd)`.
+    pub h: DVector<f64>,
+    /// The tool Jacobian (rows `[v; w]`, base frame).
+    pub jac: Matrix6xX<f64>,
 }
 
 #[derive(Debug, Clone)]
@@ -37,6 +58,46 @@ fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
 }
 
+/// Solve `A x = b` in place for a symmetric positive definite `A` (n x n): `A`'s lower triangle
+/// becomes its Cholesky factor, `b` becomes `x`. `false` (and `b` unchanged in meaning) if `A`
+/// is not positive definite.
+fn cholesky_solve_in_place(a: &mut DMatrix<f64>, b: &mut DVector<f64>) -> bool {
+    let n = b.len();
+    for j in 0..n {
+        let mut d = a[(j, j)];
+        for k in 0..j {
+            d -= a[(j, k)] * a[(j, k)];
+        }
+        if !(d > 0.0) {
+            return false;
+        }
+        let d = d.sqrt();
+        a[(j, j)] = d;
+        for i in j + 1..n {
+            let mut v = a[(i, j)];
+            for k in 0..j {
+                v -= a[(i, k)] * a[(j, k)];
+            }
+            a[(i, j)] = v / d;
+        }
+    }
+    for i in 0..n {
+        let mut v = b[i];
+        for k in 0..i {
+            v -= a[(i, k)] * b[k];
+        }
+        b[i] = v / a[(i, i)];
+    }
+    for i in (0..n).rev() {
+        let mut v = b[i];
+        for k in i + 1..n {
+            v -= a[(k, i)] * b[k];
+        }
+        b[i] = v / a[(i, i)];
+    }
+    true
+}
+
 impl Dynamics {
     pub fn new(model: &ArmModel, gravity: Vector3<f64>) -> Self {
         let links = model
@@ -46,33 +107,75 @@ impl Dynamics {
             .map(|(j, b)| Link {
                 kind: j.kind,
                 origin: j.origin,
+                principal: match j.kind {
+                    JointKind::Revolute => (0..3).find(|k| j.axis[*k].abs() == 1.0).map(|k| (k, j.axis[k])),
+                    JointKind::Prismatic => None,
+                },
                 axis: j.axis,
                 mass: b.mass,
                 com: b.com,
                 inertia: b.inertia,
+                inertia_origin: b.inertia + skew(&b.com) * skew(&b.com).transpose() * b.mass,
             })
             .collect();
         Self { links, tip: model.tip_offset, gravity }
     }
 
+    pub fn dof(&self) -> usize {
+        self.links.len()
+    }
+
+    /// A workspace for this arm's physics steps.
+    pub fn workspace(&self) -> Workspace {
+        let n = self.dof();
+        Workspace {
+            kin: Kinematics { rot: vec![Matrix3::identity(); n], pos: vec![Vector3::zeros(); n] },
+            force: vec![Vector3::zeros(); n],
+            moment: vec![Vector3::zeros(); n],
+            composite: vec![(0.0, Vector3::zeros(), Matrix3::zeros()); n],
+            frames: vec![(Matrix3::identity(), Vector3::zeros()); n],
+            m: DMatrix::zeros(n, n),
+            h: DVector::zeros(n),
+            jac: Matrix6xX::zeros(n),
+        }
+    }
+
     pub fn kinematics(&self, q: &DVector<f64>) -> Kinematics {
-        let (rot, pos) = (0..self.dof()).map(|i| self.transform(i, q[i])).unzip();
-        Kinematics { rot, pos }
+        let mut k = self.workspace().kin;
+        self.kinematics_into(q, &mut k);
+        k
+    }
+
+    /// [`Dynamics::kinematics`] into `k` (sized for this arm).
+    pub fn kinematics_into(&self, q: &DVector<f64>, k: &mut Kinematics) {
+        for i in 0..self.dof() {
+            let (r, p) = self.transform(i, q[i]);
+            k.rot[i] = r;
+            k.pos[i] = p;
+        }
     }
 
     /// Tool pose and geometric Jacobian (rows `[v; w]`, base frame), from shared kinematics.
     pub fn tool_jacobian(&self, k: &Kinematics) -> (Pose, DMatrix<f64>) {
-        let n = self.dof();
+        let mut ws = self.workspace();
+        let pose = self.tool_jacobian_into(k, &mut ws.frames, &mut ws.jac);
+        (pose, DMatrix::from_column_slice(6, self.dof(), ws.jac.as_slice()))
+    }
+
+    fn tool_jacobian_into(
+        &self,
+        k: &Kinematics,
+        frames: &mut [(Matrix3<f64>, Vector3<f64>)],
+        jac: &mut Matrix6xX<f64>,
+    ) -> Pose {
         let (mut r, mut p) = (Matrix3::identity(), Vector3::zeros());
-        let mut frames = Vec::with_capacity(n);
-        for i in 0..n {
+        for (i, f) in frames.iter_mut().enumerate() {
             p += r * k.pos[i];
             r *= k.rot[i];
-            frames.push((r, p));
+            *f = (r, p);
         }
         let tool_p = p + r * self.tip.p;
         let tool_r = nalgebra::Rotation3::from_matrix_unchecked(r * self.tip.r.matrix());
-        let mut jac = DMatrix::zeros(6, n);
         for (i, (fr, fp)) in frames.iter().enumerate() {
             let z = fr * self.links[i].axis;
             let (v, w) = match self.links[i].kind {
@@ -82,23 +185,29 @@ impl Dynamics {
             jac.fixed_view_mut::<3, 1>(0, i).copy_from(&v);
             jac.fixed_view_mut::<3, 1>(3, i).copy_from(&w);
         }
-        (Pose::new(tool_p, tool_r), jac)
-    }
-
-    pub fn dof(&self) -> usize {
-        self.links.len()
+        Pose::new(tool_p, tool_r)
     }
 
     /// Parent → joint frame transform at `qi`: rotation (child axes in parent) and translation.
+    /// A principal-axis rotation turns only two of the origin rotation's columns.
     fn transform(&self, i: usize, qi: f64) -> (Matrix3<f64>, Vector3<f64>) {
         let l = &self.links[i];
-        match l.kind {
-            JointKind::Revolute => {
+        match (l.kind, l.principal) {
+            (JointKind::Revolute, Some((k, sign))) => {
+                let (s, c) = (qi * sign).sin_cos();
+                let (a, b) = ((k + 1) % 3, (k + 2) % 3);
+                let mut r = *l.origin.r.matrix();
+                let (ca, cb): (Vector3<f64>, Vector3<f64>) = (r.column(a).into(), r.column(b).into());
+                r.set_column(a, &(ca * c + cb * s));
+                r.set_column(b, &(cb * c - ca * s));
+                (r, l.origin.p)
+            }
+            (JointKind::Revolute, None) => {
                 // the axis is a unit vector (the URDF reader normalises it)
                 let r = l.origin.r * nalgebra::Rotation3::from_axis_angle(&nalgebra::Unit::new_unchecked(l.axis), qi);
                 (*r.matrix(), l.origin.p)
             }
-            JointKind::Prismatic => (*l.origin.r.matrix(), l.origin.p + l.origin.r * (l.axis * qi)),
+            (JointKind::Prismatic, _) => (*l.origin.r.matrix(), l.origin.p + l.origin.r * (l.axis * qi)),
         }
     }
 
@@ -109,36 +218,52 @@ impl Dynamics {
     }
 
     pub fn rnea_k(&self, k: &Kinematics, qd: &DVector<f64>, qdd: &DVector<f64>, with_gravity: bool) -> DVector<f64> {
+        let mut ws = self.workspace();
+        let mut tau = DVector::zeros(self.dof());
+        self.rnea_into(k, qd, Some(qdd), with_gravity, &mut ws.force, &mut ws.moment, &mut tau);
+        tau
+    }
+
+    /// RNEA into `tau`, `qdd` zero when `None` (the bias forces), with the per-link force and
+    /// moment buffers given.
+    #[allow(clippy::too_many_arguments)]
+    fn rnea_into(
+        &self,
+        k: &Kinematics,
+        qd: &DVector<f64>,
+        qdd: Option<&DVector<f64>>,
+        with_gravity: bool,
+        force: &mut [Vector3<f64>],
+        moment: &mut [Vector3<f64>],
+        tau: &mut DVector<f64>,
+    ) {
         let n = self.dof();
         let (rot, pos) = (&k.rot, &k.pos);
-        let mut force = Vec::with_capacity(n);
-        let mut moment = Vec::with_capacity(n);
         let (mut w, mut dw) = (Vector3::zeros(), Vector3::zeros());
         let mut a: Vector3<f64> = if with_gravity { -self.gravity } else { Vector3::zeros() };
         for i in 0..n {
             let l = &self.links[i];
+            let qdd_i = qdd.map_or(0.0, |v| v[i]);
             let (r, p) = (rot[i], pos[i]);
-            let rt = r.transpose();
-            let a_origin = rt * (a + dw.cross(&p) + w.cross(&w.cross(&p)));
-            let w_in = rt * w;
-            let dw_in = rt * dw;
+            let a_origin = r.tr_mul(&(a + dw.cross(&p) + w.cross(&w.cross(&p))));
+            let w_in = r.tr_mul(&w);
+            let dw_in = r.tr_mul(&dw);
             match l.kind {
                 JointKind::Revolute => {
                     w = w_in + l.axis * qd[i];
-                    dw = dw_in + l.axis * qdd[i] + w_in.cross(&(l.axis * qd[i]));
+                    dw = dw_in + l.axis * qdd_i + w_in.cross(&(l.axis * qd[i]));
                     a = a_origin;
                 }
                 JointKind::Prismatic => {
                     w = w_in;
                     dw = dw_in;
-                    a = a_origin + w.cross(&(l.axis * qd[i])) * 2.0 + l.axis * qdd[i];
+                    a = a_origin + w.cross(&(l.axis * qd[i])) * 2.0 + l.axis * qdd_i;
                 }
             }
             let a_com = a + dw.cross(&l.com) + w.cross(&w.cross(&l.com));
-            force.push(a_com * l.mass);
-            moment.push(l.inertia * dw + w.cross(&(l.inertia * w)));
+            force[i] = a_com * l.mass;
+            moment[i] = l.inertia * dw + w.cross(&(l.inertia * w));
         }
-        let mut tau = DVector::zeros(n);
         let (mut f_next, mut n_next) = (Vector3::zeros(), Vector3::zeros());
         for i in (0..n).rev() {
             let l = &self.links[i];
@@ -158,7 +283,6 @@ impl Dynamics {
             f_next = f;
             n_next = m;
         }
-        tau
     }
 
     /// Joint-space inertia `M(q)` by the composite-rigid-body algorithm.
@@ -167,9 +291,9 @@ impl Dynamics {
     }
 
     pub fn mass_matrix_k(&self, k: &Kinematics) -> DMatrix<f64> {
-        let mut m = DMatrix::zeros(self.dof(), self.dof());
-        self.mass_matrix_into(k, &mut m);
-        m
+        let mut ws = self.workspace();
+        self.mass_matrix_into(k, &mut ws.composite, &mut ws.m);
+        ws.m
     }
 
     /// CRBA into `m` (n x n), with each composite inertia kept as its mass `m`, first moment
@@ -177,13 +301,11 @@ impl Dynamics {
     /// `[[A, h̃], [h̃ᵀ, m I]]`): carried to the parent frame by a rotation and the parallel-axis
     /// shift `A + h̃ p̃ᵀ + p̃ h̃ᵀ + m p̃ p̃ᵀ`, `h + m p`, and the joint forces carried back by
     /// `[r f_w + p × r f_v; r f_v]`, instead of 6 × 6 spatial transforms.
-    pub fn mass_matrix_into(&self, k: &Kinematics, m: &mut DMatrix<f64>) {
+    fn mass_matrix_into(&self, k: &Kinematics, ic: &mut [(f64, Vector3<f64>, Matrix3<f64>)], m: &mut DMatrix<f64>) {
         let n = self.dof();
-        let mut ic: Vec<(f64, Vector3<f64>, Matrix3<f64>)> = self
-            .links
-            .iter()
-            .map(|l| (l.mass, l.com * l.mass, l.inertia + skew(&l.com) * skew(&l.com).transpose() * l.mass))
-            .collect();
+        for (c, l) in ic.iter_mut().zip(&self.links) {
+            *c = (l.mass, l.com * l.mass, l.inertia_origin);
+        }
         for i in (1..n).rev() {
             let (r, p) = (k.rot[i], k.pos[i]);
             let (mass, h, a) = ic[i];
@@ -225,13 +347,32 @@ impl Dynamics {
 
     /// Forward dynamics: `qdd = M⁻¹ (tau - h)`. `None` if `M` is not positive definite.
     pub fn forward(&self, q: &DVector<f64>, qd: &DVector<f64>, tau: &DVector<f64>) -> Option<DVector<f64>> {
-        self.forward_k(&self.kinematics(q), qd, tau)
+        let mut ws = self.workspace();
+        self.kinematics_into(q, &mut ws.kin);
+        let mut qdd = DVector::zeros(self.dof());
+        self.forward_into(&mut ws, qd, tau, &mut qdd).then_some(qdd)
     }
 
-    pub fn forward_k(&self, k: &Kinematics, qd: &DVector<f64>, tau: &DVector<f64>) -> Option<DVector<f64>> {
-        let h = self.rnea_k(k, qd, &DVector::zeros(self.dof()), true);
-        let m = self.mass_matrix_k(k);
-        m.cholesky().map(|c| c.solve(&(tau - h)))
+    /// One physics step's dynamics in `ws`, whose kinematics are already at `q`: the bias forces
+    /// (`ws.h`), `M(q)` (`ws.m`, left factorised) and `qdd = M⁻¹ (tau - h)`. No allocation.
+    /// `false` if `M` is not positive definite.
+    pub fn forward_into(
+        &self,
+        ws: &mut Workspace,
+        qd: &DVector<f64>,
+        tau: &DVector<f64>,
+        qdd: &mut DVector<f64>,
+    ) -> bool {
+        self.rnea_into(&ws.kin, qd, None, true, &mut ws.force, &mut ws.moment, &mut ws.h);
+        self.mass_matrix_into(&ws.kin, &mut ws.composite, &mut ws.m);
+        qdd.copy_from(tau);
+        *qdd -= &ws.h;
+        cholesky_solve_in_place(&mut ws.m, qdd)
+    }
+
+    /// The tool pose and Jacobian (`ws.jac`) from `ws`'s kinematics. No allocation.
+    pub fn tool_into(&self, ws: &mut Workspace) -> Pose {
+        self.tool_jacobian_into(&ws.kin, &mut ws.frames, &mut ws.jac)
     }
 
     pub fn kinetic_energy(&self, q: &DVector<f64>, qd: &DVector<f64>) -> f64 {
@@ -286,6 +427,34 @@ mod tests {
         let (p2, j2) = model.fk_jacobian(&q);
         assert!((p.p - p2.p).norm() < 1e-12 && (p.rotation_matrix() - p2.rotation_matrix()).norm() < 1e-12);
         assert!((j - j2).norm() < 1e-12);
+    }
+
+    /// The step's path (principal-axis transforms, the in-place Cholesky, the reused workspace)
+    /// against the generic pieces: Rodrigues rotations, nalgebra's Cholesky of the CRBA's `M`.
+    #[test]
+    fn forward_into_matches_the_generic_solve() {
+        let d = Dynamics::new(&pr2::arm(Side::Right), Vector3::new(0.0, 0.0, -9.81));
+        let mut ws = d.workspace();
+        let mut qdd = DVector::zeros(7);
+        for (s, q) in [q0(), q0() * -0.7, DVector::from_element(7, 1.3)].iter().enumerate() {
+            let qd = DVector::from_fn(7, |i, _| 0.3 * (i as f64 - 3.0) + s as f64 * 0.1);
+            let tau = DVector::from_fn(7, |i, _| (i as f64 * 0.7).sin() * 5.0);
+            for i in 0..7 {
+                let l = &d.links[i];
+                let generic =
+                    l.origin.r * nalgebra::Rotation3::from_axis_angle(&nalgebra::Unit::new_unchecked(l.axis), q[i]);
+                assert!((d.transform(i, q[i]).0 - generic.matrix()).norm() < 1e-14, "joint {i}");
+            }
+            d.kinematics_into(q, &mut ws.kin);
+            assert!(d.forward_into(&mut ws, &qd, &tau, &mut qdd));
+            let m = d.mass_matrix(q);
+            let h = d.rnea(q, &qd, &DVector::zeros(7), true);
+            let reference = m.cholesky().unwrap().solve(&(&tau - &h));
+            assert!((&qdd - &reference).norm() < 1e-9 * reference.norm().max(1.0), "{qdd} vs {reference}");
+        }
+        // a matrix that is not positive definite is refused
+        let mut a = DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 1.0]);
+        assert!(!cholesky_solve_in_place(&mut a, &mut DVector::from_element(2, 1.0)));
     }
 
     #[test]
