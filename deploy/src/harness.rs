@@ -13,7 +13,8 @@ use station::trace::Trace;
 use station::{Inputs, StationNode, Tick};
 use std::time::Instant;
 
-/// Tick an arm and its station at `now`; the setpoint goes to the arm.
+/// Tick an arm and its station at `now` into `tick` (its buffers reused); the setpoint goes to
+/// the arm.
 fn tick(
     node: &mut StationNode,
     arm: &mut ArmNode,
@@ -21,18 +22,18 @@ fn tick(
     peer: &[(PoseMsg, f64)],
     clutch: Option<ClutchCmd>,
     us: &mut Vec<f64>,
-) -> Tick {
+    tick: &mut Tick,
+) {
     arm.tick(now);
     let meas = arm.read();
     let t0 = Instant::now();
     let inputs =
         Inputs { measurement: meas.as_ref().map(|(m, a)| (m, *a)), peer_poses: peer, poses_rejected: 0, clutch };
-    let tick = node.tick(now, inputs);
+    node.tick_into(now, inputs, tick);
     us.push(t0.elapsed().as_secs_f64() * 1e6);
     if let Some(sp) = &tick.setpoint {
         let _ = arm.write(sp); // refused setpoints are counted in the arm's report
     }
-    tick
 }
 
 fn arm_columns(prefix: &str) -> impl Iterator<Item = String> + '_ {
@@ -61,34 +62,36 @@ pub fn run_in_process(
     let wall = Instant::now();
     let mut last_m: Vec<f64> = Vec::new();
     let mut clutch = ClutchScript::new(&sc.clutch);
+    let (mut mt, mut st) = (Tick::default(), Tick::default());
+    let mut width = 0;
     for k in 0..n {
         let t = k as f64 * dt;
         // the operator's clutch reaches both stations in this period
         let cmd = clutch.due(t);
-        let m = if t < dies {
-            tick(&mut rig.master, &mut rig.m_arm, t, &to_master, cmd, &mut us)
+        let mut row = Vec::with_capacity(width);
+        if t < dies {
+            tick(&mut rig.master, &mut rig.m_arm, t, &to_master, cmd, &mut us, &mut mt);
+            let r = mt.row.as_ref().expect("the master steps every period in virtual time");
+            last_m.clone_from(r);
+            row.extend_from_slice(r);
         } else {
             rig.m_arm.tick(t);
             // its last row stands, as the merge of the processes' traces keeps it
-            let mut r = last_m.clone();
-            r[0] = t;
-            Tick { row: Some(r), ..Default::default() }
-        };
-        if t < dies {
-            last_m.clone_from(m.row.as_ref().expect("the master steps every period in virtual time"));
+            row.extend_from_slice(&last_m);
+            row[0] = t;
         }
         to_master.clear();
-        to_slave.extend(m.pose.map(|p| (p, t)));
-        let mut row = m.row.unwrap_or_default();
+        to_slave.extend(mt.pose.take().map(|p| (p, t)));
         row.extend_from_slice(&rig.m_arm.row()[1..]);
         if let Some((slave, s_arm)) = rig.slave.as_mut() {
             let ts = t + slave_phase_s;
-            let s = tick(slave, s_arm, ts, &to_slave, cmd, &mut us);
+            tick(slave, s_arm, ts, &to_slave, cmd, &mut us, &mut st);
             to_slave.clear();
-            to_master.extend(s.pose.map(|p| (p, ts)));
-            row.extend_from_slice(&s.row.unwrap_or_default()[1..]);
+            to_master.extend(st.pose.take().map(|p| (p, ts)));
+            row.extend_from_slice(st.row.as_deref().map_or(&[][..], |r| &r[1..]));
             row.extend_from_slice(&s_arm.row()[1..]);
         }
+        width = row.len();
         if trace.names.is_empty() {
             let mut names = rig.master.columns().to_vec();
             names.extend(arm_columns("m"));

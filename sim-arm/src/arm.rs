@@ -273,6 +273,12 @@ impl ArmSim {
         (p, Twist::from_stacked(t.as_slice()))
     }
 
+    /// [`ArmSim::tool`] and [`ArmSim::kinetic_energy`] at once, without allocating (in the
+    /// physics step's workspace, which the next step recomputes).
+    pub fn tool_and_energy(&mut self) -> (Pose, Twist, f64) {
+        self.dynamics.tool_and_energy(&mut self.ws, &self.q, &self.qd)
+    }
+
     /// The world's wrench on the tool at the last physics step.
     pub fn world_wrench(&self) -> WorldWrench {
         self.last_wrench

@@ -3,7 +3,7 @@
 //! inertia `M(q)`), then forward dynamics `qdd = M⁻¹ (tau - h(q, qd))`.
 
 use itasc::model::{ArmModel, JointKind};
-use itasc::pose::Pose;
+use itasc::pose::{Pose, Twist};
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix6xX, Vector3};
 
 /// Per-joint constants, in the joint's own frame.
@@ -59,41 +59,49 @@ fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
 }
 
 /// Solve `A x = b` in place for a symmetric positive definite `A` (n x n): `A`'s lower triangle
-/// becomes its Cholesky factor, `b` becomes `x`. `false` (and `b` unchanged in meaning) if `A`
-/// is not positive definite.
+/// becomes its Cholesky factor, `b` becomes `x`. `false` if `A` is not positive definite.
+/// Works on the column-major slice (the factor's rows of a column are contiguous).
 fn cholesky_solve_in_place(a: &mut DMatrix<f64>, b: &mut DVector<f64>) -> bool {
     let n = b.len();
+    let (a, b) = (a.as_mut_slice(), b.as_mut_slice());
     for j in 0..n {
-        let mut d = a[(j, j)];
+        // column j of L: a[j*n + i], i >= j
+        let (done, rest) = a.split_at_mut(j * n);
+        let col = &mut rest[..n];
         for k in 0..j {
-            d -= a[(j, k)] * a[(j, k)];
+            let ck = &done[k * n..k * n + n];
+            let ljk = ck[j];
+            for i in j..n {
+                col[i] -= ck[i] * ljk;
+            }
         }
+        let d = col[j];
         if !(d > 0.0) {
             return false;
         }
         let d = d.sqrt();
-        a[(j, j)] = d;
+        col[j] = d;
+        let inv = 1.0 / d;
+        for v in &mut col[j + 1..] {
+            *v *= inv;
+        }
+    }
+    // L y = b (forward, by columns), then Lᵀ x = y (backward, dot products down each column)
+    for j in 0..n {
+        let col = &a[j * n..j * n + n];
+        b[j] /= col[j];
+        let bj = b[j];
         for i in j + 1..n {
-            let mut v = a[(i, j)];
-            for k in 0..j {
-                v -= a[(i, k)] * a[(j, k)];
-            }
-            a[(i, j)] = v / d;
+            b[i] -= col[i] * bj;
         }
     }
-    for i in 0..n {
-        let mut v = b[i];
-        for k in 0..i {
-            v -= a[(i, k)] * b[k];
+    for j in (0..n).rev() {
+        let col = &a[j * n..j * n + n];
+        let mut v = b[j];
+        for i in j + 1..n {
+            v -= col[i] * b[i];
         }
-        b[i] = v / a[(i, i)];
-    }
-    for i in (0..n).rev() {
-        let mut v = b[i];
-        for k in i + 1..n {
-            v -= a[(k, i)] * b[k];
-        }
-        b[i] = v / a[(i, i)];
+        b[j] = v / col[j];
     }
     true
 }
@@ -311,8 +319,11 @@ impl Dynamics {
             let (mass, h, a) = ic[i];
             let h = r * h;
             let a = r * a * r.transpose();
-            let (hx, px) = (skew(&h), skew(&p));
-            let a = a + hx * px.transpose() + px * hx.transpose() + px * px.transpose() * mass;
+            // h̃ p̃ᵀ + p̃ h̃ᵀ + m p̃ p̃ᵀ, with ã b̃ᵀ = (a·b) I - b aᵀ
+            let a = a + Matrix3::from_diagonal_element(2.0 * h.dot(&p) + mass * p.norm_squared())
+                - p * h.transpose()
+                - h * p.transpose()
+                - p * (p * mass).transpose();
             let parent = &mut ic[i - 1];
             parent.0 += mass;
             parent.1 += h + p * mass;
@@ -373,6 +384,21 @@ impl Dynamics {
     /// The tool pose and Jacobian (`ws.jac`) from `ws`'s kinematics. No allocation.
     pub fn tool_into(&self, ws: &mut Workspace) -> Pose {
         self.tool_jacobian_into(&ws.kin, &mut ws.frames, &mut ws.jac)
+    }
+
+    /// The tool pose, its twist and the kinetic energy at `(q, qd)`, in `ws` (no allocation).
+    pub fn tool_and_energy(&self, ws: &mut Workspace, q: &DVector<f64>, qd: &DVector<f64>) -> (Pose, Twist, f64) {
+        self.kinematics_into(q, &mut ws.kin);
+        let pose = self.tool_into(ws);
+        let tw: nalgebra::Vector6<f64> = &ws.jac * qd;
+        self.mass_matrix_into(&ws.kin, &mut ws.composite, &mut ws.m);
+        let mut e = 0.0;
+        for i in 0..qd.len() {
+            for j in 0..qd.len() {
+                e += qd[i] * ws.m[(i, j)] * qd[j];
+            }
+        }
+        (pose, Twist::from_stacked(tw.as_slice()), 0.5 * e)
     }
 
     pub fn kinetic_energy(&self, q: &DVector<f64>, qd: &DVector<f64>) -> f64 {
@@ -452,6 +478,15 @@ mod tests {
             let reference = m.cholesky().unwrap().solve(&(&tau - &h));
             assert!((&qdd - &reference).norm() < 1e-9 * reference.norm().max(1.0), "{qdd} vs {reference}");
         }
+        // the row's tool pose, twist and energy from the workspace, against the allocating ones
+        let model = pr2::arm(Side::Right);
+        let (q, qd) = (q0(), DVector::from_fn(7, |i, _| 0.2 - 0.1 * i as f64));
+        let (pose, twist, e) = d.tool_and_energy(&mut ws, &q, &qd);
+        let (p2, j2) = model.fk_jacobian(&q);
+        let t2 = &j2 * &qd;
+        assert!((pose.p - p2.p).norm() < 1e-12 && (pose.rotation_matrix() - p2.rotation_matrix()).norm() < 1e-12);
+        assert!((twist.v - t2.fixed_rows::<3>(0)).norm() < 1e-12 && (twist.w - t2.fixed_rows::<3>(3)).norm() < 1e-12);
+        assert!((e - d.kinetic_energy(&q, &qd)).abs() < 1e-12 * e.max(1.0));
         // a matrix that is not positive definite is refused
         let mut a = DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 1.0]);
         assert!(!cholesky_solve_in_place(&mut a, &mut DVector::from_element(2, 1.0)));

@@ -140,17 +140,17 @@ impl ArmNode {
     }
 
     /// The trace row for the newest sample ([`COLUMNS`]).
-    pub fn row(&self) -> [f64; 18] {
+    pub fn row(&mut self) -> [f64; 18] {
         let w = self.sim.world_wrench();
         let (h, c) = (w.hand, w.contact);
-        let (pose, twist) = self.sim.tool();
+        let (pose, twist, kinetic) = self.sim.tool_and_energy();
         let (p, v) = (pose.p, twist.v);
         let held = if self.held { 1.0 } else { 0.0 };
         let (q, _) = self.sim.state();
         let kq = &self.sim.config().kq;
         let spring: f64 =
             self.sim.setpoint().iter().zip(q.iter()).zip(kq).map(|((s, q), k)| 0.5 * k * (s - q).powi(2)).sum();
-        let stored = self.sim.kinetic_energy() + spring;
+        let stored = kinetic + spring;
         let i = self.sim.hand_impulse();
         [
             self.sim.measurement().t,
