@@ -262,6 +262,26 @@ fn coerce_like(old: &toml::Value, new: toml::Value) -> toml::Value {
 mod tests {
     use super::*;
 
+    /// The flags each kind of process gets, and `priority = 0` turning the scheduling off.
+    #[test]
+    fn realtime_flags_per_process() {
+        let r = RealtimeSettings::default();
+        let s = |v: &[&str]| v.iter().map(|x| x.to_string()).collect::<Vec<_>>();
+        assert_eq!(
+            r.process_args(false),
+            s(&["--rt-priority", "20", "--rt-threads-priority", "20", "--cpu-latency-us", "0"])
+        );
+        assert_eq!(
+            r.process_args(true),
+            s(&["--rt-priority", "30", "--rt-threads-priority", "20", "--cpu-latency-us", "0"])
+        );
+        let off = RealtimeSettings { priority: 0, ..r };
+        assert_eq!(off.process_args(true), s(&["--rt-priority", "0", "--cpu-latency-us", "0"]));
+        assert_eq!(RealtimeSettings::off().process_args(true), s(&["--rt-priority", "0"]));
+        let e = TeleopConfig::default().with_set("realtime.arm_priority=0").unwrap().validate().unwrap_err();
+        assert!(e.to_string().contains("realtime.arm_priority"), "{e}");
+    }
+
     #[test]
     fn defaults_are_table_one() {
         let c = TeleopConfig::default();

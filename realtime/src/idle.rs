@@ -39,3 +39,35 @@ impl CpuLatency {
         Ok(Self { _file: file, max_us })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The kernel's aggregate request (`/dev/cpu_dma_latency` reads back the value in force).
+    fn in_force() -> Option<i32> {
+        use std::io::Read;
+        let mut b = [0u8; 4];
+        std::fs::File::open("/dev/cpu_dma_latency").ok()?.read_exact(&mut b).ok()?;
+        Some(i32::from_ne_bytes(b))
+    }
+
+    /// Held: the kernel has 0 µs in force; dropped: it is gone. Where the request is refused
+    /// (no root, no Linux) `hold` says so and returns `None`, which the loops run on without.
+    #[test]
+    fn held_while_the_guard_lives() {
+        let Some(before) = in_force() else {
+            eprintln!("skipped: /dev/cpu_dma_latency cannot be read here");
+            assert!(CpuLatency::hold(0).is_none() || in_force().is_none());
+            return;
+        };
+        let Some(g) = CpuLatency::hold(0) else {
+            eprintln!("skipped: the request is refused here (not root)");
+            return;
+        };
+        assert_eq!(in_force(), Some(0));
+        drop(g);
+        // another process may hold its own request meanwhile; ours is gone
+        assert!(in_force().is_some_and(|v| v == before || before == 0), "{:?} after, {before} before", in_force());
+    }
+}
