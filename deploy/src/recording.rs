@@ -66,6 +66,64 @@ fn cols3(tr: &Trace, p: &str, name: &str) -> Option<[usize; 3]> {
     Some([c("x")?, c("y")?, c("z")?])
 }
 
+/// One station's trace columns and topics, looked up once for the whole recording.
+struct Columns {
+    frame: String,
+    names: Vec<String>,
+    qr: Vec<usize>,
+    qr_dot: Vec<usize>,
+    tau: Vec<usize>,
+    q: Vec<usize>,
+    /// real, sim: x, y, z, qx, qy, qz, qw
+    tools: [[Option<usize>; 7]; 2],
+    /// the controller's force, the world's (hand or contact)
+    forces: [Option<[usize; 3]>; 2],
+    status: Vec<(&'static str, usize)>,
+    /// joint_states, joint_setpoints, real_pose, sim_pose, force, the world's force, loop_status
+    topics: [String; 7],
+}
+
+impl Columns {
+    fn of(tr: &Trace, p: &str, who: &str, world: &str) -> Self {
+        let qr = joint_cols(tr, p, "qr");
+        let tool = |tool: &str| ["x", "y", "z", "qx", "qy", "qz", "qw"].map(|n| tr.index(&format!("{p}_{tool}_{n}")));
+        let status = [
+            "peer_active",
+            "holding",
+            "engage_capped",
+            "clutched",
+            "clip",
+            "sigma_min",
+            "kb_max_rate",
+            "peer_age",
+            "speed_ratio",
+        ]
+        .into_iter()
+        .filter_map(|name| tr.index(&format!("{p}_{name}")).map(|i| (name, i)))
+        .collect();
+        Self {
+            frame: format!("{who}_base"),
+            names: (0..qr.len()).map(|i| format!("{who}_joint_{i}")).collect(),
+            qr,
+            qr_dot: joint_cols(tr, p, "qr_dot"),
+            tau: joint_cols(tr, p, "tau"),
+            q: joint_cols(tr, p, "q"),
+            tools: [tool("real"), tool("sim")],
+            forces: [cols3(tr, p, "force"), cols3(tr, p, world)],
+            status,
+            topics: [
+                format!("/{who}/joint_states"),
+                format!("/{who}/joint_setpoints"),
+                format!("/{who}/real_pose"),
+                format!("/{who}/sim_pose"),
+                format!("/{who}/force"),
+                format!("/{who}/{world}_force"),
+                format!("/{who}/loop_status"),
+            ],
+        }
+    }
+}
+
 /// Write `trace` (and the summary's counters) to `path`. A trace without a slave gives the
 /// master's topics only.
 pub fn write(path: &Path, trace: &Trace, summary: &Summary) -> Result<()> {
@@ -87,50 +145,38 @@ pub fn write(path: &Path, trace: &Trace, summary: &Summary) -> Result<()> {
         w.write_to_known_channel(&header, &serde_json::to_vec(v)?)?;
         Ok(())
     };
-    let stations: Vec<(&str, &str, &str)> = [("m", "master", "hand"), ("s", "slave", "contact")]
+    let stations: Vec<Columns> = [("m", "master", "hand"), ("s", "slave", "contact")]
         .into_iter()
         .filter(|(p, _, _)| trace.has(&format!("{p}_real_x")))
+        .map(|(p, who, world)| Columns::of(trace, p, who, world))
         .collect();
     for row in &trace.rows {
         let t = row[t_col];
-        for &(p, who, world) in &stations {
-            let joints = |name: &str| joint_cols(trace, p, name).iter().map(|i| row[*i]).collect::<Vec<f64>>();
-            let names: Vec<String> = (0..joints("qr").len()).map(|i| format!("{who}_joint_{i}")).collect();
-            let header = json!({"stamp": stamp(t), "frame_id": format!("{who}_base")});
-            let js = json!({"header": header, "name": names, "position": joints("qr"),
-                "velocity": joints("qr_dot"), "effort": joints("tau")});
-            put(&mut w, &format!("/{who}/joint_states"), t, &js)?;
-            let sp = json!({"header": header, "name": names, "position": joints("q"), "velocity": [], "effort": []});
-            put(&mut w, &format!("/{who}/joint_setpoints"), t, &sp)?;
-            for tool in ["real", "sim"] {
-                let c = |n: &str| trace.index(&format!("{p}_{tool}_{n}")).map_or(f64::NAN, |i| row[i]);
+        for c in &stations {
+            let at = |cols: &[usize]| cols.iter().map(|i| row[*i]).collect::<Vec<f64>>();
+            let header = json!({"stamp": stamp(t), "frame_id": c.frame});
+            let js = json!({"header": header, "name": c.names, "position": at(&c.qr),
+                "velocity": at(&c.qr_dot), "effort": at(&c.tau)});
+            put(&mut w, &c.topics[0], t, &js)?;
+            let sp = json!({"header": header, "name": c.names, "position": at(&c.q), "velocity": [], "effort": []});
+            put(&mut w, &c.topics[1], t, &sp)?;
+            for (k, tool) in c.tools.iter().enumerate() {
+                let v = |n: usize| tool[n].map_or(f64::NAN, |i| row[i]);
                 let pose = json!({"timestamp": stamp(t), "frame_id": "teleop", "pose": {
-                    "position": {"x": c("x"), "y": c("y"), "z": c("z")},
-                    "orientation": {"x": c("qx"), "y": c("qy"), "z": c("qz"), "w": c("qw")}}});
-                put(&mut w, &format!("/{who}/{tool}_pose"), t, &pose)?;
+                    "position": {"x": v(0), "y": v(1), "z": v(2)},
+                    "orientation": {"x": v(3), "y": v(4), "z": v(5), "w": v(6)}}});
+                put(&mut w, &c.topics[2 + k], t, &pose)?;
             }
-            for (topic, col) in [(format!("/{who}/force"), "force"), (format!("/{who}/{world}_force"), world)] {
-                if let Some([x, y, z]) = cols3(trace, p, col) {
-                    put(&mut w, &topic, t, &json!({"x": row[x], "y": row[y], "z": row[z]}))?;
+            for (k, f) in c.forces.iter().enumerate() {
+                if let Some([x, y, z]) = *f {
+                    put(&mut w, &c.topics[4 + k], t, &json!({"x": row[x], "y": row[y], "z": row[z]}))?;
                 }
             }
             let mut status = serde_json::Map::new();
-            for name in [
-                "peer_active",
-                "holding",
-                "engage_capped",
-                "clutched",
-                "clip",
-                "sigma_min",
-                "kb_max_rate",
-                "peer_age",
-                "speed_ratio",
-            ] {
-                if let Some(i) = trace.index(&format!("{p}_{name}")) {
-                    status.insert(name.into(), json!(row[i]));
-                }
+            for (name, i) in &c.status {
+                status.insert((*name).into(), json!(row[*i]));
             }
-            put(&mut w, &format!("/{who}/loop_status"), t, &Value::Object(status))?;
+            put(&mut w, &c.topics[6], t, &Value::Object(status))?;
         }
     }
     let end = trace.rows.last().map_or(0.0, |r| r[t_col]);

@@ -44,8 +44,13 @@ impl Trace {
         let mut f = std::io::BufWriter::new(std::fs::File::create(path)?);
         writeln!(f, "{}", self.names.join(","))?;
         for r in &self.rows {
-            let line: Vec<String> = r.iter().map(|v| format!("{v:.9}")).collect();
-            writeln!(f, "{}", line.join(","))?;
+            for (i, v) in r.iter().enumerate() {
+                if i > 0 {
+                    f.write_all(b",")?;
+                }
+                write!(f, "{v:.9}")?;
+            }
+            f.write_all(b"\n")?;
         }
         f.flush()
     }
