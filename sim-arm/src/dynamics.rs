@@ -76,7 +76,8 @@ fn cholesky_solve_in_place(a: &mut DMatrix<f64>, b: &mut DVector<f64>) -> bool {
             }
         }
         let d = col[j];
-        if !(d > 0.0) {
+        // also refuses a NaN
+        if d.is_nan() || d <= 0.0 {
             return false;
         }
         let d = d.sqrt();
