@@ -35,26 +35,52 @@ pub(crate) fn interrupt_flag() -> Arc<AtomicBool> {
     .clone()
 }
 
-pub fn run(req: &RunRequest, cfg: &TeleopConfig, rig: &Rig, duration_s: f64, dir: &Path) -> Result<(Trace, RunStats)> {
-    let sc = req.scenario;
+/// The four processes started on one plan, their session and ports, and the run's clock.
+pub(crate) struct Launched {
+    pub group: ProcessGroup,
+    pub session: String,
+    pub ports: Vec<u16>,
+    pub clock: realtime::RunClock,
+}
+
+/// Start the processes of `sc` in `dir` (the session named `{kind}-{pid}-{epoch}`), with
+/// `cfg.realtime`'s scheduling, a `[timing]` line every `window_s`, traces if `traces`.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn launch(
+    sc: Scenario,
+    cfg: &TeleopConfig,
+    rig: &Rig,
+    kind: &str,
+    duration_s: f64,
+    dir: &Path,
+    window_s: f64,
+    traces: bool,
+) -> Result<Launched> {
     // find (or build) the binaries first: the run's clock starts when the processes do
     for name in ["sim-arm", "master-station", "slave-station"] {
         binary(name)?;
     }
     let epoch = realtime::unix_now() + START_MARGIN_S;
-    let session = format!("run-{}-{}", std::process::id(), epoch as u64);
+    let session = format!("{kind}-{}-{}", std::process::id(), epoch as u64);
     let files = plan(sc, cfg, rig, &session, duration_s, epoch).files(sc)?;
-    let mut group = ProcessGroup::new(&dir.join("processes"))?;
+    let mut group = ProcessGroup::new(dir)?;
+    group.traces = traces;
     group.realtime = cfg.realtime;
-    group.common_args.extend(["--timing-window".into(), "10".into()]);
+    group.common_args.extend(["--timing-window".into(), window_s.to_string()]);
     let ports: Vec<u16> = files.iter().map(|_| free_port()).collect::<Result<_>>()?;
-    let stop = interrupt_flag();
-    stop.store(false, Ordering::Relaxed);
     for (i, (name, text)) in files.iter().enumerate() {
         group.spawn(name, binary_of(name), text, ports[i], &ports[..i])?;
     }
+    Ok(Launched { group, session, ports, clock: realtime::RunClock { epoch_unix: epoch } })
+}
+
+pub fn run(req: &RunRequest, cfg: &TeleopConfig, rig: &Rig, duration_s: f64, dir: &Path) -> Result<(Trace, RunStats)> {
+    let sc = req.scenario;
+    let stop = interrupt_flag();
+    stop.store(false, Ordering::Relaxed);
+    let Launched { mut group, session, ports, clock } =
+        launch(sc, cfg, rig, "run", duration_s, &dir.join("processes"), 10.0, true)?;
     tracing::info!(scenario = sc.name(), duration_s, session = %session, "running the processes");
-    let clock = realtime::RunClock { epoch_unix: epoch };
     let mut progress = Progress::new("processes", duration_s, "real time", req.progress);
     let mut failed = None;
     let dies = cfg.scenario.master_dies_s;

@@ -5,8 +5,6 @@
 //! (from the second window to the last) by more than the allowed amount.
 
 use crate::config::TeleopConfig;
-use crate::group::{binary, free_port, ProcessGroup};
-use crate::plan::{binary_of, plan};
 use crate::plot::{panels, Series};
 use crate::progress::Progress;
 use crate::scenario::Scenario;
@@ -160,24 +158,11 @@ pub fn run(req: &SoakRequest) -> Result<Vec<ProcessSoak>> {
     cfg.arm.interface_hz = req.rate_hz;
     cfg.validate()?;
     let rig = crate::scenario::build(sc, &cfg)?;
-    for name in ["sim-arm", "master-station", "slave-station"] {
-        binary(name)?;
-    }
     std::fs::create_dir_all(&req.out).with_context(|| format!("creating {}", req.out.display()))?;
-    let epoch = realtime::unix_now() + crate::processes::START_MARGIN_S;
-    let session = format!("soak-{}-{}", std::process::id(), epoch as u64);
-    let files = plan(sc, &cfg, &rig, &session, duration_s, epoch).files(sc)?;
     let dir = req.out.join("processes");
-    let mut group = ProcessGroup::new(&dir)?;
-    group.traces = false;
-    group.realtime = cfg.realtime;
-    group.common_args.extend(["--timing-window".into(), req.window_s.to_string()]);
-    let ports: Vec<u16> = files.iter().map(|_| free_port()).collect::<Result<_>>()?;
     let stop = crate::processes::interrupt_flag();
-    for (i, (name, text)) in files.iter().enumerate() {
-        group.spawn(name, binary_of(name), text, ports[i], &ports[..i])?;
-    }
-    let clock = realtime::RunClock { epoch_unix: epoch };
+    let crate::processes::Launched { mut group, clock, .. } =
+        crate::processes::launch(sc, &cfg, &rig, "soak", duration_s, &dir, req.window_s, false)?;
     let mut progress = Progress::new("soak", duration_s, "real time", true);
     let mut failed = None;
     while clock.now() < duration_s + 5.0 && !stop.load(std::sync::atomic::Ordering::Relaxed) && !group.all_exited() {

@@ -58,9 +58,9 @@ pub fn run(
         }
         if let Some(m) = node.tick(clock.now()) {
             out.put(m).unwrap_or_else(|e| tracing::warn!("{e}"));
-            let row = node.row();
+            // the row (its tool pose and energy cost an FK and a CRBA) only when traced
             if let Some(f) = file.as_mut() {
-                f.push(&names, &row);
+                f.push(&names, &node.row());
             }
         }
         window.step_us.record(cycle_start.elapsed().as_secs_f64() * 1e6);

@@ -212,14 +212,14 @@ impl ArmSim {
             qdd: DVector::zeros(n),
             model,
         };
-        sim.latest = sim.sample();
+        sim.sample();
         Ok(sim)
     }
 
     /// Set the joint velocities directly (tests, initial conditions).
     pub fn set_velocity(&mut self, qd: DVector<f64>) {
         self.qd = qd;
-        self.latest = self.sample();
+        self.sample();
     }
 
     pub fn config(&self) -> &ArmConfig {
@@ -297,14 +297,8 @@ impl ArmSim {
         self.dynamics.mass_matrix(&self.q)
     }
 
-    /// The joint controller's torque at the current state.
-    fn control_torque(&self) -> DVector<f64> {
-        let mut tau = DVector::zeros(self.q.len());
-        self.control_torque_into(&mut tau);
-        tau
-    }
-
-    /// [`ArmSim::control_torque`] into `tau`: `Kq (q_set - q) - Kd qd`, clamped to the efforts.
+    /// The joint controller's torque at the current state into `tau`: `Kq (q_set - q) - Kd qd`,
+    /// clamped to the efforts.
     fn control_torque_into(&self, tau: &mut DVector<f64>) {
         for i in 0..tau.len() {
             let t = (self.q_set[i] - self.q[i]) * self.kq[i] - self.qd[i] * self.kd[i];
@@ -312,12 +306,8 @@ impl ArmSim {
         }
     }
 
-    fn sample(&self) -> Measurement {
-        Measurement { t: self.time(), qr: self.q.clone(), qr_dot: self.qd.clone(), tau: self.control_torque() }
-    }
-
     /// Take the joint-interface sample into `latest`, reusing its buffers.
-    fn sample_in_place(&mut self) {
+    fn sample(&mut self) {
         self.latest.t = self.time();
         self.latest.qr.copy_from(&self.q);
         self.latest.qr_dot.copy_from(&self.qd);
@@ -369,7 +359,7 @@ impl ArmSim {
         self.tau = tau;
         self.steps += 1;
         if self.steps.is_multiple_of(self.steps_per_sample) {
-            self.sample_in_place();
+            self.sample();
         }
     }
 

@@ -2,7 +2,7 @@
 //! algorithm (inverse dynamics, bias forces) and the composite-rigid-body algorithm (joint-space
 //! inertia `M(q)`), then forward dynamics `qdd = M⁻¹ (tau - h(q, qd))`.
 
-use itasc::model::{ArmModel, JointKind};
+use itasc::model::{turn_about_principal_axis, ArmModel, JointKind};
 use itasc::pose::{Pose, Twist};
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix6xX, Vector3};
 
@@ -14,7 +14,7 @@ use cholesky::cholesky_solve_in_place;
 struct Link {
     kind: JointKind,
     origin: Pose,
-    /// A revolute joint about a principal axis (every PR2 joint): its index and sign.
+    /// [`itasc::model::Joint::principal_axis`]
     principal: Option<(usize, f64)>,
     axis: Vector3<f64>,
     mass: f64,
@@ -70,10 +70,7 @@ impl Dynamics {
             .map(|(j, b)| Link {
                 kind: j.kind,
                 origin: j.origin,
-                principal: match j.kind {
-                    JointKind::Revolute => (0..3).find(|k| j.axis[*k].abs() == 1.0).map(|k| (k, j.axis[k])),
-                    JointKind::Prismatic => None,
-                },
+                principal: j.principal_axis(),
                 axis: j.axis,
                 mass: b.mass,
                 com: b.com,
@@ -157,12 +154,8 @@ impl Dynamics {
         let l = &self.links[i];
         match (l.kind, l.principal) {
             (JointKind::Revolute, Some((k, sign))) => {
-                let (s, c) = (qi * sign).sin_cos();
-                let (a, b) = ((k + 1) % 3, (k + 2) % 3);
                 let mut r = *l.origin.r.matrix();
-                let (ca, cb): (Vector3<f64>, Vector3<f64>) = (r.column(a).into(), r.column(b).into());
-                r.set_column(a, &(ca * c + cb * s));
-                r.set_column(b, &(cb * c - ca * s));
+                turn_about_principal_axis(&mut r, k, qi * sign);
                 (r, l.origin.p)
             }
             (JointKind::Revolute, None) => {

@@ -56,6 +56,27 @@ pub struct Joint {
     pub friction: f64,
 }
 
+impl Joint {
+    /// A revolute joint about a principal axis of its frame (every PR2 joint): the axis's index
+    /// and sign. `None` otherwise (a general axis, a prismatic joint).
+    pub fn principal_axis(&self) -> Option<(usize, f64)> {
+        match self.kind {
+            JointKind::Revolute => (0..3).find(|k| self.axis[*k].abs() == 1.0).map(|k| (k, self.axis[k])),
+            JointKind::Prismatic => None,
+        }
+    }
+}
+
+/// `r ← r · Rot(e_k, angle)`: a rotation about principal axis `k` turns only two of `r`'s
+/// columns (FK's and the dynamics' joint transforms).
+pub fn turn_about_principal_axis(r: &mut Matrix3<f64>, k: usize, angle: f64) {
+    let (s, c) = angle.sin_cos();
+    let (a, b) = ((k + 1) % 3, (k + 2) % 3);
+    let (ca, cb): (Vector3<f64>, Vector3<f64>) = (r.column(a).into(), r.column(b).into());
+    r.set_column(a, &(ca * c + cb * s));
+    r.set_column(b, &(cb * c - ca * s));
+}
+
 /// Rigid body moved by one joint: every link rigidly attached to that joint's frame, merged.
 #[derive(Debug, Clone)]
 pub struct Body {
@@ -137,19 +158,10 @@ impl ArmModel {
         }
         match j.kind {
             JointKind::Prismatic => t.p += t.r * (j.axis * qi),
-            JointKind::Revolute => {
-                let principal = (0..3).find(|k| j.axis[*k].abs() == 1.0);
-                let Some(k) = principal else {
-                    t.r *= self.joint_motion(i, qi).r;
-                    return;
-                };
-                let (s, c) = (qi * j.axis[k]).sin_cos();
-                let (a, b) = ((k + 1) % 3, (k + 2) % 3);
-                let m = t.r.matrix_mut_unchecked();
-                let (ca, cb): (Vector3<f64>, Vector3<f64>) = (m.column(a).into(), m.column(b).into());
-                m.set_column(a, &(ca * c + cb * s));
-                m.set_column(b, &(cb * c - ca * s));
-            }
+            JointKind::Revolute => match j.principal_axis() {
+                Some((k, sign)) => turn_about_principal_axis(t.r.matrix_mut_unchecked(), k, qi * sign),
+                None => t.r *= self.joint_motion(i, qi).r,
+            },
         }
     }
 
