@@ -5,13 +5,14 @@
 //! and reports from the run's folder (mounted into every container), and tears it all down,
 //! also on Ctrl-C or an error.
 
-use crate::faults::{self, Fault};
+use analysis::faults::{self, Fault};
 use crate::images;
-use crate::plan::plan;
+use setup::plan::plan;
 use crate::processes::{collect, interrupt_flag};
-use crate::progress::Progress;
-use crate::request::RunRequest;
-use crate::summary::{summarize, Summary};
+use crate::watch::{Ended, Poll, Watch};
+use setup::progress::Progress;
+use setup::request::RunRequest;
+use analysis::summary::{summarize, Summary};
 use anyhow::{bail, Context, Result};
 use link::lane::LinkSettings;
 use std::path::{Path, PathBuf};
@@ -133,8 +134,13 @@ impl Drop for Stack {
     }
 }
 
+/// The certificate script, built in: `teleop compose` works from any folder, not only the source tree.
+pub const MAKE_CERTS_SH: &str = include_str!("../certs/make-certs.sh");
+
 fn make_certs(dir: &Path) -> Result<()> {
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("certs/make-certs.sh");
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let script = dir.join("make-certs.sh");
+    std::fs::write(&script, MAKE_CERTS_SH).with_context(|| format!("writing {}", script.display()))?;
     let out = Command::new("bash")
         .arg(&script)
         .arg(dir)
@@ -162,7 +168,7 @@ pub fn run(req: &ComposeRequest, dir: &Path) -> Result<Summary> {
     let cfg = req.run.config()?;
     let duration_s = req.run.duration_s.unwrap_or(sc.default_duration_s());
     req.check(duration_s)?;
-    let rig = crate::scenario::build(sc, &cfg).context("building the scenario")?;
+    let rig = setup::rig::build(sc, &cfg).context("building the scenario")?;
     let procs = dir.join("processes");
     std::fs::create_dir_all(&procs).with_context(|| format!("creating {}", procs.display()))?;
     make_certs(&dir.join("certs"))?;
@@ -174,7 +180,7 @@ pub fn run(req: &ComposeRequest, dir: &Path) -> Result<Summary> {
         schedule += &format!("{at}:cut\n{}:heal\n", at + len);
     }
     std::fs::write(procs.join("link.schedule"), schedule)?;
-    let epoch = realtime::unix_now() + START_MARGIN_S;
+    let epoch = teleop_zenoh::unix_now() + START_MARGIN_S;
     let session = format!("compose-{}", epoch as u64);
     plan(sc, &cfg, &rig, &session, duration_s, epoch).write(sc, &procs)?;
     let (uid, gid) = uid_gid();
@@ -198,7 +204,7 @@ pub fn run(req: &ComposeRequest, dir: &Path) -> Result<Summary> {
     let stop = interrupt_flag();
     stop.store(false, Ordering::Relaxed);
     stack.run(&["up", "-d", "--no-build"])?;
-    let clock = realtime::RunClock { epoch_unix: epoch };
+    let clock = teleop_zenoh::RunClock { epoch_unix: epoch };
     if clock.now() > -1.0 {
         tracing::warn!("the stack came up {:.1} s before t = 0 only", -clock.now());
     }
@@ -215,9 +221,9 @@ pub fn run(req: &ComposeRequest, dir: &Path) -> Result<Summary> {
     pending.sort_by(|a, b| a.0.total_cmp(&b.0));
     let mut progress = Progress::new(&format!("compose {}", sc.name()), duration_s, "real time", req.run.progress);
     let mut killed_at = std::collections::HashMap::new();
-    while clock.now() < duration_s + 2.0 && !stop.load(Ordering::Relaxed) {
-        std::thread::sleep(Duration::from_millis(50));
-        while pending.first().is_some_and(|p| clock.now() >= p.0) {
+    let watch = Watch { clock, duration_s, grace_s: 2.0, every: Duration::from_millis(50), progress: &mut progress };
+    let ended = watch.run(&stop, |now| {
+        while pending.first().is_some_and(|p| now >= p.0) {
             let (_, svc, what) = pending.remove(0);
             let t0 = clock.now();
             match what {
@@ -241,10 +247,9 @@ pub fn run(req: &ComposeRequest, dir: &Path) -> Result<Summary> {
             }
             tracing::info!(service = %svc, what, t_s = t0, "fault");
         }
-        progress.update(clock.now().clamp(0.0, duration_s));
-    }
-    progress.finish();
-    let interrupted = stop.load(Ordering::Relaxed);
+        Ok(Poll::Go)
+    })?;
+    let interrupted = ended == Ended::Interrupted;
     // the processes stop by themselves at the duration; wait for their reports
     let waited = std::time::Instant::now();
     while !PROCESSES.iter().all(|p| procs.join(format!("{p}.json")).exists())
@@ -276,7 +281,7 @@ pub fn run(req: &ComposeRequest, dir: &Path) -> Result<Summary> {
         }
     }
     summary.faults = Some(faults::figures(&faults, &trace, &slave, &cfg, duration_s));
-    crate::outputs::write_outputs(dir, sc, &cfg, &trace, &summary)?;
-    faults::plot(&trace, &slave, &faults, &cfg.supervision, &dir.join("faults.png"))?;
+    report::outputs::write_outputs(dir, sc, &cfg, &trace, &summary)?;
+    report::fault_plot::plot(&trace, &slave, &faults, &cfg.supervision, &dir.join("faults.png"))?;
     Ok(summary)
 }

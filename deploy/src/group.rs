@@ -2,8 +2,8 @@
 //! early exits, stop them all (SIGINT, then SIGKILL after a grace period), collect their
 //! traces and reports. Used by the launcher and by the integration tests.
 
-use crate::config::RealtimeSettings;
-use crate::trace::Trace;
+use setup::config::RealtimeSettings;
+use station::trace::Trace;
 use anyhow::{bail, Context, Result};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
@@ -221,31 +221,4 @@ impl Drop for ProcessGroup {
     }
 }
 
-pub fn read_csv(path: &Path) -> Result<Trace> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    let mut lines = text.lines();
-    let names: Vec<String> = lines.next().unwrap_or_default().split(',').map(|s| s.to_string()).collect();
-    let mut tr = Trace::new(names);
-    let mut torn = Vec::new();
-    for (i, l) in lines.enumerate() {
-        let row: Result<Vec<f64>, _> = l.split(',').map(|v| v.parse::<f64>()).collect();
-        match row {
-            Ok(row) if row.len() == tr.names.len() => tr.push(row),
-            // a process killed while writing leaves at most one torn row per kill
-            _ => torn.push(i + 2),
-        }
-    }
-    if torn.len() > 3 {
-        bail!(
-            "{}: {} lines are not rows of {} numbers (first: line {})",
-            path.display(),
-            torn.len(),
-            tr.names.len(),
-            torn[0]
-        );
-    }
-    if !torn.is_empty() {
-        tracing::warn!(trace = %path.display(), lines = ?torn, "skipped torn rows (a process killed while writing)");
-    }
-    Ok(tr)
-}
+pub use report::outputs::read_csv;

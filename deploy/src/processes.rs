@@ -3,15 +3,16 @@
 //! 127.0.0.1, scouting off), on one epoch the plan carries; then their traces merged into the
 //! same outputs as a virtual-time run. Ctrl-C stops them all and keeps what ran.
 
-use crate::config::TeleopConfig;
+use setup::config::TeleopConfig;
 use crate::group::{binary, free_port, read_csv, read_report as report, ProcessGroup};
-use crate::merge::{merge, time_base};
-use crate::plan::{binary_of, plan};
-use crate::progress::Progress;
-use crate::request::RunRequest;
-use crate::scenario::{Rig, Scenario};
-use crate::summary::RunStats;
-use crate::trace::Trace;
+use analysis::merge::{merge, time_base};
+use setup::plan::{binary_of, plan};
+use setup::progress::Progress;
+use crate::watch::{early_exit, Ended, Poll, Watch};
+use setup::request::RunRequest;
+use setup::rig::{Rig, Scenario};
+use setup::RunStats;
+use station::trace::Trace;
 use anyhow::{bail, Result};
 use sim_arm::ArmReport;
 use station::StationReport;
@@ -40,7 +41,7 @@ pub(crate) struct Launched {
     pub group: ProcessGroup,
     pub session: String,
     pub ports: Vec<u16>,
-    pub clock: realtime::RunClock,
+    pub clock: teleop_zenoh::RunClock,
 }
 
 /// Start the processes of `sc` in `dir` (the session named `{kind}-{pid}-{epoch}`), with
@@ -60,7 +61,7 @@ pub(crate) fn launch(
     for name in ["sim-arm", "master-station", "slave-station"] {
         binary(name)?;
     }
-    let epoch = realtime::unix_now() + START_MARGIN_S;
+    let epoch = teleop_zenoh::unix_now() + START_MARGIN_S;
     let session = format!("{kind}-{}-{}", std::process::id(), epoch as u64);
     let files = plan(sc, cfg, rig, &session, duration_s, epoch).files(sc)?;
     let mut group = ProcessGroup::new(dir)?;
@@ -71,7 +72,7 @@ pub(crate) fn launch(
     for (i, (name, text)) in files.iter().enumerate() {
         group.spawn(name, binary_of(name), text, ports[i], &ports[..i])?;
     }
-    Ok(Launched { group, session, ports, clock: realtime::RunClock { epoch_unix: epoch } })
+    Ok(Launched { group, session, ports, clock: teleop_zenoh::RunClock { epoch_unix: epoch } })
 }
 
 pub fn run(req: &RunRequest, cfg: &TeleopConfig, rig: &Rig, duration_s: f64, dir: &Path) -> Result<(Trace, RunStats)> {
@@ -82,36 +83,31 @@ pub fn run(req: &RunRequest, cfg: &TeleopConfig, rig: &Rig, duration_s: f64, dir
         launch(sc, cfg, rig, "run", duration_s, &dir.join("processes"), 10.0, true)?;
     tracing::info!(scenario = sc.name(), duration_s, session = %session, "running the processes");
     let mut progress = Progress::new("processes", duration_s, "real time", req.progress);
-    let mut failed = None;
     let dies = cfg.scenario.master_dies_s;
     let mut clutch = Clutch::open(&cfg.scenario.clutch, &session, &ports)?;
-    while clock.now() < duration_s + 5.0 && !stop.load(Ordering::Relaxed) && !group.all_exited() {
-        std::thread::sleep(Duration::from_millis(if clutch.is_some() { 5 } else { 100 }));
+    let every = Duration::from_millis(if clutch.is_some() { 5 } else { 100 });
+    let watch = Watch { clock, duration_s, grace_s: 5.0, every, progress: &mut progress };
+    let ended = watch.run(&stop, |now| {
         if let Some(c) = clutch.as_mut() {
-            c.tick(clock.now());
+            c.tick(now);
         }
-        if dies > 0.0 && clock.now() >= dies && group.procs.iter().any(|p| p.name == "master-station") {
+        if dies > 0.0 && now >= dies && group.procs.iter().any(|p| p.name == "master-station") {
             // scenario.master_dies_s: stopped (SIGINT, so that it leaves its trace up to then);
             // to the slave that is the same as a crash: its poses stop
             group.stop("master-station", Duration::from_secs(5));
         }
-        if let Some((name, status)) = group.exited().filter(|(n, _)| !(dies > 0.0 && n == "master-station")) {
-            if clock.now() < duration_s - 0.5 {
-                failed = Some(format!(
-                    "{name} exited early ({status}); see {}",
-                    group.dir.join(format!("{name}.log")).display()
-                ));
-                break;
-            }
+        let exited = group.exited().filter(|(n, _)| !(dies > 0.0 && n == "master-station"));
+        let exited = exited.map(|(n, st)| (n, st.to_string()));
+        match early_exit(now, duration_s, exited, &group.dir) {
+            Poll::Go if group.all_exited() => Ok(Poll::Done),
+            p => Ok(p),
         }
-        progress.update(clock.now().clamp(0.0, duration_s));
-    }
-    progress.finish();
-    let interrupted = stop.load(Ordering::Relaxed);
+    })?;
     group.stop_all(Duration::from_secs(5));
-    if let Some(f) = failed {
-        bail!(f);
-    }
+    let interrupted = match ended {
+        Ended::Failed(why) => bail!(why),
+        e => e == Ended::Interrupted,
+    };
     let wall_s = clock.now().min(duration_s).max(0.0);
     collect(&group.dir, sc, wall_s, interrupted, dies > 0.0)
 }
@@ -119,8 +115,8 @@ pub fn run(req: &RunRequest, cfg: &TeleopConfig, rig: &Rig, duration_s: f64, dir
 /// The scripted clutch as processes: a client session of the launcher's (loopback, the
 /// processes' ports) that publishes each command on the clutch key when it comes due.
 struct Clutch {
-    script: crate::clutch::ClutchScript,
-    sender: realtime::clutch::ClutchSender,
+    script: setup::clutch::ClutchScript,
+    sender: teleop_zenoh::clutch::ClutchSender,
 }
 
 impl Clutch {
@@ -128,13 +124,13 @@ impl Clutch {
         if windows.is_empty() {
             return Ok(None);
         }
-        let t = realtime::TransportArgs {
+        let t = teleop_zenoh::TransportArgs {
             connect: ports.iter().map(|p| format!("tcp/127.0.0.1:{p}")).collect(),
             no_multicast_scouting: true,
             ..Default::default()
         };
-        let sender = realtime::clutch::ClutchSender::open(&t, session)?;
-        Ok(Some(Self { script: crate::clutch::ClutchScript::new(windows), sender }))
+        let sender = teleop_zenoh::clutch::ClutchSender::open(&t, session)?;
+        Ok(Some(Self { script: setup::clutch::ClutchScript::new(windows), sender }))
     }
 
     fn tick(&mut self, now: f64) {

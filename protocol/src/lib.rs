@@ -92,12 +92,29 @@ pub struct JointMeasurement {
     pub tau: Vec<f64>,
 }
 
-/// What a station is doing, published at 1 Hz and on every change.
+/// A station's supervision mode (`station::mode`: the state machine's modes, without their data).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum StationMode {
+    /// No peer: loop a out; the master backdrivable alone, the slave holding still.
+    Alone,
+    /// Loop a on with the engagement's tool-speed cap.
+    Engaging,
+    /// Loop a on, uncapped.
+    Engaged,
+    /// The clutch is pressed here or (at the slave) at the master.
+    Clutched,
+}
+
+/// What a station is doing, published at 1 Hz and on every change of its mode.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StationStatus {
     pub station: Role,
     pub seq: u64,
     pub t: f64,
+    /// The supervision mode, and whether this status was sent for a change of it (else: the 1 Hz one).
+    pub mode: StationMode,
+    pub changed: bool,
     /// Loop a engaged (peer present), and the re-engagement ramp's progress in [0, 1].
     pub peer_engaged: bool,
     pub engage_ramp: f64,

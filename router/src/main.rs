@@ -1,5 +1,5 @@
-//! `teleop-router`: a site's zenoh router (see `realtime::router`).
+//! `teleop-router`: a site's zenoh router (see `teleop_zenoh::router`).
 
 fn main() -> anyhow::Result<()> {
-    realtime::router::router_main()
+    teleop_zenoh::router::router_main()
 }

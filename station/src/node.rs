@@ -16,15 +16,19 @@
 //!   the time the simulated robot's new pose is valid for;
 //! - while the arm is silent the station does not step and republishes its simulated tool's
 //!   pose (zero twist) once per period;
-//! - a status message once a second.
+//! - the supervision is one state machine ([`crate::mode`]): the clutch command, the link's
+//!   presence before each step and loop a's pull after it are its events, and the node does
+//!   what the mode says (follow, capped or not; hold; take the clutch offset);
+//! - a status message once a second and on every change of the mode.
 
 use crate::channel::{Channel, ChannelConfig, ChannelStats};
 use crate::config::TeleopSettings;
 use crate::mapping::{Mapping, Offset};
+use crate::mode::{self, Event, Mode, ModeConfig};
 use crate::passivity::{Coupling, StationPort, Tdpa};
 use crate::record::{record, Measured};
 use crate::station::{base_to_msg, Station};
-use crate::supervise::{PeerLink, Supervision};
+use crate::supervise::{PeerLink, PeerTarget, Supervision};
 use crate::trace::RowBuilder;
 use itasc::pose::{Pose, Twist};
 use nalgebra::DVector;
@@ -97,6 +101,11 @@ pub struct StationReport {
     /// Set when the run was cut short (Ctrl-C before the duration).
     #[serde(default)]
     pub interrupted: bool,
+    /// Status messages sent: at 1 Hz, and on each change of the mode (`mode_changes`).
+    #[serde(default)]
+    pub statuses_sent: u64,
+    #[serde(default)]
+    pub mode_changes: u64,
 }
 
 pub struct StationNode {
@@ -105,16 +114,18 @@ pub struct StationNode {
     dt: f64,
     kq: DVector<f64>,
     link: PeerLink,
+    /// The supervision's mode, its constants, and whether it changed since the last status.
+    mode: Mode,
+    mode_cfg: ModeConfig,
+    mode_changed: bool,
+    peer_losses: u64,
     channel: Channel<PoseMsg>,
     tdpa: Tdpa,
     port: StationPort,
     /// Registration and scaling between the two stations' frames.
     mapping: Mapping,
-    /// The clutch: pressed (this station's command state); the master's offset, and whether it
-    /// is to be taken anew at the next engagement (after a release).
-    clutched: bool,
+    /// The master's clutch offset between the two stations' frames.
     offset: Offset,
-    take_offset: bool,
     /// Loop b's configured feed-forward (the station-port controller scales it).
     ff_b: Option<(usize, f64)>,
     pose_seq: u64,
@@ -143,13 +154,19 @@ impl StationNode {
             dt: 1.0 / cfg.rate_hz,
             kq: DVector::from_column_slice(&cfg.kq),
             link: PeerLink::new(cfg.supervision),
+            mode: Mode::START,
+            mode_cfg: ModeConfig {
+                role: station.role,
+                ramp_s: cfg.supervision.ramp_s,
+                ramp_max_speed: cfg.supervision.ramp_max_speed,
+            },
+            mode_changed: false,
+            peer_losses: 0,
             channel: Channel::new(cfg.channel),
             tdpa: Tdpa::new(cfg.teleop, cfg.coupling),
             port: StationPort::new(cfg.teleop.reservoir_j),
             mapping: Mapping::of(&cfg.teleop),
-            clutched: false,
             offset: Offset::default(),
-            take_offset: false,
             ff_b: station
                 .controller
                 .loops
@@ -207,7 +224,7 @@ impl StationNode {
         tick.status = None;
         tick.peer_stamp = None;
         if let Some(c) = inp.clutch {
-            self.clutched = c.clutched;
+            self.event(Event::Clutch { pressed: c.clutched });
         }
         for (msg, at) in inp.peer_poses {
             self.report.poses_received += 1;
@@ -234,10 +251,32 @@ impl StationNode {
         if tick.pose.is_some() {
             self.report.poses_sent += 1;
         }
-        if now - self.last_status_t >= 1.0 {
-            self.last_status_t = now;
-            tick.status = Some(self.status(now, fresh.is_some(), inp.poses_rejected));
+        let due = now - self.last_status_t >= 1.0;
+        if due || self.mode_changed {
+            if due {
+                self.last_status_t = now;
+            }
+            let changed = std::mem::take(&mut self.mode_changed);
+            self.report.statuses_sent += 1;
+            tick.status = Some(self.status(now, fresh.is_some(), inp.poses_rejected, changed));
         }
+    }
+
+    /// Feed the state machine one event; a change is sent with the next status.
+    fn event(&mut self, e: Event) -> mode::Actions {
+        let (m, actions) = mode::next(self.mode, e, &self.mode_cfg);
+        if m != self.mode {
+            self.mode_changed = true;
+            self.report.mode_changes += 1;
+            self.mode = m;
+        }
+        self.peer_losses += u64::from(actions.lost);
+        actions
+    }
+
+    /// The supervision's mode.
+    pub fn mode(&self) -> Mode {
+        self.mode
     }
 
     fn step(&mut self, now: f64, m: &JointMeasurement, tick: &mut Tick) {
@@ -256,6 +295,8 @@ impl StationNode {
         let x = self.station.registration.inverse().compose(&self.station.o2()).p;
         let target = self.tdpa.filter(target, x, dt);
         self.station.step(dt, &self.qr, &self.qr_dot, target.as_ref());
+        let pull = self.station.last().pull;
+        self.event(Event::Pulled { t: now, pull });
         let step = self.station.last();
         // the joint controller's tool force, once per step: the station port's input and the trace's
         let f_ctrl = crate::record::controller_force(&step.out, &self.tau, &self.kq);
@@ -286,9 +327,9 @@ impl StationNode {
         row.put("", "t", now);
         let measured = Measured { t: m.t, qr: &self.qr, qr_dot: &self.qr_dot, tau: &self.tau, force: f_ctrl };
         let step = self.station.last();
-        record(row, prefix, &self.station, step, &measured);
+        record(row, prefix, &self.station, step, &measured, self.mode);
         crate::record::record_passivity(row, prefix, &self.tdpa, &self.port);
-        crate::record::record_clutch(row, prefix, self.clutched, &self.offset);
+        crate::record::record_clutch(row, prefix, self.mode.own_clutch(), &self.offset);
         // the watchdog's input: how long since the peer's newest pose arrived
         row.put(prefix, "peer_age", self.link.age(now).min(1e3));
         crate::record::record_force_limit(row, prefix, &step.out);
@@ -298,51 +339,55 @@ impl StationNode {
         tick.row = Some(row.take_values());
     }
 
-    /// Loop a's target this cycle: none while clutched (the master moves freely, the slave
-    /// holds) or while the peer is gone. The master's first target after a release sets the
-    /// offset anew (the slave held still meanwhile, so its pose is exact), so neither arm jumps;
-    /// the link's engagement cap bounds the speed as after any absence.
-    fn peer_target(&mut self, now: f64) -> Option<crate::supervise::PeerTarget> {
-        let role = self.station.role;
-        if self.clutched || (role == Role::Slave && self.link.peer_clutched()) {
-            self.link.disengage();
-            self.take_offset = role == Role::Master;
+    /// Loop a's target this cycle, as the mode says after the link's event: none while
+    /// clutched (the master moves freely, the slave holds) or alone. The master's first target
+    /// after a release sets the offset anew (the slave held still meanwhile, so its pose is
+    /// exact), so neither arm jumps; `Engaging` bounds the speed as after any absence.
+    fn peer_target(&mut self, now: f64) -> Option<PeerTarget> {
+        let present = self.link.present(now);
+        let peer_clutched = self.link.peer_clutched();
+        let actions = self.event(Event::Link { t: now, present, peer_clutched });
+        if !self.mode.follows() {
             return None;
         }
-        let mut target = self.link.target(now)?;
-        if std::mem::take(&mut self.take_offset) {
+        let mut msg = self.link.carried(now)?;
+        let role = self.station.role;
+        if actions.take_offset && role == Role::Master {
             let own = base_to_msg(role, 0, now, &self.station.o2(), &Twist::zero(), &self.station.registration);
-            self.offset = Offset::between(&own, &target.msg);
+            self.offset = Offset::between(&own, &msg);
         }
-        self.offset.remove(&mut target.msg);
-        Some(target)
+        self.offset.remove(&mut msg);
+        let speed_cap = matches!(self.mode, Mode::Engaging { .. }).then_some(self.mode_cfg.ramp_max_speed);
+        Some(PeerTarget { msg, speed_cap })
     }
 
     /// This station's pose message (its own frame, the master's with the clutch offset).
     fn outgoing(&self, t: f64, o2: &Pose, twist: &Twist) -> PoseMsg {
         let mut pose = base_to_msg(self.station.role, self.pose_seq, t, o2, twist, &self.station.registration);
         pose.energy = self.tdpa.sent;
-        pose.clutched = self.clutched;
+        pose.clutched = self.mode.own_clutch();
         self.offset.apply(&mut pose);
         pose
     }
 
     /// Whether the clutch is pressed at this station.
     pub fn clutched(&self) -> bool {
-        self.clutched
+        self.mode.own_clutch()
     }
 
-    fn status(&mut self, now: f64, arm_present: bool, rejected: u64) -> StationStatus {
+    fn status(&mut self, now: f64, arm_present: bool, rejected: u64, changed: bool) -> StationStatus {
         self.status_seq += 1;
         let c = self.channel.stats;
         StationStatus {
             station: self.station.role,
             seq: self.status_seq,
             t: now,
+            mode: self.mode.wire(),
+            changed,
             peer_engaged: self.link.present(now),
-            engage_ramp: self.link.ramp_progress(now),
+            engage_ramp: self.mode.ramp_progress(now, self.mode_cfg.ramp_s),
             arm_present,
-            clutched: self.clutched,
+            clutched: self.mode.own_clutch(),
             cycles: self.station.cycles,
             clip_cycles: self.station.clip_cycles,
             received: c.received,
@@ -358,7 +403,7 @@ impl StationNode {
         StationReport {
             cycles: self.station.cycles,
             clip_cycles: self.station.clip_cycles,
-            peer_losses: self.link.losses,
+            peer_losses: self.peer_losses,
             channel: self.channel.stats,
             ..self.report.clone()
         }

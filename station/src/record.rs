@@ -1,6 +1,7 @@
 //! One station's trace columns for one cycle: the same columns in virtual time and in the
 //! station processes, so that one set of metrics and plots reads both.
 
+use crate::mode::Mode;
 use crate::station::{Station, StationStep};
 use crate::trace::RowBuilder;
 use itasc::loops::Source;
@@ -78,7 +79,7 @@ pub fn record_force_limit(row: &mut RowBuilder, prefix: &str, out: &itasc::Contr
 }
 
 /// Append this station's columns (prefix `m` or `s`) to `row`.
-pub fn record(row: &mut RowBuilder, prefix: &str, st: &Station, step: &StationStep, m: &Measured) {
+pub fn record(row: &mut RowBuilder, prefix: &str, st: &Station, step: &StationStep, m: &Measured, mode: Mode) {
     let reg_inv = st.registration.inverse();
     let to_tele = |p: &Pose| reg_inv.compose(p).p;
     let out = &step.out;
@@ -97,7 +98,9 @@ pub fn record(row: &mut RowBuilder, prefix: &str, st: &Station, step: &StationSt
     // the peer's pose drove loop a
     row.put(prefix, "peer_active", flag(out.loops.iter().any(|l| l.name == "a" && l.active)));
     row.put(prefix, "holding", flag(st.holding()));
-    row.put(prefix, "engage_capped", flag(st.engage_capped()));
+    row.put(prefix, "engage_capped", flag(matches!(mode, Mode::Engaging { .. })));
+    // the state machine's mode after the step: 0 alone, 1 engaging, 2 engaged, 3 clutched
+    row.put(prefix, "mode", mode.wire() as u8 as f64);
     let joints = &st.controller.model.joints;
     let ratio = m.qr_dot.iter().zip(joints).map(|(v, j)| v.abs() / j.velocity).fold(0.0, f64::max);
     row.put(prefix, "speed_ratio", ratio);

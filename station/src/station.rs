@@ -17,15 +17,16 @@ pub struct Station {
     pub robot: SimRobot,
     /// The teleoperation frame in this arm's base.
     pub registration: Pose,
-    /// The tool-speed cap of an engagement in progress.
-    engage_cap: Option<f64>,
-    /// Hold still rather than backdrive alone while the peer is gone.
+    /// The role's policy: hold still rather than backdrive alone while loop a is out (the
+    /// slave). Whether loop a is out is the state machine's decision ([`crate::mode`]).
     pub hold_on_loss: bool,
     /// While holding, Cartesian damping `c` (N·s/m) through the setpoint: the setpoint is offset
     /// from the hold point by the joint displacements whose P torques brake the real tool,
     /// `q_hold - c Kq⁻¹ J_vᵀ v_tool`. The arm's own joint controller then brakes like a PD one
     /// and comes to rest at the hold point (where `v_tool = 0`, the setpoint is the hold).
     pub hold_damping_n_s_per_m: f64,
+    /// The simulated robot is frozen at a hold point (set at the arm's joints when a hold
+    /// began): the mechanism's memory, so that a hold places it once.
     holding: bool,
     /// The last step's output, whose buffers the next step reuses.
     last: StationStep,
@@ -46,6 +47,9 @@ pub struct StationStep {
     pub twist: Twist,
     pub out: ControllerOutput,
     pub limits: LimitReport,
+    /// Loop a's pull on the simulated tool, `Kp,a |p_error|` (m/s), in a capped step with loop a
+    /// active (the state machine lifts the engagement cap on it).
+    pub pull: Option<f64>,
 }
 
 /// A pose message (teleoperation frame) as a pose and twist in the arm base.
@@ -88,6 +92,7 @@ impl Station {
             twist: Twist::zero(),
             out: ControllerOutput::new(n, &controller.loops),
             limits: LimitReport::default(),
+            pull: None,
         };
         Self {
             last,
@@ -95,18 +100,12 @@ impl Station {
             controller,
             robot,
             registration,
-            engage_cap: None,
             hold_on_loss: false,
             hold_damping_n_s_per_m: 0.0,
             holding: false,
             cycles: 0,
             clip_cycles: 0,
         }
-    }
-
-    /// Whether an engagement's tool-speed cap is on.
-    pub fn engage_capped(&self) -> bool {
-        self.engage_cap.is_some()
     }
 
     /// Whether the station is holding still (peer gone, `hold_on_loss`).
@@ -125,7 +124,8 @@ impl Station {
     }
 
     /// One cycle with period `dt`, into [`Station::last`]. `peer` is loop a's target (the other
-    /// station's pose, teleoperation frame), or `None` while it is absent: loop a then drops out.
+    /// station's pose, teleoperation frame, with the engagement's speed cap if the mode has one),
+    /// or `None` while loop a is out (the peer gone or the clutch pressed).
     /// Allocates nothing (the buffers are the last step's).
     ///
     /// Without a peer, a holding station (the slave) holds still: its simulated robot is set
@@ -149,8 +149,8 @@ impl Station {
         if out.loops.iter().any(|l| l.clipped) {
             self.clip_cycles += 1;
         }
+        last.pull = None;
         if hold {
-            self.engage_cap = None;
             last.o2_next = out.o2;
             last.twist = Twist::zero();
             // nothing integrated, so no limit acted (the default report's scale of 0 would say one did)
@@ -169,23 +169,13 @@ impl Station {
             return;
         }
         last.qdot.copy_from(&out.qdot);
-        // Engagement: cap the simulated tool's speed from the peer's arrival until the ramp time
-        // is over *and* loop a's own pull (Kp,a |p_error|) is below the cap, so that lifting the
-        // cap is not a jump either.
-        match peer {
-            None => self.engage_cap = None,
-            Some(p) if p.speed_cap.is_some() => self.engage_cap = p.speed_cap,
-            Some(_) => {}
-        }
-        if let Some(cap) = self.engage_cap {
+        // Engaging: the simulated tool's speed capped; the mode lifts the cap on loop a's pull
+        if let Some(cap) = peer.and_then(|p| p.speed_cap) {
             let v = tool_speed(&out.jacobian, &last.qdot);
             if v > cap {
                 last.qdot *= cap / v;
             }
-            let pull = peer_pull(&self.controller, out);
-            if peer.is_some_and(|p| p.speed_cap.is_none()) && pull.is_some_and(|p| p < cap) {
-                self.engage_cap = None;
-            }
+            last.pull = peer_pull(&self.controller, out);
         }
         last.limits = self.robot.step_into(&mut last.qdot, dt);
         let mut tw = nalgebra::Vector6::zeros();

@@ -11,8 +11,9 @@
 //!   A pose not refreshed for `extrapolate_s` becomes a fixed target with zero twist, so a peer
 //!   that stops mid-motion does not drag this station on with its last velocity.
 //! - Whenever the peer appears, at the first engagement of a run as after an absence, the
-//!   simulated tool's speed is capped at `ramp_max_speed` for `ramp_s`: loop a pulls the two
-//!   simulated robots together at a bounded speed, never with a jump. (A station started while
+//!   simulated tool's speed is capped at `ramp_max_speed` for `ramp_s` (the state machine's
+//!   `Engaging`, [`crate::mode`]): loop a pulls the two simulated robots together at a bounded
+//!   speed, never with a jump. (A station started while
 //!   its peer's arm is elsewhere jumped to it at 0.28-0.49 m/s before the first engagement was
 //!   capped too.) Ramping loop a's *weight* instead was tried and rejected: a weak loop a,
 //!   w_a < w_b, oscillates in contact, see the README.
@@ -66,22 +67,21 @@ impl Supervision {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PeerTarget {
     pub msg: PoseMsg,
-    /// Cap on the simulated tool's speed while re-engaging (m/s), if any.
+    /// Cap on the simulated tool's speed while engaging (m/s), if any ([`crate::mode::Mode::Engaging`]).
     pub speed_cap: Option<f64>,
 }
 
+/// The peer's newest pose and when it arrived: presence and carry-to-now. The engagement
+/// itself (cap, losses, clutch) is the state machine's ([`crate::mode`]).
 #[derive(Debug, Clone)]
 pub struct PeerLink {
     cfg: Supervision,
     last: Option<(PoseMsg, f64)>,
-    /// When the current engagement started (after an absence or at first contact).
-    engaged_at: Option<f64>,
-    pub losses: u64,
 }
 
 impl PeerLink {
     pub fn new(cfg: Supervision) -> Self {
-        Self { cfg, last: None, engaged_at: None, losses: 0 }
+        Self { cfg, last: None }
     }
 
     /// How long since the newest pose arrived at `t` (infinite before the first), s.
@@ -94,53 +94,33 @@ impl PeerLink {
         self.last = Some((msg, t));
     }
 
-    /// The peer's newest pose says it is clutched.
+    /// The peer's newest pose says it is clutched (however old it is).
     pub fn peer_clutched(&self) -> bool {
         self.last.is_some_and(|(m, _)| m.clutched)
-    }
-
-    /// End the current engagement without counting a loss (the clutch): the next target starts
-    /// a new one, with its speed cap.
-    pub fn disengage(&mut self) {
-        self.engaged_at = None;
     }
 
     pub fn present(&self, t: f64) -> bool {
         self.last.is_some_and(|(_, tr)| t - tr <= self.cfg.peer_timeout_s)
     }
 
-    /// Loop a's target at time `t`, or `None` while the peer is gone.
-    pub fn target(&mut self, t: f64) -> Option<PeerTarget> {
+    /// The peer's pose carried to `t` with its twist (over at most `extrapolate_s` either way;
+    /// a pose not refreshed for `extrapolate_s` is a fixed target with zero twist), or `None`
+    /// while the peer is gone.
+    pub fn carried(&self, t: f64) -> Option<PoseMsg> {
         if !self.present(t) {
-            if self.engaged_at.take().is_some() {
-                self.losses += 1;
-            }
             return None;
         }
-        let (mut msg, tr) = self.last.expect("present");
-        let ramp = self.cfg.ramp_s;
-        let start = *self.engaged_at.get_or_insert(t);
+        let (mut msg, tr) = self.last?;
         let e = self.cfg.extrapolate_s;
-        let since_arrival = t - tr;
         let ahead = (t - msg.t_send).clamp(-e, e);
         for i in 0..3 {
             msg.p[i] += msg.v[i] * ahead;
         }
-        if since_arrival > e {
+        if t - tr > e {
             msg.v = [0.0; 3];
             msg.w = [0.0; 3];
         }
-        let speed_cap = (t - start < ramp).then_some(self.cfg.ramp_max_speed);
-        Some(PeerTarget { msg, speed_cap })
-    }
-
-    /// Progress of the current engagement's ramp in [0, 1] (0 while the peer is gone).
-    pub fn ramp_progress(&self, t: f64) -> f64 {
-        match self.engaged_at {
-            Some(s) if self.cfg.ramp_s > 0.0 => ((t - s) / self.cfg.ramp_s).clamp(0.0, 1.0),
-            Some(_) => 1.0,
-            None => 0.0,
-        }
+        Some(msg)
     }
 }
 
@@ -166,35 +146,21 @@ mod tests {
     #[test]
     fn carries_the_pose_to_now_then_holds() {
         let mut l = PeerLink::new(Supervision { peer_timeout_s: 0.2, ..Default::default() });
+        assert!(l.carried(0.0).is_none() && l.age(0.0).is_infinite());
         l.observe(msg(1, 0.0, 0.1), 0.0);
-        let a = l.target(0.01).unwrap();
-        assert!((a.msg.p[0] - 0.001).abs() < 1e-12 && a.msg.v[0] == 0.1);
-        let b = l.target(0.1).unwrap();
-        assert!((b.msg.p[0] - 0.0025).abs() < 1e-12 && b.msg.v[0] == 0.0, "frozen after 25 ms");
+        let a = l.carried(0.01).unwrap();
+        assert!((a.p[0] - 0.001).abs() < 1e-12 && a.v[0] == 0.1);
+        let b = l.carried(0.1).unwrap();
+        assert!((b.p[0] - 0.0025).abs() < 1e-12 && b.v[0] == 0.0, "frozen after 25 ms");
         // a pose valid 10 ms in the future (the sender just stepped) is carried back to now
         let mut early = msg(2, 0.01, 0.1);
         early.t_send = 0.21;
+        early.clutched = true;
         l.observe(early, 0.2);
-        let c = l.target(0.2).unwrap();
-        assert!((c.msg.p[0] - 0.009).abs() < 1e-12, "{}", c.msg.p[0]);
-        assert!(l.target(0.45).is_none(), "gone after 200 ms");
-        assert_eq!(l.losses, 1);
-    }
-
-    #[test]
-    fn engages_with_a_speed_cap_first_and_after_an_absence() {
-        let mut l = PeerLink::new(Supervision { peer_timeout_s: 0.2, ..Default::default() });
-        l.observe(msg(1, 0.0, 0.0), 0.0);
-        assert_eq!(l.target(0.0).unwrap().speed_cap, Some(0.05), "first engagement: capped too");
-        l.observe(msg(2, 0.0, 0.0), 2.1);
-        assert_eq!(l.target(2.1).unwrap().speed_cap, None, "ramp over");
-        assert!(l.target(2.5).is_none());
-        l.observe(msg(400, 0.0, 0.0), 4.0);
-        assert_eq!(l.target(4.0).unwrap().speed_cap, Some(0.05));
-        l.observe(msg(450, 0.0, 0.0), 5.9);
-        assert_eq!(l.target(5.9).unwrap().speed_cap, Some(0.05));
-        assert!((l.ramp_progress(5.0) - 0.5).abs() < 1e-12);
-        l.observe(msg(460, 0.0, 0.0), 6.1);
-        assert_eq!(l.target(6.1).unwrap().speed_cap, None);
+        let c = l.carried(0.2).unwrap();
+        assert!((c.p[0] - 0.009).abs() < 1e-12, "{}", c.p[0]);
+        assert!(l.carried(0.45).is_none() && !l.present(0.45), "gone after 200 ms");
+        assert!(l.peer_clutched(), "the newest pose's flag, however old");
+        assert!((l.age(0.45) - 0.25).abs() < 1e-12);
     }
 }

@@ -1,10 +1,10 @@
 //! After warm-up, the controller step and the station node's tick allocate nothing: counted by a
 //! global allocator that tallies this thread's allocations, around exactly those calls, on the
-//! real rig (the teleoperation scenario's stations and arms, loops a + b on the master,
+//! real rig on the harness's own pair loop (the teleoperation scenario's stations and arms, loops a + b on the master,
 //! a + b + c on the fixture's slave, loop f on a force-limited slave), in virtual time.
 
-use deploy::{Scenario, TeleopConfig};
-use protocol::{JointInterface, PoseMsg};
+use protocol::JointInterface;
+use setup::{Scenario, TeleopConfig};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
@@ -62,8 +62,24 @@ fn allocations<R>(f: impl FnOnce() -> R) -> (R, u64) {
     (r, COUNT.with(|n| n.get()))
 }
 
-/// Run `scenario` for `seconds` of virtual time at `rate_hz`; returns the allocations counted in
-/// the node ticks and the controller steps after the first `warm_s`, and the ticks counted.
+thread_local! {
+    static TICKING: Cell<bool> = const { Cell::new(false) };
+    static IN_TICKS: Cell<u64> = const { Cell::new(0) };
+}
+
+/// The harness's wrap around each station tick: count its allocations while `TICKING`.
+fn counted(f: &mut dyn FnMut()) {
+    if TICKING.with(|c| c.get()) {
+        let n = allocations(f).1;
+        IN_TICKS.with(|c| c.set(c.get() + n));
+    } else {
+        f()
+    }
+}
+
+/// Run `scenario` for `seconds` of virtual time at `rate_hz` on the harness's own pair loop;
+/// returns the allocations counted in the node ticks and the controller steps after the first
+/// `warm_s`, and the periods counted.
 fn run(scenario: Scenario, set: &[&str], rate_hz: f64, seconds: f64, warm_s: f64) -> (u64, u64, u64) {
     TRACE.store(std::env::var_os("ALLOC_TRACE").is_some(), std::sync::atomic::Ordering::Relaxed);
     let mut cfg = TeleopConfig { rate_hz, ..Default::default() };
@@ -72,54 +88,24 @@ fn run(scenario: Scenario, set: &[&str], rate_hz: f64, seconds: f64, warm_s: f64
         cfg = cfg.with_set(s).unwrap();
     }
     scenario.adjust(&mut cfg);
-    let mut rig = deploy::scenario::build(scenario, &cfg).unwrap();
-    let mut to_slave: Vec<(PoseMsg, f64)> = Vec::new();
-    let mut to_master: Vec<(PoseMsg, f64)> = Vec::new();
-    let (mut tick_m, mut tick_s) = (station::Tick::default(), station::Tick::default());
-    let (mut in_ticks, mut in_steps, mut ticks) = (0, 0, 0);
+    let rig = setup::rig::build(scenario, &cfg).unwrap();
+    let mut pair = setup::harness::Pair::new(rig, 0.0);
+    pair.wrap = counted;
+    IN_TICKS.with(|c| c.set(0));
+    let (mut in_steps, mut ticks) = (0, 0);
     let dt = 1.0 / rate_hz;
     let mut out = None;
+    let mut us = Vec::with_capacity(2);
     for k in 0..(seconds * rate_hz) as u64 {
         let t = k as f64 * dt;
         let counted = t >= warm_s;
-        rig.m_arm.tick(t);
-        let meas = rig.m_arm.read();
-        let inputs = station::Inputs {
-            measurement: meas.as_ref().map(|(m, a)| (m, *a)),
-            peer_poses: &to_master,
-            ..Default::default()
-        };
-        let mut n = 0;
-        if counted {
-            n = allocations(|| rig.master.tick_into(t, inputs, &mut tick_m)).1;
-        } else {
-            rig.master.tick_into(t, inputs, &mut tick_m);
-        }
-        if let Some(sp) = &tick_m.setpoint {
-            rig.m_arm.write(sp).unwrap();
-        }
-        to_master.clear();
-        to_slave.extend(tick_m.pose.map(|p| (p, t)));
-        let mut n_s = 0;
-        if let Some((slave, arm)) = rig.slave.as_mut() {
-            arm.tick(t);
-            let meas = arm.read();
-            let inputs = station::Inputs {
-                measurement: meas.as_ref().map(|(m, a)| (m, *a)),
-                peer_poses: &to_slave,
-                ..Default::default()
-            };
-            if counted {
-                n_s = allocations(|| slave.tick_into(t, inputs, &mut tick_s)).1;
-            } else {
-                slave.tick_into(t, inputs, &mut tick_s);
-            }
-            if let Some(sp) = &tick_s.setpoint {
-                arm.write(sp).unwrap();
-            }
-            to_slave.clear();
-            to_master.extend(tick_s.pose.map(|p| (p, t)));
+        TICKING.with(|c| c.set(counted));
+        us.clear();
+        pair.step(t, None, false, &mut us);
+        TICKING.with(|c| c.set(false));
+        if let Some((slave, arm)) = pair.rig.slave.as_mut() {
             // the controller step alone, on the slave's own state
+            let meas = arm.read();
             let st = &slave.station;
             let m = meas.as_ref().unwrap().0.clone();
             let (qr, qr_dot) = (nalgebra::DVector::from_vec(m.qr), nalgebra::DVector::from_vec(m.qr_dot));
@@ -131,11 +117,10 @@ fn run(scenario: Scenario, set: &[&str], rate_hz: f64, seconds: f64, warm_s: f64
             }
         }
         if counted {
-            in_ticks += n + n_s;
             ticks += 1;
         }
     }
-    (in_ticks, in_steps, ticks)
+    (IN_TICKS.with(|c| c.get()), in_steps, ticks)
 }
 
 #[test]

@@ -1,8 +1,9 @@
 //! `teleop`: run the paper's experiments, print the configuration, inspect an arm model.
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::{Parser, Subcommand};
-use deploy::{RunRequest, Scenario, TeleopConfig};
+use deploy::commands::{self, emit, out_dir};
+use setup::{RunRequest, Scenario, TeleopConfig};
 use std::path::PathBuf;
 
 #[derive(Parser)]
@@ -20,6 +21,13 @@ struct ConfigArgs {
     /// Override one key, e.g. `--set loops.a.kp=10` (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     sets: Vec<String>,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum SweepMode {
+    InProcess,
+    Processes,
+    Compose,
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -42,13 +50,17 @@ enum Cmd {
         /// Controller rate and arm interface rate, Hz.
         #[arg(long, value_name = "R")]
         rate_hz: Option<f64>,
+        /// The injected application channel on each station's incoming poses, both directions:
+        /// one-way latency, ms (`channel.to_slave.latency_ms`, `channel.to_master.latency_ms`).
         #[arg(long, value_name = "L")]
-        latency_ms: Option<f64>,
+        channel_latency_ms: Option<f64>,
+        /// The channel's jitter, ms (uniform on [L - J, L + J], clipped at 0).
         #[arg(long, value_name = "J")]
-        jitter_ms: Option<f64>,
-        /// Probability that a pose message is lost.
+        channel_jitter_ms: Option<f64>,
+        /// The channel's probability that a pose message is lost.
         #[arg(long, value_name = "P")]
-        loss: Option<f64>,
+        channel_loss: Option<f64>,
+        /// The channel's random seed.
         #[arg(long, value_name = "N")]
         seed: Option<u64>,
         #[command(flatten)]
@@ -82,20 +94,22 @@ enum Cmd {
         scenario: Scenario,
         #[arg(long, value_name = "S")]
         duration: Option<f64>,
-        /// One-way delay on the link between the sites, ms (the application channel is
+        /// One-way delay in the link service between the sites, ms (the application channel is
         /// `--set channel.to_slave.latency_ms=...`).
         #[arg(long, value_name = "L", default_value_t = 0.0)]
-        latency_ms: f64,
+        link_delay_ms: f64,
+        /// The link's jitter, ms.
         #[arg(long, value_name = "J", default_value_t = 0.0)]
-        jitter_ms: f64,
+        link_jitter_ms: f64,
         /// Probability that a chunk on the link pays one TCP retransmission timeout (200 ms).
         #[arg(long, value_name = "P", default_value_t = 0.0)]
-        loss: f64,
+        link_loss: f64,
         /// Bandwidth limit of the link each way, kbit/s (0: none).
         #[arg(long, value_name = "KBPS", default_value_t = 0.0)]
-        rate_kbps: f64,
+        link_rate_kbps: f64,
+        /// The link's random seed.
         #[arg(long, value_name = "N", default_value_t = 1)]
-        seed: u64,
+        link_seed: u64,
         /// Cut the link at S (run time) ...
         #[arg(long, value_name = "S", requires = "partition_for")]
         partition_at: Option<f64>,
@@ -121,9 +135,12 @@ enum Cmd {
     /// per point, each with its folder and summary.json, then sweep.csv, sweep.md and sweep.png.
     Sweep {
         scenario: Scenario,
-        /// One-way latencies, ms, both directions (compose: in the link service).
+        /// One-way latencies, ms, both directions: of the application channel (`--mode
+        /// in-process`, `processes`) or of the link service (`--mode compose`), as `sweep.csv`'s
+        /// `latency_ms` says.
         #[arg(long, value_delimiter = ',', default_value = "0,5,10,20,50,100,200")]
         latencies_ms: Vec<f64>,
+        /// Jitter and loss, of the same channel or link.
         #[arg(long, value_name = "J", default_value_t = 0.0)]
         jitter_ms: f64,
         #[arg(long, value_name = "P", default_value_t = 0.0)]
@@ -133,20 +150,16 @@ enum Cmd {
         seeds: u64,
         /// A further grid dimension, e.g. `--vary loops.b.weight=1,0.5,0.1` (repeatable).
         #[arg(long, value_name = "KEY=V1,V2,...")]
-        vary: Vec<deploy::sweep::Vary>,
+        vary: Vec<setup::grid::Vary>,
         #[arg(long, value_name = "S")]
         duration: Option<f64>,
         #[arg(long, value_name = "R")]
         rate_hz: Option<f64>,
-        /// Virtual time, points in parallel (the default).
-        #[arg(long, conflicts_with_all = ["processes", "compose"])]
-        in_process: bool,
-        /// The four processes over Zenoh on loopback, one point after the other.
-        #[arg(long, conflicts_with = "compose")]
-        processes: bool,
-        /// The docker-compose stack, the delay in the link service.
-        #[arg(long)]
-        compose: bool,
+        /// in-process: virtual time, points in parallel; processes: the four processes over
+        /// Zenoh on loopback, one point after the other; compose: the docker-compose stack, the
+        /// delay in the link service.
+        #[arg(long, value_enum, default_value = "in-process")]
+        mode: SweepMode,
         /// In-process points at once (default: the machine's cores).
         #[arg(long, value_name = "N")]
         jobs: Option<usize>,
@@ -168,7 +181,7 @@ enum Cmd {
         #[arg(long, default_value_t = 5.0)]
         timeout: f64,
         #[command(flatten)]
-        transport: realtime::TransportArgs,
+        transport: teleop_zenoh::TransportArgs,
     },
     /// The real processes at 1 kHz for a long time without traces; every window each process's
     /// resident memory, step time and jitter (soak.csv, soak.png, soak.json). Fails on memory growth.
@@ -220,42 +233,18 @@ enum Cmd {
     },
 }
 
-/// Print to stdout; a closed pipe (`teleop config | head`) ends the output quietly.
-fn emit(text: &str) -> Result<()> {
-    use std::io::Write;
-    let mut out = std::io::stdout().lock();
-    match out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
-        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
-        r => Ok(r?),
-    }
-}
-
-#[derive(serde::Serialize)]
-struct ModelReport<'a> {
-    model: &'a str,
-    base: &'a str,
-    tip: &'a str,
-    joints: Vec<String>,
-    q: &'a [f64],
-    /// Tool frame in the base: position (m) and rotation matrix (rows).
-    position: [f64; 3],
-    rotation: [[f64; 3]; 3],
-    /// Geometric Jacobian, 6 x n, rows [vx vy vz wx wy wz] in the base frame.
-    jacobian: Vec<Vec<f64>>,
-}
-
 fn main() -> Result<()> {
-    realtime::cli::init_logging();
+    teleop_zenoh::cli::init_logging();
     match Cli::parse().cmd {
-        Cmd::Run { scenario, in_process, duration, rate_hz, latency_ms, jitter_ms, loss, seed, cfg, out } => {
+        Cmd::Run { scenario, in_process, duration, rate_hz, channel_latency_ms, channel_jitter_ms, channel_loss, seed, cfg, out } => {
             let req = RunRequest {
                 scenario,
                 in_process,
                 duration_s: duration,
                 rate_hz,
-                latency_ms,
-                jitter_ms,
-                loss,
+                latency_ms: channel_latency_ms,
+                jitter_ms: channel_jitter_ms,
+                loss: channel_loss,
                 seed,
                 config: cfg.config,
                 sets: cfg.sets,
@@ -270,50 +259,27 @@ fn main() -> Result<()> {
             }
         }
         Cmd::Clutch { state, session, timeout, transport } => {
-            anyhow::ensure!(timeout.is_finite() && timeout > 0.0, "--timeout {timeout}: must be > 0");
-            let mut sender = realtime::clutch::ClutchSender::open(&transport, &session)?;
-            if !sender.wait_matched(std::time::Duration::from_secs_f64(timeout)) {
-                anyhow::bail!("no station of session '{session}' subscribes to its clutch within {timeout} s (give --connect to a station or router)");
-            }
-            let cmd = sender.send(matches!(state, ClutchState::On))?;
-            // let the reliable put leave before the session closes
-            std::thread::sleep(std::time::Duration::from_millis(200));
-            eprintln!("[teleop] clutch {} sent to session '{session}'", if cmd.clutched { "on" } else { "off" });
+            let on = matches!(state, ClutchState::On);
+            commands::clutch(on, &session, timeout, &transport)?;
+            eprintln!("[teleop] clutch {} sent to session '{session}'", if on { "on" } else { "off" });
         }
         Cmd::Soak { minutes, window_s, rate_hz, max_growth_pct, max_growth_kb, out } => {
             let req = deploy::soak::SoakRequest { minutes, window_s, rate_hz, max_growth_pct, max_growth_kb, out };
             deploy::soak::run(&req)?;
         }
-        Cmd::Replay { file, out } => {
-            let out = out.unwrap_or_else(|| file.parent().unwrap_or(std::path::Path::new(".")).join("replay"));
-            let png = deploy::recording::replay(&file, &out)?;
-            println!("{}", png.display());
-        }
+        Cmd::Replay { file, out } => println!("{}", commands::replay(&file, out)?.display()),
         Cmd::Plan { scenario, session, duration, cfg, out } => {
-            protocol::keys::check_session(&session).context("--session")?;
-            anyhow::ensure!(duration.is_finite() && duration >= 0.0, "--duration {duration}: must be >= 0");
-            let mut cfg = TeleopConfig::load(cfg.config.as_deref(), &cfg.sets)?;
-            scenario.adjust(&mut cfg);
-            let rig = deploy::scenario::build(scenario, &cfg)?;
-            // epoch 0: the processes agree on one when they are all up
-            let plan = deploy::plan::plan(scenario, &cfg, &rig, &session, duration, 0.0);
-            plan.write(scenario, &out)?;
-            eprintln!(
-                "[teleop] wrote the {} plan for session '{session}' to {}: start {:?}; t = 0 comes {:.1} s after the last is up",
-                scenario.name(),
-                out.display(),
-                deploy::plan::process_names(scenario),
-                realtime::clock::MARGIN_MS as f64 / 1000.0
-            );
+            let cfg = TeleopConfig::load(cfg.config.as_deref(), &cfg.sets)?;
+            eprintln!("[teleop] {}", commands::plan(scenario, &session, duration, cfg, &out)?);
         }
         Cmd::Compose {
             scenario,
             duration,
-            latency_ms,
-            jitter_ms,
-            loss,
-            rate_kbps,
-            seed,
+            link_delay_ms,
+            link_jitter_ms,
+            link_loss,
+            link_rate_kbps,
+            link_seed,
             partition_at,
             partition_for,
             kill,
@@ -331,18 +297,20 @@ fn main() -> Result<()> {
             run.progress = true;
             let req = deploy::compose::ComposeRequest {
                 run,
-                link: link::lane::LinkSettings { delay_ms: latency_ms, jitter_ms, loss, rate_kbps, cut: false },
-                link_seed: seed,
+                link: link::lane::LinkSettings {
+                    delay_ms: link_delay_ms,
+                    jitter_ms: link_jitter_ms,
+                    loss: link_loss,
+                    rate_kbps: link_rate_kbps,
+                    cut: false,
+                },
+                link_seed,
                 partition: partition_at.zip(partition_for),
                 kills: kill.iter().map(|k| deploy::compose::parse_at(k)).collect::<Result<_>>()?,
                 down_for_s: down_for,
                 restart_router: restart_router_at.map(|at| (router.clone(), at)),
             };
-            let dir = match out {
-                Some(d) => d,
-                None => deploy::run::fresh_dir(&format!("compose-{}", scenario.name()))?,
-            };
-            std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+            let dir = out_dir(out, &format!("compose-{}", scenario.name()))?;
             let summary = deploy::compose::run(&req, &dir)?;
             emit(&(serde_json::to_string_pretty(&summary)? + "\n"))?;
             eprintln!("[teleop] wrote {}", dir.display());
@@ -350,53 +318,20 @@ fn main() -> Result<()> {
                 std::process::exit(130);
             }
         }
-        Cmd::Sweep {
-            scenario,
-            latencies_ms,
-            jitter_ms,
-            loss,
-            seeds,
-            vary,
-            duration,
-            rate_hz,
-            in_process: _,
-            processes,
-            compose,
-            jobs,
-            cfg,
-            out,
-        } => {
-            use deploy::sweep::Mode;
-            let mode = if compose {
-                Mode::Compose
-            } else if processes {
-                Mode::Processes
-            } else {
-                Mode::InProcess
+        Cmd::Sweep { scenario, latencies_ms, jitter_ms, loss, seeds, vary, duration, rate_hz, mode, jobs, cfg, out } => {
+            let mode = match mode {
+                SweepMode::InProcess => setup::grid::Mode::InProcess,
+                SweepMode::Processes => setup::grid::Mode::Processes,
+                SweepMode::Compose => setup::grid::Mode::Compose,
             };
-            let out = match out {
-                Some(d) => d,
-                None => deploy::run::fresh_dir(&format!("sweep-{}", scenario.name()))?,
-            };
-            let cores = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
             let mut base = RunRequest::new(scenario);
             base.duration_s = duration;
             base.rate_hz = rate_hz;
             base.config = cfg.config;
             base.sets = cfg.sets;
-            let req = deploy::sweep::SweepRequest {
-                base,
-                mode,
-                latencies_ms,
-                jitter_ms,
-                loss,
-                seeds,
-                vary,
-                out: out.clone(),
-                jobs: jobs.unwrap_or(cores),
-            };
+            let req = commands::sweep_request(base, mode, latencies_ms, jitter_ms, loss, seeds, vary, jobs, out)?;
             deploy::sweep::run(&req)?;
-            eprintln!("[teleop] wrote {}", out.display());
+            eprintln!("[teleop] wrote {}", req.out.display());
         }
         Cmd::Images => {
             for name in deploy::images::build_all()? {
@@ -405,35 +340,8 @@ fn main() -> Result<()> {
         }
         Cmd::Config { cfg } => emit(&TeleopConfig::load(cfg.config.as_deref(), &cfg.sets)?.to_toml())?,
         Cmd::Model { urdf, base, tip, arm, q } => {
-            let model = match urdf {
-                Some(path) => itasc::ArmModel::from_urdf_file(
-                    &path,
-                    base.as_deref().unwrap_or_default(),
-                    tip.as_deref().unwrap_or_default(),
-                )?,
-                None => itasc::pr2::try_arm(arm)?,
-            };
-            let q = nalgebra::DVector::from_vec(q);
-            if let Err(e) = model.check_dof(&q) {
-                anyhow::bail!(
-                    "--q: {e}; give {} comma-separated joint values in rad, e.g. --q {}",
-                    model.dof(),
-                    vec!["0"; model.dof()].join(",")
-                );
-            }
-            let (pose, jac) = model.fk_jacobian(&q);
-            let r = pose.rotation_matrix();
-            let report = ModelReport {
-                model: &model.name,
-                base: &model.base,
-                tip: &model.tip,
-                joints: model.joint_names(),
-                q: q.as_slice(),
-                position: [pose.p.x, pose.p.y, pose.p.z],
-                rotation: [0, 1, 2].map(|i| [0, 1, 2].map(|j| r[(i, j)])),
-                jacobian: (0..6).map(|i| (0..q.len()).map(|j| jac[(i, j)]).collect()).collect(),
-            };
-            emit(&(serde_json::to_string_pretty(&report)? + "\n"))?;
+            let urdf = urdf.as_deref().map(|p| (p, base.as_deref().unwrap_or_default(), tip.as_deref().unwrap_or_default()));
+            emit(&(serde_json::to_string_pretty(&commands::model(urdf, arm, q)?)? + "\n"))?;
         }
     }
     Ok(())

@@ -2,7 +2,7 @@
 
 use anyhow::ensure;
 use clap::Parser;
-use realtime::cli;
+use teleop_zenoh::cli;
 
 #[derive(Parser)]
 #[command(name = "sim-arm", about = "A simulated PR2 arm (dynamics, joint controller, hand or object) over Zenoh")]
@@ -31,11 +31,11 @@ fn main() -> anyhow::Result<()> {
     let node = sim_arm::ArmNode::new(cfg.build()?);
     let me = format!("sim-arm-{}", cfg.side.name());
     let (z, shutdown, agreed) = cli::start(args, &cfg.session, &me, &cfg.run)?;
-    let _alive = realtime::net::alive(&z, protocol::keys::alive(&cfg.session, &me))?;
+    let _alive = teleop_zenoh::net::alive(&z, protocol::keys::alive(&cfg.session, &me))?;
     let Some(agreed) = agreed else { return Ok(()) };
     let file = cli::trace_file(args, &cfg.session, &agreed.clock);
-    realtime::timing::loop_priority(args.rt_priority);
-    let _awake = args.cpu_latency_us.and_then(realtime::idle::CpuLatency::hold);
-    let report = realtime::arm_loop::run(&cfg, node, &z, agreed.clock, &shutdown, file, args.timing_window)?;
+    teleop_zenoh::timing::loop_priority(args.rt_priority);
+    let _awake = args.cpu_latency_us.and_then(teleop_zenoh::idle::CpuLatency::hold);
+    let report = teleop_zenoh::arm_loop::run(&cfg, node, &z, agreed.clock, &shutdown, file, args.timing_window)?;
     cli::write_report(&report, args)
 }

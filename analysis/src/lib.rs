@@ -1,0 +1,21 @@
+//! Pure analysis: a trace (and the nodes' reports) in, numbers out. No I/O.
+//!
+//! - [`merge`]: the processes' traces joined on one time base; [`frames`]: both stations in
+//!   one frame; [`series`]: columns as vectors, RMS, percentiles.
+//! - [`metrics`]: the figures of a run, each declared once ([`metrics::FIGURES`] carries them
+//!   to the sweep's tables and plots); [`verdict`]: the stability verdict.
+//! - [`faults`]: what each fault (or clutch window) did; [`soak`]: a soak's windows.
+//! - [`summary`]: summary.json as a typed [`summary::Summary`] (serialised and read back);
+//!   [`sweep`]: a sweep's rows.
+
+pub mod faults;
+pub mod frames;
+pub mod merge;
+pub mod metrics;
+pub mod series;
+pub mod soak;
+pub mod summary;
+pub mod sweep;
+pub mod verdict;
+
+pub use summary::{summarize, Summary};

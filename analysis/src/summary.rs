@@ -1,0 +1,215 @@
+//! summary.json: its schema, and how a run's trace and reports become one.
+
+use setup::config::TeleopConfig;
+use setup::stats::RunStats;
+use crate::metrics::{self, Checks, Metrics};
+use setup::rig::Scenario;
+use station::trace::Trace;
+use crate::verdict::{self, Stability};
+use serde::{Deserialize, Serialize};
+use station::StationReport;
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Timing {
+    pub wall_s: f64,
+    pub controller_step_us_p50: f64,
+    pub controller_step_us_p99: f64,
+    /// Virtual seconds simulated per wall-clock second (1 for processes).
+    pub realtime_factor: f64,
+    /// The real-time loops' timing, per process (processes only; see [`protocol::LoopTiming`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub master: Option<LoopFigures>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub slave: Option<LoopFigures>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sim_left: Option<LoopFigures>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sim_right: Option<LoopFigures>,
+}
+
+/// One process's loop timing in summary.json: the period jitter and overruns, and the latency
+/// that process sees (an arm: measurement stamp to setpoint arrival; a station: peer pose age).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct LoopFigures {
+    pub cycles: u64,
+    pub period_jitter_us_p50: f64,
+    pub period_jitter_us_p99: f64,
+    pub period_jitter_us_max: f64,
+    pub overruns: u64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub meas_to_setpoint_us_p50: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub meas_to_setpoint_us_p99: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pose_age_us_p50: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pose_age_us_p99: Option<f64>,
+}
+
+impl LoopFigures {
+    /// `None` for a loop that was not timed (virtual time); `arm` picks the latency it reports.
+    pub fn of(t: &protocol::LoopTiming, arm: bool) -> Option<Self> {
+        (t.cycles > 0).then(|| Self {
+            cycles: t.cycles,
+            period_jitter_us_p50: t.period_jitter_us_p50,
+            period_jitter_us_p99: t.period_jitter_us_p99,
+            period_jitter_us_max: t.period_jitter_us_max,
+            overruns: t.overruns,
+            meas_to_setpoint_us_p50: arm.then_some(t.meas_to_setpoint_us_p50),
+            meas_to_setpoint_us_p99: arm.then_some(t.meas_to_setpoint_us_p99),
+            pose_age_us_p50: (!arm).then_some(t.pose_age_us_p50),
+            pose_age_us_p99: (!arm).then_some(t.pose_age_us_p99),
+        })
+    }
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct LoopBReport {
+    /// Which wrench estimate drove loop b: "torque" (exact) or "pose" (eq. 17 as printed).
+    pub wrench: String,
+    pub clip: f64,
+    pub master_clip_cycles: u64,
+    pub slave_clip_cycles: Option<u64>,
+    pub cycles: u64,
+    /// Largest eigenvalue of 𝒦p·Ko seen, 1/s.
+    pub master_max_rate_per_s: f64,
+    pub slave_max_rate_per_s: Option<f64>,
+}
+
+/// One direction of the pose stream between the stations.
+#[derive(Debug, Clone, Copy, Default, Serialize, Deserialize)]
+pub struct NetDirection {
+    /// Published by the sender.
+    pub sent: u64,
+    /// Decoded and accepted by the receiver (put on its injected channel).
+    pub received: u64,
+    /// Handed to the controller (the newest sample wins each cycle).
+    pub delivered: u64,
+    /// Older than the last delivered sequence number.
+    pub dropped_stale: u64,
+    /// Arrived together with a newer one before the controller's cycle.
+    pub superseded: u64,
+    /// Payloads the decoder refused.
+    pub rejected: u64,
+    /// Lost on purpose by the injected channel.
+    pub lost_injected: u64,
+}
+
+impl NetDirection {
+    /// From the sender's count and the receiver's report: the same in memory and over Zenoh.
+    pub fn between(sender: &StationReport, receiver: &StationReport) -> Self {
+        let c = &receiver.channel;
+        Self {
+            sent: sender.poses_sent,
+            received: receiver.poses_received,
+            delivered: c.received,
+            dropped_stale: c.dropped_stale,
+            superseded: c.superseded,
+            rejected: receiver.poses_rejected,
+            lost_injected: c.lost_injected,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Network {
+    pub master_to_slave: NetDirection,
+    pub slave_to_master: NetDirection,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Summary {
+    pub scenario: String,
+    pub mode: String,
+    pub duration_s: f64,
+    pub rate_hz: f64,
+    pub latency_ms: f64,
+    pub jitter_ms: f64,
+    pub loss: f64,
+    pub seed: u64,
+    pub stable: bool,
+    /// Cut short (Ctrl-C): the figures cover what ran.
+    pub interrupted: bool,
+    pub metrics: Metrics,
+    pub timing: Timing,
+    pub stability: Stability,
+    pub checks: Checks,
+    pub loop_b: LoopBReport,
+    pub network: Network,
+    pub physics_faults: u64,
+    /// `teleop compose`: the link service's report (settings, per-direction counters, events).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub link: Option<serde_json::Value>,
+    /// `teleop compose`: what each fault did.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub faults: Option<Vec<crate::faults::FaultFigures>>,
+    /// `scenario.clutch`: what each clutch window did (the slave's real tool while clutched,
+    /// its simulated tool's speed on re-engaging, the teleop error before and after).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub clutch: Option<Vec<crate::faults::FaultFigures>>,
+}
+
+fn col_max(tr: &Trace, name: &str) -> Option<f64> {
+    tr.has(name).then(|| tr.col(name).into_iter().fold(0.0, f64::max))
+}
+
+pub fn summarize(
+    scenario: Scenario,
+    cfg: &TeleopConfig,
+    duration_s: f64,
+    tr: &Trace,
+    stats: &RunStats,
+    mode: &'static str,
+) -> Summary {
+    let (metrics, checks) = metrics::compute(scenario, cfg, tr);
+    let stability = verdict::assess(tr, cfg);
+    let physics_faults = stats.arms.iter().map(|a| a.physics_faults).sum();
+    let none = StationReport::default();
+    let slave = stats.slave.as_ref().unwrap_or(&none);
+    Summary {
+        scenario: scenario.name().to_string(),
+        mode: mode.to_string(),
+        duration_s,
+        rate_hz: cfg.rate_hz,
+        latency_ms: cfg.channel.to_slave.latency_ms,
+        jitter_ms: cfg.channel.to_slave.jitter_ms,
+        loss: cfg.channel.to_slave.loss,
+        seed: cfg.channel.to_slave.seed,
+        stable: stability.stable() && physics_faults == 0,
+        interrupted: stats.interrupted,
+        metrics,
+        timing: Timing {
+            wall_s: stats.wall_s,
+            controller_step_us_p50: stats.step_us_p50,
+            controller_step_us_p99: stats.step_us_p99,
+            realtime_factor: duration_s / stats.wall_s.max(1e-9),
+            master: LoopFigures::of(&stats.master.timing, false),
+            slave: stats.slave.as_ref().and_then(|s| LoopFigures::of(&s.timing, false)),
+            sim_left: stats.arms.first().and_then(|a| LoopFigures::of(&a.timing, true)),
+            sim_right: stats.arms.get(1).and_then(|a| LoopFigures::of(&a.timing, true)),
+        },
+        stability,
+        checks,
+        loop_b: LoopBReport {
+            wrench: match cfg.loops.b.wrench {
+                station::config::WrenchMode::Torque => "torque",
+                station::config::WrenchMode::Pose => "pose",
+            }
+            .to_string(),
+            clip: cfg.loops.b.clip,
+            master_clip_cycles: stats.master.clip_cycles,
+            slave_clip_cycles: stats.slave.as_ref().map(|s| s.clip_cycles),
+            cycles: stats.master.cycles,
+            master_max_rate_per_s: col_max(tr, "m_kb_max_rate").unwrap_or(0.0),
+            slave_max_rate_per_s: col_max(tr, "s_kb_max_rate"),
+        },
+        network: Network {
+            master_to_slave: NetDirection::between(&stats.master, slave),
+            slave_to_master: NetDirection::between(slave, &stats.master),
+        },
+        physics_faults,
+        link: None,
+        faults: None,
+        clutch: None,
+    }
+}

@@ -1,0 +1,42 @@
+//! A sweep's rows: one per point, its settings, the stability figures and every [`Metrics`]
+//! figure (the tables and plots take the columns from [`crate::metrics::FIGURES`]).
+
+use crate::metrics::Metrics;
+use crate::summary::Summary;
+use serde::{Deserialize, Serialize};
+use setup::grid::Point;
+use std::path::Path;
+
+/// One row of sweep.csv.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Row {
+    pub latency_ms: f64,
+    pub jitter_ms: f64,
+    pub loss: f64,
+    pub seed: u64,
+    pub vary: Vec<(String, String)>,
+    pub stable: bool,
+    pub ports_returned_max_j: f64,
+    pub channel_generated_j: f64,
+    pub oscillation_max_m: f64,
+    pub metrics: Metrics,
+    pub dir: String,
+}
+
+impl Row {
+    pub fn of(p: &Point, jitter_ms: f64, loss: f64, s: &Summary, dir: &Path) -> Self {
+        Row {
+            latency_ms: p.latency_ms,
+            jitter_ms,
+            loss,
+            seed: p.seed,
+            vary: p.vary.clone(),
+            stable: s.stable,
+            ports_returned_max_j: s.stability.energy.ports_returned_max_j,
+            channel_generated_j: s.stability.energy.channel_generated_j,
+            oscillation_max_m: s.stability.oscillation_max_m,
+            metrics: s.metrics.clone(),
+            dir: dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default(),
+        }
+    }
+}

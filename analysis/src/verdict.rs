@@ -1,0 +1,309 @@
+//! The stability verdict: energy at the ports, bounds on the tools, oscillation and growth over
+//! the whole run, and nothing non-finite anywhere. Each part is reported in summary.json.
+//!
+//! - **Energy** (a passivity observer on the run's own forces and velocities, as the arm
+//!   simulator records them): the operator port (the hand's force on the master's tool times
+//!   the tool's velocity), the environment port (the object's force on the slave's tool times
+//!   its velocity) and the channel (the stations' `pc_*` columns, `station::passivity`). A
+//!   passive teleoperator can hand back at most what it stores: `ports_returned_max_j`, the
+//!   largest drop of the ports' summed energy less what the arms and loop a's spring hold,
+//!   below its running maximum, must stay under [`Stability::MAX_RETURNED_J`].
+//! - **Bounds**: every tool within [`Stability::MAX_EXCURSION_M`] of the teleoperation origin,
+//!   each simulated tool within [`Stability::MAX_SEPARATION_M`] of its real tool and of its peer
+//!   (while both loops a are on and the engagement ramp is over).
+//! - **Oscillation**: the RMS of each tool's (real and simulated) distance from its own moving
+//!   average over `hand.period_s / 8`, per 1 s window (the operator's circles leave ~2 mm).
+//! - **Growth**, anywhere in the run: three windows rising in a row up to 3× the run's median
+//!   (and over 2 m/s², 40 % of the limit, or 3 mm).
+//! - **Finite**: every column of the trace but the fixture deviation (NaN without a fixture), and
+//!   no cycle whose controller output was not finite (the simulated robot would hold it).
+
+use setup::config::TeleopConfig;
+use crate::series::{percentile, v3};
+use station::trace::Trace;
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+#[derive(Debug, Clone, Serialize, Deserialize, Default)]
+pub struct Energy {
+    /// Work the operator's hand did on the master's real tool, J.
+    pub operator_in_j: f64,
+    /// Work the object did on the slave's real tool (negative: the slave pushed into it), J.
+    pub environment_in_j: f64,
+    /// The largest drop of what the ports put in, less what the teleoperator stores (both arms'
+    /// kinetic and joint-spring energy, loop a's spring `½ Ke |Δx|²` between the simulated tools),
+    /// below its running maximum, J.
+    pub ports_returned_max_j: f64,
+    /// Energy the channel delivered minus what the stations put in, both stations (J; > 0: the
+    /// delayed channel generated it). A diagnostic: passivity of the channel is sufficient for
+    /// stability, not necessary.
+    pub channel_generated_j: f64,
+    /// Energy the passivity controllers burnt, J.
+    pub channel_dissipated_j: f64,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize, Default)]
+pub struct Stability {
+    /// Every traced value is finite (fixture deviation aside).
+    pub finite: bool,
+    /// Cycles whose controller output was not finite.
+    pub nonfinite_cycles: usize,
+    /// Rows of the trace with the master's real tool in them: a run with none proves nothing.
+    pub traced_rows: usize,
+    /// Largest |qr_dot_i| / URDF velocity limit over both real arms (must stay ≤ 1).
+    pub max_joint_speed_ratio: f64,
+    /// Largest RMS real-tool acceleration over 1 s windows, m/s².
+    pub max_tool_accel_rms_mps2: f64,
+    /// Largest windowed oscillation of a tool, m, and which tool.
+    pub oscillation_max_m: f64,
+    pub oscillation_tool: String,
+    /// Farthest any tool went from the teleoperation origin, m.
+    pub excursion_max_m: f64,
+    /// Largest distance of a simulated tool from its real tool or from its peer, m.
+    pub separation_max_m: f64,
+    /// Acceleration or oscillation windows rising three in a row to 3× the median, anywhere.
+    pub growing_oscillation: bool,
+    pub energy: Energy,
+}
+
+impl Stability {
+    pub const MAX_ACCEL_RMS: f64 = 5.0;
+    /// Room for what the model of the storage leaves out (the arms' motion, their joint springs,
+    /// the two stations' springs seeing each other delayed): a stable fixture run hands back
+    /// 0.03 J; the unstable runs of the delay map 2-20 J.
+    pub const MAX_RETURNED_J: f64 = 0.1;
+    pub const MAX_OSCILLATION_M: f64 = 0.005;
+    pub const MAX_EXCURSION_M: f64 = 0.3;
+    pub const MAX_SEPARATION_M: f64 = 0.05;
+
+    pub fn stable(&self) -> bool {
+        self.finite
+            && self.nonfinite_cycles == 0
+            && self.traced_rows > 0
+            && self.max_joint_speed_ratio <= 1.0
+            && self.max_tool_accel_rms_mps2 < Self::MAX_ACCEL_RMS
+            && self.oscillation_max_m < Self::MAX_OSCILLATION_M
+            && self.excursion_max_m < Self::MAX_EXCURSION_M
+            && self.separation_max_m < Self::MAX_SEPARATION_M
+            && !self.growing_oscillation
+            && self.energy.ports_returned_max_j < Self::MAX_RETURNED_J
+    }
+}
+
+fn rms(xs: &[f64]) -> f64 {
+    if xs.is_empty() {
+        0.0
+    } else {
+        (xs.iter().map(|x| x * x).sum::<f64>() / xs.len() as f64).sqrt()
+    }
+}
+
+/// Three windows rising in a row, the last over 3× the median and over `floor`.
+fn grows(ws: &[f64], floor: f64) -> bool {
+    let med = percentile(ws, 0.5);
+    ws.windows(3).any(|w| w[0] < w[1] && w[1] < w[2] && w[2] > 3.0 * med && w[2] > floor)
+}
+
+/// RMS of the distance from a centred moving average of `half` samples each side, per window,
+/// over the rows that are `settled`.
+fn oscillation(x: &[Vector3<f64>], settled: &[bool], half: usize, win: usize) -> Vec<f64> {
+    if x.len() < 2 * half + 1 {
+        return Vec::new();
+    }
+    let mut sum: Vector3<f64> = x[..2 * half + 1].iter().sum();
+    let mut res = Vec::with_capacity(x.len());
+    for k in half..x.len() - half {
+        if k > half {
+            sum += x[k + half] - x[k - half - 1];
+        }
+        if settled[k] {
+            res.push((x[k] - sum / (2 * half + 1) as f64).norm());
+        }
+    }
+    res.chunks(win).filter(|c| c.len() * 2 >= win).map(rms).collect()
+}
+
+/// Acceleration of the real tool on the arm's own sample times, RMS per window.
+fn accel_windows(pos: &[Vector3<f64>], t: &[f64], win: usize) -> Vec<f64> {
+    let acc: Vec<f64> = (1..pos.len().saturating_sub(1))
+        .filter(|k| t[k + 1] > t[*k] && t[*k] > t[k - 1])
+        .map(|k| {
+            let v1 = (pos[k] - pos[k - 1]) / (t[k] - t[k - 1]);
+            let v2 = (pos[k + 1] - pos[k]) / (t[k + 1] - t[k]);
+            ((v2 - v1) / (0.5 * (t[k + 1] - t[k - 1]))).norm()
+        })
+        .collect();
+    acc.chunks(win).filter(|c| c.len() * 2 >= win).map(rms).collect()
+}
+
+fn energy(tr: &Trace, cfg: &TeleopConfig) -> Energy {
+    let t = tr.col("t");
+    let mut e = Energy::default();
+    // the arm's own record: the world's force on the tool and the tool's velocity, both in the
+    // arm's base frame, live even while its station is dead
+    let port = |p: &str, force: &str| -> Vec<f64> {
+        if !tr.has(&format!("{p}_{force}_x")) || !tr.has(&format!("{p}_tool_vx")) {
+            return vec![0.0; t.len()];
+        }
+        let f = v3(tr, &format!("{p}_{force}"));
+        let (vx, vy, vz) =
+            (tr.col(&format!("{p}_tool_vx")), tr.col(&format!("{p}_tool_vy")), tr.col(&format!("{p}_tool_vz")));
+        f.iter().enumerate().map(|(k, f)| f.dot(&Vector3::new(vx[k], vy[k], vz[k]))).collect()
+    };
+    let p_op = port("m", "hand");
+    let p_env = port("s", "contact");
+    // what the teleoperator stores and may hand back without generating it: both arms' motion
+    // and joint springs, and loop a's spring between the simulated tools (the fixture holds the
+    // slave while the master moves across it)
+    let mut stored = vec![0.0; t.len()];
+    for p in ["m", "s"] {
+        if tr.has(&format!("{p}_stored")) {
+            stored.iter_mut().zip(tr.col(&format!("{p}_stored"))).for_each(|(s, a)| *s += a);
+        }
+    }
+    // loop a's spring exists while the master's loop a is on; what it holds when the peer
+    // appears (after a partition, say) no port put in, and what it holds when the peer goes no
+    // port gets back: both are boundary terms, not energy handed back
+    let mut boundary = vec![0.0; t.len()];
+    if tr.has("s_sim_x") && tr.has("m_peer_active") {
+        let spring = station::passivity::Coupling::of(&cfg.loops);
+        // the master's spring is between its tool and the slave's in its frame (over s, rotated
+        // back, less the clutch offset)
+        let (m, s, on) = (v3(tr, "m_sim"), crate::frames::slave_in_master(tr, cfg, "s_sim"), tr.col("m_peer_active"));
+        let (mut charged, mut h_prev) = (0.0, 0.0);
+        for k in 0..t.len() {
+            let h = spring.energy(&(m[k] - s[k]));
+            let (now, was) = (on[k] > 0.0, k > 0 && on[k - 1] > 0.0);
+            if now && !was && k > 0 {
+                charged += h;
+            } else if !now && was {
+                charged -= h_prev;
+            }
+            stored[k] += h * on[k];
+            boundary[k] = charged;
+            h_prev = h;
+        }
+    }
+    // the energy stored at the start (a set-up that starts stretched) is the first reference
+    let mut sum = -stored.first().copied().unwrap_or(0.0);
+    let mut top = sum;
+    for k in 1..t.len() {
+        let dt = t[k] - t[k - 1];
+        e.operator_in_j += p_op[k] * dt;
+        e.environment_in_j += p_env[k] * dt;
+        sum = e.operator_in_j + e.environment_in_j + boundary[k] - stored[k];
+        top = top.max(sum);
+        e.ports_returned_max_j = e.ports_returned_max_j.max(top - sum);
+    }
+    if !sum.is_finite() {
+        e.ports_returned_max_j = f64::INFINITY;
+    }
+    for p in ["m", "s"] {
+        let last = |c: &str| tr.rows.last().and_then(|r| tr.index(&format!("{p}_pc_{c}")).map(|i| r[i]));
+        if let (Some(sent), Some(recv), Some(burnt)) = (last("sent"), last("received"), last("dissipated")) {
+            e.channel_generated_j += recv - sent;
+            e.channel_dissipated_j += burnt;
+        }
+    }
+    e
+}
+
+/// Per row: both stations' loop a on (without `*_peer_active` columns: always), and settled: not
+/// within `ramp_s` of a change of engagement, nor while either station's engagement cap is on
+/// (`*_engage_capped`; it stays on until loop a's own pull is below the cap) up to `2 ramp_s`. A re-engagement
+/// pulls the two simulated tools together at the capped speed, and a loss drops loop a's pull
+/// at once (the master's simulated tool steps back onto its real one, the slave brakes into its
+/// hold): transients, not oscillations.
+fn engagement(tr: &Trace, ramp_s: f64) -> (Vec<bool>, Vec<bool>) {
+    let on = |p: &str| {
+        let c = format!("{p}_peer_active");
+        if tr.has(&c) {
+            tr.col(&c).iter().map(|v| *v > 0.0).collect()
+        } else {
+            vec![true; tr.len()]
+        }
+    };
+    let (m, s, t) = (on("m"), on("s"), tr.col("t"));
+    let capped = |p: &str| {
+        let c = format!("{p}_engage_capped");
+        tr.has(&c).then(|| tr.col(&c))
+    };
+    let (mc, sc) = (capped("m"), capped("s"));
+    let cap_on = |k: usize| [&mc, &sc].iter().any(|c| c.as_ref().is_some_and(|c| c[k] > 0.0));
+    let paired = tr.has("s_real_x");
+    let engaged: Vec<bool> = (0..tr.len()).map(|k| m[k] && s[k]).collect();
+    let (mut settled, mut since) = (Vec::with_capacity(tr.len()), f64::NEG_INFINITY);
+    for k in 0..tr.len() {
+        if paired && k > 0 && engaged[k] != engaged[k - 1] {
+            since = t[k];
+        }
+        // an engagement cap that never lifts (a weak loop a in contact) is no transient: the
+        // skip ends at twice the ramp whatever the cap does
+        let since_s = t[k] - since;
+        settled.push(!paired || (since_s >= ramp_s && !(cap_on(k) && since_s < 2.0 * ramp_s)));
+    }
+    (engaged, settled)
+}
+
+/// The verdict's parts for one run's trace.
+pub fn assess(tr: &Trace, cfg: &TeleopConfig) -> Stability {
+    let mut s =
+        Stability { traced_rows: if tr.has("m_real_x") { tr.len() } else { 0 }, finite: true, ..Default::default() };
+    if s.traced_rows == 0 {
+        return s;
+    }
+    for (i, name) in tr.names.iter().enumerate() {
+        if !name.ends_with("fixture_dev") {
+            s.finite &= tr.rows.iter().all(|r| r[i].is_finite());
+        }
+        if name.ends_with("_nonfinite") {
+            s.nonfinite_cycles += tr.rows.iter().filter(|r| r[i] != 0.0).count();
+        }
+    }
+    let rate = cfg.rate_hz;
+    let win = (rate.round() as usize).max(3);
+    let half = ((cfg.hand.period_s / 16.0).min(0.5) * rate).round().max(1.0) as usize;
+    let prefixes: Vec<&str> = ["m", "s"].into_iter().filter(|p| tr.has(&format!("{p}_real_x"))).collect();
+    let speed = prefixes.iter().flat_map(|p| tr.col(&format!("{p}_speed_ratio")));
+    s.max_joint_speed_ratio = speed.fold(0.0, |m: f64, v| if v.is_finite() { m.max(v) } else { f64::INFINITY });
+    let (engaged, settled) = engagement(tr, cfg.supervision.ramp_s);
+    let mut growing = false;
+    let sims: Vec<Vec<Vector3<f64>>> = prefixes.iter().map(|p| v3(tr, &format!("{p}_sim"))).collect();
+    for (p, sim) in prefixes.iter().zip(&sims) {
+        let real = v3(tr, &format!("{p}_real"));
+        let acc = accel_windows(&real, &tr.col(&format!("{p}_meas_t")), win);
+        s.max_tool_accel_rms_mps2 = acc.iter().copied().fold(s.max_tool_accel_rms_mps2, f64::max);
+        // growth toward the limit: past 40 % of it (a plateau at 1 m/s² under load is not growth)
+        growing |= grows(&acc, 0.4 * Stability::MAX_ACCEL_RMS);
+        for (tool, x) in [("real", &real), ("sim", sim)] {
+            let osc = oscillation(x, &settled, half, win);
+            // over 3 mm: the operator's circles (and their ramp at the start) leave 2-2.5 mm
+            growing |= grows(&osc, 0.003);
+            let m = osc.iter().copied().fold(0.0, f64::max);
+            if m > s.oscillation_max_m {
+                s.oscillation_max_m = m;
+                s.oscillation_tool = format!("{p}_{tool}");
+            }
+            s.excursion_max_m = x.iter().map(|v| v.norm()).fold(s.excursion_max_m, f64::max);
+        }
+        s.separation_max_m = real.iter().zip(sim).map(|(a, b)| (a - b).norm()).fold(s.separation_max_m, f64::max);
+    }
+    if let [m, _] = sims.as_slice() {
+        // the peers apart only counts while both loops a are on and past the engagement ramp
+        // (after a partition the master has moved on; the cap brings them together at 5 cm/s);
+        // the slave in the master's frame
+        let sl = crate::frames::slave_in_master(tr, cfg, "s_sim");
+        for k in (0..m.len()).filter(|k| engaged[*k] && settled[*k]) {
+            s.separation_max_m = s.separation_max_m.max((m[k] - sl[k]).norm());
+        }
+    }
+    s.growing_oscillation = growing;
+    s.energy = energy(tr, cfg);
+    if !s.finite {
+        s.max_tool_accel_rms_mps2 = f64::INFINITY;
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests;

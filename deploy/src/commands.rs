@@ -1,0 +1,132 @@
+//! What each `teleop` subcommand does, callable from tests: the binary parses flags into these
+//! requests and calls in ([`crate`]'s `bin/teleop.rs` is dispatch only).
+
+use anyhow::{bail, ensure, Context, Result};
+use setup::{RunRequest, Scenario, TeleopConfig};
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+/// Print to stdout; a closed pipe (`teleop config | head`) ends the output quietly.
+pub fn emit(text: &str) -> Result<()> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        r => Ok(r?),
+    }
+}
+
+/// A run's folder: `out` if given, else a fresh folder under `runs/` named after `stem`,
+/// created either way.
+pub fn out_dir(out: Option<PathBuf>, stem: &str) -> Result<PathBuf> {
+    let dir = match out {
+        Some(d) => d,
+        None => crate::run::fresh_dir(stem)?,
+    };
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    Ok(dir)
+}
+
+/// `teleop plan`: the processes' configuration files for `scenario` in `out`; returns what to
+/// tell the user.
+pub fn plan(scenario: Scenario, session: &str, duration: f64, cfg: TeleopConfig, out: &Path) -> Result<String> {
+    protocol::keys::check_session(session).context("--session")?;
+    ensure!(duration.is_finite() && duration >= 0.0, "--duration {duration}: must be >= 0");
+    let mut cfg = cfg;
+    scenario.adjust(&mut cfg);
+    cfg.validate()?;
+    let rig = setup::rig::build(scenario, &cfg)?;
+    // epoch 0: the processes agree on one when they are all up
+    let plan = setup::plan::plan(scenario, &cfg, &rig, session, duration, 0.0);
+    plan.write(scenario, out)?;
+    Ok(format!(
+        "wrote the {} plan for session '{session}' to {}: start {:?}; t = 0 comes {:.1} s after the last is up",
+        scenario.name(),
+        out.display(),
+        setup::plan::process_names(scenario),
+        teleop_zenoh::clock::MARGIN_MS as f64 / 1000.0
+    ))
+}
+
+/// `teleop clutch`: one command to both stations of `session`, once a station subscribes.
+pub fn clutch(pressed: bool, session: &str, timeout_s: f64, transport: &teleop_zenoh::TransportArgs) -> Result<()> {
+    ensure!(timeout_s.is_finite() && timeout_s > 0.0, "--timeout {timeout_s}: must be > 0");
+    let mut sender = teleop_zenoh::clutch::ClutchSender::open(transport, session)?;
+    if !sender.wait_matched(Duration::from_secs_f64(timeout_s)) {
+        bail!("no station of session '{session}' subscribes to its clutch within {timeout_s} s (give --connect to a station or router)");
+    }
+    sender.send(pressed)?;
+    // let the reliable put leave before the session closes
+    std::thread::sleep(Duration::from_millis(200));
+    Ok(())
+}
+
+/// `teleop model`: an arm model's tool pose and Jacobian at `q`.
+#[derive(Debug, serde::Serialize)]
+pub struct ModelReport {
+    pub model: String,
+    pub base: String,
+    pub tip: String,
+    pub joints: Vec<String>,
+    pub q: Vec<f64>,
+    /// Tool frame in the base: position (m) and rotation matrix (rows).
+    pub position: [f64; 3],
+    pub rotation: [[f64; 3]; 3],
+    /// Geometric Jacobian, 6 x n, rows [vx vy vz wx wy wz] in the base frame.
+    pub jacobian: Vec<Vec<f64>>,
+}
+
+/// The model: a URDF with its base and tip links, or the shipped PR2 arm `side`.
+pub fn model(urdf: Option<(&Path, &str, &str)>, side: itasc::pr2::Side, q: Vec<f64>) -> Result<ModelReport> {
+    let model = match urdf {
+        Some((path, base, tip)) => itasc::ArmModel::from_urdf_file(path, base, tip)?,
+        None => itasc::pr2::try_arm(side)?,
+    };
+    let q = nalgebra::DVector::from_vec(q);
+    if let Err(e) = model.check_dof(&q) {
+        bail!(
+            "--q: {e}; give {} comma-separated joint values in rad, e.g. --q {}",
+            model.dof(),
+            vec!["0"; model.dof()].join(",")
+        );
+    }
+    let (pose, jac) = model.fk_jacobian(&q);
+    let r = pose.rotation_matrix();
+    Ok(ModelReport {
+        model: model.name.clone(),
+        base: model.base.clone(),
+        tip: model.tip.clone(),
+        joints: model.joint_names(),
+        q: q.as_slice().to_vec(),
+        position: [pose.p.x, pose.p.y, pose.p.z],
+        rotation: [0, 1, 2].map(|i| [0, 1, 2].map(|j| r[(i, j)])),
+        jacobian: (0..6).map(|i| (0..q.len()).map(|j| jac[(i, j)]).collect()).collect(),
+    })
+}
+
+/// `teleop replay`: re-plot a recording; `out` defaults to a `replay/` folder beside it.
+pub fn replay(file: &Path, out: Option<PathBuf>) -> Result<PathBuf> {
+    let out = out.unwrap_or_else(|| file.parent().unwrap_or(Path::new(".")).join("replay"));
+    report::recording::replay(file, &out)
+}
+
+/// The sweep's request with its defaults: the machine's cores as jobs, a fresh folder.
+#[allow(clippy::too_many_arguments)]
+pub fn sweep_request(
+    base: RunRequest,
+    mode: setup::grid::Mode,
+    latencies_ms: Vec<f64>,
+    jitter_ms: f64,
+    loss: f64,
+    seeds: u64,
+    vary: Vec<setup::grid::Vary>,
+    jobs: Option<usize>,
+    out: Option<PathBuf>,
+) -> Result<setup::grid::SweepRequest> {
+    let out = match out {
+        Some(d) => d,
+        None => crate::run::fresh_dir(&format!("sweep-{}", base.scenario.name()))?,
+    };
+    let cores = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
+    Ok(setup::grid::SweepRequest { base, mode, latencies_ms, jitter_ms, loss, seeds, vary, out, jobs: jobs.unwrap_or(cores) })
+}

@@ -1,0 +1,69 @@
+//! The one watch loop of every real-time experiment (a run's processes, a soak, the compose
+//! stack): poll until the run's clock passes the end, Ctrl-C, or the experiment says it is
+//! done or failed; show progress meanwhile.
+
+use anyhow::Result;
+use setup::progress::Progress;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+use teleop_zenoh::RunClock;
+
+/// What one poll of the experiment found.
+pub enum Poll {
+    Go,
+    /// Nothing left to watch (every process exited).
+    Done,
+    Failed(String),
+}
+
+/// How a watch ended.
+#[derive(Debug, PartialEq, Eq)]
+pub enum Ended {
+    /// The clock passed the end, or the experiment was done.
+    Finished,
+    /// Ctrl-C.
+    Interrupted,
+    Failed(String),
+}
+
+pub struct Watch<'a> {
+    pub clock: RunClock,
+    /// The run's duration (progress), and how long past it to watch on, s.
+    pub duration_s: f64,
+    pub grace_s: f64,
+    pub every: Duration,
+    pub progress: &'a mut Progress,
+}
+
+impl Watch<'_> {
+    /// Poll `each(now)` every `every` until the end; `Err` from `each` ends the watch with it.
+    pub fn run(self, stop: &AtomicBool, mut each: impl FnMut(f64) -> Result<Poll>) -> Result<Ended> {
+        let ended = loop {
+            if stop.load(Ordering::Relaxed) {
+                break Ended::Interrupted;
+            }
+            if self.clock.now() >= self.duration_s + self.grace_s {
+                break Ended::Finished;
+            }
+            std::thread::sleep(self.every);
+            match each(self.clock.now())? {
+                Poll::Go => {}
+                Poll::Done => break Ended::Finished,
+                Poll::Failed(why) => break Ended::Failed(why),
+            }
+            self.progress.update(self.clock.now().clamp(0.0, self.duration_s));
+        };
+        self.progress.finish();
+        Ok(if stop.load(Ordering::Relaxed) { Ended::Interrupted } else { ended })
+    }
+}
+
+/// A process that exits before `duration_s - 0.5` fails the run (unless `expected`).
+pub fn early_exit(now: f64, duration_s: f64, exited: Option<(String, String)>, log_dir: &std::path::Path) -> Poll {
+    match exited {
+        Some((name, status)) if now < duration_s - 0.5 => {
+            Poll::Failed(format!("{name} exited early ({status}); see {}", log_dir.join(format!("{name}.log")).display()))
+        }
+        _ => Poll::Go,
+    }
+}

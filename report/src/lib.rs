@@ -1,0 +1,11 @@
+//! A run's outputs, from the analysis' numbers: the plots ([`plot`], [`fault_plot`],
+//! [`soak_plot`]), the run's folder ([`outputs`]), the MCAP recording ([`recording`]) and a
+//! sweep's tables ([`sweep_table`]).
+
+pub mod fault_plot;
+pub mod outputs;
+pub mod plot;
+pub mod recording;
+pub mod run;
+pub mod soak_plot;
+pub mod sweep_table;

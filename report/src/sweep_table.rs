@@ -1,0 +1,155 @@
+//! A sweep's outputs: `sweep.csv` (one row per point), `sweep.md` (the same as a table) and
+//! `sweep.png` (against latency; one line per `--vary` combination and seed, unstable points
+//! marked). The metric columns are [`analysis::metrics::FIGURES`], each declared once.
+
+use crate::plot::{PlotError, Series};
+use analysis::metrics::FIGURES;
+use analysis::sweep::Row;
+use anyhow::{Context, Result};
+use plotters::style::RGBColor;
+use setup::grid::SweepRequest;
+use std::fmt::Write as _;
+
+fn num(v: f64, digits: usize) -> String {
+    if v.is_finite() {
+        format!("{v:.digits$}")
+    } else {
+        "-".into()
+    }
+}
+
+fn vary_label(r: &Row) -> String {
+    r.vary.iter().map(|(k, v)| format!("{k}={v}")).collect::<Vec<_>>().join(" ")
+}
+
+pub fn csv(rows: &[Row]) -> String {
+    let keys: Vec<String> = rows.first().map(|r| r.vary.iter().map(|(k, _)| k.clone()).collect()).unwrap_or_default();
+    let mut s = String::from("latency_ms,jitter_ms,loss,seed");
+    for k in &keys {
+        let _ = write!(s, ",{k}");
+    }
+    s.push_str(",stable,ports_returned_max_j,channel_generated_j,oscillation_max_m");
+    for f in FIGURES {
+        let _ = write!(s, ",{}", f.key);
+    }
+    s.push_str(",dir\n");
+    for r in rows {
+        let _ = write!(s, "{},{},{},{}", r.latency_ms, r.jitter_ms, r.loss, r.seed);
+        for (_, v) in &r.vary {
+            let _ = write!(s, ",{v}");
+        }
+        let _ = write!(s, ",{},{:.6},{:.6},{:.6}", r.stable, r.ports_returned_max_j, r.channel_generated_j, r.oscillation_max_m);
+        for f in FIGURES {
+            let v = (f.get)(&r.metrics).unwrap_or(f64::NAN);
+            let _ = write!(s, ",{v:.0$}", f.digits);
+        }
+        let _ = writeln!(s, ",{}", r.dir);
+    }
+    s
+}
+
+pub fn markdown(req: &SweepRequest, rows: &[Row]) -> String {
+    let mut s = format!(
+        "# sweep: {} ({}), jitter {} ms, loss {}\n\n",
+        req.base.scenario.name(),
+        req.mode.name(),
+        req.jitter_ms,
+        req.loss
+    );
+    s.push_str("| latency ms | seed | settings | stable | returned J | channel J | oscillation mm |");
+    for f in FIGURES {
+        let _ = write!(s, " {} ({}) |", f.label, f.unit);
+    }
+    s.push_str("\n|---|---|---|---|---|---|---|");
+    s.push_str(&"---|".repeat(FIGURES.len()));
+    s.push('\n');
+    for r in rows {
+        let _ = write!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} |",
+            r.latency_ms,
+            r.seed,
+            vary_label(r),
+            if r.stable { "yes" } else { "**no**" },
+            num(r.ports_returned_max_j, 3),
+            num(r.channel_generated_j, 2),
+            num(r.oscillation_max_m * 1e3, 2),
+        );
+        for f in FIGURES {
+            let _ = write!(s, " {} |", num((f.get)(&r.metrics).unwrap_or(f64::NAN) * f.scale, 3));
+        }
+        s.push('\n');
+    }
+    s
+}
+
+const COLORS: [RGBColor; 8] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(255, 127, 14),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(23, 190, 207),
+    RGBColor(127, 127, 127),
+];
+
+pub fn plot(req: &SweepRequest, rows: &[Row], path: &std::path::Path) -> Result<(), PlotError> {
+    let mut groups: Vec<(String, Vec<&Row>)> = Vec::new();
+    for r in rows {
+        let label = format!("{} seed {}", vary_label(r), r.seed).trim().to_string();
+        match groups.iter_mut().find(|(l, _)| *l == label) {
+            Some((_, g)) => g.push(r),
+            None => groups.push((label, vec![r])),
+        }
+    }
+    let metric = |f: &dyn Fn(&Row) -> f64| -> Vec<Series> {
+        let mut out = Vec::new();
+        for (i, (label, g)) in groups.iter().enumerate() {
+            let color = COLORS[i % COLORS.len()];
+            out.push(Series {
+                label: label.clone(),
+                color,
+                width: 2,
+                points: g.iter().map(|r| (r.latency_ms, f(r))).collect(),
+            });
+            let bad: Vec<(f64, f64)> = g.iter().filter(|r| !r.stable).map(|r| (r.latency_ms, f(r))).collect();
+            if !bad.is_empty() {
+                out.push(Series { label: format!("{label}: unstable"), color, width: 0, points: bad });
+            }
+        }
+        out
+    };
+    let x = "one-way latency [ms]";
+    let mut panels = vec![
+        (
+            "energy handed back at the ports (log10)".to_string(),
+            x,
+            "log10 J".to_string(),
+            metric(&|r| r.ports_returned_max_j.max(1e-6).log10()),
+        ),
+        ("largest oscillation of a tool".to_string(), x, "mm".to_string(), metric(&|r| r.oscillation_max_m * 1e3)),
+    ];
+    for f in FIGURES.iter().filter(|f| f.plot) {
+        let get = |r: &Row| (f.get)(&r.metrics).unwrap_or(f64::NAN) * f.scale;
+        panels.push((f.label.to_string(), x, f.unit.to_string(), metric(&get)));
+    }
+    let title = format!(
+        "sweep: {} ({}), jitter {} ms, loss {}; crosses: unstable",
+        req.base.scenario.name(),
+        req.mode.name(),
+        req.jitter_ms,
+        req.loss
+    );
+    crate::plot::panels(path, &title, 2, &panels)
+}
+
+pub fn write(req: &SweepRequest, rows: &[Row]) -> Result<()> {
+    let d = &req.out;
+    std::fs::write(d.join("sweep.csv"), csv(rows)).with_context(|| format!("writing {}/sweep.csv", d.display()))?;
+    let md = markdown(req, rows);
+    std::fs::write(d.join("sweep.md"), &md).with_context(|| format!("writing {}/sweep.md", d.display()))?;
+    plot(req, rows, &d.join("sweep.png"))?;
+    println!("{md}");
+    Ok(())
+}

@@ -1,0 +1,115 @@
+//! A sweep's grid: one scenario over one-way latencies × seeds × any `--vary` keys, each point a
+//! whole run ([`run_request`]). Pure: what runs where, not the running (the launcher's).
+
+use crate::request::RunRequest;
+use anyhow::{bail, Result};
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mode {
+    InProcess,
+    Processes,
+    /// The delay in the link service between the two docker-compose sites.
+    Compose,
+}
+
+impl Mode {
+    pub fn name(self) -> &'static str {
+        match self {
+            Mode::InProcess => "in-process",
+            Mode::Processes => "processes",
+            Mode::Compose => "compose",
+        }
+    }
+}
+
+/// One `--vary KEY=V1,V2,...`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Vary {
+    pub key: String,
+    pub values: Vec<String>,
+}
+
+impl std::str::FromStr for Vary {
+    type Err = anyhow::Error;
+    fn from_str(s: &str) -> Result<Self> {
+        let Some((key, vals)) = s.split_once('=') else {
+            bail!("--vary {s}: expected KEY=V1,V2,... (e.g. loops.b.weight=1,0.5,0.1)")
+        };
+        let values: Vec<String> = vals.split(',').map(|v| v.trim().to_string()).filter(|v| !v.is_empty()).collect();
+        if key.trim().is_empty() || values.is_empty() {
+            bail!("--vary {s}: expected KEY=V1,V2,... with at least one value");
+        }
+        Ok(Self { key: key.trim().into(), values })
+    }
+}
+
+#[derive(Debug, Clone)]
+pub struct SweepRequest {
+    /// What every point shares: scenario, duration, rate, configuration file and `--set`s (its
+    /// channel, seed, output and mode are the sweep's per point).
+    pub base: RunRequest,
+    pub mode: Mode,
+    pub latencies_ms: Vec<f64>,
+    pub jitter_ms: f64,
+    pub loss: f64,
+    pub seeds: u64,
+    pub vary: Vec<Vary>,
+    pub out: PathBuf,
+    /// In-process points run at once (default: the cores).
+    pub jobs: usize,
+}
+
+/// One point of the grid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Point {
+    pub latency_ms: f64,
+    pub seed: u64,
+    /// The `--vary` settings of this point, `KEY=VALUE`.
+    pub vary: Vec<(String, String)>,
+}
+
+/// The grid: every latency × every `--vary` combination × seeds 1..=N.
+pub fn points(req: &SweepRequest) -> Vec<Point> {
+    let mut combos: Vec<Vec<(String, String)>> = vec![Vec::new()];
+    for v in &req.vary {
+        combos = combos
+            .iter()
+            .flat_map(|c| v.values.iter().map(move |x| [c.clone(), vec![(v.key.clone(), x.clone())]].concat()))
+            .collect();
+    }
+    let mut out = Vec::new();
+    for combo in &combos {
+        for &latency_ms in &req.latencies_ms {
+            for seed in 1..=req.seeds {
+                out.push(Point { latency_ms, seed, vary: combo.clone() });
+            }
+        }
+    }
+    out
+}
+
+pub fn point_dir(req: &SweepRequest, k: usize, p: &Point) -> PathBuf {
+    let mut name = format!("{k:03}-lat{}-seed{}", p.latency_ms, p.seed);
+    for (key, v) in &p.vary {
+        let short = key.rsplit('.').next().unwrap_or(key);
+        name.push_str(&format!("-{short}{v}"));
+    }
+    req.out.join(name.replace(['/', ' ', '"'], "_"))
+}
+
+pub fn run_request(req: &SweepRequest, p: &Point, dir: &Path) -> RunRequest {
+    let mut r = req.base.clone();
+    r.in_process = req.mode == Mode::InProcess;
+    r.sets.extend(p.vary.iter().map(|(k, v)| format!("{k}={v}")));
+    r.seed = Some(p.seed);
+    if req.mode != Mode::Compose {
+        r.latency_ms = Some(p.latency_ms);
+        r.jitter_ms = Some(req.jitter_ms);
+        r.loss = Some(req.loss);
+    }
+    r.out = Some(dir.to_path_buf());
+    r.progress = false;
+    r
+}
+

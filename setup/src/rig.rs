@@ -1,0 +1,177 @@
+//! The paper's experiments (Sec. V, equations.md §6) and the two checks of its formulas
+//! (eqs. 16 and 20), as set-ups of the same stations, arms and world.
+
+use crate::config::TeleopConfig;
+use crate::settings::axis;
+use itasc::pose::Pose;
+use itasc::{pr2, Invalid};
+use nalgebra::{DVector, Vector3};
+use serde::Serialize;
+use sim_arm::{ArmNode, ArmSim, Hand, HandMotion, Object, World};
+use station::{NodeSettings, Station, StationNode};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Scenario {
+    /// Fig. 4: master only, loop b only, the operator draws circles.
+    Backdrive,
+    /// Fig. 5: circles, the slave touches the object from about t = 30 s.
+    Teleop,
+    /// Fig. 6: the slave's virtual fixture leaves only x free; contact from about t = 50 s.
+    Fixture,
+    /// Eq. 16: loop b only, real arm held still, simulated robot starts a few cm away.
+    Admittance,
+    /// Eq. 20: both real arms held still (master pushed with a known force, slave on the object).
+    Stiffness,
+    /// Loop f: the stiffness set-up with the master pushed at twice the slave's force limit.
+    #[serde(rename = "force-limit")]
+    ForceLimit,
+}
+
+impl Scenario {
+    pub fn name(self) -> &'static str {
+        match self {
+            Scenario::Backdrive => "backdrive",
+            Scenario::Teleop => "teleop",
+            Scenario::Fixture => "fixture",
+            Scenario::Admittance => "admittance",
+            Scenario::Stiffness => "stiffness",
+            Scenario::ForceLimit => "force-limit",
+        }
+    }
+
+    pub fn default_duration_s(self) -> f64 {
+        match self {
+            Scenario::Backdrive => 30.0,
+            Scenario::Teleop => 60.0,
+            Scenario::Fixture => 80.0,
+            Scenario::Admittance => 1.0,
+            Scenario::Stiffness => 20.0,
+            Scenario::ForceLimit => 20.0,
+        }
+    }
+
+    /// What the scenario itself sets in the configuration: the force-limit scenario turns loop f
+    /// on at `scenario.force_limit_n` (unless `scenario.force_limit_on = false`, its control run).
+    pub fn adjust(self, cfg: &mut TeleopConfig) {
+        if self == Scenario::ForceLimit && cfg.scenario.force_limit_on {
+            cfg.loops.f.threshold_n = cfg.scenario.force_limit_n;
+        }
+    }
+
+    pub fn has_slave(self) -> bool {
+        !matches!(self, Scenario::Backdrive | Scenario::Admittance)
+    }
+}
+
+/// Everything a run ticks: the station nodes and the arm nodes they drive.
+pub struct Rig {
+    pub scenario: Scenario,
+    pub master: StationNode,
+    pub m_arm: ArmNode,
+    pub slave: Option<(StationNode, ArmNode)>,
+}
+
+/// A scenario that cannot be set up with this configuration.
+#[derive(Debug, thiserror::Error)]
+pub enum RigError {
+    #[error(transparent)]
+    Invalid(#[from] Invalid),
+    #[error("{0}")]
+    Arm(#[from] sim_arm::ArmError),
+    #[error("arm model: {0}")]
+    Model(#[from] itasc::ModelError),
+    #[error("admittance: cannot place the simulated tool {gap} m away (IK error {err:.2e} m)")]
+    Unreachable { gap: f64, err: f64 },
+}
+
+fn teleop_shift(cfg: &TeleopConfig, at: f64) -> (Vector3<f64>, f64, f64) {
+    let reg = cfg.master.registration.pose();
+    (reg.r * Vector3::x() * cfg.scenario.contact_shift_m, at, cfg.scenario.contact_ramp_s)
+}
+
+/// The node settings of a station: its incoming channel, and where its simulated robot starts.
+pub fn node_settings(scenario: Scenario, cfg: &TeleopConfig, channel: station::ChannelConfig) -> NodeSettings {
+    NodeSettings {
+        rate_hz: cfg.rate_hz,
+        kq: cfg.arm.kq.clone(),
+        supervision: cfg.supervision,
+        channel,
+        // the admittance check starts the simulated robot away from the arm on purpose
+        start_from_arm: scenario != Scenario::Admittance,
+        teleop: cfg.teleop,
+        coupling: station::passivity::Coupling::of(&cfg.loops),
+    }
+}
+
+pub fn build(scenario: Scenario, cfg: &TeleopConfig) -> Result<Rig, RigError> {
+    let m_model = pr2::try_arm(cfg.master.side)?;
+    let s_model = pr2::try_arm(cfg.slave.side)?;
+    let m_q0 = DVector::from_column_slice(&cfg.master.q0);
+    let m_anchor = m_model.fk(&m_q0);
+    let solver = cfg.solver.to_core();
+    let sc = &cfg.scenario;
+    let circles = |shift: (Vector3<f64>, f64, f64)| HandMotion::Circles {
+        radius: cfg.hand.radius_m,
+        period_s: cfg.hand.period_s,
+        ramp_s: cfg.hand.ramp_s,
+        shift: shift.0,
+        shift_at_s: shift.1,
+        shift_ramp_s: shift.2,
+    };
+    let (motion, grasp) = match scenario {
+        Scenario::Backdrive => (circles((Vector3::zeros(), 0.0, 0.0)), cfg.hand.grasp),
+        Scenario::Teleop => (circles(teleop_shift(cfg, sc.teleop_contact_s)), cfg.hand.grasp),
+        Scenario::Fixture => (circles(teleop_shift(cfg, sc.fixture_contact_s)), cfg.hand.grasp),
+        Scenario::Admittance => (HandMotion::Hold { offset: Vector3::zeros() }, sc.hold_grasp),
+        Scenario::Stiffness | Scenario::ForceLimit => {
+            let (f, ramp_s) = match scenario {
+                Scenario::Stiffness => (sc.stiffness_force_n, 1.0),
+                _ => (sc.force_limit_push * sc.force_limit_n, sc.force_limit_ramp_s),
+            };
+            let f = cfg.master.registration.pose().r * axis("scenario.stiffness_axis", &sc.stiffness_axis)? * f;
+            (HandMotion::Force { force: f, ramp_s }, cfg.hand.grasp)
+        }
+    };
+    let m_world = World { hand: Some(Hand { grasp, motion, anchor: m_anchor }), object: None };
+    let m_arm = ArmSim::new(m_model.clone(), cfg.arm.clone(), m_q0.clone(), m_world)?;
+
+    let mut sim_q0 = m_q0.clone();
+    if scenario == Scenario::Admittance {
+        let gap = cfg.master.registration.pose().r
+            * axis("scenario.admittance_axis", &sc.admittance_axis)?
+            * sc.admittance_gap_m;
+        let target = Pose::new(m_anchor.p + gap, m_anchor.r);
+        let (q, err) = m_model.inverse_kinematics(&m_q0, &target, 100);
+        if err.is_nan() || err > 1e-6 {
+            return Err(RigError::Unreachable { gap: sc.admittance_gap_m, err });
+        }
+        sim_q0 = q;
+    }
+    let mut m_arm_cfg = cfg.master.clone();
+    m_arm_cfg.q0 = sim_q0.as_slice().to_vec();
+    let master: Station =
+        station::roles::master(m_model, &m_arm_cfg, &cfg.arm.kq, &cfg.loops, solver, scenario.has_slave());
+    let master = StationNode::new(master, node_settings(scenario, cfg, cfg.channel.to_master));
+
+    let slave = if scenario.has_slave() {
+        let s_q0 = DVector::from_column_slice(&cfg.slave.q0);
+        let object = match scenario {
+            Scenario::Stiffness | Scenario::ForceLimit => {
+                let reg = cfg.slave.registration.pose();
+                let a = reg.r * axis("scenario.stiffness_axis", &sc.stiffness_axis)?;
+                let p = s_model.fk(&s_q0).p + a * sc.stiffness_object_gap_m;
+                Object { point: p.into(), normal: (-a).into(), ..cfg.object }
+            }
+            _ => cfg.object,
+        };
+        let world = World { hand: None, object: Some(object) };
+        let s_arm = ArmSim::new(s_model.clone(), cfg.arm.clone(), s_q0, world)?;
+        let st =
+            station::roles::slave(s_model, &cfg.slave, &cfg.arm.kq, &cfg.loops, solver, scenario == Scenario::Fixture);
+        Some((StationNode::new(st, node_settings(scenario, cfg, cfg.channel.to_slave)), ArmNode::new(s_arm)))
+    } else {
+        None
+    };
+    Ok(Rig { scenario, master, m_arm: ArmNode::new(m_arm), slave })
+}

@@ -1,0 +1,147 @@
+//! The station's supervision as one state machine: its modes ([`Mode`]), the events that move
+//! it ([`Event`]) and the one function that decides ([`next`]). Pure; time is an input.
+//!
+//! ```text
+//!            peer present                 ramp over and loop a's pull < cap
+//!   Alone ───────────────▶ Engaging ─────────────────────────────────────▶ Engaged
+//!     ▲  ◀──── peer gone (a loss) ─────┘ ◀──────────── peer gone (a loss) ───┘
+//!     │
+//!     └── release ── Clutched ◀── press (here), or the slave's peer says it is clutched (any mode)
+//! ```
+//!
+//! - **Alone**: no peer pose within `peer_timeout_s`. Loop a is out; the master is backdrivable
+//!   alone, a station that holds on loss (the slave) holds still at its arm's joints.
+//! - **Engaging { since }**: the peer is present and loop a pulls, the simulated tool's speed
+//!   capped at `ramp_max_speed`, until `ramp_s` has passed since `since` *and* loop a's own pull
+//!   (`Kp,a |p_error|`) is below the cap, so that lifting the cap is not a jump either.
+//! - **Engaged { since }**: loop a pulls uncapped (`since`: when the engagement began).
+//! - **Clutched { own, peer }**: the clutch is pressed here (`own`) or, at the slave, at the
+//!   master (`peer`, from its pose's flag). Loop a is out and no loss is counted. The master
+//!   takes its clutch offset anew at the next engagement (`Alone { retake_offset }`), so that
+//!   neither arm jumps.
+//!
+//! Every decision about engagement, hold, clutch and the watchdog is made in [`next`]; the node
+//! only feeds it events and does what the mode says. The node sends a status on every change.
+
+use protocol::Role;
+use serde::{Deserialize, Serialize};
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum Mode {
+    Alone { retake_offset: bool },
+    Engaging { since: f64 },
+    Engaged { since: f64 },
+    Clutched { own: bool, peer: bool },
+}
+
+/// What the machine reacts to.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Event {
+    /// This station's clutch command arrived (`pressed` or released).
+    Clutch { pressed: bool },
+    /// A step's view of the link at time `t`, before the controller runs: is the peer's newest
+    /// pose fresh, and does it say the peer is clutched.
+    Link { t: f64, present: bool, peer_clutched: bool },
+    /// After the controller ran at time `t`: loop a's pull on the simulated tool (m/s), if it
+    /// was active.
+    Pulled { t: f64, pull: Option<f64> },
+}
+
+/// What the node has to do because of a transition, besides following the new mode.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Actions {
+    /// Take the clutch offset between the two stations now (the master, after a release).
+    pub take_offset: bool,
+    /// An engagement was lost to the watchdog (the peer went silent).
+    pub lost: bool,
+}
+
+/// The constants the transitions use.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ModeConfig {
+    pub role: Role,
+    /// The engagement ramp: duration (s) and the tool-speed cap during it (m/s).
+    pub ramp_s: f64,
+    pub ramp_max_speed: f64,
+}
+
+impl Mode {
+    /// The mode a station starts in.
+    pub const START: Mode = Mode::Alone { retake_offset: false };
+
+    /// Loop a follows the peer.
+    pub fn follows(self) -> bool {
+        matches!(self, Mode::Engaging { .. } | Mode::Engaged { .. })
+    }
+
+    /// The clutch is pressed at this station.
+    pub fn own_clutch(self) -> bool {
+        matches!(self, Mode::Clutched { own: true, .. })
+    }
+
+    /// The wire's name for the mode.
+    pub fn wire(self) -> protocol::StationMode {
+        match self {
+            Mode::Alone { .. } => protocol::StationMode::Alone,
+            Mode::Engaging { .. } => protocol::StationMode::Engaging,
+            Mode::Engaged { .. } => protocol::StationMode::Engaged,
+            Mode::Clutched { .. } => protocol::StationMode::Clutched,
+        }
+    }
+
+    /// Progress of the engagement's ramp at `t`, in [0, 1] (0 while not following).
+    pub fn ramp_progress(self, t: f64, ramp_s: f64) -> f64 {
+        match self {
+            Mode::Engaging { since } | Mode::Engaged { since } if ramp_s > 0.0 => ((t - since) / ramp_s).clamp(0.0, 1.0),
+            Mode::Engaging { .. } | Mode::Engaged { .. } => 1.0,
+            _ => 0.0,
+        }
+    }
+}
+
+/// The one transition function: the mode after `event` in `mode`, and what to do.
+pub fn next(mode: Mode, event: Event, cfg: &ModeConfig) -> (Mode, Actions) {
+    let none = Actions::default();
+    let master = cfg.role == Role::Master;
+    match (mode, event) {
+        // the clutch here
+        (Mode::Clutched { peer, .. }, Event::Clutch { pressed: true }) => (Mode::Clutched { own: true, peer }, none),
+        (_, Event::Clutch { pressed: true }) => (Mode::Clutched { own: true, peer: false }, none),
+        (Mode::Clutched { own: true, peer: true }, Event::Clutch { pressed: false }) => {
+            (Mode::Clutched { own: false, peer: true }, none)
+        }
+        (Mode::Clutched { own: true, peer: false }, Event::Clutch { pressed: false }) => {
+            (Mode::Alone { retake_offset: master }, none)
+        }
+        (m, Event::Clutch { pressed: false }) => (m, none),
+        // the slave follows the master's clutch (the master ignores the slave's flag)
+        (Mode::Clutched { own, .. }, Event::Link { peer_clutched: true, .. }) if !master => {
+            (Mode::Clutched { own, peer: true }, none)
+        }
+        (_, Event::Link { peer_clutched: true, .. }) if !master => (Mode::Clutched { own: false, peer: true }, none),
+        (Mode::Clutched { own: true, .. }, Event::Link { .. }) => (Mode::Clutched { own: true, peer: false }, none),
+        (Mode::Clutched { own: false, .. }, Event::Link { t, present, .. }) => {
+            next(Mode::Alone { retake_offset: master }, Event::Link { t, present, peer_clutched: false }, cfg)
+        }
+        // the watchdog
+        (Mode::Engaging { .. } | Mode::Engaged { .. }, Event::Link { present: false, .. }) => {
+            (Mode::Alone { retake_offset: false }, Actions { lost: true, ..none })
+        }
+        (Mode::Alone { .. }, Event::Link { present: false, .. }) => (mode, none),
+        // engagement
+        (Mode::Alone { retake_offset }, Event::Link { t, present: true, .. }) => {
+            let m = if cfg.ramp_s > 0.0 { Mode::Engaging { since: t } } else { Mode::Engaged { since: t } };
+            (m, Actions { take_offset: retake_offset, ..none })
+        }
+        (Mode::Engaging { .. } | Mode::Engaged { .. }, Event::Link { present: true, .. }) => (mode, none),
+        (Mode::Engaging { since }, Event::Pulled { t, pull: Some(p) })
+            if t - since >= cfg.ramp_s && p < cfg.ramp_max_speed =>
+        {
+            (Mode::Engaged { since }, none)
+        }
+        (m, Event::Pulled { .. }) => (m, none),
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,106 @@
+//! The transition table: every event in every mode, for both roles.
+
+use super::*;
+
+const CFG_M: ModeConfig = ModeConfig { role: Role::Master, ramp_s: 2.0, ramp_max_speed: 0.05 };
+const CFG_S: ModeConfig = ModeConfig { role: Role::Slave, ramp_s: 2.0, ramp_max_speed: 0.05 };
+
+const ALONE: Mode = Mode::Alone { retake_offset: false };
+const ALONE_R: Mode = Mode::Alone { retake_offset: true };
+const ENGAGING: Mode = Mode::Engaging { since: 10.0 };
+const ENGAGED: Mode = Mode::Engaged { since: 10.0 };
+const CL_OWN: Mode = Mode::Clutched { own: true, peer: false };
+const CL_PEER: Mode = Mode::Clutched { own: false, peer: true };
+const CL_BOTH: Mode = Mode::Clutched { own: true, peer: true };
+
+const PRESS: Event = Event::Clutch { pressed: true };
+const RELEASE: Event = Event::Clutch { pressed: false };
+/// The link at t = 11 (1 s into an engagement begun at 10; the ramp is 2 s).
+const PRESENT: Event = Event::Link { t: 11.0, present: true, peer_clutched: false };
+const GONE: Event = Event::Link { t: 11.0, present: false, peer_clutched: false };
+const PRESENT_CL: Event = Event::Link { t: 11.0, present: true, peer_clutched: true };
+const GONE_CL: Event = Event::Link { t: 11.0, present: false, peer_clutched: true };
+/// Loop a's pull during the ramp and after it, below and above the 0.05 m/s cap, and inactive.
+const PULL_EARLY_LOW: Event = Event::Pulled { t: 11.0, pull: Some(0.01) };
+const PULL_LATE_LOW: Event = Event::Pulled { t: 12.0, pull: Some(0.01) };
+const PULL_LATE_HIGH: Event = Event::Pulled { t: 12.5, pull: Some(0.2) };
+const PULL_NONE: Event = Event::Pulled { t: 12.5, pull: None };
+
+const MODES: [Mode; 7] = [ALONE, ALONE_R, ENGAGING, ENGAGED, CL_OWN, CL_PEER, CL_BOTH];
+const EVENTS: [Event; 10] =
+    [PRESS, RELEASE, PRESENT, GONE, PRESENT_CL, GONE_CL, PULL_EARLY_LOW, PULL_LATE_LOW, PULL_LATE_HIGH, PULL_NONE];
+
+const NONE: Actions = Actions { take_offset: false, lost: false };
+const OFFSET: Actions = Actions { take_offset: true, lost: false };
+const LOST: Actions = Actions { take_offset: false, lost: true };
+
+/// The expected row for `(mode, event)` at the master and at the slave, written out by hand.
+fn expected(mode: Mode, event: Event) -> [(Mode, Actions); 2] {
+    let new_at = |t: f64| Mode::Engaging { since: t };
+    let both = |x: (Mode, Actions)| [x, x];
+    match (mode, event) {
+        (_, PRESS) if matches!(mode, Mode::Clutched { peer: true, .. }) => both((CL_BOTH, NONE)),
+        (_, PRESS) => both((CL_OWN, NONE)),
+        (CL_OWN, RELEASE) => [(ALONE_R, NONE), (ALONE, NONE)],
+        (CL_BOTH, RELEASE) => both((CL_PEER, NONE)),
+        (m, RELEASE) => both((m, NONE)),
+        // the master ignores its peer's clutch flag; the slave is clutched by it in any mode
+        (ALONE, PRESENT) => both((new_at(11.0), NONE)),
+        (ALONE_R, PRESENT) => both((new_at(11.0), OFFSET)),
+        (ALONE, PRESENT_CL) => [(new_at(11.0), NONE), (CL_PEER, NONE)],
+        (ALONE_R, PRESENT_CL) => [(new_at(11.0), OFFSET), (CL_PEER, NONE)],
+        (ALONE | ALONE_R, GONE) => both((mode, NONE)),
+        (ALONE | ALONE_R, GONE_CL) => [(mode, NONE), (CL_PEER, NONE)],
+        (ENGAGING | ENGAGED, PRESENT) => both((mode, NONE)),
+        (ENGAGING | ENGAGED, PRESENT_CL) => [(mode, NONE), (CL_PEER, NONE)],
+        (ENGAGING | ENGAGED, GONE) => both((ALONE, LOST)),
+        (ENGAGING | ENGAGED, GONE_CL) => [(ALONE, LOST), (CL_PEER, NONE)],
+        (CL_OWN | CL_BOTH, PRESENT | GONE) => both((CL_OWN, NONE)),
+        (CL_OWN | CL_BOTH, PRESENT_CL | GONE_CL) => [(CL_OWN, NONE), (CL_BOTH, NONE)],
+        // the peer let go: engage at once if it is there (no loss counted either way)
+        (CL_PEER, PRESENT) => [(new_at(11.0), OFFSET), (new_at(11.0), NONE)],
+        (CL_PEER, GONE) => [(ALONE_R, NONE), (ALONE, NONE)],
+        (CL_PEER, PRESENT_CL) => [(new_at(11.0), OFFSET), (CL_PEER, NONE)],
+        (CL_PEER, GONE_CL) => [(ALONE_R, NONE), (CL_PEER, NONE)],
+        // the cap lifts only after the ramp with loop a's pull below it
+        (ENGAGING, PULL_LATE_LOW) => both((ENGAGED, NONE)),
+        (m, Event::Pulled { .. }) => both((m, NONE)),
+        _ => unreachable!("{mode:?} {event:?}"),
+    }
+}
+
+#[test]
+fn every_event_in_every_mode() {
+    let mut rows = 0;
+    for mode in MODES {
+        for event in EVENTS {
+            let [m, s] = expected(mode, event);
+            assert_eq!(next(mode, event, &CFG_M), m, "master: {mode:?} on {event:?}");
+            assert_eq!(next(mode, event, &CFG_S), s, "slave: {mode:?} on {event:?}");
+            rows += 2;
+        }
+    }
+    assert_eq!(rows, 140);
+}
+
+#[test]
+fn no_ramp_engages_uncapped_and_the_ramp_reports_progress() {
+    let cfg = ModeConfig { ramp_s: 0.0, ..CFG_S };
+    assert_eq!(next(ALONE, PRESENT, &cfg).0, Mode::Engaged { since: 11.0 });
+    assert_eq!(ENGAGING.ramp_progress(11.0, 2.0), 0.5);
+    assert_eq!(ENGAGED.ramp_progress(13.0, 2.0), 1.0);
+    assert_eq!(ENGAGED.ramp_progress(13.0, 0.0), 1.0);
+    assert_eq!(CL_OWN.ramp_progress(13.0, 2.0), 0.0);
+    assert_eq!(ALONE.ramp_progress(13.0, 2.0), 0.0);
+}
+
+#[test]
+fn the_wire_names_and_the_flags() {
+    use protocol::StationMode as W;
+    let wire: Vec<W> = MODES.iter().map(|m| m.wire()).collect();
+    assert_eq!(wire, [W::Alone, W::Alone, W::Engaging, W::Engaged, W::Clutched, W::Clutched, W::Clutched]);
+    let follows: Vec<bool> = MODES.iter().map(|m| m.follows()).collect();
+    assert_eq!(follows, [false, false, true, true, false, false, false]);
+    let own: Vec<bool> = MODES.iter().map(|m| m.own_clutch()).collect();
+    assert_eq!(own, [false, false, false, false, true, false, true]);
+}

@@ -1,0 +1,128 @@
+//! The station node's ports, whatever carries them: the peer's poses in, this station's pose out,
+//! its status out, the clutch in. A transport implements [`Ports`]; the Zenoh adapter
+//! (`teleop-zenoh`) is one, the in-memory [`Bus`] that the virtual-time harness and the tests use
+//! is another, and a ROS 2 bridge or an operator console plugs in beside them without touching
+//! the node. The joint interface is the other seam (`protocol::JointInterface`).
+//!
+//! A driver's tick is always the same three moves: [`Inbox::fill`] from the ports, the node's
+//! `tick_into` on [`Inbox::inputs`], then [`deliver`] what it produced.
+
+use crate::node::{Inputs, Tick};
+use protocol::{ClutchCmd, JointMeasurement, PoseMsg, Role, StationStatus};
+
+/// A station's network ports.
+pub trait Ports {
+    type Error: std::fmt::Display;
+    /// Append the peer poses that arrived since the last call, each with its arrival time on
+    /// the run's clock.
+    fn recv_poses(&mut self, into: &mut Vec<(PoseMsg, f64)>);
+    /// Peer payloads the transport's decoder refused so far.
+    fn poses_rejected(&self) -> u64;
+    /// The newest clutch command that arrived since the last call.
+    fn recv_clutch(&mut self) -> Option<ClutchCmd>;
+    /// Send this station's pose (`now`: the sender's clock at the send).
+    fn send_pose(&mut self, now: f64, pose: &PoseMsg) -> Result<(), Self::Error>;
+    fn send_status(&mut self, now: f64, status: &StationStatus) -> Result<(), Self::Error>;
+}
+
+/// What a driver gathered from its ports for one tick (buffers reused: no allocation once warm).
+#[derive(Debug, Default)]
+pub struct Inbox {
+    pub poses: Vec<(PoseMsg, f64)>,
+    pub clutch: Option<ClutchCmd>,
+    pub rejected: u64,
+}
+
+impl Inbox {
+    /// Take what arrived since the last tick.
+    pub fn fill<P: Ports>(&mut self, ports: &mut P) {
+        self.poses.clear();
+        ports.recv_poses(&mut self.poses);
+        self.clutch = ports.recv_clutch();
+        self.rejected = ports.poses_rejected();
+    }
+
+    /// The node's inputs: this inbox and the newest measurement with its arrival time.
+    pub fn inputs<'a>(&'a self, measurement: Option<(&'a JointMeasurement, f64)>) -> Inputs<'a> {
+        Inputs { measurement, peer_poses: &self.poses, poses_rejected: self.rejected, clutch: self.clutch }
+    }
+}
+
+/// Send what a tick produced: the pose, then the status (the setpoint goes to the joint
+/// interface, the row to the trace: the driver's).
+pub fn deliver<P: Ports>(ports: &mut P, now: f64, tick: &Tick) -> Result<(), P::Error> {
+    if let Some(p) = &tick.pose {
+        ports.send_pose(now, p)?;
+    }
+    if let Some(s) = &tick.status {
+        ports.send_status(now, s)?;
+    }
+    Ok(())
+}
+
+/// The two stations' ports in memory: each pose sent by one station arrives at the other at its
+/// send time (the node's injected channel delays it), a clutch command is handed to both, and
+/// the statuses are counted and the newest kept. Deterministic, allocation-free once warm; for
+/// virtual time and tests.
+#[derive(Debug, Default)]
+pub struct Bus {
+    to_master: Vec<(PoseMsg, f64)>,
+    to_slave: Vec<(PoseMsg, f64)>,
+    clutch: [Option<ClutchCmd>; 2],
+    /// Statuses each station sent (index: `Role as usize`), and the newest of each.
+    pub statuses: [u64; 2],
+    pub last_status: [Option<StationStatus>; 2],
+}
+
+impl Bus {
+    /// The ports of the station with `role`.
+    pub fn ports(&mut self, role: Role) -> BusPorts<'_> {
+        BusPorts { bus: self, role }
+    }
+
+    /// An operator's clutch command, for both stations.
+    pub fn clutch(&mut self, cmd: ClutchCmd) {
+        self.clutch = [Some(cmd); 2];
+    }
+}
+
+/// One station's view of a [`Bus`].
+pub struct BusPorts<'a> {
+    bus: &'a mut Bus,
+    role: Role,
+}
+
+impl Ports for BusPorts<'_> {
+    type Error = std::convert::Infallible;
+
+    fn recv_poses(&mut self, into: &mut Vec<(PoseMsg, f64)>) {
+        let q = match self.role {
+            Role::Master => &mut self.bus.to_master,
+            Role::Slave => &mut self.bus.to_slave,
+        };
+        into.append(q);
+    }
+
+    fn poses_rejected(&self) -> u64 {
+        0
+    }
+
+    fn recv_clutch(&mut self) -> Option<ClutchCmd> {
+        self.bus.clutch[self.role as usize].take()
+    }
+
+    fn send_pose(&mut self, now: f64, pose: &PoseMsg) -> Result<(), Self::Error> {
+        match self.role {
+            Role::Master => self.bus.to_slave.push((*pose, now)),
+            Role::Slave => self.bus.to_master.push((*pose, now)),
+        }
+        Ok(())
+    }
+
+    fn send_status(&mut self, _now: f64, status: &StationStatus) -> Result<(), Self::Error> {
+        let i = self.role as usize;
+        self.bus.statuses[i] += 1;
+        self.bus.last_status[i] = Some(status.clone());
+        Ok(())
+    }
+}

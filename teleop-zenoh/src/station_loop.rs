@@ -1,0 +1,98 @@
+//! The station process's driver: the run's clock and Zenoh around one [`StationNode`], its
+//! ports the Zenoh ones ([`ZenohPorts`]). Reads the newest arm measurement and then the peer
+//! poses that arrived (in that order, so a pose
+//! published before a measurement is seen with it), ticks the node, sends what it produced, and
+//! streams the trace row to its file. Wakes on the arm's measurement (the subscriber's
+//! [`crate::net::Signal`]), not on a polling sleep, and measures its period jitter, the
+//! measurements it missed, and the age of the peer poses it used ([`crate::timing`]).
+
+use crate::joints::ZenohJoints;
+use crate::net::NetError;
+use crate::ports::ZenohPorts;
+use crate::time::RunClock;
+use crate::timing::{Histogram, PeriodMeter};
+use crate::tracefile::TraceFile;
+use protocol::JointInterface;
+use station::ports::{deliver, Inbox, Ports};
+use station::{StationNode, StationProcessConfig, StationReport, Tick};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+pub fn run(
+    cfg: &StationProcessConfig,
+    mut node: StationNode,
+    z: &zenoh::Session,
+    clock: RunClock,
+    shutdown: &Arc<AtomicBool>,
+    mut file: Option<TraceFile>,
+    window_s: f64,
+) -> Result<StationReport, NetError> {
+    let role = node.station.role;
+    let mut joints = ZenohJoints::declare(z, &cfg.session, cfg.arm.side.name(), clock)?;
+    let mut ports = ZenohPorts::declare(z, &cfg.session, role, clock)?;
+    clock.sleep_until(0.0);
+    crate::timing::tight_timer_slack();
+    tracing::info!(role = role.name(), session = %cfg.session, "station running");
+    let mut inbox = Inbox::default();
+    let (mut names, mut step_us) = (Vec::new(), Histogram::new());
+    let period = 1.0 / cfg.rate_hz;
+    let (mut meter, mut pose_age) = (PeriodMeter::new(period), Histogram::new());
+    let started_at = Instant::now();
+    let mut window = crate::timing::Window::new(role.name(), window_s, period);
+    // Event-driven: wake on the arm's measurement. Without one for a period (the arm silent),
+    // tick anyway: the node holds, republishes its pose, and its status stays due.
+    let wait = Duration::from_secs_f64(period);
+    let (mut seen, mut last_seq) = (0u64, None::<u64>);
+    let mut tick = Tick::default();
+    let end = cfg.run.duration_s;
+    while !shutdown.load(Ordering::Relaxed) && (end <= 0.0 || clock.now() < end) {
+        seen = joints.arrivals.wait_past(seen, wait);
+        let now = clock.now();
+        let meas = joints.read();
+        inbox.fill(&mut ports);
+        let started = Instant::now();
+        node.tick_into(now, inbox.inputs(meas.as_ref().map(|(m, a)| (m, *a))), &mut tick);
+        if let Some(sp) = &tick.setpoint {
+            let us = started.elapsed().as_secs_f64() * 1e6;
+            step_us.record(us);
+            window.step_us.record(us);
+            joints.write(sp).unwrap_or_else(|e| tracing::warn!("{e}"));
+            let seq = meas.as_ref().map_or(0, |(m, _)| m.seq);
+            let skipped = last_seq.map_or(0, |l| seq.saturating_sub(l + 1));
+            last_seq = Some(seq);
+            let wall = started_at.elapsed().as_secs_f64();
+            meter.cycle(wall, skipped);
+            window.cycle(wall, skipped, now);
+            if let Some(stamp) = tick.peer_stamp {
+                // from the peer's publication: a pose is stamped for one period after it
+                pose_age.record((now - (stamp - period)) * 1e6);
+            }
+        }
+        if let Some(s) = tick.status.as_mut() {
+            s.timing = meter.figures(None, Some(&pose_age));
+        }
+        deliver(&mut ports, now, &tick).unwrap_or_else(|e| tracing::warn!("{e}"));
+        if let Some(row) = &tick.row {
+            if names.is_empty() {
+                names = node.columns().to_vec();
+            }
+            // streamed: the process keeps no trace in memory
+            if let Some(f) = file.as_mut() {
+                f.push(&names, row);
+            }
+        }
+    }
+    if let Some(f) = file.as_mut() {
+        f.finish();
+    }
+    let mut report = node.report();
+    report.poses_rejected = ports.poses_rejected();
+    report.measurements_rejected = joints.measurements.rejected();
+    report.step_us_p50 = step_us.percentile(0.5);
+    report.step_us_p99 = step_us.percentile(0.99);
+    report.timing = meter.figures(None, Some(&pose_age));
+    report.interrupted = end > 0.0 && clock.now() < end;
+    tracing::info!(role = role.name(), cycles = report.cycles, "station stopped");
+    Ok(report)
+}

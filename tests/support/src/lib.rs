@@ -1,0 +1,153 @@
+//! What the integration tests share, once: a [`PoseMsg`] builder, a run in virtual time with
+//! its typed [`Summary`] (and the JSON it was written as), a typed summary.json reader, waits
+//! with timeouts, tolerances, and the series helpers of the analysis. No Zenoh: the
+//! virtual-time test binary links none; the processes' binary passes its launcher in
+//! ([`run_by`]).
+
+pub use analysis::series::v3;
+pub use analysis::Summary;
+use protocol::{PoseMsg, Role};
+use report::run::RunOutput;
+use setup::{RunRequest, Scenario};
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+/// A fresh, empty folder for one test's outputs.
+pub fn out_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("teleop-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+/// Run a scenario with `--set` overrides through `runner` (virtual time: [`run`]); returns the
+/// outputs and summary.json as written, read back (typed access: `out.summary`; the JSON is
+/// checked to read back as the same typed [`Summary`]).
+pub fn run_by(
+    runner: fn(&RunRequest) -> anyhow::Result<RunOutput>,
+    scenario: Scenario,
+    name: &str,
+    sets: &[&str],
+    tweak: impl FnOnce(&mut RunRequest),
+) -> (RunOutput, serde_json::Value) {
+    let mut req = RunRequest::new(scenario);
+    req.sets = sets.iter().map(|s| s.to_string()).collect();
+    req.out = Some(out_dir(name));
+    tweak(&mut req);
+    let out = runner(&req).unwrap_or_else(|e| panic!("{name}: {e:#}"));
+    let path = out.dir.join("summary.json");
+    let back = read_summary(&path);
+    assert_eq!(back.stable, out.summary.stable, "{name}: summary.json reads back");
+    let text = std::fs::read_to_string(&path).expect("summary.json written");
+    (out, serde_json::from_str(&text).expect("summary.json is JSON"))
+}
+
+/// [`run_by`] in virtual time.
+pub fn run(scenario: Scenario, name: &str, sets: &[&str], tweak: impl FnOnce(&mut RunRequest)) -> (RunOutput, serde_json::Value) {
+    run_by(report::run::in_process, scenario, name, sets, tweak)
+}
+
+/// summary.json read back as the typed [`Summary`].
+pub fn read_summary(path: &Path) -> Summary {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("reading {}: {e}", path.display()));
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{} is not a Summary: {e}", path.display()))
+}
+
+pub fn metric(j: &serde_json::Value, key: &str) -> f64 {
+    j["metrics"][key].as_f64().unwrap_or_else(|| panic!("metrics.{key} missing or null in {j}"))
+}
+
+/// `measured` within `tol` (relative) of `predicted`; prints the error either way.
+pub fn within(measured: f64, predicted: f64, tol: f64, what: &str) {
+    let err = (measured - predicted).abs() / predicted.abs();
+    assert!(
+        err <= tol,
+        "{what}: measured {measured}, predicted {predicted}, error {:.2} % > {:.1} %",
+        err * 100.0,
+        tol * 100.0
+    );
+    eprintln!("{what}: measured {measured:.6}, predicted {predicted:.6}, error {:.3} %", err * 100.0);
+}
+
+/// Poll `f` every 10 ms until it holds; `Err` with `what` after `timeout`.
+pub fn wait_until(timeout: Duration, what: &str, mut f: impl FnMut() -> bool) -> Result<(), String> {
+    let t0 = Instant::now();
+    while !f() {
+        if t0.elapsed() > timeout {
+            return Err(format!("{what}: not within {timeout:?}"));
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    Ok(())
+}
+
+/// A [`PoseMsg`] builder: at rest at the origin, identity orientation, by default.
+#[derive(Debug, Clone, Copy)]
+pub struct Pose(pub PoseMsg);
+
+impl Pose {
+    pub fn new(station: Role, seq: u64, t_send: f64) -> Self {
+        Self(PoseMsg {
+            station,
+            seq,
+            t_send,
+            p: [0.0; 3],
+            quat: [1.0, 0.0, 0.0, 0.0],
+            v: [0.0; 3],
+            w: [0.0; 3],
+            energy: 0.0,
+            clutched: false,
+        })
+    }
+    pub fn at(mut self, p: [f64; 3]) -> Self {
+        self.0.p = p;
+        self
+    }
+    pub fn moving(mut self, v: [f64; 3]) -> Self {
+        self.0.v = v;
+        self
+    }
+    pub fn clutched(mut self, c: bool) -> Self {
+        self.0.clutched = c;
+        self
+    }
+    pub fn msg(self) -> PoseMsg {
+        self.0
+    }
+}
+
+/// The slave's start with its tool turned by `yaw` about the base's z (so that a registration
+/// turned by `yaw` starts aligned instead of swinging the slave's wrist round at engagement).
+pub fn slave_q0_turned(yaw: f64) -> Vec<f64> {
+    let m = itasc::pr2::arm(itasc::pr2::Side::Right);
+    let q0 = nalgebra::DVector::from_column_slice(&station::config::RIGHT_Q0);
+    let tool = m.fk(&q0);
+    let target = itasc::Pose::new(tool.p, nalgebra::Rotation3::from_euler_angles(0.0, 0.0, yaw) * tool.r);
+    let (q, err) = m.inverse_kinematics(&q0, &target, 200);
+    assert!(err < 1e-9, "IK to the turned tool: error {err}");
+    q.as_slice().to_vec()
+}
+
+/// Clutch pressed for 1 s mid-circle: the slave's real tool moves < 1 mm while clutched; on
+/// release the master takes the offset anew, so the slave's simulated tool re-engages under the
+/// cap, and 2 s later the teleop error is back to its level before the clutch.
+/// `cap_slack`: 1 in virtual time; as processes the speed is taken over 0.1 s windows of tick
+/// times that jitter by a few ms on two shared cores (the compose and kill tests allow 1.3 too).
+pub fn check_clutch(s: &Summary, what: &str, cap_slack: f64) {
+    assert!(s.stable, "{what}: {:?}", s.stability);
+    let c = &s.clutch.as_ref().unwrap_or_else(|| panic!("{what}: no clutch figures"))[0];
+    let rejoin = c.rejoin_sim_speed_max_mps.unwrap_or_else(|| panic!("{what}: never re-engaged: {c:?}"));
+    let before = c.teleop_error_before_rms_m.unwrap_or_else(|| panic!("{what}: no error before: {c:?}"));
+    let after = c.teleop_error_after_2s_rms_m.unwrap_or_else(|| panic!("{what}: no error after: {c:?}"));
+    eprintln!(
+        "{what}: clutched {:.3}-{:.3} s; slave real tool moved {:.3} mm; re-engaged at {rejoin:.3} m/s (cap {}); teleop error {:.2} mm before, {:.2} mm from 2 s after",
+        c.fault.start_s,
+        c.fault.end_s,
+        c.slave_real_motion_max_m * 1e3,
+        c.speed_cap_mps,
+        before * 1e3,
+        after * 1e3
+    );
+    assert!(c.slave_real_motion_max_m < 1e-3, "{what}: < 1 mm while clutched");
+    assert!(rejoin <= cap_slack * c.speed_cap_mps, "{what}: re-engagement under the cap");
+    assert!(after <= 1.2 * before, "{what}: the teleop error settles back within 2 s");
+}

@@ -1,0 +1,71 @@
+//! Issue 9's features on the running processes (two sim-arm, master-station, slave-station over
+//! Zenoh on loopback, in real time): the scripted clutch sent on its key, motion scaling's
+//! stiffness, registration, and the force limit. (The hold after a killed master is in
+//! `processes.rs`.) One at a time: four real-time processes need the two cores.
+
+
+use test_support::*;
+use crate::run;
+use deploy::Scenario;
+
+
+fn processes(scenario: Scenario, name: &str, sets: &[&str], duration_s: f64) -> serde_json::Value {
+    let _serial = crate::serial();
+    let (_, j) = run(scenario, name, sets, |r| {
+        r.in_process = false;
+        r.duration_s = Some(duration_s);
+    });
+    assert_eq!(j["mode"], "processes");
+    j
+}
+
+/// The launcher sends the clutch on `teleop/<session>/cmd/clutch` as `teleop clutch` does; both
+/// stations report it in their trace (and status).
+#[test]
+fn clutch_as_processes() {
+    let j = processes(Scenario::Teleop, "p-clutch", &["scenario.clutch=[[20, 21]]"], 30.0);
+    check_clutch(&serde_json::from_value(j.clone()).expect("a Summary"), "clutch, processes", 1.3);
+    let c = &j["clutch"][0];
+    assert!(c["start_s"].as_f64().unwrap() - 20.0 < 0.05, "the command arrived within 50 ms: {c}");
+}
+
+/// `teleop.scale = 0.5`: eq. 20's Ke between the master's tool and the slave's over s, and the
+/// slave's contact force s times the master's.
+#[test]
+fn scaled_stiffness_as_processes() {
+    let j = processes(Scenario::Stiffness, "p-scaled", &["teleop.scale=0.5"], 20.0);
+    within(
+        metric(&j, "measured_stiffness_n_per_m"),
+        metric(&j, "predicted_stiffness_n_per_m"),
+        0.05,
+        "Ke, s = 0.5, processes",
+    );
+    let (fs, fm) = (
+        j["checks"]["stiffness_slave_contact_force_n"].as_f64().unwrap(),
+        j["checks"]["stiffness_master_force_n"].as_f64().unwrap(),
+    );
+    within(fs / fm, 0.5, 0.05, "slave contact / master force, s = 0.5, processes");
+}
+
+/// The 90° registration as processes: the pair follows (teleop error in the master's frame).
+#[test]
+fn registration_as_processes() {
+    let q0 = slave_q0_turned(std::f64::consts::FRAC_PI_2);
+    let q0s = format!("slave.q0=[{}]", q0.iter().map(|v| format!("{v:.12}")).collect::<Vec<_>>().join(","));
+    let j = processes(Scenario::Teleop, "p-reg90", &["teleop.registration.rpy=[0, 0, 1.5707963267948966]", &q0s], 20.0);
+    assert_eq!(j["stable"], true, "{}", j["stability"]);
+    let e = metric(&j, "teleop_error_rms_m");
+    eprintln!("registration 90°, processes: teleop error {:.2} mm", e * 1e3);
+    assert!(e < 0.005, "{e}");
+}
+
+/// Loop f as processes: the contact force settles at the threshold under twice the push.
+#[test]
+fn force_limit_as_processes() {
+    let j = processes(Scenario::ForceLimit, "p-flimit", &[], 20.0);
+    assert_eq!(j["stable"], true, "{}", j["stability"]);
+    let peak = metric(&j, "slave_contact_force_peak_n");
+    let end = j["checks"]["force_limit_slave_contact_end_n"].as_f64().unwrap();
+    eprintln!("force limit 3 N, push 6 N, processes: peak {peak:.3} N, end {end:.3} N");
+    assert!((end - 3.0).abs() < 0.05 && peak <= 1.25 * 3.0, "{peak} {end}");
+}

@@ -1,0 +1,87 @@
+//! Latency sweeps: in virtual time, an unstable point of the delay map caught by the verdict
+//! and recovered by the passivity layer; and a short sweep of the real processes.
+
+use deploy::sweep::run;
+use setup::grid::{Mode, SweepRequest, Vary};
+use deploy::Scenario;
+
+fn request(mode: Mode, latencies: &[f64], name: &str) -> SweepRequest {
+    let out = std::env::temp_dir().join(format!("teleop-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    SweepRequest {
+        base: deploy::RunRequest::new(Scenario::Teleop),
+        mode,
+        latencies_ms: latencies.to_vec(),
+        jitter_ms: 0.0,
+        loss: 0.0,
+        seeds: 1,
+        vary: Vec::new(),
+        out,
+        jobs: 2,
+    }
+}
+
+/// 50 ms one way: plain position-position grows an oscillation that hands energy back to the
+/// operator; the same point with the passivity layer (`teleop.passivity=tdpa`) is stable.
+#[test]
+fn virtual_time_sweep_catches_the_unstable_point_and_tdpa_recovers_it() {
+    let _serial = crate::serial();
+    let mut req = request(Mode::InProcess, &[0.0, 50.0], "sweep-vt");
+    req.base.duration_s = Some(40.0);
+    req.vary = vec!["teleop.passivity=off,tdpa".parse::<Vary>().unwrap()];
+    let rows = run(&req).expect("sweep runs");
+    assert_eq!(rows.len(), 4);
+    let at =
+        |lat: f64, pc: &str| rows.iter().find(|r| r.latency_ms == lat && r.vary[0].1 == pc).expect("point ran").clone();
+    let (free, plain, tdpa) = (at(0.0, "off"), at(50.0, "off"), at(50.0, "tdpa"));
+    eprintln!("{plain:?}\n{tdpa:?}");
+    assert!(free.stable && !plain.stable && tdpa.stable);
+    assert!(plain.ports_returned_max_j > 1.0, "the plain pair hands energy back: {plain:?}");
+    assert!(plain.oscillation_max_m > 0.005 && tdpa.oscillation_max_m < 0.005);
+    // at 0 ms the layer observes and does nothing
+    let free_tdpa = at(0.0, "tdpa");
+    assert_eq!(free_tdpa.metrics.teleop_error_rms_m, free.metrics.teleop_error_rms_m);
+    for f in ["sweep.csv", "sweep.md", "sweep.png"] {
+        assert!(req.out.join(f).exists(), "{f} written");
+    }
+    let csv = std::fs::read_to_string(req.out.join("sweep.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 5, "a header and one row per point");
+    assert!(csv.lines().next().unwrap().contains("teleop.passivity"));
+}
+
+/// The real processes over Zenoh on loopback at 0, 50 and 200 ms one way, with the passivity
+/// layer on: each point is its own run with its own summary, all stable. Plain
+/// position-position at 50 ms goes unstable as processes too (measured: joints at 5.7 times
+/// their speed limit within 30 s).
+#[test]
+fn processes_sweep_at_0_50_and_200_ms() {
+    let _serial = crate::serial();
+    let mut plain = request(Mode::Processes, &[50.0], "sweep-proc-plain");
+    plain.base.duration_s = Some(30.0);
+    let rows = run(&plain).expect("sweep runs");
+    eprintln!("plain 50 ms: {:?}", rows[0]);
+    assert!(!rows[0].stable, "{:?}", rows[0]);
+    let mut req = request(Mode::Processes, &[0.0, 50.0, 200.0], "sweep-proc");
+    req.base.duration_s = Some(20.0);
+    req.base.sets = vec!["teleop.passivity=tdpa".into()];
+    let rows = run(&req).expect("sweep runs");
+    assert_eq!(rows.len(), 3);
+    for r in &rows {
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(req.out.join(&r.dir).join("summary.json")).unwrap()).unwrap();
+        assert_eq!(s["mode"], "processes");
+        assert_eq!(s["latency_ms"], r.latency_ms);
+        let net = &s["network"]["master_to_slave"];
+        let (sent, delivered) = (net["sent"].as_f64().unwrap(), net["delivered"].as_f64().unwrap());
+        eprintln!(
+            "{} ms: stable {}, teleop error {:.2} mm, {delivered}/{sent} delivered",
+            r.latency_ms,
+            r.stable,
+            r.metrics.teleop_error_rms_m.unwrap() * 1e3
+        );
+        assert!(delivered >= 0.9 * sent, "{net}");
+        assert!(r.stable, "{r:?}");
+    }
+    // latency costs tracking
+    assert!(rows[2].metrics.teleop_error_rms_m > rows[0].metrics.teleop_error_rms_m);
+}

@@ -1,0 +1,9 @@
+//! The integration tests in virtual time: one binary, no Zenoh linked (setup, analysis and
+//! report only; the processes' tests are the `processes` binary).
+
+mod experiments;
+mod features;
+mod feed_forward;
+mod formulas;
+mod modes;
+mod recording;

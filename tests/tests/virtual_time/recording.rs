@@ -1,0 +1,115 @@
+//! run.mcap read back by an independent reader (the Python `mcap` package from PyPI, installed
+//! here with pip when missing; skipped with a notice where pip cannot install it), its topics
+//! as the README lists them, its values against trace.csv, and `teleop replay`'s reader.
+
+
+
+use report::recording::{read, TOPICS};
+use setup::Scenario;
+use std::path::Path;
+use std::process::Command;
+
+/// A Python path where `import mcap` works, or `None` (with the reason) when it cannot be had.
+fn python_mcap(dir: &Path) -> Result<Option<String>, String> {
+    let ok = |pp: Option<&str>| {
+        let mut c = Command::new("python3");
+        c.args(["-c", "import mcap.reader"]);
+        if let Some(p) = pp {
+            c.env("PYTHONPATH", p);
+        }
+        c.output().is_ok_and(|o| o.status.success())
+    };
+    if ok(None) {
+        return Ok(None);
+    }
+    let target = dir.join("pymcap");
+    let t = target.to_string_lossy().to_string();
+    let pip = Command::new("python3")
+        .args(["-m", "pip", "install", "--quiet", "--disable-pip-version-check", "--target", &t, "mcap"])
+        .output()
+        .map_err(|e| format!("python3 not runnable: {e}"))?;
+    if !pip.status.success() || !ok(Some(&t)) {
+        return Err(format!("pip could not install mcap: {}", String::from_utf8_lossy(&pip.stderr).trim()));
+    }
+    Ok(Some(t))
+}
+
+const READER: &str = r#"
+import csv, json, sys
+from mcap.reader import make_reader
+path, csv_path, want = sys.argv[1], sys.argv[2], json.loads(sys.argv[3])
+rows = list(csv.DictReader(open(csv_path)))
+seen, msgs = {}, {}
+with open(path, "rb") as f:
+    for schema, channel, message in make_reader(f).iter_messages():
+        seen[channel.topic] = (schema.name, schema.encoding, channel.message_encoding)
+        msgs.setdefault(channel.topic, []).append((message.log_time, json.loads(message.data)))
+assert sorted(seen) == sorted(t for t, _ in want), (sorted(seen), want)
+for topic, name in want:
+    assert seen[topic] == (name, "jsonschema", "json"), (topic, seen[topic])
+    if topic != "/network":
+        assert len(msgs[topic]) == len(rows), (topic, len(msgs[topic]), len(rows))
+# values against the trace, row by row: the slave's real tool, the master's force, the joints
+for k in range(0, len(rows), 97):
+    r = rows[k]
+    t, pose = msgs["/slave/real_pose"][k]
+    assert abs(t * 1e-9 - float(r["t"])) < 1e-6, (t, r["t"])
+    for a in "xyz":
+        assert abs(pose["pose"]["position"][a] - float(r["s_real_" + a])) < 1e-8, (k, a)
+        assert abs(msgs["/master/force"][k][1][a] - float(r["m_force_" + a])) < 1e-8
+    q = pose["pose"]["orientation"]
+    assert abs(q["w"]**2 + q["x"]**2 + q["y"]**2 + q["z"]**2 - 1) < 1e-6
+    js = msgs["/master/joint_states"][k][1]
+    assert len(js["name"]) == 7 and abs(js["position"][3] - float(r["m_qr_3"])) < 1e-8
+net = msgs["/network"][0][1]
+assert net["network"]["master_to_slave"]["sent"] > 0
+print("read back", len(seen), "topics,", sum(len(v) for v in msgs.values()), "messages")
+"#;
+
+#[test]
+fn run_mcap_opens_in_the_python_reader_and_matches_the_trace() {
+    let (out, _) = test_support::run(Scenario::Teleop, "mcap", &[], |r| r.duration_s = Some(6.0));
+    let mcap = out.dir.join("run.mcap");
+    assert!(mcap.exists(), "teleop run writes run.mcap");
+    // teleop replay's reader: the same positions as the trace
+    let tr = read(&mcap).unwrap();
+    let csv = report::outputs::read_csv(&out.dir.join("trace.csv")).unwrap();
+    assert_eq!(tr.len(), csv.len());
+    let (a, b) = (tr.col("s_real_y"), csv.col("s_real_y"));
+    assert!(a.iter().zip(&b).all(|(x, y)| (x - y).abs() < 1e-8), "replay's s_real_y is the trace's");
+    let png = report::recording::replay(&mcap, &out.dir.join("replay")).unwrap();
+    assert!(std::fs::metadata(png).unwrap().len() > 10_000, "replay plots");
+    let pypath = match python_mcap(&out.dir) {
+        Ok(p) => p,
+        Err(why) => {
+            eprintln!("SKIPPED: the independent reader is not available ({why})");
+            return;
+        }
+    };
+    let want: Vec<(&str, &str)> = TOPICS.iter().map(|(t, s, _)| (*t, *s)).collect();
+    let mut c = Command::new("python3");
+    c.args(["-c", READER]).arg(&mcap).arg(out.dir.join("trace.csv")).arg(serde_json::to_string(&want).unwrap());
+    if let Some(p) = pypath {
+        c.env("PYTHONPATH", p);
+    }
+    let o = c.output().unwrap();
+    let (so, se) = (String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+    assert!(o.status.success(), "the Python reader refused run.mcap:\n{so}\n{se}");
+    eprintln!("{}", so.trim());
+}
+
+#[test]
+fn the_readme_lists_every_topic_and_replay_refuses_what_is_not_a_recording() {
+    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../README.md")).unwrap();
+    for (topic, schema, _) in TOPICS {
+        assert!(readme.contains(&format!("`{topic}`")) && readme.contains(schema), "README lists {topic} ({schema})");
+    }
+    let dir = test_support::out_dir("not-mcap");
+    std::fs::create_dir_all(&dir).unwrap();
+    let f = dir.join("x.mcap");
+    std::fs::write(&f, b"t,m_real_x\n0,1\n").unwrap();
+    let e = format!("{:#}", read(&f).unwrap_err());
+    assert!(e.contains("x.mcap"), "names the file: {e}");
+    let e = format!("{:#}", read(&dir.join("missing.mcap")).unwrap_err());
+    assert!(e.contains("missing.mcap"), "{e}");
+}
