@@ -33,80 +33,6 @@ use crate::trace::RowBuilder;
 use itasc::pose::{Pose, Twist};
 use nalgebra::DVector;
 use protocol::{ClutchCmd, JointMeasurement, JointSetpoint, PoseMsg, Role, StationStatus};
-use serde::{Deserialize, Serialize};
-
-/// The node's own settings (the rest of a station is its [`Station`]).
-#[derive(Debug, Clone, PartialEq)]
-pub struct NodeSettings {
-    pub rate_hz: f64,
-    /// The arm's joint position gains (for the controller force column).
-    pub kq: Vec<f64>,
-    pub supervision: Supervision,
-    /// The channel injected on the incoming pose stream.
-    pub channel: ChannelConfig,
-    /// Start the simulated robot at the arm's first measured joints.
-    pub start_from_arm: bool,
-    /// The passivity layer on loop a's coupling, and that coupling as a spring.
-    pub teleop: TeleopSettings,
-    pub coupling: Coupling,
-}
-
-/// What the driver hands the node in one tick.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct Inputs<'a> {
-    /// The newest joint measurement the driver has, with its arrival time (the same one may
-    /// come again: the node steps once per sequence number).
-    pub measurement: Option<(&'a JointMeasurement, f64)>,
-    /// Peer poses that arrived since the last tick, with their arrival times.
-    pub peer_poses: &'a [(PoseMsg, f64)],
-    /// Peer payloads the driver's decoder refused so far (for the status).
-    pub poses_rejected: u64,
-    /// The newest clutch command that arrived since the last tick.
-    pub clutch: Option<ClutchCmd>,
-}
-
-/// What one tick produced; the driver sends each part that is there.
-#[derive(Debug, Clone, Default)]
-pub struct Tick {
-    pub setpoint: Option<JointSetpoint>,
-    pub pose: Option<PoseMsg>,
-    pub status: Option<StationStatus>,
-    /// One trace row (columns: [`StationNode::columns`]) when the station stepped.
-    pub row: Option<Vec<f64>>,
-    /// The stamp (`t_send`) of the peer pose loop a followed in this step, if it did.
-    pub peer_stamp: Option<f64>,
-}
-
-/// What a station did over a run.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-pub struct StationReport {
-    pub cycles: u64,
-    pub clip_cycles: u64,
-    /// Ticks without a fresh measurement that republished the pose, and peer losses seen.
-    pub held_cycles: u64,
-    pub peer_losses: u64,
-    pub poses_sent: u64,
-    /// Peer poses handed to the node (decoded and accepted by the driver).
-    pub poses_received: u64,
-    /// Filled in by the driver: payloads its decoders refused.
-    pub poses_rejected: u64,
-    pub measurements_rejected: u64,
-    pub channel: ChannelStats,
-    /// Filled in by the driver: wall time of a tick that stepped, µs.
-    pub step_us_p50: f64,
-    pub step_us_p99: f64,
-    /// Filled in by a real-time driver: the loop's wall-clock timing (zeros in virtual time).
-    #[serde(default)]
-    pub timing: protocol::LoopTiming,
-    /// Set when the run was cut short (Ctrl-C before the duration).
-    #[serde(default)]
-    pub interrupted: bool,
-    /// Status messages sent: at 1 Hz, and on each change of the mode (`mode_changes`).
-    #[serde(default)]
-    pub statuses_sent: u64,
-    #[serde(default)]
-    pub mode_changes: u64,
-}
 
 pub struct StationNode {
     pub station: Station,
@@ -409,6 +335,9 @@ impl StationNode {
         }
     }
 }
+
+mod io;
+pub use io::{Inputs, NodeSettings, StationReport, Tick};
 
 #[cfg(test)]
 mod tests;
