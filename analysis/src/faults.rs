@@ -3,9 +3,10 @@
 //! station is alive), how fast the slave's simulated tool went when loop a engaged again
 //! (against the re-engagement cap), and how well the pair followed afterwards.
 
-use station::trace::Trace;
+use crate::series::v3_if;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
+use station::trace::Trace;
 
 /// A fault's window in run time: from when it started to when it was over (the link healed, the
 /// service started again, the router restarted).
@@ -75,11 +76,6 @@ pub struct FaultFigures {
     pub teleop_error_before_rms_m: Option<f64>,
 }
 
-/// A traced position, when the trace has it.
-pub fn v3(tr: &Trace, p: &str) -> Option<Vec<Vector3<f64>>> {
-    tr.has(&format!("{p}_x")).then(|| crate::series::v3(tr, p))
-}
-
 fn max_from(t: &[f64], p: &[Vector3<f64>], from: f64, to: f64) -> Option<f64> {
     let k0 = t.iter().position(|v| *v >= from)?;
     let p0 = p[k0];
@@ -88,7 +84,7 @@ fn max_from(t: &[f64], p: &[Vector3<f64>], from: f64, to: f64) -> Option<f64> {
 
 /// Speed over `w` rows of a trace's `prefix` position, at each row's time.
 pub fn speeds(tr: &Trace, prefix: &str, w: usize) -> Vec<(f64, f64)> {
-    let (Some(p), true) = (v3(tr, prefix), tr.has("t")) else { return Vec::new() };
+    let (Some(p), true) = (v3_if(tr, prefix), tr.has("t")) else { return Vec::new() };
     let t = tr.col("t");
     (w..t.len()).filter(|k| t[*k] > t[k - w]).map(|k| (t[k], (p[k] - p[k - w]).norm() / (t[k] - t[k - w]))).collect()
 }
@@ -104,9 +100,9 @@ pub fn figures(
     let sup = &cfg.supervision;
     let t = tr.col("t");
     let sim_speed = speeds(slave, "s_sim", 10);
-    let tool = v3(tr, "s_tool");
+    let tool = v3_if(tr, "s_tool");
     let s_sim = tr.has("s_sim_x").then(|| crate::frames::slave_in_master(tr, cfg, "s_sim"));
-    let m_sim = v3(tr, "m_sim");
+    let m_sim = v3_if(tr, "m_sim");
     let rms_between = |a: f64, b: f64| {
         let (s, m) = (s_sim.as_ref()?, m_sim.as_ref()?);
         let e: Vec<f64> = (0..t.len()).filter(|k| t[*k] >= a && t[*k] <= b).map(|k| (s[k] - m[k]).norm()).collect();

@@ -4,11 +4,11 @@
 //! stations (teleop error, separation, the coupling spring, eq. 20's gap, the plots) compares
 //! them here, so that a scaled, rotated or re-clutched pair is judged as the operator sees it.
 
-use setup::config::TeleopConfig;
 use crate::series::v3;
-use station::trace::Trace;
 use nalgebra::Vector3;
+use setup::config::TeleopConfig;
 use station::mapping::Mapping;
+use station::trace::Trace;
 
 /// `prefix` (`s_sim`, `s_real`) in the master's frame, row by row.
 pub fn slave_in_master(tr: &Trace, cfg: &TeleopConfig, prefix: &str) -> Vec<Vector3<f64>> {

@@ -1,14 +1,14 @@
 //! Figures computed from a run's trace: the summary.json metrics, the stability verdict, and the
 //! measured admittance (eq. 16) and stiffness (eq. 20) next to their predictions.
 
+pub use crate::series::percentile;
+use crate::series::{rms, v3};
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
 use setup::config::TeleopConfig;
 use setup::rig::Scenario;
 use setup::settings::axis;
-use crate::series::{rms, v3};
-pub use crate::series::percentile;
 use station::trace::Trace;
-use nalgebra::Vector3;
-use serde::{Deserialize, Serialize};
 
 /// A figure a sweep tabulates and plots: its summary.json key (and CSV column), its heading and
 /// unit, the scale from SI to that unit, its CSV digits, whether sweep.png draws it, and how

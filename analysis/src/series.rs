@@ -9,6 +9,11 @@ pub fn v3(tr: &Trace, prefix: &str) -> Vec<Vector3<f64>> {
     (0..x.len()).map(|i| Vector3::new(x[i], y[i], z[i])).collect()
 }
 
+/// [`v3`] when the trace has the columns.
+pub fn v3_if(tr: &Trace, prefix: &str) -> Option<Vec<Vector3<f64>>> {
+    tr.has(&format!("{prefix}_x")).then(|| v3(tr, prefix))
+}
+
 /// Root mean square (0 for none).
 pub fn rms(xs: impl Iterator<Item = f64>) -> f64 {
     let (mut s, mut n) = (0.0, 0usize);
@@ -27,4 +32,3 @@ pub fn rms(xs: impl Iterator<Item = f64>) -> f64 {
 pub fn percentile(xs: &[f64], p: f64) -> f64 {
     station::percentile(&mut xs.to_vec(), p)
 }
-

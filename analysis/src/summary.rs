@@ -1,12 +1,12 @@
 //! summary.json: its schema, and how a run's trace and reports become one.
 
-use setup::config::TeleopConfig;
-use setup::stats::RunStats;
 use crate::metrics::{self, Checks, Metrics};
-use setup::rig::Scenario;
-use station::trace::Trace;
 use crate::verdict::{self, Stability};
 use serde::{Deserialize, Serialize};
+use setup::config::TeleopConfig;
+use setup::rig::Scenario;
+use setup::stats::RunStats;
+use station::trace::Trace;
 use station::StationReport;
 
 #[derive(Debug, Clone, Serialize, Deserialize)]

@@ -18,11 +18,11 @@
 //! - **Finite**: every column of the trace but the fixture deviation (NaN without a fixture), and
 //!   no cycle whose controller output was not finite (the simulated robot would hold it).
 
-use setup::config::TeleopConfig;
 use crate::series::{percentile, v3};
-use station::trace::Trace;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
+use setup::config::TeleopConfig;
+use station::trace::Trace;
 
 #[derive(Debug, Clone, Serialize, Deserialize, Default)]
 pub struct Energy {

@@ -128,5 +128,15 @@ pub fn sweep_request(
         None => crate::run::fresh_dir(&format!("sweep-{}", base.scenario.name()))?,
     };
     let cores = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
-    Ok(setup::grid::SweepRequest { base, mode, latencies_ms, jitter_ms, loss, seeds, vary, out, jobs: jobs.unwrap_or(cores) })
+    Ok(setup::grid::SweepRequest {
+        base,
+        mode,
+        latencies_ms,
+        jitter_ms,
+        loss,
+        seeds,
+        vary,
+        out,
+        jobs: jobs.unwrap_or(cores),
+    })
 }

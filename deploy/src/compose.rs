@@ -5,16 +5,16 @@
 //! and reports from the run's folder (mounted into every container), and tears it all down,
 //! also on Ctrl-C or an error.
 
-use analysis::faults::{self, Fault};
 use crate::images;
-use setup::plan::plan;
 use crate::processes::{collect, interrupt_flag};
 use crate::watch::{Ended, Poll, Watch};
-use setup::progress::Progress;
-use setup::request::RunRequest;
+use analysis::faults::{self, Fault};
 use analysis::summary::{summarize, Summary};
 use anyhow::{bail, Context, Result};
 use link::lane::LinkSettings;
+use setup::plan::plan;
+use setup::progress::Progress;
+use setup::request::RunRequest;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::sync::atomic::Ordering;

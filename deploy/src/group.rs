@@ -2,9 +2,9 @@
 //! early exits, stop them all (SIGINT, then SIGKILL after a grace period), collect their
 //! traces and reports. Used by the launcher and by the integration tests.
 
+use anyhow::{bail, Context, Result};
 use setup::config::RealtimeSettings;
 use station::trace::Trace;
-use anyhow::{bail, Context, Result};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
 use std::time::{Duration, Instant};
@@ -139,6 +139,19 @@ impl ProcessGroup {
         cmd.args(args);
         cmd.args(self.realtime.process_args(bin == "sim-arm"));
         cmd.args(&self.common_args);
+        cmd.stdin(Stdio::null()).stdout(log.try_clone()?).stderr(log);
+        let child = cmd.spawn().with_context(|| format!("starting {}", exe.display()))?;
+        self.procs.push(Proc { name: name.into(), child });
+        Ok(())
+    }
+
+    /// Start `bin` as `name` with `args` only (no file, trace or report: a router), its log in
+    /// the folder, dying with this process.
+    pub fn spawn_plain(&mut self, name: &str, bin: &str, args: &[String]) -> Result<()> {
+        let log = std::fs::File::create(self.dir.join(format!("{name}.log")))?;
+        let exe = binary(bin)?;
+        let mut cmd = Command::new(&exe);
+        cmd.args(args).arg("--die-with-parent");
         cmd.stdin(Stdio::null()).stdout(log.try_clone()?).stderr(log);
         let child = cmd.spawn().with_context(|| format!("starting {}", exe.display()))?;
         self.procs.push(Proc { name: name.into(), child });

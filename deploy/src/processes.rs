@@ -3,18 +3,18 @@
 //! 127.0.0.1, scouting off), on one epoch the plan carries; then their traces merged into the
 //! same outputs as a virtual-time run. Ctrl-C stops them all and keeps what ran.
 
-use setup::config::TeleopConfig;
 use crate::group::{binary, free_port, read_csv, read_report as report, ProcessGroup};
+use crate::watch::{early_exit, Ended, Poll, Watch};
 use analysis::merge::{merge, time_base};
+use anyhow::{bail, Result};
+use setup::config::TeleopConfig;
 use setup::plan::{binary_of, plan};
 use setup::progress::Progress;
-use crate::watch::{early_exit, Ended, Poll, Watch};
 use setup::request::RunRequest;
 use setup::rig::{Rig, Scenario};
 use setup::RunStats;
-use station::trace::Trace;
-use anyhow::{bail, Result};
 use sim_arm::ArmReport;
+use station::trace::Trace;
 use station::StationReport;
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};

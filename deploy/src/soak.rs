@@ -4,12 +4,12 @@
 //! the processes' logs into soak.csv, soak.png and soak.json; fails when a process's memory grows
 //! (from the second window to the last) by more than the allowed amount.
 
+use crate::watch::{early_exit, Ended, Poll, Watch};
+use analysis::soak::{assess, parse_line, ProcessSoak, WindowRow};
+use anyhow::{bail, Context, Result};
 use setup::config::TeleopConfig;
 use setup::progress::Progress;
-use crate::watch::{early_exit, Ended, Poll, Watch};
 use setup::rig::Scenario;
-use anyhow::{bail, Context, Result};
-use analysis::soak::{assess, parse_line, ProcessSoak, WindowRow};
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
@@ -115,4 +115,3 @@ pub fn run(req: &SoakRequest) -> Result<Vec<ProcessSoak>> {
     }
     Ok(verdict)
 }
-

@@ -61,9 +61,10 @@ impl Watch<'_> {
 /// A process that exits before `duration_s - 0.5` fails the run (unless `expected`).
 pub fn early_exit(now: f64, duration_s: f64, exited: Option<(String, String)>, log_dir: &std::path::Path) -> Poll {
     match exited {
-        Some((name, status)) if now < duration_s - 0.5 => {
-            Poll::Failed(format!("{name} exited early ({status}); see {}", log_dir.join(format!("{name}.log")).display()))
-        }
+        Some((name, status)) if now < duration_s - 0.5 => Poll::Failed(format!(
+            "{name} exited early ({status}); see {}",
+            log_dir.join(format!("{name}.log")).display()
+        )),
         _ => Poll::Go,
     }
 }

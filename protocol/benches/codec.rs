@@ -5,17 +5,7 @@ use protocol::{decode, encode, JointMeasurement, PoseMsg, Role};
 use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {
-    let p = PoseMsg {
-        station: Role::Master,
-        seq: 123_456,
-        t_send: 12.5,
-        p: [0.1, 0.2, 0.3],
-        quat: [1.0, 0.0, 0.0, 0.0],
-        v: [0.01; 3],
-        w: [0.02; 3],
-        energy: 0.0,
-        clutched: false,
-    };
+    let p = PoseMsg::at_rest(Role::Master, 123_456, 12.5).with_p([0.1, 0.2, 0.3]).with_v([0.01; 3]).with_w([0.02; 3]);
     let pb = encode(&p);
     c.bench_function("pose_encode", |b| b.iter(|| black_box(encode(black_box(&p)))));
     c.bench_function("pose_decode", |b| b.iter(|| black_box(decode::<PoseMsg>(black_box(&pb)).unwrap())));

@@ -176,17 +176,7 @@ mod tests {
     use crate::Role;
 
     fn pose() -> PoseMsg {
-        PoseMsg {
-            station: Role::Master,
-            seq: 42,
-            t_send: 1.25,
-            p: [0.1, -0.2, 0.3],
-            quat: [1.0, 0.0, 0.0, 0.0],
-            v: [0.0, 0.01, 0.0],
-            w: [0.0; 3],
-            energy: 0.75,
-            clutched: false,
-        }
+        PoseMsg::at_rest(Role::Master, 42, 1.25).with_p([0.1, -0.2, 0.3]).with_v([0.0, 0.01, 0.0]).with_energy(0.75)
     }
 
     #[test]

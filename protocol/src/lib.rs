@@ -60,6 +60,48 @@ pub struct PoseMsg {
     pub clutched: bool,
 }
 
+impl PoseMsg {
+    /// A pose at rest at the origin of the teleoperation frame, identity orientation, no
+    /// energy, not clutched; the `with_*` methods set the rest (tests, benches, tools).
+    pub fn at_rest(station: Role, seq: u64, t_send: f64) -> Self {
+        PoseMsg {
+            station,
+            seq,
+            t_send,
+            p: [0.0; 3],
+            quat: [1.0, 0.0, 0.0, 0.0],
+            v: [0.0; 3],
+            w: [0.0; 3],
+            energy: 0.0,
+            clutched: false,
+        }
+    }
+    pub fn with_p(mut self, p: [f64; 3]) -> Self {
+        self.p = p;
+        self
+    }
+    pub fn with_quat(mut self, quat: [f64; 4]) -> Self {
+        self.quat = quat;
+        self
+    }
+    pub fn with_v(mut self, v: [f64; 3]) -> Self {
+        self.v = v;
+        self
+    }
+    pub fn with_w(mut self, w: [f64; 3]) -> Self {
+        self.w = w;
+        self
+    }
+    pub fn with_energy(mut self, energy: f64) -> Self {
+        self.energy = energy;
+        self
+    }
+    pub fn with_clutched(mut self, clutched: bool) -> Self {
+        self.clutched = clutched;
+        self
+    }
+}
+
 /// A clutch command, on its own key (`keys::clutch`), to both stations of a session; any client
 /// may send one (`teleop clutch on|off`). While clutched the master moves freely (loop b only)
 /// and the slave holds; on release the master takes the offset between the two stations anew.

@@ -8,15 +8,9 @@ use std::path::Path;
 
 /// faults.png: for each fault, the slave's real tool distance from its start point, and the
 /// slave's simulated tool speed against the cap, from 2 s before to 6 s after.
-pub fn plot(
-    tr: &Trace,
-    slave: &Trace,
-    faults: &[Fault],
-    sup: &Supervision,
-    path: &Path,
-) -> Result<(), PlotError> {
+pub fn plot(tr: &Trace, slave: &Trace, faults: &[Fault], sup: &Supervision, path: &Path) -> Result<(), PlotError> {
     let t = tr.col("t");
-    let Some(tool) = faults::v3(tr, "s_tool") else { return Ok(()) };
+    let Some(tool) = analysis::series::v3_if(tr, "s_tool") else { return Ok(()) };
     let sim_speed = faults::speeds(slave, "s_sim", 10);
     let mut panels = Vec::new();
     for f in faults {
@@ -51,4 +45,3 @@ pub fn plot(
     }
     crate::plot::panels(path, "faults: slave real tool motion and re-engagement speed", 2, &panels)
 }
-

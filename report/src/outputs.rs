@@ -1,11 +1,11 @@
 //! A run's folder: summary.json, trace.csv, config.toml and the plots.
 
-use setup::config::TeleopConfig;
 use crate::plot::{self, Series};
-use setup::rig::Scenario;
 use analysis::summary::Summary;
-use station::trace::Trace;
 use anyhow::{bail, Context, Result};
+use setup::config::TeleopConfig;
+use setup::rig::Scenario;
+use station::trace::Trace;
 use std::path::Path;
 
 pub fn write_outputs(

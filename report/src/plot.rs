@@ -2,8 +2,8 @@
 //! v.f.) per axis over time, and the forces the joint controllers exert at master and slave
 //! (slave sign inverted). Plus the admittance and stiffness checks.
 
-use station::trace::Trace;
 use plotters::prelude::*;
+use station::trace::Trace;
 use std::path::Path;
 use std::sync::Once;
 

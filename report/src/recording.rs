@@ -5,9 +5,9 @@
 //! writer. [`TOPICS`] is the README's table. `teleop replay` reads it back ([`read`]).
 
 use analysis::summary::Summary;
-use station::trace::Trace;
 use anyhow::{bail, Context, Result};
 use serde_json::{json, Value};
+use station::trace::Trace;
 use std::collections::BTreeMap;
 use std::io::{BufWriter, Write};
 use std::path::Path;

@@ -31,4 +31,3 @@ pub fn plot(rows: &[WindowRow], path: &Path, title: &str) -> Result<(), PlotErro
     panels(path, title, 2, &all)?;
     Ok(())
 }
-

@@ -38,7 +38,11 @@ pub fn csv(rows: &[Row]) -> String {
         for (_, v) in &r.vary {
             let _ = write!(s, ",{v}");
         }
-        let _ = write!(s, ",{},{:.6},{:.6},{:.6}", r.stable, r.ports_returned_max_j, r.channel_generated_j, r.oscillation_max_m);
+        let _ = write!(
+            s,
+            ",{},{:.6},{:.6},{:.6}",
+            r.stable, r.ports_returned_max_j, r.channel_generated_j, r.oscillation_max_m
+        );
         for f in FIGURES {
             let v = (f.get)(&r.metrics).unwrap_or(f64::NAN);
             let _ = write!(s, ",{v:.0$}", f.digits);

@@ -112,4 +112,3 @@ pub fn run_request(req: &SweepRequest, p: &Point, dir: &Path) -> RunRequest {
     r.progress = false;
     r
 }
-

@@ -37,7 +37,15 @@ impl Side {
 
     /// Tick the arm and its station at `now` (buffers reused); the setpoint goes to the arm,
     /// the pose and the status to the bus. Returns the station tick's wall time, µs.
-    fn tick(&mut self, node: &mut StationNode, arm: &mut ArmNode, bus: &mut Bus, role: Role, now: f64, wrap: Wrap) -> f64 {
+    fn tick(
+        &mut self,
+        node: &mut StationNode,
+        arm: &mut ArmNode,
+        bus: &mut Bus,
+        role: Role,
+        now: f64,
+        wrap: Wrap,
+    ) -> f64 {
         arm.tick(now);
         let meas = arm.read();
         let mut ports = bus.ports(role);

@@ -107,17 +107,7 @@ mod tests {
     use super::*;
 
     fn msg(p: [f64; 3], r: Rotation3<f64>, v: [f64; 3]) -> PoseMsg {
-        PoseMsg {
-            station: Role::Master,
-            seq: 1,
-            t_send: 0.0,
-            p,
-            quat: quat(&r),
-            v,
-            w: [0.0, 0.0, 0.3],
-            energy: 0.0,
-            clutched: false,
-        }
+        PoseMsg::at_rest(Role::Master, 1, 0.0).with_p(p).with_quat(quat(&r)).with_v(v).with_w([0.0, 0.0, 0.3])
     }
 
     #[test]

@@ -92,7 +92,9 @@ impl Mode {
     /// Progress of the engagement's ramp at `t`, in [0, 1] (0 while not following).
     pub fn ramp_progress(self, t: f64, ramp_s: f64) -> f64 {
         match self {
-            Mode::Engaging { since } | Mode::Engaged { since } if ramp_s > 0.0 => ((t - since) / ramp_s).clamp(0.0, 1.0),
+            Mode::Engaging { since } | Mode::Engaged { since } if ramp_s > 0.0 => {
+                ((t - since) / ramp_s).clamp(0.0, 1.0)
+            }
             Mode::Engaging { .. } | Mode::Engaged { .. } => 1.0,
             _ => 0.0,
         }

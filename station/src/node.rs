@@ -21,18 +21,17 @@
 //!   what the mode says (follow, capped or not; hold; take the clutch offset);
 //! - a status message once a second and on every change of the mode.
 
-use crate::channel::{Channel, ChannelConfig, ChannelStats};
-use crate::config::TeleopSettings;
+use crate::channel::Channel;
 use crate::mapping::{Mapping, Offset};
 use crate::mode::{self, Event, Mode, ModeConfig};
-use crate::passivity::{Coupling, StationPort, Tdpa};
+use crate::passivity::{StationPort, Tdpa};
 use crate::record::{record, Measured};
 use crate::station::{base_to_msg, Station};
-use crate::supervise::{PeerLink, PeerTarget, Supervision};
+use crate::supervise::{PeerLink, PeerTarget};
 use crate::trace::RowBuilder;
 use itasc::pose::{Pose, Twist};
 use nalgebra::DVector;
-use protocol::{ClutchCmd, JointMeasurement, JointSetpoint, PoseMsg, Role, StationStatus};
+use protocol::{JointMeasurement, JointSetpoint, PoseMsg, Role, StationStatus};
 
 pub struct StationNode {
     pub station: Station,

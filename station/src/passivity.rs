@@ -260,3 +260,6 @@ fn largest(ok: impl Fn(f64) -> bool) -> f64 {
     }
     lo
 }
+
+#[cfg(test)]
+mod tests;

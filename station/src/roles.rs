@@ -30,7 +30,14 @@ pub fn slave_loops(cfg: &Loops, registration: &itasc::Pose, fixture: bool) -> Ve
     l
 }
 
-pub fn master(model: ArmModel, arm: &StationArm, kq: &[f64], cfg: &Loops, solver: SolverConfig, teleop: bool) -> Station {
+pub fn master(
+    model: ArmModel,
+    arm: &StationArm,
+    kq: &[f64],
+    cfg: &Loops,
+    solver: SolverConfig,
+    teleop: bool,
+) -> Station {
     let controller = Controller {
         model,
         loops: master_loops(cfg, teleop),
@@ -41,7 +48,14 @@ pub fn master(model: ArmModel, arm: &StationArm, kq: &[f64], cfg: &Loops, solver
     Station::new(Role::Master, controller, DVector::from_column_slice(&arm.q0), arm.registration.pose())
 }
 
-pub fn slave(model: ArmModel, arm: &StationArm, kq: &[f64], cfg: &Loops, solver: SolverConfig, fixture: bool) -> Station {
+pub fn slave(
+    model: ArmModel,
+    arm: &StationArm,
+    kq: &[f64],
+    cfg: &Loops,
+    solver: SolverConfig,
+    fixture: bool,
+) -> Station {
     let reg = arm.registration.pose();
     let controller = Controller {
         model,

@@ -130,17 +130,7 @@ mod tests {
     use protocol::Role;
 
     fn msg(seq: u64, x: f64, vx: f64) -> PoseMsg {
-        PoseMsg {
-            station: Role::Master,
-            seq,
-            t_send: 0.0,
-            p: [x, 0.0, 0.0],
-            quat: [1.0, 0.0, 0.0, 0.0],
-            v: [vx, 0.0, 0.0],
-            w: [0.0; 3],
-            energy: 0.0,
-            clutched: false,
-        }
+        PoseMsg::at_rest(Role::Master, seq, 0.0).with_p([x, 0.0, 0.0]).with_v([vx, 0.0, 0.0])
     }
 
     #[test]

@@ -7,9 +7,9 @@
 //! Prints round-trip p50 / p99 of each and the ratio. A benchmark, not a test.
 
 use protocol::{encode, keys, PoseMsg, Role};
-use teleop_zenoh::net::{Inbox, Outbox, TransportArgs};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
+use teleop_zenoh::net::{Inbox, Outbox, TransportArgs};
 use zenoh::qos::{CongestionControl, Priority};
 use zenoh::Wait;
 
@@ -35,17 +35,7 @@ fn main() {
     let a = a_args.open().expect("session a");
     let b = b_args.open().expect("session b");
     let s = format!("bench{}", std::process::id());
-    let msg = PoseMsg {
-        station: Role::Master,
-        seq: 1,
-        t_send: 0.0,
-        p: [0.1, 0.2, 0.3],
-        quat: [1.0, 0.0, 0.0, 0.0],
-        v: [0.0; 3],
-        w: [0.0; 3],
-        energy: 0.0,
-        clutched: false,
-    };
+    let msg = PoseMsg::at_rest(Role::Master, 1, 0.0).with_p([0.1, 0.2, 0.3]);
     let payload = encode(&msg);
 
     // raw ping-pong

@@ -236,7 +236,18 @@ enum Cmd {
 fn main() -> Result<()> {
     teleop_zenoh::cli::init_logging();
     match Cli::parse().cmd {
-        Cmd::Run { scenario, in_process, duration, rate_hz, channel_latency_ms, channel_jitter_ms, channel_loss, seed, cfg, out } => {
+        Cmd::Run {
+            scenario,
+            in_process,
+            duration,
+            rate_hz,
+            channel_latency_ms,
+            channel_jitter_ms,
+            channel_loss,
+            seed,
+            cfg,
+            out,
+        } => {
             let req = RunRequest {
                 scenario,
                 in_process,
@@ -318,7 +329,20 @@ fn main() -> Result<()> {
                 std::process::exit(130);
             }
         }
-        Cmd::Sweep { scenario, latencies_ms, jitter_ms, loss, seeds, vary, duration, rate_hz, mode, jobs, cfg, out } => {
+        Cmd::Sweep {
+            scenario,
+            latencies_ms,
+            jitter_ms,
+            loss,
+            seeds,
+            vary,
+            duration,
+            rate_hz,
+            mode,
+            jobs,
+            cfg,
+            out,
+        } => {
             let mode = match mode {
                 SweepMode::InProcess => setup::grid::Mode::InProcess,
                 SweepMode::Processes => setup::grid::Mode::Processes,
@@ -340,7 +364,8 @@ fn main() -> Result<()> {
         }
         Cmd::Config { cfg } => emit(&TeleopConfig::load(cfg.config.as_deref(), &cfg.sets)?.to_toml())?,
         Cmd::Model { urdf, base, tip, arm, q } => {
-            let urdf = urdf.as_deref().map(|p| (p, base.as_deref().unwrap_or_default(), tip.as_deref().unwrap_or_default()));
+            let urdf =
+                urdf.as_deref().map(|p| (p, base.as_deref().unwrap_or_default(), tip.as_deref().unwrap_or_default()));
             emit(&(serde_json::to_string_pretty(&commands::model(urdf, arm, q)?)? + "\n"))?;
         }
     }

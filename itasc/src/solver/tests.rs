@@ -5,21 +5,21 @@ use super::*;
 #[test]
 fn task_rows_match_the_svd_solve() {
     let j = DMatrix::from_fn(6, 7, |r, c| (((r * 13 + c * 7) as f64 * 12.9898).sin() * 43758.5453).fract() - 0.5);
-    let cs = |m: usize| {
-        (0..m)
-            .map(|r| {
-                Vector6::from_fn(|k, _| {
-                    if k == r % 6 {
-                        1.0 + 0.1 * (r / 6) as f64
-                    } else {
-                        0.05 * ((r + k) as f64).sin()
-                    }
+    let cs =
+        |m: usize| {
+            (0..m)
+                .map(|r| {
+                    Vector6::from_fn(|k, _| {
+                        if k == r % 6 {
+                            1.0 + 0.1 * (r / 6) as f64
+                        } else {
+                            0.05 * ((r + k) as f64).sin()
+                        }
+                    })
                 })
-            })
-            .collect::<Vec<_>>()
-    };
-    for (m, thr, eigen) in
-        [(12, 0.01, false), (17, 0.01, false), (17, 10.0, true), (5, 0.01, true), (18, 0.01, false)]
+                .collect::<Vec<_>>()
+        };
+    for (m, thr, eigen) in [(12, 0.01, false), (17, 0.01, false), (17, 10.0, true), (5, 0.01, true), (18, 0.01, false)]
     {
         let c = cs(m);
         let a = DMatrix::from_fn(m, 7, |r, k| (c[r].transpose() * j.column(k))[0]);
@@ -76,8 +76,7 @@ fn task_rows_match_the_svd_solve() {
 fn a_nan_in_is_a_nan_out_not_a_hang() {
     let mut a = DMatrix::from_element(12, 7, 0.5);
     a[(3, 2)] = f64::NAN;
-    let s =
-        solve(&a, &DVector::from_element(12, 1.0), &DVector::from_element(12, 1.0), &SolverConfig::default(), 6);
+    let s = solve(&a, &DVector::from_element(12, 1.0), &DVector::from_element(12, 1.0), &SolverConfig::default(), 6);
     assert!(s.qdot.iter().all(|v| v.is_nan()) && s.sigma_min.is_nan());
     let a = DMatrix::from_element(12, 7, 0.5);
     let mut rhs = DVector::from_element(12, 1.0);
@@ -100,8 +99,7 @@ fn weighted_mean_with_squared_weights() {
 #[test]
 fn minimum_norm_when_redundant() {
     let a = DMatrix::from_row_slice(1, 2, &[1.0, 1.0]);
-    let s =
-        solve(&a, &DVector::from_row_slice(&[2.0]), &DVector::from_row_slice(&[1.0]), &SolverConfig::default(), 6);
+    let s = solve(&a, &DVector::from_row_slice(&[2.0]), &DVector::from_row_slice(&[1.0]), &SolverConfig::default(), 6);
     assert!((s.qdot - DVector::from_row_slice(&[1.0, 1.0])).norm() < 1e-12);
 }
 
@@ -122,13 +120,8 @@ fn matches_normal_equations() {
 #[test]
 fn singular_stays_bounded() {
     let a = DMatrix::from_row_slice(2, 2, &[1.0, 1.0, 1.0, 1.0 + 1e-12]);
-    let s = solve(
-        &a,
-        &DVector::from_row_slice(&[1.0, -1.0]),
-        &DVector::from_element(2, 1.0),
-        &SolverConfig::default(),
-        6,
-    );
+    let s =
+        solve(&a, &DVector::from_row_slice(&[1.0, -1.0]), &DVector::from_element(2, 1.0), &SolverConfig::default(), 6);
     assert!(s.qdot.norm() < 100.0 && s.damping > 0.0, "{:?}", s.qdot);
 }
 
@@ -138,11 +131,9 @@ fn singular_stays_bounded() {
 fn stacked_loops_are_not_singular() {
     let j = DMatrix::from_fn(6, 7, |r, c| (((r * 13 + c * 7) as f64 * 12.9898).sin() * 43758.5453).fract() - 0.5);
     let a = DMatrix::from_fn(12, 7, |r, c| j[(r % 6, c)]);
-    let s =
-        solve(&a, &DVector::from_element(12, 1.0), &DVector::from_element(12, 1.0), &SolverConfig::default(), 6);
+    let s = solve(&a, &DVector::from_element(12, 1.0), &DVector::from_element(12, 1.0), &SolverConfig::default(), 6);
     assert!(s.sigma_min > 0.01, "sigma_min {}", s.sigma_min);
     assert_eq!(s.damping, 0.0);
-    let all =
-        solve(&a, &DVector::from_element(12, 1.0), &DVector::from_element(12, 1.0), &SolverConfig::default(), 7);
+    let all = solve(&a, &DVector::from_element(12, 1.0), &DVector::from_element(12, 1.0), &SolverConfig::default(), 7);
     assert!(all.sigma_min < 1e-9 && all.damping > 0.0, "with rank 7 the zero is counted");
 }

@@ -79,4 +79,3 @@ pub struct StationReport {
     #[serde(default)]
     pub mode_changes: u64,
 }
-

@@ -1,5 +1,6 @@
 use super::*;
 use crate::config::{Loops, StationArm};
+use crate::{ChannelConfig, Supervision};
 use itasc::controller::Controller;
 use itasc::pr2::Side;
 use protocol::Role;
@@ -35,17 +36,7 @@ fn meas(seq: u64, t: f64, q: &[f64]) -> JointMeasurement {
 }
 
 fn peer_at(seq: u64, t: f64, x: f64) -> PoseMsg {
-    PoseMsg {
-        station: Role::Master,
-        seq,
-        t_send: t,
-        p: [x, 0.0, 0.0],
-        quat: [1.0, 0.0, 0.0, 0.0],
-        v: [0.0; 3],
-        w: [0.0; 3],
-        energy: 0.0,
-        clutched: false,
-    }
+    PoseMsg::at_rest(Role::Master, seq, t).with_p([x, 0.0, 0.0])
 }
 
 #[test]

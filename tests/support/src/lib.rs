@@ -1,4 +1,4 @@
-//! What the integration tests share, once: a [`PoseMsg`] builder, a run in virtual time with
+//! What the integration tests share, once (the pose builder is `protocol::PoseMsg::at_rest`): a run in virtual time with
 //! its typed [`Summary`] (and the JSON it was written as), a typed summary.json reader, waits
 //! with timeouts, tolerances, and the series helpers of the analysis. No Zenoh: the
 //! virtual-time test binary links none; the processes' binary passes its launcher in
@@ -6,15 +6,17 @@
 
 pub use analysis::series::v3;
 pub use analysis::Summary;
-use protocol::{PoseMsg, Role};
 use report::run::RunOutput;
 use setup::{RunRequest, Scenario};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-/// A fresh, empty folder for one test's outputs.
+/// A fresh, empty folder for one test's outputs (numbered: two tests of one binary that run
+/// the same settings at once do not share it).
 pub fn out_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("teleop-test-{}-{name}", std::process::id()));
+    static N: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let k = N.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let d = std::env::temp_dir().join(format!("teleop-test-{}-{k}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     d
 }
@@ -42,7 +44,12 @@ pub fn run_by(
 }
 
 /// [`run_by`] in virtual time.
-pub fn run(scenario: Scenario, name: &str, sets: &[&str], tweak: impl FnOnce(&mut RunRequest)) -> (RunOutput, serde_json::Value) {
+pub fn run(
+    scenario: Scenario,
+    name: &str,
+    sets: &[&str],
+    tweak: impl FnOnce(&mut RunRequest),
+) -> (RunOutput, serde_json::Value) {
     run_by(report::run::in_process, scenario, name, sets, tweak)
 }
 
@@ -78,41 +85,6 @@ pub fn wait_until(timeout: Duration, what: &str, mut f: impl FnMut() -> bool) ->
         std::thread::sleep(Duration::from_millis(10));
     }
     Ok(())
-}
-
-/// A [`PoseMsg`] builder: at rest at the origin, identity orientation, by default.
-#[derive(Debug, Clone, Copy)]
-pub struct Pose(pub PoseMsg);
-
-impl Pose {
-    pub fn new(station: Role, seq: u64, t_send: f64) -> Self {
-        Self(PoseMsg {
-            station,
-            seq,
-            t_send,
-            p: [0.0; 3],
-            quat: [1.0, 0.0, 0.0, 0.0],
-            v: [0.0; 3],
-            w: [0.0; 3],
-            energy: 0.0,
-            clutched: false,
-        })
-    }
-    pub fn at(mut self, p: [f64; 3]) -> Self {
-        self.0.p = p;
-        self
-    }
-    pub fn moving(mut self, v: [f64; 3]) -> Self {
-        self.0.v = v;
-        self
-    }
-    pub fn clutched(mut self, c: bool) -> Self {
-        self.0.clutched = c;
-        self
-    }
-    pub fn msg(self) -> PoseMsg {
-        self.0
-    }
 }
 
 /// The slave's start with its tool turned by `yaw` about the base's z (so that a registration

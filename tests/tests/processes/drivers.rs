@@ -7,7 +7,6 @@
 //! stays inside the first engagement's 2 s ramp in both (its end is measured on the clock). The
 //! setpoints' `t_send` stamps are the drivers' clocks and differ; their joints must not.
 
-
 use deploy::group::free_port;
 use deploy::{Scenario, TeleopConfig};
 use protocol::{decode, encode, keys, JointInterface, JointMeasurement, JointSetpoint, PoseMsg, Role};
@@ -21,17 +20,7 @@ const N: u64 = 100;
 
 fn peer(k: u64, t: f64) -> PoseMsg {
     let x = 0.02 * (3.0 * t).sin();
-    PoseMsg {
-        station: Role::Master,
-        seq: k + 1,
-        t_send: t,
-        p: [x, 0.01 * t, 0.0],
-        quat: [1.0, 0.0, 0.0, 0.0],
-        v: [0.0; 3],
-        w: [0.0; 3],
-        energy: 0.0,
-        clutched: false,
-    }
+    PoseMsg::at_rest(Role::Master, k + 1, t).with_p([x, 0.01 * t, 0.0])
 }
 
 #[test]

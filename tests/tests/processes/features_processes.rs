@@ -3,11 +3,9 @@
 //! stiffness, registration, and the force limit. (The hold after a killed master is in
 //! `processes.rs`.) One at a time: four real-time processes need the two cores.
 
-
-use test_support::*;
 use crate::run;
 use deploy::Scenario;
-
+use test_support::*;
 
 fn processes(scenario: Scenario, name: &str, sets: &[&str], duration_s: f64) -> serde_json::Value {
     let _serial = crate::serial();

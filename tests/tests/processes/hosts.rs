@@ -5,12 +5,11 @@
 //! processes must agree on one epoch through the routers, run on it, deliver their poses, stay
 //! stable and stop together at its duration. Needs root and `ip`; without them it says SKIPPED.
 
-
-use test_support::out_dir;
-use setup::plan::plan;
 use deploy::{Scenario, TeleopConfig};
+use setup::plan::plan;
 use std::process::Command;
 use std::time::{Duration, Instant};
+use test_support::out_dir;
 
 struct Namespaces(Vec<String>);
 

@@ -3,19 +3,17 @@
 //! wait, every child stopped at the end (the process group stops them even when an assertion
 //! fails).
 
-
-use test_support::*;
 use crate::run;
 use deploy::group::{free_port, ProcessGroup};
-use setup::plan::plan;
 use deploy::{Scenario, TeleopConfig};
 use protocol::{encode, keys, PoseMsg, Role};
+use setup::plan::plan;
 use std::time::{Duration, Instant};
+use test_support::*;
 use zenoh::Wait;
 
 /// The process tests run one at a time: each starts up to four processes that need the CPU
 /// in real time, and the two cores of this machine do not carry two such systems at once.
-
 use crate::serial;
 
 fn session_to(ports: &[u16]) -> zenoh::Session {
@@ -38,17 +36,7 @@ fn wait_for(what: &str, timeout: Duration, mut f: impl FnMut() -> bool) {
 }
 
 fn pose(seq: u64, t: f64) -> PoseMsg {
-    PoseMsg {
-        station: Role::Master,
-        seq,
-        t_send: t,
-        p: [0.0; 3],
-        quat: [1.0, 0.0, 0.0, 0.0],
-        v: [0.0; 3],
-        w: [0.0; 3],
-        energy: 0.0,
-        clutched: false,
-    }
+    PoseMsg::at_rest(Role::Master, seq, t)
 }
 
 fn text<T: serde::Serialize>(v: &T) -> String {

@@ -9,31 +9,16 @@
 //! - The control: the same poses from the master's certificate, on the operator site's router,
 //!   do reach it and move the slave arm (so the test can fail).
 
-
-use test_support::out_dir;
-use deploy::group::{binary, free_port, read_csv};
-use setup::plan::plan;
+use deploy::group::{free_port, read_csv, ProcessGroup};
 use deploy::{Scenario, TeleopConfig};
 use protocol::{keys, PoseMsg, Role};
+use setup::plan::plan;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Duration;
 use teleop_zenoh::net::{Mode, Outbox};
 use teleop_zenoh::TransportArgs;
-use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
-use std::time::Duration;
-
-struct Kids(Vec<Child>);
-
-impl Drop for Kids {
-    fn drop(&mut self) {
-        for c in &mut self.0 {
-            // SAFETY: signalling our own child.
-            unsafe { libc::kill(c.id() as libc::pid_t, libc::SIGINT) };
-        }
-        for c in &mut self.0 {
-            let _ = c.wait();
-        }
-    }
-}
+use test_support::{out_dir, wait_until};
 
 fn tls(certs: &Path, name: &str) -> Vec<String> {
     let f = |ext: &str| certs.join(format!("{name}.{ext}")).display().to_string();
@@ -45,18 +30,6 @@ fn tls(certs: &Path, name: &str) -> Vec<String> {
         "--tls-key".into(),
         f("key"),
     ]
-}
-
-fn spawn(bin: &str, args: &[String], log: &Path) -> Child {
-    let log = std::fs::File::create(log).unwrap();
-    Command::new(binary(bin).unwrap())
-        .args(args)
-        .arg("--die-with-parent")
-        .stdin(Stdio::null())
-        .stdout(log.try_clone().unwrap())
-        .stderr(log)
-        .spawn()
-        .unwrap()
 }
 
 fn client(certs: &Path, name: Option<&str>, endpoint: &str) -> TransportArgs {
@@ -81,17 +54,7 @@ fn publish_master_poses(args: &TransportArgs, session: &str, clock: teleop_zenoh
     let mut seq = 1_000;
     while clock.now() < to {
         let t = clock.now();
-        let msg = PoseMsg {
-            station: Role::Master,
-            seq,
-            t_send: t,
-            p: [0.05, 0.0, 0.0],
-            quat: [1.0, 0.0, 0.0, 0.0],
-            v: [0.0; 3],
-            w: [0.0; 3],
-            energy: 0.0,
-            clutched: false,
-        };
+        let msg = PoseMsg::at_rest(Role::Master, seq, t).with_p([0.05, 0.0, 0.0]);
         let _ = out.put(&msg);
         seq += 1;
         std::thread::sleep(Duration::from_millis(10));
@@ -111,13 +74,15 @@ fn only_the_masters_certificate_may_publish_master_poses() {
     let _serial = crate::serial();
     let out = out_dir("security");
     let certs: PathBuf = out.join("certs");
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap().join("deploy/certs/make-certs.sh");
+    std::fs::create_dir_all(&certs).unwrap();
+    let script = certs.join("make-certs.sh");
+    std::fs::write(&script, deploy::compose::MAKE_CERTS_SH).unwrap();
     let st = Command::new("bash").arg(script).arg(&certs).arg("visitor").output().unwrap();
     assert!(st.status.success(), "make-certs.sh: {}", String::from_utf8_lossy(&st.stderr));
     let (p_op, p_re) = (free_port().unwrap(), free_port().unwrap());
     let ep = |p: u16| format!("quic/127.0.0.1:{p}");
-    let mut kids = Kids(Vec::new());
-    let router = |site: &str, name: &str, listen: u16, connect: Option<u16>| {
+    let mut kids = ProcessGroup::new(&out).unwrap();
+    let router = |kids: &mut ProcessGroup, site: &str, name: &str, listen: u16, connect: Option<u16>| {
         let mut a = vec![
             "--site".into(),
             site.into(),
@@ -129,10 +94,10 @@ fn only_the_masters_certificate_may_publish_master_poses() {
             a.extend(["--connect".into(), ep(c)]);
         }
         a.extend(tls(&certs, name));
-        spawn("teleop-router", &a, &out.join(format!("{name}.log")))
+        kids.spawn_plain(name, "teleop-router", &a).unwrap()
     };
-    kids.0.push(router("operator", "router-operator", p_op, None));
-    kids.0.push(router("remote", "router-remote", p_re, Some(p_op)));
+    router(&mut kids, "operator", "router-operator", p_op, None);
+    router(&mut kids, "remote", "router-remote", p_re, Some(p_op));
     std::thread::sleep(Duration::from_millis(1500));
 
     // no certificate: no session at all, over QUIC (mutual TLS) or over TCP
@@ -151,15 +116,13 @@ fn only_the_masters_certificate_may_publish_master_poses() {
     let rig = setup::rig::build(Scenario::Teleop, &config).unwrap();
     let epoch = teleop_zenoh::unix_now() + 3.0;
     let session = "secure";
-    let pl = plan(Scenario::Teleop, &config, &rig, session, 14.0, epoch);
-    pl.write(Scenario::Teleop, &out).unwrap();
+    let files = plan(Scenario::Teleop, &config, &rig, session, 14.0, epoch).files(Scenario::Teleop).unwrap();
     for (bin, name) in [("sim-arm", "sim-arm-right"), ("slave-station", "slave-station")] {
-        let mut a = vec!["--config".to_string(), out.join(format!("{name}.toml")).display().to_string()];
-        a.extend(["--trace".into(), out.join(format!("{name}.csv")).display().to_string()]);
-        a.extend(["--report".into(), out.join(format!("{name}.json")).display().to_string()]);
-        a.extend(["--mode".into(), "client".into(), "--connect".into(), ep(p_re), "--no-multicast-scouting".into()]);
+        let text = &files.iter().find(|(n, _)| n == name).expect("the slave site's files").1;
+        let mut a =
+            vec!["--mode".to_string(), "client".into(), "--connect".into(), ep(p_re), "--no-multicast-scouting".into()];
         a.extend(tls(&certs, name));
-        kids.0.push(spawn(bin, &a, &out.join(format!("{name}.log"))));
+        kids.spawn_with(name, bin, text, &a, None).unwrap();
     }
     let clock = teleop_zenoh::RunClock { epoch_unix: epoch };
     // intruders on the remote router, t in [1, 4): the visitor, then a stolen arm certificate
@@ -174,18 +137,11 @@ fn only_the_masters_certificate_may_publish_master_poses() {
     let master = client(&certs, Some("master-station"), &ep(p_op));
     publish_master_poses(&master, session, clock, 7.0, 10.0);
     clock.sleep_until(14.5);
-    let wait_for = |p: PathBuf| {
-        for _ in 0..100 {
-            if p.exists() {
-                return;
-            }
-            std::thread::sleep(Duration::from_millis(100));
-        }
-        panic!("{} was not written", p.display());
-    };
-    wait_for(out.join("slave-station.json"));
-    wait_for(out.join("sim-arm-right.json"));
-    drop(kids);
+    for name in ["slave-station", "sim-arm-right"] {
+        let p = out.join(format!("{name}.json"));
+        wait_until(Duration::from_secs(10), &format!("{} written", p.display()), || p.exists()).unwrap();
+    }
+    kids.stop_all(Duration::from_secs(5));
 
     let slave = read_csv(&out.join("slave-station.csv")).unwrap();
     let arm = read_csv(&out.join("sim-arm-right.csv")).unwrap();

@@ -2,8 +2,8 @@
 //! and recovered by the passivity layer; and a short sweep of the real processes.
 
 use deploy::sweep::run;
-use setup::grid::{Mode, SweepRequest, Vary};
 use deploy::Scenario;
+use setup::grid::{Mode, SweepRequest, Vary};
 
 fn request(mode: Mode, latencies: &[f64], name: &str) -> SweepRequest {
     let out = std::env::temp_dir().join(format!("teleop-test-{}-{name}", std::process::id()));

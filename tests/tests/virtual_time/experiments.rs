@@ -1,9 +1,8 @@
 //! The paper's three experiments (Figs. 4-6) in virtual time: stable, the behaviours of
 //! equations.md §6, and the outputs a user expects in DIR.
 
-
-use test_support::*;
 use setup::Scenario;
+use test_support::*;
 
 fn assert_outputs(dir: &std::path::Path, pngs: &[&str]) {
     for f in ["summary.json", "trace.csv", "config.toml"].iter().chain(pngs) {

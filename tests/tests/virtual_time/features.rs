@@ -2,15 +2,8 @@
 //! frames, the clutch, the force limit (loop f) and the hold's braking. The same features on the
 //! running processes are in `features_processes.rs`.
 
-
-use test_support::*;
 use setup::Scenario;
-use nalgebra::Vector3;
-
-fn v3(tr: &station::trace::Trace, p: &str) -> Vec<Vector3<f64>> {
-    let (x, y, z) = (tr.col(&format!("{p}_x")), tr.col(&format!("{p}_y")), tr.col(&format!("{p}_z")));
-    (0..x.len()).map(|k| Vector3::new(x[k], y[k], z[k])).collect()
-}
+use test_support::*;
 
 /// `teleop.registration.rpy = [0, 0, 90°]`: the master's x motion is the slave's y motion and
 /// its y motion the slave's -x (each traced in its own station's frame), over the free-space

@@ -3,9 +3,8 @@
 //! and the feed-forward in effect is `ff + Kp·T/2`. Virtual time, 28 s of `teleop`; the physical
 //! figure is the master's lag (m.s. behind m.r., from the arm simulator's real tool).
 
-
-use test_support::*;
 use setup::Scenario;
+use test_support::*;
 
 /// (stable, master lag RMS in m) of `teleop` at `rate_hz` with loop a's `kp` and `ff`.
 fn lag(rate_hz: f64, kp: f64, ff: f64) -> (bool, f64) {

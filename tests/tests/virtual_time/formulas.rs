@@ -1,9 +1,8 @@
 //! The paper's formulas on the running system (virtual time): eq. 16 (admittance) and eq. 20
 //! (static stiffness of the teleoperation pair), at Table I and at other gains.
 
-
-use test_support::*;
 use setup::Scenario;
+use test_support::*;
 
 #[test]
 fn admittance_eq16_at_table_one() {

@@ -1,8 +1,6 @@
 //! run.mcap read back by an independent reader (the Python `mcap` package from PyPI, installed
 //! here with pip when missing; skipped with a notice where pip cannot install it), its topics
-//! as the README lists them, its values against trace.csv, and `teleop replay`'s reader.
-
-
+//! as docs/realtime.md lists them, its values against trace.csv, and `teleop replay`'s reader.
 
 use report::recording::{read, TOPICS};
 use setup::Scenario;
@@ -99,10 +97,13 @@ fn run_mcap_opens_in_the_python_reader_and_matches_the_trace() {
 }
 
 #[test]
-fn the_readme_lists_every_topic_and_replay_refuses_what_is_not_a_recording() {
-    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../README.md")).unwrap();
+fn the_docs_list_every_topic_and_replay_refuses_what_is_not_a_recording() {
+    let doc = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/realtime.md")).unwrap();
     for (topic, schema, _) in TOPICS {
-        assert!(readme.contains(&format!("`{topic}`")) && readme.contains(schema), "README lists {topic} ({schema})");
+        assert!(
+            doc.contains(&format!("`{topic}`")) && doc.contains(schema),
+            "docs/realtime.md lists {topic} ({schema})"
+        );
     }
     let dir = test_support::out_dir("not-mcap");
     std::fs::create_dir_all(&dir).unwrap();
