@@ -54,6 +54,15 @@ pub const FIGURES: &[Figure] = &[
         get: |m| Some(m.master_force_peak_n),
     },
     Figure {
+        key: "master_force_rms_n",
+        label: "master force, RMS",
+        unit: "N",
+        scale: 1.0,
+        digits: 4,
+        plot: false,
+        get: |m| Some(m.master_force_rms_n),
+    },
+    Figure {
         key: "slave_force_peak_n",
         label: "slave force peak",
         unit: "N",
@@ -80,6 +89,9 @@ pub struct Metrics {
     pub slave_real_error_rms_m: Option<f64>,
     pub fixture_deviation_max_m: Option<f64>,
     pub master_force_peak_n: f64,
+    /// RMS of the master's controller force at its tool over the run, N (what the operator
+    /// holds against on average; the peak says only the worst instant).
+    pub master_force_rms_n: f64,
     pub slave_force_peak_n: Option<f64>,
     pub measured_admittance_m_per_s_per_n: Option<f64>,
     pub predicted_admittance_m_per_s_per_n: Option<f64>,
@@ -149,6 +161,7 @@ pub fn compute(scenario: Scenario, cfg: &TeleopConfig, tr: &Trace) -> (Metrics, 
     let m_force = v3(tr, "m_force");
     m.master_sim_lag_rms_m = rms_diff(&m_sim, &m_real);
     m.master_force_peak_n = peak(&m_force);
+    m.master_force_rms_n = rms(m_force.iter().map(|f| f.norm()));
     c.master_wrench_pose_vs_torque_rms_n = rms_diff(&v3(tr, "m_west_torque"), &v3(tr, "m_west_pose"));
     if tr.has("s_real_x") {
         // the slave in the master's frame (registration, scale, clutch offset)
