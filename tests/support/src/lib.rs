@@ -22,45 +22,58 @@ pub fn out_dir(name: &str) -> PathBuf {
 }
 
 /// Run a scenario with `--set` overrides through `runner` (virtual time: [`run`]); returns the
-/// outputs and summary.json as written, read back (typed access: `out.summary`; the JSON is
-/// checked to read back as the same typed [`Summary`]).
+/// outputs and summary.json as written, read back typed ([`read_summary`]): what the tests
+/// check is the file a user gets.
 pub fn run_by(
     runner: fn(&RunRequest) -> anyhow::Result<RunOutput>,
     scenario: Scenario,
     name: &str,
     sets: &[&str],
     tweak: impl FnOnce(&mut RunRequest),
-) -> (RunOutput, serde_json::Value) {
+) -> (RunOutput, Summary) {
     let mut req = RunRequest::new(scenario);
     req.sets = sets.iter().map(|s| s.to_string()).collect();
     req.out = Some(out_dir(name));
     tweak(&mut req);
     let out = runner(&req).unwrap_or_else(|e| panic!("{name}: {e:#}"));
-    let path = out.dir.join("summary.json");
-    let back = read_summary(&path);
-    assert_eq!(back.stable, out.summary.stable, "{name}: summary.json reads back");
-    let text = std::fs::read_to_string(&path).expect("summary.json written");
-    (out, serde_json::from_str(&text).expect("summary.json is JSON"))
+    let back = read_summary(&out.dir.join("summary.json"));
+    (out, back)
 }
 
 /// [`run_by`] in virtual time.
-pub fn run(
-    scenario: Scenario,
-    name: &str,
-    sets: &[&str],
-    tweak: impl FnOnce(&mut RunRequest),
-) -> (RunOutput, serde_json::Value) {
+pub fn run(scenario: Scenario, name: &str, sets: &[&str], tweak: impl FnOnce(&mut RunRequest)) -> (RunOutput, Summary) {
     run_by(report::run::in_process, scenario, name, sets, tweak)
+}
+
+/// A summary figure that must be there: an `Option` that is `Some`, or a plain number.
+pub trait Figure {
+    fn value(self, what: &str) -> f64;
+}
+
+impl Figure for f64 {
+    fn value(self, _: &str) -> f64 {
+        self
+    }
+}
+
+impl Figure for Option<f64> {
+    fn value(self, what: &str) -> f64 {
+        self.unwrap_or_else(|| panic!("{what}: null in summary.json"))
+    }
+}
+
+/// `fig!(s.metrics.teleop_error_rms_m)`: the figure, or a panic naming it.
+#[macro_export]
+macro_rules! fig {
+    ($e:expr) => {
+        $crate::Figure::value($e, stringify!($e))
+    };
 }
 
 /// summary.json read back as the typed [`Summary`].
 pub fn read_summary(path: &Path) -> Summary {
     let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("reading {}: {e}", path.display()));
     serde_json::from_str(&text).unwrap_or_else(|e| panic!("{} is not a Summary: {e}", path.display()))
-}
-
-pub fn metric(j: &serde_json::Value, key: &str) -> f64 {
-    j["metrics"][key].as_f64().unwrap_or_else(|| panic!("metrics.{key} missing or null in {j}"))
 }
 
 /// `measured` within `tol` (relative) of `predicted`; prints the error either way.

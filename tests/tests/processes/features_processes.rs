@@ -7,13 +7,13 @@ use crate::run;
 use deploy::Scenario;
 use test_support::*;
 
-fn processes(scenario: Scenario, name: &str, sets: &[&str], duration_s: f64) -> serde_json::Value {
+fn processes(scenario: Scenario, name: &str, sets: &[&str], duration_s: f64) -> Summary {
     let _serial = crate::serial();
     let (_, j) = run(scenario, name, sets, |r| {
         r.in_process = false;
         r.duration_s = Some(duration_s);
     });
-    assert_eq!(j["mode"], "processes");
+    assert_eq!(j.mode, "processes");
     j
 }
 
@@ -22,9 +22,9 @@ fn processes(scenario: Scenario, name: &str, sets: &[&str], duration_s: f64) -> 
 #[test]
 fn clutch_as_processes() {
     let j = processes(Scenario::Teleop, "p-clutch", &["scenario.clutch=[[20, 21]]"], 30.0);
-    check_clutch(&serde_json::from_value(j.clone()).expect("a Summary"), "clutch, processes", 1.3);
-    let c = &j["clutch"][0];
-    assert!(c["start_s"].as_f64().unwrap() - 20.0 < 0.05, "the command arrived within 50 ms: {c}");
+    check_clutch(&j, "clutch, processes", 1.3);
+    let c = &j.clutch.as_ref().expect("clutch figures")[0];
+    assert!(c.fault.start_s - 20.0 < 0.05, "the command arrived within 50 ms: {c:?}");
 }
 
 /// `teleop.scale = 0.5`: eq. 20's Ke between the master's tool and the slave's over s, and the
@@ -33,15 +33,12 @@ fn clutch_as_processes() {
 fn scaled_stiffness_as_processes() {
     let j = processes(Scenario::Stiffness, "p-scaled", &["teleop.scale=0.5"], 20.0);
     within(
-        metric(&j, "measured_stiffness_n_per_m"),
-        metric(&j, "predicted_stiffness_n_per_m"),
+        fig!(j.metrics.measured_stiffness_n_per_m),
+        fig!(j.metrics.predicted_stiffness_n_per_m),
         0.05,
         "Ke, s = 0.5, processes",
     );
-    let (fs, fm) = (
-        j["checks"]["stiffness_slave_contact_force_n"].as_f64().unwrap(),
-        j["checks"]["stiffness_master_force_n"].as_f64().unwrap(),
-    );
+    let (fs, fm) = (fig!(j.checks.stiffness_slave_contact_force_n), fig!(j.checks.stiffness_master_force_n));
     within(fs / fm, 0.5, 0.05, "slave contact / master force, s = 0.5, processes");
 }
 
@@ -51,8 +48,8 @@ fn registration_as_processes() {
     let q0 = slave_q0_turned(std::f64::consts::FRAC_PI_2);
     let q0s = format!("slave.q0=[{}]", q0.iter().map(|v| format!("{v:.12}")).collect::<Vec<_>>().join(","));
     let j = processes(Scenario::Teleop, "p-reg90", &["teleop.registration.rpy=[0, 0, 1.5707963267948966]", &q0s], 20.0);
-    assert_eq!(j["stable"], true, "{}", j["stability"]);
-    let e = metric(&j, "teleop_error_rms_m");
+    assert!(j.stable, "{:?}", j.stability);
+    let e = fig!(j.metrics.teleop_error_rms_m);
     eprintln!("registration 90°, processes: teleop error {:.2} mm", e * 1e3);
     assert!(e < 0.005, "{e}");
 }
@@ -61,9 +58,9 @@ fn registration_as_processes() {
 #[test]
 fn force_limit_as_processes() {
     let j = processes(Scenario::ForceLimit, "p-flimit", &[], 20.0);
-    assert_eq!(j["stable"], true, "{}", j["stability"]);
-    let peak = metric(&j, "slave_contact_force_peak_n");
-    let end = j["checks"]["force_limit_slave_contact_end_n"].as_f64().unwrap();
+    assert!(j.stable, "{:?}", j.stability);
+    let peak = fig!(j.metrics.slave_contact_force_peak_n);
+    let end = fig!(j.checks.force_limit_slave_contact_end_n);
     eprintln!("force limit 3 N, push 6 N, processes: peak {peak:.3} N, end {end:.3} N");
     assert!((end - 3.0).abs() < 0.05 && peak <= 1.25 * 3.0, "{peak} {end}");
 }

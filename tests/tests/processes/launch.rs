@@ -56,7 +56,7 @@ fn processes_match_virtual_time() {
         r.duration_s = Some(12.0);
     });
     let (_, virt) = run(Scenario::Teleop, "proc-teleop-virt", &[], |r| r.duration_s = Some(12.0));
-    assert_eq!(real["mode"], "processes");
+    assert_eq!(real.mode, "processes");
     // the arms' world forces were merged into the stations' rows by name
     assert!(out.trace.col("m_hand_x").iter().all(|v| v.is_finite()), "hand force merged");
     assert!(out.trace.col("s_contact_x").iter().all(|v| v.is_finite()), "contact force merged");
@@ -68,15 +68,16 @@ fn processes_match_virtual_time() {
         t[0],
         t[t.len() - 1]
     );
-    assert_eq!(real["stable"], true, "{}", real["stability"]);
-    let (e_real, e_virt) = (metric(&real, "teleop_error_rms_m"), metric(&virt, "teleop_error_rms_m"));
+    assert!(real.stable, "{:?}", real.stability);
+    let (e_real, e_virt) = (fig!(real.metrics.teleop_error_rms_m), fig!(virt.metrics.teleop_error_rms_m));
     eprintln!("teleop_error_rms_m: processes {e_real:.5}, in-process {e_virt:.5}");
     assert!(e_real <= 2.0 * e_virt, "processes {e_real} vs in-process {e_virt}");
-    for dir in ["master_to_slave", "slave_to_master"] {
-        let n = &real["network"][dir];
-        let (sent, received) = (n["sent"].as_f64().unwrap(), n["received"].as_f64().unwrap());
+    for (dir, n) in
+        [("master_to_slave", &real.network.master_to_slave), ("slave_to_master", &real.network.slave_to_master)]
+    {
+        let (sent, received) = (n.sent as f64, n.received as f64);
         eprintln!("{dir}: sent {sent}, received {received}");
-        assert!(received >= 0.95 * sent, "{dir}: {n}");
+        assert!(received >= 0.95 * sent, "{dir}: {n:?}");
     }
 }
 
@@ -130,11 +131,11 @@ fn slave_station_takes_poses_rejects_garbage_and_keeps_sessions_apart() {
     assert!(status.success(), "slave-station exited cleanly after the garbage: {status}");
     let arm_status = g.stop("sim-arm-right", Duration::from_secs(10)).unwrap();
     assert!(arm_status.success(), "{arm_status}");
-    let r: serde_json::Value = g.report("slave-station").unwrap();
-    eprintln!("slave-station report: {r}");
-    assert_eq!(r["poses_rejected"], bad.len() as u64, "every bad pose counted");
-    assert!(r["measurements_rejected"].as_u64().unwrap() >= bad.len() as u64 - 1);
-    assert_eq!(r["poses_received"], 30, "exactly the 30 good poses of this session, none of the other's");
+    let r: station::StationReport = g.report("slave-station").unwrap();
+    eprintln!("slave-station report: {r:?}");
+    assert_eq!(r.poses_rejected, bad.len() as u64, "every bad pose counted");
+    assert!(r.measurements_rejected >= bad.len() as u64 - 1);
+    assert_eq!(r.poses_received, 30, "exactly the 30 good poses of this session, none of the other's");
 }
 
 /// Kill master-station mid-motion: the slave holds still for 60 s alone (joint speeds within

@@ -16,7 +16,7 @@ pub fn run(
     name: &str,
     sets: &[&str],
     tweak: impl FnOnce(&mut RunRequest),
-) -> (deploy::RunOutput, serde_json::Value) {
+) -> (deploy::RunOutput, test_support::Summary) {
     test_support::run_by(deploy::run, scenario, name, sets, tweak)
 }
 

@@ -67,19 +67,18 @@ fn processes_sweep_at_0_50_and_200_ms() {
     let rows = run(&req).expect("sweep runs");
     assert_eq!(rows.len(), 3);
     for r in &rows {
-        let s: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(req.out.join(&r.dir).join("summary.json")).unwrap()).unwrap();
-        assert_eq!(s["mode"], "processes");
-        assert_eq!(s["latency_ms"], r.latency_ms);
-        let net = &s["network"]["master_to_slave"];
-        let (sent, delivered) = (net["sent"].as_f64().unwrap(), net["delivered"].as_f64().unwrap());
+        let s = test_support::read_summary(&req.out.join(&r.dir).join("summary.json"));
+        assert_eq!(s.mode, "processes");
+        assert_eq!(s.latency_ms, r.latency_ms);
+        let net = &s.network.master_to_slave;
+        let (sent, delivered) = (net.sent as f64, net.delivered as f64);
         eprintln!(
             "{} ms: stable {}, teleop error {:.2} mm, {delivered}/{sent} delivered",
             r.latency_ms,
             r.stable,
             r.metrics.teleop_error_rms_m.unwrap() * 1e3
         );
-        assert!(delivered >= 0.9 * sent, "{net}");
+        assert!(delivered >= 0.9 * sent, "{net:?}");
         assert!(r.stable, "{r:?}");
     }
     // latency costs tracking

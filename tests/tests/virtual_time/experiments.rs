@@ -12,7 +12,10 @@ fn assert_outputs(dir: &std::path::Path, pngs: &[&str]) {
     }
 }
 
-fn assert_contract(j: &serde_json::Value, scenario: &str) {
+/// summary.json's keys as a user's script reads them (the raw JSON, not the typed reader).
+fn assert_contract(dir: &std::path::Path, scenario: &str) {
+    let text = std::fs::read_to_string(dir.join("summary.json")).unwrap();
+    let j: serde_json::Value = serde_json::from_str(&text).unwrap();
     assert_eq!(j["scenario"], scenario);
     assert_eq!(j["mode"], "in-process");
     for k in ["duration_s", "rate_hz", "latency_ms", "jitter_ms", "loss", "seed"] {
@@ -41,15 +44,15 @@ fn assert_contract(j: &serde_json::Value, scenario: &str) {
 #[test]
 fn backdrive_follows_the_operator() {
     let (out, j) = run(Scenario::Backdrive, "backdrive", &[], |_| {});
-    assert_contract(&j, "backdrive");
+    assert_contract(&out.dir, "backdrive");
     assert_outputs(&out.dir, &["positions_forces.png"]);
-    assert_eq!(j["stable"], true, "{}", j["stability"]);
+    assert!(j.stable, "{:?}", j.stability);
     let tr = &out.trace;
     let x = tr.col("m_real_x");
     let amp = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     assert!(amp > 0.04, "the operator moved the real arm ({amp} m)");
-    assert!(metric(&j, "master_sim_lag_rms_m") < 0.05 * amp, "m.s. tracks m.r.");
-    assert!(j["metrics"]["teleop_error_rms_m"].is_null());
+    assert!(fig!(j.metrics.master_sim_lag_rms_m) < 0.05 * amp, "m.s. tracks m.r.");
+    assert!(j.metrics.teleop_error_rms_m.is_none());
 }
 
 /// Fig. 5: master real → master sim → slave sim → slave real; contact after 30 s stops the slave
@@ -57,8 +60,8 @@ fn backdrive_follows_the_operator() {
 #[test]
 fn teleop_free_space_then_contact() {
     let (out, j) = run(Scenario::Teleop, "teleop", &[], |_| {});
-    assert_contract(&j, "teleop");
-    assert_eq!(j["stable"], true, "{}", j["stability"]);
+    assert_contract(&out.dir, "teleop");
+    assert!(j.stable, "{:?}", j.stability);
     let tr = &out.trace;
     let t = tr.col("t");
     let (mr, sr, sf) = (tr.col("m_real_x"), tr.col("s_real_x"), tr.col("s_contact_x"));
@@ -85,9 +88,9 @@ fn teleop_free_space_then_contact() {
 #[test]
 fn fixture_keeps_the_slave_on_the_line() {
     let (out, j) = run(Scenario::Fixture, "fixture", &[], |_| {});
-    assert_contract(&j, "fixture");
-    assert_eq!(j["stable"], true, "{}", j["stability"]);
-    let dev = metric(&j, "fixture_deviation_max_m");
+    assert_contract(&out.dir, "fixture");
+    assert!(j.stable, "{:?}", j.stability);
+    let dev = fig!(j.metrics.fixture_deviation_max_m);
     let radius = 0.05;
     assert!(dev * 10.0 <= radius, "fixture deviation {dev} m vs operator amplitude {radius} m");
     let tr = &out.trace;
@@ -108,13 +111,13 @@ fn fixture_keeps_the_slave_on_the_line() {
 #[test]
 fn plane_fixture() {
     let (out, j) = run(Scenario::Fixture, "plane", &["loops.c.translations=[\"z\"]"], |r| r.duration_s = Some(30.0));
-    assert_eq!(j["stable"], true);
+    assert!(j.stable);
     let tr = &out.trace;
     let (sz, sy, my) = (tr.col("s_real_z"), tr.col("s_real_y"), tr.col("m_real_y"));
     let z = sz.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     let y = sy.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     let m = my.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    assert!(metric(&j, "fixture_deviation_max_m") < 0.004, "stays in the plane: {z}");
+    assert!(fig!(j.metrics.fixture_deviation_max_m) < 0.004, "stays in the plane: {z}");
     assert!(y > 0.8 * m, "y is free in the plane: slave y {y} vs master y {m}");
 }
 
@@ -128,14 +131,13 @@ fn latency_sweep_in_virtual_time() {
             r.jitter_ms = Some(ms / 4.0);
             r.duration_s = Some(25.0);
         });
-        assert_eq!(j["stable"], true, "latency {ms} ms: {}", j["stability"]);
-        assert_eq!(j["latency_ms"], ms);
-        let e = metric(&j, "teleop_error_rms_m");
+        assert!(j.stable, "latency {ms} ms: {:?}", j.stability);
+        assert_eq!(j.latency_ms, ms);
+        let e = fig!(j.metrics.teleop_error_rms_m);
         eprintln!("latency {ms} ms: teleop_error_rms_m = {e:.5}");
         assert!(e >= last, "error grows with latency");
         last = e;
-        let net = &j["network"]["master_to_slave"];
-        assert!(net["received"].as_u64().unwrap() > 0);
+        assert!(j.network.master_to_slave.received > 0);
     }
 }
 
@@ -160,7 +162,7 @@ fn bad_input_is_a_named_error() {
 #[test]
 fn a_slave_left_alone_holds_still_for_60_s() {
     let (out, j) = run(Scenario::Teleop, "alone", &["scenario.master_dies_s=10"], |r| r.duration_s = Some(71.0));
-    assert_eq!(j["stable"], true, "{}", j["stability"]);
+    assert!(j.stable, "{:?}", j.stability);
     let tr = &out.trace;
     let (t, hold) = (tr.col("t"), tr.col("s_holding"));
     let k_lost = (0..t.len()).find(|k| t[*k] > 10.0 && hold[*k] == 1.0).expect("the slave noticed");

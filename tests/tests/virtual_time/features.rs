@@ -15,7 +15,7 @@ fn registration_90_deg_about_z_turns_master_x_into_slave_y() {
     let (out, j) = run(Scenario::Teleop, "reg90", &["teleop.registration.rpy=[0, 0, 1.5707963267948966]", &q0s], |r| {
         r.duration_s = Some(25.0)
     });
-    assert_eq!(j["stable"], true, "{}", j["stability"]);
+    assert!(j.stable, "{:?}", j.stability);
     let tr = &out.trace;
     let (m, s, t) = (v3(tr, "m_sim"), v3(tr, "s_sim"), tr.col("t"));
     let ks: Vec<usize> = (0..t.len()).filter(|k| t[*k] >= 5.0).collect();
@@ -30,13 +30,13 @@ fn registration_90_deg_about_z_turns_master_x_into_slave_y() {
         x_to_y * 1e3,
         y_to_x * 1e3,
         unturned * 1e3,
-        metric(&j, "teleop_error_rms_m") * 1e3
+        fig!(j.metrics.teleop_error_rms_m) * 1e3
     );
     assert!(amp > 0.02, "the master moves in x ({amp} m)");
     assert!(x_to_y < 0.005 && y_to_x < 0.005, "{x_to_y} {y_to_x}");
     assert!(unturned > 0.02, "and not into the slave's x ({unturned} m)");
-    assert!(metric(&j, "teleop_error_rms_m") < 0.005);
-    let speed = j["stability"]["max_joint_speed_ratio"].as_f64().unwrap();
+    assert!(fig!(j.metrics.teleop_error_rms_m) < 0.005);
+    let speed = j.stability.max_joint_speed_ratio;
     assert!(speed < 0.5, "no swing at engagement: joint speeds <= {speed} of their limits");
 }
 
@@ -73,25 +73,24 @@ fn clutch_mid_motion_in_virtual_time() {
 fn force_limit_on_and_off() {
     let (_, on) = run(Scenario::ForceLimit, "flimit-on", &[], |_| {});
     let (_, off) = run(Scenario::ForceLimit, "flimit-off", &["scenario.force_limit_on=false"], |_| {});
-    let peak = |j: &serde_json::Value| metric(j, "slave_contact_force_peak_n");
-    let chk = |j: &serde_json::Value, k: &str| j["checks"][k].as_f64().unwrap();
+    let peak = |j: &Summary| fig!(j.metrics.slave_contact_force_peak_n);
     eprintln!(
         "force limit 3 N, push 6 N: on: peak {:.3} N, end {:.3} N, master hand {:.2} N; off: peak {:.3} N, end {:.3} N",
         peak(&on),
-        chk(&on, "force_limit_slave_contact_end_n"),
-        chk(&on, "force_limit_master_hand_end_n"),
+        fig!(on.checks.force_limit_slave_contact_end_n),
+        fig!(on.checks.force_limit_master_hand_end_n),
         peak(&off),
-        chk(&off, "force_limit_slave_contact_end_n")
+        fig!(off.checks.force_limit_slave_contact_end_n)
     );
-    assert_eq!(on["stable"], true, "{}", on["stability"]);
-    assert_eq!(on["checks"]["force_limit_threshold_n"], 3.0);
-    assert!((chk(&on, "force_limit_slave_contact_end_n") - 3.0).abs() < 0.03, "settles at the threshold");
+    assert!(on.stable, "{:?}", on.stability);
+    assert_eq!(on.checks.force_limit_threshold_n, Some(3.0));
+    assert!((fig!(on.checks.force_limit_slave_contact_end_n) - 3.0).abs() < 0.03, "settles at the threshold");
     // the README's figure: the quasi-static torque estimate lets the contact run 20 % over while
     // the push ramps (a miss against the 1.1)
     assert!(peak(&on) <= 1.25 * 3.0, "peak {} N", peak(&on));
-    assert!((chk(&on, "force_limit_master_hand_end_n") - 6.0).abs() < 0.01, "the operator pushes on");
-    assert!(peak(&off) > 1.9 * 3.0 && chk(&off, "force_limit_slave_contact_end_n") > 5.9, "no limit: the push");
-    assert!(off["checks"]["force_limit_threshold_n"].is_null());
+    assert!((fig!(on.checks.force_limit_master_hand_end_n) - 6.0).abs() < 0.01, "the operator pushes on");
+    assert!(peak(&off) > 1.9 * 3.0 && fig!(off.checks.force_limit_slave_contact_end_n) > 5.9, "no limit: the push");
+    assert!(off.checks.force_limit_threshold_n.is_none());
 }
 
 /// The hold after the master is lost: from the detection (50 ms watchdog) the slave's real tool
@@ -103,7 +102,7 @@ fn hold_brakes_within_1_mm_of_detection() {
             run(Scenario::Teleop, &format!("hold-{kill}"), &[&format!("scenario.master_dies_s={kill}")], |r| {
                 r.duration_s = Some(kill + 6.0)
             });
-        assert_eq!(j["stable"], true, "{}", j["stability"]);
+        assert!(j.stable, "{:?}", j.stability);
         let tr = &out.trace;
         let (t, hold, p) = (tr.col("t"), tr.col("s_holding"), v3(tr, "s_real"));
         let k_kill = t.iter().position(|v| *v >= kill).unwrap();

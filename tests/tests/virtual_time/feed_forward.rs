@@ -14,9 +14,9 @@ fn lag(rate_hz: f64, kp: f64, ff: f64) -> (bool, f64) {
         r.rate_hz = Some(rate_hz);
         r.duration_s = Some(28.0);
     });
-    let l = metric(&j, "master_sim_lag_rms_m");
-    eprintln!("{rate_hz} Hz, {kp}, {ff}: stable {}, lag {:.2} mm", j["stable"], l * 1e3);
-    (j["stable"] == true, l)
+    let l = fig!(j.metrics.master_sim_lag_rms_m);
+    eprintln!("{rate_hz} Hz, {kp}, {ff}: stable {}, lag {:.2} mm", j.stable, l * 1e3);
+    (j.stable == true, l)
 }
 
 /// At 100 Hz the largest stable `ff` falls as `Kp` rises (1.0 at 10, 0.9 at 20, 0.8 at 40): the

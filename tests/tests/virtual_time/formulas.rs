@@ -9,20 +9,20 @@ fn admittance_eq16_at_table_one() {
     let (_, j) = run(Scenario::Admittance, "adm-default", &[], |_| {});
     // the README: 0.049994 m/(s·N), within 0.1 %
     within(
-        metric(&j, "measured_admittance_m_per_s_per_n"),
-        metric(&j, "predicted_admittance_m_per_s_per_n"),
+        fig!(j.metrics.measured_admittance_m_per_s_per_n),
+        fig!(j.metrics.predicted_admittance_m_per_s_per_n),
         0.001,
         "eq. 16, Kp = 0.05",
     );
-    assert!((metric(&j, "predicted_admittance_m_per_s_per_n") - 0.05).abs() < 1e-12);
-    assert!(j["checks"]["admittance_samples"].as_u64().unwrap() >= 5, "enough samples: {}", j["checks"]);
+    assert!((fig!(j.metrics.predicted_admittance_m_per_s_per_n) - 0.05).abs() < 1e-12);
+    assert!(j.checks.admittance_samples.unwrap() >= 5, "enough samples: {:?}", j.checks);
     // against the hand's impulse (the physical input, not the controller's wrench): the
     // operator's push reaches the controller only in part while the arm settles, so the
     // simulated tool closes less gap per newton-second than 𝒦p, never more
-    let hand = metric(&j, "measured_admittance_hand_m_per_s_per_n");
+    let hand = fig!(j.metrics.measured_admittance_hand_m_per_s_per_n);
     eprintln!("eq. 16 against the hand's impulse: {hand:.5} m/(s·N)");
     assert!(hand > 0.0 && hand < 0.05 * 1.05, "{hand}");
-    assert!(j["checks"]["admittance_hand_end_speed_mps"].as_f64().unwrap() < 1e-3, "the arm has come to rest");
+    assert!(fig!(j.checks.admittance_hand_end_speed_mps) < 1e-3, "the arm has come to rest");
 }
 
 #[test]
@@ -30,10 +30,10 @@ fn admittance_eq16_follows_changed_kp() {
     for kp in ["0.02", "0.035"] {
         let (_, j) =
             run(Scenario::Admittance, &format!("adm-{kp}"), &[&format!("loops.b.admittance_lin={kp}")], |_| {});
-        let predicted = metric(&j, "predicted_admittance_m_per_s_per_n");
+        let predicted = fig!(j.metrics.predicted_admittance_m_per_s_per_n);
         assert_eq!(predicted, kp.parse::<f64>().unwrap());
         // the README: within 0.1 %
-        within(metric(&j, "measured_admittance_m_per_s_per_n"), predicted, 0.001, &format!("eq. 16, Kp = {kp}"));
+        within(fig!(j.metrics.measured_admittance_m_per_s_per_n), predicted, 0.001, &format!("eq. 16, Kp = {kp}"));
     }
 }
 
@@ -43,20 +43,20 @@ fn admittance_eq16_high_gain_at_1khz() {
     let (_, j) = run(Scenario::Admittance, "adm-1k", &["loops.b.admittance_lin=0.1", "arm.physics_hz=2000"], |r| {
         r.rate_hz = Some(1000.0)
     });
-    within(metric(&j, "measured_admittance_m_per_s_per_n"), 0.1, 0.05, "eq. 16, Kp = 0.1 at 1 kHz");
-    assert_eq!(j["loop_b"]["master_clip_cycles"], 0);
+    within(fig!(j.metrics.measured_admittance_m_per_s_per_n), 0.1, 0.05, "eq. 16, Kp = 0.1 at 1 kHz");
+    assert_eq!(j.loop_b.master_clip_cycles, 0);
 }
 
 #[test]
 fn stiffness_eq20_at_table_one() {
     let (_, j) = run(Scenario::Stiffness, "stiff-default", &[], |_| {});
-    assert_eq!(metric(&j, "predicted_stiffness_n_per_m"), 400.0);
+    assert_eq!(fig!(j.metrics.predicted_stiffness_n_per_m), 400.0);
     // the README: 400.000 N/m
-    within(metric(&j, "measured_stiffness_n_per_m"), 400.0, 1e-4, "eq. 20 at Table I");
+    within(fig!(j.metrics.measured_stiffness_n_per_m), 400.0, 1e-4, "eq. 20 at Table I");
     // the force measured from the master's joint torques is the force the hand applies
-    let f = j["checks"]["stiffness_master_force_n"].as_f64().unwrap();
+    let f = fig!(j.checks.stiffness_master_force_n);
     assert!((f - 2.0).abs() < 0.02, "master balanced force {f} N vs 2 N applied");
-    assert_eq!(j["stable"], true);
+    assert!(j.stable);
 }
 
 #[test]
@@ -68,10 +68,10 @@ fn stiffness_eq20_follows_gains_and_weights() {
     ];
     for (i, (sets, want)) in cases.iter().enumerate() {
         let (_, j) = run(Scenario::Stiffness, &format!("stiff-{i}"), sets, |_| {});
-        let predicted = metric(&j, "predicted_stiffness_n_per_m");
+        let predicted = fig!(j.metrics.predicted_stiffness_n_per_m);
         assert!((predicted - want).abs() < 1e-9 * want, "{sets:?}: predicted {predicted} vs formula {want}");
         // the README: within 0.01 %
-        within(metric(&j, "measured_stiffness_n_per_m"), predicted, 1e-4, &format!("eq. 20 with {sets:?}"));
+        within(fig!(j.metrics.measured_stiffness_n_per_m), predicted, 1e-4, &format!("eq. 20 with {sets:?}"));
     }
 }
 
@@ -87,17 +87,17 @@ fn pose_mode_holds_for_small_pushes_only() {
         &["loops.b.wrench=pose", "scenario.stiffness_force_n=0.9"],
         |_| {},
     );
-    assert_eq!(small["loop_b"]["wrench"], "pose");
-    assert_eq!(small["stable"], true);
+    assert_eq!(small.loop_b.wrench, "pose");
+    assert!(small.stable);
     // the README: 399.6 N/m at 0.9 N
-    within(metric(&small, "measured_stiffness_n_per_m"), 400.0, 0.002, "eq. 20, pose mode, 0.9 N");
+    within(fig!(small.metrics.measured_stiffness_n_per_m), 400.0, 0.002, "eq. 20, pose mode, 0.9 N");
     let (_, big) = run(Scenario::Stiffness, "stiff-pose-big", &["loops.b.wrench=pose"], |_| {});
     let (_, exact) = run(Scenario::Stiffness, "stiff-torque-big", &["loops.b.wrench=torque"], |_| {});
-    let err = |j: &serde_json::Value| (metric(j, "measured_stiffness_n_per_m") - 400.0).abs() / 400.0;
+    let err = |j: &Summary| (fig!(j.metrics.measured_stiffness_n_per_m) - 400.0).abs() / 400.0;
     eprintln!(
         "2 N push: pose mode error {:.1} % (stable {}), torque mode {:.4} %",
         err(&big) * 100.0,
-        big["stable"],
+        big.stable,
         err(&exact) * 100.0
     );
     assert!(err(&exact) < 0.01 && err(&big) > 10.0 * err(&exact));
@@ -107,9 +107,9 @@ fn pose_mode_holds_for_small_pushes_only() {
     let (_, pose3) =
         run(Scenario::Stiffness, "stiff-pose-3", &["loops.b.wrench=pose", "scenario.stiffness_force_n=3"], |_| {});
     let (_, exact3) = run(Scenario::Stiffness, "stiff-torque-3", &["scenario.stiffness_force_n=3"], |_| {});
-    assert_eq!(pose3["stable"], false, "{}", pose3["stability"]);
-    assert_eq!(exact3["stable"], true, "{}", exact3["stability"]);
-    within(metric(&exact3, "measured_stiffness_n_per_m"), 400.0, 1e-4, "eq. 20, torque mode, 3 N");
+    assert!(!pose3.stable, "{:?}", pose3.stability);
+    assert!(exact3.stable, "{:?}", exact3.stability);
+    within(fig!(exact3.metrics.measured_stiffness_n_per_m), 400.0, 1e-4, "eq. 20, torque mode, 3 N");
 }
 
 /// `stable` is computed from the run: a set-up found to oscillate (teleoperation weaker than
@@ -120,14 +120,14 @@ fn pose_mode_holds_for_small_pushes_only() {
 #[test]
 fn stability_verdict_can_fail() {
     let (_, j) = run(Scenario::Stiffness, "stiff-unstable", &["loops.a.weight=0.5", "supervision.ramp_s=0"], |_| {});
-    assert_eq!(j["stable"], false, "{}", j["stability"]);
-    assert!(j["stability"]["max_tool_accel_rms_mps2"].as_f64().unwrap() > 5.0);
+    assert!(!j.stable, "{:?}", j.stability);
+    assert!(j.stability.max_tool_accel_rms_mps2 > 5.0);
     let (_, capped) = run(Scenario::Stiffness, "stiff-unstable-capped", &["loops.a.weight=0.5"], |_| {});
-    let s = &capped["stability"];
-    assert_eq!(capped["stable"], false, "{s}");
-    assert!(s["max_tool_accel_rms_mps2"].as_f64().unwrap() < 5.0, "under the acceleration limit: {s}");
-    assert!(s["oscillation_max_m"].as_f64().unwrap() > 0.005, "{s}");
-    assert!(s["energy"]["ports_returned_max_j"].as_f64().unwrap() > 0.1, "{s}");
+    let s = &capped.stability;
+    assert!(!capped.stable, "{s:?}");
+    assert!(s.max_tool_accel_rms_mps2 < 5.0, "under the acceleration limit: {s:?}");
+    assert!(s.oscillation_max_m > 0.005, "{s:?}");
+    assert!(s.energy.ports_returned_max_j > 0.1, "{s:?}");
 }
 
 /// Backdrivability as the operator feels it (Fig. 4): the hand's force against the real tool's
@@ -137,10 +137,10 @@ fn stability_verdict_can_fail() {
 fn backdrive_apparent_damping() {
     let (_, j) = run(Scenario::Backdrive, "bd", &[], |_| {});
     let (_, late) = run(Scenario::Backdrive, "bd-late", &["arm.setpoint_delay_ms=10"], |_| {});
-    let (b, b_late) = (metric(&j, "backdrive_damping_n_s_per_m"), metric(&late, "backdrive_damping_n_s_per_m"));
+    let (b, b_late) = (fig!(j.metrics.backdrive_damping_n_s_per_m), fig!(late.metrics.backdrive_damping_n_s_per_m));
     eprintln!("apparent damping {b:.2} N·s/m, with 10 ms setpoint delay {b_late:.2}");
     assert!(b > 0.0 && b_late > b, "{b} {b_late}");
-    assert!(metric(&j, "master_force_peak_n") < 0.05 * metric(&j, "backdrive_hand_force_rms_n"));
+    assert!(fig!(j.metrics.master_force_peak_n) < 0.05 * fig!(j.metrics.backdrive_hand_force_rms_n));
 }
 
 /// Motion scaling (`teleop.scale` = s): the slave moves s times the master, the master's target
@@ -151,12 +151,9 @@ fn backdrive_apparent_damping() {
 fn scaled_stiffness_is_eq20_in_the_masters_coordinates() {
     for s in [0.5, 0.2] {
         let (_, j) = run(Scenario::Stiffness, &format!("scaled-{s}"), &[&format!("teleop.scale={s}")], |_| {});
-        within(metric(&j, "measured_stiffness_n_per_m"), 400.0, 0.05, &format!("Ke with scale {s}"));
-        let (f_m, f_s) = (
-            j["checks"]["stiffness_master_force_n"].as_f64().unwrap(),
-            j["checks"]["stiffness_slave_contact_force_n"].as_f64().unwrap(),
-        );
-        eprintln!("scale {s}: master {f_m:.3} N, slave contact {f_s:.3} N, stable {}", j["stable"]);
+        within(fig!(j.metrics.measured_stiffness_n_per_m), 400.0, 0.05, &format!("Ke with scale {s}"));
+        let (f_m, f_s) = (fig!(j.checks.stiffness_master_force_n), fig!(j.checks.stiffness_slave_contact_force_n));
+        eprintln!("scale {s}: master {f_m:.3} N, slave contact {f_s:.3} N, stable {}", j.stable);
         if s == 0.5 {
             within(f_s / f_m, s, 0.05, "slave force over master force, s = 0.5");
         }
