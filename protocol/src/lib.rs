@@ -157,6 +157,9 @@ pub struct StationStatus {
     /// The supervision mode, and whether this status was sent for a change of it (else: the 1 Hz one).
     pub mode: StationMode,
     pub changed: bool,
+    /// The station holds still (its simulated robot frozen at its arm's joints: the slave while
+    /// alone or clutched).
+    pub holding: bool,
     /// Loop a engaged (peer present), and the re-engagement ramp's progress in [0, 1].
     pub peer_engaged: bool,
     pub engage_ramp: f64,

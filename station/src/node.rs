@@ -309,6 +309,7 @@ impl StationNode {
             t: now,
             mode: self.mode.wire(),
             changed,
+            holding: self.station.holding(),
             peer_engaged: self.link.present(now),
             engage_ramp: self.mode.ramp_progress(now, self.mode_cfg.ramp_s),
             arm_present,

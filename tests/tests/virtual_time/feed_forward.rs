@@ -16,7 +16,7 @@ fn lag(rate_hz: f64, kp: f64, ff: f64) -> (bool, f64) {
     });
     let l = fig!(j.metrics.master_sim_lag_rms_m);
     eprintln!("{rate_hz} Hz, {kp}, {ff}: stable {}, lag {:.2} mm", j.stable, l * 1e3);
-    (j.stable == true, l)
+    (j.stable, l)
 }
 
 /// At 100 Hz the largest stable `ff` falls as `Kp` rises (1.0 at 10, 0.9 at 20, 0.8 at 40): the

@@ -76,6 +76,11 @@ fn a_status_on_every_transition_and_at_1_hz() {
         assert!(periodic as f64 <= seconds.ceil() && seen.statuses.len() as f64 >= seconds.ceil(), "{who}: 1 Hz");
         assert!(seen.statuses.windows(2).all(|w| w[1].seq == w[0].seq + 1), "{who}: sequence numbers");
     }
+    // the status says when the station holds still: the slave alone or clutched, never the master
+    let last = s.statuses.last().unwrap();
+    assert!(last.holding && last.mode == M::Alone, "the slave alone holds: {last:?}");
+    assert!(s.statuses.iter().any(|st| st.mode == M::Clutched && st.holding), "the slave holds while clutched");
+    assert!(m.statuses.iter().all(|st| !st.holding), "the master never holds");
     let s_report = pair.rig.slave.as_ref().unwrap().0.report();
     assert_eq!(s_report.statuses_sent as usize, s.statuses.len());
     assert_eq!(s_report.peer_losses, 1, "the master's death is one loss; the clutch is none");
