@@ -4,6 +4,8 @@
 //!
 //! - [`model`]: the arm as a serial chain (from URDF), FK of the tool frame, geometric Jacobian.
 //! - [`pr2`]: the project's own PR2 arm descriptions.
+//! - [`dynamics`]: the arm's rigid-body dynamics (RNEA, CRBA, forward dynamics), allocation-free:
+//!   the simulator's physics and, for a station, the model an observer needs.
 //! - [`angles`]: Z-Y-X minimal angles and their rate matrix `E` (eq. 3).
 //! - [`features`]: feature coordinates `chi` and the loop Jacobians (equations.md §3).
 //! - [`loops`]: loops a/b/c as data: selection, gain, weight.
@@ -15,6 +17,7 @@
 
 pub mod angles;
 pub mod controller;
+pub mod dynamics;
 pub mod features;
 pub mod force_limit;
 pub mod invalid;

@@ -1,9 +1,11 @@
 //! Rigid-body dynamics of a serial arm from its URDF inertias: the recursive Newton-Euler
 //! algorithm (inverse dynamics, bias forces) and the composite-rigid-body algorithm (joint-space
-//! inertia `M(q)`), then forward dynamics `qdd = M⁻¹ (tau - h(q, qd))`.
+//! inertia `M(q)`), then forward dynamics `qdd = M⁻¹ (tau - h(q, qd))`. Here, beside the arm
+//! model, so that a station can use the arm's dynamics without the simulator (the arm simulator,
+//! `sim-arm`, steps its physics with the same code); allocation-free with a [`Workspace`].
 
-use itasc::model::{turn_about_principal_axis, ArmModel, JointKind};
-use itasc::pose::{Pose, Twist};
+use crate::model::{turn_about_principal_axis, ArmModel, JointKind};
+use crate::pose::{Pose, Twist};
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix6xX, Vector3};
 
 mod cholesky;
@@ -14,7 +16,7 @@ use cholesky::cholesky_solve_in_place;
 struct Link {
     kind: JointKind,
     origin: Pose,
-    /// [`itasc::model::Joint::principal_axis`]
+    /// [`crate::model::Joint::principal_axis`]
     principal: Option<(usize, f64)>,
     axis: Vector3<f64>,
     mass: f64,

@@ -1,5 +1,5 @@
 use super::*;
-use itasc::pr2::{self, Side};
+use crate::pr2::{self, Side};
 
 fn dynamics() -> Dynamics {
     Dynamics::new(&pr2::arm(Side::Right), Vector3::zeros())
