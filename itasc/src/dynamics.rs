@@ -331,6 +331,13 @@ impl Dynamics {
         cholesky_solve_in_place(&mut ws.m, qdd)
     }
 
+    /// The bias forces `h(q, qd)` (`ws.h`: Coriolis and centrifugal, and gravity with this
+    /// model's gravity) and `M(q)` (`ws.m`, not factorised) from `ws`'s kinematics. No allocation.
+    pub fn bias_and_mass_into(&self, ws: &mut Workspace, qd: &DVector<f64>) {
+        self.rnea_into(&ws.kin, qd, None, true, &mut ws.force, &mut ws.moment, &mut ws.h);
+        self.mass_matrix_into(&ws.kin, &mut ws.composite, &mut ws.m);
+    }
+
     /// The tool pose and Jacobian (`ws.jac`) from `ws`'s kinematics. No allocation.
     pub fn tool_into(&self, ws: &mut Workspace) -> Pose {
         self.tool_jacobian_into(&ws.kin, &mut ws.frames, &mut ws.jac)

@@ -23,6 +23,7 @@ pub mod force_limit;
 pub mod invalid;
 pub mod loops;
 pub mod model;
+pub mod observer;
 pub mod pose;
 pub mod pr2;
 pub mod sim_robot;

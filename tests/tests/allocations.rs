@@ -153,3 +153,22 @@ fn fixture_and_force_limit_allocate_nothing_after_warm_up() {
     assert!(n > 400);
     assert_eq!((ticks, steps), (0, 0), "the eigen path (near a singularity)");
 }
+
+/// The momentum observer (`itasc::observer`, not yet in a station) allocates nothing per update.
+#[test]
+fn the_momentum_observer_allocates_nothing() {
+    let model = itasc::pr2::arm(itasc::pr2::Side::Left);
+    let dynamics = itasc::dynamics::Dynamics::new(&model, nalgebra::Vector3::zeros());
+    let damping = nalgebra::DVector::from_iterator(7, model.joints.iter().map(|j| j.damping));
+    let mut obs = itasc::observer::MomentumObserver::new(&dynamics, damping, 50.0);
+    let q = nalgebra::DVector::from_column_slice(&[0.5, 0.3, 0.5, -1.6, 0.0, -0.6, 0.0]);
+    let qd = nalgebra::DVector::from_element(7, 0.1);
+    let tau = nalgebra::DVector::from_element(7, 0.5);
+    obs.update(&dynamics, &q, &qd, &tau, 0.01);
+    let (_, n) = allocations(|| {
+        for _ in 0..100 {
+            std::hint::black_box(obs.update(&dynamics, &q, &qd, &tau, 0.01));
+        }
+    });
+    assert_eq!(n, 0, "allocations in 100 observer updates");
+}
