@@ -2,7 +2,7 @@
 //! requests and calls in ([`crate`]'s `bin/teleop.rs` is dispatch only).
 
 use anyhow::{bail, ensure, Context, Result};
-use setup::{RunRequest, Scenario, TeleopConfig};
+use setup::{Scenario, TeleopConfig};
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
@@ -16,13 +16,18 @@ pub fn emit(text: &str) -> Result<()> {
     }
 }
 
-/// A run's folder: `out` if given, else a fresh folder under `runs/` named after `stem`,
-/// created either way.
+/// A run's folder: `out` if given, else a fresh folder under `runs/` named after `stem` (not
+/// created: a sweep checks every point before it writes anything).
+pub fn folder(out: Option<PathBuf>, stem: &str) -> Result<PathBuf> {
+    match out {
+        Some(d) => Ok(d),
+        None => crate::run::fresh_dir(stem),
+    }
+}
+
+/// [`folder`], created.
 pub fn out_dir(out: Option<PathBuf>, stem: &str) -> Result<PathBuf> {
-    let dir = match out {
-        Some(d) => d,
-        None => crate::run::fresh_dir(stem)?,
-    };
+    let dir = folder(out, stem)?;
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
     Ok(dir)
 }
@@ -110,33 +115,7 @@ pub fn replay(file: &Path, out: Option<PathBuf>) -> Result<PathBuf> {
     report::recording::replay(file, &out)
 }
 
-/// The sweep's request with its defaults: the machine's cores as jobs, a fresh folder.
-#[allow(clippy::too_many_arguments)]
-pub fn sweep_request(
-    base: RunRequest,
-    mode: setup::grid::Mode,
-    latencies_ms: Vec<f64>,
-    jitter_ms: f64,
-    loss: f64,
-    seeds: u64,
-    vary: Vec<setup::grid::Vary>,
-    jobs: Option<usize>,
-    out: Option<PathBuf>,
-) -> Result<setup::grid::SweepRequest> {
-    let out = match out {
-        Some(d) => d,
-        None => crate::run::fresh_dir(&format!("sweep-{}", base.scenario.name()))?,
-    };
-    let cores = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
-    Ok(setup::grid::SweepRequest {
-        base,
-        mode,
-        latencies_ms,
-        jitter_ms,
-        loss,
-        seeds,
-        vary,
-        out,
-        jobs: jobs.unwrap_or(cores),
-    })
+/// The machine's cores (a sweep's default jobs).
+pub fn cores() -> usize {
+    std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
 }

@@ -160,7 +160,16 @@ impl ProcessGroup {
 
     /// The first process that has exited, with its status.
     pub fn exited(&mut self) -> Option<(String, ExitStatus)> {
-        self.procs.iter_mut().find_map(|p| p.child.try_wait().ok().flatten().map(|s| (p.name.clone(), s)))
+        self.exited_except(None)
+    }
+
+    /// The first process other than `skip` that has exited (one stopped on purpose does not
+    /// hide another that died after it).
+    pub fn exited_except(&mut self, skip: Option<&str>) -> Option<(String, ExitStatus)> {
+        self.procs
+            .iter_mut()
+            .filter(|p| Some(p.name.as_str()) != skip)
+            .find_map(|p| p.child.try_wait().ok().flatten().map(|s| (p.name.clone(), s)))
     }
 
     /// Whether every process has exited.

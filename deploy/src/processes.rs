@@ -4,7 +4,7 @@
 //! same outputs as a virtual-time run. Ctrl-C stops them all and keeps what ran.
 
 use crate::group::{binary, free_port, read_csv, read_report as report, ProcessGroup};
-use crate::watch::{early_exit, Ended, Poll, Watch};
+use crate::watch::{group_poll, Ended, Watch};
 use analysis::merge::{merge, time_base};
 use anyhow::{bail, Result};
 use setup::config::TeleopConfig;
@@ -96,12 +96,7 @@ pub fn run(req: &RunRequest, cfg: &TeleopConfig, rig: &Rig, duration_s: f64, dir
             // to the slave that is the same as a crash: its poses stop
             group.stop("master-station", Duration::from_secs(5));
         }
-        let exited = group.exited().filter(|(n, _)| !(dies > 0.0 && n == "master-station"));
-        let exited = exited.map(|(n, st)| (n, st.to_string()));
-        match early_exit(now, duration_s, exited, &group.dir) {
-            Poll::Go if group.all_exited() => Ok(Poll::Done),
-            p => Ok(p),
-        }
+        Ok(group_poll(&mut group, now, duration_s, (dies > 0.0).then_some("master-station")))
     })?;
     group.stop_all(Duration::from_secs(5));
     let interrupted = match ended {

@@ -4,7 +4,7 @@
 //! the processes' logs into soak.csv, soak.png and soak.json; fails when a process's memory grows
 //! (from the second window to the last) by more than the allowed amount.
 
-use crate::watch::{early_exit, Ended, Poll, Watch};
+use crate::watch::{group_poll, Ended, Watch};
 use analysis::soak::{assess, parse_line, ProcessSoak, WindowRow};
 use anyhow::{bail, Context, Result};
 use setup::config::TeleopConfig;
@@ -57,13 +57,7 @@ pub fn run(req: &SoakRequest) -> Result<Vec<ProcessSoak>> {
         crate::processes::launch(sc, &cfg, &rig, "soak", duration_s, &dir, req.window_s, false)?;
     let mut progress = Progress::new("soak", duration_s, "real time", true);
     let watch = Watch { clock, duration_s, grace_s: 5.0, every: Duration::from_millis(500), progress: &mut progress };
-    let ended = watch.run(&stop, |now| {
-        let exited = group.exited().map(|(n, st)| (n, st.to_string()));
-        match early_exit(now, duration_s, exited, &dir) {
-            Poll::Go if group.all_exited() => Ok(Poll::Done),
-            p => Ok(p),
-        }
-    })?;
+    let ended = watch.run(&stop, |now| Ok(group_poll(&mut group, now, duration_s, None)))?;
     group.stop_all(Duration::from_secs(5));
     if let Ended::Failed(f) = ended {
         bail!(f);

@@ -2,6 +2,7 @@
 //! stack): poll until the run's clock passes the end, Ctrl-C, or the experiment says it is
 //! done or failed; show progress meanwhile.
 
+use crate::group::ProcessGroup;
 use anyhow::Result;
 use setup::progress::Progress;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -58,13 +59,15 @@ impl Watch<'_> {
     }
 }
 
-/// A process that exits before `duration_s - 0.5` fails the run (unless `expected`).
-pub fn early_exit(now: f64, duration_s: f64, exited: Option<(String, String)>, log_dir: &std::path::Path) -> Poll {
-    match exited {
+/// A process group's poll at `now`: a process other than `stopped` (one stopped on purpose)
+/// that exits before `duration_s - 0.5` fails the run; every process gone ends the watch.
+pub fn group_poll(group: &mut ProcessGroup, now: f64, duration_s: f64, stopped: Option<&str>) -> Poll {
+    match group.exited_except(stopped) {
         Some((name, status)) if now < duration_s - 0.5 => Poll::Failed(format!(
             "{name} exited early ({status}); see {}",
-            log_dir.join(format!("{name}.log")).display()
+            group.dir.join(format!("{name}.log")).display()
         )),
+        _ if group.all_exited() => Poll::Done,
         _ => Poll::Go,
     }
 }

@@ -64,23 +64,18 @@ impl MomentumObserver {
         dynamics.kinematics_into(q, &mut self.ws.kin);
         dynamics.bias_and_mass_into(&mut self.ws, qd);
         self.p.gemv(1.0, &self.ws.m, qd, 0.0);
-        if !self.started || dt <= 0.0 {
-            if !self.started {
-                self.p0.copy_from(&self.p);
-                self.started = true;
+        if !self.started {
+            self.p0.copy_from(&self.p);
+            self.started = true;
+        } else if dt > 0.0 {
+            // Ṁ q̇ ≈ (M − M_prev) q̇ / dt = (p − M_prev q̇) / dt
+            self.scratch.gemv(1.0, &self.m_prev, qd, 0.0);
+            for i in 0..self.p.len() {
+                let m_dot_qd = (self.p[i] - self.scratch[i]) / dt;
+                let rate = tau_c[i] - self.ws.h[i] - self.damping[i] * qd[i] + m_dot_qd + self.r[i];
+                self.integral[i] += rate * dt;
+                self.r[i] = self.k_o * (self.p[i] - self.p0[i] - self.integral[i]);
             }
-            self.m_prev.copy_from(&self.ws.m);
-            return &self.r;
-        }
-        // Ṁ q̇ ≈ (M − M_prev) q̇ / dt = (p − M_prev q̇) / dt
-        self.scratch.gemv(1.0, &self.m_prev, qd, 0.0);
-        for i in 0..self.p.len() {
-            let m_dot_qd = (self.p[i] - self.scratch[i]) / dt;
-            let rate = tau_c[i] - self.ws.h[i] - self.damping[i] * qd[i] + m_dot_qd + self.r[i];
-            self.integral[i] += rate * dt;
-        }
-        for i in 0..self.p.len() {
-            self.r[i] = self.k_o * (self.p[i] - self.p0[i] - self.integral[i]);
         }
         self.m_prev.copy_from(&self.ws.m);
         &self.r

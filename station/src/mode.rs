@@ -50,7 +50,7 @@ pub enum Event {
 /// What the node has to do because of a transition, besides following the new mode.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Actions {
-    /// Take the clutch offset between the two stations now (the master, after a release).
+    /// Take the clutch offset between the two stations now (the master only, after a release).
     pub take_offset: bool,
     /// An engagement was lost to the watchdog (the peer went silent).
     pub lost: bool,
@@ -133,7 +133,8 @@ pub fn next(mode: Mode, event: Event, cfg: &ModeConfig) -> (Mode, Actions) {
         // engagement
         (Mode::Alone { retake_offset }, Event::Link { t, present: true, .. }) => {
             let m = if cfg.ramp_s > 0.0 { Mode::Engaging { since: t } } else { Mode::Engaged { since: t } };
-            (m, Actions { take_offset: retake_offset, ..none })
+            // only the master keeps an offset (the slave's `Alone` never asks for one)
+            (m, Actions { take_offset: retake_offset && master, ..none })
         }
         (Mode::Engaging { .. } | Mode::Engaged { .. }, Event::Link { present: true, .. }) => (mode, none),
         (Mode::Engaging { since }, Event::Pulled { t, pull: Some(p) })

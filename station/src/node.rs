@@ -31,7 +31,7 @@ use crate::supervise::{PeerLink, PeerTarget};
 use crate::trace::RowBuilder;
 use itasc::pose::{Pose, Twist};
 use nalgebra::DVector;
-use protocol::{JointMeasurement, JointSetpoint, PoseMsg, Role, StationStatus};
+use protocol::{JointMeasurement, JointSetpoint, PoseMsg, StationStatus};
 
 pub struct StationNode {
     pub station: Station,
@@ -43,7 +43,6 @@ pub struct StationNode {
     mode: Mode,
     mode_cfg: ModeConfig,
     mode_changed: bool,
-    peer_losses: u64,
     channel: Channel<PoseMsg>,
     tdpa: Tdpa,
     port: StationPort,
@@ -86,7 +85,6 @@ impl StationNode {
                 ramp_max_speed: cfg.supervision.ramp_max_speed,
             },
             mode_changed: false,
-            peer_losses: 0,
             channel: Channel::new(cfg.channel),
             tdpa: Tdpa::new(cfg.teleop, cfg.coupling),
             port: StationPort::new(cfg.teleop.reservoir_j),
@@ -195,7 +193,7 @@ impl StationNode {
             self.report.mode_changes += 1;
             self.mode = m;
         }
-        self.peer_losses += u64::from(actions.lost);
+        self.report.peer_losses += u64::from(actions.lost);
         actions
     }
 
@@ -277,7 +275,7 @@ impl StationNode {
         }
         let mut msg = self.link.carried(now)?;
         let role = self.station.role;
-        if actions.take_offset && role == Role::Master {
+        if actions.take_offset {
             let own = base_to_msg(role, 0, now, &self.station.o2(), &Twist::zero(), &self.station.registration);
             self.offset = Offset::between(&own, &msg);
         }
@@ -329,7 +327,6 @@ impl StationNode {
         StationReport {
             cycles: self.station.cycles,
             clip_cycles: self.station.clip_cycles,
-            peer_losses: self.peer_losses,
             channel: self.channel.stats,
             ..self.report.clone()
         }

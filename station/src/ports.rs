@@ -62,16 +62,15 @@ pub fn deliver<P: Ports>(ports: &mut P, now: f64, tick: &Tick) -> Result<(), P::
 
 /// The two stations' ports in memory: each pose sent by one station arrives at the other at its
 /// send time (the node's injected channel delays it), a clutch command is handed to both, and
-/// the statuses are counted and the newest kept. Deterministic, allocation-free once warm; for
+/// the statuses are counted. Deterministic, allocation-free once warm; for
 /// virtual time and tests.
 #[derive(Debug, Default)]
 pub struct Bus {
     to_master: Vec<(PoseMsg, f64)>,
     to_slave: Vec<(PoseMsg, f64)>,
     clutch: [Option<ClutchCmd>; 2],
-    /// Statuses each station sent (index: `Role as usize`), and the newest of each.
+    /// Statuses each station sent (index: `Role as usize`).
     pub statuses: [u64; 2],
-    pub last_status: [Option<StationStatus>; 2],
 }
 
 impl Bus {
@@ -119,10 +118,8 @@ impl Ports for BusPorts<'_> {
         Ok(())
     }
 
-    fn send_status(&mut self, _now: f64, status: &StationStatus) -> Result<(), Self::Error> {
-        let i = self.role as usize;
-        self.bus.statuses[i] += 1;
-        self.bus.last_status[i] = Some(status.clone());
+    fn send_status(&mut self, _now: f64, _status: &StationStatus) -> Result<(), Self::Error> {
+        self.bus.statuses[self.role as usize] += 1;
         Ok(())
     }
 }

@@ -353,7 +353,9 @@ fn main() -> Result<()> {
             base.rate_hz = rate_hz;
             base.config = cfg.config;
             base.sets = cfg.sets;
-            let req = commands::sweep_request(base, mode, latencies_ms, jitter_ms, loss, seeds, vary, jobs, out)?;
+            let out = commands::folder(out, &format!("sweep-{}", scenario.name()))?;
+            let jobs = jobs.unwrap_or_else(commands::cores);
+            let req = setup::grid::SweepRequest { base, mode, latencies_ms, jitter_ms, loss, seeds, vary, out, jobs };
             deploy::sweep::run(&req)?;
             eprintln!("[teleop] wrote {}", req.out.display());
         }

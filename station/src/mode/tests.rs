@@ -46,7 +46,7 @@ fn expected(mode: Mode, event: Event) -> [(Mode, Actions); 2] {
         (m, RELEASE) => both((m, NONE)),
         // the master ignores its peer's clutch flag; the slave is clutched by it in any mode
         (ALONE, PRESENT) => both((new_at(11.0), NONE)),
-        (ALONE_R, PRESENT) => both((new_at(11.0), OFFSET)),
+        (ALONE_R, PRESENT) => [(new_at(11.0), OFFSET), (new_at(11.0), NONE)],
         (ALONE, PRESENT_CL) => [(new_at(11.0), NONE), (CL_PEER, NONE)],
         (ALONE_R, PRESENT_CL) => [(new_at(11.0), OFFSET), (CL_PEER, NONE)],
         (ALONE | ALONE_R, GONE) => both((mode, NONE)),

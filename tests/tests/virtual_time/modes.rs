@@ -83,5 +83,8 @@ fn a_status_on_every_transition_and_at_1_hz() {
     assert!(m.statuses.iter().all(|st| !st.holding), "the master never holds");
     let s_report = pair.rig.slave.as_ref().unwrap().0.report();
     assert_eq!(s_report.statuses_sent as usize, s.statuses.len());
+    // every status went out through the ports (the in-memory adapter counted them)
+    assert_eq!(pair.bus.statuses[protocol::Role::Slave as usize] as usize, s.statuses.len());
+    assert!(s_report.mode_changes as usize >= s.changed_ticks, "a tick may change the mode twice");
     assert_eq!(s_report.peer_losses, 1, "the master's death is one loss; the clutch is none");
 }
