@@ -4,11 +4,13 @@
 //!   one frame; [`series`]: columns as vectors, RMS, percentiles.
 //! - [`metrics`]: the figures of a run, each declared once ([`metrics::FIGURES`] carries them
 //!   to the sweep's tables and plots); [`verdict`]: the stability verdict.
+//! - [`forces`]: the stations' force estimates against the simulators' true forces.
 //! - [`faults`]: what each fault (or clutch window) did; [`soak`]: a soak's windows.
 //! - [`summary`]: summary.json as a typed [`summary::Summary`] (serialised and read back);
 //!   [`sweep`]: a sweep's rows.
 
 pub mod faults;
+pub mod forces;
 pub mod frames;
 pub mod merge;
 pub mod metrics;

@@ -80,6 +80,15 @@ pub const FIGURES: &[Figure] = &[
         plot: true,
         get: |m| m.force_fidelity_rel_error,
     },
+    Figure {
+        key: "force_fidelity_hand_rel_error",
+        label: "force fidelity, hand vs object (0: exact)",
+        unit: "relative error",
+        scale: 1.0,
+        digits: 4,
+        plot: false,
+        get: |m| m.force_fidelity_hand_rel_error,
+    },
 ];
 
 #[derive(Debug, Clone, Serialize, Deserialize, Default)]
@@ -97,9 +106,14 @@ pub struct Metrics {
     pub predicted_admittance_m_per_s_per_n: Option<f64>,
     pub measured_stiffness_n_per_m: Option<f64>,
     pub predicted_stiffness_n_per_m: Option<f64>,
-    /// In contact (object force over 0.5 N): RMS of |master controller force − object force on
-    /// the slave| over the RMS object force (0: the operator feels exactly the contact).
+    /// In contact (object force over 0.5 N): RMS of |master force − object force on the slave|
+    /// over the RMS object force, with the master's force as its loop b estimates it (the joint
+    /// controller's quasi-static force, or minus the observer's external force): 0, the master
+    /// station knows exactly the contact.
     pub force_fidelity_rel_error: Option<f64>,
+    /// The same with the master's force from the arm simulator (minus the hand's force on the
+    /// tool): what the operator physically feels against the contact, no estimate in it.
+    pub force_fidelity_hand_rel_error: Option<f64>,
     pub contact_samples: Option<usize>,
     /// Eq. 16 against the physical input: the simulated tool's approach to the real one over the
     /// hand's impulse (the arm simulator's, integrated at its physics rate), along the gap, from
@@ -182,13 +196,25 @@ pub fn compute(scenario: Scenario, cfg: &TeleopConfig, tr: &Trace) -> (Metrics, 
             // figures once the slave's controller force is inverted)
             let r = cfg.slave.registration.pose().r.inverse();
             let contact: Vec<Vector3<f64>> = v3(tr, "s_contact").iter().map(|f| r * f).collect();
-            let pairs: Vec<(Vector3<f64>, Vector3<f64>)> =
-                contact.iter().zip(&m_force).filter(|(c, _)| c.norm() > 0.5).map(|(c, f)| (*c, *f)).collect();
-            m.slave_contact_force_peak_n = Some(peak(&contact));
-            m.contact_samples = Some(pairs.len());
-            if !pairs.is_empty() {
+            // the master's force as loop b estimates it (the quasi-static controller force, or
+            // minus the observer's external force) and, from the arm simulator, minus the hand's
+            let shown = match (cfg.loops.b.wrench, crate::series::v3_if(tr, "m_west_obs")) {
+                (station::config::WrenchMode::Observer, Some(w)) => w.iter().map(|w| -w).collect(),
+                _ => m_force.clone(),
+            };
+            let fidelity = |f: &[Vector3<f64>]| {
+                let pairs: Vec<(Vector3<f64>, Vector3<f64>)> =
+                    contact.iter().zip(f).filter(|(c, _)| c.norm() > 0.5).map(|(c, f)| (*c, *f)).collect();
                 let err = rms(pairs.iter().map(|(c, f)| (f - c).norm()));
-                m.force_fidelity_rel_error = Some(err / rms(pairs.iter().map(|(c, _)| c.norm())));
+                (pairs.len(), (!pairs.is_empty()).then(|| err / rms(pairs.iter().map(|(c, _)| c.norm()))))
+            };
+            m.slave_contact_force_peak_n = Some(peak(&contact));
+            let (n, rel) = fidelity(&shown);
+            m.contact_samples = Some(n);
+            m.force_fidelity_rel_error = rel;
+            if let Some(hand) = crate::series::v3_if(tr, "m_hand") {
+                let r = cfg.master.registration.pose().r.inverse();
+                m.force_fidelity_hand_rel_error = fidelity(&hand.iter().map(|h| -(r * h)).collect::<Vec<_>>()).1;
             }
         }
         if scenario == Scenario::Fixture {

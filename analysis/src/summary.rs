@@ -135,6 +135,9 @@ pub struct Summary {
     pub stability: Stability,
     pub checks: Checks,
     pub loop_b: LoopBReport,
+    /// Each station's force estimates against the simulators' true forces, per phase.
+    #[serde(default)]
+    pub forces: Vec<crate::forces::ForceEstimate>,
     pub network: Network,
     pub physics_faults: u64,
     /// `teleop compose`: the link service's report (settings, per-direction counters, events).
@@ -191,11 +194,7 @@ pub fn summarize(
         stability,
         checks,
         loop_b: LoopBReport {
-            wrench: match cfg.loops.b.wrench {
-                station::config::WrenchMode::Torque => "torque",
-                station::config::WrenchMode::Pose => "pose",
-            }
-            .to_string(),
+            wrench: cfg.loops.b.wrench.core().name().to_string(),
             clip: cfg.loops.b.clip,
             master_clip_cycles: stats.master.clip_cycles,
             slave_clip_cycles: stats.slave.as_ref().map(|s| s.clip_cycles),
@@ -203,6 +202,7 @@ pub fn summarize(
             master_max_rate_per_s: col_max(tr, "m_kb_max_rate").unwrap_or(0.0),
             slave_max_rate_per_s: col_max(tr, "s_kb_max_rate"),
         },
+        forces: crate::forces::compare(tr, cfg),
         network: Network {
             master_to_slave: NetDirection::between(&stats.master, slave),
             slave_to_master: NetDirection::between(slave, &stats.master),

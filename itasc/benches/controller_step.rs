@@ -60,7 +60,15 @@ fn bench(c: &mut Criterion) {
         let ctl = controller(fixture);
         let peer = ctl.model.fk(&qr);
         let tw = Twist { v: Vector3::new(0.01, 0.02, 0.0), w: Vector3::zeros() };
-        let inp = ControllerInput { q: &q, qr: &qr, qr_dot: &qr_dot, peer: Some((peer, tw)), dt: 0.01 };
+        let inp = ControllerInput {
+            q: &q,
+            qr: &qr,
+            qr_dot: &qr_dot,
+            peer: Some((peer, tw)),
+            tau_ext: None,
+            tau_loop_b: None,
+            dt: 0.01,
+        };
         // the step as the stations run it: into a reused output (no allocation)
         let mut out = ctl.step(&inp);
         c.bench_function(name, |b| {

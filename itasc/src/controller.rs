@@ -32,6 +32,13 @@ pub struct ControllerInput<'a> {
     pub qr_dot: &'a DVector<f64>,
     /// The other station's simulated tool `o1a` and its twist; `None` drops every peer loop.
     pub peer: Option<(Pose, Twist)>,
+    /// The momentum observer's external joint torques (`crate::observer`), mapped to the tool
+    /// for loop b's and loop f's `Observer` estimate; `None`: no observer, whose wrench is then
+    /// taken as zero (a station always gives one).
+    pub tau_ext: Option<&'a DVector<f64>>,
+    /// What loop b's `Observer` estimate reads instead of `tau_ext`, when given (a station's
+    /// blend of the quasi-static and the observed torques, `station::Station`).
+    pub tau_loop_b: Option<&'a DVector<f64>>,
     pub dt: f64,
 }
 
@@ -69,6 +76,9 @@ pub struct ControllerOutput {
     pub damping: f64,
     /// Loop f, when configured (the estimated force and the row's weight this step).
     pub force_limit: Option<ForceLimitReport>,
+    /// The observer's external wrench at the real tool (force; torque about the tool point),
+    /// world frame: `tau_ext` through the weighted `J(qr)⁻ᵀ`, when given.
+    pub wrench_observer: Option<Vector6<f64>>,
     scratch: Scratch,
 }
 
@@ -97,6 +107,7 @@ impl ControllerOutput {
             sigma_min: f64::INFINITY,
             damping: 0.0,
             force_limit: None,
+            wrench_observer: None,
             scratch: Scratch {
                 dq: DVector::zeros(n),
                 j1: DMatrix::zeros(6, n),
@@ -160,14 +171,23 @@ impl Controller {
             tr += jac_r.fixed_view::<6, 1>(0, c) * inp.qr_dot[c];
         }
         let o1b_twist = Twist::from_stacked(tr.as_slice());
+        let w_obs = inp.tau_ext.map(|t| wrench::tool_wrench(jac_r, &self.kq, t));
+        out.wrench_observer = w_obs;
+        let w_b = match inp.tau_loop_b {
+            Some(t) => Some(wrench::tool_wrench(jac_r, &self.kq, t)),
+            None => w_obs,
+        };
         let sc = &mut out.scratch;
         sc.dq.copy_from(inp.q);
         sc.dq -= inp.qr;
         sc.rows.clear();
         // loop f, before the loops: its estimate bounds loop a's target (see `force_limit`)
         let limit = self.force_limit.as_ref().map(|fl| {
-            let w = wrench::tool_wrench_of_displacement(jac_r, &self.kq, &sc.dq);
-            (fl, fl.assess(&-w))
+            let w_ext = match fl.estimate {
+                WrenchEstimate::Observer => w_obs.unwrap_or_else(Vector6::zeros),
+                _ => -wrench::tool_wrench_of_displacement(jac_r, &self.kq, &sc.dq),
+            };
+            (fl, fl.assess(&w_ext))
         });
         let peer = inp.peer.map(|(p, t)| match &limit {
             Some((fl, est)) => fl.bound_target(est, &o2.p, p, t),
@@ -192,15 +212,21 @@ impl Controller {
                 Gain::Admittance { lin, rot, wrench: mode, clip } => {
                     let gains = (*lin, *rot, *mode, *clip);
                     let bufs = (&mut sc.j1, &mut sc.rate_vec);
-                    self.admittance_rate(&f, &frame, jac_r, &sc.dq, bufs, gains, inp.dt, report)
+                    self.admittance_rate(&f, &frame, (jac_r, &sc.dq, w_b), bufs, gains, inp.dt, report)
                 }
+            };
+            // on the observer, loop b is an admittance against the world: the exact force with the
+            // real tool's twist fed forward would integrate the force into the gap (not passive)
+            let ff = match spec.gain {
+                Gain::Admittance { wrench: WrenchEstimate::Observer, .. } => 0.0,
+                _ => spec.feed_forward,
             };
             for r in spec.selection.rows() {
                 // row r of Jchi is b's row r times J; b is block-diagonal (linear, angular)
                 let half = r / 3;
                 let c3: Vector3<f64> = f.b.fixed_view::<1, 3>(r, 3 * half).transpose();
                 debug_assert!(f.b.fixed_view::<1, 3>(r, 3 * (1 - half)).iter().all(|x| *x == 0.0));
-                sc.rows.push_half(half, &c3, ydot_d[r] - spec.feed_forward * f.u[r], spec.weight);
+                sc.rows.push_half(half, &c3, ydot_d[r] - ff * f.u[r], spec.weight);
             }
         }
         out.force_limit = limit.map(|(fl, est)| {
@@ -220,14 +246,16 @@ impl Controller {
 
     /// Loop b's desired output rates: `ydot_d = -Jf⁻¹ (𝒦p Ko)_clipped dy`, with `dy` the
     /// displacement of `o2` from `o1b` in `o1b` coordinates, either `Jf chi` (eq. 17 as printed)
-    /// or `J(qr) (q - qr)` (exact from the joint torque, equations.md §4).
+    /// or `J(qr) (q - qr)` (exact from the joint torque, equations.md §4); or, on the observer's
+    /// external wrench `w` (`o1b` coordinates), `ydot_d = Jf⁻¹ 𝒦p' w` with `𝒦p' = 𝒦p` unless the
+    /// clip acts, and `(𝒦p Ko)_clipped Ko⁻¹` when it does (the same bound on the loop's rate: in
+    /// contact the arm's stiffness `Ko` in series with the object's is the most the loop sees).
     #[allow(clippy::too_many_arguments)]
     fn admittance_rate(
         &self,
         f: &LoopFeatures,
         frame: &ObjectFrame,
-        jac_r: &DMatrix<f64>,
-        dq: &DVector<f64>,
+        (jac_r, dq, w_obs): (&DMatrix<f64>, &DVector<f64>, Option<Vector6<f64>>),
         (j1, warm): (&mut DMatrix<f64>, &mut Vector6<f64>),
         (lin, rot, mode, clip): (f64, f64, WrenchEstimate, f64),
         dt: f64,
@@ -250,6 +278,15 @@ impl Controller {
         let dy = match mode {
             WrenchEstimate::Torque => dy_torque,
             WrenchEstimate::Pose => dy_pose,
+            WrenchEstimate::Observer => {
+                let w = to_o1 * w_obs.unwrap_or_else(Vector6::zeros);
+                let k = if g.clipped {
+                    crate::spd::Chol6::new(&g.ko).map_or(g.k_op, |ch| g.k_op * ch.inverse())
+                } else {
+                    Matrix6::from_diagonal(&Vector6::new(lin, lin, lin, rot, rot, rot))
+                };
+                return f.jf_inv * k * w;
+            }
         };
         -(f.jf_inv * g.k_op * dy)
     }

@@ -1,6 +1,7 @@
 //! Loop f, the force limit (the paper's §I (v): "keep a force below a given threshold"): one
 //! constraint row in the same stacked solve as loops a-c, driven by the sensorless wrench
-//! estimate the joint controller's torques give (loop b's `Ko J(qr) (q - qr)`, equations.md §4).
+//! estimate the joint controller's torques give (loop b's `Ko J(qr) (q - qr)`, equations.md §4),
+//! or the momentum observer's (`crate::observer`), as [`ForceLimit::estimate`] says.
 //!
 //! The row acts along `n`, the direction of the estimated force `F` on the tool (out of whatever
 //! the tool pushes into), on the simulated tool's linear velocity:
@@ -16,6 +17,7 @@
 //! directions are untouched: the tool still slides along the surface. The master, whose loop a
 //! still sees the slave where it stopped, feels the operator's extra push as loop a's spring.
 
+use crate::loops::WrenchEstimate;
 use crate::pose::{Pose, Twist};
 use nalgebra::{DMatrix, RowDVector, Vector3, Vector6};
 
@@ -29,6 +31,8 @@ pub struct ForceLimit {
     pub weight: f64,
     /// The row fades in over `[(1 - band) F_max, F_max]`.
     pub band: f64,
+    /// The wrench it reads: the quasi-static `Torque` estimate or the momentum `Observer`'s.
+    pub estimate: WrenchEstimate,
 }
 
 /// What loop f did this step.
@@ -113,7 +117,7 @@ mod tests {
     use super::*;
 
     fn limit() -> ForceLimit {
-        ForceLimit { threshold: 3.0, admittance: 0.05, weight: 35.0, band: 0.2 }
+        ForceLimit { threshold: 3.0, admittance: 0.05, weight: 35.0, band: 0.2, estimate: WrenchEstimate::Torque }
     }
 
     fn w(fx: f64) -> Vector6<f64> {

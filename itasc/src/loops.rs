@@ -57,6 +57,10 @@ pub enum WrenchEstimate {
     Pose,
     /// Exact quasi-static wrench from the joint controller's torque: `Ko · J(qr) · (q - qr)`.
     Torque,
+    /// The momentum observer's external wrench (`crate::observer`), exact in motion as at rest
+    /// with a first-order lag of bandwidth `K_O`: the controller's input `tau_ext` mapped to the
+    /// tool by the weighted `J⁻ᵀ` ([`crate::wrench::tool_wrench`]).
+    Observer,
 }
 
 impl WrenchEstimate {
@@ -64,6 +68,7 @@ impl WrenchEstimate {
         match self {
             WrenchEstimate::Pose => "pose",
             WrenchEstimate::Torque => "torque",
+            WrenchEstimate::Observer => "observer",
         }
     }
 }

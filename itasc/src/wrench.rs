@@ -31,7 +31,9 @@ pub fn operational_stiffness(j: &DMatrix<f64>, kq: &DVector<f64>) -> Matrix6<f64
     eig.eigenvectors * Matrix6::from_diagonal(&inv) * eig.eigenvectors.transpose()
 }
 
-/// The wrench (force; torque) at the tool frame that joint torques `tau` balance quasi-statically.
+/// The wrench (force; torque) at the tool frame that joint torques `tau` balance quasi-statically
+/// (no allocation). For the momentum observer's external torques `tau = Jᵀ w` it gives back `w`
+/// exactly: any left inverse of `Jᵀ` does, and this one is the least-`Kq⁻¹`-norm one.
 pub fn tool_wrench(j: &DMatrix<f64>, kq: &DVector<f64>, tau: &DVector<f64>) -> Vector6<f64> {
     let mut jt = Vector6::zeros();
     for k in 0..j.ncols() {

@@ -179,6 +179,7 @@ impl TeleopConfig {
     pub fn validate(&self) -> Result<(), ConfigError> {
         itasc::invalid::positive("rate_hz", self.rate_hz)?;
         self.loops.validate()?;
+        self.loops.observer.validate(self.rate_hz)?;
         self.master.validate().map_err(|e| e.within("master"))?;
         self.slave.validate().map_err(|e| e.within("slave"))?;
         if self.master.side == self.slave.side {

@@ -56,6 +56,64 @@ pub enum WrenchMode {
     Torque,
     /// The printed eq. 17, from the pose difference.
     Pose,
+    /// The momentum observer's external wrench (`loops.observer`), exact in motion as well.
+    Observer,
+}
+
+impl WrenchMode {
+    pub fn core(self) -> WrenchEstimate {
+        match self {
+            WrenchMode::Torque => WrenchEstimate::Torque,
+            WrenchMode::Pose => WrenchEstimate::Pose,
+            WrenchMode::Observer => WrenchEstimate::Observer,
+        }
+    }
+}
+
+/// The station's momentum observer of the external joint torques (`itasc::observer`): every
+/// station runs one, for the trace and the summary's ground-truth comparison; loops b and f act
+/// on it where their `wrench` says `observer`. The model it uses may be made *not* the plant.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ObserverSettings {
+    /// `K_O`, the observer's bandwidth, 1/s (`K_O / rate_hz` at most 1: at 1 the sampled
+    /// observer gives each period's mean external torque, deadbeat).
+    pub k_o: f64,
+    /// Factors on the model's link masses, link inertias and joint damping (1: the plant's).
+    pub mass_scale: f64,
+    pub inertia_scale: f64,
+    pub damping_scale: f64,
+}
+
+impl Default for ObserverSettings {
+    fn default() -> Self {
+        Self { k_o: 20.0, mass_scale: 1.0, inertia_scale: 1.0, damping_scale: 1.0 }
+    }
+}
+
+impl ObserverSettings {
+    pub fn scales(&self) -> itasc::observer::ModelScales {
+        itasc::observer::ModelScales { mass: self.mass_scale, inertia: self.inertia_scale, damping: self.damping_scale }
+    }
+
+    /// Keys named as `loops.observer.<key>`; `rate_hz` the stations' rate.
+    pub fn validate(&self, rate_hz: f64) -> Result<(), Invalid> {
+        for (n, v) in [
+            ("loops.observer.k_o", self.k_o),
+            ("loops.observer.mass_scale", self.mass_scale),
+            ("loops.observer.inertia_scale", self.inertia_scale),
+        ] {
+            itasc::invalid::positive(n, v)?;
+        }
+        itasc::invalid::non_negative("loops.observer.damping_scale", self.damping_scale)?;
+        if self.k_o / rate_hz > 1.0 {
+            return Err(Invalid::new(
+                "loops.observer.k_o",
+                format!("{} 1/s is more than the rate ({rate_hz} Hz): the sampled observer would overshoot", self.k_o),
+            ));
+        }
+        Ok(())
+    }
 }
 
 /// Loop b, backdrivability: `o2` ↔ the real tool, with the on-line gain of eq. 17.
@@ -68,6 +126,13 @@ pub struct LoopB {
     /// `w_b` (Table I: 1).
     pub weight: f64,
     pub wrench: WrenchMode,
+    /// With `wrench = observer`: loop b reads the quasi-static estimate plus the observer's
+    /// correction for the arm's own dynamics, low-passed at this bandwidth (1/s), so that it is
+    /// exact below it and keeps the quasi-static, lag-free stiffness above it; 0 reads the
+    /// observer alone. On the observer loop b is an admittance against the world
+    /// (`feed_forward` is not applied: the exact force with the real tool's twist fed forward
+    /// would integrate the force into the gap).
+    pub correction_bandwidth: f64,
     /// Upper bound on each eigenvalue of `Kp,b · dt`.
     pub clip: f64,
     /// Share of the real tool's twist fed forward (`t_u` of eq. 16; the printed method: 1.0).
@@ -83,6 +148,7 @@ impl Default for LoopB {
             admittance_rot: 0.1,
             weight: 1.0,
             wrench: WrenchMode::Torque,
+            correction_bandwidth: 5.0,
             clip: 1.0,
             feed_forward: 1.0,
         }
@@ -135,11 +201,13 @@ pub struct LoopF {
     pub weight: f64,
     /// The row fades in over `[(1 - band) F_max, F_max]`.
     pub band: f64,
+    /// The force it reads: `torque` (quasi-static) or `observer`.
+    pub wrench: WrenchMode,
 }
 
 impl Default for LoopF {
     fn default() -> Self {
-        Self { threshold_n: 0.0, admittance: 0.05, weight: 35.0, band: 0.2 }
+        Self { threshold_n: 0.0, admittance: 0.05, weight: 35.0, band: 0.2, wrench: WrenchMode::Torque }
     }
 }
 
@@ -150,6 +218,7 @@ impl LoopF {
             admittance: self.admittance,
             weight: self.weight,
             band: self.band,
+            estimate: self.wrench.core(),
         })
     }
 }
@@ -161,6 +230,7 @@ pub struct Loops {
     pub b: LoopB,
     pub c: LoopC,
     pub f: LoopF,
+    pub observer: ObserverSettings,
 }
 
 impl Loops {
@@ -305,9 +375,16 @@ impl Loops {
         if let Some(bad) = self.c.translations.iter().find(|t| !["x", "y", "z"].contains(&t.as_str())) {
             return Err(Invalid::new("loops.c.translations", format!("'{bad}' is not a translation axis (x, y or z)")));
         }
+        itasc::invalid::non_negative("loops.b.correction_bandwidth", b.correction_bandwidth)?;
         itasc::invalid::non_negative("loops.f.threshold_n", self.f.threshold_n)?;
         itasc::invalid::positive("loops.f.admittance", self.f.admittance)?;
         itasc::invalid::positive("loops.f.weight", self.f.weight)?;
+        if self.f.wrench == WrenchMode::Pose {
+            return Err(Invalid::new(
+                "loops.f.wrench",
+                "must be torque or observer (the pose estimate has no force limit)",
+            ));
+        }
         if !(0.0..1.0).contains(&self.f.band) {
             return Err(Invalid::new("loops.f.band", format!("must be in [0, 1), got {}", self.f.band)));
         }
@@ -337,10 +414,7 @@ impl Loops {
             gain: Gain::Admittance {
                 lin: b.admittance_lin,
                 rot: b.admittance_rot,
-                wrench: match b.wrench {
-                    WrenchMode::Torque => WrenchEstimate::Torque,
-                    WrenchMode::Pose => WrenchEstimate::Pose,
-                },
+                wrench: b.wrench.core(),
                 clip: b.clip,
             },
             weight: b.weight,

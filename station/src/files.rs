@@ -55,6 +55,7 @@ impl StationProcessConfig {
             return Err(Invalid::new("kq", format!("must have one positive entry per joint ({n}), got {:?}", self.kq)));
         }
         self.loops.validate()?;
+        self.loops.observer.validate(self.rate_hz)?;
         self.supervision.validate()?;
         self.teleop_settings.validate()?;
         self.channel.validate().map_err(|e| e.within("channel"))?;

@@ -52,10 +52,14 @@ pub struct StationNode {
     offset: Offset,
     /// Loop b's configured feed-forward (the station-port controller scales it).
     ff_b: Option<(usize, f64)>,
+    /// Loop b acts on the observer's wrench, and so does the station port's physical work.
+    b_on_observer: bool,
     pose_seq: u64,
     setpoint_seq: u64,
     status_seq: u64,
     last_meas: Option<(u64, f64)>,
+    /// When the last setpoint was sent (this node's clock: the arm took it then).
+    last_setpoint_t: f64,
     last_hold_t: f64,
     last_status_t: f64,
     columns: Vec<String>,
@@ -96,12 +100,18 @@ impl StationNode {
                 .iter()
                 .position(|l| l.name == "b")
                 .map(|i| (i, station.controller.loops[i].feed_forward)),
+            b_on_observer: station
+                .controller
+                .loops
+                .iter()
+                .any(|l| matches!(l.gain, itasc::Gain::Admittance { wrench: itasc::WrenchEstimate::Observer, .. })),
             station,
             cfg,
             pose_seq: 0,
             setpoint_seq: 0,
             status_seq: 0,
             last_meas: None,
+            last_setpoint_t: 0.0,
             last_hold_t: f64::NEG_INFINITY,
             last_status_t: f64::NEG_INFINITY,
             columns: Vec::new(),
@@ -211,7 +221,11 @@ impl StationNode {
             // its configured start must not yank it back
             self.station.robot.q.copy_from(&self.qr);
         }
-        let dt = self.last_meas.map_or(self.dt, |(_, tm)| (m.t - tm).clamp(0.25 * self.dt, 2.0 * self.dt));
+        let dt_meas = self.last_meas.map_or(0.0, |(_, tm)| m.t - tm);
+        let dt = if self.last_meas.is_some() { dt_meas.clamp(0.25 * self.dt, 2.0 * self.dt) } else { self.dt };
+        // where in the period since the last sample the setpoint sent for it reached the arm
+        let phi = self.last_meas.map_or(0.0, |(_, tm)| (self.last_setpoint_t - tm) / dt_meas.max(1e-9));
+        self.station.observe(&self.qr, &self.qr_dot, &self.tau, dt_meas, phi);
         self.last_meas = Some((m.seq, m.t));
         let target = self.peer_target(now);
         tick.peer_stamp = target.as_ref().map(|t| t.msg.t_send);
@@ -223,7 +237,12 @@ impl StationNode {
         let step = self.station.last();
         // the joint controller's tool force, once per step: the station port's input and the trace's
         let f_ctrl = crate::record::controller_force(&step.out, &self.tau, &self.kq);
-        let scale = self.port.update(self.tdpa.own_work, &f_ctrl, &step.out.o1b_twist.v, &self.tau, &self.kq, dt);
+        // the port's physical work on loop b's estimate: the force the arm exerts at its tool
+        let f_port = match (self.b_on_observer, step.out.wrench_observer) {
+            (true, Some(w)) => -nalgebra::Vector3::new(w[0], w[1], w[2]),
+            _ => f_ctrl,
+        };
+        let scale = self.port.update(self.tdpa.own_work, &f_port, &step.out.o1b_twist.v, &self.tau, &self.kq, dt);
         if let (Some((i, ff)), true) = (self.ff_b, self.cfg.teleop.passivity.stations()) {
             self.station.controller.loops[i].feed_forward = ff * scale;
         }
@@ -237,6 +256,7 @@ impl StationNode {
         });
         sp.seq = self.setpoint_seq;
         sp.t_send = now;
+        self.last_setpoint_t = now;
         sp.t_meas = m.t;
         sp.q.clear();
         sp.q.extend_from_slice(step.setpoint.as_slice());

@@ -93,6 +93,8 @@ pub fn record(row: &mut RowBuilder, prefix: &str, st: &Station, step: &StationSt
     row.put3(prefix, "force", &(reg_inv.r * m.force));
     row.put3(prefix, "west_torque", &rot(b.and_then(|l| l.wrench_torque)));
     row.put3(prefix, "west_pose", &rot(b.and_then(|l| l.wrench_pose)));
+    // the momentum observer's external wrench at the real tool (force, teleoperation frame)
+    row.put3(prefix, "west_obs", &rot(out.wrench_observer));
     row.put(prefix, "clip", flag(out.loops.iter().any(|l| l.clipped)));
     row.put(prefix, "kb_max_rate", b.map_or(0.0, |l| l.max_rate));
     // the peer's pose drove loop a

@@ -45,7 +45,17 @@ pub fn master(
         solver,
         force_limit: None,
     };
-    Station::new(Role::Master, controller, DVector::from_column_slice(&arm.q0), arm.registration.pose())
+    let mut st = Station::new(Role::Master, controller, DVector::from_column_slice(&arm.q0), arm.registration.pose());
+    with_observer(&mut st, cfg);
+    st
+}
+
+/// The station's momentum observer as `loops.observer` configures it.
+fn with_observer(st: &mut Station, cfg: &Loops) {
+    let o = &cfg.observer;
+    st.observer =
+        itasc::observer::ArmObserver::new(&st.controller.model, o.scales(), o.k_o).with_joint_gains(&st.controller.kq);
+    st.correction_bandwidth = cfg.b.correction_bandwidth;
 }
 
 pub fn slave(
@@ -65,6 +75,7 @@ pub fn slave(
         force_limit: cfg.f.to_core(),
     };
     let mut st = Station::new(Role::Slave, controller, DVector::from_column_slice(&arm.q0), reg);
+    with_observer(&mut st, cfg);
     // without its master the slave holds its pose (the master falls back to backdrivability)
     st.hold_on_loss = true;
     st

@@ -5,6 +5,7 @@
 
 use crate::supervise::PeerTarget;
 use itasc::controller::{Controller, ControllerInput, ControllerOutput};
+use itasc::observer::{ArmObserver, ModelScales};
 use itasc::pose::{Pose, Twist};
 use itasc::sim_robot::{LimitReport, SimRobot};
 use nalgebra::{DVector, Quaternion, UnitQuaternion, Vector3};
@@ -25,6 +26,19 @@ pub struct Station {
     /// `q_hold - c Kq⁻¹ J_vᵀ v_tool`. The arm's own joint controller then brakes like a PD one
     /// and comes to rest at the hold point (where `v_tool = 0`, the setpoint is the hold).
     pub hold_damping_n_s_per_m: f64,
+    /// The momentum observer of the external joint torques, on this station's model of the arm
+    /// ([`Station::observe`] steps it on each measurement; loops b and f read it where
+    /// configured).
+    pub observer: ArmObserver,
+    /// Loop b's blend on the observer (`loops.b.correction_bandwidth`, 1/s; 0: the observer
+    /// alone): the quasi-static torque `τ_qs = -Kq (q - qr)` plus the observer's correction for
+    /// the arm's own dynamics `r - τ_qs`, low-passed at this bandwidth. Exact below it, and the
+    /// quasi-static (lag-free) stiffness above it.
+    pub correction_bandwidth: f64,
+    blend: Blend,
+    /// The setpoint before the last one (the observer needs the last step of the setpoint).
+    prev_setpoint: DVector<f64>,
+    setpoint_step: DVector<f64>,
     /// The simulated robot is frozen at a hold point (set at the arm's joints when a hold
     /// began): the mechanism's memory, so that a hold places it once.
     holding: bool,
@@ -84,6 +98,7 @@ impl Station {
     pub fn new(role: Role, controller: Controller, q0: DVector<f64>, registration: Pose) -> Self {
         let m = &controller.model;
         let n = m.dof();
+        let q0_copy = q0.clone();
         let robot = SimRobot::new(q0.clone(), m.lower_limits(), m.upper_limits(), m.velocity_limits());
         let last = StationStep {
             setpoint: q0,
@@ -94,8 +109,14 @@ impl Station {
             limits: LimitReport::default(),
             pull: None,
         };
+        let observer = ArmObserver::new(m, ModelScales::EXACT, 20.0);
         Self {
             last,
+            observer,
+            correction_bandwidth: 0.0,
+            prev_setpoint: q0_copy,
+            setpoint_step: DVector::zeros(n),
+            blend: Blend { correction: DVector::zeros(n), tau_b: DVector::zeros(n), started: false },
             role,
             controller,
             robot,
@@ -123,6 +144,16 @@ impl Station {
         self.controller.model.fk(&self.robot.q)
     }
 
+    /// The observer's step on one measurement: joints, velocities, the joint controller's
+    /// torques, the time since the previous measurement (its own stamps, unclamped), and
+    /// `phi`, where in that period the last setpoint reached the arm (a fraction; it then
+    /// held the previous one before).
+    pub fn observe(&mut self, qr: &DVector<f64>, qr_dot: &DVector<f64>, tau: &DVector<f64>, dt_meas: f64, phi: f64) {
+        self.setpoint_step.copy_from(&self.last.setpoint);
+        self.setpoint_step -= &self.prev_setpoint;
+        self.observer.update(qr, qr_dot, tau, dt_meas, Some((phi, &self.setpoint_step)));
+    }
+
     /// One cycle with period `dt`, into [`Station::last`]. `peer` is loop a's target (the other
     /// station's pose, teleoperation frame, with the engagement's speed cap if the mode has one),
     /// or `None` while loop a is out (the peer gone or the clutch pressed).
@@ -135,6 +166,7 @@ impl Station {
     /// oscillation over tens of seconds in the processes; a constant setpoint on the arm's own
     /// joint controller cannot.) The controller still runs, for the trace, but is not applied.
     pub fn step(&mut self, dt: f64, qr: &DVector<f64>, qr_dot: &DVector<f64>, peer: Option<&PeerTarget>) {
+        self.prev_setpoint.copy_from(&self.last.setpoint);
         let hold = peer.is_none() && self.hold_on_loss;
         if hold && !self.holding {
             self.robot.q.copy_from(qr);
@@ -142,7 +174,10 @@ impl Station {
         self.holding = hold;
         let peer_base = peer.map(|p| msg_to_base(&p.msg, &self.registration));
         let last = &mut self.last;
-        let inp = ControllerInput { q: &self.robot.q, qr, qr_dot, peer: peer_base, dt };
+        let r = self.observer.r();
+        let tau_loop_b = (self.correction_bandwidth > 0.0)
+            .then(|| self.blend.update(r, &self.robot.q, qr, &self.controller.kq, self.correction_bandwidth * dt));
+        let inp = ControllerInput { q: &self.robot.q, qr, qr_dot, peer: peer_base, tau_ext: Some(r), tau_loop_b, dt };
         self.controller.step_into(&inp, &mut last.out);
         self.cycles += 1;
         let out = &last.out;
@@ -190,6 +225,36 @@ impl Station {
     /// What the last [`Station::step`] produced.
     pub fn last(&self) -> &StationStep {
         &self.last
+    }
+}
+
+/// Loop b's blend of the quasi-static and the observed external torques.
+#[derive(Debug, Clone)]
+struct Blend {
+    correction: DVector<f64>,
+    tau_b: DVector<f64>,
+    started: bool,
+}
+
+impl Blend {
+    /// `τ_b = τ_qs + LPF(r - τ_qs)`, the low-pass a forward-Euler step of `a = bandwidth·dt`
+    /// (at most 1), the observer's own discretisation.
+    fn update(
+        &mut self,
+        r: &DVector<f64>,
+        q: &DVector<f64>,
+        qr: &DVector<f64>,
+        kq: &DVector<f64>,
+        a: f64,
+    ) -> &DVector<f64> {
+        let a = if self.started { a.min(1.0) } else { 1.0 };
+        self.started = true;
+        for i in 0..r.len() {
+            let qs = -kq[i] * (q[i] - qr[i]);
+            self.correction[i] += a * (r[i] - qs - self.correction[i]);
+            self.tau_b[i] = qs + self.correction[i];
+        }
+        &self.tau_b
     }
 }
 

@@ -110,7 +110,15 @@ fn run(scenario: Scenario, set: &[&str], rate_hz: f64, seconds: f64, warm_s: f64
             let m = meas.as_ref().unwrap().0.clone();
             let (qr, qr_dot) = (nalgebra::DVector::from_vec(m.qr), nalgebra::DVector::from_vec(m.qr_dot));
             let peer = Some((st.o2(), itasc::Twist::zero()));
-            let inp = itasc::ControllerInput { q: &st.robot.q, qr: &qr, qr_dot: &qr_dot, peer, dt };
+            let inp = itasc::ControllerInput {
+                q: &st.robot.q,
+                qr: &qr,
+                qr_dot: &qr_dot,
+                peer,
+                tau_ext: None,
+                tau_loop_b: None,
+                dt,
+            };
             let o = out.get_or_insert_with(|| st.controller.step(&inp));
             if counted {
                 in_steps += allocations(|| st.controller.step_into(&inp, o)).1;

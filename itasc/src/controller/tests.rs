@@ -49,7 +49,15 @@ fn loop_a_converges_at_its_gain() {
     let zero = DVector::zeros(7);
     for _ in 0..200 {
         let q = robot.q.clone();
-        let out = c.step(&ControllerInput { q: &q, qr: &q, qr_dot: &zero, peer: Some((target, Twist::zero())), dt });
+        let out = c.step(&ControllerInput {
+            q: &q,
+            qr: &q,
+            qr_dot: &zero,
+            peer: Some((target, Twist::zero())),
+            tau_ext: None,
+            tau_loop_b: None,
+            dt,
+        });
         robot.step(&out.qdot, dt);
     }
     let e = (m.fk(&robot.q).p - target.p).norm();
@@ -83,6 +91,8 @@ fn feed_forward_removes_lag() {
             qr: &q,
             qr_dot: &zero,
             peer: Some((target, Twist { v, w: Vector3::zeros() })),
+            tau_ext: None,
+            tau_loop_b: None,
             dt,
         });
         robot.step(&out.qdot, dt);
@@ -104,7 +114,15 @@ fn loop_b_is_an_admittance() {
         let qr = q0();
         let q = &qr + DVector::from_row_slice(&[0.01, -0.02, 0.015, 0.01, -0.03, 0.02, 0.01]);
         let zero = DVector::zeros(7);
-        let out = c.step(&ControllerInput { q: &q, qr: &qr, qr_dot: &zero, peer: None, dt: 0.01 });
+        let out = c.step(&ControllerInput {
+            q: &q,
+            qr: &qr,
+            qr_dot: &zero,
+            peer: None,
+            tau_ext: None,
+            tau_loop_b: None,
+            dt: 0.01,
+        });
         let t = &out.jacobian * &out.qdot;
         let w = out.loops[0].wrench_torque.unwrap();
         let tau = kq().component_mul(&(&q - &qr));
@@ -116,6 +134,50 @@ fn loop_b_is_an_admittance() {
         let want = w.component_mul(&kp);
         let got = Vector6::from_iterator(t.iter().copied());
         assert!((got - want).norm() < 1e-6 * want.norm(), "got {got:?}\nwant {want:?}");
+    }
+}
+
+/// Loop b on the observer's wrench: fed the external torque `Jᵀ w` that balances the joint
+/// controller's (`w = -Ko J (q - qr)`), it commands exactly what the torque estimate does, with
+/// the eigenvalue clip off and on (the clip bounds both the same way); and the observer's tool
+/// wrench gives back `w`.
+#[test]
+fn loop_b_on_the_observer_matches_the_torque_estimate_on_its_wrench() {
+    for clip in [1e9, 0.05] {
+        let qr = q0();
+        let q = &qr + DVector::from_row_slice(&[0.01, -0.02, 0.015, 0.01, -0.03, 0.02, 0.01]);
+        let zero = DVector::zeros(7);
+        let run = |mode| {
+            let mut spec = loop_b(mode);
+            spec.gain = Gain::Admittance { lin: 0.05, rot: 0.1, wrench: mode, clip };
+            controller(vec![spec])
+        };
+        let torque = run(WrenchEstimate::Torque);
+        let a = torque.step(&ControllerInput {
+            q: &q,
+            qr: &qr,
+            qr_dot: &zero,
+            peer: None,
+            tau_ext: None,
+            tau_loop_b: None,
+            dt: 0.01,
+        });
+        let w = a.loops[0].wrench_torque.unwrap();
+        let tau_ext = torque.model.jacobian(&qr).transpose() * w;
+        let obs = run(WrenchEstimate::Observer);
+        let inp = ControllerInput {
+            q: &q,
+            qr: &qr,
+            qr_dot: &zero,
+            peer: None,
+            tau_ext: Some(&tau_ext),
+            tau_loop_b: None,
+            dt: 0.01,
+        };
+        let b = obs.step(&inp);
+        assert_eq!(a.loops[0].clipped, clip < 1.0, "the clip acts only when asked to");
+        assert!((b.wrench_observer.unwrap() - w).norm() < 1e-9 * w.norm());
+        assert!((&a.qdot - &b.qdot).norm() < 1e-9 * a.qdot.norm(), "clip {clip}: {} vs {}", a.qdot, b.qdot);
     }
 }
 
@@ -133,7 +195,15 @@ fn absent_peer_drops_loop_a() {
     let c = controller(vec![a, loop_b(WrenchEstimate::Torque)]);
     let qr = q0();
     let zero = DVector::zeros(7);
-    let out = c.step(&ControllerInput { q: &qr, qr: &qr, qr_dot: &zero, peer: None, dt: 0.01 });
+    let out = c.step(&ControllerInput {
+        q: &qr,
+        qr: &qr,
+        qr_dot: &zero,
+        peer: None,
+        tau_ext: None,
+        tau_loop_b: None,
+        dt: 0.01,
+    });
     assert!(!out.loops[0].active && out.loops[1].active);
     assert!(out.qdot.norm() < 1e-12);
 }
@@ -154,7 +224,15 @@ fn fixture_constrains_all_but_x() {
     }]);
     let zero = DVector::zeros(7);
     let q = q0();
-    let out = c.step(&ControllerInput { q: &q, qr: &q, qr_dot: &zero, peer: None, dt: 0.01 });
+    let out = c.step(&ControllerInput {
+        q: &q,
+        qr: &q,
+        qr_dot: &zero,
+        peer: None,
+        tau_ext: None,
+        tau_loop_b: None,
+        dt: 0.01,
+    });
     let t = &out.jacobian * &out.qdot;
     // rates: y -> +0.04, z -> -0.04, x free (minimum norm gives ~0 but not forced)
     assert!((t[1] - 0.04).abs() < 1e-9 && (t[2] + 0.04).abs() < 1e-9, "{t:?}");
