@@ -184,7 +184,7 @@ impl Controller {
         // loop f, before the loops: its estimate bounds loop a's target (see `force_limit`)
         let limit = self.force_limit.as_ref().map(|fl| {
             let w_ext = match fl.estimate {
-                WrenchEstimate::Observer => w_obs.unwrap_or_else(Vector6::zeros),
+                WrenchEstimate::Observer => w_b.unwrap_or_else(Vector6::zeros),
                 _ => -wrench::tool_wrench_of_displacement(jac_r, &self.kq, &sc.dq),
             };
             (fl, fl.assess(&w_ext))

@@ -26,7 +26,7 @@ use nalgebra::{DMatrix, DVector, Vector3};
 pub struct MomentumObserver {
     /// The observer's bandwidth, 1/s.
     pub k_o: f64,
-    damping: DVector<f64>,
+    pub damping: DVector<f64>,
     ws: Workspace,
     p: DVector<f64>,
     p0: DVector<f64>,
@@ -187,6 +187,11 @@ impl ArmObserver {
             self.q_prev = Some(q.clone());
         }
         self.observer.update(&self.dynamics, q, qd, &self.tau_mean, dt)
+    }
+
+    /// The model's joint damping, N·m·s/rad.
+    pub fn damping(&self) -> &DVector<f64> {
+        &self.observer.damping
     }
 
     /// The last estimate.

@@ -87,7 +87,7 @@ pub struct ObserverSettings {
 
 impl Default for ObserverSettings {
     fn default() -> Self {
-        Self { k_o: 20.0, mass_scale: 1.0, inertia_scale: 1.0, damping_scale: 1.0 }
+        Self { k_o: 100.0, mass_scale: 1.0, inertia_scale: 1.0, damping_scale: 1.0 }
     }
 }
 
@@ -133,6 +133,12 @@ pub struct LoopB {
     /// (`feed_forward` is not applied: the exact force with the real tool's twist fed forward
     /// would integrate the force into the gap).
     pub correction_bandwidth: f64,
+    /// With `wrench = observer`: the share of the model's joint damping the correction takes
+    /// off, in [0, 1] (the operator feels the rest of the arm's damping). All of it makes the
+    /// arm lightest, but a model whose damping is higher than the arm's then feeds the arm's
+    /// velocity back positively (the `stiffness` scenario oscillated with the model's damping
+    /// 30 % high); 0.7 stays below the arm's own damping for a model up to 1/0.7 = 43 % high.
+    pub damping_compensation: f64,
     /// Upper bound on each eigenvalue of `Kp,b · dt`.
     pub clip: f64,
     /// Share of the real tool's twist fed forward (`t_u` of eq. 16; the printed method: 1.0).
@@ -149,6 +155,7 @@ impl Default for LoopB {
             weight: 1.0,
             wrench: WrenchMode::Torque,
             correction_bandwidth: 5.0,
+            damping_compensation: 0.7,
             clip: 1.0,
             feed_forward: 1.0,
         }
@@ -376,6 +383,12 @@ impl Loops {
             return Err(Invalid::new("loops.c.translations", format!("'{bad}' is not a translation axis (x, y or z)")));
         }
         itasc::invalid::non_negative("loops.b.correction_bandwidth", b.correction_bandwidth)?;
+        if !(0.0..=1.0).contains(&b.damping_compensation) {
+            return Err(Invalid::new(
+                "loops.b.damping_compensation",
+                format!("must be in [0, 1], got {}", b.damping_compensation),
+            ));
+        }
         itasc::invalid::non_negative("loops.f.threshold_n", self.f.threshold_n)?;
         itasc::invalid::positive("loops.f.admittance", self.f.admittance)?;
         itasc::invalid::positive("loops.f.weight", self.f.weight)?;

@@ -56,6 +56,7 @@ fn with_observer(st: &mut Station, cfg: &Loops) {
     st.observer =
         itasc::observer::ArmObserver::new(&st.controller.model, o.scales(), o.k_o).with_joint_gains(&st.controller.kq);
     st.correction_bandwidth = cfg.b.correction_bandwidth;
+    st.damping_compensation = cfg.b.damping_compensation;
 }
 
 pub fn slave(

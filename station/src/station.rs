@@ -35,6 +35,10 @@ pub struct Station {
     /// the arm's own dynamics `r - τ_qs`, low-passed at this bandwidth. Exact below it, and the
     /// quasi-static (lag-free) stiffness above it.
     pub correction_bandwidth: f64,
+    /// The share of the model's joint damping the correction takes off (`loops.b.
+    /// damping_compensation`): the operator feels the rest of the arm's own damping, a passive
+    /// element, as with the quasi-static estimate.
+    pub damping_compensation: f64,
     blend: Blend,
     /// The setpoint before the last one (the observer needs the last step of the setpoint).
     prev_setpoint: DVector<f64>,
@@ -114,6 +118,7 @@ impl Station {
             last,
             observer,
             correction_bandwidth: 0.0,
+            damping_compensation: 1.0,
             prev_setpoint: q0_copy,
             setpoint_step: DVector::zeros(n),
             blend: Blend { correction: DVector::zeros(n), tau_b: DVector::zeros(n), started: false },
@@ -175,8 +180,11 @@ impl Station {
         let peer_base = peer.map(|p| msg_to_base(&p.msg, &self.registration));
         let last = &mut self.last;
         let r = self.observer.r();
-        let tau_loop_b = (self.correction_bandwidth > 0.0)
-            .then(|| self.blend.update(r, &self.robot.q, qr, &self.controller.kq, self.correction_bandwidth * dt));
+        let tau_loop_b = (self.correction_bandwidth > 0.0).then(|| {
+            let d =
+                (self.damping_compensation < 1.0).then(|| (self.observer.damping(), qr_dot, self.damping_compensation));
+            self.blend.update(r, (&self.robot.q, qr), &self.controller.kq, d, self.correction_bandwidth * dt)
+        });
         let inp = ControllerInput { q: &self.robot.q, qr, qr_dot, peer: peer_base, tau_ext: Some(r), tau_loop_b, dt };
         self.controller.step_into(&inp, &mut last.out);
         self.cycles += 1;
@@ -242,16 +250,19 @@ impl Blend {
     fn update(
         &mut self,
         r: &DVector<f64>,
-        q: &DVector<f64>,
-        qr: &DVector<f64>,
+        (q, qr): (&DVector<f64>, &DVector<f64>),
         kq: &DVector<f64>,
+        damping: Option<(&DVector<f64>, &DVector<f64>, f64)>,
         a: f64,
     ) -> &DVector<f64> {
-        let a = if self.started { a.min(1.0) } else { 1.0 };
+        // from the quasi-static estimate: the observer starts at zero and needs a few samples
+        let a = if self.started { a.min(1.0) } else { 0.0 };
         self.started = true;
         for i in 0..r.len() {
             let qs = -kq[i] * (q[i] - qr[i]);
-            self.correction[i] += a * (r[i] - qs - self.correction[i]);
+            // the share of the model's damping torque left for the operator to feel
+            let kept = damping.map_or(0.0, |(d, qd, share)| (1.0 - share) * d[i] * qd[i]);
+            self.correction[i] += a * (r[i] - qs - kept - self.correction[i]);
             self.tau_b[i] = qs + self.correction[i];
         }
         &self.tau_b
