@@ -37,6 +37,7 @@ pub fn write_outputs(
         c.line_xyz
     });
     plot::experiment(trace, &dir.join("positions_forces.png"), &title, fixture)?;
+    crate::estimates_plot::plot(trace, cfg, &dir.join("forces_estimated.png"), &title)?;
     match scenario {
         Scenario::Admittance => plot_admittance(dir, cfg, trace, summary)?,
         Scenario::Stiffness => plot_stiffness(dir, cfg, trace, summary)?,

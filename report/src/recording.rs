@@ -13,7 +13,7 @@ use std::io::{BufWriter, Write};
 use std::path::Path;
 
 /// Topic, schema name, what it carries.
-pub const TOPICS: [(&str, &str, &str); 15] = [
+pub const TOPICS: [(&str, &str, &str); 17] = [
     ("/master/joint_states", "sensor_msgs/msg/JointState", "master arm: measured joints, velocities, torques"),
     ("/slave/joint_states", "sensor_msgs/msg/JointState", "slave arm: measured joints, velocities, torques"),
     ("/master/joint_setpoints", "sensor_msgs/msg/JointState", "master: simulated robot joints (the setpoint)"),
@@ -26,6 +26,8 @@ pub const TOPICS: [(&str, &str, &str); 15] = [
     ("/slave/force", "foxglove.Vector3", "slave joint controller's force at the tool, N"),
     ("/master/hand_force", "foxglove.Vector3", "the operator's hand on the master arm (simulator), N"),
     ("/slave/contact_force", "foxglove.Vector3", "the object on the slave arm (simulator), N"),
+    ("/master/observer_force", "foxglove.Vector3", "master momentum observer's external force at the tool, N"),
+    ("/slave/observer_force", "foxglove.Vector3", "slave momentum observer's external force at the tool, N"),
     ("/master/loop_status", "teleop.LoopStatus", "master loops: peer, hold, caps, clutch, sigma_min, watchdog age"),
     ("/slave/loop_status", "teleop.LoopStatus", "slave loops: the same"),
     ("/network", "teleop.NetworkCounters", "pose stream counters per direction and loop timing (end of run)"),
@@ -76,11 +78,12 @@ struct Columns {
     q: Vec<usize>,
     /// real, sim: x, y, z, qx, qy, qz, qw
     tools: [[Option<usize>; 7]; 2],
-    /// the controller's force, the world's (hand or contact)
-    forces: [Option<[usize; 3]>; 2],
+    /// the controller's force, the world's (hand or contact), the observer's
+    forces: [Option<[usize; 3]>; 3],
     status: Vec<(&'static str, usize)>,
-    /// joint_states, joint_setpoints, real_pose, sim_pose, force, the world's force, loop_status
-    topics: [String; 7],
+    /// joint_states, joint_setpoints, real_pose, sim_pose, force, the world's force, the
+    /// observer's force, loop_status
+    topics: [String; 8],
 }
 
 impl Columns {
@@ -109,7 +112,7 @@ impl Columns {
             tau: joint_cols(tr, p, "tau"),
             q: joint_cols(tr, p, "q"),
             tools: [tool("real"), tool("sim")],
-            forces: [cols3(tr, p, "force"), cols3(tr, p, world)],
+            forces: [cols3(tr, p, "force"), cols3(tr, p, world), cols3(tr, p, "west_obs")],
             status,
             topics: [
                 format!("/{who}/joint_states"),
@@ -118,6 +121,7 @@ impl Columns {
                 format!("/{who}/sim_pose"),
                 format!("/{who}/force"),
                 format!("/{who}/{world}_force"),
+                format!("/{who}/observer_force"),
                 format!("/{who}/loop_status"),
             ],
         }
@@ -176,7 +180,7 @@ pub fn write(path: &Path, trace: &Trace, summary: &Summary) -> Result<()> {
             for (name, i) in &c.status {
                 status.insert((*name).into(), json!(row[*i]));
             }
-            put(&mut w, &c.topics[6], t, &Value::Object(status))?;
+            put(&mut w, &c.topics[7], t, &Value::Object(status))?;
         }
     }
     let end = trace.rows.last().map_or(0.0, |r| r[t_col]);

@@ -29,6 +29,16 @@ pub enum Scenario {
 }
 
 impl Scenario {
+    /// Every scenario, in the README's order.
+    pub const ALL: [Scenario; 6] = [
+        Scenario::Backdrive,
+        Scenario::Teleop,
+        Scenario::Fixture,
+        Scenario::Admittance,
+        Scenario::Stiffness,
+        Scenario::ForceLimit,
+    ];
+
     pub fn name(self) -> &'static str {
         match self {
             Scenario::Backdrive => "backdrive",

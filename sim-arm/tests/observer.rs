@@ -1,12 +1,12 @@
 //! The momentum observer (`itasc::observer`) against the arm simulator's ground truth: the
 //! operator's hand drags the PR2 arm round 5 cm circles while its joint controller holds the
 //! start, and the observer, fed only the joint interface's samples (positions, velocities, the
-//! controller's torques) and the arm's model, estimates the external joint torque `Jᵀ w_hand`
+//! controller's torques, and its P gains for the torque between samples) and the arm's model,
+//! estimates the external joint torque `Jᵀ w_hand`
 //! that the simulator applied. A real robot has no such ground truth: this checks the observer,
 //! not a station.
 
-use itasc::dynamics::Dynamics;
-use itasc::observer::MomentumObserver;
+use itasc::observer::{ArmObserver, ModelScales};
 use itasc::pr2::{self, Side};
 use nalgebra::{DVector, Vector3};
 use sim_arm::{ArmConfig, ArmSim, Hand, HandGrasp, HandMotion, World};
@@ -27,10 +27,11 @@ fn tracking(hz: f64, k_o: f64) -> (f64, f64, f64) {
     };
     let hand = Hand { grasp: HandGrasp::default(), motion, anchor: model.fk(&q0) };
     let cfg = ArmConfig { interface_hz: hz, ..Default::default() };
-    let damping = DVector::from_iterator(7, model.joints.iter().map(|j| j.damping));
+    let kq = DVector::from_column_slice(&cfg.kq);
     let mut arm = ArmSim::new(model.clone(), cfg, q0, World { hand: Some(hand), object: None }).unwrap();
-    let dynamics = Dynamics::new(&model, Vector3::zeros());
-    let mut obs = MomentumObserver::new(&dynamics, damping, k_o);
+    // the joint controller's law between samples: the setpoint never moves here
+    let mut obs = ArmObserver::new(&model, ModelScales::EXACT, k_o).with_joint_gains(&kq);
+    let still = DVector::zeros(7);
     let (mut err2, mut qs2, mut ref2, mut n, mut last_t) = (0.0, 0.0, 0.0, 0, 0.0);
     for k in 1..=(12.0 * hz) as usize {
         let t = k as f64 / hz;
@@ -38,7 +39,7 @@ fn tracking(hz: f64, k_o: f64) -> (f64, f64, f64) {
             continue;
         }
         let m = arm.measurement().clone();
-        let r = obs.update(&dynamics, &m.qr, &m.qr_dot, &m.tau, m.t - last_t).clone();
+        let r = obs.update(&m.qr, &m.qr_dot, &m.tau, m.t - last_t, Some((0.0, &still))).clone();
         last_t = m.t;
         // the truth: the hand's wrench of the last physics step through the arm's Jacobian
         let (_, jac) = model.fk_jacobian(&m.qr);
@@ -60,8 +61,10 @@ fn station_q0() -> [f64; 7] {
 
 #[test]
 fn the_observer_tracks_the_hands_torque() {
-    // measured: 1.4 % at 1 kHz, 3.0 % at 100 Hz (deterministic: virtual time)
-    for (hz, k_o, tol) in [(1000.0, 50.0, 0.02), (100.0, 20.0, 0.04)] {
+    // measured (deterministic: virtual time), K_O = 100 1/s (the stations' default): 0.7 % at
+    // 1 kHz, 0.3 % at 100 Hz, where K_O dt = 1 gives each period's mean torque; the quasi-static
+    // -tau_c misses by 2.7 % in this held set-up. (K_O = 20 at 100 Hz: 3.4 %.)
+    for (hz, k_o, tol) in [(1000.0, 100.0, 0.01), (100.0, 100.0, 0.005)] {
         let (rel, qs, rms) = tracking(hz, k_o);
         eprintln!(
             "{hz} Hz, K_O = {k_o} 1/s: observer RMS error {:.1} %, quasi-static -tau_c {:.1} %, of the RMS external torque {rms:.3} N·m",
@@ -70,11 +73,6 @@ fn the_observer_tracks_the_hands_torque() {
         );
         assert!(rms > 0.05, "the hand pushes: {rms}");
         assert!(rel < tol, "{hz} Hz: {rel}");
-        if hz == 1000.0 {
-            // at 1 kHz the observer beats the quasi-static estimate (1.4 % vs 2.7 %); at 100 Hz,
-            // with the arm held this stiffly by its controller (nearly quasi-static), it does not
-            // (3.0 % vs 2.7 %): the sampling of `Ṁ q̇` and of the integral dominates there
-            assert!(rel < qs, "the observer beats the quasi-static estimate in motion: {rel} vs {qs}");
-        }
+        assert!(rel < qs, "the observer beats the quasi-static estimate: {rel} vs {qs}");
     }
 }

@@ -160,22 +160,29 @@ fn fixture_and_force_limit_allocate_nothing_after_warm_up() {
     let (ticks, steps, n) = run(Scenario::Teleop, &["solver.sigma_threshold=10"], 100.0, 6.0, 1.0);
     assert!(n > 400);
     assert_eq!((ticks, steps), (0, 0), "the eigen path (near a singularity)");
+    // loops b and f on the momentum observer: the blend, the damping share, the world admittance
+    let obs = ["loops.b.wrench=observer", "loops.f.wrench=observer"];
+    let (ticks, steps, n) = run(Scenario::ForceLimit, &obs, 100.0, 10.0, 1.0);
+    assert!(n > 800);
+    assert_eq!((ticks, steps), (0, 0), "loops b and f on the observer");
 }
 
-/// The momentum observer (`itasc::observer`, not yet in a station) allocates nothing per update.
+/// The momentum observer as a station holds it (`itasc::observer::ArmObserver`, with the joint
+/// controller's law between samples) allocates nothing per update after its first.
 #[test]
 fn the_momentum_observer_allocates_nothing() {
     let model = itasc::pr2::arm(itasc::pr2::Side::Left);
-    let dynamics = itasc::dynamics::Dynamics::new(&model, nalgebra::Vector3::zeros());
-    let damping = nalgebra::DVector::from_iterator(7, model.joints.iter().map(|j| j.damping));
-    let mut obs = itasc::observer::MomentumObserver::new(&dynamics, damping, 50.0);
+    let kq = nalgebra::DVector::from_element(7, 50.0);
+    let scales = itasc::observer::ModelScales { mass: 1.1, inertia: 0.9, damping: 1.3 };
+    let mut obs = itasc::observer::ArmObserver::new(&model, scales, 100.0).with_joint_gains(&kq);
     let q = nalgebra::DVector::from_column_slice(&[0.5, 0.3, 0.5, -1.6, 0.0, -0.6, 0.0]);
     let qd = nalgebra::DVector::from_element(7, 0.1);
     let tau = nalgebra::DVector::from_element(7, 0.5);
-    obs.update(&dynamics, &q, &qd, &tau, 0.01);
+    let step = nalgebra::DVector::from_element(7, 1e-3);
+    obs.update(&q, &qd, &tau, 0.01, None);
     let (_, n) = allocations(|| {
         for _ in 0..100 {
-            std::hint::black_box(obs.update(&dynamics, &q, &qd, &tau, 0.01));
+            std::hint::black_box(obs.update(&q, &qd, &tau, 0.01, Some((0.5, &step))));
         }
     });
     assert_eq!(n, 0, "allocations in 100 observer updates");

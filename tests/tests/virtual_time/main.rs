@@ -7,4 +7,5 @@ mod features;
 mod feed_forward;
 mod formulas;
 mod modes;
+mod observer;
 mod recording;
