@@ -57,6 +57,15 @@ pub struct Stability {
     /// Largest windowed oscillation of a tool, m, and which tool.
     pub oscillation_max_m: f64,
     pub oscillation_tool: String,
+    /// How many 1 s windows were judged for oscillation, summed over the tools: none in a trace
+    /// long enough to hold one (every row in an engagement's transient) means nothing was
+    /// judged, and the run is not stable. (A trace shorter than a window and the moving average's
+    /// span, the 1 s `admittance` check, holds none: its oscillation is not judged.)
+    #[serde(default)]
+    pub oscillation_windows: usize,
+    /// Whether the trace is long enough to hold a window.
+    #[serde(default)]
+    pub oscillation_judgeable: bool,
     /// Farthest any tool went from the teleoperation origin, m.
     pub excursion_max_m: f64,
     /// Largest distance of a simulated tool from its real tool or from its peer, m.
@@ -82,6 +91,7 @@ impl Stability {
             && self.traced_rows > 0
             && self.max_joint_speed_ratio <= 1.0
             && self.max_tool_accel_rms_mps2 < Self::MAX_ACCEL_RMS
+            && (self.oscillation_windows > 0 || !self.oscillation_judgeable)
             && self.oscillation_max_m < Self::MAX_OSCILLATION_M
             && self.excursion_max_m < Self::MAX_EXCURSION_M
             && self.separation_max_m < Self::MAX_SEPARATION_M
@@ -267,6 +277,7 @@ pub fn assess(tr: &Trace, cfg: &TeleopConfig) -> Stability {
     let speed = prefixes.iter().flat_map(|p| tr.col(&format!("{p}_speed_ratio")));
     s.max_joint_speed_ratio = speed.fold(0.0, |m: f64, v| if v.is_finite() { m.max(v) } else { f64::INFINITY });
     let (engaged, settled) = engagement(tr, cfg.supervision.ramp_s);
+    s.oscillation_judgeable = tr.len() >= 2 * half + win;
     let mut growing = false;
     let sims: Vec<Vec<Vector3<f64>>> = prefixes.iter().map(|p| v3(tr, &format!("{p}_sim"))).collect();
     for (p, sim) in prefixes.iter().zip(&sims) {
@@ -277,6 +288,7 @@ pub fn assess(tr: &Trace, cfg: &TeleopConfig) -> Stability {
         growing |= grows(&acc, 0.4 * Stability::MAX_ACCEL_RMS);
         for (tool, x) in [("real", &real), ("sim", sim)] {
             let osc = oscillation(x, &settled, half, win);
+            s.oscillation_windows += osc.len();
             // over 3 mm: the operator's circles (and their ramp at the start) leave 2-2.5 mm
             growing |= grows(&osc, 0.003);
             let m = osc.iter().copied().fold(0.0, f64::max);

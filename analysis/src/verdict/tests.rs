@@ -160,3 +160,50 @@ fn a_partition_and_its_capped_rejoin_are_not_instability() {
     let s = verdict(&tr);
     assert!(s.stable(), "{s:#?}");
 }
+
+/// `peer_active` and `engage_capped` columns on both stations, from `active(t)`, `capped(t)`.
+fn with_engagement(tr: &mut Trace, active: impl Fn(f64) -> bool, capped: impl Fn(f64) -> bool) {
+    for p in ["m", "s"] {
+        tr.names.push(format!("{p}_peer_active"));
+        tr.names.push(format!("{p}_engage_capped"));
+    }
+    for row in tr.rows.iter_mut() {
+        let (a, c) = (f64::from(u8::from(active(row[0]))), f64::from(u8::from(capped(row[0]))));
+        row.extend([a, c, a, c]);
+    }
+}
+
+/// 1 cm at 2 Hz on both slave tools, the master calm.
+fn slave_oscillating() -> Trace {
+    let osc = |t: f64| circle(t) + Vector3::y() * 0.01 * (TAU * 2.0 * t).sin();
+    trace(30.0, [Box::new(circle), Box::new(circle), Box::new(osc), Box::new(osc)], pushing)
+}
+
+/// The blind spot issue 20 found: a link that flaps faster than the engagement ramp leaves no row
+/// settled, so no window was judged for oscillation; that run is not stable, however calm.
+#[test]
+fn a_run_with_no_row_judged_is_not_stable() {
+    let mut tr = trace(30.0, calm(), pushing);
+    // loop a drops for 0.1 s every 0.8 s: each change restarts the 1 s ramp window
+    with_engagement(&mut tr, |t| t % 0.8 > 0.1, |_| true);
+    let s = verdict(&tr);
+    assert_eq!(s.oscillation_windows, 0, "{s:#?}");
+    assert!(!s.stable(), "nothing judged, not stable: {s:#?}");
+    // the same calm run with the link steady is judged, and stable
+    let mut tr = trace(30.0, calm(), pushing);
+    with_engagement(&mut tr, |_| true, |_| false);
+    let s = verdict(&tr);
+    assert!(s.oscillation_windows > 50 && s.stable(), "{s:#?}");
+}
+
+/// An engagement cap that never lifts while the slave oscillates: the cap is no reason to skip
+/// the rows past twice the ramp, and the run is not stable.
+#[test]
+fn an_oscillation_under_a_cap_that_never_lifts_is_not_stable() {
+    let mut tr = slave_oscillating();
+    with_engagement(&mut tr, |_| true, |_| true);
+    let s = verdict(&tr);
+    assert!(s.oscillation_windows > 50, "judged past 2 ramp_s: {s:#?}");
+    assert!(!s.stable() && s.oscillation_max_m > Stability::MAX_OSCILLATION_M, "{s:#?}");
+    assert!(s.oscillation_tool.starts_with("s_"), "{s:#?}");
+}
