@@ -171,10 +171,13 @@ impl Controller {
             tr += jac_r.fixed_view::<6, 1>(0, c) * inp.qr_dot[c];
         }
         let o1b_twist = Twist::from_stacked(tr.as_slice());
-        let w_obs = inp.tau_ext.map(|t| wrench::tool_wrench(jac_r, &self.kq, t));
+        // `Ko` at the real arm, once, for every wrench read off torques or displacements
+        let needs_ko = inp.tau_ext.is_some() || inp.tau_loop_b.is_some() || self.force_limit.is_some();
+        let ko = if needs_ko { wrench::operational_stiffness(jac_r, &self.kq) } else { Matrix6::zeros() };
+        let w_obs = inp.tau_ext.map(|t| ko * wrench::compliant_motion(jac_r, &self.kq, t));
         out.wrench_observer = w_obs;
         let w_b = match inp.tau_loop_b {
-            Some(t) => Some(wrench::tool_wrench(jac_r, &self.kq, t)),
+            Some(t) => Some(ko * wrench::compliant_motion(jac_r, &self.kq, t)),
             None => w_obs,
         };
         let sc = &mut out.scratch;
@@ -185,7 +188,7 @@ impl Controller {
         let limit = self.force_limit.as_ref().map(|fl| {
             let w_ext = match fl.estimate {
                 WrenchEstimate::Observer => w_b.unwrap_or_else(Vector6::zeros),
-                _ => -wrench::tool_wrench_of_displacement(jac_r, &self.kq, &sc.dq),
+                _ => -(ko * wrench::tool_displacement(jac_r, &sc.dq)),
             };
             (fl, fl.assess(&w_ext))
         });

@@ -26,7 +26,7 @@ use nalgebra::{DMatrix, DVector, Vector3};
 pub struct MomentumObserver {
     /// The observer's bandwidth, 1/s.
     pub k_o: f64,
-    pub damping: DVector<f64>,
+    damping: DVector<f64>,
     ws: Workspace,
     p: DVector<f64>,
     p0: DVector<f64>,

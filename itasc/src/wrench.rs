@@ -35,21 +35,27 @@ pub fn operational_stiffness(j: &DMatrix<f64>, kq: &DVector<f64>) -> Matrix6<f64
 /// (no allocation). For the momentum observer's external torques `tau = Jᵀ w` it gives back `w`
 /// exactly: any left inverse of `Jᵀ` does, and this one is the least-`Kq⁻¹`-norm one.
 pub fn tool_wrench(j: &DMatrix<f64>, kq: &DVector<f64>, tau: &DVector<f64>) -> Vector6<f64> {
+    operational_stiffness(j, kq) * compliant_motion(j, kq, tau)
+}
+
+/// `J Kq⁻¹ tau`: the tool motion the torques `tau` would make through the joints' springs (the
+/// quasi-static wrench is `Ko` times it; a caller with several torques computes `Ko` once).
+pub fn compliant_motion(j: &DMatrix<f64>, kq: &DVector<f64>, tau: &DVector<f64>) -> Vector6<f64> {
     let mut jt = Vector6::zeros();
     for k in 0..j.ncols() {
         let col: Vector6<f64> = j.fixed_view::<6, 1>(0, k).into();
         jt += col * (tau[k] / kq[k]);
     }
-    operational_stiffness(j, kq) * jt
+    jt
 }
 
-/// The wrench the joint controller's P torques `Kq dq` balance, `Ko J dq` (no allocation).
-pub fn tool_wrench_of_displacement(j: &DMatrix<f64>, kq: &DVector<f64>, dq: &DVector<f64>) -> Vector6<f64> {
+/// `J dq`, the tool displacement of joint displacements `dq`.
+pub fn tool_displacement(j: &DMatrix<f64>, dq: &DVector<f64>) -> Vector6<f64> {
     let mut jdq = Vector6::zeros();
     for k in 0..j.ncols() {
         jdq += j.fixed_view::<6, 1>(0, k) * dq[k];
     }
-    operational_stiffness(j, kq) * jdq
+    jdq
 }
 
 /// Loop b's gain in operational space, `𝒦p Ko`, with the eigenvalues of `𝒦p Ko · dt` clipped.

@@ -3,13 +3,15 @@
 
 use itasc::loops::{Gain, LoopSpec, Selection, Source, WrenchEstimate};
 use itasc::pose::Pose;
-use itasc::pr2::Side;
 use itasc::solver::SolverConfig;
 use itasc::Invalid;
-use nalgebra::{Rotation3, Vector3};
 use serde::{Deserialize, Serialize};
 
+mod arm;
+mod observer;
 mod teleop;
+pub use arm::{pose_from, Frame, StationArm, RIGHT_Q0};
+pub use observer::ObserverSettings;
 pub use teleop::{Registration, TeleopSettings};
 
 /// A gain given for all six outputs at once, or per output (`x y z rz ry rx`).
@@ -67,52 +69,6 @@ impl WrenchMode {
             WrenchMode::Pose => WrenchEstimate::Pose,
             WrenchMode::Observer => WrenchEstimate::Observer,
         }
-    }
-}
-
-/// The station's momentum observer of the external joint torques (`itasc::observer`): every
-/// station runs one, for the trace and the summary's ground-truth comparison; loops b and f act
-/// on it where their `wrench` says `observer`. The model it uses may be made *not* the plant.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct ObserverSettings {
-    /// `K_O`, the observer's bandwidth, 1/s (`K_O / rate_hz` at most 1: at 1 the sampled
-    /// observer gives each period's mean external torque, deadbeat).
-    pub k_o: f64,
-    /// Factors on the model's link masses, link inertias and joint damping (1: the plant's).
-    pub mass_scale: f64,
-    pub inertia_scale: f64,
-    pub damping_scale: f64,
-}
-
-impl Default for ObserverSettings {
-    fn default() -> Self {
-        Self { k_o: 100.0, mass_scale: 1.0, inertia_scale: 1.0, damping_scale: 1.0 }
-    }
-}
-
-impl ObserverSettings {
-    pub fn scales(&self) -> itasc::observer::ModelScales {
-        itasc::observer::ModelScales { mass: self.mass_scale, inertia: self.inertia_scale, damping: self.damping_scale }
-    }
-
-    /// Keys named as `loops.observer.<key>`; `rate_hz` the stations' rate.
-    pub fn validate(&self, rate_hz: f64) -> Result<(), Invalid> {
-        for (n, v) in [
-            ("loops.observer.k_o", self.k_o),
-            ("loops.observer.mass_scale", self.mass_scale),
-            ("loops.observer.inertia_scale", self.inertia_scale),
-        ] {
-            itasc::invalid::positive(n, v)?;
-        }
-        itasc::invalid::non_negative("loops.observer.damping_scale", self.damping_scale)?;
-        if self.k_o / rate_hz > 1.0 {
-            return Err(Invalid::new(
-                "loops.observer.k_o",
-                format!("{} 1/s is more than the rate ({rate_hz} Hz): the sampled observer would overshoot", self.k_o),
-            ));
-        }
-        Ok(())
     }
 }
 
@@ -274,78 +230,6 @@ impl Default for Solver {
 impl Solver {
     pub fn to_core(&self) -> SolverConfig {
         SolverConfig { sigma_threshold: self.sigma_threshold, max_damping: self.max_damping }
-    }
-}
-
-/// A frame given as position and URDF-style roll-pitch-yaw.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct Frame {
-    pub xyz: [f64; 3],
-    pub rpy: [f64; 3],
-}
-
-impl Default for Frame {
-    fn default() -> Self {
-        Self { xyz: [0.0; 3], rpy: [0.0; 3] }
-    }
-}
-
-pub fn pose_from(xyz: &[f64; 3], rpy: &[f64; 3]) -> Pose {
-    Pose::new(Vector3::from(*xyz), Rotation3::from_euler_angles(rpy[0], rpy[1], rpy[2]))
-}
-
-impl Frame {
-    pub fn pose(&self) -> Pose {
-        pose_from(&self.xyz, &self.rpy)
-    }
-}
-
-/// The arm a station drives, its start configuration, and its registration: the pose of the
-/// common teleoperation frame in this arm's base (`torso_lift_link`). Poses exchanged between
-/// the stations are expressed in the teleoperation frame (equations.md §7).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct StationArm {
-    pub side: Side,
-    pub q0: Vec<f64>,
-    pub registration: Frame,
-}
-
-/// Nominal right-arm configuration: tool at (0.62, -0.188, -0.10) m in `torso_lift_link`,
-/// gripper pointing along x (identity orientation), arm in the vertical plane of its shoulder.
-pub const RIGHT_Q0: [f64; 7] = [0.0, 1.157263, 0.0, -2.135548, std::f64::consts::PI, -0.978285, std::f64::consts::PI];
-
-impl StationArm {
-    /// Keys are named without the table (`q0`, `registration.xyz`).
-    pub fn validate(&self) -> Result<(), Invalid> {
-        if self.q0.len() != 7 || self.q0.iter().any(|v| !v.is_finite()) {
-            return Err(Invalid::new(
-                "q0",
-                format!("must have 7 finite entries (one per PR2 arm joint), got {:?}", self.q0),
-            ));
-        }
-        let r = &self.registration;
-        if r.xyz.iter().chain(r.rpy.iter()).any(|v| !v.is_finite()) {
-            return Err(Invalid::new(
-                "registration",
-                format!("xyz and rpy must be finite, got {:?} {:?}", r.xyz, r.rpy),
-            ));
-        }
-        Ok(())
-    }
-
-    /// The paper's layout: left arm master, right arm slave, each registered at its own rest pose.
-    pub fn paper(side: Side) -> Self {
-        let q0 = match side {
-            Side::Right => RIGHT_Q0.to_vec(),
-            Side::Left => itasc::pr2::mirror(&RIGHT_Q0),
-        };
-        let y = match side {
-            Side::Right => -0.188,
-            Side::Left => 0.188,
-        };
-        Self { side, q0, registration: Frame { xyz: [0.62, y, -0.10], rpy: [0.0; 3] } }
     }
 }
 

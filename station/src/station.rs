@@ -39,6 +39,8 @@ pub struct Station {
     /// damping_compensation`): the operator feels the rest of the arm's own damping, a passive
     /// element, as with the quasi-static estimate.
     pub damping_compensation: f64,
+    /// Whether loop b or loop f reads the blend (else it is not computed).
+    pub blend_read: bool,
     blend: Blend,
     /// The setpoint before the last one (the observer needs the last step of the setpoint).
     prev_setpoint: DVector<f64>,
@@ -119,6 +121,7 @@ impl Station {
             observer,
             correction_bandwidth: 0.0,
             damping_compensation: 1.0,
+            blend_read: true,
             prev_setpoint: q0_copy,
             setpoint_step: DVector::zeros(n),
             blend: Blend { correction: DVector::zeros(n), tau_b: DVector::zeros(n), started: false },
@@ -180,7 +183,7 @@ impl Station {
         let peer_base = peer.map(|p| msg_to_base(&p.msg, &self.registration));
         let last = &mut self.last;
         let r = self.observer.r();
-        let tau_loop_b = (self.correction_bandwidth > 0.0).then(|| {
+        let tau_loop_b = (self.correction_bandwidth > 0.0 && self.blend_read).then(|| {
             let d =
                 (self.damping_compensation < 1.0).then(|| (self.observer.damping(), qr_dot, self.damping_compensation));
             self.blend.update(r, (&self.robot.q, qr), &self.controller.kq, d, self.correction_bandwidth * dt)
