@@ -6,7 +6,7 @@ use crate::{ClutchCmd, JointMeasurement, JointSetpoint, PoseMsg, StationStatus};
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 
-pub const PROTOCOL_VERSION: u8 = 5;
+pub const PROTOCOL_VERSION: u8 = 6;
 /// Larger payloads are rejected before they are parsed.
 pub const MAX_MESSAGE_BYTES: usize = 4096;
 /// Joint vectors longer than this are rejected (a serial arm, not a snake).
@@ -73,6 +73,21 @@ impl Message for PoseMsg {
         finite(n, "v", &self.v)?;
         finite(n, "w", &self.w)?;
         finite(n, "energy", &[self.energy])?;
+        finite(n, "track_err", &self.track_err)?;
+        for c in self.model.iter().filter(|c| c.kind != crate::ConstraintKind::None) {
+            finite(n, "model.n", &c.n)?;
+            finite(n, "model.d", &[c.d])?;
+            if !(c.k.is_finite() && c.k >= 0.0) {
+                return Err(DecodeError::Invalid { name: n, problem: format!("model plane stiffness {} N/m", c.k) });
+            }
+            let len = c.n.iter().map(|x| x * x).sum::<f64>().sqrt();
+            if (len - 1.0).abs() > 1e-6 {
+                return Err(DecodeError::Invalid {
+                    name: n,
+                    problem: format!("model plane normal has length {len}, not a unit vector"),
+                });
+            }
+        }
         let norm = self.quat.iter().map(|x| x * x).sum::<f64>().sqrt();
         if (norm - 1.0).abs() > 1e-6 {
             return Err(DecodeError::Invalid {
@@ -195,15 +210,18 @@ mod tests {
         let b = encode(&pose());
         assert_eq!(&b[..5], &[PROTOCOL_VERSION, 1, 0, 42, 0]); // version, kind, station=master, seq=42 (varint), t_send...
         assert_eq!(&b[4..12], &1.25f64.to_le_bytes());
-        assert_eq!(b.len(), 2 + 1 + 1 + 8 * (1 + 3 + 4 + 3 + 3 + 1) + 1); // ..., energy, clutched
-        assert_eq!(&b[b.len() - 9..b.len() - 1], &pose().energy.to_le_bytes());
-        assert_eq!(b[b.len() - 1], 0);
+        // ..., energy, clutched, track_err, then three model planes (kind, n, d)
+        let tail = 8 * 3 + 3 * (1 + 8 * 5);
+        assert_eq!(b.len(), 2 + 1 + 1 + 8 * (1 + 3 + 4 + 3 + 3 + 1) + 1 + tail);
+        let clutched = b.len() - 1 - tail;
+        assert_eq!(&b[clutched - 8..clutched], &pose().energy.to_le_bytes());
+        assert_eq!(b[clutched], 0);
         let mut c = pose();
         c.clutched = true;
-        assert_eq!(*encode(&c).last().unwrap(), 1);
+        assert_eq!(encode(&c)[clutched], 1);
         // a clutched flag that is not 0 or 1 is malformed, not "true"
         let mut bad = encode(&c);
-        *bad.last_mut().unwrap() = 2;
+        bad[clutched] = 2;
         assert!(matches!(decode::<PoseMsg>(&bad), Err(DecodeError::Malformed { .. })));
         let cmd = ClutchCmd { seq: 3, clutched: true };
         assert_eq!(encode(&cmd), vec![PROTOCOL_VERSION, 5, 3, 1]);
@@ -226,6 +244,11 @@ mod tests {
         let mut nan = pose();
         nan.p[1] = f64::NAN;
         assert_eq!(decode::<PoseMsg>(&encode(&nan)), Err(DecodeError::NonFinite { name: "PoseMsg", field: "p" }));
+        let mut plane = pose();
+        plane.model[1] = crate::Constraint { kind: crate::ConstraintKind::Unilateral, n: [0.0, 2.0, 0.0], d: 0.1, k: 200.0 };
+        assert!(decode::<PoseMsg>(&encode(&plane)).unwrap_err().to_string().contains("normal"));
+        plane.model[1].n = [0.0, 1.0, 0.0];
+        assert_eq!(decode::<PoseMsg>(&encode(&plane)).unwrap(), plane);
         let mut q = pose();
         q.quat = [2.0, 0.0, 0.0, 0.0];
         assert!(matches!(decode::<PoseMsg>(&encode(&q)), Err(DecodeError::Invalid { .. })));

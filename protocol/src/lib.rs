@@ -58,6 +58,35 @@ pub struct PoseMsg {
     pub energy: f64,
     /// The sender is clutched (its operator disengaged it): the receiver does not follow it.
     pub clutched: bool,
+    /// The sender's simulated tool less the target its loop a pulled toward at this step (m,
+    /// teleoperation frame; zeros without a target): what a Smith-style predictor at the peer
+    /// corrects its local model with (`station::mediation`).
+    pub track_err: [f64; 3],
+    /// The sender's model of what holds its simulated tool (the slave's contact and fixture,
+    /// `station::mediation`): what the master renders locally under delay.
+    pub model: [Constraint; 3],
+}
+
+/// One plane of a station's environment model, `n · x = d` in the teleoperation frame (`n` a
+/// unit vector, out of the object for a contact).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+pub struct Constraint {
+    pub kind: ConstraintKind,
+    pub n: [f64; 3],
+    pub d: f64,
+    /// The stiffness to render it with along `n`, N/m (0: the receiver's own coupling stiffness).
+    pub k: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum ConstraintKind {
+    /// No plane in this slot.
+    #[default]
+    None,
+    /// A contact: the tool stays on the side `n · x ≥ d`.
+    Unilateral,
+    /// A fixture: the tool stays on `n · x = d`.
+    Bilateral,
 }
 
 impl PoseMsg {
@@ -74,6 +103,8 @@ impl PoseMsg {
             w: [0.0; 3],
             energy: 0.0,
             clutched: false,
+            track_err: [0.0; 3],
+            model: [Constraint::default(); 3],
         }
     }
     pub fn with_p(mut self, p: [f64; 3]) -> Self {

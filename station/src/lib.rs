@@ -8,6 +8,7 @@ pub mod channel;
 pub mod config;
 pub mod files;
 pub mod mapping;
+pub mod mediation;
 pub mod mode;
 pub mod node;
 pub mod passivity;

@@ -60,6 +60,25 @@ impl Mapping {
         out.quat = quat(&rr);
         out.v = v.into();
         out.w = w.into();
+        // the tracking error and the model's planes `n · x = d` (a slave's, at the master)
+        let e = Vector3::from(m.track_err);
+        out.track_err = match own {
+            Role::Slave => r * (e * s),
+            Role::Master => r.inverse() * e / s,
+        }
+        .into();
+        for c in out.model.iter_mut() {
+            let n = Vector3::from(c.n);
+            // a stiffness k along n: F = k s δx_m, so k s at the master
+            (c.n, c.d, c.k) = match own {
+                // x_s = R s x_m + t: n · x_s = d  ⇔  (Rᵀ n) · x_m = (d − n · t) / s
+                Role::Master => ((r.inverse() * n).into(), (c.d - n.dot(t)) / s, c.k * s),
+                Role::Slave => {
+                    let ns = r * n;
+                    (ns.into(), c.d * s + ns.dot(t), c.k / s)
+                }
+            };
+        }
         out
     }
 
@@ -98,6 +117,9 @@ impl Offset {
     /// What the master follows: the slave's pose without the offset.
     pub fn remove(&self, m: &mut PoseMsg) {
         m.p = (Vector3::from(m.p) - self.dp).into();
+        for c in m.model.iter_mut() {
+            c.d -= Vector3::from(c.n).dot(&self.dp);
+        }
         m.quat = quat(&(rot(&m.quat) * self.r.inverse()));
     }
 }

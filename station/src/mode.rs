@@ -2,7 +2,7 @@
 //! it ([`Event`]) and the one function that decides ([`next`]). Pure; time is an input.
 //!
 //! ```text
-//!            peer present                 ramp over and loop a's pull < cap
+//!            peer present        ramp over and loop a's pull < the rising cap, or 2 ramps over
 //!   Alone ───────────────▶ Engaging ─────────────────────────────────────▶ Engaged
 //!     ▲  ◀──── peer gone (a loss) ─────┘ ◀──────────── peer gone (a loss) ───┘
 //!     │
@@ -12,8 +12,11 @@
 //! - **Alone**: no peer pose within `peer_timeout_s`. Loop a is out; the master is backdrivable
 //!   alone, a station that holds on loss (the slave) holds still at its arm's joints.
 //! - **Engaging { since }**: the peer is present and loop a pulls, the simulated tool's speed
-//!   capped at `ramp_max_speed`, until `ramp_s` has passed since `since` *and* loop a's own pull
-//!   (`Kp,a |p_error|`) is below the cap, so that lifting the cap is not a jump either.
+//!   capped at `ramp_max_speed` for `ramp_s` since `since`. Then the cap rises, doubling every
+//!   tenth of the ramp ([`Mode::speed_cap`]), and lifts as soon as loop a's own pull
+//!   (`Kp,a |p_error|`) is below it, so that lifting it is not a jump either; at `2 ramp_s` it
+//!   lifts whatever the pull. The cap is a transient: under delay loop a's pull never falls to
+//!   the ramp's speed, and a cap that waited for it held the master at 0.05 m/s for whole runs.
 //! - **Engaged { since }**: loop a pulls uncapped (`since`: when the engagement began).
 //! - **Clutched { own, peer }**: the clutch is pressed here (`own`) or, at the slave, at the
 //!   master (`peer`, from its pose's flag). Loop a is out and no loss is counted. The master
@@ -89,6 +92,14 @@ impl Mode {
         }
     }
 
+    /// The simulated tool's speed cap at `t` (m/s), while engaging.
+    pub fn speed_cap(self, t: f64, cfg: &ModeConfig) -> Option<f64> {
+        match self {
+            Mode::Engaging { since } => Some(rising_cap(t - since, cfg)),
+            _ => None,
+        }
+    }
+
     /// Progress of the engagement's ramp at `t`, in [0, 1] (0 while not following).
     pub fn ramp_progress(self, t: f64, ramp_s: f64) -> f64 {
         match self {
@@ -99,6 +110,13 @@ impl Mode {
             _ => 0.0,
         }
     }
+}
+
+/// The engagement cap `elapsed` into an engagement: `ramp_max_speed` over the ramp, then
+/// doubling every tenth of it.
+fn rising_cap(elapsed: f64, cfg: &ModeConfig) -> f64 {
+    let over = (elapsed - cfg.ramp_s).max(0.0);
+    cfg.ramp_max_speed * 2f64.powf(over / (0.1 * cfg.ramp_s).max(1e-9))
 }
 
 /// The one transition function: the mode after `event` in `mode`, and what to do.
@@ -137,8 +155,9 @@ pub fn next(mode: Mode, event: Event, cfg: &ModeConfig) -> (Mode, Actions) {
             (m, Actions { take_offset: retake_offset && master, ..none })
         }
         (Mode::Engaging { .. } | Mode::Engaged { .. }, Event::Link { present: true, .. }) => (mode, none),
-        (Mode::Engaging { since }, Event::Pulled { t, pull: Some(p) })
-            if t - since >= cfg.ramp_s && p < cfg.ramp_max_speed =>
+        (Mode::Engaging { since }, Event::Pulled { t, pull })
+            if t - since >= 2.0 * cfg.ramp_s
+                || (t - since >= cfg.ramp_s && pull.is_some_and(|p| p < rising_cap(t - since, cfg))) =>
         {
             (Mode::Engaged { since }, none)
         }

@@ -23,6 +23,7 @@
 
 use crate::channel::Channel;
 use crate::mapping::{Mapping, Offset};
+use crate::mediation::{Environment, Mediator};
 use crate::mode::{self, Event, Mode, ModeConfig};
 use crate::passivity::{StationPort, Tdpa};
 use crate::record::{record, Measured};
@@ -46,14 +47,23 @@ pub struct StationNode {
     channel: Channel<PoseMsg>,
     tdpa: Tdpa,
     port: StationPort,
+    /// The master's local model of the slave under delay; the slave's environment model and
+    /// tracking error, sent with its poses (`crate::mediation`).
+    mediator: Mediator,
+    environment: Option<Environment>,
+    track_err: nalgebra::Vector3<f64>,
+    model: [protocol::Constraint; 3],
     /// Registration and scaling between the two stations' frames.
     mapping: Mapping,
     /// The master's clutch offset between the two stations' frames.
     offset: Offset,
     /// Loop b's configured feed-forward (the station-port controller scales it).
     ff_b: Option<(usize, f64)>,
-    /// Loop b acts on the observer's wrench, and so does the station port's physical work.
+    /// Loop b acts on the observer's wrench, and so does the station port's physical work: as
+    /// configured, or switched there while the delay's local model is on (`b_switched`).
     b_on_observer: bool,
+    b_configured: Option<(usize, itasc::WrenchEstimate)>,
+    b_switched: bool,
     pose_seq: u64,
     setpoint_seq: u64,
     status_seq: u64,
@@ -78,6 +88,17 @@ impl StationNode {
     pub fn new(mut station: Station, cfg: NodeSettings) -> Self {
         let dof = cfg.kq.len();
         station.hold_damping_n_s_per_m = cfg.supervision.hold_damping_n_s_per_m;
+        let b_configured = station.controller.loops.iter().position(|l| l.name == "b").and_then(|i| {
+            match station.controller.loops[i].gain {
+                itasc::Gain::Admittance { wrench, .. } => Some((i, wrench)),
+                _ => None,
+            }
+        });
+        let delay = cfg.teleop.delay;
+        if delay.mode != crate::mediation::Transparency::Direct && delay.loop_b_observer {
+            // loop b may switch to the observer's blend under delay: keep the blend warm
+            station.blend_read = true;
+        }
         Self {
             dt: 1.0 / cfg.rate_hz,
             kq: DVector::from_column_slice(&cfg.kq),
@@ -91,6 +112,11 @@ impl StationNode {
             mode_changed: false,
             channel: Channel::new(cfg.channel),
             tdpa: Tdpa::new(cfg.teleop, cfg.coupling),
+            mediator: Mediator::new(cfg.teleop.delay, cfg.coupling),
+            environment: (station.role == protocol::Role::Slave)
+                .then(|| Environment::new(cfg.teleop.delay, crate::mediation::station_fixture(&station))),
+            track_err: nalgebra::Vector3::zeros(),
+            model: Default::default(),
             port: StationPort::new(cfg.teleop.reservoir_j),
             mapping: Mapping::of(&cfg.teleop),
             offset: Offset::default(),
@@ -100,6 +126,8 @@ impl StationNode {
                 .iter()
                 .position(|l| l.name == "b")
                 .map(|i| (i, station.controller.loops[i].feed_forward)),
+            b_configured,
+            b_switched: false,
             b_on_observer: station
                 .controller
                 .loops
@@ -165,6 +193,8 @@ impl StationNode {
             self.channel.send(*at, self.mapping.to_own(self.station.role, msg));
         }
         if let Some(m) = self.channel.recv(now) {
+            // the stamp runs a period ahead of the send (the time the pose is valid for)
+            self.mediator.arrived(now - m.t_send + self.dt, self.dt);
             self.link.observe(m, now);
         }
         let dof = self.kq.len();
@@ -227,9 +257,12 @@ impl StationNode {
         let phi = self.last_meas.map_or(0.0, |(_, tm)| (self.last_setpoint_t - tm) / dt_meas.max(1e-9));
         self.station.observe(&self.qr, &self.qr_dot, &self.tau, dt_meas, phi);
         self.last_meas = Some((m.seq, m.t));
+        self.switch_loop_b();
         let target = self.peer_target(now);
         tick.peer_stamp = target.as_ref().map(|t| t.msg.t_send);
         let x = self.station.registration.inverse().compose(&self.station.o2()).p;
+        let target_p = target.as_ref().map(|t| nalgebra::Vector3::from(t.msg.p));
+        self.track_err = target_p.map_or(nalgebra::Vector3::zeros(), |p| x - p);
         let target = self.tdpa.filter(target, x, dt);
         self.station.step(dt, &self.qr, &self.qr_dot, target.as_ref());
         let pull = self.station.last().pull;
@@ -245,6 +278,15 @@ impl StationNode {
         let scale = self.port.update(self.tdpa.own_work, &f_port, &step.out.o1b_twist.v, &self.tau, &self.kq, dt);
         if let (Some((i, ff)), true) = (self.ff_b, self.cfg.teleop.passivity.stations()) {
             self.station.controller.loops[i].feed_forward = ff * scale;
+        }
+        if let Some(env) = self.environment.as_mut() {
+            let inv = self.station.registration.r.inverse();
+            let f_world = match self.station.last().out.wrench_observer {
+                Some(w) => nalgebra::Vector3::new(w[0], w[1], w[2]),
+                None => -f_ctrl,
+            };
+            let real = self.station.registration.inverse().compose(&self.station.last().out.o1b).p;
+            self.model = env.update(&(inv * f_world), &real, target_p.as_ref(), dt);
         }
         let step = self.station.last();
         self.setpoint_seq += 1;
@@ -272,6 +314,7 @@ impl StationNode {
         let step = self.station.last();
         record(row, prefix, &self.station, step, &measured, self.mode);
         crate::record::record_passivity(row, prefix, &self.tdpa, &self.port);
+        crate::record::record_mediation(row, prefix, &self.mediator, self.environment.as_ref());
         crate::record::record_clutch(row, prefix, self.mode.own_clutch(), &self.offset);
         // the watchdog's input: how long since the peer's newest pose arrived
         row.put(prefix, "peer_age", self.link.age(now).min(1e3));
@@ -280,6 +323,25 @@ impl StationNode {
             self.columns = std::mem::take(&mut row.names);
         }
         tick.row = Some(row.take_values());
+    }
+
+    /// Under delay (the local model on, `teleop.delay.loop_b_observer`) loop b reads the
+    /// observer's blend as an admittance against the world, no feed-forward: a station whose
+    /// loop a no longer closes through its peer is a free mass on the paper's estimate with the
+    /// real tool's twist fed forward, and it went unstable against its own rendered plane (the
+    /// `stiffness` set-up at 0 ms with the model forced on). Back as configured when it is off.
+    fn switch_loop_b(&mut self) {
+        let want = self.mediator.on && self.cfg.teleop.delay.loop_b_observer;
+        let Some((i, configured)) = self.b_configured else { return };
+        if want == self.b_switched {
+            return;
+        }
+        self.b_switched = want;
+        let wrench = if want { itasc::WrenchEstimate::Observer } else { configured };
+        if let itasc::Gain::Admittance { wrench: w, .. } = &mut self.station.controller.loops[i].gain {
+            *w = wrench;
+        }
+        self.b_on_observer = wrench == itasc::WrenchEstimate::Observer;
     }
 
     /// Loop a's target this cycle, as the mode says after the link's event: none while
@@ -300,7 +362,12 @@ impl StationNode {
             self.offset = Offset::between(&own, &msg);
         }
         self.offset.remove(&mut msg);
-        let speed_cap = matches!(self.mode, Mode::Engaging { .. }).then_some(self.mode_cfg.ramp_max_speed);
+        if role == protocol::Role::Master {
+            let last = self.station.last();
+            let own = base_to_msg(role, 0, now, &self.station.o2(), &last.twist, &self.station.registration);
+            msg = self.mediator.target(msg, &own, self.dt);
+        }
+        let speed_cap = self.mode.speed_cap(now, &self.mode_cfg);
         Some(PeerTarget { msg, speed_cap })
     }
 
@@ -309,6 +376,8 @@ impl StationNode {
         let mut pose = base_to_msg(self.station.role, self.pose_seq, t, o2, twist, &self.station.registration);
         pose.energy = self.tdpa.sent;
         pose.clutched = self.mode.own_clutch();
+        pose.track_err = self.track_err.into();
+        pose.model = self.model;
         self.offset.apply(&mut pose);
         pose
     }

@@ -245,7 +245,7 @@ impl Tdpa {
 
 /// The largest `s` in [0, 1] with `ok(s)`, given `ok(0)` (bisection; `ok` holds on an interval
 /// from 0, as a convex energy below a budget does).
-fn largest(ok: impl Fn(f64) -> bool) -> f64 {
+pub(crate) fn largest(ok: impl Fn(f64) -> bool) -> f64 {
     if ok(1.0) {
         return 1.0;
     }

@@ -119,3 +119,21 @@ pub fn record(row: &mut RowBuilder, prefix: &str, st: &Station, step: &StationSt
     row.put_joints(prefix, "tau", m.tau.as_slice());
     row.put_joints(prefix, "q", step.setpoint.as_slice());
 }
+
+/// The delay's local model: the master's delay estimate, blend and penetration of the rendered
+/// model and the work its planes' motion did; the slave's contact flag (`crate::mediation`).
+pub fn record_mediation(
+    row: &mut RowBuilder,
+    prefix: &str,
+    m: &crate::mediation::Mediator,
+    env: Option<&crate::mediation::Environment>,
+) {
+    // -1 before the first pose arrived (the verdict reads a NaN as a failure)
+    row.put(prefix, "delay_ms", m.delay.ms.unwrap_or(-1.0));
+    row.put(prefix, "mediation_blend", m.blend);
+    row.put(prefix, "model_penetration", m.penetration);
+    row.put(prefix, "model_work", m.model_work_j);
+    row.put(prefix, "model_damping", m.damping);
+    row.put(prefix, "mediation_on", flag(m.on));
+    row.put(prefix, "model_contact", flag(env.is_some_and(|e| e.in_contact())));
+}

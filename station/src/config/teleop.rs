@@ -74,6 +74,8 @@ pub struct TeleopSettings {
     pub scale: f64,
     /// The master's teleoperation frame in the slave's (`crate::mapping`).
     pub registration: Registration,
+    /// What the master's loop a follows under delay (`crate::mediation`).
+    pub delay: crate::mediation::DelaySettings,
 }
 
 impl Default for TeleopSettings {
@@ -84,6 +86,7 @@ impl Default for TeleopSettings {
             reservoir_j: 0.005,
             scale: 1.0,
             registration: Registration::default(),
+            delay: Default::default(),
         }
     }
 }
@@ -96,6 +99,7 @@ impl TeleopSettings {
         if !(self.scale > 0.0 && self.scale <= 1.0) {
             return Err(Invalid::new("teleop.scale", format!("must be in (0, 1], got {}", self.scale)));
         }
-        self.registration.validate()
+        self.registration.validate()?;
+        self.delay.validate()
     }
 }

@@ -1,0 +1,434 @@
+//! Transparency under delay (`teleop.delay.*`): what the master's loop a pulls toward once the
+//! link's delay is measured to be long. Pure; time is an input.
+//!
+//! Plain position-position pulls the master toward the slave's pose as it arrives, a delay late:
+//! in free motion the operator drags the whole round trip (`Ke · v · 2L`), and in contact the
+//! spring closes around the round trip, which is what goes unstable. Two local models replace
+//! the delayed pose, both built from what the slave's pose messages carry
+//! (`PoseMsg::track_err`, `PoseMsg::model`):
+//! - **`predicted`** (Smith-style): the master's own simulated tool plus the slave's reported
+//!   tracking error. A perfect slave reports no error, so free motion costs nothing; in contact
+//!   the error is the contact, a round trip late, so the spring still closes around the delay.
+//! - **`mediated`** (model-mediated): the master's own simulated tool projected onto the slave's
+//!   environment model (a contact plane from the slave's observed force and its simulated tool,
+//!   and the fixture's planes). The spring is rendered here, with no delay: the master in contact
+//!   is pulled by eq. 20's `Ke` toward the plane through the slave's simulated tool, which is
+//!   where plain position-position pulls it at rest. The model's plane moves with the slave's
+//!   penetration only, a loop gain `Ke / (Ke + k_object) < 1` whatever the delay. A plane that
+//!   moves *into* the master (it pushes the operator: energy out of the model) may move by at most
+//!   `teleop.delay.model_budget_j` of work per contact; a plane that releases moves freely. The
+//!   slave keeps a plane it touched after it leaves it (the object is still there), so the next
+//!   touch is rendered at the master with no delay at all; it forgets the plane when its tool is
+//!   found behind it with no force.
+//!
+//! Either is switched in by the measured one-way delay ([`DelayEstimate`]): above
+//! `engage_ms` the target blends from the slave's pose to the local model over `blend_s`, below
+//! `release_ms` back. Below the switch the target is the slave's pose untouched, bit for bit.
+
+use crate::passivity::Coupling;
+use itasc::Invalid;
+use nalgebra::{UnitQuaternion, Vector3};
+use protocol::{Constraint, ConstraintKind, PoseMsg};
+use serde::{Deserialize, Serialize};
+
+/// What replaces the slave's delayed pose in the master's loop a.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Transparency {
+    /// The slave's pose at any delay (plain position-position).
+    Direct,
+    /// The master's own tool plus the slave's tracking error.
+    Predicted,
+    /// The master's own tool projected on the slave's environment model.
+    #[default]
+    Mediated,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DelaySettings {
+    pub mode: Transparency,
+    /// The local model blends in above this measured one-way delay, and out below `release_ms`.
+    pub engage_ms: f64,
+    pub release_ms: f64,
+    /// How long the blend takes either way, s.
+    pub blend_s: f64,
+    /// The delay estimate's time constant, s.
+    pub estimate_tau_s: f64,
+    /// The slave's contact: on above this observed force, off below `contact_off_n`.
+    pub contact_on_n: f64,
+    pub contact_off_n: f64,
+    /// The contact plane's low-pass time constant (normal and offset), s, and its stiffness's.
+    pub model_tau_s: f64,
+    pub stiffness_tau_s: f64,
+    /// Work a moving plane may do on the operator per contact, J.
+    pub model_budget_j: f64,
+    /// The master's local model of the slave's free-motion drag: its prior, N·s/m, the
+    /// identification's time constant, s, and its bound, N·s/m.
+    pub damping_prior_n_s_per_m: f64,
+    pub damping_tau_s: f64,
+    pub damping_max_n_s_per_m: f64,
+    /// While the local model is on, loop b reads the observer's blend (`crate::node`).
+    pub loop_b_observer: bool,
+    /// A remembered plane is forgotten when the slave's simulated tool is this far behind it
+    /// with no force, m.
+    pub forget_m: f64,
+}
+
+impl Default for DelaySettings {
+    fn default() -> Self {
+        Self {
+            mode: Transparency::Mediated,
+            engage_ms: 40.0,
+            release_ms: 30.0,
+            blend_s: 1.0,
+            estimate_tau_s: 0.5,
+            contact_on_n: 0.6,
+            contact_off_n: 0.3,
+            model_tau_s: 0.05,
+            stiffness_tau_s: 0.5,
+            model_budget_j: 0.02,
+            forget_m: 0.005,
+            loop_b_observer: true,
+            damping_prior_n_s_per_m: 20.0,
+            damping_tau_s: 2.0,
+            damping_max_n_s_per_m: 100.0,
+        }
+    }
+}
+
+impl DelaySettings {
+    /// Keys are named as `teleop.delay.<key>`.
+    pub fn validate(&self) -> Result<(), Invalid> {
+        use itasc::invalid::{non_negative, positive};
+        non_negative("teleop.delay.release_ms", self.release_ms)?;
+        if !(self.engage_ms > self.release_ms) {
+            return Err(Invalid::new(
+                "teleop.delay.engage_ms",
+                format!("must be above teleop.delay.release_ms ({}), got {}", self.release_ms, self.engage_ms),
+            ));
+        }
+        positive("teleop.delay.blend_s", self.blend_s)?;
+        positive("teleop.delay.estimate_tau_s", self.estimate_tau_s)?;
+        positive("teleop.delay.contact_off_n", self.contact_off_n)?;
+        if !(self.contact_on_n > self.contact_off_n) {
+            return Err(Invalid::new(
+                "teleop.delay.contact_on_n",
+                format!("must be above teleop.delay.contact_off_n ({}), got {}", self.contact_off_n, self.contact_on_n),
+            ));
+        }
+        positive("teleop.delay.model_tau_s", self.model_tau_s)?;
+        positive("teleop.delay.stiffness_tau_s", self.stiffness_tau_s)?;
+        non_negative("teleop.delay.model_budget_j", self.model_budget_j)?;
+        positive("teleop.delay.forget_m", self.forget_m)?;
+        non_negative("teleop.delay.damping_prior_n_s_per_m", self.damping_prior_n_s_per_m)?;
+        positive("teleop.delay.damping_tau_s", self.damping_tau_s)?;
+        non_negative("teleop.delay.damping_max_n_s_per_m", self.damping_max_n_s_per_m)
+    }
+}
+
+/// The one-way delay of the peer's poses, from their stamps on the shared epoch: each arrival's
+/// age (`now − t_send`, plus the period the stamp runs ahead), low-passed.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct DelayEstimate {
+    pub ms: Option<f64>,
+}
+
+impl DelayEstimate {
+    pub fn arrived(&mut self, age_s: f64, dt: f64, tau_s: f64) {
+        let ms = 1e3 * age_s.max(0.0);
+        let a = (dt / tau_s).min(1.0);
+        self.ms = Some(self.ms.map_or(ms, |m| m + a * (ms - m)));
+    }
+}
+
+/// The slave's side: its environment model, sent with every pose.
+#[derive(Debug, Clone)]
+pub struct Environment {
+    cfg: DelaySettings,
+    /// The contact's plane (normal, offset), low-passed while touching, and whether it is being
+    /// touched now. A plane stays in the model after the tool leaves it (the object is still
+    /// there) until the simulated tool is found `forget_m` behind it with no force.
+    contact: Option<(Vector3<f64>, f64, f64)>,
+    touching: bool,
+    /// The fixture's planes (teleoperation frame), from loop c.
+    fixture: Vec<Constraint>,
+}
+
+impl Environment {
+    /// `fixture`: loop c's constrained translational directions through its line's origin,
+    /// as planes in the teleoperation frame.
+    pub fn new(cfg: DelaySettings, fixture: Vec<Constraint>) -> Self {
+        Self { cfg, contact: None, touching: false, fixture }
+    }
+
+    /// One step: the observed force on the real tool, the real tool, and the target loop a
+    /// pulled the simulated tool toward (the master's pose as it arrived), all in the
+    /// teleoperation frame. Returns the model to send: the contact's plane through the real tool
+    /// (where the object is), with the stiffness the pair shows there, `|F|` over how far the
+    /// master's pose is past the plane; no stiffness (0) until that is over 2 mm.
+    pub fn update(
+        &mut self,
+        force: &Vector3<f64>,
+        x_real: &Vector3<f64>,
+        x_target: Option<&Vector3<f64>>,
+        dt: f64,
+    ) -> [Constraint; 3] {
+        let f = force.norm();
+        self.touching = if self.touching { f > self.cfg.contact_off_n } else { f > self.cfg.contact_on_n };
+        if self.touching {
+            let n_now = force / f;
+            let a = (dt / self.cfg.model_tau_s).min(1.0);
+            let (n, d, k) = match self.contact {
+                Some((n, d, k)) => {
+                    let n = (n + (n_now - n) * a).normalize();
+                    (n, d + (n.dot(x_real) - d) * a, k)
+                }
+                None => (n_now, n_now.dot(x_real), 0.0),
+            };
+            let k = match x_target.map(|t| d - n.dot(t)) {
+                Some(pen) if pen > 0.002 => {
+                    let k_now = f / pen;
+                    if k == 0.0 {
+                        k_now
+                    } else {
+                        k + (k_now - k) * (dt / self.cfg.stiffness_tau_s).min(1.0)
+                    }
+                }
+                _ => k,
+            };
+            self.contact = Some((n, d, k));
+        } else if let Some((n, d, _)) = self.contact {
+            if n.dot(x_real) < d - self.cfg.forget_m {
+                // the tool went through where the plane was, with no force: the object is gone
+                self.contact = None;
+            }
+        }
+        let mut out = [Constraint::default(); 3];
+        let mut slots = out.iter_mut();
+        if let (Some((n, d, k)), Some(s)) = (self.contact, slots.next()) {
+            *s = Constraint { kind: ConstraintKind::Unilateral, n: n.into(), d, k };
+        }
+        for (s, c) in slots.zip(&self.fixture) {
+            *s = *c;
+        }
+        out
+    }
+
+    /// The slave touches the modelled plane now.
+    pub fn in_contact(&self) -> bool {
+        self.touching
+    }
+
+    /// A contact plane is in the model (touched now or before).
+    pub fn has_plane(&self) -> bool {
+        self.contact.is_some()
+    }
+}
+
+/// The master's side: the delay estimate, the blend, and the plane it renders.
+#[derive(Debug, Clone)]
+pub struct Mediator {
+    cfg: DelaySettings,
+    coupling: Coupling,
+    pub delay: DelayEstimate,
+    /// The local model is switched in (the blend runs toward 1).
+    pub on: bool,
+    /// The local model's share of loop a's target, [0, 1].
+    pub blend: f64,
+    /// The planes as rendered (the unilateral ones' offsets as far as the budget let them move).
+    rendered: [Constraint; 3],
+    /// Work the rendered planes' own motion did on the operator this contact, and in all, J.
+    pub episode_work_j: f64,
+    pub model_work_j: f64,
+    /// The master's penetration of the rendered model this step, m.
+    pub penetration: f64,
+    /// The slave's free-motion drag as the master's local model has it, N·s/m: identified from
+    /// the slave's poses (`Ke` times its tracking error against its velocity), from a prior.
+    pub damping: f64,
+}
+
+impl Mediator {
+    pub fn new(cfg: DelaySettings, coupling: Coupling) -> Self {
+        Self {
+            cfg,
+            coupling,
+            delay: DelayEstimate::default(),
+            on: false,
+            blend: 0.0,
+            rendered: [Constraint::default(); 3],
+            episode_work_j: 0.0,
+            model_work_j: 0.0,
+            penetration: 0.0,
+            damping: cfg.damping_prior_n_s_per_m,
+        }
+    }
+
+    /// A peer pose arrived `age_s` after its stamp.
+    pub fn arrived(&mut self, age_s: f64, dt: f64) {
+        self.delay.arrived(age_s, dt, self.cfg.estimate_tau_s);
+        let ms = self.delay.ms.unwrap_or(0.0);
+        if self.cfg.mode != Transparency::Direct {
+            if ms > self.cfg.engage_ms {
+                self.on = true;
+            } else if ms < self.cfg.release_ms {
+                self.on = false;
+            }
+        }
+    }
+
+    /// Loop a's target this step: the slave's pose `peer` (own frame, carried to now), blended
+    /// toward the local model of it around `own` (this station's simulated tool and twist).
+    pub fn target(&mut self, mut peer: PoseMsg, own: &PoseMsg, dt: f64) -> PoseMsg {
+        let rate = dt / self.cfg.blend_s;
+        self.blend = if self.on { (self.blend + rate).min(1.0) } else { (self.blend - rate).max(0.0) };
+        self.penetration = 0.0;
+        let x = Vector3::from(own.p);
+        self.render(&peer.model, &x);
+        self.identify(&peer, dt);
+        if self.blend == 0.0 {
+            return peer;
+        }
+        let (p, v) = match self.cfg.mode {
+            Transparency::Direct => return peer,
+            Transparency::Predicted => (x + Vector3::from(peer.track_err), Vector3::from(own.v)),
+            Transparency::Mediated => {
+                // the slave's drag, rendered here: loop a pulls back by `b v / Ke`
+                let v = Vector3::from(own.v);
+                let ke = self.coupling.ke.mean().max(1e-9);
+                self.project(x - v * (self.damping / ke), v)
+            }
+        };
+        let b = self.blend;
+        let mix = |a: [f64; 3], l: Vector3<f64>| (Vector3::from(a) * (1.0 - b) + l * b).into();
+        peer.p = mix(peer.p, p);
+        peer.v = mix(peer.v, v);
+        peer.w = mix(peer.w, Vector3::from(own.w));
+        let q = |a: [f64; 4]| UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(a[0], a[1], a[2], a[3]));
+        let r = q(peer.quat).slerp(&q(own.quat), b);
+        peer.quat = [r.w, r.i, r.j, r.k];
+        peer
+    }
+
+    /// The slave's drag from its pose: in free motion (no plane in its model) and moving over
+    /// 1 cm/s, `b = −Ke (e · v) / |v|²`, low-passed over `damping_tau_s`, within
+    /// [0, `damping_max_n_s_per_m`].
+    fn identify(&mut self, peer: &PoseMsg, dt: f64) {
+        let v = Vector3::from(peer.v);
+        let free = peer.model.iter().all(|c| c.kind != ConstraintKind::Unilateral);
+        if !free || v.norm() < 0.01 {
+            return;
+        }
+        let ke = self.coupling.ke.mean();
+        let b = (-ke * Vector3::from(peer.track_err).dot(&v) / v.norm_squared()).clamp(0.0, self.cfg.damping_max_n_s_per_m);
+        self.damping += (b - self.damping) * (dt / self.cfg.damping_tau_s).min(1.0);
+    }
+
+    /// Update the rendered planes toward the slave's `model` at the master's tool `x`: bilateral
+    /// planes as they come; a unilateral plane's offset and stiffness freely where they release
+    /// the master, and where they push into it only while this contact's work stays within the
+    /// budget (between the old and the new plane, as far as it pays).
+    fn render(&mut self, model: &[Constraint; 3], x: &Vector3<f64>) {
+        for (r, m) in self.rendered.iter_mut().zip(model) {
+            if m.kind != ConstraintKind::Unilateral {
+                *r = *m;
+                continue;
+            }
+            let n = Vector3::from(m.n);
+            let ke = self.coupling.ke.dot(&n.component_mul(&n));
+            let energy = |d: f64, k: f64| {
+                let pen = (d - n.dot(x)).max(0.0);
+                0.5 * stiffness(k, ke) * pen * pen
+            };
+            // a new contact appears where the master is, or at the slave's plane if it is not yet there
+            let (d0, k0) = if r.kind == ConstraintKind::Unilateral { (r.d, r.k) } else { (m.d.min(n.dot(x)), m.k) };
+            let at = |s: f64| (d0 + (m.d - d0) * s, stiffness(k0, ke) + (stiffness(m.k, ke) - stiffness(k0, ke)) * s);
+            let room = (self.cfg.model_budget_j - self.episode_work_j).max(0.0);
+            let h0 = energy(d0, k0);
+            let s = crate::passivity::largest(|s| {
+                let (d, k) = at(s);
+                energy(d, k) - h0 <= room
+            });
+            let (d, k) = at(s);
+            let done = (energy(d, k) - h0).max(0.0);
+            self.episode_work_j += done;
+            self.model_work_j += done;
+            *r = Constraint { kind: ConstraintKind::Unilateral, n: m.n, d, k };
+        }
+        // a contact ends where the master is clear of every rendered plane
+        let clear = self.rendered.iter().all(|r| {
+            r.kind != ConstraintKind::Unilateral || Vector3::from(r.n).dot(x) >= r.d
+        });
+        if clear {
+            self.episode_work_j = 0.0;
+        }
+    }
+
+    /// `x` projected on the rendered planes, and `v` without its components into them.
+    fn project(&mut self, mut x: Vector3<f64>, mut v: Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+        for c in &self.rendered {
+            let n = Vector3::from(c.n);
+            let gap = n.dot(&x) - c.d;
+            let active = match c.kind {
+                ConstraintKind::None => false,
+                ConstraintKind::Bilateral => true,
+                ConstraintKind::Unilateral => gap < 0.0,
+            };
+            if active {
+                // loop a's spring is `Ke` along n: pulled `k / Ke` of the way, it renders `k`
+                let share = match c.kind {
+                    ConstraintKind::Unilateral => {
+                        self.penetration = self.penetration.max(-gap);
+                        let ke = self.coupling.ke.dot(&n.component_mul(&n));
+                        stiffness(c.k, ke) / ke.max(1e-9)
+                    }
+                    _ => 1.0,
+                };
+                x -= n * (gap * share);
+                v -= n * n.dot(&v);
+            }
+        }
+        (x, v)
+    }
+}
+
+/// A plane's stiffness as rendered with loop a's `ke` along its normal: `k` up to `ke`, or
+/// `ke` itself where the slave has no estimate (0).
+fn stiffness(k: f64, ke: f64) -> f64 {
+    if k > 0.0 {
+        k.min(ke)
+    } else {
+        ke
+    }
+}
+
+/// Loop c's fixture as planes in the teleoperation frame: one per constrained translational axis
+/// of its line frame (`line` in the arm's base frame, `registration` the teleoperation frame in it).
+pub fn fixture_planes(line: &itasc::Pose, constrained: [bool; 3], registration: &itasc::Pose) -> Vec<Constraint> {
+    let inv = registration.inverse();
+    let origin = inv.r * line.p + inv.p;
+    (0..3)
+        .filter(|i| constrained[*i])
+        .map(|i| {
+            let n = (inv.r * line.r) * Vector3::ith(i, 1.0);
+            Constraint { kind: ConstraintKind::Bilateral, n: n.into(), d: n.dot(&origin), k: 0.0 }
+        })
+        .collect()
+}
+
+/// A station's fixture planes, from its loop c (none without one).
+pub fn station_fixture(st: &crate::Station) -> Vec<Constraint> {
+    st.controller
+        .loops
+        .iter()
+        .find_map(|l| match &l.source {
+            itasc::Source::Fixture { line, .. } => {
+                Some(fixture_planes(line, [l.selection.0[0], l.selection.0[1], l.selection.0[2]], &st.registration))
+            }
+            _ => None,
+        })
+        .unwrap_or_default()
+}
+
+#[cfg(test)]
+mod tests;
