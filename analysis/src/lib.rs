@@ -9,6 +9,7 @@
 //! - [`summary`]: summary.json as a typed [`summary::Summary`] (serialised and read back);
 //!   [`sweep`]: a sweep's rows.
 
+pub mod delay;
 pub mod faults;
 pub mod forces;
 pub mod frames;

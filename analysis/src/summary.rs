@@ -138,6 +138,9 @@ pub struct Summary {
     /// Each station's force estimates against the simulators' true forces, per phase.
     #[serde(default)]
     pub forces: Vec<crate::forces::ForceEstimate>,
+    /// What the delay does to the operator (ground truth), and the master's local model.
+    #[serde(default)]
+    pub delay: crate::delay::DelayFigures,
     pub network: Network,
     pub physics_faults: u64,
     /// `teleop compose`: the link service's report (settings, per-direction counters, events).
@@ -211,5 +214,10 @@ pub fn summarize(
         link: None,
         faults: None,
         clutch: None,
+        delay: crate::delay::figures(
+            tr,
+            cfg,
+            if scenario == Scenario::Release { &cfg.scenario.release_windows } else { &[] },
+        ),
     }
 }

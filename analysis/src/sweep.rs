@@ -20,15 +20,18 @@ pub struct Row {
     pub channel_generated_j: f64,
     pub oscillation_max_m: f64,
     pub metrics: Metrics,
+    /// What the delay does to the operator (ground truth) and the master's local model.
+    #[serde(default)]
+    pub delay: crate::delay::DelayFigures,
     pub dir: String,
 }
 
 impl Row {
-    pub fn of(p: &Point, jitter_ms: f64, loss: f64, s: &Summary, dir: &Path) -> Self {
+    pub fn of(p: &Point, s: &Summary, dir: &Path) -> Self {
         Row {
             latency_ms: p.latency_ms,
-            jitter_ms,
-            loss,
+            jitter_ms: p.jitter_ms,
+            loss: p.loss,
             seed: p.seed,
             vary: p.vary.clone(),
             stable: s.stable,
@@ -36,6 +39,7 @@ impl Row {
             channel_generated_j: s.stability.energy.channel_generated_j,
             oscillation_max_m: s.stability.oscillation_max_m,
             metrics: s.metrics.clone(),
+            delay: s.delay.clone(),
             dir: dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default(),
         }
     }

@@ -108,6 +108,29 @@ fn rms(xs: &[f64]) -> f64 {
     }
 }
 
+/// The rows within a scripted change of the operator's input: from the hand letting go of the
+/// master (`m_grasp` 1 → 0) for [`crate::delay::REST_WITHIN_S`], and from its taking the arm
+/// again for [`sim_arm::world::REGRASP_S`]. A step of the input is not an oscillation growing;
+/// the magnitude bound still holds there, and `release` judges the rest separately.
+fn scripted_hand(tr: &Trace) -> Vec<bool> {
+    if !tr.has("m_grasp") {
+        return vec![false; tr.len()];
+    }
+    let (g, t) = (tr.col("m_grasp"), tr.col("t"));
+    let mut until = f64::NEG_INFINITY;
+    (0..tr.len())
+        .map(|k| {
+            if k > 0 && g[k] < g[k - 1] {
+                until = t[k] + crate::delay::REST_WITHIN_S;
+            }
+            if k > 0 && g[k] > g[k - 1] {
+                until = t[k] + sim_arm::world::REGRASP_S;
+            }
+            t[k] <= until
+        })
+        .collect()
+}
+
 /// Three windows rising in a row, the last over 3× the median and over `floor`.
 fn grows(ws: &[f64], floor: f64) -> bool {
     let med = percentile(ws, 0.5);
@@ -277,6 +300,7 @@ pub fn assess(tr: &Trace, cfg: &TeleopConfig) -> Stability {
     let speed = prefixes.iter().flat_map(|p| tr.col(&format!("{p}_speed_ratio")));
     s.max_joint_speed_ratio = speed.fold(0.0, |m: f64, v| if v.is_finite() { m.max(v) } else { f64::INFINITY });
     let (engaged, settled) = engagement(tr, cfg.supervision.ramp_s);
+    let unscripted: Vec<bool> = scripted_hand(tr).iter().zip(&settled).map(|(h, s)| !h && *s).collect();
     s.oscillation_judgeable = tr.len() >= 2 * half + win;
     let mut growing = false;
     let sims: Vec<Vec<Vector3<f64>>> = prefixes.iter().map(|p| v3(tr, &format!("{p}_sim"))).collect();
@@ -289,8 +313,11 @@ pub fn assess(tr: &Trace, cfg: &TeleopConfig) -> Stability {
         for (tool, x) in [("real", &real), ("sim", sim)] {
             let osc = oscillation(x, &settled, half, win);
             s.oscillation_windows += osc.len();
-            // over 3 mm: the operator's circles (and their ramp at the start) leave 2-2.5 mm
-            growing |= grows(&osc, 0.003);
+            // over 3 mm: the operator's circles (and their ramp at the start) leave 2-2.5 mm;
+            // growth is not judged across the operator letting go or taking the arm again
+            let osc_steady =
+                if unscripted.iter().all(|u| *u) { osc.clone() } else { oscillation(x, &unscripted, half, win) };
+            growing |= grows(&osc_steady, 0.003);
             let m = osc.iter().copied().fold(0.0, f64::max);
             if m > s.oscillation_max_m {
                 s.oscillation_max_m = m;

@@ -21,8 +21,8 @@ fn run_point(req: &SweepRequest, p: &Point, dir: &Path) -> Result<Summary> {
                 run,
                 link: link::lane::LinkSettings {
                     delay_ms: p.latency_ms,
-                    jitter_ms: req.jitter_ms,
-                    loss: req.loss,
+                    jitter_ms: p.jitter_ms,
+                    loss: p.loss,
                     rate_kbps: 0.0,
                     cut: false,
                 },
@@ -42,6 +42,13 @@ fn run_point(req: &SweepRequest, p: &Point, dir: &Path) -> Result<Summary> {
 pub fn run(req: &SweepRequest) -> Result<Vec<Row>> {
     if req.latencies_ms.is_empty() || req.latencies_ms.iter().any(|l| !(l.is_finite() && *l >= 0.0)) {
         bail!("--latencies-ms {:?}: give one or more latencies >= 0 ms", req.latencies_ms);
+    }
+    let frac_ok = req.jitter_frac.iter().all(|f| f.is_finite() && *f >= 0.0);
+    if !frac_ok || req.jitter_ms.iter().any(|j| !(j.is_finite() && *j >= 0.0)) {
+        bail!("--jitter-ms {:?} / --jitter-frac {:?}: give jitters >= 0", req.jitter_ms, req.jitter_frac);
+    }
+    if req.losses.iter().any(|l| !(0.0..=1.0).contains(l)) {
+        bail!("--loss {:?}: give losses in [0, 1]", req.losses);
     }
     if req.seeds == 0 {
         bail!("--seeds 0: give at least one seed");
@@ -70,7 +77,7 @@ pub fn run(req: &SweepRequest) -> Result<Vec<Row>> {
                 let k = next.fetch_add(1, Ordering::SeqCst);
                 let Some(p) = pts.get(k) else { break };
                 let dir = point_dir(req, k, p);
-                let r = run_point(req, p, &dir).map(|s| Row::of(p, req.jitter_ms, req.loss, &s, &dir));
+                let r = run_point(req, p, &dir).map(|s| Row::of(p, &s, &dir));
                 let d = done.fetch_add(1, Ordering::SeqCst) + 1;
                 let what = match &r {
                     Ok(r) => format!(
@@ -83,9 +90,11 @@ pub fn run(req: &SweepRequest) -> Result<Vec<Row>> {
                 };
                 let vary: Vec<String> = p.vary.iter().map(|(k, v)| format!("{k}={v}")).collect();
                 eprintln!(
-                    "[sweep] {d}/{n} ({:.0} s) latency {} ms seed {} {}: {what}",
+                    "[sweep] {d}/{n} ({:.0} s) latency {} ms jitter {} ms loss {} seed {} {}: {what}",
                     t0.elapsed().as_secs_f64(),
                     p.latency_ms,
+                    p.jitter_ms,
+                    p.loss,
                     p.seed,
                     vary.join(" ")
                 );

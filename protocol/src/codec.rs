@@ -245,7 +245,8 @@ mod tests {
         nan.p[1] = f64::NAN;
         assert_eq!(decode::<PoseMsg>(&encode(&nan)), Err(DecodeError::NonFinite { name: "PoseMsg", field: "p" }));
         let mut plane = pose();
-        plane.model[1] = crate::Constraint { kind: crate::ConstraintKind::Unilateral, n: [0.0, 2.0, 0.0], d: 0.1, k: 200.0 };
+        plane.model[1] =
+            crate::Constraint { kind: crate::ConstraintKind::Unilateral, n: [0.0, 2.0, 0.0], d: 0.1, k: 200.0 };
         assert!(decode::<PoseMsg>(&encode(&plane)).unwrap_err().to_string().contains("normal"));
         plane.model[1].n = [0.0, 1.0, 0.0];
         assert_eq!(decode::<PoseMsg>(&encode(&plane)).unwrap(), plane);

@@ -22,6 +22,24 @@ fn vary_label(r: &Row) -> String {
     r.vary.iter().map(|(k, v)| format!("{k}={v}")).collect::<Vec<_>>().join(" ")
 }
 
+/// Every release of a `release` run at rest in time (`None`: no release in the run).
+fn releases_at_rest(r: &Row) -> Option<bool> {
+    (!r.delay.releases.is_empty()).then(|| r.delay.releases.iter().all(|x| x.at_rest_in_time))
+}
+
+fn release_rest_max(r: &Row) -> Option<f64> {
+    r.delay.releases.iter().map(|x| x.rest_after_s).reduce(f64::max)
+}
+
+fn grid_label(req: &SweepRequest) -> String {
+    let j = if req.jitter_frac.is_empty() {
+        format!("jitter {:?} ms", req.jitter_ms)
+    } else {
+        format!("jitter {:?} × latency", req.jitter_frac)
+    };
+    format!("{j}, loss {:?}", req.losses)
+}
+
 pub fn csv(rows: &[Row]) -> String {
     let keys: Vec<String> = rows.first().map(|r| r.vary.iter().map(|(k, _)| k.clone()).collect()).unwrap_or_default();
     let mut s = String::from("latency_ms,jitter_ms,loss,seed");
@@ -32,6 +50,7 @@ pub fn csv(rows: &[Row]) -> String {
     for f in FIGURES {
         let _ = write!(s, ",{}", f.key);
     }
+    s.push_str(",free_hand_force_rms_n,free_aligned_error_rms_m,cap_share_after_two_ramps,mediation_on_share,releases_at_rest,release_rest_max_s");
     s.push_str(",dir\n");
     for r in rows {
         let _ = write!(s, "{},{},{},{}", r.latency_ms, r.jitter_ms, r.loss, r.seed);
@@ -47,31 +66,42 @@ pub fn csv(rows: &[Row]) -> String {
             let v = (f.get)(&r.metrics).unwrap_or(f64::NAN);
             let _ = write!(s, ",{v:.0$}", f.digits);
         }
+        let d = &r.delay;
+        let opt = |v: Option<f64>| v.map_or("".to_string(), |v| format!("{v:.6}"));
+        let _ = write!(
+            s,
+            ",{},{},{:.4},{:.4},{},{}",
+            opt(d.free_hand_force_rms_n),
+            opt(d.free_aligned_error_rms_m),
+            d.cap_share_after_two_ramps,
+            d.mediation_on_share,
+            releases_at_rest(r).map_or("".into(), |b| b.to_string()),
+            opt(release_rest_max(r)),
+        );
         let _ = writeln!(s, ",{}", r.dir);
     }
     s
 }
 
 pub fn markdown(req: &SweepRequest, rows: &[Row]) -> String {
-    let mut s = format!(
-        "# sweep: {} ({}), jitter {} ms, loss {}\n\n",
-        req.base.scenario.name(),
-        req.mode.name(),
-        req.jitter_ms,
-        req.loss
+    let mut s = format!("# sweep: {} ({}), {}\n\n", req.base.scenario.name(), req.mode.name(), grid_label(req));
+    s.push_str(
+        "| latency ms | jitter ms | loss | seed | settings | stable | returned J | channel J | oscillation mm |",
     );
-    s.push_str("| latency ms | seed | settings | stable | returned J | channel J | oscillation mm |");
     for f in FIGURES {
         let _ = write!(s, " {} ({}) |", f.label, f.unit);
     }
-    s.push_str("\n|---|---|---|---|---|---|---|");
+    s.push_str(" free hand RMS (N) | free aligned error (mm) | cap after 2 ramps | released at rest |");
+    s.push_str("\n|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     s.push_str(&"---|".repeat(FIGURES.len()));
     s.push('\n');
     for r in rows {
         let _ = write!(
             s,
-            "| {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             r.latency_ms,
+            r.jitter_ms,
+            r.loss,
             r.seed,
             vary_label(r),
             if r.stable { "yes" } else { "**no**" },
@@ -82,6 +112,15 @@ pub fn markdown(req: &SweepRequest, rows: &[Row]) -> String {
         for f in FIGURES {
             let _ = write!(s, " {} |", num((f.get)(&r.metrics).unwrap_or(f64::NAN) * f.scale, 3));
         }
+        let d = &r.delay;
+        let _ = write!(
+            s,
+            " {} | {} | {} | {} |",
+            num(d.free_hand_force_rms_n.unwrap_or(f64::NAN), 2),
+            num(d.free_aligned_error_rms_m.unwrap_or(f64::NAN) * 1e3, 1),
+            num(d.cap_share_after_two_ramps, 3),
+            releases_at_rest(r).map_or("-", |b| if b { "yes" } else { "**no**" }),
+        );
         s.push('\n');
     }
     s
@@ -138,13 +177,8 @@ pub fn plot(req: &SweepRequest, rows: &[Row], path: &std::path::Path) -> Result<
         let get = |r: &Row| (f.get)(&r.metrics).unwrap_or(f64::NAN) * f.scale;
         panels.push((f.label.to_string(), x, f.unit.to_string(), metric(&get)));
     }
-    let title = format!(
-        "sweep: {} ({}), jitter {} ms, loss {}; crosses: unstable",
-        req.base.scenario.name(),
-        req.mode.name(),
-        req.jitter_ms,
-        req.loss
-    );
+    let title =
+        format!("sweep: {} ({}), {}; crosses: unstable", req.base.scenario.name(), req.mode.name(), grid_label(req));
     crate::plot::panels(path, &title, 2, &panels)
 }
 

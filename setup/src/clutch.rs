@@ -8,19 +8,19 @@ use protocol::ClutchCmd;
 /// Check a clutch script: each window `[t_on, t_off]` finite, `0 <= t_on < t_off`, in order and
 /// not overlapping.
 pub fn validate(windows: &[[f64; 2]]) -> Result<(), Invalid> {
+    windows_under("scenario.clutch", windows)
+}
+
+/// Check time windows `[from, to]` set at `key`: each finite, `0 <= from < to`, in order and not
+/// overlapping.
+pub fn windows_under(key: &str, windows: &[[f64; 2]]) -> Result<(), Invalid> {
     let mut last = f64::NEG_INFINITY;
     for (i, [on, off]) in windows.iter().enumerate() {
         if !(on.is_finite() && off.is_finite() && *on >= 0.0 && on < off) {
-            return Err(Invalid::new(
-                "scenario.clutch",
-                format!("window {i} is [{on}, {off}]: need 0 <= t_on < t_off"),
-            ));
+            return Err(Invalid::new(key, format!("window {i} is [{on}, {off}]: need 0 <= start < end")));
         }
         if *on <= last {
-            return Err(Invalid::new(
-                "scenario.clutch",
-                format!("window {i} starts at {on} s, before the previous one ended"),
-            ));
+            return Err(Invalid::new(key, format!("window {i} starts at {on} s, before the previous one ended")));
         }
         last = *off;
     }

@@ -51,8 +51,12 @@ pub struct SweepRequest {
     pub base: RunRequest,
     pub mode: Mode,
     pub latencies_ms: Vec<f64>,
-    pub jitter_ms: f64,
-    pub loss: f64,
+    /// Jitter per point: each of `jitter_ms` (ms), or with `jitter_frac` given, each fraction of
+    /// the point's latency instead.
+    pub jitter_ms: Vec<f64>,
+    pub jitter_frac: Vec<f64>,
+    /// Loss per point, each of these.
+    pub losses: Vec<f64>,
     pub seeds: u64,
     pub vary: Vec<Vary>,
     pub out: PathBuf,
@@ -64,12 +68,14 @@ pub struct SweepRequest {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Point {
     pub latency_ms: f64,
+    pub jitter_ms: f64,
+    pub loss: f64,
     pub seed: u64,
     /// The `--vary` settings of this point, `KEY=VALUE`.
     pub vary: Vec<(String, String)>,
 }
 
-/// The grid: every latency × every `--vary` combination × seeds 1..=N.
+/// The grid: every latency × jitter × loss × every `--vary` combination × seeds 1..=N.
 pub fn points(req: &SweepRequest) -> Vec<Point> {
     let mut combos: Vec<Vec<(String, String)>> = vec![Vec::new()];
     for v in &req.vary {
@@ -81,8 +87,21 @@ pub fn points(req: &SweepRequest) -> Vec<Point> {
     let mut out = Vec::new();
     for combo in &combos {
         for &latency_ms in &req.latencies_ms {
-            for seed in 1..=req.seeds {
-                out.push(Point { latency_ms, seed, vary: combo.clone() });
+            let jitters: Vec<f64> = if req.jitter_frac.is_empty() {
+                req.jitter_ms.clone()
+            } else {
+                req.jitter_frac.iter().map(|f| f * latency_ms).collect()
+            };
+            let mut jitters = if jitters.is_empty() { vec![0.0] } else { jitters };
+            // a fraction of 0 ms is 0 ms for every fraction: one point
+            jitters.dedup_by(|a, b| a == b);
+            let losses = if req.losses.is_empty() { vec![0.0] } else { req.losses.clone() };
+            for &jitter_ms in &jitters {
+                for &loss in &losses {
+                    for seed in 1..=req.seeds {
+                        out.push(Point { latency_ms, jitter_ms, loss, seed, vary: combo.clone() });
+                    }
+                }
             }
         }
     }
@@ -90,7 +109,7 @@ pub fn points(req: &SweepRequest) -> Vec<Point> {
 }
 
 pub fn point_dir(req: &SweepRequest, k: usize, p: &Point) -> PathBuf {
-    let mut name = format!("{k:03}-lat{}-seed{}", p.latency_ms, p.seed);
+    let mut name = format!("{k:03}-lat{}-jit{}-loss{}-seed{}", p.latency_ms, p.jitter_ms, p.loss, p.seed);
     for (key, v) in &p.vary {
         let short = key.rsplit('.').next().unwrap_or(key);
         name.push_str(&format!("-{short}{v}"));
@@ -105,8 +124,8 @@ pub fn run_request(req: &SweepRequest, p: &Point, dir: &Path) -> RunRequest {
     r.seed = Some(p.seed);
     if req.mode != Mode::Compose {
         r.latency_ms = Some(p.latency_ms);
-        r.jitter_ms = Some(req.jitter_ms);
-        r.loss = Some(req.loss);
+        r.jitter_ms = Some(p.jitter_ms);
+        r.loss = Some(p.loss);
     }
     r.out = Some(dir.to_path_buf());
     r.progress = false;

@@ -51,13 +51,11 @@ pub fn plan(
     let m_q = rig.master.station.robot.q.as_slice().to_vec();
     let master = station(&cfg.master, &m_q, cfg.channel.to_master, scenario.has_slave(), false);
     let slave = station(&cfg.slave, &cfg.slave.q0, cfg.channel.to_slave, true, scenario == Scenario::Fixture);
-    let hand = rig
-        .m_arm
-        .sim
-        .world
-        .hand
-        .as_ref()
-        .map(|h| HandSpec { grasp: h.grasp, motion: MotionSpec::from_motion(&h.motion) });
+    let hand = rig.m_arm.sim.world.hand.as_ref().map(|h| HandSpec {
+        grasp: h.grasp,
+        motion: MotionSpec::from_motion(&h.motion),
+        releases: h.releases.clone(),
+    });
     let arm = |side, q0: &[f64], hand, object| ArmProcessConfig {
         session: session.into(),
         side,

@@ -26,17 +26,21 @@ pub enum Scenario {
     /// Loop f: the stiffness set-up with the master pushed at twice the slave's force limit.
     #[serde(rename = "force-limit")]
     ForceLimit,
+    /// As `teleop`, and the operator lets go of the master mid-circle, then again while the
+    /// slave is in contact (`scenario.release_windows`): the master must come to rest.
+    Release,
 }
 
 impl Scenario {
     /// Every scenario, in the README's order.
-    pub const ALL: [Scenario; 6] = [
+    pub const ALL: [Scenario; 7] = [
         Scenario::Backdrive,
         Scenario::Teleop,
         Scenario::Fixture,
         Scenario::Admittance,
         Scenario::Stiffness,
         Scenario::ForceLimit,
+        Scenario::Release,
     ];
 
     pub fn name(self) -> &'static str {
@@ -47,6 +51,7 @@ impl Scenario {
             Scenario::Admittance => "admittance",
             Scenario::Stiffness => "stiffness",
             Scenario::ForceLimit => "force-limit",
+            Scenario::Release => "release",
         }
     }
 
@@ -58,6 +63,7 @@ impl Scenario {
             Scenario::Admittance => 1.0,
             Scenario::Stiffness => 20.0,
             Scenario::ForceLimit => 20.0,
+            Scenario::Release => 60.0,
         }
     }
 
@@ -131,7 +137,7 @@ pub fn build(scenario: Scenario, cfg: &TeleopConfig) -> Result<Rig, RigError> {
     };
     let (motion, grasp) = match scenario {
         Scenario::Backdrive => (circles((Vector3::zeros(), 0.0, 0.0)), cfg.hand.grasp),
-        Scenario::Teleop => (circles(teleop_shift(cfg, sc.teleop_contact_s)), cfg.hand.grasp),
+        Scenario::Teleop | Scenario::Release => (circles(teleop_shift(cfg, sc.teleop_contact_s)), cfg.hand.grasp),
         Scenario::Fixture => (circles(teleop_shift(cfg, sc.fixture_contact_s)), cfg.hand.grasp),
         Scenario::Admittance => (HandMotion::Hold { offset: Vector3::zeros() }, sc.hold_grasp),
         Scenario::Stiffness | Scenario::ForceLimit => {
@@ -143,7 +149,8 @@ pub fn build(scenario: Scenario, cfg: &TeleopConfig) -> Result<Rig, RigError> {
             (HandMotion::Force { force: f, ramp_s }, cfg.hand.grasp)
         }
     };
-    let m_world = World { hand: Some(Hand { grasp, motion, anchor: m_anchor }), object: None };
+    let releases = if scenario == Scenario::Release { sc.release_windows.clone() } else { Vec::new() };
+    let m_world = World { hand: Some(Hand::new(grasp, motion, m_anchor, releases)), object: None };
     let m_arm = ArmSim::new(m_model.clone(), cfg.arm.clone(), m_q0.clone(), m_world)?;
 
     let mut sim_q0 = m_q0.clone();

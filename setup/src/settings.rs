@@ -67,6 +67,10 @@ pub struct ScenarioSettings {
     pub master_dies_s: f64,
     /// The operator's clutch: pressed over each `[t_on, t_off]` (s), sent on the clutch key.
     pub clutch: Vec<[f64; 2]>,
+    /// `release`: the operator lets go of the master over each `[t_off, t_on]` (s), and grasps
+    /// it again over a second after. The default: mid-circle in free motion, then in the middle
+    /// of the slave's second contact with the object.
+    pub release_windows: Vec<[f64; 2]>,
 }
 
 impl Default for ScenarioSettings {
@@ -90,6 +94,7 @@ impl Default for ScenarioSettings {
             slave_phase_s: 0.005,
             master_dies_s: 0.0,
             clutch: Vec::new(),
+            release_windows: vec![[15.0, 20.0], [47.5, 52.5]],
         }
     }
 }
@@ -122,6 +127,7 @@ impl ScenarioSettings {
         }
         itasc::invalid::non_negative("scenario.master_dies_s", self.master_dies_s)?;
         crate::clutch::validate(&self.clutch)?;
+        crate::clutch::windows_under("scenario.release_windows", &self.release_windows)?;
         itasc::invalid::positive("scenario.force_limit_n", self.force_limit_n)?;
         itasc::invalid::positive("scenario.force_limit_push", self.force_limit_push)?;
         itasc::invalid::non_negative("scenario.force_limit_ramp_s", self.force_limit_ramp_s)?;

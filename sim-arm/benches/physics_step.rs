@@ -23,6 +23,8 @@ fn bench(c: &mut Criterion) {
             shift_ramp_s: 0.0,
         },
         anchor: model.fk(&q0),
+        releases: Vec::new(),
+        regrasped: Default::default(),
     };
     let mut arm =
         ArmSim::new(model.clone(), ArmConfig::default(), q0.clone(), World { hand: Some(hand), object: None }).unwrap();

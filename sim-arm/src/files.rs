@@ -55,6 +55,9 @@ impl MotionSpec {
 pub struct HandSpec {
     pub grasp: HandGrasp,
     pub motion: MotionSpec,
+    /// Windows `[t_off, t_on]` in which the operator lets go (`Hand::releases`).
+    #[serde(default)]
+    pub releases: Vec<[f64; 2]>,
 }
 
 /// Everything a `sim-arm` process needs, as one TOML file (`teleop plan` writes them).
@@ -89,7 +92,7 @@ impl ArmProcessConfig {
         let model = itasc::pr2::try_arm(self.side).map_err(|e| ArmError::Model(e.to_string()))?;
         let q0 = DVector::from_column_slice(&self.q0);
         let anchor = if q0.len() == model.dof() { model.fk(&q0) } else { itasc::Pose::identity() };
-        let hand = self.hand.as_ref().map(|h| Hand { grasp: h.grasp, motion: h.motion.to_motion(), anchor });
+        let hand = self.hand.as_ref().map(|h| Hand::new(h.grasp, h.motion.to_motion(), anchor, h.releases.clone()));
         ArmSim::new(model, self.arm.clone(), q0, World { hand, object: self.object })
     }
 }

@@ -36,8 +36,9 @@ pub struct ArmReport {
 /// point's velocity (m/s, base frame); `stored`: the energy the arm holds, kinetic plus its joint
 /// controller's spring `½ Σ Kq (q_set − q)²` (J): with the world's forces and the tool's
 /// velocity, the verdict's passivity observer. `hand_impulse_*`: the hand's force integrated at
-/// the physics rate (N·s, base frame), for eq. 16 against the physical input.
-pub const COLUMNS: [&str; 18] = [
+/// the physics rate (N·s, base frame), for eq. 16 against the physical input. `grasp`: 1 while
+/// the operator's hand holds the arm, 0 while it has let go (`Hand::releases`; 1 with no hand).
+pub const COLUMNS: [&str; 19] = [
     "t",
     "hand_x",
     "hand_y",
@@ -56,6 +57,7 @@ pub const COLUMNS: [&str; 18] = [
     "hand_impulse_x",
     "hand_impulse_y",
     "hand_impulse_z",
+    "grasp",
 ];
 
 #[derive(Debug, Clone)]
@@ -140,7 +142,7 @@ impl ArmNode {
     }
 
     /// The trace row for the newest sample ([`COLUMNS`]).
-    pub fn row(&mut self) -> [f64; 18] {
+    pub fn row(&mut self) -> [f64; 19] {
         let w = self.sim.world_wrench();
         let (h, c) = (w.hand, w.contact);
         let (pose, twist, kinetic) = self.sim.tool_and_energy();
@@ -152,6 +154,11 @@ impl ArmNode {
             self.sim.setpoint().iter().zip(q.iter()).zip(kq).map(|((s, q), k)| 0.5 * k * (s - q).powi(2)).sum();
         let stored = kinetic + spring;
         let i = self.sim.hand_impulse();
+        let t = self.sim.measurement().t;
+        let grasp = match &self.sim.world.hand {
+            Some(h) if h.released(t) => 0.0,
+            _ => 1.0,
+        };
         [
             self.sim.measurement().t,
             h[0],
@@ -171,6 +178,7 @@ impl ArmNode {
             i.x,
             i.y,
             i.z,
+            grasp,
         ]
     }
 

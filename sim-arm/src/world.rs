@@ -41,6 +41,22 @@ pub struct Hand {
     pub grasp: HandGrasp,
     pub motion: HandMotion,
     pub anchor: Pose,
+    /// Windows `[t_off, t_on]` (s) in which the operator lets go of the arm: no force at all.
+    /// At `t_on` the hand takes the arm again where it is, and its target returns from there to
+    /// the script over [`REGRASP_S`] (a person grasps the arm where it came to rest).
+    pub releases: Vec<[f64; 2]>,
+    /// Where the tool was when the hand took it again, per release window (state of the run).
+    pub regrasped: std::cell::RefCell<Vec<Option<Vector3<f64>>>>,
+}
+
+/// How long the hand's target takes to return to its script after it took the arm again, s.
+pub const REGRASP_S: f64 = 4.0;
+
+impl Hand {
+    pub fn new(grasp: HandGrasp, motion: HandMotion, anchor: Pose, releases: Vec<[f64; 2]>) -> Self {
+        let regrasped = std::cell::RefCell::new(vec![None; releases.len()]);
+        Self { grasp, motion, anchor, releases, regrasped }
+    }
 }
 
 /// 0 → 1 smoothly (C¹) over `[0, span]`.
@@ -67,15 +83,47 @@ impl Hand {
         }
     }
 
-    /// The wrench the hand applies to the tool at time `t`.
+    /// The hand has let go at `t`.
+    pub fn released(&self, t: f64) -> bool {
+        self.releases.iter().any(|[off, on]| t >= *off && t < *on)
+    }
+
+    /// The hand's target at `t`: the script, or on the way back to it from where the hand took
+    /// the arm again.
+    fn target(&self, t: f64) -> Vector3<f64> {
+        let script = self.position(t);
+        let regrasped = self.regrasped.borrow();
+        // from the release on (so that the target is continuous where the hand takes the arm)
+        for (i, [off, on]) in self.releases.iter().enumerate().rev() {
+            if t >= *off {
+                return match regrasped.get(i).copied().flatten() {
+                    Some(p) => p + (script - p) * smoothstep(t - on, REGRASP_S),
+                    None => script,
+                };
+            }
+        }
+        script
+    }
+
+    /// The wrench the hand applies to the tool at time `t` (none while it has let go).
     pub fn wrench(&self, t: f64, tool: &Pose, twist: &Twist) -> Vector6<f64> {
+        if self.released(t) {
+            return Vector6::zeros();
+        }
+        if let Some(i) = self.releases.iter().rposition(|[_, on]| t >= *on) {
+            let mut r = self.regrasped.borrow_mut();
+            if r.len() < self.releases.len() {
+                r.resize(self.releases.len(), None);
+            }
+            r[i].get_or_insert(tool.p);
+        }
         if let HandMotion::Force { force, ramp_s } = &self.motion {
             let f = force * smoothstep(t, *ramp_s);
             return Vector6::new(f.x, f.y, f.z, 0.0, 0.0, 0.0);
         }
         let h = 1e-4;
-        let target = self.position(t);
-        let v_target = (self.position(t + h) - self.position(t - h)) / (2.0 * h);
+        let target = self.target(t);
+        let v_target = (self.target(t + h) - self.target(t - h)) / (2.0 * h);
         let g = &self.grasp;
         let f = (target - tool.p) * g.k_lin + (v_target - twist.v) * g.d_lin;
         let m = rotation_vector(&(self.anchor.r * tool.r.inverse())) * g.k_rot - twist.w * g.d_rot;

@@ -25,7 +25,13 @@ fn tracking(hz: f64, k_o: f64) -> (f64, f64, f64) {
         shift_at_s: 0.0,
         shift_ramp_s: 0.0,
     };
-    let hand = Hand { grasp: HandGrasp::default(), motion, anchor: model.fk(&q0) };
+    let hand = Hand {
+        grasp: HandGrasp::default(),
+        motion,
+        anchor: model.fk(&q0),
+        releases: Vec::new(),
+        regrasped: Default::default(),
+    };
     let cfg = ArmConfig { interface_hz: hz, ..Default::default() };
     let kq = DVector::from_column_slice(&cfg.kq);
     let mut arm = ArmSim::new(model.clone(), cfg, q0, World { hand: Some(hand), object: None }).unwrap();

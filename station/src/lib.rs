@@ -12,6 +12,7 @@ pub mod mediation;
 pub mod mode;
 pub mod node;
 pub mod passivity;
+pub mod playout;
 pub mod ports;
 pub mod record;
 pub mod roles;

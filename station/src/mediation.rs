@@ -68,8 +68,10 @@ pub struct DelaySettings {
     pub damping_prior_n_s_per_m: f64,
     pub damping_tau_s: f64,
     pub damping_max_n_s_per_m: f64,
-    /// While the local model is on, loop b reads the observer's blend (`crate::node`).
+    /// While the local model is on, loop b reads the observer's blend (`crate::node`), and loop
+    /// a follows the peer's poses played out at a steady lag (`crate::playout`).
     pub loop_b_observer: bool,
+    pub playout: bool,
     /// A remembered plane is forgotten when the slave's simulated tool is this far behind it
     /// with no force, m.
     pub forget_m: f64,
@@ -90,6 +92,7 @@ impl Default for DelaySettings {
             model_budget_j: 0.02,
             forget_m: 0.005,
             loop_b_observer: true,
+            playout: true,
             damping_prior_n_s_per_m: 20.0,
             damping_tau_s: 2.0,
             damping_max_n_s_per_m: 100.0,
@@ -320,7 +323,8 @@ impl Mediator {
             return;
         }
         let ke = self.coupling.ke.mean();
-        let b = (-ke * Vector3::from(peer.track_err).dot(&v) / v.norm_squared()).clamp(0.0, self.cfg.damping_max_n_s_per_m);
+        let b =
+            (-ke * Vector3::from(peer.track_err).dot(&v) / v.norm_squared()).clamp(0.0, self.cfg.damping_max_n_s_per_m);
         self.damping += (b - self.damping) * (dt / self.cfg.damping_tau_s).min(1.0);
     }
 
@@ -356,9 +360,8 @@ impl Mediator {
             *r = Constraint { kind: ConstraintKind::Unilateral, n: m.n, d, k };
         }
         // a contact ends where the master is clear of every rendered plane
-        let clear = self.rendered.iter().all(|r| {
-            r.kind != ConstraintKind::Unilateral || Vector3::from(r.n).dot(x) >= r.d
-        });
+        let clear =
+            self.rendered.iter().all(|r| r.kind != ConstraintKind::Unilateral || Vector3::from(r.n).dot(x) >= r.d);
         if clear {
             self.episode_work_j = 0.0;
         }

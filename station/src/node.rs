@@ -40,6 +40,8 @@ pub struct StationNode {
     dt: f64,
     kq: DVector<f64>,
     link: PeerLink,
+    /// The peer's poses for loop a at a steady lag, while the delay's local model is on.
+    playout: crate::playout::Playout,
     /// The supervision's mode, its constants, and whether it changed since the last status.
     mode: Mode,
     mode_cfg: ModeConfig,
@@ -103,6 +105,7 @@ impl StationNode {
             dt: 1.0 / cfg.rate_hz,
             kq: DVector::from_column_slice(&cfg.kq),
             link: PeerLink::new(cfg.supervision),
+            playout: crate::playout::Playout::new(2.0),
             mode: Mode::START,
             mode_cfg: ModeConfig {
                 role: station.role,
@@ -196,6 +199,7 @@ impl StationNode {
             // the stamp runs a period ahead of the send (the time the pose is valid for)
             self.mediator.arrived(now - m.t_send + self.dt, self.dt);
             self.link.observe(m, now);
+            self.playout.push(m);
         }
         let dof = self.kq.len();
         let fresh = inp.measurement.filter(|(m, at)| {
@@ -356,6 +360,12 @@ impl StationNode {
             return None;
         }
         let mut msg = self.link.carried(now)?;
+        if self.mediator.on && self.cfg.teleop.delay.playout {
+            // under delay: the peer's trajectory at a steady lag, not its newest pose
+            if let Some(m) = self.playout.at(now - self.link.playout_lag(), self.cfg.supervision.extrapolate_s) {
+                msg = m;
+            }
+        }
         let role = self.station.role;
         if actions.take_offset {
             let own = base_to_msg(role, 0, now, &self.station.o2(), &Twist::zero(), &self.station.registration);

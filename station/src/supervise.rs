@@ -1,7 +1,8 @@
 //! Link supervision, pure (time is an input): is the peer (or the arm) still there, what target
 //! does loop a get between samples, and how fast does it re-engage after an absence.
 //!
-//! - A pose older than `timeout_s` means the peer is gone: loop a drops out and the station is
+//! - A pose older than `peer_timeout_s` (plus an allowance for the channel's measured jitter,
+//!   [`PeerLink::timeout`]) means the peer is gone: loop a drops out and the station is
 //!   backdrivable only (the operator can still move the master; the slave holds its pose).
 //! - The peer's pose is stamped with the time it is valid for (`t_send`, the sender's clock);
 //!   loop a's target is that pose carried to *now* with its own twist, `p + v (now - t_send)`,
@@ -77,11 +78,25 @@ pub struct PeerTarget {
 pub struct PeerLink {
     cfg: Supervision,
     last: Option<(PoseMsg, f64)>,
+    /// The poses' age at arrival (`t − t_send`): its running mean and mean absolute deviation, s.
+    age_mean: Option<f64>,
+    age_dev: f64,
 }
+
+/// The time constant of the arrival-age statistics, s.
+const AGE_TAU_S: f64 = 1.0;
 
 impl PeerLink {
     pub fn new(cfg: Supervision) -> Self {
-        Self { cfg, last: None }
+        Self { cfg, last: None, age_mean: None, age_dev: 0.0 }
+    }
+
+    /// How long the newest pose may be old before the peer is gone: `peer_timeout_s`, plus six
+    /// mean absolute deviations of the poses' arrival age (three times a uniform jitter's
+    /// half-width: a jittery channel that delivers the newest pose late is not a dead peer; a
+    /// 200 ms ± 40 ms channel with 10 % loss went alone and re-engaged every few seconds).
+    pub fn timeout(&self) -> f64 {
+        self.cfg.peer_timeout_s + 6.0 * self.age_dev
     }
 
     /// How long since the newest pose arrived at `t` (infinite before the first), s.
@@ -89,8 +104,24 @@ impl PeerLink {
         self.last.map_or(f64::INFINITY, |(_, tr)| t - tr)
     }
 
+    /// How late a playout of the peer's poses runs behind their stamps (`crate::playout`): the
+    /// poses' mean age plus two mean absolute deviations (a uniform jitter's half-width), s.
+    pub fn playout_lag(&self) -> f64 {
+        self.age_mean.unwrap_or(0.0) + 2.0 * self.age_dev
+    }
+
     /// A pose arrived at time `t` (the run's clock, the one `t_send` is on).
     pub fn observe(&mut self, msg: PoseMsg, t: f64) {
+        let dt = self.last.map_or(0.0, |(_, tr)| (t - tr).max(0.0));
+        let age = t - msg.t_send;
+        let a = (dt / AGE_TAU_S).min(1.0);
+        match self.age_mean {
+            None => self.age_mean = Some(age),
+            Some(m) => {
+                self.age_dev += ((age - m).abs() - self.age_dev) * a;
+                self.age_mean = Some(m + (age - m) * a);
+            }
+        }
         self.last = Some((msg, t));
     }
 
@@ -100,7 +131,7 @@ impl PeerLink {
     }
 
     pub fn present(&self, t: f64) -> bool {
-        self.last.is_some_and(|(_, tr)| t - tr <= self.cfg.peer_timeout_s)
+        self.last.is_some_and(|(_, tr)| t - tr <= self.timeout())
     }
 
     /// The peer's pose carried to `t` with its twist (over at most `extrapolate_s` either way;
@@ -129,6 +160,34 @@ mod tests {
     use super::*;
     use protocol::Role;
 
+    #[test]
+    fn the_watchdog_allows_for_the_channels_jitter() {
+        let mut l = PeerLink::new(Supervision::default());
+        // a steady channel: the timeout is the configured one
+        for k in 0..200 {
+            let t = k as f64 * 0.01;
+            l.observe(msg(k, 0.0, 0.0).tap_t(t - 0.2), t);
+        }
+        assert!((l.timeout() - 0.05).abs() < 1e-12, "{}", l.timeout());
+        // ages 200 ± 40 ms (uniform): a mean absolute deviation of 20 ms, 120 ms allowed
+        let mut rng = protocol::rng::SplitMix64::new(7);
+        for k in 200..2000 {
+            let t = k as f64 * 0.01;
+            l.observe(msg(k, 0.0, 0.0).tap_t(t - 0.2 - 0.04 * (2.0 * rng.uniform() - 1.0)), t);
+        }
+        assert!((l.timeout() - 0.17).abs() < 0.02, "{}", l.timeout());
+    }
+
+    trait Stamp {
+        fn tap_t(self, t: f64) -> Self;
+    }
+    impl Stamp for PoseMsg {
+        fn tap_t(mut self, t: f64) -> Self {
+            self.t_send = t;
+            self
+        }
+    }
+
     fn msg(seq: u64, x: f64, vx: f64) -> PoseMsg {
         PoseMsg::at_rest(Role::Master, seq, 0.0).with_p([x, 0.0, 0.0]).with_v([vx, 0.0, 0.0])
     }
@@ -151,6 +210,7 @@ mod tests {
         assert!((c.p[0] - 0.009).abs() < 1e-12, "{}", c.p[0]);
         assert!(l.carried(0.45).is_none() && !l.present(0.45), "gone after 200 ms");
         assert!(l.peer_clutched(), "the newest pose's flag, however old");
+        assert!(l.timeout() > 0.2, "the early pose's age counts as jitter: {}", l.timeout());
         assert!((l.age(0.45) - 0.25).abs() < 1e-12);
     }
 }

@@ -140,11 +140,14 @@ enum Cmd {
         /// `latency_ms` says.
         #[arg(long, value_delimiter = ',', default_value = "0,5,10,20,50,100,200")]
         latencies_ms: Vec<f64>,
-        /// Jitter and loss, of the same channel or link.
-        #[arg(long, value_name = "J", default_value_t = 0.0)]
-        jitter_ms: f64,
-        #[arg(long, value_name = "P", default_value_t = 0.0)]
-        loss: f64,
+        /// Jitter and loss, of the same channel or link: each value a grid dimension. With
+        /// `--jitter-frac`, each jitter is that fraction of the point's latency instead.
+        #[arg(long, value_name = "J1,J2,...", value_delimiter = ',', default_value = "0")]
+        jitter_ms: Vec<f64>,
+        #[arg(long, value_name = "F1,F2,...", value_delimiter = ',')]
+        jitter_frac: Vec<f64>,
+        #[arg(long, value_name = "P1,P2,...", value_delimiter = ',', default_value = "0")]
+        loss: Vec<f64>,
         /// Seeds 1..=N per point.
         #[arg(long, value_name = "N", default_value_t = 1)]
         seeds: u64,
@@ -333,6 +336,7 @@ fn main() -> Result<()> {
             scenario,
             latencies_ms,
             jitter_ms,
+            jitter_frac,
             loss,
             seeds,
             vary,
@@ -355,7 +359,18 @@ fn main() -> Result<()> {
             base.sets = cfg.sets;
             let out = commands::folder(out, &format!("sweep-{}", scenario.name()))?;
             let jobs = jobs.unwrap_or_else(commands::cores);
-            let req = setup::grid::SweepRequest { base, mode, latencies_ms, jitter_ms, loss, seeds, vary, out, jobs };
+            let req = setup::grid::SweepRequest {
+                base,
+                mode,
+                latencies_ms,
+                jitter_ms,
+                jitter_frac,
+                losses: loss,
+                seeds,
+                vary,
+                out,
+                jobs,
+            };
             deploy::sweep::run(&req)?;
             eprintln!("[teleop] wrote {}", req.out.display());
         }

@@ -67,6 +67,8 @@ fn joint_controller_is_a_spring() {
         grasp: HandGrasp::default(),
         motion: HandMotion::Force { force: f, ramp_s: 0.5 },
         anchor: arm.tool().0,
+        releases: Vec::new(),
+        regrasped: Default::default(),
     });
     arm.advance_to(8.0);
     let m = arm.measurement().clone();

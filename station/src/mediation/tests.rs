@@ -16,8 +16,10 @@ fn wall(d: f64) -> [Constraint; 3] {
 }
 
 /// A mediator switched on (the delay measured over `engage_ms`) and fully blended.
+/// (No drag model: `damping_prior_n_s_per_m = 0`, and nothing moves to identify one.)
 fn engaged(mode: Transparency) -> Mediator {
-    let mut m = Mediator::new(DelaySettings { mode, ..Default::default() }, coupling());
+    let cfg = DelaySettings { mode, damping_prior_n_s_per_m: 0.0, ..Default::default() };
+    let mut m = Mediator::new(cfg, coupling());
     for _ in 0..200 {
         m.arrived(0.2, 0.01);
         m.target(pose([0.0; 3], [0.0; 3]), &pose([0.0; 3], [0.0; 3]), 0.01);
@@ -124,6 +126,25 @@ fn a_plane_that_appears_inside_the_master_pushes_it_out_with_at_most_the_budget(
 }
 
 #[test]
+fn the_slaves_drag_is_identified_from_its_poses_and_rendered_here() {
+    let mut m = engaged(Transparency::Mediated);
+    // the slave moving at 4 cm/s reports a 2.5 mm lag behind its target: 400 × 0.0025 / 0.04 = 25 N·s/m
+    let slave = pose([0.0; 3], [0.04, 0.0, 0.0]).tap(|p| p.track_err = [-0.0025, 0.0, 0.0]);
+    let own = pose([0.05, 0.0, 0.0], [0.02, 0.0, 0.0]);
+    for _ in 0..3000 {
+        m.target(slave, &own, 0.01);
+    }
+    assert!((m.damping - 25.0).abs() < 1e-4, "{}", m.damping);
+    // rendered as loop a pulling back by b v / Ke: 25 × 0.02 / 400 = 1.25 mm
+    let t = m.target(slave, &own, 0.01);
+    assert!((t.p[0] - (0.05 - 0.00125)).abs() < 1e-8, "{:?}", t.p);
+    // at rest, or in contact, nothing to identify: it keeps its value
+    m.target(pose([0.0; 3], [0.0; 3]).tap(|p| p.track_err = [0.01, 0.0, 0.0]), &own, 0.01);
+    m.target(slave.tap(|p| p.model = wall(-0.05)).tap(|p| p.track_err = [0.01, 0.0, 0.0]), &own, 0.01);
+    assert!((m.damping - 25.0).abs() < 1e-4);
+}
+
+#[test]
 fn predicted_adds_the_slaves_tracking_error() {
     let mut m = engaged(Transparency::Predicted);
     let own = pose([0.05, 0.0, 0.0], [0.02, 0.0, 0.0]);
@@ -140,7 +161,9 @@ fn the_slave_models_a_contact_from_its_force_with_hysteresis() {
     let m = e.update(&Vector3::new(-2.0, 0.0, 0.0), &x, None, 0.01);
     assert_eq!(m[0].kind, ConstraintKind::Unilateral);
     assert_eq!((m[0].n, m[0].d, m[0].k), ([-1.0, 0.0, 0.0], -0.05, 0.0), "no stiffness without a target");
-    assert!(e.update(&Vector3::new(-0.4, 0.0, 0.0), &x, None, 0.01)[0].kind == ConstraintKind::Unilateral && e.in_contact());
+    assert!(
+        e.update(&Vector3::new(-0.4, 0.0, 0.0), &x, None, 0.01)[0].kind == ConstraintKind::Unilateral && e.in_contact()
+    );
     // off the plane, it stays in the model, unchanged
     let left = e.update(&Vector3::new(-0.2, 0.0, 0.0), &Vector3::new(0.03, 0.0, 0.0), None, 0.01);
     assert!(!e.in_contact() && e.has_plane() && left[0] == m[0]);
@@ -194,7 +217,10 @@ fn the_fixture_is_two_planes_through_its_line() {
     assert_eq!((planes[1].n, planes[1].d), ([0.0, 0.0, 1.0], 0.2));
     let mut e = Environment::new(DelaySettings::default(), planes);
     let m = e.update(&Vector3::zeros(), &Vector3::zeros(), None, 0.01);
-    assert_eq!(m.iter().map(|c| c.kind).collect::<Vec<_>>(), [ConstraintKind::None, ConstraintKind::Bilateral, ConstraintKind::Bilateral]);
+    assert_eq!(
+        m.iter().map(|c| c.kind).collect::<Vec<_>>(),
+        [ConstraintKind::None, ConstraintKind::Bilateral, ConstraintKind::Bilateral]
+    );
 }
 
 #[test]

@@ -23,12 +23,28 @@ const GONE_CL: Event = Event::Link { t: 11.0, present: false, peer_clutched: tru
 /// Loop a's pull during the ramp and after it, below and above the 0.05 m/s cap, and inactive.
 const PULL_EARLY_LOW: Event = Event::Pulled { t: 11.0, pull: Some(0.01) };
 const PULL_LATE_LOW: Event = Event::Pulled { t: 12.0, pull: Some(0.01) };
-const PULL_LATE_HIGH: Event = Event::Pulled { t: 12.5, pull: Some(0.2) };
+/// 0.2 s past the ramp the cap has doubled to 0.1 m/s: a 0.2 m/s pull keeps it; 0.5 s past, at
+/// 0.28 m/s, it lifts; two ramps in it lifts whatever the pull.
+const PULL_LATE_HIGH: Event = Event::Pulled { t: 12.2, pull: Some(0.2) };
+const PULL_RISEN: Event = Event::Pulled { t: 12.5, pull: Some(0.2) };
+const PULL_TWO_RAMPS: Event = Event::Pulled { t: 14.0, pull: Some(5.0) };
 const PULL_NONE: Event = Event::Pulled { t: 12.5, pull: None };
 
 const MODES: [Mode; 7] = [ALONE, ALONE_R, ENGAGING, ENGAGED, CL_OWN, CL_PEER, CL_BOTH];
-const EVENTS: [Event; 10] =
-    [PRESS, RELEASE, PRESENT, GONE, PRESENT_CL, GONE_CL, PULL_EARLY_LOW, PULL_LATE_LOW, PULL_LATE_HIGH, PULL_NONE];
+const EVENTS: [Event; 12] = [
+    PRESS,
+    RELEASE,
+    PRESENT,
+    GONE,
+    PRESENT_CL,
+    GONE_CL,
+    PULL_EARLY_LOW,
+    PULL_LATE_LOW,
+    PULL_LATE_HIGH,
+    PULL_RISEN,
+    PULL_TWO_RAMPS,
+    PULL_NONE,
+];
 
 const NONE: Actions = Actions { take_offset: false, lost: false };
 const OFFSET: Actions = Actions { take_offset: true, lost: false };
@@ -62,8 +78,9 @@ fn expected(mode: Mode, event: Event) -> [(Mode, Actions); 2] {
         (CL_PEER, GONE) => [(ALONE_R, NONE), (ALONE, NONE)],
         (CL_PEER, PRESENT_CL) => [(new_at(11.0), OFFSET), (CL_PEER, NONE)],
         (CL_PEER, GONE_CL) => [(ALONE_R, NONE), (CL_PEER, NONE)],
-        // the cap lifts only after the ramp with loop a's pull below it
-        (ENGAGING, PULL_LATE_LOW) => both((ENGAGED, NONE)),
+        // the cap lifts after the ramp once loop a's pull is below the rising cap, and at two
+        // ramps whatever the pull: a transient, never a lasting limit
+        (ENGAGING, PULL_LATE_LOW | PULL_RISEN | PULL_TWO_RAMPS) => both((ENGAGED, NONE)),
         (m, Event::Pulled { .. }) => both((m, NONE)),
         _ => unreachable!("{mode:?} {event:?}"),
     }
@@ -80,7 +97,16 @@ fn every_event_in_every_mode() {
             rows += 2;
         }
     }
-    assert_eq!(rows, 140);
+    assert_eq!(rows, 168);
+}
+
+#[test]
+fn the_cap_rises_after_the_ramp() {
+    assert_eq!(ENGAGING.speed_cap(11.0, &CFG_M), Some(0.05));
+    assert_eq!(ENGAGING.speed_cap(12.0, &CFG_M), Some(0.05));
+    assert!((ENGAGING.speed_cap(12.4, &CFG_M).unwrap() - 0.2).abs() < 1e-12);
+    assert_eq!(ENGAGED.speed_cap(12.0, &CFG_M), None);
+    assert_eq!(ALONE.speed_cap(12.0, &CFG_M), None);
 }
 
 #[test]
