@@ -74,6 +74,12 @@ pub struct FaultFigures {
     /// clutch offset).
     pub teleop_error_after_2s_rms_m: Option<f64>,
     pub teleop_error_before_rms_m: Option<f64>,
+    /// The master's force (its joint controller's at the tool, what the operator feels) at its
+    /// peak over the 10 s before the fault, and from the fault on for up to 10 s after it, N.
+    #[serde(default)]
+    pub master_force_peak_before_n: Option<f64>,
+    #[serde(default)]
+    pub master_force_peak_after_n: Option<f64>,
 }
 
 fn max_from(t: &[f64], p: &[Vector3<f64>], from: f64, to: f64) -> Option<f64> {
@@ -103,6 +109,12 @@ pub fn figures(
     let tool = v3_if(tr, "s_tool");
     let s_sim = tr.has("s_sim_x").then(|| crate::frames::slave_in_master(tr, cfg, "s_sim"));
     let m_sim = v3_if(tr, "m_sim");
+    let m_force = v3_if(tr, "m_force");
+    let force_peak = |a: f64, b: f64| {
+        let f = m_force.as_ref()?;
+        let ks: Vec<usize> = (0..t.len()).filter(|k| t[*k] >= a && t[*k] <= b).collect();
+        (!ks.is_empty()).then(|| ks.iter().map(|k| f[*k].norm()).fold(0.0, f64::max))
+    };
     let rms_between = |a: f64, b: f64| {
         let (s, m) = (s_sim.as_ref()?, m_sim.as_ref()?);
         let e: Vec<f64> = (0..t.len()).filter(|k| t[*k] >= a && t[*k] <= b).map(|k| (s[k] - m[k]).norm()).collect();
@@ -132,6 +144,8 @@ pub fn figures(
                 teleop_error_after_rms_m: after,
                 teleop_error_after_2s_rms_m: after_2s,
                 teleop_error_before_rms_m: rms_between(f.start_s - 10.0, f.start_s),
+                master_force_peak_before_n: force_peak(f.start_s - 10.0, f.start_s),
+                master_force_peak_after_n: force_peak(f.start_s, (f.end_s + 10.0).min(duration_s)),
             }
         })
         .collect()

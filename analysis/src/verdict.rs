@@ -110,8 +110,11 @@ fn rms(xs: &[f64]) -> f64 {
 
 /// The rows within a scripted change of the operator's input: from the hand letting go of the
 /// master (`m_grasp` 1 → 0) for [`crate::delay::REST_WITHIN_S`], and from its taking the arm
-/// again for [`sim_arm::world::REGRASP_S`]. A step of the input is not an oscillation growing;
-/// the magnitude bound still holds there, and `release` judges the rest separately.
+/// again for [`sim_arm::world::REGRASP_S`]. Like the ramp after a change of engagement, a step
+/// of the input is a step response, not an oscillation (letting go in contact, the master
+/// springs back out of the wall: 4.1 mm RMS about the moving average at 0 ms); the oscillation
+/// figures leave these rows out, and `release` judges them by its own, stricter test: at rest
+/// (under 5 mm/s) within 2 s (`crate::delay`). Every other bound holds there.
 fn scripted_hand(tr: &Trace) -> Vec<bool> {
     if !tr.has("m_grasp") {
         return vec![false; tr.len()];
@@ -300,7 +303,7 @@ pub fn assess(tr: &Trace, cfg: &TeleopConfig) -> Stability {
     let speed = prefixes.iter().flat_map(|p| tr.col(&format!("{p}_speed_ratio")));
     s.max_joint_speed_ratio = speed.fold(0.0, |m: f64, v| if v.is_finite() { m.max(v) } else { f64::INFINITY });
     let (engaged, settled) = engagement(tr, cfg.supervision.ramp_s);
-    let unscripted: Vec<bool> = scripted_hand(tr).iter().zip(&settled).map(|(h, s)| !h && *s).collect();
+    let settled_unscripted: Vec<bool> = scripted_hand(tr).iter().zip(&settled).map(|(h, s)| !h && *s).collect();
     s.oscillation_judgeable = tr.len() >= 2 * half + win;
     let mut growing = false;
     let sims: Vec<Vec<Vector3<f64>>> = prefixes.iter().map(|p| v3(tr, &format!("{p}_sim"))).collect();
@@ -311,13 +314,11 @@ pub fn assess(tr: &Trace, cfg: &TeleopConfig) -> Stability {
         // growth toward the limit: past 40 % of it (a plateau at 1 m/s² under load is not growth)
         growing |= grows(&acc, 0.4 * Stability::MAX_ACCEL_RMS);
         for (tool, x) in [("real", &real), ("sim", sim)] {
-            let osc = oscillation(x, &settled, half, win);
+            let osc = oscillation(x, &settled_unscripted, half, win);
             s.oscillation_windows += osc.len();
             // over 3 mm: the operator's circles (and their ramp at the start) leave 2-2.5 mm;
             // growth is not judged across the operator letting go or taking the arm again
-            let osc_steady =
-                if unscripted.iter().all(|u| *u) { osc.clone() } else { oscillation(x, &unscripted, half, win) };
-            growing |= grows(&osc_steady, 0.003);
+            growing |= grows(&osc, 0.003);
             let m = osc.iter().copied().fold(0.0, f64::max);
             if m > s.oscillation_max_m {
                 s.oscillation_max_m = m;

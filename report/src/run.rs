@@ -52,7 +52,24 @@ pub fn in_process(req: &RunRequest) -> Result<RunOutput> {
     let (cfg, duration_s, rig, dir) = prepare(req)?;
     let mut progress = Progress::new(req.scenario.name(), duration_s, "virtual", req.progress);
     let (trace, stats) = harness::run_in_process(rig, &cfg.scenario, cfg.rate_hz, duration_s, &mut progress);
-    finish(req, &cfg, duration_s, dir, trace, &stats, "in-process", None)
+    let partitions: Vec<analysis::faults::Fault> = (req.scenario.has_slave())
+        .then(|| {
+            cfg.scenario
+                .partition
+                .iter()
+                .map(|[a, b]| analysis::faults::Fault::new("partition (virtual time)", *a, *b))
+                .collect()
+        })
+        .unwrap_or_default();
+    let out = finish(req, &cfg, duration_s, dir, trace, &stats, "in-process", None)?;
+    if partitions.is_empty() {
+        return Ok(out);
+    }
+    let mut out = out;
+    out.summary.faults = Some(analysis::faults::figures(&partitions, &out.trace, &out.trace, &cfg, duration_s));
+    crate::fault_plot::plot(&out.trace, &out.trace, &partitions, &cfg.supervision, &out.dir.join("faults.png"))?;
+    std::fs::write(out.dir.join("summary.json"), serde_json::to_string_pretty(&out.summary)? + "\n")?;
+    Ok(out)
 }
 
 /// Summarise a run that ran and write its folder: summary.json, trace.csv, config.toml, the

@@ -150,6 +150,7 @@ pub fn run_in_process(
         let t = k as f64 * dt;
         // the operator's clutch reaches both stations in this period
         let cmd = clutch.due(t);
+        pair.bus.cut = sc.partition.iter().any(|[a, b]| t >= *a && t < *b);
         pair.step(t, cmd, t >= dies, &mut us);
         let mut row = Vec::with_capacity(width);
         match pair.master_tick().row.as_ref() {

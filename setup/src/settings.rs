@@ -71,6 +71,9 @@ pub struct ScenarioSettings {
     /// it again over a second after. The default: mid-circle in free motion, then in the middle
     /// of the slave's second contact with the object.
     pub release_windows: Vec<[f64; 2]>,
+    /// Virtual time: the link between the stations is cut over each `[from, to]` (s), both ways
+    /// (as processes and under compose, `teleop compose --partition-at`).
+    pub partition: Vec<[f64; 2]>,
 }
 
 impl Default for ScenarioSettings {
@@ -95,6 +98,7 @@ impl Default for ScenarioSettings {
             master_dies_s: 0.0,
             clutch: Vec::new(),
             release_windows: vec![[15.0, 20.0], [47.5, 52.5]],
+            partition: Vec::new(),
         }
     }
 }
@@ -128,6 +132,7 @@ impl ScenarioSettings {
         itasc::invalid::non_negative("scenario.master_dies_s", self.master_dies_s)?;
         crate::clutch::validate(&self.clutch)?;
         crate::clutch::windows_under("scenario.release_windows", &self.release_windows)?;
+        crate::clutch::windows_under("scenario.partition", &self.partition)?;
         itasc::invalid::positive("scenario.force_limit_n", self.force_limit_n)?;
         itasc::invalid::positive("scenario.force_limit_push", self.force_limit_push)?;
         itasc::invalid::non_negative("scenario.force_limit_ramp_s", self.force_limit_ramp_s)?;

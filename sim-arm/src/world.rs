@@ -245,11 +245,28 @@ mod tests {
                 shift_ramp_s: 2.0,
             },
             anchor: Pose::from_translation(Vector3::new(0.6, -0.2, 0.0)),
+            releases: Vec::new(),
+            regrasped: Default::default(),
         };
         assert!((hand.position(0.0) - hand.anchor.p).norm() < 1e-12);
         assert!((hand.position(50.0) - hand.anchor.p).norm() > 0.05, "centre shifted forward");
         let r: f64 = (100..180).map(|k| (hand.position(k as f64 * 0.1) - hand.anchor.p).norm()).fold(0.0, f64::max);
         assert!((r - 0.05).abs() < 1e-9, "circle radius {r}");
         assert!((hand.position(40.0).z - hand.anchor.p.z).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_released_hand_pushes_nothing_and_takes_the_arm_where_it_is() {
+        let anchor = Pose::from_translation(Vector3::new(0.6, -0.2, 0.0));
+        let motion = HandMotion::Hold { offset: Vector3::new(0.05, 0.0, 0.0) };
+        let hand = Hand::new(HandGrasp::default(), motion, anchor, vec![[1.0, 2.0]]);
+        let at = |x: f64| Pose::from_translation(Vector3::new(x, -0.2, 0.0));
+        let still = Twist::zero();
+        assert!(hand.wrench(0.5, &at(0.6), &still)[0] > 20.0, "held: pulled toward the hold");
+        assert!(hand.released(1.5) && hand.wrench(1.5, &at(0.6), &still).norm() == 0.0);
+        // taken again where the arm rests: no pull at first, then back to the script over REGRASP_S
+        assert!(hand.wrench(2.0, &at(0.62), &still).norm() < 1e-4);
+        let later = hand.wrench(2.0 + REGRASP_S, &at(0.62), &still)[0];
+        assert!((later - 600.0 * 0.03).abs() < 1e-6, "{later}");
     }
 }

@@ -16,7 +16,9 @@
 //!   where plain position-position pulls it at rest. The model's plane moves with the slave's
 //!   penetration only, a loop gain `Ke / (Ke + k_object) < 1` whatever the delay. A plane that
 //!   moves *into* the master (it pushes the operator: energy out of the model) may move by at most
-//!   `teleop.delay.model_budget_j` of work per contact; a plane that releases moves freely. The
+//!   `teleop.delay.model_budget_j` of work per contact, a budget that comes back at
+//!   `drift_power_w` (2 mW: the drift compensation, not strictly passive but bounded in power
+//!   and in what one contact can spend at once); a plane that releases moves freely. The
 //!   slave keeps a plane it touched after it leaves it (the object is still there), so the next
 //!   touch is rendered at the master with no delay at all; it forgets the plane when its tool is
 //!   found behind it with no force.
@@ -61,8 +63,10 @@ pub struct DelaySettings {
     /// The contact plane's low-pass time constant (normal and offset), s, and its stiffness's.
     pub model_tau_s: f64,
     pub stiffness_tau_s: f64,
-    /// Work a moving plane may do on the operator per contact, J.
+    /// Work a moving plane may do on the operator per contact, J, and the power at which that
+    /// budget comes back (the drift compensation's), W.
     pub model_budget_j: f64,
+    pub drift_power_w: f64,
     /// The master's local model of the slave's free-motion drag: its prior, N·s/m, the
     /// identification's time constant, s, and its bound, N·s/m.
     pub damping_prior_n_s_per_m: f64,
@@ -81,8 +85,8 @@ impl Default for DelaySettings {
     fn default() -> Self {
         Self {
             mode: Transparency::Mediated,
-            engage_ms: 40.0,
-            release_ms: 30.0,
+            engage_ms: 15.0,
+            release_ms: 10.0,
             blend_s: 1.0,
             estimate_tau_s: 0.5,
             contact_on_n: 0.6,
@@ -90,6 +94,7 @@ impl Default for DelaySettings {
             model_tau_s: 0.05,
             stiffness_tau_s: 0.5,
             model_budget_j: 0.02,
+            drift_power_w: 0.002,
             forget_m: 0.005,
             loop_b_observer: true,
             playout: true,
@@ -123,6 +128,7 @@ impl DelaySettings {
         positive("teleop.delay.model_tau_s", self.model_tau_s)?;
         positive("teleop.delay.stiffness_tau_s", self.stiffness_tau_s)?;
         non_negative("teleop.delay.model_budget_j", self.model_budget_j)?;
+        non_negative("teleop.delay.drift_power_w", self.drift_power_w)?;
         positive("teleop.delay.forget_m", self.forget_m)?;
         non_negative("teleop.delay.damping_prior_n_s_per_m", self.damping_prior_n_s_per_m)?;
         positive("teleop.delay.damping_tau_s", self.damping_tau_s)?;
@@ -269,10 +275,16 @@ impl Mediator {
 
     /// A peer pose arrived `age_s` after its stamp.
     pub fn arrived(&mut self, age_s: f64, dt: f64) {
+        let first = self.delay.ms.is_none();
         self.delay.arrived(age_s, dt, self.cfg.estimate_tau_s);
         let ms = self.delay.ms.unwrap_or(0.0);
         if self.cfg.mode != Transparency::Direct {
             if ms > self.cfg.engage_ms {
+                if first {
+                    // long from the first pose on: the slave's delayed pose is never followed
+                    // (blending from it pulled the master toward where the slave was a delay ago)
+                    self.blend = 1.0;
+                }
                 self.on = true;
             } else if ms < self.cfg.release_ms {
                 self.on = false;
@@ -287,7 +299,7 @@ impl Mediator {
         self.blend = if self.on { (self.blend + rate).min(1.0) } else { (self.blend - rate).max(0.0) };
         self.penetration = 0.0;
         let x = Vector3::from(own.p);
-        self.render(&peer.model, &x);
+        self.render(&peer.model, &x, dt);
         self.identify(&peer, dt);
         if self.blend == 0.0 {
             return peer;
@@ -332,7 +344,10 @@ impl Mediator {
     /// planes as they come; a unilateral plane's offset and stiffness freely where they release
     /// the master, and where they push into it only while this contact's work stays within the
     /// budget (between the old and the new plane, as far as it pays).
-    fn render(&mut self, model: &[Constraint; 3], x: &Vector3<f64>) {
+    fn render(&mut self, model: &[Constraint; 3], x: &Vector3<f64>, dt: f64) {
+        // the drift compensation: the budget comes back at `drift_power_w`, so that a plane
+        // held back at the contact's start catches up with the slave's, at that power at most
+        self.episode_work_j = (self.episode_work_j - self.cfg.drift_power_w * dt).max(0.0);
         for (r, m) in self.rendered.iter_mut().zip(model) {
             if m.kind != ConstraintKind::Unilateral {
                 *r = *m;

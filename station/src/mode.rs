@@ -18,6 +18,10 @@
 //!   lifts whatever the pull. The cap is a transient: under delay loop a's pull never falls to
 //!   the ramp's speed, and a cap that waited for it held the master at 0.05 m/s for whole runs.
 //! - **Engaged { since }**: loop a pulls uncapped (`since`: when the engagement began).
+//! - A loss (the watchdog) leaves the master `Alone { retake_offset: true }` with
+//!   `supervision.rejoin_reindex`: on the rejoin it re-indexes as after the clutch, so that the
+//!   master is not pulled back to the slave that held still meanwhile (the jolt the operator felt
+//!   after a partition, a kill or a router restart); the cost is the offset the master moved.
 //! - **Clutched { own, peer }**: the clutch is pressed here (`own`) or, at the slave, at the
 //!   master (`peer`, from its pose's flag). Loop a is out and no loss is counted. The master
 //!   takes its clutch offset anew at the next engagement (`Alone { retake_offset }`), so that
@@ -66,6 +70,9 @@ pub struct ModeConfig {
     /// The engagement ramp: duration (s) and the tool-speed cap during it (m/s).
     pub ramp_s: f64,
     pub ramp_max_speed: f64,
+    /// After a loss the master takes the offset between the two stations anew when the peer is
+    /// back (as after the clutch): the rejoin pulls neither arm (`supervision.rejoin_reindex`).
+    pub reindex_on_rejoin: bool,
 }
 
 impl Mode {
@@ -145,7 +152,7 @@ pub fn next(mode: Mode, event: Event, cfg: &ModeConfig) -> (Mode, Actions) {
         }
         // the watchdog
         (Mode::Engaging { .. } | Mode::Engaged { .. }, Event::Link { present: false, .. }) => {
-            (Mode::Alone { retake_offset: false }, Actions { lost: true, ..none })
+            (Mode::Alone { retake_offset: master && cfg.reindex_on_rejoin }, Actions { lost: true, ..none })
         }
         (Mode::Alone { .. }, Event::Link { present: false, .. }) => (mode, none),
         // engagement

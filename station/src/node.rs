@@ -111,6 +111,7 @@ impl StationNode {
                 role: station.role,
                 ramp_s: cfg.supervision.ramp_s,
                 ramp_max_speed: cfg.supervision.ramp_max_speed,
+                reindex_on_rejoin: cfg.supervision.rejoin_reindex,
             },
             mode_changed: false,
             channel: Channel::new(cfg.channel),

@@ -68,6 +68,8 @@ pub fn deliver<P: Ports>(ports: &mut P, now: f64, tick: &Tick) -> Result<(), P::
 pub struct Bus {
     to_master: Vec<(PoseMsg, f64)>,
     to_slave: Vec<(PoseMsg, f64)>,
+    /// The link between the stations is cut: poses sent now are lost (a partition).
+    pub cut: bool,
     clutch: [Option<ClutchCmd>; 2],
     /// Statuses each station sent (index: `Role as usize`).
     pub statuses: [u64; 2],
@@ -111,6 +113,9 @@ impl Ports for BusPorts<'_> {
     }
 
     fn send_pose(&mut self, now: f64, pose: &PoseMsg) -> Result<(), Self::Error> {
+        if self.bus.cut {
+            return Ok(());
+        }
         match self.role {
             Role::Master => self.bus.to_slave.push((*pose, now)),
             Role::Slave => self.bus.to_master.push((*pose, now)),

@@ -36,6 +36,8 @@ pub struct Supervision {
     pub ramp_max_speed: f64,
     /// The hold's Cartesian damping through the setpoint (`Station::hold_damping_n_s_per_m`), N·s/m.
     pub hold_damping_n_s_per_m: f64,
+    /// After a loss, the master re-indexes on the rejoin (`crate::mode`).
+    pub rejoin_reindex: bool,
 }
 
 impl Default for Supervision {
@@ -47,6 +49,7 @@ impl Default for Supervision {
             ramp_s: 2.0,
             ramp_max_speed: 0.05,
             hold_damping_n_s_per_m: 80.0,
+            rejoin_reindex: true,
         }
     }
 }

@@ -207,3 +207,28 @@ fn an_oscillation_under_a_cap_that_never_lifts_is_not_stable() {
     assert!(!s.stable() && s.oscillation_max_m > Stability::MAX_OSCILLATION_M, "{s:#?}");
     assert!(s.oscillation_tool.starts_with("s_"), "{s:#?}");
 }
+
+/// A 2 cm step of the master (the spring-back when the operator lets go in contact) is a step
+/// response inside the scripted window after `m_grasp` falls; the same step anywhere else is
+/// judged an oscillation over the 5 mm bound.
+#[test]
+fn a_step_right_after_the_hand_lets_go_is_not_an_oscillation() {
+    let step = |t: f64| circle(t) + Vector3::new(if t >= 20.2 { 0.02 } else { 0.0 }, 0.0, 0.0);
+    let tools: [Path; 4] = [Box::new(step), Box::new(step), Box::new(circle), Box::new(circle)];
+    let base = trace(30.0, tools, pushing);
+    let with_grasp = |release_at: f64| {
+        let mut names = base.names.clone();
+        names.push("m_grasp".into());
+        let mut tr = Trace::new(names);
+        for r in &base.rows {
+            let mut r = r.clone();
+            r.push(if r[0] >= release_at && r[0] < release_at + 5.0 { 0.0 } else { 1.0 });
+            tr.push(r);
+        }
+        tr
+    };
+    let s = verdict(&with_grasp(20.0));
+    assert!(s.oscillation_max_m < 0.005, "released at 20 s: {s:#?}");
+    let s = verdict(&with_grasp(10.0));
+    assert!(s.oscillation_max_m > 0.005 && !s.stable(), "released at 10 s, the step at 20 s: {s:#?}");
+}

@@ -18,7 +18,7 @@ fn wall(d: f64) -> [Constraint; 3] {
 /// A mediator switched on (the delay measured over `engage_ms`) and fully blended.
 /// (No drag model: `damping_prior_n_s_per_m = 0`, and nothing moves to identify one.)
 fn engaged(mode: Transparency) -> Mediator {
-    let cfg = DelaySettings { mode, damping_prior_n_s_per_m: 0.0, ..Default::default() };
+    let cfg = DelaySettings { mode, damping_prior_n_s_per_m: 0.0, drift_power_w: 0.0, ..Default::default() };
     let mut m = Mediator::new(cfg, coupling());
     for _ in 0..200 {
         m.arrived(0.2, 0.01);
@@ -33,23 +33,27 @@ fn below_the_switch_the_target_is_the_peer_bit_for_bit() {
     let mut m = Mediator::new(DelaySettings::default(), coupling());
     let peer = pose([0.01, 0.02, 0.03], [0.1, 0.0, 0.0]);
     for _ in 0..500 {
-        m.arrived(0.02, 0.01);
+        m.arrived(0.005, 0.01);
         assert_eq!(m.target(peer, &pose([0.0; 3], [0.0; 3]), 0.01), peer);
     }
-    assert!(!m.on && (m.delay.ms.unwrap() - 20.0).abs() < 1e-9);
-    // the hysteresis: on above 40 ms, off only below 30 ms
+    assert!(!m.on && (m.delay.ms.unwrap() - 5.0).abs() < 1e-9);
+    // the hysteresis: on above 15 ms, off only below 10 ms
     for _ in 0..500 {
-        m.arrived(0.035, 0.01);
+        m.arrived(0.012, 0.01);
     }
-    assert!(!m.on, "35 ms does not switch it on");
+    assert!(!m.on, "12 ms does not switch it on");
     for _ in 0..500 {
-        m.arrived(0.045, 0.01);
+        m.arrived(0.02, 0.01);
     }
     assert!(m.on);
     for _ in 0..500 {
-        m.arrived(0.035, 0.01);
+        m.arrived(0.012, 0.01);
     }
-    assert!(m.on, "35 ms does not switch it off");
+    assert!(m.on, "12 ms does not switch it off");
+    for _ in 0..500 {
+        m.arrived(0.005, 0.01);
+    }
+    assert!(!m.on, "5 ms does");
 }
 
 #[test]
@@ -63,8 +67,20 @@ fn direct_never_switches() {
 }
 
 #[test]
+fn a_delay_long_from_the_first_pose_on_starts_blended() {
+    let mut m = Mediator::new(DelaySettings::default(), coupling());
+    m.arrived(0.5, 0.01);
+    let own = pose([0.02, 0.0, 0.0], [0.0; 3]);
+    assert_eq!(m.target(pose([0.0; 3], [0.0; 3]), &own, 0.01).p, own.p);
+}
+
+#[test]
 fn the_blend_takes_blend_s() {
     let mut m = Mediator::new(DelaySettings::default(), coupling());
+    m.arrived(0.005, 0.01);
+    m.arrived(0.2, 0.01);
+    m.arrived(0.2, 0.01);
+    m.delay.ms = Some(200.0);
     m.arrived(0.2, 0.01);
     let own = pose([0.0; 3], [0.0; 3]);
     for _ in 0..50 {
@@ -142,6 +158,27 @@ fn the_slaves_drag_is_identified_from_its_poses_and_rendered_here() {
     m.target(pose([0.0; 3], [0.0; 3]).tap(|p| p.track_err = [0.01, 0.0, 0.0]), &own, 0.01);
     m.target(slave.tap(|p| p.model = wall(-0.05)).tap(|p| p.track_err = [0.01, 0.0, 0.0]), &own, 0.01);
     assert!((m.damping - 25.0).abs() < 1e-4);
+}
+
+#[test]
+fn the_drift_compensation_brings_a_held_back_plane_to_the_slaves_at_bounded_power() {
+    let cfg = DelaySettings { damping_prior_n_s_per_m: 0.0, ..Default::default() };
+    let mut m = Mediator::new(cfg, coupling());
+    m.arrived(0.5, 0.01);
+    // 12 mm past the plane when it arrives: 20 mJ at once, the plane 10 mm inside the master
+    let own = pose([0.062, 0.0, 0.0], [0.0; 3]);
+    m.target(pose([0.0; 3], [0.0; 3]).tap(|p| p.model = wall(-0.05)), &own, 0.01);
+    assert!((m.penetration - 0.010).abs() < 1e-4, "{}", m.penetration);
+    // the remaining 8.8 mJ comes at 2 mW: 4.4 s
+    for _ in 0..300 {
+        m.target(pose([0.0; 3], [0.0; 3]).tap(|p| p.model = wall(-0.05)), &own, 0.01);
+    }
+    assert!(m.penetration < 0.0119, "not yet: {}", m.penetration);
+    for _ in 0..200 {
+        m.target(pose([0.0; 3], [0.0; 3]).tap(|p| p.model = wall(-0.05)), &own, 0.01);
+    }
+    assert!((m.penetration - 0.012).abs() < 1e-9, "caught up: {}", m.penetration);
+    assert!((m.model_work_j - 0.0288).abs() < 1e-6, "{}", m.model_work_j);
 }
 
 #[test]
@@ -225,7 +262,7 @@ fn the_fixture_is_two_planes_through_its_line() {
 
 #[test]
 fn bad_settings_name_their_key() {
-    let bad = DelaySettings { engage_ms: 20.0, ..Default::default() };
+    let bad = DelaySettings { engage_ms: 8.0, ..Default::default() };
     assert!(bad.validate().unwrap_err().to_string().contains("teleop.delay.engage_ms"));
     let bad = DelaySettings { contact_off_n: 1.0, ..Default::default() };
     assert!(bad.validate().unwrap_err().to_string().contains("teleop.delay.contact_on_n"));

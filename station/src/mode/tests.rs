@@ -2,8 +2,8 @@
 
 use super::*;
 
-const CFG_M: ModeConfig = ModeConfig { role: Role::Master, ramp_s: 2.0, ramp_max_speed: 0.05 };
-const CFG_S: ModeConfig = ModeConfig { role: Role::Slave, ramp_s: 2.0, ramp_max_speed: 0.05 };
+const CFG_M: ModeConfig = ModeConfig { role: Role::Master, ramp_s: 2.0, ramp_max_speed: 0.05, reindex_on_rejoin: true };
+const CFG_S: ModeConfig = ModeConfig { role: Role::Slave, ramp_s: 2.0, ramp_max_speed: 0.05, reindex_on_rejoin: true };
 
 const ALONE: Mode = Mode::Alone { retake_offset: false };
 const ALONE_R: Mode = Mode::Alone { retake_offset: true };
@@ -69,8 +69,9 @@ fn expected(mode: Mode, event: Event) -> [(Mode, Actions); 2] {
         (ALONE | ALONE_R, GONE_CL) => [(mode, NONE), (CL_PEER, NONE)],
         (ENGAGING | ENGAGED, PRESENT) => both((mode, NONE)),
         (ENGAGING | ENGAGED, PRESENT_CL) => [(mode, NONE), (CL_PEER, NONE)],
-        (ENGAGING | ENGAGED, GONE) => both((ALONE, LOST)),
-        (ENGAGING | ENGAGED, GONE_CL) => [(ALONE, LOST), (CL_PEER, NONE)],
+        // a loss: the master re-indexes when the peer is back
+        (ENGAGING | ENGAGED, GONE) => [(ALONE_R, LOST), (ALONE, LOST)],
+        (ENGAGING | ENGAGED, GONE_CL) => [(ALONE_R, LOST), (CL_PEER, NONE)],
         (CL_OWN | CL_BOTH, PRESENT | GONE) => both((CL_OWN, NONE)),
         (CL_OWN | CL_BOTH, PRESENT_CL | GONE_CL) => [(CL_OWN, NONE), (CL_BOTH, NONE)],
         // the peer let go: engage at once if it is there (no loss counted either way)
@@ -98,6 +99,12 @@ fn every_event_in_every_mode() {
         }
     }
     assert_eq!(rows, 168);
+}
+
+#[test]
+fn without_reindexing_a_loss_rejoins_on_the_slave() {
+    let cfg = ModeConfig { reindex_on_rejoin: false, ..CFG_M };
+    assert_eq!(next(ENGAGED, GONE, &cfg), (ALONE, LOST));
 }
 
 #[test]

@@ -28,10 +28,13 @@ fn clutch_as_processes() {
 }
 
 /// `teleop.scale = 0.5`: eq. 20's Ke between the master's tool and the slave's over s, and the
-/// slave's contact force s times the master's.
+/// slave's contact force s times the master's, **under an engagement cap that lasts the run**
+/// (`supervision.ramp_s = 1000`): with the cap a transient the scaled set-up oscillates
+/// (virtual time: `scaled_stiffness_is_eq20_only_under_a_lasting_cap`; docs/features.md).
 #[test]
 fn scaled_stiffness_as_processes() {
-    let j = processes(Scenario::Stiffness, "p-scaled", &["teleop.scale=0.5"], 20.0);
+    let sets = ["teleop.scale=0.5", "supervision.ramp_s=1000"];
+    let j = processes(Scenario::Stiffness, "p-scaled", &sets, 20.0);
     within(
         fig!(j.metrics.measured_stiffness_n_per_m),
         fig!(j.metrics.predicted_stiffness_n_per_m),

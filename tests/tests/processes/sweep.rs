@@ -29,6 +29,8 @@ fn virtual_time_sweep_catches_the_unstable_point_and_tdpa_recovers_it() {
     let _serial = crate::serial();
     let mut req = request(Mode::InProcess, &[0.0, 50.0], "sweep-vt");
     req.base.duration_s = Some(40.0);
+    // plain position-position under delay, not the default's local model
+    req.base.sets = vec!["teleop.delay.mode=direct".into()];
     req.vary = vec!["teleop.passivity=off,tdpa".parse::<Vary>().unwrap()];
     let rows = run(&req).expect("sweep runs");
     assert_eq!(rows.len(), 4);
@@ -50,23 +52,26 @@ fn virtual_time_sweep_catches_the_unstable_point_and_tdpa_recovers_it() {
     assert!(csv.lines().next().unwrap().contains("teleop.passivity"));
 }
 
-/// The real processes over Zenoh on loopback at 0, 50 and 200 ms one way, with the passivity
-/// layer on: each point is its own run with its own summary, all stable. Plain
-/// position-position at 50 ms goes unstable as processes too (measured: joints at 5.7 times
-/// their speed limit within 30 s).
+/// The real processes over Zenoh on loopback. Plain position-position at 50 ms goes unstable as
+/// processes too (measured: joints at 5.7 times their speed limit within 30 s). The default (the
+/// master's local model under delay) at 0 ms and at 200 ms + 40 ms jitter + 5 % loss for 60 s:
+/// stable, at most 0.05 J handed back, and at 200 ms the operator's free-motion push and the
+/// slave's time-aligned error within 20 % of the same point in virtual time.
 #[test]
 fn processes_sweep_at_0_50_and_200_ms() {
     let _serial = crate::serial();
     let mut plain = request(Mode::Processes, &[50.0], "sweep-proc-plain");
     plain.base.duration_s = Some(30.0);
+    plain.base.sets = vec!["teleop.delay.mode=direct".into()];
     let rows = run(&plain).expect("sweep runs");
     eprintln!("plain 50 ms: {:?}", rows[0]);
     assert!(!rows[0].stable, "{:?}", rows[0]);
-    let mut req = request(Mode::Processes, &[0.0, 50.0, 200.0], "sweep-proc");
-    req.base.duration_s = Some(20.0);
-    req.base.sets = vec!["teleop.passivity=tdpa".into()];
+    let mut req = request(Mode::Processes, &[0.0, 200.0], "sweep-proc");
+    req.base.duration_s = Some(60.0);
+    req.jitter_frac = vec![0.2];
+    req.losses = vec![0.05];
     let rows = run(&req).expect("sweep runs");
-    assert_eq!(rows.len(), 3);
+    assert_eq!(rows.len(), 2);
     for r in &rows {
         let s = test_support::read_summary(&req.out.join(&r.dir).join("summary.json"));
         assert_eq!(s.mode, "processes");
@@ -74,14 +79,32 @@ fn processes_sweep_at_0_50_and_200_ms() {
         let net = &s.network.master_to_slave;
         let (sent, delivered) = (net.sent as f64, net.delivered as f64);
         eprintln!(
-            "{} ms: stable {}, teleop error {:.2} mm, {delivered}/{sent} delivered",
+            "{} ms: stable {}, teleop error {:.2} mm, {delivered}/{sent} delivered, {:?}",
             r.latency_ms,
             r.stable,
-            r.metrics.teleop_error_rms_m.unwrap() * 1e3
+            r.metrics.teleop_error_rms_m.unwrap() * 1e3,
+            r.delay
         );
-        assert!(delivered >= 0.9 * sent, "{net:?}");
-        assert!(r.stable, "{r:?}");
+        assert!(delivered >= 0.85 * sent, "{net:?}");
+        assert!(r.stable && r.ports_returned_max_j <= 0.05, "{r:?}");
     }
     // latency costs tracking
-    assert!(rows[2].metrics.teleop_error_rms_m > rows[0].metrics.teleop_error_rms_m);
+    assert!(rows[1].metrics.teleop_error_rms_m > rows[0].metrics.teleop_error_rms_m);
+    // the same 200 ms point in virtual time
+    let (_, vt) = test_support::run(Scenario::Teleop, "sweep-proc-vt", &[], |r| {
+        r.latency_ms = Some(200.0);
+        r.jitter_ms = Some(40.0);
+        r.loss = Some(0.05);
+        r.seed = Some(1);
+        r.duration_s = Some(60.0);
+    });
+    let p = &rows[1].delay;
+    for (what, a, b) in [
+        ("free hand force", p.free_hand_force_rms_n, vt.delay.free_hand_force_rms_n),
+        ("aligned error", p.free_aligned_error_rms_m, vt.delay.free_aligned_error_rms_m),
+    ] {
+        let (a, b) = (a.expect("processes figure"), b.expect("virtual-time figure"));
+        eprintln!("{what}: processes {a:.4}, virtual time {b:.4} ({:+.1} %)", 100.0 * (a / b - 1.0));
+        assert!((a - b).abs() <= 0.2 * b, "{what}: processes {a} vs virtual time {b}");
+    }
 }

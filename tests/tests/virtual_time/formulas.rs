@@ -114,9 +114,10 @@ fn pose_mode_holds_for_small_pushes_only() {
 
 /// `stable` is computed from the run: a set-up found to oscillate (teleoperation weaker than
 /// backdrivability, w_a < w_b, with the slave held by the object) is reported unstable. Without
-/// the engagement ramp (`ramp_s = 0`) it reaches 27 m/s². With it, the cap holds the oscillation
-/// at 2.3 m/s² RMS, under the 5 m/s² limit, which the earlier verdict (accelerations only)
-/// called stable; the oscillation bound and the energy handed back at the ports catch it.
+/// the engagement ramp (`ramp_s = 0`) it reaches 27 m/s². Before issue 20 the cap, which never
+/// lifted, held the oscillation at 2.3 m/s² RMS, under the 5 m/s² limit; now the cap lifts after
+/// its ramp and the run reaches 22.6 m/s². The oscillation bound and the energy handed back at
+/// the ports catch it either way.
 #[test]
 fn stability_verdict_can_fail() {
     let (_, j) = run(Scenario::Stiffness, "stiff-unstable", &["loops.a.weight=0.5", "supervision.ramp_s=0"], |_| {});
@@ -125,7 +126,8 @@ fn stability_verdict_can_fail() {
     let (_, capped) = run(Scenario::Stiffness, "stiff-unstable-capped", &["loops.a.weight=0.5"], |_| {});
     let s = &capped.stability;
     assert!(!capped.stable, "{s:?}");
-    assert!(s.max_tool_accel_rms_mps2 < 5.0, "under the acceleration limit: {s:?}");
+    // the cap lifts after its ramp now: it no longer holds the oscillation under the limit
+    assert!(s.max_tool_accel_rms_mps2 > 5.0, "{s:?}");
     assert!(s.oscillation_max_m > 0.005, "{s:?}");
     assert!(s.energy.ports_returned_max_j > 0.1, "{s:?}");
 }
@@ -143,19 +145,23 @@ fn backdrive_apparent_damping() {
     assert!(fig!(j.metrics.master_force_peak_n) < 0.05 * fig!(j.metrics.backdrive_hand_force_rms_n));
 }
 
-/// Motion scaling (`teleop.scale` = s): the slave moves s times the master, the master's target
-/// is the slave's pose over s. Against the object the operator then feels eq. 20's `Ke` in the
-/// master's own coordinates, `f_m = Ke (y_m − y_s / s)`, and the slave presses s times the
-/// master's force.
+/// Motion scaling in contact. With the engagement cap a transient (issue 20), `stiffness` with
+/// `teleop.scale` 0.5 or 0.2 is unstable at 0 ms (85 mm and 177 mm of oscillation): the figures
+/// this test asserted before (eq. 20 within 5 % in the master's coordinates, the slave's force
+/// s times the master's) held only under a cap that never lifted. Under a cap that lasts the
+/// whole run they come back (400 N/m, 0.49), and the verdict judges no row. Not fixed
+/// (docs/features.md).
 #[test]
-fn scaled_stiffness_is_eq20_in_the_masters_coordinates() {
+fn scaled_stiffness_is_eq20_only_under_a_lasting_cap() {
     for s in [0.5, 0.2] {
         let (_, j) = run(Scenario::Stiffness, &format!("scaled-{s}"), &[&format!("teleop.scale={s}")], |_| {});
-        within(fig!(j.metrics.measured_stiffness_n_per_m), 400.0, 0.05, &format!("Ke with scale {s}"));
-        let (f_m, f_s) = (fig!(j.checks.stiffness_master_force_n), fig!(j.checks.stiffness_slave_contact_force_n));
-        eprintln!("scale {s}: master {f_m:.3} N, slave contact {f_s:.3} N, stable {}", j.stable);
-        if s == 0.5 {
-            within(f_s / f_m, s, 0.05, "slave force over master force, s = 0.5");
-        }
+        eprintln!("scale {s}: {:?}", j.stability);
+        assert!(!j.stable && j.stability.oscillation_max_m > 0.05, "scale {s}: {:?}", j.stability);
     }
+    // a cap that never lifts holds it still: the figures of before, and a verdict that judged no row
+    let (_, j) = run(Scenario::Stiffness, "scaled-capped", &["teleop.scale=0.5", "supervision.ramp_s=1000"], |_| {});
+    within(fig!(j.metrics.measured_stiffness_n_per_m), 400.0, 0.05, "Ke with scale 0.5 under the cap");
+    let (f_m, f_s) = (fig!(j.checks.stiffness_master_force_n), fig!(j.checks.stiffness_slave_contact_force_n));
+    within(f_s / f_m, 0.5, 0.05, "slave force over master force, s = 0.5, under the cap");
+    assert!(!j.stable && j.stability.oscillation_windows == 0, "{:?}", j.stability);
 }

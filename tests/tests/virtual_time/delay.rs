@@ -1,0 +1,139 @@
+//! Issue 20 in virtual time: the default under delay (the master's local model of the slave,
+//! `teleop.delay.mode = mediated`) against plain position-position and the passivity layer of
+//! before, on the arm simulators' ground truth (the hand's force on the master, the real tools,
+//! the object's force on the slave). The figures are docs/delay-and-passivity.md's; the whole
+//! grid is `deploy/delay-grid.sh`'s.
+
+use setup::Scenario;
+use test_support::*;
+
+const PLAIN: &[&str] = &["teleop.delay.mode=direct"];
+
+fn at(latency_ms: f64, jitter_ms: f64, loss: f64) -> impl FnOnce(&mut setup::RunRequest) {
+    move |r| {
+        r.latency_ms = Some(latency_ms);
+        r.jitter_ms = Some(jitter_ms);
+        r.loss = Some(loss);
+        r.seed = Some(1);
+    }
+}
+
+fn free(j: &analysis::Summary) -> (f64, f64) {
+    (fig!(j.delay.free_hand_force_rms_n), fig!(j.delay.free_aligned_error_rms_m))
+}
+
+/// Where plain position-position is stable in every scenario of the grid (0 ms; at 20 ms it is
+/// unstable in `stiffness` and `release`), with and without loss, the default is plain
+/// position-position, bit for bit: its local model never switches in.
+#[test]
+fn the_default_costs_nothing_where_plain_is_stable() {
+    for (lat, jit, loss) in [(0.0, 0.0, 0.0), (0.0, 0.0, 0.1)] {
+        let name = format!("{lat}-{jit}-{loss}");
+        let (a, ja) = run(Scenario::Teleop, &format!("delay-default-{name}"), &[], at(lat, jit, loss));
+        let (b, jb) = run(Scenario::Teleop, &format!("delay-plain-{name}"), PLAIN, at(lat, jit, loss));
+        assert!(ja.stable && jb.stable);
+        assert_eq!(ja.delay.mediation_on_share, 0.0, "{lat} ms: the model stayed out");
+        let (ta, tb) =
+            (std::fs::read(a.dir.join("trace.csv")).unwrap(), std::fs::read(b.dir.join("trace.csv")).unwrap());
+        assert!(ta == tb, "{lat} ms: the traces differ");
+    }
+}
+
+/// 200 ms one way with 40 ms jitter and 10 % loss, and 500 ms with 100 ms and 10 %: stable, with
+/// at most 0.05 J handed back, the cap a transient, and the operator's free-motion push and the
+/// slave's time-aligned error within the issue's bounds of the 0 ms figures (1.5× and 2× at
+/// 200 ms, 2× the push at 500 ms). Plain position-position at 200 ms is the control: unstable.
+#[test]
+fn the_default_is_stable_and_transparent_at_200_and_500_ms() {
+    let (_, j0) = run(Scenario::Teleop, "delay-0", &[], at(0.0, 0.0, 0.0));
+    let (h0, e0) = free(&j0);
+    for (lat, hand_bound) in [(200.0, 1.5), (500.0, 2.0)] {
+        let (_, j) = run(Scenario::Teleop, &format!("delay-{lat}"), &[], at(lat, 0.2 * lat, 0.1));
+        let (h, e) = free(&j);
+        eprintln!(
+            "{lat} ms: hand {h:.2} N ({:.2}×), aligned {:.1} mm ({:.2}×), {:?}",
+            h / h0,
+            e * 1e3,
+            e / e0,
+            j.delay
+        );
+        assert!(j.stable, "{lat} ms: {:?}", j.stability);
+        assert!(j.stability.energy.ports_returned_max_j <= 0.05, "{lat} ms: {:?}", j.stability.energy);
+        assert!(j.delay.cap_share_after_two_ramps <= 0.05, "{lat} ms: {:?}", j.delay);
+        assert!(j.delay.mediation_on_share > 0.95, "the model is on: {:?}", j.delay);
+        assert!(h <= hand_bound * h0, "{lat} ms: hand {h} vs {h0} at 0 ms");
+        if lat == 200.0 {
+            assert!(e <= 2.0 * e0, "{lat} ms: aligned error {e} vs {e0} at 0 ms");
+        }
+    }
+    let (_, plain) = run(Scenario::Teleop, "delay-plain-200", PLAIN, at(200.0, 0.0, 0.0));
+    assert!(!plain.stable, "plain position-position at 200 ms is the control: {:?}", plain.stability);
+}
+
+/// Contact at 200 ms (the `stiffness` set-up: the master pushed with 2 N, the slave on the
+/// object): the slave's steady contact force within 10 % of the operator's push. Where the
+/// master stops (22 mm past where the slave met the object) is eq. 20's series of springs, as at
+/// 0 ms; the issue's 5 mm is missed there at any delay.
+#[test]
+fn contact_at_200_ms_passes_the_operators_force() {
+    let (_, j) = run(Scenario::Stiffness, "delay-stiffness-200", &[], |r| {
+        at(200.0, 40.0, 0.05)(r);
+        r.duration_s = Some(30.0);
+    });
+    assert!(j.stable, "{:?}", j.stability);
+    let (f_s, f_h) = (fig!(j.checks.stiffness_slave_contact_force_n), fig!(j.checks.stiffness_applied_force_n));
+    eprintln!("slave {f_s:.3} N, operator {f_h:.3} N");
+    assert!((f_s - f_h).abs() <= 0.1 * f_h, "slave {f_s} N vs operator {f_h} N");
+}
+
+/// The operator lets go mid-circle and again while the slave is in contact: with the default the
+/// master comes to rest within 2 s at 200 and 500 ms; with the passivity layer of before at
+/// 200 ms it does not (an unmanned master under delay, the classic unstable case).
+#[test]
+fn a_released_master_comes_to_rest() {
+    for lat in [200.0, 500.0] {
+        let (_, j) = run(Scenario::Release, &format!("delay-release-{lat}"), &[], at(lat, 0.2 * lat, 0.05));
+        eprintln!("{lat} ms: {:?}", j.delay.releases);
+        assert!(j.stable, "{lat} ms: {:?}", j.stability);
+        assert_eq!(j.delay.releases.len(), 2);
+        assert!(j.delay.releases.iter().all(|r| r.at_rest_in_time), "{lat} ms: {:?}", j.delay.releases);
+    }
+    let tdpa = &["teleop.delay.mode=direct", "teleop.passivity=tdpa"];
+    let (_, j) = run(Scenario::Release, "delay-release-tdpa", tdpa, at(200.0, 0.0, 0.0));
+    assert!(j.delay.releases.iter().any(|r| !r.at_rest_in_time), "{:?}", j.delay.releases);
+}
+
+/// With no engagement cap at all (`supervision.ramp_s = 0`), and in the fixture, the default is
+/// still stable at 500 ms with jitter and loss.
+#[test]
+fn no_cap_and_the_fixture_at_500_ms() {
+    let (_, j) = run(Scenario::Teleop, "delay-ramp0-500", &["supervision.ramp_s=0"], at(500.0, 100.0, 0.1));
+    assert!(j.stable && j.stability.energy.ports_returned_max_j <= 0.05, "{:?}", j.stability);
+    let (_, j) = run(Scenario::Fixture, "delay-fixture-500", &[], |r| {
+        at(500.0, 100.0, 0.1)(r);
+        r.duration_s = Some(60.0);
+    });
+    assert!(j.stable && j.stability.energy.ports_returned_max_j <= 0.05, "{:?}", j.stability);
+    assert!(fig!(j.metrics.fixture_deviation_max_m) < 0.005, "{:?}", j.metrics);
+}
+
+/// A 2 s partition of the link at 15 s (virtual time, `scenario.partition`): with the rejoin
+/// re-indexed (the default) the master's force from the fault on stays within 2 N of its peak
+/// before the fault (measured 1.66 N against 1.46 N); pulled back to the slave that held still
+/// (`supervision.rejoin_reindex = false`) it peaks at 6.3 N, the jolt.
+#[test]
+fn a_partition_rejoins_without_a_jolt() {
+    let part = "scenario.partition=[[15, 17]]";
+    let figures = |name: &str, sets: &[&str]| {
+        let (_, j) = run(Scenario::Teleop, name, sets, |r| r.duration_s = Some(30.0));
+        assert!(j.stable, "{name}: {:?}", j.stability);
+        let f = j.faults.expect("the partition's figures")[0].clone();
+        eprintln!("{name}: {f:?}");
+        (fig!(f.master_force_peak_before_n), fig!(f.master_force_peak_after_n), f)
+    };
+    let (before, after, f) = figures("delay-partition", &[part]);
+    assert!(after <= before + 2.0, "re-indexed: {after} N after against {before} N before");
+    assert!(fig!(f.slave_real_motion_stopped_m) < 0.001 && fig!(f.teleop_error_after_rms_m) < 0.01, "{f:?}");
+    let (before, after, _) = figures("delay-partition-pull", &[part, "supervision.rejoin_reindex=false"]);
+    assert!(after > before + 2.0, "pulled back: {after} N after against {before} N before");
+}
