@@ -61,7 +61,7 @@ fn last(tr: &Trace, name: &str) -> Option<f64> {
 
 pub fn figures(tr: &Trace, cfg: &TeleopConfig, releases: &[[f64; 2]]) -> DelayFigures {
     let mut f = DelayFigures::default();
-    if tr.len() == 0 {
+    if tr.is_empty() {
         return f;
     }
     let t = tr.col("t");

@@ -52,15 +52,12 @@ pub fn in_process(req: &RunRequest) -> Result<RunOutput> {
     let (cfg, duration_s, rig, dir) = prepare(req)?;
     let mut progress = Progress::new(req.scenario.name(), duration_s, "virtual", req.progress);
     let (trace, stats) = harness::run_in_process(rig, &cfg.scenario, cfg.rate_hz, duration_s, &mut progress);
-    let partitions: Vec<analysis::faults::Fault> = (req.scenario.has_slave())
-        .then(|| {
-            cfg.scenario
-                .partition
-                .iter()
-                .map(|[a, b]| analysis::faults::Fault::new("partition (virtual time)", *a, *b))
-                .collect()
-        })
-        .unwrap_or_default();
+    let partitions: Vec<analysis::faults::Fault> = if req.scenario.has_slave() {
+        let kind = "partition (virtual time)";
+        cfg.scenario.partition.iter().map(|[a, b]| analysis::faults::Fault::new(kind, *a, *b)).collect()
+    } else {
+        Vec::new()
+    };
     let out = finish(req, &cfg, duration_s, dir, trace, &stats, "in-process", None)?;
     if partitions.is_empty() {
         return Ok(out);

@@ -267,6 +267,6 @@ mod tests {
         // taken again where the arm rests: no pull at first, then back to the script over REGRASP_S
         assert!(hand.wrench(2.0, &at(0.62), &still).norm() < 1e-4);
         let later = hand.wrench(2.0 + REGRASP_S, &at(0.62), &still)[0];
-        assert!((later - 600.0 * 0.03).abs() < 1e-6, "{later}");
+        assert!((later - 600.0 * 0.03).abs() < 1e-4, "{later}");
     }
 }

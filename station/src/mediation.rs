@@ -110,7 +110,7 @@ impl DelaySettings {
     pub fn validate(&self) -> Result<(), Invalid> {
         use itasc::invalid::{non_negative, positive};
         non_negative("teleop.delay.release_ms", self.release_ms)?;
-        if !(self.engage_ms > self.release_ms) {
+        if self.engage_ms.partial_cmp(&self.release_ms) != Some(std::cmp::Ordering::Greater) {
             return Err(Invalid::new(
                 "teleop.delay.engage_ms",
                 format!("must be above teleop.delay.release_ms ({}), got {}", self.release_ms, self.engage_ms),
@@ -119,7 +119,7 @@ impl DelaySettings {
         positive("teleop.delay.blend_s", self.blend_s)?;
         positive("teleop.delay.estimate_tau_s", self.estimate_tau_s)?;
         positive("teleop.delay.contact_off_n", self.contact_off_n)?;
-        if !(self.contact_on_n > self.contact_off_n) {
+        if self.contact_on_n.partial_cmp(&self.contact_off_n) != Some(std::cmp::Ordering::Greater) {
             return Err(Invalid::new(
                 "teleop.delay.contact_on_n",
                 format!("must be above teleop.delay.contact_off_n ({}), got {}", self.contact_off_n, self.contact_on_n),

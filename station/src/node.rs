@@ -105,7 +105,7 @@ impl StationNode {
             dt: 1.0 / cfg.rate_hz,
             kq: DVector::from_column_slice(&cfg.kq),
             link: PeerLink::new(cfg.supervision),
-            playout: crate::playout::Playout::new(2.0),
+            playout: crate::playout::Playout::new(2.0, cfg.rate_hz),
             mode: Mode::START,
             mode_cfg: ModeConfig {
                 role: station.role,

@@ -23,8 +23,11 @@ pub struct Playout {
 }
 
 impl Playout {
-    pub fn new(horizon_s: f64) -> Self {
-        Self { buf: VecDeque::with_capacity(256), horizon_s }
+    /// `rate_hz`: the peer's pose rate, so that the history fits without growing (a warm node
+    /// allocates nothing).
+    pub fn new(horizon_s: f64, rate_hz: f64) -> Self {
+        let cap = (horizon_s * rate_hz).ceil().max(0.0) as usize + 16;
+        Self { buf: VecDeque::with_capacity(cap), horizon_s }
     }
 
     /// A pose arrived (poses older than the newest are ignored: the channel delivers newest-wins).
@@ -91,7 +94,7 @@ mod tests {
 
     #[test]
     fn interpolates_between_stamps_and_carries_past_the_newest() {
-        let mut p = Playout::new(1.0);
+        let mut p = Playout::new(1.0, 20.0);
         assert!(p.at(0.0, 0.025).is_none());
         p.push(at(0.0, 0.0, 0.1));
         p.push(at(0.1, 0.01, 0.1));
