@@ -98,7 +98,8 @@ def plot(grid, fm, path):
         pts = fm[mode]
         x = [p[0] for p in pts]
         for a, k, scale in [(ax[0], 1, 1.0), (ax[1], 2, 1e3)]:
-            a.plot(x, [p[k] * scale for p in pts], marker="o", label=label)
+            style = "--" if mode == "ramp0" else "-"
+            a.plot(x, [p[k] * scale for p in pts], marker="o", linestyle=style, label=label)
             bad = [(p[0], p[k] * scale) for p in pts if not p[3]]
             if bad:
                 a.scatter(*zip(*bad), marker="x", s=80, color="k", zorder=5)
@@ -110,7 +111,8 @@ def plot(grid, fm, path):
                 s[0] += r["stable"] == "true"
                 s[1] += 1
         ls = sorted(share)
-        ax[2].plot(ls, [share[l][0] / share[l][1] for l in ls], marker="o", label=label)
+        style = "--" if mode == "ramp0" else "-"
+        ax[2].plot(ls, [share[l][0] / share[l][1] for l in ls], marker="o", linestyle=style, label=label)
     ax[0].set_title("teleop free motion: hand force RMS (N)")
     ax[1].set_title("teleop free motion: slave real vs master real at t - L (mm)")
     ax[2].set_title("share of stable runs (4 scenarios, jitter, loss, seeds)")
@@ -121,7 +123,7 @@ def plot(grid, fm, path):
     ax[1].set_ylim(0, 60)
     ax[2].set_ylim(-0.05, 1.05)
     ax[2].legend(fontsize=8)
-    fig.suptitle("Issue 20 grid, 60 s virtual time per run; crosses: unstable")
+    fig.suptitle("Issue 20 grid, 60 s virtual time per run; crosses: unstable (the default and its no-cap run coincide)")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
 

@@ -77,7 +77,9 @@ fn processes_sweep_at_0_50_and_200_ms() {
         assert_eq!(s.mode, "processes");
         assert_eq!(s.latency_ms, r.latency_ms);
         let net = &s.network.master_to_slave;
-        let (sent, delivered) = (net.sent as f64, net.delivered as f64);
+        // what crossed the link (`received`); with 40 ms of jitter the channel reorders and the
+        // receiver keeps the newest, so `delivered` is 40 % of it (measured 2376 of 5999)
+        let (sent, delivered) = (net.sent as f64, net.received as f64);
         eprintln!(
             "{} ms: stable {}, teleop error {:.2} mm, {delivered}/{sent} delivered, {:?}",
             r.latency_ms,

@@ -71,7 +71,8 @@ fn the_default_is_stable_and_transparent_at_200_and_500_ms() {
 }
 
 /// Contact at 200 ms (the `stiffness` set-up: the master pushed with 2 N, the slave on the
-/// object): the slave's steady contact force within 10 % of the operator's push. Where the
+/// object): the slave's steady contact force within 10 % of the operator's push (the grid:
+/// 2.000 N at every 200 and 500 ms point). Where the
 /// master stops (22 mm past where the slave met the object) is eq. 20's series of springs, as at
 /// 0 ms; the 5 mm is missed there at any delay.
 #[test]
