@@ -32,7 +32,7 @@ use crate::supervise::{PeerLink, PeerTarget};
 use crate::trace::RowBuilder;
 use itasc::pose::{Pose, Twist};
 use nalgebra::DVector;
-use protocol::{JointMeasurement, JointSetpoint, PoseMsg, StationStatus};
+use protocol::{JointMeasurement, JointSetpoint, PoseMsg};
 
 pub struct StationNode {
     pub station: Station,
@@ -284,15 +284,7 @@ impl StationNode {
         if let (Some((i, ff)), true) = (self.ff_b, self.cfg.teleop.passivity.stations()) {
             self.station.controller.loops[i].feed_forward = ff * scale;
         }
-        if let Some(env) = self.environment.as_mut() {
-            let inv = self.station.registration.r.inverse();
-            let f_world = match self.station.last().out.wrench_observer {
-                Some(w) => nalgebra::Vector3::new(w[0], w[1], w[2]),
-                None => -f_ctrl,
-            };
-            let real = self.station.registration.inverse().compose(&self.station.last().out.o1b).p;
-            self.model = env.update(&(inv * f_world), &real, target_p.as_ref(), dt);
-        }
+        self.update_environment(&f_ctrl, target_p.as_ref(), dt);
         let step = self.station.last();
         self.setpoint_seq += 1;
         let mut sp = self.spare_setpoint.take().unwrap_or_else(|| JointSetpoint {
@@ -328,25 +320,6 @@ impl StationNode {
             self.columns = std::mem::take(&mut row.names);
         }
         tick.row = Some(row.take_values());
-    }
-
-    /// Under delay (the local model on, `teleop.delay.loop_b_observer`) loop b reads the
-    /// observer's blend as an admittance against the world, no feed-forward: a station whose
-    /// loop a no longer closes through its peer is a free mass on the paper's estimate with the
-    /// real tool's twist fed forward, and it went unstable against its own rendered plane (the
-    /// `stiffness` set-up at 0 ms with the model forced on). Back as configured when it is off.
-    fn switch_loop_b(&mut self) {
-        let want = self.mediator.on && self.cfg.teleop.delay.loop_b_observer;
-        let Some((i, configured)) = self.b_configured else { return };
-        if want == self.b_switched {
-            return;
-        }
-        self.b_switched = want;
-        let wrench = if want { itasc::WrenchEstimate::Observer } else { configured };
-        if let itasc::Gain::Admittance { wrench: w, .. } = &mut self.station.controller.loops[i].gain {
-            *w = wrench;
-        }
-        self.b_on_observer = wrench == itasc::WrenchEstimate::Observer;
     }
 
     /// Loop a's target this cycle, as the mode says after the link's event: none while
@@ -398,30 +371,6 @@ impl StationNode {
         self.mode.own_clutch()
     }
 
-    fn status(&mut self, now: f64, arm_present: bool, rejected: u64, changed: bool) -> StationStatus {
-        self.status_seq += 1;
-        let c = self.channel.stats;
-        StationStatus {
-            station: self.station.role,
-            seq: self.status_seq,
-            t: now,
-            mode: self.mode.wire(),
-            changed,
-            holding: self.station.holding(),
-            peer_engaged: self.link.present(now),
-            engage_ramp: self.mode.ramp_progress(now, self.mode_cfg.ramp_s),
-            arm_present,
-            clutched: self.mode.own_clutch(),
-            cycles: self.station.cycles,
-            clip_cycles: self.station.clip_cycles,
-            received: c.received,
-            dropped_stale: c.dropped_stale,
-            rejected,
-            lost_injected: c.lost_injected,
-            timing: protocol::LoopTiming::default(),
-        }
-    }
-
     /// The run so far, as the node saw it (the driver adds its own counters).
     pub fn report(&self) -> StationReport {
         StationReport {
@@ -433,6 +382,7 @@ impl StationNode {
     }
 }
 
+mod delay;
 mod io;
 pub use io::{Inputs, NodeSettings, StationReport, Tick};
 

@@ -79,3 +79,30 @@ pub struct StationReport {
     #[serde(default)]
     pub mode_changes: u64,
 }
+
+impl super::StationNode {
+    /// The status message: the mode, the link and the channel's counters at `now`.
+    pub(super) fn status(&mut self, now: f64, arm_present: bool, rejected: u64, changed: bool) -> StationStatus {
+        self.status_seq += 1;
+        let c = self.channel.stats;
+        StationStatus {
+            station: self.station.role,
+            seq: self.status_seq,
+            t: now,
+            mode: self.mode.wire(),
+            changed,
+            holding: self.station.holding(),
+            peer_engaged: self.link.present(now),
+            engage_ramp: self.mode.ramp_progress(now, self.mode_cfg.ramp_s),
+            arm_present,
+            clutched: self.mode.own_clutch(),
+            cycles: self.station.cycles,
+            clip_cycles: self.station.clip_cycles,
+            received: c.received,
+            dropped_stale: c.dropped_stale,
+            rejected,
+            lost_injected: c.lost_injected,
+            timing: protocol::LoopTiming::default(),
+        }
+    }
+}
