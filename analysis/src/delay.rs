@@ -21,8 +21,8 @@ pub const REST_WITHIN_S: f64 = 2.0;
 pub struct DelayFigures {
     /// Free motion (`FREE_MOTION_S`): the RMS of the hand's force on the master (the
     /// simulator's), N, and the RMS distance of the slave's real tool from the master's real
-    /// tool `L` earlier (`L` the configured one-way latency to the slave; the slave in the
-    /// master's frame), m. `None` without a hand script that moves, or without a slave.
+    /// tool `L` earlier (`L` the one-way delay to the slave that the run configured: the
+    /// channel's latency, plus the compose link's; the slave in the master's frame), m. `None` without a hand script that moves, or without a slave.
     pub free_hand_force_rms_n: Option<f64>,
     pub free_aligned_error_rms_m: Option<f64>,
     /// After the first `2 ramp_s`: the share of rows with either station's engagement cap on.
@@ -55,11 +55,19 @@ pub struct Release {
     pub at_rest_in_time: bool,
 }
 
+/// The one-way delay to the slave that a run configured, s: the in-process (or per-process)
+/// channel's latency plus `link_ms`, a network link's configured delay (compose; 0 elsewhere).
+pub fn configured_lag_s(cfg: &TeleopConfig, link_ms: f64) -> f64 {
+    (cfg.channel.to_slave.latency_ms + link_ms) / 1e3
+}
+
 fn last(tr: &Trace, name: &str) -> Option<f64> {
     tr.has(name).then(|| tr.col(name).last().copied()).flatten()
 }
 
-pub fn figures(tr: &Trace, cfg: &TeleopConfig, releases: &[[f64; 2]]) -> DelayFigures {
+/// `lag_s`: the configured one-way delay to the slave (`configured_lag_s`), by which the
+/// aligned error shifts the master.
+pub fn figures(tr: &Trace, cfg: &TeleopConfig, lag_s: f64, releases: &[[f64; 2]]) -> DelayFigures {
     let mut f = DelayFigures::default();
     if tr.is_empty() {
         return f;
@@ -73,7 +81,7 @@ pub fn figures(tr: &Trace, cfg: &TeleopConfig, releases: &[[f64; 2]]) -> DelayFi
         }
     }
     if tr.has("s_real_x") {
-        let lag = cfg.channel.to_slave.latency_ms / 1e3;
+        let lag = lag_s;
         let m_real = v3(tr, "m_real");
         let s_real = crate::frames::slave_in_master(tr, cfg, "s_real");
         let at = |tq: f64| {
@@ -175,12 +183,17 @@ mod tests {
     #[test]
     fn free_motion_hand_and_aligned_error_on_the_truth() {
         let mut cfg = TeleopConfig::default();
-        cfg.channel.to_slave.latency_ms = 200.0;
-        let tr = trace(|t| 0.02 * (t * 0.5).sin(), 0.2, 0.003, 4.5);
-        let f = figures(&tr, &cfg, &[]);
+        // 150 ms in the channel and 50 ms on a compose link: 200 ms in all
+        cfg.channel.to_slave.latency_ms = 150.0;
+        let tr = trace(|t| 0.1 * (t * 0.5).sin(), 0.2, 0.003, 4.5);
+        let f = figures(&tr, &cfg, configured_lag_s(&cfg, 50.0), &[]);
         assert!((f.free_hand_force_rms_n.unwrap() - 5.0).abs() < 1e-12);
         // the slave is the master 200 ms late plus 3 mm: aligned, only the 3 mm is left
         assert!((f.free_aligned_error_rms_m.unwrap() - 0.003).abs() < 1e-4, "{:?}", f.free_aligned_error_rms_m);
+        // the channel's 150 ms alone (the link's delay forgotten) leaves 50 ms of the motion in it:
+        // 0.1 m/s · 0.05 s / √2 = 3.5 mm RMS besides the 3 mm
+        let short = figures(&tr, &cfg, configured_lag_s(&cfg, 0.0), &[]).free_aligned_error_rms_m.unwrap();
+        assert!(short > 0.0042, "{short}");
         // cap on to 4.5 s, the ramp 2 s: 0.5 s of the 56 s after 4 s
         assert!((f.cap_share_after_two_ramps - 50.0 / 5600.0).abs() < 1e-9, "{}", f.cap_share_after_two_ramps);
     }
@@ -198,7 +211,7 @@ mod tests {
                 0.04
             }
         };
-        let f = figures(&trace(v, 0.0, 0.0, 0.0), &cfg, &[[15.0, 20.0], [45.0, 50.0]]);
+        let f = figures(&trace(v, 0.0, 0.0, 0.0), &cfg, 0.0, &[[15.0, 20.0], [45.0, 50.0]]);
         let [a, b] = [&f.releases[0], &f.releases[1]];
         assert!(a.at_rest_in_time && (a.rest_after_s - 1.2).abs() < 0.02, "{a:?}");
         assert!((a.speed_at_release_mps - 0.04).abs() < 1e-9 && a.max_speed_after_mps < REST_SPEED_MPS);

@@ -217,6 +217,7 @@ pub fn summarize(
         delay: crate::delay::figures(
             tr,
             cfg,
+            crate::delay::configured_lag_s(cfg, 0.0),
             if scenario == Scenario::Release { &cfg.scenario.release_windows } else { &[] },
         ),
     }

@@ -26,9 +26,11 @@ use station::trace::Trace;
 
 #[derive(Debug, Clone, Serialize, Deserialize, Default)]
 pub struct Energy {
-    /// Work the operator's hand did on the master's real tool, J.
+    /// Work the operator's hand did on the master's real tool, J: force and moment, summed by the
+    /// simulator at its physics rate (the arm trace's `hand_work`).
     pub operator_in_j: f64,
-    /// Work the object did on the slave's real tool (negative: the slave pushed into it), J.
+    /// Work the object did on the slave's real tool (negative: the slave pushed into it), J
+    /// (`contact_work`).
     pub environment_in_j: f64,
     /// The largest drop of what the ports put in, less what the teleoperator stores (both arms'
     /// kinetic and joint-spring energy, loop a's spring `½ Ke |Δx|²` between the simulated tools),
@@ -177,17 +179,34 @@ fn energy(tr: &Trace, cfg: &TeleopConfig) -> Energy {
     let mut e = Energy::default();
     // the arm's own record: the world's force on the tool and the tool's velocity, both in the
     // arm's base frame, live even while its station is dead
+    // The work each port did since the first row, J: the simulator's own sum at the physics rate,
+    // force and moment (`*_hand_work`, `*_contact_work`), or else force times the tool point's
+    // velocity on the rows (translation only: a trace from before those columns)
     let port = |p: &str, force: &str| -> Vec<f64> {
+        let work = format!("{p}_{force}_work");
+        if tr.has(&work) {
+            let w = tr.col(&work);
+            let w0 = w.first().copied().unwrap_or(0.0);
+            return w.iter().map(|w| w - w0).collect();
+        }
         if !tr.has(&format!("{p}_{force}_x")) || !tr.has(&format!("{p}_tool_vx")) {
             return vec![0.0; t.len()];
         }
         let f = v3(tr, &format!("{p}_{force}"));
         let (vx, vy, vz) =
             (tr.col(&format!("{p}_tool_vx")), tr.col(&format!("{p}_tool_vy")), tr.col(&format!("{p}_tool_vz")));
-        f.iter().enumerate().map(|(k, f)| f.dot(&Vector3::new(vx[k], vy[k], vz[k]))).collect()
+        let mut sum = 0.0;
+        (0..t.len())
+            .map(|k| {
+                if k > 0 {
+                    sum += f[k].dot(&Vector3::new(vx[k], vy[k], vz[k])) * (t[k] - t[k - 1]);
+                }
+                sum
+            })
+            .collect()
     };
-    let p_op = port("m", "hand");
-    let p_env = port("s", "contact");
+    let w_op = port("m", "hand");
+    let w_env = port("s", "contact");
     // what the teleoperator stores and may hand back without generating it: both arms' motion
     // and joint springs, and loop a's spring between the simulated tools (the fixture holds the
     // slave while the master moves across it)
@@ -224,9 +243,8 @@ fn energy(tr: &Trace, cfg: &TeleopConfig) -> Energy {
     let mut sum = -stored.first().copied().unwrap_or(0.0);
     let mut top = sum;
     for k in 1..t.len() {
-        let dt = t[k] - t[k - 1];
-        e.operator_in_j += p_op[k] * dt;
-        e.environment_in_j += p_env[k] * dt;
+        e.operator_in_j = w_op[k];
+        e.environment_in_j = w_env[k];
         sum = e.operator_in_j + e.environment_in_j + boundary[k] - stored[k];
         top = top.max(sum);
         e.ports_returned_max_j = e.ports_returned_max_j.max(top - sum);

@@ -264,6 +264,13 @@ pub fn run(req: &ComposeRequest, dir: &Path) -> Result<Summary> {
         .with_context(|| format!("collecting the run from {} (the containers' logs are there)", procs.display()))?;
     let mut summary = summarize(sc, &cfg, duration_s, &trace, &stats, "compose");
     summary.timing.realtime_factor = 1.0;
+    // the delay is on the link here, not in the channel: the aligned error shifts by both
+    summary.delay = analysis::delay::figures(
+        &trace,
+        &cfg,
+        analysis::delay::configured_lag_s(&cfg, req.link.delay_ms),
+        if sc == setup::rig::Scenario::Release { &cfg.scenario.release_windows } else { &[] },
+    );
     let link: serde_json::Value = std::fs::read_to_string(procs.join("link.json"))
         .ok()
         .and_then(|t| serde_json::from_str(&t).ok())

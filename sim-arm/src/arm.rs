@@ -162,6 +162,10 @@ pub struct ArmSim {
     /// The hand's force integrated at the physics rate since the start, N·s (base frame): what
     /// the operator pushed, exactly, however fast the grasp rings between two samples.
     hand_impulse: nalgebra::Vector3<f64>,
+    /// The work the hand's and the object's wrenches did on the tool since the start, J (all six
+    /// axes, at the physics rate).
+    hand_work: f64,
+    contact_work: f64,
     /// Physics steps where `M(q)` failed to factorise (never seen; counted, not hidden).
     pub faults: u64,
     /// A physics step's buffers (no allocation per step).
@@ -206,6 +210,8 @@ impl ArmSim {
             steps: 0,
             last_wrench: WorldWrench::default(),
             hand_impulse: nalgebra::Vector3::zeros(),
+            hand_work: 0.0,
+            contact_work: 0.0,
             faults: 0,
             ws,
             tau: DVector::zeros(n),
@@ -289,6 +295,13 @@ impl ArmSim {
         self.hand_impulse
     }
 
+    /// The work the hand's and the object's wrenches did on the tool since the start, J: force
+    /// times the tool point's velocity and moment times the tool's angular velocity, summed at
+    /// the physics rate (the twist the wrench was computed with).
+    pub fn port_work(&self) -> (f64, f64) {
+        (self.hand_work, self.contact_work)
+    }
+
     pub fn kinetic_energy(&self) -> f64 {
         self.dynamics.kinetic_energy(&self.q, &self.qd)
     }
@@ -347,6 +360,8 @@ impl ArmSim {
             let twist = Twist::from_stacked(tw.as_slice());
             self.last_wrench = self.world.wrench(self.time(), &pose, &twist);
             self.hand_impulse += self.last_wrench.hand.fixed_rows::<3>(0) * dt;
+            self.hand_work += self.last_wrench.hand.dot(&tw) * dt;
+            self.contact_work += self.last_wrench.contact.dot(&tw) * dt;
             let w = self.last_wrench.total();
             tau.gemv_tr(1.0, &self.ws.jac, &w, 1.0);
         }

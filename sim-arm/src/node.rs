@@ -38,7 +38,9 @@ pub struct ArmReport {
 /// velocity, the verdict's passivity observer. `hand_impulse_*`: the hand's force integrated at
 /// the physics rate (N·s, base frame), for eq. 16 against the physical input. `grasp`: 1 while
 /// the operator's hand holds the arm, 0 while it has let go (`Hand::releases`; 1 with no hand).
-pub const COLUMNS: [&str; 19] = [
+/// `hand_work`, `contact_work`: the work the hand's and the object's wrenches did on the tool
+/// since the start (J; force and moment, at the physics rate): the ports' ground truth.
+pub const COLUMNS: [&str; 21] = [
     "t",
     "hand_x",
     "hand_y",
@@ -58,6 +60,8 @@ pub const COLUMNS: [&str; 19] = [
     "hand_impulse_y",
     "hand_impulse_z",
     "grasp",
+    "hand_work",
+    "contact_work",
 ];
 
 #[derive(Debug, Clone)]
@@ -142,7 +146,7 @@ impl ArmNode {
     }
 
     /// The trace row for the newest sample ([`COLUMNS`]).
-    pub fn row(&mut self) -> [f64; 19] {
+    pub fn row(&mut self) -> [f64; 21] {
         let w = self.sim.world_wrench();
         let (h, c) = (w.hand, w.contact);
         let (pose, twist, kinetic) = self.sim.tool_and_energy();
@@ -154,6 +158,7 @@ impl ArmNode {
             self.sim.setpoint().iter().zip(q.iter()).zip(kq).map(|((s, q), k)| 0.5 * k * (s - q).powi(2)).sum();
         let stored = kinetic + spring;
         let i = self.sim.hand_impulse();
+        let work = self.sim.port_work();
         let t = self.sim.measurement().t;
         let grasp = match &self.sim.world.hand {
             Some(h) if h.released(t) => 0.0,
@@ -179,6 +184,8 @@ impl ArmNode {
             i.y,
             i.z,
             grasp,
+            work.0,
+            work.1,
         ]
     }
 

@@ -274,13 +274,15 @@ impl StationNode {
         self.event(Event::Pulled { t: now, pull });
         let step = self.station.last();
         // the joint controller's tool force, once per step: the station port's input and the trace's
-        let f_ctrl = crate::record::controller_force(&step.out, &self.tau, &self.kq);
-        // the port's physical work on loop b's estimate: the force the arm exerts at its tool
-        let f_port = match (self.b_on_observer, step.out.wrench_observer) {
-            (true, Some(w)) => -nalgebra::Vector3::new(w[0], w[1], w[2]),
-            _ => f_ctrl,
+        let w_ctrl = crate::record::controller_wrench(&step.out, &self.tau, &self.kq);
+        let f_ctrl: nalgebra::Vector3<f64> = w_ctrl.fixed_rows::<3>(0).into();
+        // the port's physical work on loop b's estimate: the wrench the arm exerts at its tool,
+        // force and moment
+        let w_port = match (self.b_on_observer, step.out.wrench_observer) {
+            (true, Some(w)) => -w,
+            _ => w_ctrl,
         };
-        let scale = self.port.update(self.tdpa.own_work, &f_port, &step.out.o1b_twist.v, &self.tau, &self.kq, dt);
+        let scale = self.port.update(self.tdpa.own_work, &w_port, &step.out.o1b_twist, &self.tau, &self.kq, dt);
         if let (Some((i, ff)), true) = (self.ff_b, self.cfg.teleop.passivity.stations()) {
             self.station.controller.loops[i].feed_forward = ff * scale;
         }

@@ -23,8 +23,16 @@ pub struct Measured<'a> {
 /// The force (N) the joint controller exerts at the tool, from the measured torques (with the
 /// step's Jacobian at the measured joints).
 pub fn controller_force(out: &itasc::ControllerOutput, tau: &DVector<f64>, kq: &DVector<f64>) -> Vector3<f64> {
-    let w = itasc::wrench::tool_wrench(&out.jacobian_real, kq, tau);
-    Vector3::new(w[0], w[1], w[2])
+    controller_wrench(out, tau, kq).fixed_rows::<3>(0).into()
+}
+
+/// The joint controller's wrench at the tool from `tau` (force, moment), arm base frame.
+pub fn controller_wrench(
+    out: &itasc::ControllerOutput,
+    tau: &DVector<f64>,
+    kq: &DVector<f64>,
+) -> nalgebra::Vector6<f64> {
+    itasc::wrench::tool_wrench(&out.jacobian_real, kq, tau)
 }
 
 /// Distance of a point from the fixture of a station's loop c (its constrained translations).

@@ -118,6 +118,31 @@ fn a_run_that_pushes_energy_into_the_operator_is_not_stable() {
     assert!(!s.stable() && s.energy.ports_returned_max_j > Stability::MAX_RETURNED_J, "{s:#?}");
 }
 
+/// `tr` with a column `name` of `f(t)` appended.
+fn with_column(tr: &Trace, name: &str, f: impl Fn(f64) -> f64) -> Trace {
+    let mut names = tr.names.clone();
+    names.push(name.to_string());
+    let mut out = Trace::new(names);
+    for r in &tr.rows {
+        let mut r = r.clone();
+        r.push(f(r[0]));
+        out.push(r);
+    }
+    out
+}
+
+#[test]
+fn energy_handed_back_through_the_hands_moment_is_not_stable() {
+    // the translation calm and passive; the simulator's port work (force and moment) shows the
+    // hand's wrist spring getting 0.2 J back over a second at 20 s, which translation alone misses
+    let tr = trace(30.0, calm(), |_, _, _| Vector3::zeros());
+    assert!(verdict(&tr).stable(), "the control: {:#?}", verdict(&tr));
+    let tr = with_column(&tr, "m_hand_work", |t| -0.2 * (t - 20.0).clamp(0.0, 1.0));
+    let s = verdict(&tr);
+    assert!((s.energy.operator_in_j + 0.2).abs() < 1e-9, "{s:#?}");
+    assert!(!s.stable() && (s.energy.ports_returned_max_j - 0.2).abs() < 1e-9, "{s:#?}");
+}
+
 #[test]
 fn a_nan_in_the_controller_or_the_trace_is_not_stable() {
     let mut tr = trace(10.0, calm(), pushing);

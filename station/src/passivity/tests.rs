@@ -3,7 +3,8 @@
 
 use super::*;
 use crate::config::TeleopSettings;
-use nalgebra::{DVector, Vector3};
+use itasc::Twist;
+use nalgebra::{DVector, Vector3, Vector6};
 use protocol::{PoseMsg, Role};
 
 const KE: f64 = 400.0;
@@ -97,8 +98,8 @@ fn the_station_port_by_hand() {
     // reference, not a change
     let s = p.update(
         0.01,
-        &Vector3::new(1.0, 0.0, 0.0),
-        &Vector3::new(-0.5, 0.0, 0.0),
+        &force(Vector3::new(1.0, 0.0, 0.0)),
+        &vel(Vector3::new(-0.5, 0.0, 0.0)),
         &DVector::from_vec(vec![2.0]),
         &kq,
         dt,
@@ -108,8 +109,8 @@ fn the_station_port_by_hand() {
     // the feed-forward fades by 0.03 / (0.2 · 1 J)
     let s = p.update(
         0.0,
-        &Vector3::new(2.0, 0.0, 0.0),
-        &Vector3::new(1.0, 0.0, 0.0),
+        &force(Vector3::new(2.0, 0.0, 0.0)),
+        &vel(Vector3::new(1.0, 0.0, 0.0)),
         &DVector::from_vec(vec![3.0]),
         &kq,
         dt,
@@ -118,14 +119,29 @@ fn the_station_port_by_hand() {
     // a deficit beyond the fade: no feed-forward at all
     let s = p.update(
         0.0,
-        &Vector3::new(10.0, 0.0, 0.0),
-        &Vector3::new(2.0, 0.0, 0.0),
+        &force(Vector3::new(10.0, 0.0, 0.0)),
+        &vel(Vector3::new(2.0, 0.0, 0.0)),
         &DVector::from_vec(vec![3.0]),
         &kq,
         dt,
     );
     assert!(close(p.margin, -0.23) && s == 0.0);
     // energy banked above the reservoir is not kept
-    p.update(5.0, &Vector3::zeros(), &Vector3::zeros(), &DVector::from_vec(vec![3.0]), &kq, dt);
+    p.update(5.0, &Vector6::zeros(), &Twist::zero(), &DVector::from_vec(vec![3.0]), &kq, dt);
     assert!(close(p.margin, 1.0) && p.scale == 1.0);
+    // a moment counts as a force does: the arm's 2 N·m about z turning at 0.5 rad/s with it
+    // hands the operator 0.01 J in a step
+    let mut p = StationPort::new(1.0);
+    let tau = DVector::from_vec(vec![0.0]);
+    let twist = Twist { v: Vector3::zeros(), w: Vector3::new(0.0, 0.0, 0.5) };
+    p.update(0.0, &Vector6::new(0.0, 0.0, 0.0, 0.0, 0.0, 2.0), &twist, &tau, &kq, dt);
+    assert!(close(p.margin, -0.01), "{}", p.margin);
+}
+
+fn force(f: Vector3<f64>) -> Vector6<f64> {
+    Vector6::new(f.x, f.y, f.z, 0.0, 0.0, 0.0)
+}
+
+fn vel(v: Vector3<f64>) -> Twist {
+    Twist { v, w: Vector3::zeros() }
 }
