@@ -12,7 +12,12 @@
 //!   each simulated tool within [`Stability::MAX_SEPARATION_M`] of its real tool and of its peer
 //!   (while both loops a are on and the engagement ramp is over).
 //! - **Oscillation**: the RMS of each tool's (real and simulated) distance from its own moving
-//!   average over `hand.period_s / 8`, per 1 s window (the operator's circles leave ~2 mm).
+//!   average over `hand.period_s / 8`, per 1 s window (the operator's circles leave ~2 mm). The
+//!   real tool's is judged on the arm simulator's own record (`*_tool_*`, base frame) where the
+//!   trace has it: it is live while a station is dead, whose own columns the merge holds at their
+//!   last value and which a restarted station writes in a teleoperation frame taken anew (a
+//!   32 mm step once, judged as a 6.2 mm oscillation). The RMS about a moving average does not
+//!   depend on the frame.
 //! - **Growth**, anywhere in the run: three windows rising in a row up to 3× the run's median
 //!   (and over 2 m/s², 40 % of the limit, or 3 mm).
 //! - **Finite**: every column of the trace but the fixture deviation (NaN without a fixture), and
@@ -42,7 +47,17 @@ pub struct Energy {
     pub channel_generated_j: f64,
     /// Energy the passivity controllers burnt, J.
     pub channel_dissipated_j: f64,
+    /// Rows with the master's loop a on but no fresh row of the slave's station (its
+    /// measurement time `s_meas_t` more than `STALE_ROWS` periods behind the row's): rows a
+    /// killed station never wrote, which the merge holds at their last value. Loop a's spring is
+    /// not observed there; it counts as a boundary term, as while the peer is gone.
+    #[serde(default)]
+    pub spring_unobserved_rows: usize,
 }
+
+/// How many periods behind the row's time a station's measurement may be and still count as
+/// its own row (the processes' rows are merged on time, a period or so apart).
+pub const STALE_ROWS: f64 = 3.0;
 
 #[derive(Debug, Clone, Serialize, Deserialize, Default)]
 pub struct Stability {
@@ -142,19 +157,33 @@ fn grows(ws: &[f64], floor: f64) -> bool {
     ws.windows(3).any(|w| w[0] < w[1] && w[1] < w[2] && w[2] > 3.0 * med && w[2] > floor)
 }
 
+/// Whether station `p`'s columns in row `k` are its own (its measurement time within
+/// `STALE_ROWS` periods of the row's): not a row it never wrote, which the merge holds.
+fn station_fresh(tr: &Trace, cfg: &TeleopConfig, p: &str, k: usize) -> bool {
+    tr.index(&format!("{p}_meas_t")).is_none_or(|c| tr.rows[k][0] - tr.rows[k][c] <= STALE_ROWS / cfg.rate_hz)
+}
+
 /// RMS of the distance from a centred moving average of `half` samples each side, per window,
-/// over the rows that are `settled`.
+/// over the rows whose whole average is `settled` (an average that spans a transient would
+/// judge the transient).
 fn oscillation(x: &[Vector3<f64>], settled: &[bool], half: usize, win: usize) -> Vec<f64> {
     if x.len() < 2 * half + 1 {
         return Vec::new();
     }
+    // unsettled rows before each row, for the window's count
+    let before: Vec<usize> = std::iter::once(0)
+        .chain(settled.iter().scan(0, |n, s| {
+            *n += usize::from(!s);
+            Some(*n)
+        }))
+        .collect();
     let mut sum: Vector3<f64> = x[..2 * half + 1].iter().sum();
     let mut res = Vec::with_capacity(x.len());
     for k in half..x.len() - half {
         if k > half {
             sum += x[k + half] - x[k - half - 1];
         }
-        if settled[k] {
+        if before[k + half + 1] == before[k - half] {
             res.push((x[k] - sum / (2 * half + 1) as f64).norm());
         }
     }
@@ -224,7 +253,18 @@ fn energy(tr: &Trace, cfg: &TeleopConfig) -> Energy {
         let spring = station::passivity::Coupling::of(&cfg.loops);
         // the master's spring is between its tool and the slave's in its frame (over s, rotated
         // back, less the clutch offset)
-        let (m, s, on) = (v3(tr, "m_sim"), crate::frames::slave_in_master(tr, cfg, "s_sim"), tr.col("m_peer_active"));
+        let (m, s, active) = (v3(tr, "m_sim"), crate::frames::slave_in_master(tr, cfg, "s_sim"), tr.col("m_peer_active"));
+        // the slave's station rows are fresh where its measurement time keeps up with the master's
+        let fresh = |k: usize| station_fresh(tr, cfg, "s", k);
+        let on: Vec<f64> = (0..t.len())
+            .map(|k| {
+                let on = active[k] > 0.0;
+                if on && !fresh(k) {
+                    e.spring_unobserved_rows += 1;
+                }
+                f64::from(u8::from(on && fresh(k)))
+            })
+            .collect();
         let (mut charged, mut h_prev) = (0.0, 0.0);
         for k in 0..t.len() {
             let h = spring.energy(&(m[k] - s[k]));
@@ -321,7 +361,11 @@ pub fn assess(tr: &Trace, cfg: &TeleopConfig) -> Stability {
     let speed = prefixes.iter().flat_map(|p| tr.col(&format!("{p}_speed_ratio")));
     s.max_joint_speed_ratio = speed.fold(0.0, |m: f64, v| if v.is_finite() { m.max(v) } else { f64::INFINITY });
     let (engaged, settled) = engagement(tr, cfg.supervision.ramp_s);
-    let settled_unscripted: Vec<bool> = scripted_hand(tr).iter().zip(&settled).map(|(h, s)| !h && *s).collect();
+    // rows a dead station never wrote (held by the merge) are not judged, nor the rows a moving
+    // average around them would span
+    let fresh: Vec<bool> = (0..tr.len()).map(|k| prefixes.iter().all(|p| station_fresh(tr, cfg, p, k))).collect();
+    let scripted = scripted_hand(tr);
+    let settled_unscripted: Vec<bool> = (0..tr.len()).map(|k| !scripted[k] && settled[k] && fresh[k]).collect();
     s.oscillation_judgeable = tr.len() >= 2 * half + win;
     let mut growing = false;
     let sims: Vec<Vec<Vector3<f64>>> = prefixes.iter().map(|p| v3(tr, &format!("{p}_sim"))).collect();
@@ -331,7 +375,8 @@ pub fn assess(tr: &Trace, cfg: &TeleopConfig) -> Stability {
         s.max_tool_accel_rms_mps2 = acc.iter().copied().fold(s.max_tool_accel_rms_mps2, f64::max);
         // growth toward the limit: past 40 % of it (a plateau at 1 m/s² under load is not growth)
         growing |= grows(&acc, 0.4 * Stability::MAX_ACCEL_RMS);
-        for (tool, x) in [("real", &real), ("sim", sim)] {
+        let arm = tr.has(&format!("{p}_tool_x")).then(|| v3(tr, &format!("{p}_tool")));
+        for (tool, x) in [("real", arm.as_ref().unwrap_or(&real)), ("sim", sim)] {
             let osc = oscillation(x, &settled_unscripted, half, win);
             s.oscillation_windows += osc.len();
             // over 3 mm: the operator's circles (and their ramp at the start) leave 2-2.5 mm;
@@ -342,6 +387,9 @@ pub fn assess(tr: &Trace, cfg: &TeleopConfig) -> Stability {
                 s.oscillation_max_m = m;
                 s.oscillation_tool = format!("{p}_{tool}");
             }
+        }
+        // the excursion in the teleoperation frame: the station's columns
+        for x in [&real, sim] {
             s.excursion_max_m = x.iter().map(|v| v.norm()).fold(s.excursion_max_m, f64::max);
         }
         s.separation_max_m = real.iter().zip(sim).map(|(a, b)| (a - b).norm()).fold(s.separation_max_m, f64::max);

@@ -257,3 +257,80 @@ fn a_step_right_after_the_hand_lets_go_is_not_an_oscillation() {
     let s = verdict(&with_grasp(10.0));
     assert!(s.oscillation_max_m > 0.005 && !s.stable(), "released at 10 s, the step at 20 s: {s:#?}");
 }
+
+/// `tr` with the slave station's columns (`s_meas_t`, `s_real_*`, `s_sim_*`) held at their value
+/// at `from` up to `to`: rows a killed station never wrote, as the merge fills them; with
+/// `advance_clock` its measurement time keeps up (a slave that wrote them and held still).
+fn slave_held(tr: &Trace, from: f64, to: f64, advance_clock: bool) -> Trace {
+    rebased(&slave_held_only(tr, from, to, advance_clock), to, Vector3::zeros())
+}
+
+/// `tr` with the slave station's positions from `from` on shifted by `by`: a restarted station
+/// that took its teleoperation frame anew.
+fn rebased(tr: &Trace, from: f64, by: Vector3<f64>) -> Trace {
+    let mut out = Trace::new(tr.names.clone());
+    for r in &tr.rows {
+        let mut r = r.clone();
+        for (i, n) in tr.names.iter().enumerate() {
+            if r[0] >= from && (n.starts_with("s_real_") || n.starts_with("s_sim_")) && !n.contains("_v_") {
+                r[i] += by[["x", "y", "z"].iter().position(|a| n.ends_with(a)).unwrap()];
+            }
+        }
+        out.push(r);
+    }
+    out
+}
+
+fn slave_held_only(tr: &Trace, from: f64, to: f64, advance_clock: bool) -> Trace {
+    let cols: Vec<usize> = (0..tr.names.len())
+        .filter(|i| {
+            let n = &tr.names[*i];
+            (n == "s_meas_t" && !advance_clock) || n.starts_with("s_real_") || n.starts_with("s_sim_")
+        })
+        .collect();
+    let mut out = Trace::new(tr.names.clone());
+    let mut held: Option<Vec<f64>> = None;
+    for r in &tr.rows {
+        let mut r = r.clone();
+        if r[0] >= from && r[0] < to {
+            let h = held.get_or_insert_with(|| r.clone());
+            cols.iter().for_each(|c| r[*c] = h[*c]);
+        }
+        out.push(r);
+    }
+    out
+}
+
+#[test]
+fn rows_a_killed_slave_never_wrote_are_not_energy_handed_back() {
+    // loop a on but for 10.5-12.8 s (the watchdog's verdict on the killed slave and its restart);
+    // the slave's station rows lost from 10.0 s, held by the merge until it writes again at 12.8 s
+    let active = |t: f64| f64::from(u8::from(!(10.5..12.8).contains(&t)));
+    let tr = with_column(&trace(30.0, calm(), pushing), "m_peer_active", active);
+    // (the held rows jump when the slave writes again: the oscillation check sees that jump, the
+    // energy must not see a spring)
+    let s = verdict(&slave_held(&tr, 10.0, 12.8, false));
+    assert!(s.energy.ports_returned_max_j < 1e-9, "{s:#?}");
+    // 10.0-10.5 s with loop a on, less the first 3 periods (10.00-10.03 s) that still count as fresh
+    assert_eq!(s.energy.spring_unobserved_rows, 46, "{s:#?}");
+    // the control: the slave's station writing its rows but its tool held still while the master
+    // moves on is loop a's spring stretched with no port's work: 20 mm, about 0.08 J at Ke = 400
+    let s = verdict(&slave_held(&tr, 10.0, 12.8, true));
+    assert!(s.energy.ports_returned_max_j > 0.05, "{s:#?}");
+    assert_eq!(s.energy.spring_unobserved_rows, 0);
+}
+
+#[test]
+fn a_restarted_slave_in_a_frame_taken_anew_is_not_an_oscillation() {
+    // the kill of the test above, and the restarted slave's columns 32 mm off (its frame anew);
+    // loop a's spring: the master re-indexes on the rejoin, so the pair agrees again
+    let active = |t: f64| f64::from(u8::from(!(10.5..12.8).contains(&t)));
+    let tr = with_column(&trace(30.0, calm(), pushing), "m_peer_active", active);
+    let by = Vector3::new(-0.032, -0.005, 0.0);
+    let s = verdict(&rebased(&slave_held_only(&tr, 10.0, 12.8, false), 12.8, by));
+    assert!(s.oscillation_max_m < 0.003 && s.oscillation_windows > 0, "{s:#?}");
+    // the control: the same step in rows the slave did write, away from the rejoin's ramp, is
+    // judged, and it is no calm run
+    let s = verdict(&rebased(&tr, 20.0, by));
+    assert!(s.oscillation_max_m > Stability::MAX_OSCILLATION_M, "{s:#?}");
+}
