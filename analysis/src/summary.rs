@@ -36,6 +36,12 @@ pub struct LoopFigures {
     pub period_jitter_us_p99: f64,
     pub period_jitter_us_max: f64,
     pub overruns: u64,
+    /// Trace rows the process's writer thread had no room for (dropped, counted).
+    #[serde(default)]
+    pub trace_rows_dropped: u64,
+    /// Cycles the station spent `Overloaded` (the host not keeping up: loop a out, holding).
+    #[serde(default)]
+    pub overloaded_cycles: u64,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub meas_to_setpoint_us_p50: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -55,6 +61,8 @@ impl LoopFigures {
             period_jitter_us_p99: t.period_jitter_us_p99,
             period_jitter_us_max: t.period_jitter_us_max,
             overruns: t.overruns,
+            trace_rows_dropped: t.trace_rows_dropped,
+            overloaded_cycles: t.overloaded_cycles,
             meas_to_setpoint_us_p50: arm.then_some(t.meas_to_setpoint_us_p50),
             meas_to_setpoint_us_p99: arm.then_some(t.meas_to_setpoint_us_p99),
             pose_age_us_p50: (!arm).then_some(t.pose_age_us_p50),

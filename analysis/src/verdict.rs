@@ -253,7 +253,8 @@ fn energy(tr: &Trace, cfg: &TeleopConfig) -> Energy {
         let spring = station::passivity::Coupling::of(&cfg.loops);
         // the master's spring is between its tool and the slave's in its frame (over s, rotated
         // back, less the clutch offset)
-        let (m, s, active) = (v3(tr, "m_sim"), crate::frames::slave_in_master(tr, cfg, "s_sim"), tr.col("m_peer_active"));
+        let (m, s, active) =
+            (v3(tr, "m_sim"), crate::frames::slave_in_master(tr, cfg, "s_sim"), tr.col("m_peer_active"));
         // the slave's station rows are fresh where its measurement time keeps up with the master's
         let fresh = |k: usize| station_fresh(tr, cfg, "s", k);
         let on: Vec<f64> = (0..t.len())

@@ -177,6 +177,8 @@ pub enum StationMode {
     Engaged,
     /// The clutch is pressed here or (at the slave) at the master.
     Clutched,
+    /// The host cannot keep up (too many overrun periods): loop a out, the slave holding still.
+    Overloaded,
 }
 
 /// What a station is doing, published at 1 Hz and on every change of its mode.
@@ -230,6 +232,11 @@ pub struct LoopTiming {
     pub meas_to_setpoint_us_p99: f64,
     pub pose_age_us_p50: f64,
     pub pose_age_us_p99: f64,
+    /// Trace rows the process's trace writer had no room for (dropped and counted, never waited
+    /// for by the loop).
+    pub trace_rows_dropped: u64,
+    /// Cycles the station spent `Overloaded` (its driver found the host not keeping up).
+    pub overloaded_cycles: u64,
 }
 
 /// When a run starts and how long it lasts: the same in every process's configuration file.

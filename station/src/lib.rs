@@ -11,6 +11,7 @@ pub mod mapping;
 pub mod mediation;
 pub mod mode;
 pub mod node;
+pub mod overload;
 pub mod passivity;
 pub mod playout;
 pub mod ports;

@@ -27,6 +27,13 @@
 //!   takes its clutch offset anew at the next engagement (`Alone { retake_offset }`), so that
 //!   neither arm jumps.
 //!
+//! - **Overloaded**: the host cannot keep up (the driver measured more than
+//!   `supervision.overload_share` of its periods overrun over `overload_window_s`,
+//!   [`crate::supervise::OverloadMeter`]). Loop a is out, as when alone: the slave holds still, the
+//!   master is backdrivable on its own. No loss is counted. When the host has kept up again for
+//!   `overload_recover_s` the station is `Alone` (the master re-indexing as after a loss) and
+//!   engages through the ramp. A pressed clutch wins over it.
+//!
 //! Every decision about engagement, hold, clutch and the watchdog is made in [`next`]; the node
 //! only feeds it events and does what the mode says. The node sends a status on every change.
 
@@ -39,6 +46,7 @@ pub enum Mode {
     Engaging { since: f64 },
     Engaged { since: f64 },
     Clutched { own: bool, peer: bool },
+    Overloaded,
 }
 
 /// What the machine reacts to.
@@ -52,6 +60,8 @@ pub enum Event {
     /// After the controller ran at time `t`: loop a's pull on the simulated tool (m/s), if it
     /// was active.
     Pulled { t: f64, pull: Option<f64> },
+    /// The driver's verdict on the host: it cannot keep up (`overloaded`), or it can again.
+    Host { overloaded: bool },
 }
 
 /// What the node has to do because of a transition, besides following the new mode.
@@ -96,6 +106,7 @@ impl Mode {
             Mode::Engaging { .. } => protocol::StationMode::Engaging,
             Mode::Engaged { .. } => protocol::StationMode::Engaged,
             Mode::Clutched { .. } => protocol::StationMode::Clutched,
+            Mode::Overloaded => protocol::StationMode::Overloaded,
         }
     }
 
@@ -131,6 +142,16 @@ pub fn next(mode: Mode, event: Event, cfg: &ModeConfig) -> (Mode, Actions) {
     let none = Actions::default();
     let master = cfg.role == Role::Master;
     match (mode, event) {
+        // the host: out of any mode but the clutch's, back through `Alone`
+        (Mode::Clutched { .. }, Event::Host { .. }) => (mode, none),
+        (Mode::Overloaded, Event::Host { overloaded: false }) => {
+            (Mode::Alone { retake_offset: master && cfg.reindex_on_rejoin }, none)
+        }
+        (_, Event::Host { overloaded: true }) => (Mode::Overloaded, none),
+        (m, Event::Host { overloaded: false }) => (m, none),
+        (Mode::Overloaded, Event::Link { .. } | Event::Pulled { .. } | Event::Clutch { pressed: false }) => {
+            (mode, none)
+        }
         // the clutch here
         (Mode::Clutched { peer, .. }, Event::Clutch { pressed: true }) => (Mode::Clutched { own: true, peer }, none),
         (_, Event::Clutch { pressed: true }) => (Mode::Clutched { own: true, peer: false }, none),

@@ -46,6 +46,8 @@ pub struct StationNode {
     mode: Mode,
     mode_cfg: ModeConfig,
     mode_changed: bool,
+    /// The driver's newest word on the host (an `Event::Host` on each change).
+    overloaded: bool,
     channel: Channel<PoseMsg>,
     tdpa: Tdpa,
     port: StationPort,
@@ -114,6 +116,7 @@ impl StationNode {
                 reindex_on_rejoin: cfg.supervision.rejoin_reindex,
             },
             mode_changed: false,
+            overloaded: false,
             channel: Channel::new(cfg.channel),
             tdpa: Tdpa::new(cfg.teleop, cfg.coupling),
             mediator: Mediator::new(cfg.teleop.delay, cfg.coupling),
@@ -190,6 +193,12 @@ impl StationNode {
         tick.peer_stamp = None;
         if let Some(c) = inp.clutch {
             self.event(Event::Clutch { pressed: c.clutched });
+        }
+        // every tick while overloaded (a clutch released meanwhile must not engage), and once
+        // when it is over
+        if inp.overloaded || self.overloaded {
+            self.overloaded = inp.overloaded;
+            self.event(Event::Host { overloaded: inp.overloaded });
         }
         for (msg, at) in inp.peer_poses {
             self.report.poses_received += 1;

@@ -44,7 +44,13 @@ impl Inbox {
 
     /// The node's inputs: this inbox and the newest measurement with its arrival time.
     pub fn inputs<'a>(&'a self, measurement: Option<(&'a JointMeasurement, f64)>) -> Inputs<'a> {
-        Inputs { measurement, peer_poses: &self.poses, poses_rejected: self.rejected, clutch: self.clutch }
+        Inputs {
+            measurement,
+            peer_poses: &self.poses,
+            poses_rejected: self.rejected,
+            clutch: self.clutch,
+            overloaded: false,
+        }
     }
 }
 

@@ -38,6 +38,12 @@ pub struct Supervision {
     pub hold_damping_n_s_per_m: f64,
     /// After a loss, the master re-indexes on the rejoin (`crate::mode`).
     pub rejoin_reindex: bool,
+    /// The host is overloaded when more than this share of the periods over the last
+    /// `overload_window_s` overran, and has recovered after `overload_recover_s` at or below
+    /// half of it ([`crate::overload::OverloadMeter`]; 0: never). Real time only.
+    pub overload_share: f64,
+    pub overload_window_s: f64,
+    pub overload_recover_s: f64,
 }
 
 impl Default for Supervision {
@@ -50,6 +56,9 @@ impl Default for Supervision {
             ramp_max_speed: 0.05,
             hold_damping_n_s_per_m: 80.0,
             rejoin_reindex: true,
+            overload_share: 0.05,
+            overload_window_s: 0.5,
+            overload_recover_s: 2.0,
         }
     }
 }
@@ -63,6 +72,15 @@ impl Supervision {
         positive("supervision.ramp_max_speed", self.ramp_max_speed)?;
         non_negative("supervision.extrapolate_s", self.extrapolate_s)?;
         non_negative("supervision.hold_damping_n_s_per_m", self.hold_damping_n_s_per_m)?;
+        non_negative("supervision.overload_share", self.overload_share)?;
+        if self.overload_share > 1.0 {
+            return Err(itasc::Invalid::new(
+                "supervision.overload_share",
+                format!("is a share of the periods, at most 1, got {}", self.overload_share),
+            ));
+        }
+        positive("supervision.overload_window_s", self.overload_window_s)?;
+        non_negative("supervision.overload_recover_s", self.overload_recover_s)?;
         non_negative("supervision.ramp_s", self.ramp_s)
     }
 }

@@ -71,12 +71,11 @@ pub fn run(
         k = (k + 1).max(due);
         crate::timing::sleep_until_unix(clock.epoch_unix + k as f64 * period);
     }
-    if let Some(f) = file.as_mut() {
-        f.finish();
-    }
+    let trace_rows_dropped = file.as_mut().map_or(0, TraceFile::finish);
     let mut report = node.report();
     report.setpoints_rejected = sp_inbox.rejected();
     report.interrupted = end > 0.0 && clock.now() < end;
     report.timing = meter.figures(Some(&meas_to_setpoint), None);
+    report.timing.trace_rows_dropped = trace_rows_dropped;
     Ok(report)
 }

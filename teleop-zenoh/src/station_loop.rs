@@ -2,7 +2,7 @@
 //! ports the Zenoh ones ([`ZenohPorts`]). Reads the newest arm measurement and then the peer
 //! poses that arrived (in that order, so a pose
 //! published before a measurement is seen with it), ticks the node, sends what it produced, and
-//! streams the trace row to its file. Wakes on the arm's measurement (the subscriber's
+//! hands the trace row to its file's writer thread. Wakes on the arm's measurement (the subscriber's
 //! [`crate::net::Signal`]), not on a polling sleep, and measures its period jitter, the
 //! measurements it missed, and the age of the peer poses it used ([`crate::timing`]).
 
@@ -45,6 +45,9 @@ pub fn run(
     let wait = Duration::from_secs_f64(period);
     let (mut seen, mut last_seq) = (0u64, None::<u64>);
     let mut tick = Tick::default();
+    // the host keeping up: overrun periods over a window (`Mode::Overloaded` while it is not)
+    let mut overload = station::overload::OverloadMeter::new(&cfg.supervision, cfg.rate_hz);
+    let (mut overloaded, mut overloaded_cycles) = (false, 0u64);
     let end = cfg.run.duration_s;
     while !shutdown.load(Ordering::Relaxed) && (end <= 0.0 || clock.now() < end) {
         seen = joints.arrivals.wait_past(seen, wait);
@@ -52,7 +55,10 @@ pub fn run(
         let meas = joints.read();
         inbox.fill(&mut ports);
         let started = Instant::now();
-        node.tick_into(now, inbox.inputs(meas.as_ref().map(|(m, a)| (m, *a))), &mut tick);
+        let mut inputs = inbox.inputs(meas.as_ref().map(|(m, a)| (m, *a)));
+        inputs.overloaded = overloaded;
+        node.tick_into(now, inputs, &mut tick);
+        overloaded_cycles += u64::from(overloaded);
         if let Some(sp) = &tick.setpoint {
             let us = started.elapsed().as_secs_f64() * 1e6;
             step_us.record(us);
@@ -64,6 +70,22 @@ pub fn run(
             let wall = started_at.elapsed().as_secs_f64();
             meter.cycle(wall, skipped);
             window.cycle(wall, skipped, now);
+            let was = overloaded;
+            overloaded = overload.cycle(wall, skipped);
+            if overloaded != was {
+                let share = 100.0 * overload.share();
+                if overloaded {
+                    tracing::warn!(
+                        t = now,
+                        "the host is not keeping up ({share:.1} % of periods overran): loop a out, holding"
+                    );
+                } else {
+                    tracing::warn!(
+                        t = now,
+                        "the host keeps up again ({share:.1} % overran): re-engaging through the ramp"
+                    );
+                }
+            }
             if let Some(stamp) = tick.peer_stamp {
                 // from the peer's publication: a pose is stamped for one period after it
                 pose_age.record((now - (stamp - period)) * 1e6);
@@ -71,6 +93,8 @@ pub fn run(
         }
         if let Some(s) = tick.status.as_mut() {
             s.timing = meter.figures(None, Some(&pose_age));
+            s.timing.trace_rows_dropped = file.as_ref().map_or(0, TraceFile::dropped);
+            s.timing.overloaded_cycles = overloaded_cycles;
         }
         deliver(&mut ports, now, &tick).unwrap_or_else(|e| tracing::warn!("{e}"));
         if let Some(row) = &tick.row {
@@ -83,15 +107,15 @@ pub fn run(
             }
         }
     }
-    if let Some(f) = file.as_mut() {
-        f.finish();
-    }
+    let trace_rows_dropped = file.as_mut().map_or(0, TraceFile::finish);
     let mut report = node.report();
     report.poses_rejected = ports.poses_rejected();
     report.measurements_rejected = joints.measurements.rejected();
     report.step_us_p50 = step_us.percentile(0.5);
     report.step_us_p99 = step_us.percentile(0.99);
     report.timing = meter.figures(None, Some(&pose_age));
+    report.timing.trace_rows_dropped = trace_rows_dropped;
+    report.timing.overloaded_cycles = overloaded_cycles;
     report.interrupted = end > 0.0 && clock.now() < end;
     tracing::info!(role = role.name(), cycles = report.cycles, "station stopped");
     Ok(report)

@@ -154,6 +154,9 @@ impl PeriodMeter {
             meas_to_setpoint_us_p99: p(meas_to_setpoint, 0.99),
             pose_age_us_p50: p(pose_age, 0.5),
             pose_age_us_p99: p(pose_age, 0.99),
+            // the trace writer's count, filled in by the loop that owns it
+            trace_rows_dropped: 0,
+            overloaded_cycles: 0,
         }
     }
 }

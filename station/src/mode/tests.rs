@@ -12,6 +12,7 @@ const ENGAGED: Mode = Mode::Engaged { since: 10.0 };
 const CL_OWN: Mode = Mode::Clutched { own: true, peer: false };
 const CL_PEER: Mode = Mode::Clutched { own: false, peer: true };
 const CL_BOTH: Mode = Mode::Clutched { own: true, peer: true };
+const OVER: Mode = Mode::Overloaded;
 
 const PRESS: Event = Event::Clutch { pressed: true };
 const RELEASE: Event = Event::Clutch { pressed: false };
@@ -29,9 +30,12 @@ const PULL_LATE_HIGH: Event = Event::Pulled { t: 12.2, pull: Some(0.2) };
 const PULL_RISEN: Event = Event::Pulled { t: 12.5, pull: Some(0.2) };
 const PULL_TWO_RAMPS: Event = Event::Pulled { t: 14.0, pull: Some(5.0) };
 const PULL_NONE: Event = Event::Pulled { t: 12.5, pull: None };
+/// The driver's word on the host.
+const HOST_BAD: Event = Event::Host { overloaded: true };
+const HOST_OK: Event = Event::Host { overloaded: false };
 
-const MODES: [Mode; 7] = [ALONE, ALONE_R, ENGAGING, ENGAGED, CL_OWN, CL_PEER, CL_BOTH];
-const EVENTS: [Event; 12] = [
+const MODES: [Mode; 8] = [ALONE, ALONE_R, ENGAGING, ENGAGED, CL_OWN, CL_PEER, CL_BOTH, OVER];
+const EVENTS: [Event; 14] = [
     PRESS,
     RELEASE,
     PRESENT,
@@ -44,6 +48,8 @@ const EVENTS: [Event; 12] = [
     PULL_RISEN,
     PULL_TWO_RAMPS,
     PULL_NONE,
+    HOST_BAD,
+    HOST_OK,
 ];
 
 const NONE: Actions = Actions { take_offset: false, lost: false };
@@ -55,6 +61,14 @@ fn expected(mode: Mode, event: Event) -> [(Mode, Actions); 2] {
     let new_at = |t: f64| Mode::Engaging { since: t };
     let both = |x: (Mode, Actions)| [x, x];
     match (mode, event) {
+        // the host: the clutch wins; otherwise out at once, and back through `Alone` (the master
+        // re-indexing), the link and loop a's pull ignored meanwhile; no loss counted
+        (Mode::Clutched { .. }, HOST_BAD | HOST_OK) => both((mode, NONE)),
+        (OVER, HOST_OK) => [(ALONE_R, NONE), (ALONE, NONE)],
+        (_, HOST_BAD) => both((OVER, NONE)),
+        (m, HOST_OK) => both((m, NONE)),
+        (OVER, PRESS) => both((CL_OWN, NONE)),
+        (OVER, _) => both((OVER, NONE)),
         (_, PRESS) if matches!(mode, Mode::Clutched { peer: true, .. }) => both((CL_BOTH, NONE)),
         (_, PRESS) => both((CL_OWN, NONE)),
         (CL_OWN, RELEASE) => [(ALONE_R, NONE), (ALONE, NONE)],
@@ -98,7 +112,7 @@ fn every_event_in_every_mode() {
             rows += 2;
         }
     }
-    assert_eq!(rows, 168);
+    assert_eq!(rows, 224);
 }
 
 #[test]
@@ -131,9 +145,12 @@ fn no_ramp_engages_uncapped_and_the_ramp_reports_progress() {
 fn the_wire_names_and_the_flags() {
     use protocol::StationMode as W;
     let wire: Vec<W> = MODES.iter().map(|m| m.wire()).collect();
-    assert_eq!(wire, [W::Alone, W::Alone, W::Engaging, W::Engaged, W::Clutched, W::Clutched, W::Clutched]);
+    assert_eq!(
+        wire,
+        [W::Alone, W::Alone, W::Engaging, W::Engaged, W::Clutched, W::Clutched, W::Clutched, W::Overloaded]
+    );
     let follows: Vec<bool> = MODES.iter().map(|m| m.follows()).collect();
-    assert_eq!(follows, [false, false, true, true, false, false, false]);
+    assert_eq!(follows, [false, false, true, true, false, false, false, false]);
     let own: Vec<bool> = MODES.iter().map(|m| m.own_clutch()).collect();
-    assert_eq!(own, [false, false, false, false, true, false, true]);
+    assert_eq!(own, [false, false, false, false, true, false, true, false]);
 }

@@ -35,6 +35,9 @@ pub struct Inputs<'a> {
     pub poses_rejected: u64,
     /// The newest clutch command that arrived since the last tick.
     pub clutch: Option<ClutchCmd>,
+    /// The driver finds the host not keeping up ([`crate::overload::OverloadMeter`]; always
+    /// false in virtual time).
+    pub overloaded: bool,
 }
 
 /// What one tick produced; the driver sends each part that is there.

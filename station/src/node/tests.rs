@@ -88,7 +88,16 @@ fn the_first_engagement_is_speed_capped() {
         let m = meas(k + 1, t, &q0);
         // the master's tool 5 cm away from the first cycle on
         let peer = [(peer_at(k + 1, t, 0.05), t)];
-        let tick = n.tick(t, Inputs { measurement: Some((&m, t)), peer_poses: &peer, poses_rejected: 0, clutch: None });
+        let tick = n.tick(
+            t,
+            Inputs {
+                measurement: Some((&m, t)),
+                peer_poses: &peer,
+                poses_rejected: 0,
+                clutch: None,
+                overloaded: false,
+            },
+        );
         let p = tick.pose.unwrap().p;
         if let Some(q) = prev {
             let d = ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt();
@@ -111,7 +120,16 @@ fn without_its_peer_the_slave_holds_its_setpoint() {
         q[1] += 0.001 * (t * 3.0).sin(); // the arm moves a little
         let m = meas(k + 1, t, &q);
         let peer = if t < 1.0 { vec![(peer_at(k + 1, t, 0.0), t)] } else { vec![] };
-        let tick = n.tick(t, Inputs { measurement: Some((&m, t)), peer_poses: &peer, poses_rejected: 0, clutch: None });
+        let tick = n.tick(
+            t,
+            Inputs {
+                measurement: Some((&m, t)),
+                peer_poses: &peer,
+                poses_rejected: 0,
+                clutch: None,
+                overloaded: false,
+            },
+        );
         let sp = tick.setpoint.unwrap().q;
         if t > 1.3 {
             // the peer is gone (0.2 s timeout): the setpoint is the arm's joints at the loss, constant
@@ -156,4 +174,42 @@ fn the_clutch_holds_the_slave_and_is_reported() {
     let m3 = meas(3, 0.02, &q0);
     n.tick(0.02, Inputs { measurement: Some((&m3, 0.02)), peer_poses: &[(p, 0.02)], ..Default::default() });
     assert!(n.station.holding(), "the master let go first");
+}
+
+#[test]
+fn an_overloaded_host_holds_the_slave_and_re_engages_through_the_ramp() {
+    let mut n = slave();
+    let q0 = StationArm::paper(Side::Right).q0;
+    let mut last = None;
+    let mut modes = vec![];
+    for k in 0..600u64 {
+        let t = k as f64 * 0.01;
+        let mut q = q0.clone();
+        q[1] += 0.001 * (t * 3.0).sin(); // the arm moves a little
+        let m = meas(k + 1, t, &q);
+        // the master stays present throughout; the host is overloaded from 2 s to 3 s
+        let peer = [(peer_at(k + 1, t, 0.0), t)];
+        let overloaded = (2.0..3.0).contains(&t);
+        let tick = n.tick(
+            t,
+            Inputs { measurement: Some((&m, t)), peer_poses: &peer, poses_rejected: 0, clutch: None, overloaded },
+        );
+        if modes.last() != Some(&n.mode().wire()) {
+            modes.push(n.mode().wire());
+        }
+        let sp = tick.setpoint.unwrap().q;
+        if overloaded && t > 2.05 {
+            // loop a out: the setpoint is the arm's joints at the overload, constant
+            if let Some(prev) = &last {
+                assert_eq!(&sp, prev, "constant setpoint while overloaded at t = {t}");
+            }
+            last = Some(sp);
+            assert!(n.station.holding() && !n.mode().follows());
+        }
+    }
+    use protocol::StationMode as W;
+    // the first ramp (2 s) cut by the overload, then `Alone` and at once, within the same tick,
+    // the ramp again (the peer is there), and engaged after it
+    assert_eq!(modes, [W::Engaging, W::Overloaded, W::Engaging, W::Engaged], "{modes:?}");
+    assert_eq!(n.report().peer_losses, 0, "an overload is not a loss");
 }

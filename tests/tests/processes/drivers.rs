@@ -40,8 +40,16 @@ fn in_memory_and_zenoh_drivers_give_the_same_setpoints() {
         arm.tick(t);
         let (m, at) = arm.read().unwrap();
         let p = peer(k, t);
-        let tick = node
-            .tick(t, Inputs { measurement: Some((&m, at)), peer_poses: &[(p, t)], poses_rejected: 0, clutch: None });
+        let tick = node.tick(
+            t,
+            Inputs {
+                measurement: Some((&m, at)),
+                peer_poses: &[(p, t)],
+                poses_rejected: 0,
+                clutch: None,
+                overloaded: false,
+            },
+        );
         let sp = tick.setpoint.expect("a step per measurement");
         arm.write(&sp).unwrap();
         want.push(sp.q);
