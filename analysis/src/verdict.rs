@@ -24,40 +24,11 @@
 //!   no cycle whose controller output was not finite (the simulated robot would hold it).
 
 use crate::series::{percentile, v3};
+pub use energy::{Energy, STALE_PERIODS};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use setup::config::TeleopConfig;
 use station::trace::Trace;
-
-#[derive(Debug, Clone, Serialize, Deserialize, Default)]
-pub struct Energy {
-    /// Work the operator's hand did on the master's real tool, J: force and moment, summed by the
-    /// simulator at its physics rate (the arm trace's `hand_work`).
-    pub operator_in_j: f64,
-    /// Work the object did on the slave's real tool (negative: the slave pushed into it), J
-    /// (`contact_work`).
-    pub environment_in_j: f64,
-    /// The largest drop of what the ports put in, less what the teleoperator stores (both arms'
-    /// kinetic and joint-spring energy, loop a's spring `½ Ke |Δx|²` between the simulated tools),
-    /// below its running maximum, J.
-    pub ports_returned_max_j: f64,
-    /// Energy the channel delivered minus what the stations put in, both stations (J; > 0: the
-    /// delayed channel generated it). A diagnostic: passivity of the channel is sufficient for
-    /// stability, not necessary.
-    pub channel_generated_j: f64,
-    /// Energy the passivity controllers burnt, J.
-    pub channel_dissipated_j: f64,
-    /// Rows with the master's loop a on but no fresh row of the slave's station (its
-    /// measurement time `s_meas_t` more than `STALE_ROWS` periods behind the row's): rows a
-    /// killed station never wrote, which the merge holds at their last value. Loop a's spring is
-    /// not observed there; it counts as a boundary term, as while the peer is gone.
-    #[serde(default)]
-    pub spring_unobserved_rows: usize,
-}
-
-/// How many periods behind the row's time a station's measurement may be and still count as
-/// its own row (the processes' rows are merged on time, a period or so apart).
-pub const STALE_ROWS: f64 = 3.0;
 
 #[derive(Debug, Clone, Serialize, Deserialize, Default)]
 pub struct Stability {
@@ -157,10 +128,12 @@ fn grows(ws: &[f64], floor: f64) -> bool {
     ws.windows(3).any(|w| w[0] < w[1] && w[1] < w[2] && w[2] > 3.0 * med && w[2] > floor)
 }
 
-/// Whether station `p`'s columns in row `k` are its own (its measurement time within
-/// `STALE_ROWS` periods of the row's): not a row it never wrote, which the merge holds.
-fn station_fresh(tr: &Trace, cfg: &TeleopConfig, p: &str, k: usize) -> bool {
-    tr.index(&format!("{p}_meas_t")).is_none_or(|c| tr.rows[k][0] - tr.rows[k][c] <= STALE_ROWS / cfg.rate_hz)
+/// Per row, whether station `p`'s columns are its own (its measurement time within
+/// `STALE_PERIODS` periods of the row's): not a row it never wrote, which the merge holds at its
+/// last value. All true without the station's `*_meas_t`.
+fn fresh_rows(tr: &Trace, cfg: &TeleopConfig, p: &str) -> Vec<bool> {
+    let Some(c) = tr.index(&format!("{p}_meas_t")) else { return vec![true; tr.len()] };
+    tr.rows.iter().map(|r| r[0] - r[c] <= STALE_PERIODS / cfg.rate_hz).collect()
 }
 
 /// RMS of the distance from a centred moving average of `half` samples each side, per window,
@@ -201,106 +174,6 @@ fn accel_windows(pos: &[Vector3<f64>], t: &[f64], win: usize) -> Vec<f64> {
         })
         .collect();
     acc.chunks(win).filter(|c| c.len() * 2 >= win).map(rms).collect()
-}
-
-fn energy(tr: &Trace, cfg: &TeleopConfig) -> Energy {
-    let t = tr.col("t");
-    let mut e = Energy::default();
-    // the arm's own record: the world's force on the tool and the tool's velocity, both in the
-    // arm's base frame, live even while its station is dead
-    // The work each port did since the first row, J: the simulator's own sum at the physics rate,
-    // force and moment (`*_hand_work`, `*_contact_work`), or else force times the tool point's
-    // velocity on the rows (translation only: a trace from before those columns)
-    let port = |p: &str, force: &str| -> Vec<f64> {
-        let work = format!("{p}_{force}_work");
-        if tr.has(&work) {
-            let w = tr.col(&work);
-            let w0 = w.first().copied().unwrap_or(0.0);
-            return w.iter().map(|w| w - w0).collect();
-        }
-        if !tr.has(&format!("{p}_{force}_x")) || !tr.has(&format!("{p}_tool_vx")) {
-            return vec![0.0; t.len()];
-        }
-        let f = v3(tr, &format!("{p}_{force}"));
-        let (vx, vy, vz) =
-            (tr.col(&format!("{p}_tool_vx")), tr.col(&format!("{p}_tool_vy")), tr.col(&format!("{p}_tool_vz")));
-        let mut sum = 0.0;
-        (0..t.len())
-            .map(|k| {
-                if k > 0 {
-                    sum += f[k].dot(&Vector3::new(vx[k], vy[k], vz[k])) * (t[k] - t[k - 1]);
-                }
-                sum
-            })
-            .collect()
-    };
-    let w_op = port("m", "hand");
-    let w_env = port("s", "contact");
-    // what the teleoperator stores and may hand back without generating it: both arms' motion
-    // and joint springs, and loop a's spring between the simulated tools (the fixture holds the
-    // slave while the master moves across it)
-    let mut stored = vec![0.0; t.len()];
-    for p in ["m", "s"] {
-        if tr.has(&format!("{p}_stored")) {
-            stored.iter_mut().zip(tr.col(&format!("{p}_stored"))).for_each(|(s, a)| *s += a);
-        }
-    }
-    // loop a's spring exists while the master's loop a is on; what it holds when the peer
-    // appears (after a partition, say) no port put in, and what it holds when the peer goes no
-    // port gets back: both are boundary terms, not energy handed back
-    let mut boundary = vec![0.0; t.len()];
-    if tr.has("s_sim_x") && tr.has("m_peer_active") {
-        let spring = station::passivity::Coupling::of(&cfg.loops);
-        // the master's spring is between its tool and the slave's in its frame (over s, rotated
-        // back, less the clutch offset)
-        let (m, s, active) =
-            (v3(tr, "m_sim"), crate::frames::slave_in_master(tr, cfg, "s_sim"), tr.col("m_peer_active"));
-        // the slave's station rows are fresh where its measurement time keeps up with the master's
-        let fresh = |k: usize| station_fresh(tr, cfg, "s", k);
-        let on: Vec<f64> = (0..t.len())
-            .map(|k| {
-                let on = active[k] > 0.0;
-                if on && !fresh(k) {
-                    e.spring_unobserved_rows += 1;
-                }
-                f64::from(u8::from(on && fresh(k)))
-            })
-            .collect();
-        let (mut charged, mut h_prev) = (0.0, 0.0);
-        for k in 0..t.len() {
-            let h = spring.energy(&(m[k] - s[k]));
-            let (now, was) = (on[k] > 0.0, k > 0 && on[k - 1] > 0.0);
-            if now && !was && k > 0 {
-                charged += h;
-            } else if !now && was {
-                charged -= h_prev;
-            }
-            stored[k] += h * on[k];
-            boundary[k] = charged;
-            h_prev = h;
-        }
-    }
-    // the energy stored at the start (a set-up that starts stretched) is the first reference
-    let mut sum = -stored.first().copied().unwrap_or(0.0);
-    let mut top = sum;
-    for k in 1..t.len() {
-        e.operator_in_j = w_op[k];
-        e.environment_in_j = w_env[k];
-        sum = e.operator_in_j + e.environment_in_j + boundary[k] - stored[k];
-        top = top.max(sum);
-        e.ports_returned_max_j = e.ports_returned_max_j.max(top - sum);
-    }
-    if !sum.is_finite() {
-        e.ports_returned_max_j = f64::INFINITY;
-    }
-    for p in ["m", "s"] {
-        let last = |c: &str| tr.rows.last().and_then(|r| tr.index(&format!("{p}_pc_{c}")).map(|i| r[i]));
-        if let (Some(sent), Some(recv), Some(burnt)) = (last("sent"), last("received"), last("dissipated")) {
-            e.channel_generated_j += recv - sent;
-            e.channel_dissipated_j += burnt;
-        }
-    }
-    e
 }
 
 /// Per row: both stations' loop a on (without `*_peer_active` columns: always), and settled: not
@@ -364,9 +237,10 @@ pub fn assess(tr: &Trace, cfg: &TeleopConfig) -> Stability {
     let (engaged, settled) = engagement(tr, cfg.supervision.ramp_s);
     // rows a dead station never wrote (held by the merge) are not judged, nor the rows a moving
     // average around them would span
-    let fresh: Vec<bool> = (0..tr.len()).map(|k| prefixes.iter().all(|p| station_fresh(tr, cfg, p, k))).collect();
+    let fresh: Vec<Vec<bool>> = prefixes.iter().map(|p| fresh_rows(tr, cfg, p)).collect();
     let scripted = scripted_hand(tr);
-    let settled_unscripted: Vec<bool> = (0..tr.len()).map(|k| !scripted[k] && settled[k] && fresh[k]).collect();
+    let settled_unscripted: Vec<bool> =
+        (0..tr.len()).map(|k| !scripted[k] && settled[k] && fresh.iter().all(|f| f[k])).collect();
     s.oscillation_judgeable = tr.len() >= 2 * half + win;
     let mut growing = false;
     let sims: Vec<Vec<Vector3<f64>>> = prefixes.iter().map(|p| v3(tr, &format!("{p}_sim"))).collect();
@@ -405,12 +279,13 @@ pub fn assess(tr: &Trace, cfg: &TeleopConfig) -> Stability {
         }
     }
     s.growing_oscillation = growing;
-    s.energy = energy(tr, cfg);
+    s.energy = energy::energy(tr, cfg, &fresh_rows(tr, cfg, "s"));
     if !s.finite {
         s.max_tool_accel_rms_mps2 = f64::INFINITY;
     }
     s
 }
 
+mod energy;
 #[cfg(test)]
 mod tests;

@@ -281,20 +281,7 @@ impl StationNode {
         self.station.step(dt, &self.qr, &self.qr_dot, target.as_ref());
         let pull = self.station.last().pull;
         self.event(Event::Pulled { t: now, pull });
-        let step = self.station.last();
-        // the joint controller's tool force, once per step: the station port's input and the trace's
-        let w_ctrl = crate::record::controller_wrench(&step.out, &self.tau, &self.kq);
-        let f_ctrl: nalgebra::Vector3<f64> = w_ctrl.fixed_rows::<3>(0).into();
-        // the port's physical work on loop b's estimate: the wrench the arm exerts at its tool,
-        // force and moment
-        let w_port = match (self.b_on_observer, step.out.wrench_observer) {
-            (true, Some(w)) => -w,
-            _ => w_ctrl,
-        };
-        let scale = self.port.update(self.tdpa.own_work, &w_port, &step.out.o1b_twist, &self.tau, &self.kq, dt);
-        if let (Some((i, ff)), true) = (self.ff_b, self.cfg.teleop.passivity.stations()) {
-            self.station.controller.loops[i].feed_forward = ff * scale;
-        }
+        let f_ctrl = self.station_port(dt);
         self.update_environment(&f_ctrl, target_p.as_ref(), dt);
         let step = self.station.last();
         self.setpoint_seq += 1;
@@ -395,6 +382,7 @@ impl StationNode {
 
 mod delay;
 mod io;
+mod passivity;
 pub use io::{Inputs, NodeSettings, StationReport, Tick};
 
 #[cfg(test)]

@@ -16,17 +16,12 @@ pub struct Measured<'a> {
     pub qr: &'a DVector<f64>,
     pub qr_dot: &'a DVector<f64>,
     pub tau: &'a DVector<f64>,
-    /// The joint controller's force at the tool from `tau` ([`controller_force`]), arm base frame.
+    /// The joint controller's force at the tool from `tau` (the force rows of [`controller_wrench`]), arm base frame.
     pub force: Vector3<f64>,
 }
 
-/// The force (N) the joint controller exerts at the tool, from the measured torques (with the
-/// step's Jacobian at the measured joints).
-pub fn controller_force(out: &itasc::ControllerOutput, tau: &DVector<f64>, kq: &DVector<f64>) -> Vector3<f64> {
-    controller_wrench(out, tau, kq).fixed_rows::<3>(0).into()
-}
-
-/// The joint controller's wrench at the tool from `tau` (force, moment), arm base frame.
+/// The joint controller's wrench at the tool (force N, moment N·m), arm base frame, from the
+/// measured torques (with the step's Jacobian at the measured joints).
 pub fn controller_wrench(
     out: &itasc::ControllerOutput,
     tau: &DVector<f64>,

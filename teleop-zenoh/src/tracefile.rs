@@ -212,16 +212,22 @@ impl Writer {
         Ok(())
     }
 }
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    #[test]
-    fn a_restart_into_the_same_run_appends_another_run_starts_over() {
-        let dir = std::env::temp_dir().join(format!("tracefile-{}", std::process::id()));
+    /// A fresh folder for one test's trace `x.csv`, and the columns `t,a`.
+    fn scratch(name: &str) -> (PathBuf, PathBuf, Vec<String>) {
+        let dir = std::env::temp_dir().join(format!("tracefile-{name}-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let p = dir.join("x.csv");
-        let names = vec!["t".to_string(), "a".to_string()];
+        (dir, p, vec!["t".to_string(), "a".to_string()])
+    }
+
+    #[test]
+    fn a_restart_into_the_same_run_appends_another_run_starts_over() {
+        let (dir, p, names) = scratch("restart");
         let mut a = TraceFile::new(&p, "s", 100.0);
         a.push(&names, &[0.0, 1.0]);
         a.finish();
@@ -238,10 +244,7 @@ mod tests {
 
     #[test]
     fn a_full_queue_drops_rows_and_counts_every_one() {
-        let dir = std::env::temp_dir().join(format!("tracefile-q-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let p = dir.join("x.csv");
-        let names = vec!["t".to_string(), "a".to_string()];
+        let (dir, p, names) = scratch("queue");
         // a queue of one row against a loop that pushes as fast as it can
         let mut f = TraceFile::with_queue(&p, "s", 1.0, 1);
         let n = 20_000;

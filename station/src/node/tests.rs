@@ -35,6 +35,13 @@ fn meas(seq: u64, t: f64, q: &[f64]) -> JointMeasurement {
     JointMeasurement { seq, t, qr: q.to_vec(), qr_dot: vec![0.0; 7], tau: vec![0.0; 7] }
 }
 
+/// The slave's arm at `q0`, its second joint moving a little (1 mrad at 3 rad/s).
+fn wobbling(seq: u64, t: f64, q0: &[f64]) -> JointMeasurement {
+    let mut q = q0.to_vec();
+    q[1] += 0.001 * (t * 3.0).sin();
+    meas(seq, t, &q)
+}
+
 fn peer_at(seq: u64, t: f64, x: f64) -> PoseMsg {
     PoseMsg::at_rest(Role::Master, seq, t).with_p([x, 0.0, 0.0])
 }
@@ -116,9 +123,7 @@ fn without_its_peer_the_slave_holds_its_setpoint() {
     let mut last = None;
     for k in 0..300u64 {
         let t = k as f64 * 0.01;
-        let mut q = q0.clone();
-        q[1] += 0.001 * (t * 3.0).sin(); // the arm moves a little
-        let m = meas(k + 1, t, &q);
+        let m = wobbling(k + 1, t, &q0);
         let peer = if t < 1.0 { vec![(peer_at(k + 1, t, 0.0), t)] } else { vec![] };
         let tick = n.tick(
             t,
@@ -184,9 +189,7 @@ fn an_overloaded_host_holds_the_slave_and_re_engages_through_the_ramp() {
     let mut modes = vec![];
     for k in 0..600u64 {
         let t = k as f64 * 0.01;
-        let mut q = q0.clone();
-        q[1] += 0.001 * (t * 3.0).sin(); // the arm moves a little
-        let m = meas(k + 1, t, &q);
+        let m = wobbling(k + 1, t, &q0);
         // the master stays present throughout; the host is overloaded from 2 s to 3 s
         let peer = [(peer_at(k + 1, t, 0.0), t)];
         let overloaded = (2.0..3.0).contains(&t);
