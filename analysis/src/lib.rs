@@ -5,12 +5,14 @@
 //! - [`metrics`]: the figures of a run, each declared once ([`metrics::FIGURES`] carries them
 //!   to the sweep's tables and plots); [`verdict`]: the stability verdict.
 //! - [`forces`]: the stations' force estimates against the simulators' true forces.
-//! - [`faults`]: what each fault (or clutch window) did; [`soak`]: a soak's windows.
+//! - [`faults`]: what each fault (or clutch window) did; [`soak`]: a soak's windows;
+//!   [`fleet`]: N pairs on one network.
 //! - [`summary`]: summary.json as a typed [`summary::Summary`] (serialised and read back);
 //!   [`sweep`]: a sweep's rows.
 
 pub mod delay;
 pub mod faults;
+pub mod fleet;
 pub mod forces;
 pub mod frames;
 pub mod merge;

@@ -50,6 +50,8 @@ pub struct LoopFigures {
     pub pose_age_us_p50: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub pose_age_us_p99: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pose_age_us_max: Option<f64>,
 }
 
 impl LoopFigures {
@@ -67,6 +69,7 @@ impl LoopFigures {
             meas_to_setpoint_us_p99: arm.then_some(t.meas_to_setpoint_us_p99),
             pose_age_us_p50: (!arm).then_some(t.pose_age_us_p50),
             pose_age_us_p99: (!arm).then_some(t.pose_age_us_p99),
+            pose_age_us_max: (!arm).then_some(t.pose_age_us_max),
         })
     }
 }

@@ -85,24 +85,25 @@ impl ComposeRequest {
     }
 }
 
-/// A stack that is up; `down` (or drop) stops it, keeps the logs, removes it.
-struct Stack {
-    project: String,
-    file: PathBuf,
-    env: Vec<(String, String)>,
-    logs: PathBuf,
-    up: bool,
+/// A stack that is up; `down` (or drop) stops it, keeps the logs of `services`, removes it.
+pub(crate) struct Stack {
+    pub project: String,
+    pub file: PathBuf,
+    pub env: Vec<(String, String)>,
+    pub logs: PathBuf,
+    pub services: Vec<String>,
+    pub up: bool,
 }
 
 impl Stack {
-    fn compose(&self, args: &[&str]) -> Command {
+    pub fn compose(&self, args: &[&str]) -> Command {
         let mut c = Command::new("docker-compose");
         c.arg("-p").arg(&self.project).arg("-f").arg(&self.file).args(args);
         c.envs(self.env.iter().map(|(k, v)| (k.as_str(), v.as_str())));
         c
     }
 
-    fn run(&self, args: &[&str]) -> Result<()> {
+    pub fn run(&self, args: &[&str]) -> Result<()> {
         let out =
             self.compose(args).stdin(Stdio::null()).output().context("running docker-compose (is it installed?)")?;
         if !out.status.success() {
@@ -111,13 +112,13 @@ impl Stack {
         Ok(())
     }
 
-    fn down(&mut self) {
+    pub fn down(&mut self) {
         if !self.up {
             return;
         }
         self.up = false;
         let _ = self.run(&["stop", "-t", "5"]);
-        for svc in SERVICES {
+        for svc in &self.services {
             if let Ok(out) = self.compose(&["logs", "--no-color", svc]).output() {
                 let _ = std::fs::write(self.logs.join(format!("{svc}.log")), out.stdout);
             }
@@ -137,7 +138,7 @@ impl Drop for Stack {
 /// The certificate script, built in: `teleop compose` works from any folder, not only the source tree.
 pub const MAKE_CERTS_SH: &str = include_str!("../certs/make-certs.sh");
 
-fn make_certs(dir: &Path) -> Result<()> {
+pub(crate) fn make_certs(dir: &Path) -> Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let script = dir.join("make-certs.sh");
     std::fs::write(&script, MAKE_CERTS_SH).with_context(|| format!("writing {}", script.display()))?;
@@ -154,7 +155,16 @@ fn make_certs(dir: &Path) -> Result<()> {
     Ok(())
 }
 
-fn uid_gid() -> (u32, u32) {
+/// Warn when what was started at `margin_s` before t = 0 was up only at run time `now`.
+pub(crate) fn warn_late(now: f64, margin_s: f64) {
+    if now > 0.0 {
+        tracing::warn!("up {now:.1} s after t = 0 (margin {margin_s} s): the run's first seconds are lost");
+    } else if now > -1.0 {
+        tracing::warn!("up only {:.1} s before t = 0 (margin {margin_s} s)", -now);
+    }
+}
+
+pub(crate) fn uid_gid() -> (u32, u32) {
     // SAFETY: getuid/getgid cannot fail.
     unsafe { (libc::getuid(), libc::getgid()) }
 }
@@ -199,15 +209,19 @@ pub fn run(req: &ComposeRequest, dir: &Path) -> Result<Summary> {
         ("LINK_RATE_KBPS".into(), l.rate_kbps.to_string()),
         ("LINK_SEED".into(), req.link_seed.to_string()),
     ];
-    let mut stack =
-        Stack { project: format!("teleop{}", std::process::id()), file, env, logs: procs.clone(), up: true };
+    let mut stack = Stack {
+        project: format!("teleop{}", std::process::id()),
+        file,
+        env,
+        logs: procs.clone(),
+        services: SERVICES.iter().map(|s| s.to_string()).collect(),
+        up: true,
+    };
     let stop = interrupt_flag();
     stop.store(false, Ordering::Relaxed);
     stack.run(&["up", "-d", "--no-build"])?;
     let clock = teleop_zenoh::RunClock { epoch_unix: epoch };
-    if clock.now() > -1.0 {
-        tracing::warn!("the stack came up {:.1} s before t = 0 only", -clock.now());
-    }
+    warn_late(clock.now(), START_MARGIN_S);
     let mut faults: Vec<Fault> =
         req.partition.map(|(at, len)| Fault::new("partition of the link", at, at + len)).into_iter().collect();
     let mut pending: Vec<(f64, String, &'static str)> = Vec::new();

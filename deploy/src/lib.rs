@@ -3,11 +3,12 @@
 //!
 //! - [`run`]: one run in virtual time or as [`processes`] (over [`group`]: spawn, stop,
 //!   collect); [`compose`]: the two-site docker-compose stack with faults, over [`images`].
-//! - [`sweep`] and [`soak`]: experiments made of runs. Every real-time experiment waits on the
+//! - [`sweep`] and [`soak`]: experiments made of runs; [`fleet`]: N pairs on one network. Every real-time experiment waits on the
 //!   one [`watch`] loop.
 
 pub mod commands;
 pub mod compose;
+pub mod fleet;
 pub mod group;
 pub mod images;
 pub mod processes;

@@ -1,5 +1,6 @@
 //! The link's commands, the same text on its control port and in its schedule:
-//! `cut`, `heal`, `set key=value ...` (keys of [`LinkSettings`]), `show`.
+//! `cut`, `heal`, `set key=value ...` (keys of [`LinkSettings`]), `show`, and `mark` (changes
+//! nothing; logged with the bytes each way so far, to measure a window's traffic).
 //! A schedule entry is `SECONDS:COMMAND`, in the run's time (`20:cut`, `22:heal`,
 //! `30:set delay_ms=50 jitter_ms=5`).
 
@@ -11,11 +12,12 @@ pub enum Command {
     Heal,
     Set(Vec<(String, String)>),
     Show,
+    Mark,
 }
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum BadCommand {
-    #[error("link command '{0}': expected cut, heal, show or set key=value ...")]
+    #[error("link command '{0}': expected cut, heal, show, mark or set key=value ...")]
     Unknown(String),
     #[error("link command '{0}': '{1}' is not key=value")]
     NotKeyValue(String, String),
@@ -32,6 +34,7 @@ impl Command {
             Some("cut") => Command::Cut,
             Some("heal") => Command::Heal,
             Some("show") => Command::Show,
+            Some("mark") => Command::Mark,
             Some("set") => {
                 let mut kv = Vec::new();
                 for w in words.by_ref() {
@@ -61,7 +64,7 @@ impl LinkSettings {
         match cmd {
             Command::Cut => next.cut = true,
             Command::Heal => next.cut = false,
-            Command::Show => {}
+            Command::Show | Command::Mark => {}
             Command::Set(kv) => {
                 for (k, v) in kv {
                     next.set(k, v)?;
@@ -109,6 +112,11 @@ mod tests {
         assert!(s.cut);
         s.apply(&Command::Heal).unwrap();
         assert!(!s.cut);
+        let before = s;
+        let m: Entry = "30:mark".parse().unwrap();
+        assert_eq!(m.cmd, Command::Mark);
+        s.apply(&m.cmd).unwrap();
+        assert_eq!(s, before, "a mark changes no setting");
     }
 
     #[test]

@@ -27,6 +27,8 @@ pub struct Event {
     pub t_s: f64,
     pub source: String,
     pub command: String,
+    /// The bytes each way (to the upstream, from it) when the event was logged.
+    pub bytes: [u64; 2],
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -92,7 +94,8 @@ impl Link {
         if *cmd != Command::Show {
             let t_s = self.log_time();
             tracing::info!(t_s = format!("{t_s:.3}"), source, command = text, "link");
-            st.events.push(Event { t_s, source: source.into(), command: text.into() });
+            let bytes = [st.lanes[0].stats.bytes, st.lanes[1].stats.bytes];
+            st.events.push(Event { t_s, source: source.into(), command: text.into(), bytes });
         }
         let s = st.settings;
         drop(st);

@@ -6,7 +6,7 @@ use crate::{ClutchCmd, JointMeasurement, JointSetpoint, PoseMsg, StationStatus};
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 
-pub const PROTOCOL_VERSION: u8 = 7;
+pub const PROTOCOL_VERSION: u8 = 8;
 /// Larger payloads are rejected before they are parsed.
 pub const MAX_MESSAGE_BYTES: usize = 4096;
 /// Joint vectors longer than this are rejected (a serial arm, not a snake).
@@ -138,6 +138,7 @@ impl Message for StationStatus {
                 t.meas_to_setpoint_us_p99,
                 t.pose_age_us_p50,
                 t.pose_age_us_p99,
+                t.pose_age_us_max,
             ],
         )
     }

@@ -232,6 +232,8 @@ pub struct LoopTiming {
     pub meas_to_setpoint_us_p99: f64,
     pub pose_age_us_p50: f64,
     pub pose_age_us_p99: f64,
+    /// The oldest peer pose the station used (µs).
+    pub pose_age_us_max: f64,
     /// Trace rows the process's trace writer had no room for (dropped and counted, never waited
     /// for by the loop).
     pub trace_rows_dropped: u64,

@@ -154,6 +154,7 @@ impl PeriodMeter {
             meas_to_setpoint_us_p99: p(meas_to_setpoint, 0.99),
             pose_age_us_p50: p(pose_age, 0.5),
             pose_age_us_p99: p(pose_age, 0.99),
+            pose_age_us_max: pose_age.map_or(0.0, Histogram::max),
             // the trace writer's count, filled in by the loop that owns it
             trace_rows_dropped: 0,
             overloaded_cycles: 0,

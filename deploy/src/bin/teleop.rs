@@ -171,6 +171,11 @@ enum Cmd {
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
     },
+    /// N independent pairs (sessions), each with its four processes, through one router on
+    /// loopback or through the compose stack's two routers and link; one summary per pair, then
+    /// fleet.json, fleet.md and fleet.png (pose age, teleop error, jitter, CPU per process, the
+    /// link's bytes per pair, the routers' CPU).
+    Fleet(deploy::fleet::FleetArgs),
     /// Press (`on`) or release (`off`) the clutch of a running session: one command on its
     /// clutch key (`teleop/<session>/cmd/clutch`), to both stations. While pressed the master
     /// moves freely and the slave holds; on release the master takes the offset anew.
@@ -373,6 +378,11 @@ fn main() -> Result<()> {
             };
             deploy::sweep::run(&req)?;
             eprintln!("[teleop] wrote {}", req.out.display());
+        }
+        Cmd::Fleet(args) => {
+            let (f, dir) = deploy::fleet::run(&args)?;
+            emit(&f.table())?;
+            eprintln!("[teleop] wrote {}", dir.display());
         }
         Cmd::Images => {
             for name in deploy::images::build_all()? {

@@ -1,0 +1,126 @@
+//! CPU time from /proc: a process's and each of its threads' (utime + stime), and the host's busy
+//! time, sampled twice; their differences over the wall time between the samples.
+
+use analysis::fleet::ProcessCpu;
+use std::collections::HashMap;
+use std::time::Instant;
+
+fn clock_ticks() -> f64 {
+    // SAFETY: sysconf has no preconditions.
+    let t = unsafe { libc::sysconf(libc::_SC_CLK_TCK) };
+    if t > 0 {
+        t as f64
+    } else {
+        100.0
+    }
+}
+
+/// utime + stime (ticks) of a /proc/.../stat line; the command may hold spaces and parentheses.
+fn stat_ticks(text: &str) -> Option<u64> {
+    let rest = &text[text.rfind(')')? + 1..];
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    // after the command: state is field 3, utime 14, stime 15 (1-based over the whole line)
+    Some(f.get(11)?.parse::<u64>().ok()? + f.get(12)?.parse::<u64>().ok()?)
+}
+
+/// The host's busy and total ticks (/proc/stat's first line).
+fn host_ticks() -> Option<(u64, u64)> {
+    let text = std::fs::read_to_string("/proc/stat").ok()?;
+    let v: Vec<u64> = text.lines().next()?.split_whitespace().skip(1).filter_map(|x| x.parse().ok()).collect();
+    let idle = v.get(3)? + v.get(4).unwrap_or(&0);
+    Some((v.iter().sum::<u64>() - idle, v.iter().sum()))
+}
+
+#[derive(Debug, Clone, Default)]
+struct Ticks {
+    total: u64,
+    threads: HashMap<String, u64>,
+}
+
+fn ticks(pid: u32) -> Option<Ticks> {
+    let total = stat_ticks(&std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?)?;
+    let mut threads = HashMap::new();
+    if let Ok(dir) = std::fs::read_dir(format!("/proc/{pid}/task")) {
+        for e in dir.flatten() {
+            if let Some(t) = std::fs::read_to_string(e.path().join("stat")).ok().as_deref().and_then(stat_ticks) {
+                threads.insert(e.file_name().to_string_lossy().into_owned(), t);
+            }
+        }
+    }
+    Some(Ticks { total, threads })
+}
+
+/// One sample of a set of named processes.
+pub struct Sample {
+    at: Instant,
+    procs: HashMap<String, Ticks>,
+    host: Option<(u64, u64)>,
+}
+
+impl Sample {
+    pub fn take(pids: &[(String, u32)]) -> Self {
+        let procs = pids.iter().filter_map(|(n, p)| ticks(*p).map(|t| (n.clone(), t))).collect();
+        Self { at: Instant::now(), procs, host: host_ticks() }
+    }
+
+    /// Each process's CPU from `self` to `later` (a process gone by then is left out).
+    pub fn until(&self, later: &Sample) -> HashMap<String, ProcessCpu> {
+        let wall = later.at.duration_since(self.at).as_secs_f64().max(1e-6);
+        let hz = clock_ticks();
+        let share = |a: u64, b: u64| b.saturating_sub(a) as f64 / hz / wall;
+        let mut out = HashMap::new();
+        for (name, a) in &self.procs {
+            let Some(b) = later.procs.get(name) else { continue };
+            let busiest = b
+                .threads
+                .iter()
+                .map(|(tid, &t)| share(a.threads.get(tid).copied().unwrap_or(0), t))
+                .fold(0.0, f64::max);
+            out.insert(
+                name.clone(),
+                ProcessCpu { name: name.clone(), cores: share(a.total, b.total), busiest_thread_cores: busiest },
+            );
+        }
+        out
+    }
+
+    /// The host's busy cores from `self` to `later`.
+    pub fn host_busy_cores(&self, later: &Sample) -> f64 {
+        match (self.host, later.host) {
+            (Some((b0, t0)), Some((b1, t1))) if t1 > t0 => {
+                (b1 - b0) as f64 / (t1 - t0) as f64 * std::thread::available_parallelism().map_or(1, |n| n.get()) as f64
+            }
+            _ => f64::NAN,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_stat_line_with_spaces_in_its_name() {
+        let line = "4242 (tx (0) x) S 1 2 3 4 5 6 7 8 9 10 250 50 0 0 20 0 9 0 100 2000 300";
+        assert_eq!(stat_ticks(line), Some(300));
+        assert_eq!(stat_ticks("garbage"), None);
+    }
+
+    #[test]
+    fn this_process_burns_what_it_burns() {
+        let me = vec![("me".to_string(), std::process::id())];
+        let a = Sample::take(&me);
+        let t = Instant::now();
+        let mut x = 0u64;
+        while t.elapsed().as_millis() < 300 {
+            x = x.wrapping_mul(6364136223846793005).wrapping_add(1);
+        }
+        std::hint::black_box(x);
+        let b = Sample::take(&me);
+        let cpu = &a.until(&b)["me"];
+        // one thread spinning: close to one core (the tick is 10 ms: 300 ms is ±2 ticks)
+        assert!(cpu.cores > 0.6 && cpu.cores < 1.3, "{cpu:?}");
+        assert!(cpu.busiest_thread_cores > 0.6, "{cpu:?}");
+        assert!(a.host_busy_cores(&b) > 0.5);
+    }
+}
