@@ -78,8 +78,8 @@ def plot(groups, path):
         ("worst pose age p99 over link + period [ms]", lambda r: r["pose_age_p99_over_link_ms"]),
         ("worst aligned teleop error [mm]", lambda r: worst(r, "aligned_error_rms_m") * 1e3),
         ("worst period jitter p99 [µs]", lambda r: worst(r, "jitter_us_p99")),
-        ("CPU per pair / host busy [cores]", None),
-        ("link per pair [kB/s] / routers [cores]", None),
+        ("CPU: per pair, routers, host busy [cores]", None),
+        ("link per pair, both ways [kB/s]", lambda r: (r.get("link_bytes_per_s_per_pair") or float("nan")) / 1e3),
     ]
     for a, (title, f) in zip(ax.flat, panels):
         a.set_title(title)
@@ -90,22 +90,19 @@ def plot(groups, path):
             n = [r["pairs"] for r in rs]
             label = f"{mode} {rate} Hz"
             if f is not None:
-                a.plot(n, [f(r) for r in rs], "o-", label=label)
-            elif title.startswith("CPU"):
+                ys = [f(r) for r in rs]
+                if any(y == y for y in ys):
+                    a.plot(n, ys, "o-", label=label)
+            else:
                 a.plot(n, [r["cpu_cores_per_pair"] for r in rs], "o-", label=f"{label}: per pair")
                 a.plot(n, [r["shared"]["host_busy_cores"] for r in rs], "s--", label=f"{label}: host busy")
-            else:
-                if rs[0].get("link_bytes_per_s_per_pair") is not None:
-                    a.plot(n, [(r["link_bytes_per_s_per_pair"] or 0) / 1e3 for r in rs], "o-", label=f"{label}: link kB/s")
-                for prefix in ("router-operator", "router-remote", "teleop-router"):
-                    ys = [sum(c["cores"] for c in infra(r, prefix)) for r in rs]
-                    if any(ys):
-                        a.plot(n, ys, "s--", label=f"{label}: {prefix} cores")
+                ys = [sum(c["cores"] for c in infra(r, "router") + infra(r, "teleop-router")) for r in rs]
+                a.plot(n, ys, "^:", label=f"{label}: router(s)")
         if title.startswith("CPU"):
             cores = max(r["shared"]["host_cores"] for rs in groups.values() for r in rs)
             a.axhline(cores, color="k", lw=0.8, ls=":", label=f"host: {cores} cores")
-        if title.startswith("worst period"):
-            a.set_yscale("log")
+        if title.startswith("worst period") or title.startswith("worst pose"):
+            a.set_yscale("symlog" if title.startswith("worst pose") else "log")
         a.legend(fontsize=7)
     fig.suptitle("teleop fleet: N independent pairs on one network (teleop scenario)")
     fig.tight_layout()

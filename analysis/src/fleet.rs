@@ -97,7 +97,8 @@ impl Spread {
 pub struct Shared {
     /// The window the CPU and link counters were sampled over (run time, s).
     pub window_s: [f64; 2],
-    /// The host's cores, and how many of them were busy (all processes, /proc/stat).
+    /// The host's cores, and how many of them its processes kept busy (the sum of every
+    /// process's CPU time over the window).
     pub host_cores: usize,
     pub host_busy_cores: f64,
     /// The routers and the link service (compose), or the one router (loopback).

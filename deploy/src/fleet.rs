@@ -150,11 +150,12 @@ pub fn run(args: &FleetArgs) -> Result<(FleetSummary, PathBuf)> {
     let label = format!("fleet {} × {} {}", n, sc.name(), args.mode.name());
     let mut progress = Progress::new(&label, duration_s, "real time", true);
     let (mut first, mut last) = (None, None);
-    let mut pids = Vec::new();
+    // before t = 0: asking docker for them costs a CPU burst (docker-compose is Python) that
+    // made every station of a 2-pair run overrun and hold at t = 5 s, when it was asked then
+    let pids = running.pids()?;
     let watch = Watch { clock, duration_s, grace_s: 8.0, every: Duration::from_millis(100), progress: &mut progress };
     let ended = watch.run(&stop, |now| {
         if first.is_none() && now >= window[0] {
-            pids = running.pids()?;
             first = Some((now, cpu::Sample::take(&pids)));
         }
         if last.is_none() && now >= window[1] {

@@ -1,5 +1,9 @@
-//! CPU time from /proc: a process's and each of its threads' (utime + stime), and the host's busy
-//! time, sampled twice; their differences over the wall time between the samples.
+//! CPU time from /proc: a process's and each of its threads' (utime + stime), and every
+//! process's on the host, sampled twice; their differences over the wall time between the
+//! samples. The host's busy time is the sum over all its processes, not /proc/stat's first line:
+//! that one is sampled at the scheduler tick, and a load that wakes on a period and sleeps
+//! again between two ticks (every process here, on the run's shared 10 ms grid) is mostly not
+//! seen there (0.03 cores against 0.26 summed over the processes, measured).
 
 use analysis::fleet::ProcessCpu;
 use std::collections::HashMap;
@@ -23,12 +27,18 @@ fn stat_ticks(text: &str) -> Option<u64> {
     Some(f.get(11)?.parse::<u64>().ok()? + f.get(12)?.parse::<u64>().ok()?)
 }
 
-/// The host's busy and total ticks (/proc/stat's first line).
-fn host_ticks() -> Option<(u64, u64)> {
-    let text = std::fs::read_to_string("/proc/stat").ok()?;
-    let v: Vec<u64> = text.lines().next()?.split_whitespace().skip(1).filter_map(|x| x.parse().ok()).collect();
-    let idle = v.get(3)? + v.get(4).unwrap_or(&0);
-    Some((v.iter().sum::<u64>() - idle, v.iter().sum()))
+/// Every process's utime + stime (ticks), by pid.
+fn all_ticks() -> HashMap<u32, u64> {
+    let mut out = HashMap::new();
+    if let Ok(dir) = std::fs::read_dir("/proc") {
+        for e in dir.flatten() {
+            let Some(pid) = e.file_name().to_str().and_then(|s| s.parse::<u32>().ok()) else { continue };
+            if let Some(t) = std::fs::read_to_string(e.path().join("stat")).ok().as_deref().and_then(stat_ticks) {
+                out.insert(pid, t);
+            }
+        }
+    }
+    out
 }
 
 #[derive(Debug, Clone, Default)]
@@ -54,13 +64,13 @@ fn ticks(pid: u32) -> Option<Ticks> {
 pub struct Sample {
     at: Instant,
     procs: HashMap<String, Ticks>,
-    host: Option<(u64, u64)>,
+    host: HashMap<u32, u64>,
 }
 
 impl Sample {
     pub fn take(pids: &[(String, u32)]) -> Self {
         let procs = pids.iter().filter_map(|(n, p)| ticks(*p).map(|t| (n.clone(), t))).collect();
-        Self { at: Instant::now(), procs, host: host_ticks() }
+        Self { at: Instant::now(), procs, host: all_ticks() }
     }
 
     /// Each process's CPU from `self` to `later` (a process gone by then is left out).
@@ -84,14 +94,12 @@ impl Sample {
         out
     }
 
-    /// The host's busy cores from `self` to `later`.
+    /// The cores the host's processes kept busy from `self` to `later` (those alive at both).
     pub fn host_busy_cores(&self, later: &Sample) -> f64 {
-        match (self.host, later.host) {
-            (Some((b0, t0)), Some((b1, t1))) if t1 > t0 => {
-                (b1 - b0) as f64 / (t1 - t0) as f64 * std::thread::available_parallelism().map_or(1, |n| n.get()) as f64
-            }
-            _ => f64::NAN,
-        }
+        let wall = later.at.duration_since(self.at).as_secs_f64().max(1e-6);
+        let ticks: u64 =
+            later.host.iter().filter_map(|(pid, b)| self.host.get(pid).map(|a| b.saturating_sub(*a))).sum();
+        ticks as f64 / clock_ticks() / wall
     }
 }
 
@@ -121,6 +129,7 @@ mod tests {
         // one thread spinning: close to one core (the tick is 10 ms: 300 ms is ±2 ticks)
         assert!(cpu.cores > 0.6 && cpu.cores < 1.3, "{cpu:?}");
         assert!(cpu.busiest_thread_cores > 0.6, "{cpu:?}");
-        assert!(a.host_busy_cores(&b) > 0.5);
+        let host = a.host_busy_cores(&b);
+        assert!(host >= cpu.cores * 0.9, "the host ({host}) holds this process ({cpu:?})");
     }
 }
