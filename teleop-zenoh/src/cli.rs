@@ -99,7 +99,6 @@ pub fn start(
     );
     // before any thread starts (the signal handler's, zenoh's): they inherit the policy
     crate::timing::loop_priority(args.rt_threads_priority);
-    crate::transport::one_runtime_unless_set();
     let shutdown = shutdown_flag(args.die_with_parent)?;
     let z = args.transport.open()?;
     let agreed = clock::agree(&z, session, me, timing, &shutdown)?;

@@ -158,8 +158,6 @@ pub fn router_main() -> Result<()> {
         println!("{}", serde_json::to_string_pretty(&acl)?);
         return Ok(());
     }
-    // before any thread starts (the environment is read when zenoh's first runtime starts)
-    crate::transport::one_runtime_unless_set();
     init_logging();
     let cfg = cli.config()?;
     let stop = crate::cli::shutdown_flag(cli.die_with_parent)?;

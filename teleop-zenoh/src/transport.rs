@@ -145,23 +145,7 @@ impl TransportArgs {
         }
         Ok(())
     }
-}
 
-/// zenoh's runtimes (rx, tx, acceptor, net, app) handed over to one runtime of one worker thread,
-/// unless `ZENOH_RUNTIME` is set: at 100 Hz a pair's four processes took 0.168 cores with zenoh's
-/// own thread layout and 0.132 with this one, the router 0.096 and 0.068 (two pairs on loopback,
-/// 20 s, `teleop fleet`), the pose age no worse. Call it before any thread is started (the
-/// environment is read by zenoh when its first runtime starts).
-pub const ONE_RUNTIME: &str =
-    "(rx: (handover: app), acc: (handover: app), tx: (handover: app), net: (handover: app), app: (worker_threads: 1))";
-
-pub fn one_runtime_unless_set() {
-    if std::env::var_os("ZENOH_RUNTIME").is_none() {
-        std::env::set_var("ZENOH_RUNTIME", ONE_RUNTIME);
-    }
-}
-
-impl TransportArgs {
     pub fn open(&self) -> Result<zenoh::Session, NetError> {
         zenoh::open(self.config()?).wait().map_err(|e| NetError::Open(e.to_string()))
     }
