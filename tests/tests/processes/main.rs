@@ -3,6 +3,7 @@
 
 mod drivers;
 mod features_processes;
+mod fleet;
 mod hosts;
 mod launch;
 mod security;
