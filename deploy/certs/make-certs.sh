@@ -5,7 +5,8 @@
 #   deploy/certs/make-certs.sh OUT_DIR [NAME[=SAN,SAN...]] ...
 #
 # OUT_DIR gets ca.pem and ca.key (keep ca.key off the robots), and NAME.pem / NAME.key for each
-# of: sim-arm-left master-station router-operator sim-arm-right slave-station router-remote,
+# of: sim-arm-left master-station router-operator sim-arm-right slave-station router-remote
+# operator-console (the clutch),
 # plus any other NAME given (e.g. a visitor). A certificate's common name is its identity: the
 # routers' access control allows each name only its own keys. Every certificate has the SANs
 # DNS:NAME, DNS:localhost, IP:127.0.0.1; add the addresses the others use to reach it, e.g.
@@ -20,7 +21,7 @@ command -v openssl >/dev/null || { echo "make-certs.sh: openssl not found (apt-g
 out="$1"; shift
 mkdir -p "$out"
 declare -A extra
-names=(sim-arm-left master-station router-operator sim-arm-right slave-station router-remote)
+names=(sim-arm-left master-station router-operator sim-arm-right slave-station router-remote operator-console)
 for arg in "$@"; do
   name="${arg%%=*}"
   [[ "$name" =~ ^[A-Za-z0-9._-]+$ ]] || { echo "make-certs.sh: bad name '$name' in '$arg'" >&2; exit 2; }

@@ -9,7 +9,8 @@
 //! | `master-station` | `teleop/*/master/**`, `teleop/*/<master arm>/setpoint` |
 //! | `sim-arm-left` | `teleop/*/<master arm>/measurement` |
 //! | `slave-station`, `sim-arm-right` | the same on the slave's side |
-//! | the other site's router | the other station's `teleop/*/<role>/**` only |
+//! | the other site's router | the other station's `teleop/*/<role>/**` only; into the remote site, also the clutch |
+//! | `operator-console` (operator site only) | `teleop/*/cmd/clutch`: the operator's clutch, to both stations |
 
 use protocol::{keys, Role};
 use serde_json::{json, Value};
@@ -41,6 +42,9 @@ impl Site {
 }
 
 /// The router of the site whose station has `role`.
+/// The operator's identity: it may press the clutch (`teleop/*/cmd/clutch`) at the operator site.
+pub const CONSOLE: &str = "operator-console";
+
 pub fn router_name(role: Role) -> &'static str {
     match role {
         Role::Master => "router-operator",
@@ -95,23 +99,38 @@ pub fn policy(site: &Site, other_arm: &str) -> Value {
         rule("put-station", &["put"], &["ingress"], vec![role_keys(site.role), keys::setpoint("*", &site.arm)]),
         rule("put-arm", &["put"], &["ingress"], vec![keys::measurement("*", &site.arm)]),
         rule("put-peer-station", &["put"], &["ingress"], vec![role_keys(peer.role)]),
+        rule("put-clutch", &["put"], &["ingress"], vec![keys::clutch("*")]),
     ];
     let names = [site.station(), site.arm_process(), peer.station(), peer.arm_process()];
     for n in names {
         rules.push(rule(&format!("tokens-{n}"), &["liveliness_token", "reply"], &["ingress"], tokens(n)));
     }
-    let subjects: Vec<Value> = [site.station(), site.arm_process(), peer.router()]
-        .iter()
-        .map(|n| json!({ "id": n, "cert_common_names": [n] }))
-        .collect();
-    let policies = vec![
+    let operator = site.role == Role::Master;
+    let mut names = vec![site.station(), site.arm_process(), peer.router()];
+    if operator {
+        names.push(CONSOLE);
+    }
+    let subjects: Vec<Value> = names.iter().map(|n| json!({ "id": n, "cert_common_names": [n] })).collect();
+    // the clutch comes from the operator's console; the remote site takes it from the operator
+    // site's router only
+    let mut from_peer = vec![
+        json!("declare"),
+        json!("receive"),
+        json!("put-peer-station"),
+        json!(format!("tokens-{}", peer.station())),
+        json!(format!("tokens-{}", peer.arm_process())),
+    ];
+    if !operator {
+        from_peer.push(json!("put-clutch"));
+    }
+    let mut policies = vec![
         json!({ "rules": ["declare", "receive", "put-station", format!("tokens-{}", site.station())], "subjects": [site.station()] }),
         json!({ "rules": ["declare", "receive", "put-arm", format!("tokens-{}", site.arm_process())], "subjects": [site.arm_process()] }),
-        json!({
-            "rules": ["declare", "receive", "put-peer-station", format!("tokens-{}", peer.station()), format!("tokens-{}", peer.arm_process())],
-            "subjects": [peer.router()]
-        }),
+        json!({ "rules": from_peer, "subjects": [peer.router()] }),
     ];
+    if operator {
+        policies.push(json!({ "rules": ["declare", "receive", "put-clutch"], "subjects": [CONSOLE] }));
+    }
     json!({ "enabled": true, "default_permission": "deny", "rules": rules, "subjects": subjects, "policies": policies })
 }
 
@@ -137,5 +156,21 @@ mod tests {
             !of("router-operator").as_array().unwrap().contains(&json!("put-arm")),
             "no arm keys from the other site"
         );
+        // the clutch crosses from the operator site; no console at the remote site
+        assert!(of("router-operator").as_array().unwrap().contains(&json!("put-clutch")));
+        assert!(pol.iter().all(|x| x["subjects"] != json!([CONSOLE])));
+        assert_eq!(keys_of("put-clutch"), json!(["teleop/*/cmd/clutch"]));
+    }
+
+    #[test]
+    fn only_the_console_may_press_the_clutch_at_the_operator_site() {
+        let p = policy(&Site { role: Role::Master, arm: "left".into() }, "right");
+        let pol = p["policies"].as_array().unwrap();
+        let with_clutch: Vec<&Value> =
+            pol.iter().filter(|x| x["rules"].as_array().unwrap().contains(&json!("put-clutch"))).collect();
+        assert_eq!(with_clutch.len(), 1, "{with_clutch:?}");
+        assert_eq!(with_clutch[0]["subjects"], json!([CONSOLE]));
+        let subjects = p["subjects"].as_array().unwrap();
+        assert!(subjects.contains(&json!({ "id": CONSOLE, "cert_common_names": [CONSOLE] })));
     }
 }

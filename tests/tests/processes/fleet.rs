@@ -38,7 +38,11 @@ fn two_pairs_on_loopback_run_apart_and_leave_nothing_behind() {
     }
     let router = f.shared.infrastructure.iter().find(|c| c.name == "teleop-router").expect("router sampled");
     let ours = f.pair.iter().map(|p| p.cpu_cores).sum::<f64>() + router.cores;
-    assert!(ours <= f.shared.host_busy_cores * 1.05, "{ours} cores of ours within the host's {}", f.shared.host_busy_cores);
+    assert!(
+        ours <= f.shared.host_busy_cores * 1.05,
+        "{ours} cores of ours within the host's {}",
+        f.shared.host_busy_cores
+    );
     let (a, b) = (f.pair[0].teleop_error_rms_m.unwrap(), f.pair[1].teleop_error_rms_m.unwrap());
     assert!((a - b).abs() < 0.2 * a.max(b), "the same scenario, the same error: {a} vs {b}");
     for file in ["fleet.json", "fleet.md", "fleet.png"] {

@@ -8,6 +8,9 @@
 //!   router's log names the refusal.
 //! - The control: the same poses from the master's certificate, on the operator site's router,
 //!   do reach it and move the slave arm (so the test can fail).
+//! - The clutch: pressed with a valid certificate of the wrong identity (`sim-arm-left`) on the
+//!   operator site's router, it never reaches the slave station, and the router names the
+//!   refusal; pressed and released from `operator-console`'s, it clutches the slave and lets go.
 
 use deploy::group::{free_port, read_csv, ProcessGroup};
 use deploy::{Scenario, TeleopConfig};
@@ -133,9 +136,25 @@ fn only_the_masters_certificate_may_publish_master_poses() {
     for t in threads {
         t.join().unwrap();
     }
-    // the control: the master's own certificate on the operator site's router, t in [7, 10)
+    // the clutch, t in [10.5, 11.5) from the wrong identity, at 12 and 13 from the console
+    let press = |name: &'static str, at: &'static [(f64, bool)]| {
+        let args = client(&certs, Some(name), &ep(p_op));
+        std::thread::spawn(move || {
+            let mut s = teleop_zenoh::clutch::ClutchSender::open(&args, session).expect("a valid certificate connects");
+            assert!(s.wait_matched(Duration::from_secs(5)), "{name}: the stations' clutch subscriptions are seen");
+            for &(t, on) in at {
+                clock.sleep_until(t);
+                s.send(on).unwrap();
+            }
+        })
+    };
+    let wrong = press("sim-arm-left", &[(10.5, true), (10.8, true), (11.1, true), (11.4, true)]);
+    let console = press("operator-console", &[(12.0, true), (13.0, false)]);
+    // the control: the master's own certificate on the operator site's router, t in [7, 13.5)
     let master = client(&certs, Some("master-station"), &ep(p_op));
-    publish_master_poses(&master, session, clock, 7.0, 10.0);
+    publish_master_poses(&master, session, clock, 7.0, 13.5);
+    wrong.join().unwrap();
+    console.join().unwrap();
     clock.sleep_until(14.5);
     for name in ["slave-station", "sim-arm-right"] {
         let p = out.join(format!("{name}.json"));
@@ -148,6 +167,15 @@ fn only_the_masters_certificate_may_publish_master_poses() {
     let (t, active) = (slave.col("t"), slave.col("s_peer_active"));
     let engaged = |a: f64, b: f64| (0..t.len()).filter(|k| t[*k] >= a && t[*k] < b && active[*k] > 0.5).count();
     let (intruded, controlled) = (engaged(0.0, 6.5), engaged(7.0, 10.5));
+    let clutched = slave.col("s_clutched");
+    let held = |a: f64, b: f64| (0..t.len()).filter(|k| t[*k] >= a && t[*k] < b && clutched[*k] > 0.5).count();
+    let (by_wrong, by_console, after) = (held(10.4, 11.9), held(12.2, 12.9), held(13.3, 14.0));
+    eprintln!(
+        "clutched cycles: {by_wrong} from the wrong identity, {by_console} from the console, {after} after its release"
+    );
+    assert_eq!(by_wrong, 0, "a clutch from sim-arm-left's certificate reached the slave station");
+    assert!(by_console > 50, "the console's clutch must reach the slave station (the control)");
+    assert_eq!(after, 0, "the console's release must reach it too");
     let (still, moved) = (motion(&arm, 0.5, 6.5), motion(&arm, 7.0, 11.0));
     eprintln!(
         "loop a engaged on {intruded} cycles while the intruders published, {controlled} under the master's certificate; \
@@ -170,5 +198,11 @@ fn only_the_masters_certificate_may_publish_master_poses() {
         lines.iter().any(|l| l.contains("did not match any configured ACL subject")),
         "the router's log names the unknown visitor:\n{}",
         lines.join("\n")
+    );
+    let log = std::fs::read_to_string(out.join("router-operator.log")).unwrap();
+    let put_clutch = format!("is unauthorized to Put (ingress) on {}", keys::clutch(session));
+    assert!(
+        log.lines().any(|l| l.contains("CertCommonName(sim-arm-left)") && l.contains(&put_clutch)),
+        "the operator site's router names the refused clutch:\n{log}"
     );
 }
