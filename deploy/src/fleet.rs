@@ -124,8 +124,10 @@ pub fn run(args: &FleetArgs) -> Result<(FleetSummary, PathBuf)> {
     let procs = dir.join("processes");
     std::fs::create_dir_all(&procs).with_context(|| format!("creating {}", procs.display()))?;
     let n = args.pairs;
-    if args.mode == FleetMode::Compose {
-        launch::prepare_compose(&dir)?;
+    // before the epoch: a build (or the images) can take minutes
+    match args.mode {
+        FleetMode::Loopback => launch::prepare_loopback()?,
+        FleetMode::Compose => launch::prepare_compose(&dir)?,
     }
     // starting 4N processes (or containers) on a small host takes time: t = 0 comes after
     let margin_s = match args.mode {

@@ -29,7 +29,7 @@
 //!
 //! - **Overloaded**: the host cannot keep up (the driver measured more than
 //!   `supervision.overload_share` of its periods overrun over `overload_window_s`,
-//!   [`crate::supervise::OverloadMeter`]). Loop a is out, as when alone: the slave holds still, the
+//!   [`crate::overload::OverloadMeter`]). Loop a is out, as when alone: the slave holds still, the
 //!   master is backdrivable on its own. No loss is counted. When the host has kept up again for
 //!   `overload_recover_s` the station is `Alone` (the master re-indexing as after a loss) and
 //!   engages through the ramp. A pressed clutch wins over it.

@@ -58,8 +58,9 @@ pub fn run(
         let mut inputs = inbox.inputs(meas.as_ref().map(|(m, a)| (m, *a)));
         inputs.overloaded = overloaded;
         node.tick_into(now, inputs, &mut tick);
-        overloaded_cycles += u64::from(overloaded);
         if let Some(sp) = &tick.setpoint {
+            // the same cycles as the meter's: a wake without a measurement steps nothing
+            overloaded_cycles += u64::from(overloaded);
             let us = started.elapsed().as_secs_f64() * 1e6;
             step_us.record(us);
             window.step_us.record(us);

@@ -32,10 +32,15 @@ fn wait_listening(port: u16, within: Duration, log: &Path) -> Result<()> {
     Ok(())
 }
 
-pub(crate) fn loopback(cfg: &TeleopConfig, procs: &Path, plans: &Plans) -> Result<Loopback> {
+/// Before the epoch is set: find (or build) the binaries.
+pub(crate) fn prepare_loopback() -> Result<()> {
     for name in ["sim-arm", "master-station", "slave-station", "teleop-router"] {
         binary(name)?;
     }
+    Ok(())
+}
+
+pub(crate) fn loopback(cfg: &TeleopConfig, procs: &Path, plans: &Plans) -> Result<Loopback> {
     let port = free_port()?;
     let mut router = ProcessGroup::new(procs)?;
     let listen = vec!["--listen".to_string(), format!("tcp/127.0.0.1:{port}"), "--no-multicast-scouting".into()];
@@ -151,7 +156,7 @@ pub(crate) fn compose(
         link_seed: args.link_seed,
         epoch_unix: epoch,
     };
-    args_link_valid(&files.link)?;
+    files.link.validate().map_err(|e| anyhow::anyhow!("--link-...: {e}"))?;
     let file = dir.join("compose.yaml");
     std::fs::write(&file, files.yaml())?;
     let stack = Stack {
@@ -165,10 +170,6 @@ pub(crate) fn compose(
     };
     stack.run(&["up", "-d", "--no-build"])?;
     Ok(Compose { stack, procs: procs.to_path_buf(), pairs: plans.len() })
-}
-
-fn args_link_valid(l: &link::lane::LinkSettings) -> Result<()> {
-    l.validate().map_err(|e| anyhow::anyhow!("--link-...: {e}"))
 }
 
 impl Running for Compose {

@@ -7,7 +7,7 @@ use link::lane::LinkSettings;
 use std::fmt::Write;
 use std::path::Path;
 
-/// `(service suffix, image, site, process name)` of a pair's processes.
+/// `(process, site)` of a pair's four processes (a service is `pNN-<process>`).
 pub const ROLES: [(&str, &str); 4] = [
     ("sim-arm-left", "operator"),
     ("master-station", "operator"),

@@ -95,16 +95,7 @@ fn the_first_engagement_is_speed_capped() {
         let m = meas(k + 1, t, &q0);
         // the master's tool 5 cm away from the first cycle on
         let peer = [(peer_at(k + 1, t, 0.05), t)];
-        let tick = n.tick(
-            t,
-            Inputs {
-                measurement: Some((&m, t)),
-                peer_poses: &peer,
-                poses_rejected: 0,
-                clutch: None,
-                overloaded: false,
-            },
-        );
+        let tick = n.tick(t, Inputs { measurement: Some((&m, t)), peer_poses: &peer, ..Default::default() });
         let p = tick.pose.unwrap().p;
         if let Some(q) = prev {
             let d = ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt();
@@ -125,16 +116,7 @@ fn without_its_peer_the_slave_holds_its_setpoint() {
         let t = k as f64 * 0.01;
         let m = wobbling(k + 1, t, &q0);
         let peer = if t < 1.0 { vec![(peer_at(k + 1, t, 0.0), t)] } else { vec![] };
-        let tick = n.tick(
-            t,
-            Inputs {
-                measurement: Some((&m, t)),
-                peer_poses: &peer,
-                poses_rejected: 0,
-                clutch: None,
-                overloaded: false,
-            },
-        );
+        let tick = n.tick(t, Inputs { measurement: Some((&m, t)), peer_poses: &peer, ..Default::default() });
         let sp = tick.setpoint.unwrap().q;
         if t > 1.3 {
             // the peer is gone (0.2 s timeout): the setpoint is the arm's joints at the loss, constant
@@ -193,10 +175,8 @@ fn an_overloaded_host_holds_the_slave_and_re_engages_through_the_ramp() {
         // the master stays present throughout; the host is overloaded from 2 s to 3 s
         let peer = [(peer_at(k + 1, t, 0.0), t)];
         let overloaded = (2.0..3.0).contains(&t);
-        let tick = n.tick(
-            t,
-            Inputs { measurement: Some((&m, t)), peer_poses: &peer, poses_rejected: 0, clutch: None, overloaded },
-        );
+        let tick =
+            n.tick(t, Inputs { measurement: Some((&m, t)), peer_poses: &peer, overloaded, ..Default::default() });
         if modes.last() != Some(&n.mode().wire()) {
             modes.push(n.mode().wire());
         }
