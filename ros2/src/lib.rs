@@ -7,3 +7,4 @@
 pub mod cdr;
 pub mod keys;
 pub mod msgs;
+pub mod rmw;

@@ -206,3 +206,46 @@ impl RosMessage for Bool {
         w.bool(self.data);
     }
 }
+
+/// A payload that is not a CDR `std_msgs/Bool`.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum BadBool {
+    #[error("{0} bytes: a CDR Bool is 5 (the 4-byte header and one byte)")]
+    Length(usize),
+    #[error("encapsulation {0:02x?}: only CDR little-endian (00 01) is read")]
+    Encapsulation([u8; 2]),
+    #[error("value byte {0}: a bool is 0 or 1")]
+    Value(u8),
+}
+
+impl Bool {
+    /// Read a subscriber's payload (the clutch topic), refusing anything but a CDR LE Bool.
+    pub fn from_cdr(b: &[u8]) -> Result<Bool, BadBool> {
+        // XCDR1 pads a message to a multiple of 4: up to 8 bytes
+        if b.len() < 5 || b.len() > 8 {
+            return Err(BadBool::Length(b.len()));
+        }
+        if b[..2] != [0x00, 0x01] {
+            return Err(BadBool::Encapsulation([b[0], b[1]]));
+        }
+        match b[4] {
+            0 => Ok(Bool { data: false }),
+            1 => Ok(Bool { data: true }),
+            v => Err(BadBool::Value(v)),
+        }
+    }
+}
+
+#[cfg(test)]
+mod bool_tests {
+    use super::*;
+
+    #[test]
+    fn bool_reads_back_and_refuses_others() {
+        assert_eq!(Bool::from_cdr(&Bool { data: true }.to_cdr()), Ok(Bool { data: true }));
+        assert_eq!(Bool::from_cdr(&[0, 1, 0, 0, 0, 0, 0, 0]), Ok(Bool { data: false }));
+        assert_eq!(Bool::from_cdr(&[0, 1, 0, 0]), Err(BadBool::Length(4)));
+        assert_eq!(Bool::from_cdr(&[0, 0, 0, 0, 1]), Err(BadBool::Encapsulation([0, 0])));
+        assert_eq!(Bool::from_cdr(&[0, 1, 0, 0, 2]), Err(BadBool::Value(2)));
+    }
+}

@@ -1,5 +1,6 @@
 //! The golden files and the type hashes against PyPI `rosbags` (its Jazzy type store): runs
-//! `tests/golden.py check`, with rosbags installed by pip into a scratch folder when missing;
+//! `tests/golden.py check`; the attachment and GID files against eclipse-zenoh and xxhash
+//! (`tests/rmw_oracle.py check`, skipped with a message where they are absent). `golden.py` runs with rosbags installed by pip into a scratch folder when missing;
 //! skipped with a notice where pip cannot install it (no network).
 
 use std::path::Path;
@@ -46,4 +47,20 @@ fn golden_bytes_and_hashes_equal_rosbags() {
     eprintln!("{text}");
     assert!(out.status.success(), "the Rust side differs from rosbags:\n{text}");
     assert!(text.contains("agree with rosbags"), "the check ran: {text}");
+}
+
+#[test]
+fn attachment_and_gid_files_equal_zenoh_ext_and_xxhash() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let out = match Command::new("python3").arg(dir.join("tests/rmw_oracle.py")).arg("check").output() {
+        Ok(o) => o,
+        Err(e) => {
+            eprintln!("skipped: python3 not runnable: {e}");
+            return;
+        }
+    };
+    let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    eprintln!("{text}");
+    assert!(out.status.success(), "the golden files differ from the oracles:\n{text}");
+    assert!(text.contains("agree with zenoh.ext") || text.starts_with("skipped:"), "{text}");
 }
