@@ -7,6 +7,8 @@
 //! | `teleop/<s>/<left\|right>/setpoint` | station → its sim-arm | [`crate::JointSetpoint`] |
 //! | `teleop/<s>/<left\|right>/measurement` | sim-arm → its station | [`crate::JointMeasurement`] |
 //! | `teleop/<s>/<master\|slave>/status` | station → anyone | [`crate::StationStatus`] |
+//! | `teleop/<s>/<master\|slave>/telemetry` | station → observers (the ROS 2 bridge) | [`crate::StationTelemetry`] |
+//! | `teleop/<s>/<left\|right>/truth` | sim-arm → observers (simulation's ground truth) | [`crate::ArmTruth`] |
 //! | `teleop/<s>/cmd/clutch` | any client (`teleop clutch`, a scenario's script) → both stations | [`crate::ClutchCmd`] |
 //! | `teleop/<s>/alive/<name>` | liveliness token of each process | — |
 //! | `teleop/<s>/clock/<name>/<start_ms>` | liveliness token: a process waiting for the run's epoch | — |
@@ -42,6 +44,16 @@ pub fn pose(session: &str, from: Role) -> String {
 
 pub fn status(session: &str, station: Role) -> String {
     format!("{ROOT}/{session}/{}/status", station.name())
+}
+
+/// A station's force estimate, for observers.
+pub fn telemetry(session: &str, station: Role) -> String {
+    format!("{ROOT}/{session}/{}/telemetry", station.name())
+}
+
+/// An arm simulator's ground truth of the forces on its tool.
+pub fn truth(session: &str, arm: &str) -> String {
+    format!("{ROOT}/{session}/{arm}/truth")
 }
 
 /// The clutch command both stations of a session subscribe to.

@@ -8,8 +8,10 @@
 pub mod codec;
 pub mod keys;
 pub mod rng;
+pub mod telemetry;
 
 pub use codec::{decode, encode, DecodeError, Message, MAX_MESSAGE_BYTES, PROTOCOL_VERSION};
+pub use telemetry::{ArmTruth, StationTelemetry};
 
 use serde::{Deserialize, Serialize};
 

@@ -8,3 +8,4 @@ pub mod cdr;
 pub mod keys;
 pub mod msgs;
 pub mod rmw;
+pub mod scene;

@@ -190,6 +190,7 @@ impl StationNode {
         }
         tick.pose = None;
         tick.status = None;
+        tick.telemetry = None;
         tick.peer_stamp = None;
         if let Some(c) = inp.clutch {
             self.event(Event::Clutch { pressed: c.clutched });
@@ -318,6 +319,7 @@ impl StationNode {
             self.columns = std::mem::take(&mut row.names);
         }
         tick.row = Some(row.take_values());
+        tick.telemetry = Some(self.telemetry(m));
     }
 
     /// Loop a's target this cycle, as the mode says after the link's event: none while
@@ -362,6 +364,24 @@ impl StationNode {
         pose.model = self.model;
         self.offset.apply(&mut pose);
         pose
+    }
+
+    /// The step's force estimate for observers: the momentum observer's wrench where it runs,
+    /// else loop b's quasi-static one (base frame).
+    fn telemetry(&self, m: &JointMeasurement) -> protocol::StationTelemetry {
+        let out = &self.station.last().out;
+        let quasi_static = || out.loops.iter().find(|l| l.name == "b").and_then(|l| l.wrench_torque);
+        let (w, observer) = match out.wrench_observer {
+            Some(w) => (w, true),
+            None => (quasi_static().unwrap_or_else(nalgebra::Vector6::zeros), false),
+        };
+        protocol::StationTelemetry {
+            station: self.station.role,
+            seq: self.setpoint_seq,
+            t: m.t,
+            wrench: [w[0], w[1], w[2], w[3], w[4], w[5]],
+            observer,
+        }
     }
 
     /// Whether the clutch is pressed at this station.

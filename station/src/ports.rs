@@ -8,7 +8,7 @@
 //! `tick_into` on [`Inbox::inputs`], then [`deliver`] what it produced.
 
 use crate::node::{Inputs, Tick};
-use protocol::{ClutchCmd, JointMeasurement, PoseMsg, Role, StationStatus};
+use protocol::{ClutchCmd, JointMeasurement, PoseMsg, Role, StationStatus, StationTelemetry};
 
 /// A station's network ports.
 pub trait Ports {
@@ -23,6 +23,10 @@ pub trait Ports {
     /// Send this station's pose (`now`: the sender's clock at the send).
     fn send_pose(&mut self, now: f64, pose: &PoseMsg) -> Result<(), Self::Error>;
     fn send_status(&mut self, now: f64, status: &StationStatus) -> Result<(), Self::Error>;
+    /// Send the step's force estimate to observers (a transport without any drops it).
+    fn send_telemetry(&mut self, _now: f64, _telemetry: &StationTelemetry) -> Result<(), Self::Error> {
+        Ok(())
+    }
 }
 
 /// What a driver gathered from its ports for one tick (buffers reused: no allocation once warm).
@@ -54,7 +58,7 @@ impl Inbox {
     }
 }
 
-/// Send what a tick produced: the pose, then the status (the setpoint goes to the joint
+/// Send what a tick produced: the pose, then the status and the telemetry (the setpoint goes to the joint
 /// interface, the row to the trace: the driver's).
 pub fn deliver<P: Ports>(ports: &mut P, now: f64, tick: &Tick) -> Result<(), P::Error> {
     if let Some(p) = &tick.pose {
@@ -62,6 +66,9 @@ pub fn deliver<P: Ports>(ports: &mut P, now: f64, tick: &Tick) -> Result<(), P::
     }
     if let Some(s) = &tick.status {
         ports.send_status(now, s)?;
+    }
+    if let Some(t) = &tick.telemetry {
+        ports.send_telemetry(now, t)?;
     }
     Ok(())
 }

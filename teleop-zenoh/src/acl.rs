@@ -7,7 +7,7 @@
 //! | identity | may put on |
 //! |---|---|
 //! | `master-station` | `teleop/*/master/**`, `teleop/*/<master arm>/setpoint` |
-//! | `sim-arm-left` | `teleop/*/<master arm>/measurement` |
+//! | `sim-arm-left` | `teleop/*/<master arm>/measurement`, `teleop/*/<master arm>/truth` |
 //! | `slave-station`, `sim-arm-right` | the same on the slave's side |
 //! | the other site's router | the other station's `teleop/*/<role>/**` only; into the remote site, also the clutch |
 //! | `operator-console` (operator site only) | `teleop/*/cmd/clutch`: the operator's clutch, to both stations |
@@ -97,7 +97,7 @@ pub fn policy(site: &Site, other_arm: &str) -> Value {
         rule("declare", &declare, &["ingress"], vec![all.clone()]),
         rule("receive", &everything, &["egress"], vec![all.clone()]),
         rule("put-station", &["put"], &["ingress"], vec![role_keys(site.role), keys::setpoint("*", &site.arm)]),
-        rule("put-arm", &["put"], &["ingress"], vec![keys::measurement("*", &site.arm)]),
+        rule("put-arm", &["put"], &["ingress"], vec![keys::measurement("*", &site.arm), keys::truth("*", &site.arm)]),
         rule("put-peer-station", &["put"], &["ingress"], vec![role_keys(peer.role)]),
         rule("put-clutch", &["put"], &["ingress"], vec![keys::clutch("*")]),
     ];
@@ -145,7 +145,7 @@ mod tests {
         let rules = p["rules"].as_array().unwrap();
         let keys_of = |id: &str| rules.iter().find(|r| r["id"] == id).unwrap()["key_exprs"].clone();
         assert_eq!(keys_of("put-station"), json!(["teleop/*/slave/**", "teleop/*/right/setpoint"]));
-        assert_eq!(keys_of("put-arm"), json!(["teleop/*/right/measurement"]));
+        assert_eq!(keys_of("put-arm"), json!(["teleop/*/right/measurement", "teleop/*/right/truth"]));
         // the master's poses come in only from the operator site's router
         assert_eq!(keys_of("put-peer-station"), json!(["teleop/*/master/**"]));
         let pol = p["policies"].as_array().unwrap();

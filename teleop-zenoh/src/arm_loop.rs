@@ -1,13 +1,14 @@
 //! The `sim-arm` process's driver: the run's clock and Zenoh around one [`ArmNode`]. Each
 //! joint-interface period, on absolute deadlines of the run's clock: apply the newest setpoint,
-//! run the physics to now, publish the sample taken. A station that goes silent leaves its last
+//! run the physics to now, publish the sample taken (and the simulation's ground truth of the
+//! forces on the tool, for observers). A station that goes silent leaves its last
 //! setpoint in force (the joint controller holds the arm where it was told to be).
 
 use crate::net::{self, NetError, Outbox};
 use crate::time::RunClock;
 use crate::timing::{Histogram, PeriodMeter};
 use crate::tracefile::TraceFile;
-use protocol::{keys, JointMeasurement, JointSetpoint};
+use protocol::{keys, ArmTruth, JointMeasurement, JointSetpoint};
 use sim_arm::node::COLUMNS;
 use sim_arm::{ArmNode, ArmProcessConfig, ArmReport};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -26,6 +27,8 @@ pub fn run(
     let name = cfg.side.name();
     let (sp_inbox, sp_slot) = net::latest::<JointSetpoint>(z, keys::setpoint(&cfg.session, name), clock)?;
     let mut out = Outbox::<JointMeasurement>::declare(z, keys::measurement(&cfg.session, name))?;
+    // the simulation's ground truth of the forces on the tool, for observers (no loop reads it)
+    let mut truth = Outbox::<ArmTruth>::declare_for_observers(z, keys::truth(&cfg.session, name))?;
     let names: Vec<String> = COLUMNS.iter().map(|s| s.to_string()).collect();
     let period = node.period();
     let end = cfg.run.duration_s;
@@ -58,6 +61,7 @@ pub fn run(
         }
         if let Some(m) = node.tick(clock.now()) {
             out.put(m).unwrap_or_else(|e| tracing::warn!("{e}"));
+            truth.put(&node.truth()).unwrap_or_else(|e| tracing::warn!("{e}"));
             // the row (its tool pose and energy cost an FK and a CRBA) only when traced
             if let Some(f) = file.as_mut() {
                 f.push(&names, &node.row());

@@ -33,11 +33,21 @@ pub struct Outbox<M> {
 }
 
 impl<M: Message> Outbox<M> {
+    /// A control publisher: express, at real-time priority, dropping under congestion.
     pub fn declare(session: &zenoh::Session, key: String) -> Result<Self, NetError> {
+        Self::declare_at(session, key, Priority::RealTime)
+    }
+
+    /// An observers' publisher (telemetry, ground truth): below every control message.
+    pub fn declare_for_observers(session: &zenoh::Session, key: String) -> Result<Self, NetError> {
+        Self::declare_at(session, key, Priority::DataLow)
+    }
+
+    fn declare_at(session: &zenoh::Session, key: String, priority: Priority) -> Result<Self, NetError> {
         let publisher = session
             .declare_publisher(key.clone())
             .express(true)
-            .priority(Priority::RealTime)
+            .priority(priority)
             .congestion_control(CongestionControl::Drop)
             .wait()
             .map_err(|e| NetError::Declare { what: "publisher", key: key.clone(), message: e.to_string() })?;

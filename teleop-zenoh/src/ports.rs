@@ -1,10 +1,10 @@
 //! The station's ports over Zenoh (`station::ports::Ports`): the peer's poses and the clutch
-//! in from their subscribers, this station's pose and status out on their publishers, every key
+//! in from their subscribers, this station's pose, status and telemetry out on their publishers, every key
 //! from `protocol::keys`.
 
 use crate::net::{Latest, NetError, Outbox, Queue};
 use crate::time::RunClock;
-use protocol::{keys, ClutchCmd, PoseMsg, Role, StationStatus};
+use protocol::{keys, ClutchCmd, PoseMsg, Role, StationStatus, StationTelemetry};
 use station::ports::Ports;
 
 pub struct ZenohPorts {
@@ -14,6 +14,7 @@ pub struct ZenohPorts {
     clutch: Latest<ClutchCmd>,
     pose_out: Outbox<PoseMsg>,
     status_out: Outbox<StationStatus>,
+    telemetry_out: Outbox<StationTelemetry>,
 }
 
 impl ZenohPorts {
@@ -23,7 +24,8 @@ impl ZenohPorts {
         let (_clutch_sub, clutch) = crate::net::latest::<ClutchCmd>(z, keys::clutch(session), clock)?;
         let pose_out = Outbox::<PoseMsg>::declare(z, keys::pose(session, role))?;
         let status_out = Outbox::<StationStatus>::declare(z, keys::status(session, role))?;
-        Ok(Self { peer, _clutch_sub, clutch, pose_out, status_out })
+        let telemetry_out = Outbox::<StationTelemetry>::declare_for_observers(z, keys::telemetry(session, role))?;
+        Ok(Self { peer, _clutch_sub, clutch, pose_out, status_out, telemetry_out })
     }
 }
 
@@ -48,5 +50,9 @@ impl Ports for ZenohPorts {
 
     fn send_status(&mut self, _now: f64, status: &StationStatus) -> Result<(), NetError> {
         self.status_out.put(status)
+    }
+
+    fn send_telemetry(&mut self, _now: f64, telemetry: &StationTelemetry) -> Result<(), NetError> {
+        self.telemetry_out.put(telemetry)
     }
 }

@@ -46,6 +46,8 @@ pub struct Tick {
     pub setpoint: Option<JointSetpoint>,
     pub pose: Option<PoseMsg>,
     pub status: Option<StationStatus>,
+    /// The step's force estimate, for observers (sent on the ports; no loop reads it).
+    pub telemetry: Option<protocol::StationTelemetry>,
     /// One trace row (columns: [`StationNode::columns`]) when the station stepped.
     pub row: Option<Vec<f64>>,
     /// The stamp (`t_send`) of the peer pose loop a followed in this step, if it did.

@@ -1,0 +1,77 @@
+//! What observers of a run (the ROS 2 bridge, a console) take beside the control traffic; no
+//! loop reads these. A station's force estimate ([`StationTelemetry`]), and, in simulation
+//! only, the arm simulator's ground truth of the forces on the tool ([`ArmTruth`]).
+
+use crate::codec::{DecodeError, Message};
+use crate::Role;
+use serde::{Deserialize, Serialize};
+
+/// A station's estimate of the external wrench at its arm's real tool, each step.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct StationTelemetry {
+    pub station: Role,
+    pub seq: u64,
+    /// The stamp of the measurement it was estimated from (the run's clock, s).
+    pub t: f64,
+    /// Force (N) and torque about the tool point (N·m), in the arm's base frame: the momentum
+    /// observer's where the station runs it (`observer`), else the joint controller's
+    /// quasi-static wrench (the real-to-simulated spring, `Ko J(qr) (qr - q)`).
+    pub wrench: [f64; 6],
+    pub observer: bool,
+}
+
+/// The arm simulator's wrenches on the tool (force N, torque N·m about the tool point, in the
+/// arm's base frame), at each joint-interface sample: the hand's and the object's. A real arm
+/// has no such message; it is the ground truth the estimates are measured against.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ArmTruth {
+    pub seq: u64,
+    pub t: f64,
+    pub hand: [f64; 6],
+    pub contact: [f64; 6],
+}
+
+fn finite(name: &'static str, field: &'static str, v: &[f64]) -> Result<(), DecodeError> {
+    if v.iter().all(|x| x.is_finite()) {
+        Ok(())
+    } else {
+        Err(DecodeError::NonFinite { name, field })
+    }
+}
+
+impl Message for StationTelemetry {
+    const KIND: u8 = 6;
+    const NAME: &'static str = "StationTelemetry";
+    fn check(&self) -> Result<(), DecodeError> {
+        finite(Self::NAME, "t", &[self.t])?;
+        finite(Self::NAME, "wrench", &self.wrench)
+    }
+}
+
+impl Message for ArmTruth {
+    const KIND: u8 = 7;
+    const NAME: &'static str = "ArmTruth";
+    fn check(&self) -> Result<(), DecodeError> {
+        finite(Self::NAME, "t", &[self.t])?;
+        finite(Self::NAME, "hand", &self.hand)?;
+        finite(Self::NAME, "contact", &self.contact)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{decode, encode};
+
+    #[test]
+    fn round_trip_and_refuse_non_finite() {
+        let t = StationTelemetry { station: Role::Slave, seq: 3, t: 1.5, wrench: [1.0, -2.0, 0.5, 0.0, 0.0, 0.1], observer: true };
+        assert_eq!(decode::<StationTelemetry>(&encode(&t)), Ok(t));
+        let mut bad = t;
+        bad.wrench[2] = f64::NAN;
+        assert!(matches!(decode::<StationTelemetry>(&encode(&bad)), Err(DecodeError::NonFinite { field: "wrench", .. })));
+        let a = ArmTruth { seq: 9, t: 0.01, hand: [0.0; 6], contact: [-3.0, 0.0, 0.0, 0.0, 0.0, 0.0] };
+        assert_eq!(decode::<ArmTruth>(&encode(&a)), Ok(a));
+        assert!(matches!(decode::<ArmTruth>(&encode(&t)), Err(DecodeError::Kind { got: 6, expected: 7, .. })));
+    }
+}
