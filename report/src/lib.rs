@@ -9,5 +9,6 @@ pub mod outputs;
 pub mod plot;
 pub mod recording;
 pub mod run;
+pub mod scene;
 pub mod soak_plot;
 pub mod sweep_table;

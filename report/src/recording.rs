@@ -1,9 +1,12 @@
 //! `run.mcap`: a run as a recording Foxglove (and any MCAP reader) opens. JSON messages with
-//! JSON Schemas, well-known schema names where one exists (`foxglove.PoseInFrame`,
-//! `foxglove.Vector3`, the fields of ROS's `sensor_msgs/msg/JointState`), stamped in ns since the
-//! run's t = 0, written row by row from the run's trace through the `mcap` crate's chunked
-//! writer. [`TOPICS`] is the README's table. `teleop replay` reads it back ([`read`]).
+//! JSON Schemas: Foxglove's own (`report/schemas/`, embedded) for `foxglove.*`, the fields of
+//! ROS's `sensor_msgs/msg/JointState` and `std_msgs/msg/String`, stamped in ns since the run's
+//! t = 0, written row by row from the run's trace through the `mcap` crate's chunked writer,
+//! zstd-compressed. With a [`RecordingScene`], `/robot_description`, `/tf` and `/scene` let
+//! Foxglove's 3D panel draw both arms and the object from the file alone. [`TOPICS`] is the
+//! README's table. `teleop replay` reads it back ([`read`]).
 
+use crate::scene::{frame_transforms, object_update, RecordingScene, TF_RATE_HZ};
 use analysis::summary::Summary;
 use anyhow::{bail, Context, Result};
 use serde_json::{json, Value};
@@ -13,7 +16,10 @@ use std::io::{BufWriter, Write};
 use std::path::Path;
 
 /// Topic, schema name, what it carries.
-pub const TOPICS: [(&str, &str, &str); 17] = [
+pub const TOPICS: [(&str, &str, &str); 20] = [
+    ("/robot_description", "std_msgs/msg/String", "both arms' URDF (primitive visuals, frames master/…, slave/…), once"),
+    ("/tf", "foxglove.FrameTransforms", "every link of both arms from the measured joints, 50 Hz"),
+    ("/scene", "foxglove.SceneUpdate", "the object on the slave's side, once"),
     ("/master/joint_states", "sensor_msgs/msg/JointState", "master arm: measured joints, velocities, torques"),
     ("/slave/joint_states", "sensor_msgs/msg/JointState", "slave arm: measured joints, velocities, torques"),
     ("/master/joint_setpoints", "sensor_msgs/msg/JointState", "master: simulated robot joints (the setpoint)"),
@@ -34,21 +40,19 @@ pub const TOPICS: [(&str, &str, &str); 17] = [
 ];
 
 fn schema(name: &str) -> Value {
-    let num = json!({"type": "number"});
+    let foxglove = |text: &str| serde_json::from_str::<Value>(text).expect("the embedded Foxglove schema is JSON");
     let nums = json!({"type": "array", "items": {"type": "number"}});
     let time = json!({"type": "object", "properties": {"sec": {"type": "integer"}, "nsec": {"type": "integer"}}});
-    let v3 = json!({"type": "object", "properties": {"x": num, "y": num, "z": num}});
     match name {
         "sensor_msgs/msg/JointState" => json!({"type": "object", "title": name, "properties": {
             "header": {"type": "object", "properties": {"stamp": time, "frame_id": {"type": "string"}}},
             "name": {"type": "array", "items": {"type": "string"}},
             "position": nums, "velocity": nums, "effort": nums}}),
-        "foxglove.PoseInFrame" => json!({"type": "object", "title": name, "properties": {
-            "timestamp": time, "frame_id": {"type": "string"},
-            "pose": {"type": "object", "properties": {
-                "position": v3,
-                "orientation": {"type": "object", "properties": {"x": num, "y": num, "z": num, "w": num}}}}}}),
-        "foxglove.Vector3" => v3,
+        "std_msgs/msg/String" => json!({"type": "object", "title": name, "properties": {"data": {"type": "string"}}}),
+        "foxglove.PoseInFrame" => foxglove(include_str!("../schemas/PoseInFrame.json")),
+        "foxglove.Vector3" => foxglove(include_str!("../schemas/Vector3.json")),
+        "foxglove.FrameTransforms" => foxglove(include_str!("../schemas/FrameTransforms.json")),
+        "foxglove.SceneUpdate" => foxglove(include_str!("../schemas/SceneUpdate.json")),
         _ => json!({"type": "object", "title": name}),
     }
 }
@@ -71,6 +75,8 @@ fn cols3(tr: &Trace, p: &str, name: &str) -> Option<[usize; 3]> {
 /// One station's trace columns and topics, looked up once for the whole recording.
 struct Columns {
     frame: String,
+    /// The frame of the tool poses (the station's teleoperation frame, `/tf` places it).
+    teleop_frame: String,
     names: Vec<String>,
     qr: Vec<usize>,
     qr_dot: Vec<usize>,
@@ -87,7 +93,7 @@ struct Columns {
 }
 
 impl Columns {
-    fn of(tr: &Trace, p: &str, who: &str, world: &str) -> Self {
+    fn of(tr: &Trace, p: &str, who: &str, world: &str, names: Option<&[String]>) -> Self {
         let qr = joint_cols(tr, p, "qr");
         let tool = |tool: &str| ["x", "y", "z", "qx", "qy", "qz", "qw"].map(|n| tr.index(&format!("{p}_{tool}_{n}")));
         let status = [
@@ -106,7 +112,11 @@ impl Columns {
         .collect();
         Self {
             frame: format!("{who}_base"),
-            names: (0..qr.len()).map(|i| format!("{who}_joint_{i}")).collect(),
+            teleop_frame: format!("{who}/teleop"),
+            names: match names {
+                Some(n) if n.len() == qr.len() => n.to_vec(),
+                _ => (0..qr.len()).map(|i| format!("{who}_joint_{i}")).collect(),
+            },
             qr,
             qr_dot: joint_cols(tr, p, "qr_dot"),
             tau: joint_cols(tr, p, "tau"),
@@ -128,11 +138,14 @@ impl Columns {
     }
 }
 
-/// Write `trace` (and the summary's counters) to `path`. A trace without a slave gives the
-/// master's topics only.
-pub fn write(path: &Path, trace: &Trace, summary: &Summary) -> Result<()> {
+/// Write `trace` (and the summary's counters, and with `scene` the arms' description, frames
+/// and the object) to `path`. A trace without a slave gives the master's topics only.
+pub fn write(path: &Path, trace: &Trace, summary: &Summary, scene: Option<&RecordingScene>) -> Result<()> {
     let file = std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
-    let opts = mcap::WriteOptions::new().compression(None).profile("teleop").library("itasc-teleop");
+    let opts = mcap::WriteOptions::new()
+        .compression(Some(mcap::Compression::Zstd))
+        .profile("teleop")
+        .library("itasc-teleop");
     let mut w = opts.create(BufWriter::new(file)).context("starting run.mcap")?;
     let mut channels = BTreeMap::new();
     for (topic, name, _) in TOPICS {
@@ -149,13 +162,35 @@ pub fn write(path: &Path, trace: &Trace, summary: &Summary) -> Result<()> {
         w.write_to_known_channel(&header, &serde_json::to_vec(v)?)?;
         Ok(())
     };
+    let names_of = |p: &str| scene.and_then(|s| s.arms.iter().find(|(q, _, _)| *q == p)).map(|(_, _, n)| n.as_slice());
     let stations: Vec<Columns> = [("m", "master", "hand"), ("s", "slave", "contact")]
         .into_iter()
         .filter(|(p, _, _)| trace.has(&format!("{p}_real_x")))
-        .map(|(p, who, world)| Columns::of(trace, p, who, world))
+        .map(|(p, who, world)| Columns::of(trace, p, who, world, names_of(p)))
         .collect();
+    let t0 = trace.rows.first().map_or(0.0, |r| r[t_col]);
+    if let Some(sc) = scene {
+        put(&mut w, "/robot_description", t0, &json!({"data": sc.description()}))?;
+        if let Some((o, frame)) = &sc.object {
+            put(&mut w, "/scene", t0, &object_update(t0, o, frame))?;
+        }
+    }
+    // each arm's measured-joint columns, for /tf
+    let tf_cols: Vec<(&teleop_ros2::scene::ArmScene, Vec<usize>)> = scene
+        .map(|sc| sc.arms.iter().map(|(p, s, _)| (s, joint_cols(trace, p, "qr"))).filter(|(_, c)| !c.is_empty()).collect())
+        .unwrap_or_default();
+    let mut next_tf = f64::NEG_INFINITY;
     for row in &trace.rows {
         let t = row[t_col];
+        if !tf_cols.is_empty() && t >= next_tf {
+            next_tf = t + 1.0 / TF_RATE_HZ - 1e-9;
+            let mut frames: Vec<_> = tf_cols
+                .iter()
+                .flat_map(|(s, cols)| s.frames(&cols.iter().map(|i| row[*i]).collect::<Vec<f64>>()))
+                .collect();
+            frames.extend(scene.map_or(&[][..], |s| &s.teleop_frames[..]).iter().cloned());
+            put(&mut w, "/tf", t, &frame_transforms(t, &frames))?;
+        }
         for c in &stations {
             let at = |cols: &[usize]| cols.iter().map(|i| row[*i]).collect::<Vec<f64>>();
             let header = json!({"stamp": stamp(t), "frame_id": c.frame});
@@ -166,7 +201,7 @@ pub fn write(path: &Path, trace: &Trace, summary: &Summary) -> Result<()> {
             put(&mut w, &c.topics[1], t, &sp)?;
             for (k, tool) in c.tools.iter().enumerate() {
                 let v = |n: usize| tool[n].map_or(f64::NAN, |i| row[i]);
-                let pose = json!({"timestamp": stamp(t), "frame_id": "teleop", "pose": {
+                let pose = json!({"timestamp": stamp(t), "frame_id": c.teleop_frame, "pose": {
                     "position": {"x": v(0), "y": v(1), "z": v(2)},
                     "orientation": {"x": v(3), "y": v(4), "z": v(5), "w": v(6)}}});
                 put(&mut w, &c.topics[2 + k], t, &pose)?;

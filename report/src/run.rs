@@ -94,7 +94,8 @@ pub fn finish(
         crate::fault_plot::plot(&trace, slave, &windows, &cfg.supervision, &dir.join("clutch.png"))?;
     }
     write_outputs(&dir, req.scenario, cfg, &trace, &summary)?;
-    crate::recording::write(&dir.join("run.mcap"), &trace, &summary)?;
+    let scene = crate::scene::RecordingScene::of(req.scenario, cfg)?;
+    crate::recording::write(&dir.join("run.mcap"), &trace, &summary, Some(&scene))?;
     if summary.interrupted {
         eprintln!("[teleop] interrupted: wrote what ran to {}", dir.display());
     }

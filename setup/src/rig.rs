@@ -88,6 +88,22 @@ pub struct Rig {
     pub slave: Option<(StationNode, ArmNode)>,
 }
 
+/// The object on the slave's side in `scenario` (its arm's base frame): the configured one, or
+/// for the stiffness and force-limit pushes one placed a gap ahead of the slave's start along
+/// the push.
+pub fn slave_object(scenario: Scenario, cfg: &TeleopConfig, s_model: &itasc::ArmModel) -> Result<Object, RigError> {
+    let sc = &cfg.scenario;
+    Ok(match scenario {
+        Scenario::Stiffness | Scenario::ForceLimit => {
+            let reg = cfg.slave.registration.pose();
+            let a = reg.r * axis("scenario.stiffness_axis", &sc.stiffness_axis)?;
+            let p = s_model.fk(&DVector::from_column_slice(&cfg.slave.q0)).p + a * sc.stiffness_object_gap_m;
+            Object { point: p.into(), normal: (-a).into(), ..cfg.object }
+        }
+        _ => cfg.object,
+    })
+}
+
 /// A scenario that cannot be set up with this configuration.
 #[derive(Debug, thiserror::Error)]
 pub enum RigError {
@@ -173,15 +189,7 @@ pub fn build(scenario: Scenario, cfg: &TeleopConfig) -> Result<Rig, RigError> {
 
     let slave = if scenario.has_slave() {
         let s_q0 = DVector::from_column_slice(&cfg.slave.q0);
-        let object = match scenario {
-            Scenario::Stiffness | Scenario::ForceLimit => {
-                let reg = cfg.slave.registration.pose();
-                let a = reg.r * axis("scenario.stiffness_axis", &sc.stiffness_axis)?;
-                let p = s_model.fk(&s_q0).p + a * sc.stiffness_object_gap_m;
-                Object { point: p.into(), normal: (-a).into(), ..cfg.object }
-            }
-            _ => cfg.object,
-        };
+        let object = slave_object(scenario, cfg, &s_model)?;
         let world = World { hand: None, object: Some(object) };
         let s_arm = ArmSim::new(s_model.clone(), cfg.arm.clone(), s_q0, world)?;
         let st =

@@ -8,7 +8,7 @@ use zenoh::qos::{CongestionControl, Priority};
 use zenoh::Wait;
 
 pub struct ClutchSender {
-    _z: zenoh::Session,
+    _z: Option<zenoh::Session>,
     key: String,
     publisher: zenoh::pubsub::Publisher<'static>,
     seq: u64,
@@ -20,6 +20,13 @@ impl ClutchSender {
         protocol::keys::check_session(session)
             .map_err(|e| NetError::Config { what: "--session".into(), message: e.to_string() })?;
         let z = transport.open()?;
+        let mut s = Self::open_on(&z, session)?;
+        s._z = Some(z);
+        Ok(s)
+    }
+
+    /// The clutch publisher on an open session (a bridge, a console).
+    pub fn open_on(z: &zenoh::Session, session: &str) -> Result<Self, NetError> {
         let key = keys::clutch(session);
         let publisher = z
             .declare_publisher(key.clone())
@@ -27,7 +34,7 @@ impl ClutchSender {
             .congestion_control(CongestionControl::Block)
             .wait()
             .map_err(|e| NetError::Declare { what: "publisher", key: key.clone(), message: e.to_string() })?;
-        Ok(Self { _z: z, key, publisher, seq: 0 })
+        Ok(Self { _z: None, key, publisher, seq: 0 })
     }
 
     /// Wait until at least one station subscribes, up to `timeout`; whether one does.

@@ -1,0 +1,55 @@
+//! `teleop-ros2`: a session's two arms as ROS 2 topics over rmw_zenoh, without ROS. It
+//! subscribes to the session's own keys (measurements, setpoints, statuses, telemetry, the
+//! simulator's ground truth), publishes them on rmw_zenoh's keys with its liveliness tokens and
+//! attachments, and turns a `std_msgs/Bool` on `/clutch` into the session's clutch command.
+//! Topics: README "ROS 2 and Foxglove"; the pure conversions in [`convert`].
+
+mod bridge;
+mod convert;
+mod publish;
+
+use clap::Parser;
+
+#[derive(Debug, Parser)]
+#[command(name = "teleop-ros2", about = "A teleoperation session as ROS 2 topics over rmw_zenoh (Jazzy)")]
+pub struct Args {
+    /// The session to bridge (the `teleop/<session>/…` keys).
+    #[arg(long)]
+    pub session: String,
+    /// The ROS domain id of the published keys and tokens.
+    #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u32).range(0..=232))]
+    pub domain: u32,
+    /// The ROS 2 distribution whose rmw_zenoh wire format to speak. Only `jazzy` (rmw_zenoh
+    /// 0.2 and later, type hashes RIHS01) is built; another is refused by name.
+    #[arg(long, default_value = "jazzy")]
+    pub distro: String,
+    /// The arm each station drives (the `left`/`right` keys of the session).
+    #[arg(long, default_value = "left")]
+    pub master_arm: itasc::pr2::Side,
+    #[arg(long, default_value = "right")]
+    pub slave_arm: itasc::pr2::Side,
+    /// The run's epoch (Unix s) to stamp with; absent: read from the session's epoch tokens.
+    #[arg(long)]
+    pub epoch_unix: Option<f64>,
+    /// Stop after this many seconds (0: until Ctrl-C).
+    #[arg(long, default_value_t = 0.0)]
+    pub duration: f64,
+    /// Write the counters (JSON) here on exit.
+    #[arg(long)]
+    pub report: Option<std::path::PathBuf>,
+    /// Get SIGTERM when the parent process dies (Linux; the launcher passes it).
+    #[arg(long)]
+    pub die_with_parent: bool,
+    #[command(flatten)]
+    pub transport: teleop_zenoh::TransportArgs,
+}
+
+fn main() -> anyhow::Result<()> {
+    teleop_zenoh::cli::init_logging();
+    let args = Args::parse();
+    if let Err(e) = bridge::run(&args) {
+        eprintln!("teleop-ros2: {e:#}");
+        std::process::exit(2);
+    }
+    Ok(())
+}
