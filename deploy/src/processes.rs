@@ -82,6 +82,9 @@ pub fn run(req: &RunRequest, cfg: &TeleopConfig, rig: &Rig, duration_s: f64, dir
     let Launched { mut group, session, ports, clock } =
         launch(sc, cfg, rig, "run", duration_s, &dir.join("processes"), 10.0, true)?;
     tracing::info!(scenario = sc.name(), duration_s, session = %session, "running the processes");
+    if let Some(port) = req.ros2_port {
+        ros2_bridge(&mut group, &session, &ports, port, clock.epoch_unix)?;
+    }
     let mut progress = Progress::new("processes", duration_s, "real time", req.progress);
     let dies = cfg.scenario.master_dies_s;
     let mut clutch = Clutch::open(&cfg.scenario.clutch, &session, &ports)?;
@@ -105,6 +108,24 @@ pub fn run(req: &RunRequest, cfg: &TeleopConfig, rig: &Rig, duration_s: f64, dir
     };
     let wall_s = clock.now().min(duration_s).max(0.0);
     collect(&group.dir, sc, wall_s, interrupted, dies > 0.0)
+}
+
+/// The ROS 2 bridge beside the processes: their session on rmw_zenoh's keys, listening on
+/// loopback `port` (0: a free one) for ROS 2 tools, connected to every process.
+fn ros2_bridge(group: &mut ProcessGroup, session: &str, ports: &[u16], port: u16, epoch: f64) -> Result<()> {
+    let port = if port == 0 { free_port()? } else { port };
+    let mut args: Vec<String> = ["--session", session, "--epoch-unix", &epoch.to_string(), "--no-multicast-scouting"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    args.extend(["--listen".into(), format!("tcp/127.0.0.1:{port}")]);
+    for p in ports {
+        args.extend(["--connect".into(), format!("tcp/127.0.0.1:{p}")]);
+    }
+    args.extend(["--report".into(), group.dir.join("teleop-ros2.json").display().to_string()]);
+    group.spawn_plain("teleop-ros2", "teleop-ros2", &args)?;
+    eprintln!("[teleop] ROS 2 (rmw_zenoh, Jazzy, domain 0): connect to tcp/127.0.0.1:{port}");
+    Ok(())
 }
 
 /// The scripted clutch as processes: a client session of the launcher's (loopback, the

@@ -21,6 +21,9 @@ pub struct RunRequest {
     pub sets: Vec<String>,
     pub out: Option<PathBuf>,
     pub progress: bool,
+    /// As processes: also run the ROS 2 bridge (`teleop-ros2`), listening on this loopback port
+    /// (0: a free one, printed).
+    pub ros2_port: Option<u16>,
 }
 
 impl RunRequest {
@@ -38,6 +41,7 @@ impl RunRequest {
             sets: Vec::new(),
             out: None,
             progress: false,
+            ros2_port: None,
         }
     }
 

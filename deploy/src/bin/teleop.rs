@@ -68,6 +68,10 @@ enum Cmd {
         /// Output folder (default: a fresh folder under runs/).
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
+        /// Also run the ROS 2 bridge (`teleop-ros2`, rmw_zenoh Jazzy), listening on this
+        /// loopback port (0: a free one); README "ROS 2 and Foxglove".
+        #[arg(long, value_name = "PORT")]
+        ros2: Option<u16>,
     },
     /// Write the processes' configuration files for a scenario (to start them by hand, e.g. on
     /// separate machines): sim-arm-left.toml, master-station.toml, and with a slave
@@ -255,6 +259,7 @@ fn main() -> Result<()> {
             seed,
             cfg,
             out,
+            ros2,
         } => {
             let req = RunRequest {
                 scenario,
@@ -269,6 +274,7 @@ fn main() -> Result<()> {
                 sets: cfg.sets,
                 out,
                 progress: true,
+                ros2_port: ros2,
             };
             let out = deploy::run(&req)?;
             emit(&(serde_json::to_string_pretty(&out.summary)? + "\n"))?;

@@ -81,7 +81,11 @@ pub fn run(args: &Args) -> Result<()> {
     protocol::keys::check_session(&args.session).map_err(|e| anyhow::anyhow!("--session: {e}"))?;
     anyhow::ensure!(args.duration.is_finite() && args.duration >= 0.0, "--duration {}: must be >= 0", args.duration);
     let shutdown = teleop_zenoh::cli::shutdown_flag(args.die_with_parent)?;
-    let z = args.transport.open()?;
+    // timestamps on every sample, as rmw_zenoh's session config has them: the cache of a
+    // transient-local topic (an advanced publisher) needs them
+    let mut cfg = args.transport.config()?;
+    cfg.insert_json5("timestamping/enabled", "true").map_err(|e| anyhow::anyhow!("timestamping: {e}"))?;
+    let z = zenoh::open(cfg).wait().map_err(|e| anyhow::anyhow!("opening the zenoh session: {e}"))?;
     let epoch = match args.epoch_unix {
         Some(e) => e,
         None => find_epoch(&z, &args.session, Duration::from_secs(30))?,

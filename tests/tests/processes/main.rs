@@ -6,6 +6,7 @@ mod features_processes;
 mod fleet;
 mod hosts;
 mod launch;
+mod ros2;
 mod security;
 mod sweep;
 
