@@ -65,11 +65,20 @@ mod tests {
 
     #[test]
     fn round_trip_and_refuse_non_finite() {
-        let t = StationTelemetry { station: Role::Slave, seq: 3, t: 1.5, wrench: [1.0, -2.0, 0.5, 0.0, 0.0, 0.1], observer: true };
+        let t = StationTelemetry {
+            station: Role::Slave,
+            seq: 3,
+            t: 1.5,
+            wrench: [1.0, -2.0, 0.5, 0.0, 0.0, 0.1],
+            observer: true,
+        };
         assert_eq!(decode::<StationTelemetry>(&encode(&t)), Ok(t));
         let mut bad = t;
         bad.wrench[2] = f64::NAN;
-        assert!(matches!(decode::<StationTelemetry>(&encode(&bad)), Err(DecodeError::NonFinite { field: "wrench", .. })));
+        assert!(matches!(
+            decode::<StationTelemetry>(&encode(&bad)),
+            Err(DecodeError::NonFinite { field: "wrench", .. })
+        ));
         let a = ArmTruth { seq: 9, t: 0.01, hand: [0.0; 6], contact: [-3.0, 0.0, 0.0, 0.0, 0.0, 0.0] };
         assert_eq!(decode::<ArmTruth>(&encode(&a)), Ok(a));
         assert!(matches!(decode::<ArmTruth>(&encode(&t)), Err(DecodeError::Kind { got: 6, expected: 7, .. })));

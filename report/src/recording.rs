@@ -17,14 +17,18 @@ use std::path::Path;
 
 /// Topic, schema name, what it carries.
 pub const TOPICS: [(&str, &str, &str); 20] = [
-    ("/robot_description", "std_msgs/msg/String", "both arms' URDF (primitive visuals, frames master/…, slave/…), once"),
+    (
+        "/robot_description",
+        "std_msgs/msg/String",
+        "both arms' URDF (primitive visuals, frames master/…, slave/…), once",
+    ),
     ("/tf", "foxglove.FrameTransforms", "every link of both arms from the measured joints, 50 Hz"),
     ("/scene", "foxglove.SceneUpdate", "the object on the slave's side, once"),
     ("/master/joint_states", "sensor_msgs/msg/JointState", "master arm: measured joints, velocities, torques"),
     ("/slave/joint_states", "sensor_msgs/msg/JointState", "slave arm: measured joints, velocities, torques"),
     ("/master/joint_setpoints", "sensor_msgs/msg/JointState", "master: simulated robot joints (the setpoint)"),
     ("/slave/joint_setpoints", "sensor_msgs/msg/JointState", "slave: simulated robot joints (the setpoint)"),
-    ("/master/real_pose", "foxglove.PoseInFrame", "m.r.: master real tool, teleoperation frame"),
+    ("/master/real_pose", "foxglove.PoseInFrame", "m.r.: master real tool, in `master/teleop`"),
     ("/master/sim_pose", "foxglove.PoseInFrame", "m.s.: master simulated tool"),
     ("/slave/sim_pose", "foxglove.PoseInFrame", "s.s.: slave simulated tool"),
     ("/slave/real_pose", "foxglove.PoseInFrame", "s.r.: slave real tool"),
@@ -34,7 +38,7 @@ pub const TOPICS: [(&str, &str, &str); 20] = [
     ("/slave/contact_force", "foxglove.Vector3", "the object on the slave arm (simulator), N"),
     ("/master/observer_force", "foxglove.Vector3", "master momentum observer's external force at the tool, N"),
     ("/slave/observer_force", "foxglove.Vector3", "slave momentum observer's external force at the tool, N"),
-    ("/master/loop_status", "teleop.LoopStatus", "master loops: peer, hold, caps, clutch, sigma_min, watchdog age"),
+    ("/master/loop_status", "teleop.LoopStatus", "master: mode (0 alone, 1 engaging, 2 engaged, 3 clutched, 4 overloaded), peer, hold, caps, clutch, sigma_min, watchdog age"),
     ("/slave/loop_status", "teleop.LoopStatus", "slave loops: the same"),
     ("/network", "teleop.NetworkCounters", "pose stream counters per direction and loop timing (end of run)"),
 ];
@@ -54,6 +58,16 @@ fn schema(name: &str) -> Value {
         "foxglove.FrameTransforms" => foxglove(include_str!("../schemas/FrameTransforms.json")),
         "foxglove.SceneUpdate" => foxglove(include_str!("../schemas/SceneUpdate.json")),
         _ => json!({"type": "object", "title": name}),
+    }
+}
+
+/// A value rounded to 1e-6 (µm, µrad, µN, 1e-6 of a quaternion): the recording is for viewing,
+/// trace.csv keeps every digit; the shorter decimals compress 2× better.
+pub fn micro(x: f64) -> f64 {
+    if x.is_finite() {
+        (x * 1e6).round() / 1e6
+    } else {
+        x
     }
 }
 
@@ -97,6 +111,7 @@ impl Columns {
         let qr = joint_cols(tr, p, "qr");
         let tool = |tool: &str| ["x", "y", "z", "qx", "qy", "qz", "qw"].map(|n| tr.index(&format!("{p}_{tool}_{n}")));
         let status = [
+            "mode",
             "peer_active",
             "holding",
             "engage_capped",
@@ -144,6 +159,7 @@ pub fn write(path: &Path, trace: &Trace, summary: &Summary, scene: Option<&Recor
     let file = std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?;
     let opts = mcap::WriteOptions::new()
         .compression(Some(mcap::Compression::Zstd))
+        .compression_level(9)
         .profile("teleop")
         .library("itasc-teleop");
     let mut w = opts.create(BufWriter::new(file)).context("starting run.mcap")?;
@@ -177,7 +193,9 @@ pub fn write(path: &Path, trace: &Trace, summary: &Summary, scene: Option<&Recor
     }
     // each arm's measured-joint columns, for /tf
     let tf_cols: Vec<(&teleop_ros2::scene::ArmScene, Vec<usize>)> = scene
-        .map(|sc| sc.arms.iter().map(|(p, s, _)| (s, joint_cols(trace, p, "qr"))).filter(|(_, c)| !c.is_empty()).collect())
+        .map(|sc| {
+            sc.arms.iter().map(|(p, s, _)| (s, joint_cols(trace, p, "qr"))).filter(|(_, c)| !c.is_empty()).collect()
+        })
         .unwrap_or_default();
     let mut next_tf = f64::NEG_INFINITY;
     for row in &trace.rows {
@@ -192,7 +210,7 @@ pub fn write(path: &Path, trace: &Trace, summary: &Summary, scene: Option<&Recor
             put(&mut w, "/tf", t, &frame_transforms(t, &frames))?;
         }
         for c in &stations {
-            let at = |cols: &[usize]| cols.iter().map(|i| row[*i]).collect::<Vec<f64>>();
+            let at = |cols: &[usize]| cols.iter().map(|i| micro(row[*i])).collect::<Vec<f64>>();
             let header = json!({"stamp": stamp(t), "frame_id": c.frame});
             let js = json!({"header": header, "name": c.names, "position": at(&c.qr),
                 "velocity": at(&c.qr_dot), "effort": at(&c.tau)});
@@ -200,7 +218,7 @@ pub fn write(path: &Path, trace: &Trace, summary: &Summary, scene: Option<&Recor
             let sp = json!({"header": header, "name": c.names, "position": at(&c.q), "velocity": [], "effort": []});
             put(&mut w, &c.topics[1], t, &sp)?;
             for (k, tool) in c.tools.iter().enumerate() {
-                let v = |n: usize| tool[n].map_or(f64::NAN, |i| row[i]);
+                let v = |n: usize| tool[n].map_or(f64::NAN, |i| micro(row[i]));
                 let pose = json!({"timestamp": stamp(t), "frame_id": c.teleop_frame, "pose": {
                     "position": {"x": v(0), "y": v(1), "z": v(2)},
                     "orientation": {"x": v(3), "y": v(4), "z": v(5), "w": v(6)}}});
@@ -208,7 +226,12 @@ pub fn write(path: &Path, trace: &Trace, summary: &Summary, scene: Option<&Recor
             }
             for (k, f) in c.forces.iter().enumerate() {
                 if let Some([x, y, z]) = *f {
-                    put(&mut w, &c.topics[4 + k], t, &json!({"x": row[x], "y": row[y], "z": row[z]}))?;
+                    put(
+                        &mut w,
+                        &c.topics[4 + k],
+                        t,
+                        &json!({"x": micro(row[x]), "y": micro(row[y]), "z": micro(row[z])}),
+                    )?;
                 }
             }
             let mut status = serde_json::Map::new();

@@ -26,7 +26,10 @@ impl RecordingScene {
         let mut arms = Vec::new();
         let mut object = None;
         let mut teleop_frames = Vec::new();
-        let sides = [("m", "master", cfg.master.side, [0.25, 0.45, 0.95, 1.0]), ("s", "slave", cfg.slave.side, [0.95, 0.55, 0.15, 1.0])];
+        let sides = [
+            ("m", "master", cfg.master.side, [0.25, 0.45, 0.95, 1.0]),
+            ("s", "slave", cfg.slave.side, [0.95, 0.55, 0.15, 1.0]),
+        ];
         for (p, who, side, color) in sides {
             if p == "s" && !scenario.has_slave() {
                 continue;
@@ -68,8 +71,8 @@ pub fn frame_transforms(t: f64, frames: &[Frame]) -> Value {
     let transforms: Vec<Value> = frames
         .iter()
         .map(|f| {
-            let [x, y, z] = f.translation;
-            let [qx, qy, qz, qw] = f.rotation;
+            let [x, y, z] = f.translation.map(crate::recording::micro);
+            let [qx, qy, qz, qw] = f.rotation.map(crate::recording::micro);
             json!({"timestamp": time(t), "parent_frame_id": f.parent, "child_frame_id": f.child,
                 "translation": {"x": x, "y": y, "z": z}, "rotation": {"x": qx, "y": qy, "z": qz, "w": qw}})
         })
@@ -84,8 +87,9 @@ pub fn object_update(t: f64, object: &Object, frame: &str) -> Value {
     let thick = 0.02;
     let c = nalgebra::Vector3::from(object.point) - n * (thick / 2.0);
     // the cube's z axis along the normal
-    let r = nalgebra::UnitQuaternion::rotation_between(&nalgebra::Vector3::z(), &n)
-        .unwrap_or_else(|| nalgebra::UnitQuaternion::from_axis_angle(&nalgebra::Vector3::x_axis(), std::f64::consts::PI));
+    let r = nalgebra::UnitQuaternion::rotation_between(&nalgebra::Vector3::z(), &n).unwrap_or_else(|| {
+        nalgebra::UnitQuaternion::from_axis_angle(&nalgebra::Vector3::x_axis(), std::f64::consts::PI)
+    });
     let cube = json!({
         "pose": {"position": {"x": c.x, "y": c.y, "z": c.z}, "orientation": {"x": r.i, "y": r.j, "z": r.k, "w": r.w}},
         "size": {"x": 0.4, "y": 0.4, "z": thick},

@@ -193,7 +193,12 @@ impl ArmNode {
     pub fn truth(&self) -> protocol::ArmTruth {
         let w = self.sim.world_wrench();
         let six = |v: &nalgebra::Vector6<f64>| [v[0], v[1], v[2], v[3], v[4], v[5]];
-        protocol::ArmTruth { seq: self.report.samples, t: self.sim.measurement().t, hand: six(&w.hand), contact: six(&w.contact) }
+        protocol::ArmTruth {
+            seq: self.report.samples,
+            t: self.sim.measurement().t,
+            hand: six(&w.hand),
+            contact: six(&w.contact),
+        }
     }
 
     pub fn report(&self) -> ArmReport {

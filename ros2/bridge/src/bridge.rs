@@ -76,7 +76,11 @@ fn find_epoch(z: &zenoh::Session, session: &str, timeout: Duration) -> Result<f6
 
 pub fn run(args: &Args) -> Result<()> {
     if !DISTROS.contains(&args.distro.as_str()) {
-        bail!("--distro {}: only {} is built (rmw_zenoh 0.2 and later, RIHS01 type hashes)", args.distro, DISTROS.join(", "));
+        bail!(
+            "--distro {}: only {} is built (rmw_zenoh 0.2 and later, RIHS01 type hashes)",
+            args.distro,
+            DISTROS.join(", ")
+        );
     }
     protocol::keys::check_session(&args.session).map_err(|e| anyhow::anyhow!("--session: {e}"))?;
     anyhow::ensure!(args.duration.is_finite() && args.duration >= 0.0, "--duration {}: must be >= 0", args.duration);
@@ -112,10 +116,22 @@ pub fn run(args: &Args) -> Result<()> {
         let decl = |name: &str| format!("/{p}/{name}");
         topics.push(ArmTopics {
             joint_states: RosPublisher::declare::<JointState>(&z, &node, next(), &decl("joint_states"), Qos::DEFAULT)?,
-            joint_setpoints: RosPublisher::declare::<JointState>(&z, &node, next(), &decl("joint_setpoints"), Qos::DEFAULT)?,
+            joint_setpoints: RosPublisher::declare::<JointState>(
+                &z,
+                &node,
+                next(),
+                &decl("joint_setpoints"),
+                Qos::DEFAULT,
+            )?,
             real_pose: RosPublisher::declare::<PoseStamped>(&z, &node, next(), &decl("real_pose"), Qos::DEFAULT)?,
             sim_pose: RosPublisher::declare::<PoseStamped>(&z, &node, next(), &decl("sim_pose"), Qos::DEFAULT)?,
-            wrench_estimate: RosPublisher::declare::<WrenchStamped>(&z, &node, next(), &decl("wrench_estimate"), Qos::DEFAULT)?,
+            wrench_estimate: RosPublisher::declare::<WrenchStamped>(
+                &z,
+                &node,
+                next(),
+                &decl("wrench_estimate"),
+                Qos::DEFAULT,
+            )?,
             wrench_true: RosPublisher::declare::<WrenchStamped>(&z, &node, next(), &decl("wrench_true"), Qos::DEFAULT)?,
             status: RosPublisher::declare::<StringMsg>(&z, &node, next(), &decl("status"), Qos::DEFAULT)?,
         });
@@ -187,7 +203,13 @@ pub fn run(args: &Args) -> Result<()> {
     tracing::info!(session = %s, zid = %zid, epoch, "bridge running");
     eprintln!("teleop-ros2: session {s} on ROS domain {} ({}), node /{NODE_NAME}", args.domain, args.distro);
 
-    let mut report = BridgeReport { session: s.clone(), distro: args.distro.clone(), domain: args.domain, epoch_unix: epoch, ..Default::default() };
+    let mut report = BridgeReport {
+        session: s.clone(),
+        distro: args.distro.clone(),
+        domain: args.domain,
+        epoch_unix: epoch,
+        ..Default::default()
+    };
     let started = Instant::now();
     let mut errors = 0u64;
     let mut pubres = |r: Result<()>| {
@@ -198,7 +220,8 @@ pub fn run(args: &Args) -> Result<()> {
             }
         }
     };
-    while !shutdown.load(Ordering::Relaxed) && (args.duration <= 0.0 || started.elapsed().as_secs_f64() < args.duration) {
+    while !shutdown.load(Ordering::Relaxed) && (args.duration <= 0.0 || started.elapsed().as_secs_f64() < args.duration)
+    {
         let Ok(ev) = rx.recv_timeout(Duration::from_millis(100)) else { continue };
         match ev {
             Event::Measurement(i, m) => {
@@ -232,7 +255,15 @@ pub fn run(args: &Args) -> Result<()> {
         }
     }
     for t in &topics {
-        for p in [&t.joint_states, &t.joint_setpoints, &t.real_pose, &t.sim_pose, &t.wrench_estimate, &t.wrench_true, &t.status] {
+        for p in [
+            &t.joint_states,
+            &t.joint_setpoints,
+            &t.real_pose,
+            &t.sim_pose,
+            &t.wrench_estimate,
+            &t.wrench_true,
+            &t.status,
+        ] {
             report.published.insert(p.topic.clone(), p.sent);
         }
     }

@@ -66,13 +66,21 @@ impl Arm {
 
     pub fn wrench_estimate(&self, epoch: f64, s: &StationTelemetry) -> WrenchStamped {
         let w = s.wrench;
-        WrenchStamped { header: self.header(epoch, s.t, &self.base_frame), force: [w[0], w[1], w[2]], torque: [w[3], w[4], w[5]] }
+        WrenchStamped {
+            header: self.header(epoch, s.t, &self.base_frame),
+            force: [w[0], w[1], w[2]],
+            torque: [w[3], w[4], w[5]],
+        }
     }
 
     /// The simulator's hand and object wrenches together (what acts on the tool).
     pub fn wrench_true(&self, epoch: f64, a: &ArmTruth) -> WrenchStamped {
         let w: Vec<f64> = a.hand.iter().zip(&a.contact).map(|(h, c)| h + c).collect();
-        WrenchStamped { header: self.header(epoch, a.t, &self.base_frame), force: [w[0], w[1], w[2]], torque: [w[3], w[4], w[5]] }
+        WrenchStamped {
+            header: self.header(epoch, a.t, &self.base_frame),
+            force: [w[0], w[1], w[2]],
+            torque: [w[3], w[4], w[5]],
+        }
     }
 
     /// Every link's frame at the measured joints.
@@ -112,7 +120,8 @@ mod tests {
         assert_eq!(p.header.frame_id, "master/torso_lift_link");
         assert!(a.tool_pose(0.0, 1.0, &[0.0; 3]).is_none(), "a wrong joint count gives no pose");
         assert_eq!(a.tf(0.0, &m).transforms.len(), 16, "world→root and the 15 joints");
-        let t = ArmTruth { seq: 1, t: 1.0, hand: [1.0, 0.0, 0.0, 0.0, 0.0, 0.0], contact: [0.5, 2.0, 0.0, 0.0, 0.0, 0.1] };
+        let t =
+            ArmTruth { seq: 1, t: 1.0, hand: [1.0, 0.0, 0.0, 0.0, 0.0, 0.0], contact: [0.5, 2.0, 0.0, 0.0, 0.0, 0.1] };
         assert_eq!(a.wrench_true(0.0, &t).force, [1.5, 2.0, 0.0]);
     }
 }

@@ -24,7 +24,9 @@ fn csv(path: &std::path::Path) -> (Vec<String>, Vec<Vec<f64>>) {
 #[test]
 fn a_ros2_subscriber_decodes_the_joint_states_and_presses_the_clutch() {
     if !python_has("zenoh, rosbags.typesys") {
-        eprintln!("skipped: python3 with eclipse-zenoh and rosbags is needed (pip install eclipse-zenoh==1.10.2 rosbags)");
+        eprintln!(
+            "skipped: python3 with eclipse-zenoh and rosbags is needed (pip install eclipse-zenoh==1.10.2 rosbags)"
+        );
         return;
     }
     let _serial = crate::serial();
@@ -54,7 +56,8 @@ fn a_ros2_subscriber_decodes_the_joint_states_and_presses_the_clutch() {
     let sub: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&result).unwrap()).unwrap();
     let dir = run.dir.join("processes");
     let bridge: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("teleop-ros2.json")).expect("the bridge's report")).unwrap();
+        serde_json::from_str(&std::fs::read_to_string(dir.join("teleop-ros2.json")).expect("the bridge's report"))
+            .unwrap();
     let epoch = bridge["epoch_unix"].as_f64().unwrap();
     assert_eq!(sub["bad_attachments"], 0, "every sample had rmw_zenoh's attachment");
     assert_eq!(sub["decode_errors"], 0, "rosbags decoded every payload");
@@ -64,7 +67,10 @@ fn a_ros2_subscriber_decodes_the_joint_states_and_presses_the_clutch() {
     let ours: Vec<&&str> = tokens.iter().filter(|t| t.contains("/teleop_bridge")).collect();
     assert!(ours.iter().any(|t| t.starts_with("@ros2_lv/0/") && t.ends_with("/0/0/NN/%/%/teleop_bridge")), "{ours:?}");
     assert_eq!(ours.iter().filter(|t| t.contains("/MP/")).count(), 16, "{ours:?}");
-    assert_eq!(ours.iter().filter(|t| t.contains("/MS/%/%/teleop_bridge/%clutch/std_msgs::msg::dds_::Bool_/")).count(), 1);
+    assert_eq!(
+        ours.iter().filter(|t| t.contains("/MS/%/%/teleop_bridge/%clutch/std_msgs::msg::dds_::Bool_/")).count(),
+        1
+    );
 
     // joint states: at least 95 % of the arm's samples while subscribed, stamps on the arm's clock
     for (topic, arm) in [("/master/joint_states", "sim-arm-left"), ("/slave/joint_states", "sim-arm-right")] {
@@ -76,7 +82,11 @@ fn a_ros2_subscriber_decodes_the_joint_states_and_presses_the_clutch() {
         let (first, last) = (stamps[0], *stamps.last().unwrap());
         let sampled = times.iter().filter(|&&x| x >= first - 1e-6 && x <= last + 1e-6).count();
         let share = stamps.len() as f64 / sampled as f64;
-        eprintln!("{topic}: {} of the arm's {sampled} samples from t = {first:.2} to {last:.2} s ({:.1} %)", stamps.len(), 100.0 * share);
+        eprintln!(
+            "{topic}: {} of the arm's {sampled} samples from t = {first:.2} to {last:.2} s ({:.1} %)",
+            stamps.len(),
+            100.0 * share
+        );
         assert!(share >= 0.95, "{topic}: {share}");
         assert!(last - first > 10.0, "{topic}: received over {first}..{last}");
         let period = 0.01;
@@ -103,7 +113,8 @@ fn a_ros2_subscriber_decodes_the_joint_states_and_presses_the_clutch() {
     assert_eq!((sent[0][1].as_bool(), sent[1][1].as_bool()), (Some(true), Some(false)));
     let (names, trace) = csv(&dir.join("slave-station.csv"));
     let (t, c) = (names.iter().position(|n| n == "t").unwrap(), names.iter().position(|n| n == "s_clutched").unwrap());
-    let clutched = |from: f64, to: f64| trace.iter().filter(|r| r[t] >= from && r[t] < to).map(|r| r[c]).collect::<Vec<_>>();
+    let clutched =
+        |from: f64, to: f64| trace.iter().filter(|r| r[t] >= from && r[t] < to).map(|r| r[c]).collect::<Vec<_>>();
     assert!(clutched(press - 2.0, press).iter().all(|&v| v == 0.0), "not clutched before the press");
     let held = clutched(press + 0.2, release);
     assert!(!held.is_empty() && held.iter().all(|&v| v == 1.0), "clutched from the press to the release");

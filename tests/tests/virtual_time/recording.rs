@@ -45,7 +45,12 @@ with open(path, "rb") as f:
 assert sorted(seen) == sorted(t for t, _ in want), (sorted(seen), want)
 for topic, name in want:
     assert seen[topic] == (name, "jsonschema", "json"), (topic, seen[topic])
-    if topic != "/network":
+    if topic in ("/robot_description", "/scene"):
+        assert len(msgs[topic]) == 1, topic
+    elif topic == "/tf":
+        # decimated to 50 Hz from the 100 Hz rows
+        assert abs(len(msgs[topic]) - len(rows) / 2) <= 1, (len(msgs[topic]), len(rows))
+    elif topic != "/network":
         assert len(msgs[topic]) == len(rows), (topic, len(msgs[topic]), len(rows))
 # values against the trace, row by row: the slave's real tool, the master's force, the joints
 for k in range(0, len(rows), 97):
@@ -53,12 +58,13 @@ for k in range(0, len(rows), 97):
     t, pose = msgs["/slave/real_pose"][k]
     assert abs(t * 1e-9 - float(r["t"])) < 1e-6, (t, r["t"])
     for a in "xyz":
-        assert abs(pose["pose"]["position"][a] - float(r["s_real_" + a])) < 1e-8, (k, a)
-        assert abs(msgs["/master/force"][k][1][a] - float(r["m_force_" + a])) < 1e-8
+        # rounded to 1e-6 in the recording (trace.csv keeps every digit)
+        assert abs(pose["pose"]["position"][a] - float(r["s_real_" + a])) <= 5.1e-7, (k, a)
+        assert abs(msgs["/master/force"][k][1][a] - float(r["m_force_" + a])) <= 5.1e-7
     q = pose["pose"]["orientation"]
     assert abs(q["w"]**2 + q["x"]**2 + q["y"]**2 + q["z"]**2 - 1) < 1e-6
     js = msgs["/master/joint_states"][k][1]
-    assert len(js["name"]) == 7 and abs(js["position"][3] - float(r["m_qr_3"])) < 1e-8
+    assert js["name"][3] == "l_elbow_flex_joint" and abs(js["position"][3] - float(r["m_qr_3"])) <= 5.1e-7
 net = msgs["/network"][0][1]
 assert net["network"]["master_to_slave"]["sent"] > 0
 print("read back", len(seen), "topics,", sum(len(v) for v in msgs.values()), "messages")
@@ -74,7 +80,7 @@ fn run_mcap_opens_in_the_python_reader_and_matches_the_trace() {
     let csv = report::outputs::read_csv(&out.dir.join("trace.csv")).unwrap();
     assert_eq!(tr.len(), csv.len());
     let (a, b) = (tr.col("s_real_y"), csv.col("s_real_y"));
-    assert!(a.iter().zip(&b).all(|(x, y)| (x - y).abs() < 1e-8), "replay's s_real_y is the trace's");
+    assert!(a.iter().zip(&b).all(|(x, y)| (x - y).abs() <= 5.1e-7), "replay's s_real_y is the trace's to 1e-6");
     let png = report::recording::replay(&mcap, &out.dir.join("replay")).unwrap();
     assert!(std::fs::metadata(png).unwrap().len() > 10_000, "replay plots");
     let pypath = match python_mcap(&out.dir) {
@@ -113,4 +119,25 @@ fn the_docs_list_every_topic_and_replay_refuses_what_is_not_a_recording() {
     assert!(e.contains("x.mcap"), "names the file: {e}");
     let e = format!("{:#}", read(&dir.join("missing.mcap")).unwrap_err());
     assert!(e.contains("missing.mcap"), "{e}");
+}
+
+/// The main job's recording for Foxglove (report/tests/check_mcap.py, with PyPI mcap, zstandard
+/// and jsonschema; skipped with a notice without them): every `foxglove.*` message valid against
+/// Foxglove's strict schema, zstd chunks, /robot_description a URDF of both arms, /tf every
+/// link in every second; and at most a quarter of the 26.7 MB the uncompressed recording of the
+/// 60 s main job was.
+#[test]
+fn the_main_jobs_recording_is_what_foxglove_draws_in_a_quarter_of_the_size() {
+    let (out, _) = test_support::run(Scenario::Teleop, "mcap-foxglove", &[], |_| {});
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/../report/tests/check_mcap.py");
+    let o = Command::new("python3")
+        .arg(script)
+        .arg(out.dir.join("run.mcap"))
+        .args(["--max-bytes", &(26_700_000 / 4).to_string()])
+        .output()
+        .expect("python3 runs");
+    let (so, se) = (String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+    eprintln!("{}{}", so.trim(), se.trim());
+    assert!(o.status.success(), "check_mcap.py refused run.mcap:\n{so}\n{se}");
+    assert!(so.starts_with("run.mcap ok") || so.starts_with("skipped:"), "{so}");
 }
