@@ -82,8 +82,16 @@ pub fn run(req: &RunRequest, cfg: &TeleopConfig, rig: &Rig, duration_s: f64, dir
     let Launched { mut group, session, ports, clock } =
         launch(sc, cfg, rig, "run", duration_s, &dir.join("processes"), 10.0, true)?;
     tracing::info!(scenario = sc.name(), duration_s, session = %session, "running the processes");
-    if let Some(port) = req.ros2_port {
-        ros2_bridge(&mut group, &session, &ports, port, clock.epoch_unix)?;
+    if req.ros2_port.is_some() || req.live.is_some() {
+        let object = if sc.has_slave() {
+            let o = setup::rig::slave_object(sc, cfg, &itasc::pr2::try_arm(cfg.slave.side)?)?;
+            let [p, n] = [o.point, o.normal];
+            Some(format!("{},{},{},{},{},{},{}", p[0], p[1], p[2], n[0], n[1], n[2], o.stiffness))
+        } else {
+            None
+        };
+        let bridge = Bridge { port: req.ros2_port.unwrap_or(0), live: req.live.clone(), object };
+        ros2_bridge(&mut group, &session, &ports, &bridge, clock.epoch_unix)?;
     }
     let mut progress = Progress::new("processes", duration_s, "real time", req.progress);
     let dies = cfg.scenario.master_dies_s;
@@ -111,9 +119,16 @@ pub fn run(req: &RunRequest, cfg: &TeleopConfig, rig: &Rig, duration_s: f64, dir
 }
 
 /// The ROS 2 bridge beside the processes: their session on rmw_zenoh's keys, listening on
-/// loopback `port` (0: a free one) for ROS 2 tools, connected to every process.
-fn ros2_bridge(group: &mut ProcessGroup, session: &str, ports: &[u16], port: u16, epoch: f64) -> Result<()> {
-    let port = if port == 0 { free_port()? } else { port };
+/// loopback `port` (0: a free one) for ROS 2 tools, connected to every process; with `live`,
+/// also the live view there, `object` its scene.
+struct Bridge {
+    port: u16,
+    live: Option<String>,
+    object: Option<String>,
+}
+
+fn ros2_bridge(group: &mut ProcessGroup, session: &str, ports: &[u16], b: &Bridge, epoch: f64) -> Result<()> {
+    let port = if b.port == 0 { free_port()? } else { b.port };
     let mut args: Vec<String> = ["--session", session, "--epoch-unix", &epoch.to_string(), "--no-multicast-scouting"]
         .iter()
         .map(|s| s.to_string())
@@ -123,6 +138,13 @@ fn ros2_bridge(group: &mut ProcessGroup, session: &str, ports: &[u16], port: u16
         args.extend(["--connect".into(), format!("tcp/127.0.0.1:{p}")]);
     }
     args.extend(["--report".into(), group.dir.join("teleop-ros2.json").display().to_string()]);
+    if let Some(addr) = &b.live {
+        args.extend(["--live".into(), addr.clone()]);
+        eprintln!("[teleop] live view (Foxglove WebSocket): ws://{addr} (Foxglove: Open connection)");
+    }
+    if let Some(o) = &b.object {
+        args.extend(["--object".into(), o.clone()]);
+    }
     group.spawn_plain("teleop-ros2", "teleop-ros2", &args)?;
     eprintln!("[teleop] ROS 2 (rmw_zenoh, Jazzy, domain 0): connect to tcp/127.0.0.1:{port}");
     Ok(())

@@ -10,6 +10,10 @@ pub use report::run::{fresh_dir, RunOutput};
 /// [`crate::processes`], then the same outputs). Returns where they went.
 pub fn run(req: &RunRequest) -> Result<RunOutput> {
     if req.in_process {
+        anyhow::ensure!(
+            req.live.is_none() && req.ros2_port.is_none(),
+            "--live and --ros2 need the processes (leave out --in-process): virtual time runs faster than real time"
+        );
         return report::run::in_process(req);
     }
     let (cfg, duration_s, rig, dir) = report::run::prepare(req)?;

@@ -1,5 +1,5 @@
 //! `run.mcap`: a run as a recording Foxglove (and any MCAP reader) opens. JSON messages with
-//! JSON Schemas: Foxglove's own (`report/schemas/`, embedded) for `foxglove.*`, the fields of
+//! JSON Schemas: Foxglove's own (`ros2/foxglove-schemas/`, embedded) for `foxglove.*`, the fields of
 //! ROS's `sensor_msgs/msg/JointState` and `std_msgs/msg/String`, stamped in ns since the run's
 //! t = 0, written row by row from the run's trace through the `mcap` crate's chunked writer,
 //! zstd-compressed. With a [`RecordingScene`], `/robot_description`, `/tf` and `/scene` let
@@ -44,7 +44,10 @@ pub const TOPICS: [(&str, &str, &str); 20] = [
 ];
 
 fn schema(name: &str) -> Value {
-    let foxglove = |text: &str| serde_json::from_str::<Value>(text).expect("the embedded Foxglove schema is JSON");
+    let foxglove = |name: &str| {
+        let text = teleop_ros2::foxglove::schema(name).expect("a Foxglove schema");
+        serde_json::from_str::<Value>(text).expect("the embedded Foxglove schema is JSON")
+    };
     let nums = json!({"type": "array", "items": {"type": "number"}});
     let time = json!({"type": "object", "properties": {"sec": {"type": "integer"}, "nsec": {"type": "integer"}}});
     match name {
@@ -53,23 +56,15 @@ fn schema(name: &str) -> Value {
             "name": {"type": "array", "items": {"type": "string"}},
             "position": nums, "velocity": nums, "effort": nums}}),
         "std_msgs/msg/String" => json!({"type": "object", "title": name, "properties": {"data": {"type": "string"}}}),
-        "foxglove.PoseInFrame" => foxglove(include_str!("../schemas/PoseInFrame.json")),
-        "foxglove.Vector3" => foxglove(include_str!("../schemas/Vector3.json")),
-        "foxglove.FrameTransforms" => foxglove(include_str!("../schemas/FrameTransforms.json")),
-        "foxglove.SceneUpdate" => foxglove(include_str!("../schemas/SceneUpdate.json")),
+        "foxglove.PoseInFrame" => foxglove(name),
+        "foxglove.Vector3" => foxglove(name),
+        "foxglove.FrameTransforms" => foxglove(name),
+        "foxglove.SceneUpdate" => foxglove(name),
         _ => json!({"type": "object", "title": name}),
     }
 }
 
-/// A value rounded to 1e-6 (µm, µrad, µN, 1e-6 of a quaternion): the recording is for viewing,
-/// trace.csv keeps every digit; the shorter decimals compress 2× better.
-pub fn micro(x: f64) -> f64 {
-    if x.is_finite() {
-        (x * 1e6).round() / 1e6
-    } else {
-        x
-    }
-}
+pub use teleop_ros2::foxglove::micro;
 
 fn stamp(t: f64) -> Value {
     let ns = (t.max(0.0) * 1e9).round() as u64;

@@ -4,8 +4,9 @@
 //! `{master,slave}/teleop` that the tool poses are in, at [`TF_RATE_HZ`]) and `/scene`
 //! (`foxglove.SceneUpdate`: the object on the slave's side, in its arm's base frame).
 
-use serde_json::{json, Value};
+use serde_json::Value;
 use sim_arm::Object;
+pub use teleop_ros2::foxglove::frame_transforms;
 use teleop_ros2::scene::{description, ArmScene, Frame};
 
 /// `/tf`'s rate in the recording (the trace's rows are decimated to it).
@@ -61,46 +62,7 @@ impl RecordingScene {
     }
 }
 
-pub fn time(t: f64) -> Value {
-    let ns = (t.max(0.0) * 1e9).round() as u64;
-    json!({"sec": ns / 1_000_000_000, "nsec": ns % 1_000_000_000})
-}
-
-/// Frames as a `foxglove.FrameTransforms` message.
-pub fn frame_transforms(t: f64, frames: &[Frame]) -> Value {
-    let transforms: Vec<Value> = frames
-        .iter()
-        .map(|f| {
-            let [x, y, z] = f.translation.map(crate::recording::micro);
-            let [qx, qy, qz, qw] = f.rotation.map(crate::recording::micro);
-            json!({"timestamp": time(t), "parent_frame_id": f.parent, "child_frame_id": f.child,
-                "translation": {"x": x, "y": y, "z": z}, "rotation": {"x": qx, "y": qy, "z": qz, "w": qw}})
-        })
-        .collect();
-    json!({ "transforms": transforms })
-}
-
-/// The object as a `foxglove.SceneUpdate`: a 0.4 m × 0.4 m slab, 2 cm thick, its face on the
-/// contact plane, the body on the side its normal points away from.
+/// The object as a `foxglove.SceneUpdate` in `frame`.
 pub fn object_update(t: f64, object: &Object, frame: &str) -> Value {
-    let n = nalgebra::Vector3::from(object.normal).normalize();
-    let thick = 0.02;
-    let c = nalgebra::Vector3::from(object.point) - n * (thick / 2.0);
-    // the cube's z axis along the normal
-    let r = nalgebra::UnitQuaternion::rotation_between(&nalgebra::Vector3::z(), &n).unwrap_or_else(|| {
-        nalgebra::UnitQuaternion::from_axis_angle(&nalgebra::Vector3::x_axis(), std::f64::consts::PI)
-    });
-    let cube = json!({
-        "pose": {"position": {"x": c.x, "y": c.y, "z": c.z}, "orientation": {"x": r.i, "y": r.j, "z": r.k, "w": r.w}},
-        "size": {"x": 0.4, "y": 0.4, "z": thick},
-        "color": {"r": 0.55, "g": 0.6, "b": 0.55, "a": 0.8}
-    });
-    let entity = json!({
-        "timestamp": time(t), "frame_id": frame, "id": "object",
-        "lifetime": {"sec": 0, "nsec": 0}, "frame_locked": true,
-        "metadata": [{"key": "stiffness_n_per_m", "value": object.stiffness.to_string()}],
-        "arrows": [], "cubes": [cube], "spheres": [], "cylinders": [], "lines": [],
-        "triangles": [], "texts": [], "models": []
-    });
-    json!({"deletions": [], "entities": [entity]})
+    teleop_ros2::foxglove::object_update(t, frame, object.point, object.normal, object.stiffness)
 }

@@ -4,7 +4,7 @@ zstandard for the file, jsonschema for the messages, the standard library's XML 
     python3 check_mcap.py RUN.mcap [--max-bytes N]
 
 - every message of a `foxglove.*` channel validates against Foxglove's JSON schema
-  (report/schemas/, from foxglove/schemas), made strict: every property the schema lists is
+  (ros2/foxglove-schemas/, from foxglove/schemas), made strict: every property the schema lists is
   required and no other is allowed, so a misspelt or missing field fails;
 - the chunks are zstd-compressed and the file is at most N bytes;
 - /robot_description parses as a URDF whose joints join existing links, every link but
@@ -29,7 +29,7 @@ except ImportError as e:
     print(f"skipped: {e} (pip install mcap zstandard jsonschema)")
     sys.exit(0)
 
-SCHEMAS = pathlib.Path(__file__).resolve().parent.parent / "schemas"
+SCHEMAS = pathlib.Path(__file__).resolve().parent.parent.parent / "ros2" / "foxglove-schemas"
 
 
 def strict(s):

@@ -24,6 +24,8 @@ pub struct RunRequest {
     /// As processes: also run the ROS 2 bridge (`teleop-ros2`), listening on this loopback port
     /// (0: a free one, printed).
     pub ros2_port: Option<u16>,
+    /// As processes: serve the live view (Foxglove WebSocket) on this address.
+    pub live: Option<String>,
 }
 
 impl RunRequest {
@@ -42,6 +44,7 @@ impl RunRequest {
             out: None,
             progress: false,
             ros2_port: None,
+            live: None,
         }
     }
 

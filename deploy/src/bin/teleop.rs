@@ -72,6 +72,10 @@ enum Cmd {
         /// loopback port (0: a free one); README "ROS 2 and Foxglove".
         #[arg(long, value_name = "PORT")]
         ros2: Option<u16>,
+        /// Serve the live view (Foxglove WebSocket) while the processes run, on ADDR
+        /// (default 127.0.0.1:8765; no authentication, so loopback unless you say otherwise).
+        #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "127.0.0.1:8765")]
+        live: Option<String>,
     },
     /// Write the processes' configuration files for a scenario (to start them by hand, e.g. on
     /// separate machines): sim-arm-left.toml, master-station.toml, and with a slave
@@ -260,6 +264,7 @@ fn main() -> Result<()> {
             cfg,
             out,
             ros2,
+            live,
         } => {
             let req = RunRequest {
                 scenario,
@@ -275,6 +280,7 @@ fn main() -> Result<()> {
                 out,
                 progress: true,
                 ros2_port: ros2,
+                live,
             };
             let out = deploy::run(&req)?;
             emit(&(serde_json::to_string_pretty(&out.summary)? + "\n"))?;

@@ -52,6 +52,9 @@ pub struct BridgeReport {
     /// Messages published per ROS topic.
     pub published: BTreeMap<String, u64>,
     pub clutch_received: u64,
+    /// The live view: clients that connected, and messages dropped for a slow one.
+    pub live_clients: u64,
+    pub live_dropped: u64,
     /// Clutch samples refused: no rmw_zenoh attachment, or not a CDR Bool.
     pub clutch_refused: u64,
     pub publish_errors: u64,
@@ -199,6 +202,19 @@ pub fn run(args: &Args) -> Result<()> {
         .wait()
         .map_err(|e| anyhow::anyhow!("subscribing to {clutch_key}: {e}"))?;
     let mut clutch = teleop_zenoh::clutch::ClutchSender::open_on(&z, s)?;
+    let view = match &args.live {
+        Some(addr) => {
+            let v = crate::view::View::serve(addr, &arms, args.object, epoch)?;
+            let loopback = v.live.addr.ip().is_loopback();
+            eprintln!(
+                "teleop-ros2: live view (Foxglove WebSocket) on ws://{}{}",
+                v.live.addr,
+                if loopback { "" } else { " -- not loopback, and it has no authentication" }
+            );
+            Some(v)
+        }
+        None => None,
+    };
     drop(tx);
     tracing::info!(session = %s, zid = %zid, epoch, "bridge running");
     eprintln!("teleop-ros2: session {s} on ROS domain {} ({}), node /{NODE_NAME}", args.domain, args.distro);
@@ -226,6 +242,9 @@ pub fn run(args: &Args) -> Result<()> {
         match ev {
             Event::Measurement(i, m) => {
                 let (a, t) = (&arms[i], &mut topics[i]);
+                if let Some(v) = &view {
+                    v.measurement(i, a, &m);
+                }
                 pubres(t.joint_states.put(&a.joint_states(epoch, &m)));
                 if let Some(p) = a.tool_pose(epoch, m.t, &m.qr) {
                     pubres(t.real_pose.put(&p));
@@ -234,14 +253,30 @@ pub fn run(args: &Args) -> Result<()> {
             }
             Event::Setpoint(i, sp) => {
                 let (a, t) = (&arms[i], &mut topics[i]);
+                if let Some(v) = &view {
+                    v.setpoint(i, a, &sp);
+                }
                 pubres(t.joint_setpoints.put(&a.joint_setpoints(epoch, &sp)));
                 if let Some(p) = a.tool_pose(epoch, sp.t_send, &sp.q) {
                     pubres(t.sim_pose.put(&p));
                 }
             }
-            Event::Telemetry(i, w) => pubres(topics[i].wrench_estimate.put(&arms[i].wrench_estimate(epoch, &w))),
-            Event::Truth(i, w) => pubres(topics[i].wrench_true.put(&arms[i].wrench_true(epoch, &w))),
+            Event::Telemetry(i, w) => {
+                if let Some(v) = &view {
+                    v.telemetry(i, &w);
+                }
+                pubres(topics[i].wrench_estimate.put(&arms[i].wrench_estimate(epoch, &w)))
+            }
+            Event::Truth(i, w) => {
+                if let Some(v) = &view {
+                    v.truth(i, &w);
+                }
+                pubres(topics[i].wrench_true.put(&arms[i].wrench_true(epoch, &w)))
+            }
             Event::Status(i, st) => {
+                if let Some(v) = &view {
+                    v.status(i, &st);
+                }
                 let data = serde_json::to_string(&st).unwrap_or_default();
                 pubres(topics[i].status.put(&StringMsg { data }));
             }
@@ -271,6 +306,10 @@ pub fn run(args: &Args) -> Result<()> {
     report.published.insert(description.topic.clone(), description.sent);
     report.clutch_refused = refused.load(Ordering::Relaxed);
     report.publish_errors = errors;
+    if let Some(v) = &view {
+        report.live_clients = v.live.clients_seen.load(Ordering::Relaxed);
+        report.live_dropped = v.live.dropped.load(Ordering::Relaxed);
+    }
     let text = serde_json::to_string_pretty(&report)?;
     if let Some(p) = &args.report {
         std::fs::write(p, &text).with_context(|| format!("writing {}", p.display()))?;

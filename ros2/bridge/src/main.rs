@@ -2,11 +2,14 @@
 //! subscribes to the session's own keys (measurements, setpoints, statuses, telemetry, the
 //! simulator's ground truth), publishes them on rmw_zenoh's keys with its liveliness tokens and
 //! attachments, and turns a `std_msgs/Bool` on `/clutch` into the session's clutch command.
-//! Topics: README "ROS 2 and Foxglove"; the pure conversions in [`convert`].
+//! With `--live ADDR` it also serves the same data over the Foxglove WebSocket protocol
+//! ([`live`], [`view`]). Topics: README "ROS 2 and Foxglove"; the pure conversions in [`convert`].
 
 mod bridge;
 mod convert;
+mod live;
 mod publish;
+mod view;
 
 use clap::Parser;
 
@@ -34,6 +37,14 @@ pub struct Args {
     /// Stop after this many seconds (0: until Ctrl-C).
     #[arg(long, default_value_t = 0.0)]
     pub duration: f64,
+    /// Also serve the live view (the Foxglove WebSocket protocol) on this address, e.g.
+    /// `127.0.0.1:8765`. It has no authentication: bind beyond loopback only on a trusted network.
+    #[arg(long, value_name = "ADDR")]
+    pub live: Option<String>,
+    /// The object to show in the live view's `/scene`: a point on its face and the face's
+    /// normal in the slave arm's base, and its stiffness (`px,py,pz,nx,ny,nz,k`).
+    #[arg(long, value_name = "P,N,K")]
+    pub object: Option<view::ObjectArg>,
     /// Write the counters (JSON) here on exit.
     #[arg(long)]
     pub report: Option<std::path::PathBuf>,

@@ -3,8 +3,10 @@
 //! bridge in the graph by its liveliness tokens, decodes the joint states on rmw_zenoh's keys
 //! (the keys built from rosbags' own type hashes, every sample's attachment decoded by zenoh's
 //! own deserialiser), joins `/robot_description` late through the publisher's cache, and presses
-//! and releases the clutch with a `std_msgs/Bool`. Skipped with a message where python3, zenoh
-//! or rosbags is missing (`.ci/run` installs them).
+//! and releases the clutch with a `std_msgs/Bool`. In the same run a Foxglove WebSocket client
+//! (`ros2/tests/live_client.py`, PyPI websockets) subscribes to the live view and decodes a
+//! message on every channel it advertises. Skipped with a message where python3, zenoh, rosbags
+//! or websockets is missing (`.ci/run` installs them).
 
 use std::process::Command;
 
@@ -31,15 +33,30 @@ fn a_ros2_subscriber_decodes_the_joint_states_and_presses_the_clutch() {
     }
     let _serial = crate::serial();
     let port = deploy::group::free_port().unwrap();
+    let live = format!("127.0.0.1:{}", deploy::group::free_port().unwrap());
+    let addr = live.clone();
     let runner = std::thread::spawn(move || {
         crate::run(setup::Scenario::Teleop, "ros2", &[], |r| {
             r.in_process = false;
             r.duration_s = Some(22.0);
             r.ros2_port = Some(port);
+            r.live = Some(addr);
         })
     });
     // the processes start 2 s before t = 0; the subscriber waits for the bridge's token
     std::thread::sleep(std::time::Duration::from_secs(3));
+    let live_out = std::env::temp_dir().join(format!("teleop-test-{}-live.json", std::process::id()));
+    let viewer = python_has("websockets").then(|| {
+        Command::new("python3")
+            .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/../ros2/tests/live_client.py"))
+            .arg(format!("ws://{live}"))
+            .arg(&live_out)
+            .args(["--seconds", "8"])
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .expect("python3 runs")
+    });
     let result = std::env::temp_dir().join(format!("teleop-test-{}-ros2-sub.json", std::process::id()));
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/../ros2/tests/ros2_subscriber.py");
     let out = Command::new("python3")
@@ -122,4 +139,31 @@ fn a_ros2_subscriber_decodes_the_joint_states_and_presses_the_clutch() {
     assert_eq!(bridge["clutch_received"], 2);
     eprintln!("clutch: pressed at t = {press:.3} s, released at {release:.3} s");
     let _ = std::fs::remove_file(&result);
+
+    // the live view: every advertised channel decoded, its schema kept, bad input answered
+    let Some(viewer) = viewer else {
+        eprintln!("skipped the live view's check: python3 has no websockets (pip install websockets)");
+        return;
+    };
+    let o = viewer.wait_with_output().unwrap();
+    eprintln!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+    assert!(o.status.success(), "the live client failed");
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&live_out).unwrap()).unwrap();
+    assert_eq!(v["subprotocol"], "foxglove.websocket.v1");
+    let topics = v["topics"].as_object().unwrap();
+    assert_eq!(topics.len(), 17, "{:?}", topics.keys());
+    for (topic, t) in topics {
+        assert!(t["messages"].as_u64().unwrap() >= 1, "{topic}: nothing decoded");
+        assert_eq!(t["schema_errors"], 0, "{topic}");
+        let first = t["first"].as_f64().unwrap();
+        assert!(first > epoch - 60.0 && first < epoch + 30.0, "{topic}: stamped in Unix time ({first})");
+    }
+    for streamed in ["/tf", "/master/joint_states", "/slave/force_true", "/master/force_estimate"] {
+        assert!(topics[streamed]["messages"].as_u64().unwrap() > 300, "{streamed} at 100 Hz over 8 s");
+    }
+    let status: Vec<&str> = v["status"].as_array().unwrap().iter().filter_map(|s| s["message"].as_str()).collect();
+    assert!(status.iter().any(|m| m.starts_with("not JSON")), "{status:?}");
+    assert!(status.iter().any(|m| m.contains("no such channel")), "{status:?}");
+    assert_eq!(bridge["live_clients"], 1);
+    let _ = std::fs::remove_file(&live_out);
 }
