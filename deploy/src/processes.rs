@@ -21,6 +21,10 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 
+/// Where `teleop run --live` serves the live view when no address is given: loopback only (the
+/// view has no authentication).
+pub const LIVE_DEFAULT: &str = "127.0.0.1:8765";
+
 /// From launching the processes to the run's t = 0: time for them to start and connect.
 pub const START_MARGIN_S: f64 = 2.0;
 
@@ -82,7 +86,7 @@ pub fn run(req: &RunRequest, cfg: &TeleopConfig, rig: &Rig, duration_s: f64, dir
     let Launched { mut group, session, ports, clock } =
         launch(sc, cfg, rig, "run", duration_s, &dir.join("processes"), 10.0, true)?;
     tracing::info!(scenario = sc.name(), duration_s, session = %session, "running the processes");
-    if req.ros2_port.is_some() || req.live.is_some() {
+    if req.ros2_port.is_some() || req.live.is_some() || req.ros2_router.is_some() {
         let object = if sc.has_slave() {
             let o = setup::rig::slave_object(sc, cfg, &itasc::pr2::try_arm(cfg.slave.side)?)?;
             let [p, n] = [o.point, o.normal];
@@ -90,7 +94,12 @@ pub fn run(req: &RunRequest, cfg: &TeleopConfig, rig: &Rig, duration_s: f64, dir
         } else {
             None
         };
-        let bridge = Bridge { port: req.ros2_port.unwrap_or(0), live: req.live.clone(), object };
+        let bridge = Bridge {
+            port: req.ros2_port.unwrap_or(0),
+            live: req.live.clone(),
+            router: req.ros2_router.clone(),
+            object,
+        };
         ros2_bridge(&mut group, &session, &ports, &bridge, clock.epoch_unix)?;
     }
     let mut progress = Progress::new("processes", duration_s, "real time", req.progress);
@@ -119,11 +128,12 @@ pub fn run(req: &RunRequest, cfg: &TeleopConfig, rig: &Rig, duration_s: f64, dir
 }
 
 /// The ROS 2 bridge beside the processes: their session on rmw_zenoh's keys, listening on
-/// loopback `port` (0: a free one) for ROS 2 tools, connected to every process; with `live`,
-/// also the live view there, `object` its scene.
+/// loopback `port` (0: a free one) for ROS 2 tools, connected to every process and to `router`
+/// (an `rmw_zenohd`) if given; with `live`, also the live view there, `object` its scene.
 struct Bridge {
     port: u16,
     live: Option<String>,
+    router: Option<String>,
     object: Option<String>,
 }
 
@@ -138,6 +148,10 @@ fn ros2_bridge(group: &mut ProcessGroup, session: &str, ports: &[u16], b: &Bridg
         args.extend(["--connect".into(), format!("tcp/127.0.0.1:{p}")]);
     }
     args.extend(["--report".into(), group.dir.join("teleop-ros2.json").display().to_string()]);
+    if let Some(r) = &b.router {
+        args.extend(["--connect".into(), r.clone()]);
+        eprintln!("[teleop] ROS 2 bridge connecting to the rmw_zenoh router at {r}");
+    }
     if let Some(addr) = &b.live {
         args.extend(["--live".into(), addr.clone()]);
         eprintln!("[teleop] live view (Foxglove WebSocket): ws://{addr} (Foxglove: Open connection)");
@@ -213,4 +227,13 @@ pub fn collect(
         arms,
     };
     Ok((trace, stats))
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_live_views_default_is_loopback() {
+        let a: std::net::SocketAddr = super::LIVE_DEFAULT.parse().unwrap();
+        assert!(a.ip().is_loopback(), "{a}");
+    }
 }

@@ -26,6 +26,9 @@ pub struct RunRequest {
     pub ros2_port: Option<u16>,
     /// As processes: serve the live view (Foxglove WebSocket) on this address.
     pub live: Option<String>,
+    /// As processes: the bridge also connects to this endpoint (the ROS graph's router,
+    /// `rmw_zenohd`), e.g. `tcp/127.0.0.1:7447`.
+    pub ros2_router: Option<String>,
 }
 
 impl RunRequest {
@@ -45,6 +48,7 @@ impl RunRequest {
             progress: false,
             ros2_port: None,
             live: None,
+            ros2_router: None,
         }
     }
 

@@ -72,9 +72,13 @@ enum Cmd {
         /// loopback port (0: a free one); README "ROS 2 and Foxglove".
         #[arg(long, value_name = "PORT")]
         ros2: Option<u16>,
+        /// Run the ROS 2 bridge connected to this rmw_zenoh router (`rmw_zenohd`), e.g.
+        /// `tcp/127.0.0.1:7447`.
+        #[arg(long, value_name = "ENDPOINT")]
+        ros2_router: Option<String>,
         /// Serve the live view (Foxglove WebSocket) while the processes run, on ADDR
         /// (default 127.0.0.1:8765; no authentication, so loopback unless you say otherwise).
-        #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "127.0.0.1:8765")]
+        #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = deploy::processes::LIVE_DEFAULT)]
         live: Option<String>,
     },
     /// Write the processes' configuration files for a scenario (to start them by hand, e.g. on
@@ -264,6 +268,7 @@ fn main() -> Result<()> {
             cfg,
             out,
             ros2,
+            ros2_router,
             live,
         } => {
             let req = RunRequest {
@@ -281,6 +286,7 @@ fn main() -> Result<()> {
                 progress: true,
                 ros2_port: ros2,
                 live,
+                ros2_router,
             };
             let out = deploy::run(&req)?;
             emit(&(serde_json::to_string_pretty(&out.summary)? + "\n"))?;

@@ -64,3 +64,19 @@ fn main() -> anyhow::Result<()> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn another_distribution_and_a_bad_session_are_refused_by_name() {
+        let args = Args::parse_from(["teleop-ros2", "--session", "lab", "--distro", "humble"]);
+        let e = format!("{:#}", bridge::run(&args).unwrap_err());
+        assert!(e.contains("--distro humble") && e.contains("jazzy"), "{e}");
+        let args = Args::parse_from(["teleop-ros2", "--session", "a/b"]);
+        let e = format!("{:#}", bridge::run(&args).unwrap_err());
+        assert!(e.contains("--session") && e.contains("a/b"), "{e}");
+        assert!(Args::try_parse_from(["teleop-ros2", "--session", "lab", "--domain", "300"]).is_err());
+    }
+}

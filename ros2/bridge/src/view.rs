@@ -52,7 +52,9 @@ fn joint_state_schema() -> String {
 fn schema_of(name: &str) -> String {
     match name {
         "sensor_msgs/msg/JointState" => joint_state_schema(),
-        "std_msgs/msg/String" => json!({"type": "object", "title": name, "properties": {"data": {"type": "string"}}}).to_string(),
+        "std_msgs/msg/String" => {
+            json!({"type": "object", "title": name, "properties": {"data": {"type": "string"}}}).to_string()
+        }
         n => schema(n).map_or_else(|| json!({"type": "object", "title": n}).to_string(), str::to_string),
     }
 }
@@ -98,7 +100,11 @@ impl View {
         let now = teleop_zenoh::unix_now();
         view.send(DESCRIPTION, now - epoch, &json!({"data": teleop_ros2::scene::description("pr2_teleop", &scenes)}));
         if let (Some(o), Some(slave)) = (object, arms.get(1)) {
-            view.send(SCENE, now - epoch, &object_update(now - epoch, &slave.base_frame, o.point, o.normal, o.stiffness));
+            view.send(
+                SCENE,
+                now - epoch,
+                &object_update(now - epoch, &slave.base_frame, o.point, o.normal, o.stiffness),
+            );
         }
         Ok(view)
     }
@@ -116,7 +122,11 @@ impl View {
     pub fn measurement(&self, i: usize, a: &Arm, m: &JointMeasurement) {
         self.send(id(i, 0), m.t, &self.joints(m.t, &a.joint_names, &m.qr, &m.qr_dot, &m.tau));
         if let Some(p) = a.tool_pose(self.epoch, m.t, &m.qr) {
-            self.send(id(i, 2), m.t, &pose_in_frame(self.epoch + m.t, &a.base_frame, p.pose.position, p.pose.orientation));
+            self.send(
+                id(i, 2),
+                m.t,
+                &pose_in_frame(self.epoch + m.t, &a.base_frame, p.pose.position, p.pose.orientation),
+            );
         }
         self.send(TF, m.t, &frame_transforms(self.epoch + m.t, &a.scene.frames(&m.qr)));
     }
@@ -140,5 +150,21 @@ impl View {
 
     pub fn status(&self, i: usize, s: &StationStatus) {
         self.send(id(i, 6), s.t, &serde_json::to_value(s).unwrap_or(Value::Null));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_bad_object_is_named() {
+        let o: ObjectArg = "0.6,-0.2,0,-1,0,0,1000".parse().unwrap();
+        assert_eq!((o.point, o.normal, o.stiffness), ([0.6, -0.2, 0.0], [-1.0, 0.0, 0.0], 1000.0));
+        let e = "0.6,-0.2,0".parse::<ObjectArg>().unwrap_err();
+        assert!(e.contains("seven finite numbers"), "{e}");
+        let e = "0.6,x,0,1,0,0,1".parse::<ObjectArg>().unwrap_err();
+        assert!(e.contains("'x'"), "{e}");
+        assert!("0,0,0,1,0,0,inf".parse::<ObjectArg>().is_err());
     }
 }
