@@ -6,6 +6,9 @@ use deploy::commands::{self, emit, out_dir};
 use setup::{RunRequest, Scenario, TeleopConfig};
 use std::path::PathBuf;
 
+#[path = "teleop/run_args.rs"]
+mod run_args;
+
 #[derive(Parser)]
 #[command(name = "teleop", about = "Bilateral teleoperation of two PR2 arms with iTaSC", version)]
 struct Cli {
@@ -39,48 +42,7 @@ enum ClutchState {
 #[derive(Subcommand)]
 enum Cmd {
     /// Run a scenario and write summary.json, trace.csv and plots to DIR.
-    Run {
-        scenario: Scenario,
-        /// Run both stations, both arms and the pose channel in one process in virtual time
-        /// (default: the real processes over Zenoh on loopback, in real time).
-        #[arg(long)]
-        in_process: bool,
-        #[arg(long, value_name = "S")]
-        duration: Option<f64>,
-        /// Controller rate and arm interface rate, Hz.
-        #[arg(long, value_name = "R")]
-        rate_hz: Option<f64>,
-        /// The injected application channel on each station's incoming poses, both directions:
-        /// one-way latency, ms (`channel.to_slave.latency_ms`, `channel.to_master.latency_ms`).
-        #[arg(long, value_name = "L")]
-        channel_latency_ms: Option<f64>,
-        /// The channel's jitter, ms (uniform on [L - J, L + J], clipped at 0).
-        #[arg(long, value_name = "J")]
-        channel_jitter_ms: Option<f64>,
-        /// The channel's probability that a pose message is lost.
-        #[arg(long, value_name = "P")]
-        channel_loss: Option<f64>,
-        /// The channel's random seed.
-        #[arg(long, value_name = "N")]
-        seed: Option<u64>,
-        #[command(flatten)]
-        cfg: ConfigArgs,
-        /// Output folder (default: a fresh folder under runs/).
-        #[arg(long, value_name = "DIR")]
-        out: Option<PathBuf>,
-        /// Also run the ROS 2 bridge (`teleop-ros2`, rmw_zenoh Jazzy), listening on this
-        /// loopback port (0: a free one); README "ROS 2 and Foxglove".
-        #[arg(long, value_name = "PORT")]
-        ros2: Option<u16>,
-        /// Run the ROS 2 bridge connected to this rmw_zenoh router (`rmw_zenohd`), e.g.
-        /// `tcp/127.0.0.1:7447`.
-        #[arg(long, value_name = "ENDPOINT")]
-        ros2_router: Option<String>,
-        /// Serve the live view (Foxglove WebSocket) while the processes run, on ADDR
-        /// (default 127.0.0.1:8765; no authentication, so loopback unless you say otherwise).
-        #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = deploy::processes::LIVE_DEFAULT)]
-        live: Option<String>,
-    },
+    Run(run_args::RunArgs),
     /// Write the processes' configuration files for a scenario (to start them by hand, e.g. on
     /// separate machines): sim-arm-left.toml, master-station.toml, and with a slave
     /// sim-arm-right.toml, slave-station.toml. They agree on the run's epoch when all are up.
@@ -256,38 +218,8 @@ enum Cmd {
 fn main() -> Result<()> {
     teleop_zenoh::cli::init_logging();
     match Cli::parse().cmd {
-        Cmd::Run {
-            scenario,
-            in_process,
-            duration,
-            rate_hz,
-            channel_latency_ms,
-            channel_jitter_ms,
-            channel_loss,
-            seed,
-            cfg,
-            out,
-            ros2,
-            ros2_router,
-            live,
-        } => {
-            let req = RunRequest {
-                scenario,
-                in_process,
-                duration_s: duration,
-                rate_hz,
-                latency_ms: channel_latency_ms,
-                jitter_ms: channel_jitter_ms,
-                loss: channel_loss,
-                seed,
-                config: cfg.config,
-                sets: cfg.sets,
-                out,
-                progress: true,
-                ros2_port: ros2,
-                live,
-                ros2_router,
-            };
+        Cmd::Run(args) => {
+            let req = args.request();
             let out = deploy::run(&req)?;
             emit(&(serde_json::to_string_pretty(&out.summary)? + "\n"))?;
             eprintln!("[teleop] wrote {}", out.dir.display());
