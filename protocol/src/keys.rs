@@ -9,6 +9,8 @@
 //! | `teleop/<s>/<master\|slave>/status` | station → anyone | [`crate::StationStatus`] |
 //! | `teleop/<s>/<master\|slave>/telemetry` | station → observers (the ROS 2 bridge) | [`crate::StationTelemetry`] |
 //! | `teleop/<s>/<left\|right>/truth` | sim-arm → observers (simulation's ground truth) | [`crate::ArmTruth`] |
+//! | `teleop/<s>/<left\|right>/hand` | a console → sim-arm (a live hand's target) | [`crate::HandTarget`] |
+//! | `teleop/<s>/cmd/channel` | a console → both stations (the injected channel's setting) | [`crate::ChannelCmd`] |
 //! | `teleop/<s>/cmd/clutch` | any client (`teleop clutch`, a scenario's script) → both stations | [`crate::ClutchCmd`] |
 //! | `teleop/<s>/alive/<name>` | liveliness token of each process | — |
 //! | `teleop/<s>/clock/<name>/<start_ms>` | liveliness token: a process waiting for the run's epoch | — |
@@ -54,6 +56,16 @@ pub fn telemetry(session: &str, station: Role) -> String {
 /// An arm simulator's ground truth of the forces on its tool.
 pub fn truth(session: &str, arm: &str) -> String {
     format!("{ROOT}/{session}/{arm}/truth")
+}
+
+/// The target of an arm's live hand (from an operator console).
+pub fn hand(session: &str, arm: &str) -> String {
+    format!("{ROOT}/{session}/{arm}/hand")
+}
+
+/// The injected channel's setting both stations of a session subscribe to.
+pub fn channel(session: &str) -> String {
+    format!("{ROOT}/{session}/cmd/channel")
 }
 
 /// The clutch command both stations of a session subscribe to.

@@ -11,7 +11,7 @@ pub mod rng;
 pub mod telemetry;
 
 pub use codec::{decode, encode, DecodeError, Message, MAX_MESSAGE_BYTES, PROTOCOL_VERSION};
-pub use telemetry::{ArmTruth, StationTelemetry};
+pub use telemetry::{ArmTruth, ChannelCmd, HandTarget, StationTelemetry};
 
 use serde::{Deserialize, Serialize};
 

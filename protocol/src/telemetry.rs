@@ -1,6 +1,7 @@
 //! What observers of a run (the ROS 2 bridge, a console) take beside the control traffic; no
 //! loop reads these. A station's force estimate ([`StationTelemetry`]), and, in simulation
-//! only, the arm simulator's ground truth of the forces on the tool ([`ArmTruth`]).
+//! only, the arm simulator's ground truth of the forces on the tool ([`ArmTruth`]); and what an
+//! operator console sends a simulated arm: its hand's target ([`HandTarget`]), and the stations their injected channel ([`ChannelCmd`]).
 
 use crate::codec::{DecodeError, Message};
 use crate::Role;
@@ -29,6 +30,56 @@ pub struct ArmTruth {
     pub t: f64,
     pub hand: [f64; 6],
     pub contact: [f64; 6],
+}
+
+/// An operator's hand target for an arm whose hand is live (`sim-arm`'s `HandMotion::Live`): the
+/// offset from where the hand grasped the arm, in the arm's base frame, m. From a console.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct HandTarget {
+    pub seq: u64,
+    pub offset: [f64; 3],
+}
+
+impl Message for HandTarget {
+    const KIND: u8 = 8;
+    const NAME: &'static str = "HandTarget";
+    fn check(&self) -> Result<(), DecodeError> {
+        finite(Self::NAME, "offset", &self.offset)?;
+        if self.offset.iter().any(|x| x.abs() > 1.0) {
+            return Err(DecodeError::Invalid { name: Self::NAME, problem: format!("offset {:?} m is beyond 1 m", self.offset) });
+        }
+        Ok(())
+    }
+}
+
+/// An operator's setting of the injected channel on both stations' incoming poses (the
+/// console's sliders): one-way latency and jitter (ms) and loss probability, applied from the
+/// next pose on.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ChannelCmd {
+    pub seq: u64,
+    pub latency_ms: f64,
+    pub jitter_ms: f64,
+    pub loss: f64,
+}
+
+impl Message for ChannelCmd {
+    const KIND: u8 = 9;
+    const NAME: &'static str = "ChannelCmd";
+    fn check(&self) -> Result<(), DecodeError> {
+        finite(Self::NAME, "latency_ms", &[self.latency_ms, self.jitter_ms, self.loss])?;
+        let bad = |problem: String| Err(DecodeError::Invalid { name: Self::NAME, problem });
+        if !(0.0..=2000.0).contains(&self.latency_ms) {
+            return bad(format!("latency_ms {} is outside 0..=2000", self.latency_ms));
+        }
+        if !(0.0..=1000.0).contains(&self.jitter_ms) {
+            return bad(format!("jitter_ms {} is outside 0..=1000", self.jitter_ms));
+        }
+        if !(0.0..=1.0).contains(&self.loss) {
+            return bad(format!("loss {} is outside 0..=1", self.loss));
+        }
+        Ok(())
+    }
 }
 
 fn finite(name: &'static str, field: &'static str, v: &[f64]) -> Result<(), DecodeError> {
@@ -82,5 +133,13 @@ mod tests {
         let a = ArmTruth { seq: 9, t: 0.01, hand: [0.0; 6], contact: [-3.0, 0.0, 0.0, 0.0, 0.0, 0.0] };
         assert_eq!(decode::<ArmTruth>(&encode(&a)), Ok(a));
         assert!(matches!(decode::<ArmTruth>(&encode(&t)), Err(DecodeError::Kind { got: 6, expected: 7, .. })));
+        let h = HandTarget { seq: 1, offset: [0.05, 0.0, 0.0] };
+        assert_eq!(decode::<HandTarget>(&encode(&h)), Ok(h));
+        let c = ChannelCmd { seq: 1, latency_ms: 200.0, jitter_ms: 20.0, loss: 0.0 };
+        assert_eq!(decode::<ChannelCmd>(&encode(&c)), Ok(c));
+        let e = decode::<ChannelCmd>(&encode(&ChannelCmd { loss: 1.5, ..c })).unwrap_err();
+        assert!(e.to_string().contains("loss 1.5"), "{e}");
+        let far = HandTarget { seq: 2, offset: [2.0, 0.0, 0.0] };
+        assert!(matches!(decode::<HandTarget>(&encode(&far)), Err(DecodeError::Invalid { .. })));
     }
 }

@@ -165,6 +165,8 @@ pub fn build(scenario: Scenario, cfg: &TeleopConfig) -> Result<Rig, RigError> {
             (HandMotion::Force { force: f, ramp_s }, cfg.hand.grasp)
         }
     };
+    // a person at a console instead of the script: the hand pulls toward a target they move
+    let motion = if cfg.hand.live { HandMotion::Live { offset: Vector3::zeros() } } else { motion };
     let releases = if scenario == Scenario::Release { sc.release_windows.clone() } else { Vec::new() };
     let m_world = World { hand: Some(Hand::new(grasp, motion, m_anchor, releases)), object: None };
     let m_arm = ArmSim::new(m_model.clone(), cfg.arm.clone(), m_q0.clone(), m_world)?;

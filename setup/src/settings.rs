@@ -15,11 +15,14 @@ pub struct HandSettings {
     pub radius_m: f64,
     pub period_s: f64,
     pub ramp_s: f64,
+    /// A person drives the hand (`teleop console`): the master arm's hand pulls toward a target
+    /// the console moves, instead of the scenario's script.
+    pub live: bool,
 }
 
 impl Default for HandSettings {
     fn default() -> Self {
-        Self { grasp: HandGrasp::default(), radius_m: 0.05, period_s: 8.0, ramp_s: 3.0 }
+        Self { grasp: HandGrasp::default(), radius_m: 0.05, period_s: 8.0, ramp_s: 3.0, live: false }
     }
 }
 

@@ -16,6 +16,8 @@ pub enum MotionSpec {
     Circles { radius: f64, period_s: f64, ramp_s: f64, shift: [f64; 3], shift_at_s: f64, shift_ramp_s: f64 },
     Hold { offset: [f64; 3] },
     Force { force: [f64; 3], ramp_s: f64 },
+    /// A person's hand, its target set by an operator console as the run goes.
+    Live { offset: [f64; 3] },
 }
 
 impl MotionSpec {
@@ -31,6 +33,7 @@ impl MotionSpec {
             },
             HandMotion::Hold { offset } => MotionSpec::Hold { offset: (*offset).into() },
             HandMotion::Force { force, ramp_s } => MotionSpec::Force { force: (*force).into(), ramp_s: *ramp_s },
+            HandMotion::Live { offset } => MotionSpec::Live { offset: (*offset).into() },
         }
     }
 
@@ -46,6 +49,7 @@ impl MotionSpec {
             },
             MotionSpec::Hold { offset } => HandMotion::Hold { offset: Vector3::from(*offset) },
             MotionSpec::Force { force, ramp_s } => HandMotion::Force { force: Vector3::from(*force), ramp_s: *ramp_s },
+            MotionSpec::Live { offset } => HandMotion::Live { offset: Vector3::from(*offset) },
         }
     }
 }

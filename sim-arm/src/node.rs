@@ -189,6 +189,12 @@ impl ArmNode {
         ]
     }
 
+    /// An operator's target for a live hand (base frame, from where it grasped the arm): the
+    /// offset applied (clamped), or `None` when this arm's hand is scripted or absent.
+    pub fn set_hand_target(&mut self, t: &protocol::HandTarget) -> Option<nalgebra::Vector3<f64>> {
+        self.sim.world.hand.as_mut()?.set_live(nalgebra::Vector3::from(t.offset))
+    }
+
     /// The world's wrenches on the tool at the newest sample (the simulation's ground truth).
     pub fn truth(&self) -> protocol::ArmTruth {
         let w = self.sim.world_wrench();

@@ -34,7 +34,14 @@ pub enum HandMotion {
     Hold { offset: Vector3<f64> },
     /// A constant force (no spring), ramped in over `ramp_s`.
     Force { force: Vector3<f64>, ramp_s: f64 },
+    /// A person's hand: the tool pulled toward `anchor + offset`, the offset set as the run goes
+    /// ([`Hand::set_live`], from an operator console), within [`LIVE_REACH_M`] per axis.
+    Live { offset: Vector3<f64> },
 }
+
+/// How far a live hand's target may go from where it grasped the arm, per axis, m: a target
+/// beyond is clamped (and the clamp reported to the console).
+pub const LIVE_REACH_M: f64 = 0.25;
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct Hand {
@@ -78,8 +85,20 @@ impl Hand {
                 let c = shift * smoothstep(t - shift_at_s, *shift_ramp_s);
                 self.anchor.p + c + Vector3::new(rho * ph.cos(), rho * ph.sin(), 0.0)
             }
-            HandMotion::Hold { offset } => self.anchor.p + offset,
+            HandMotion::Hold { offset } | HandMotion::Live { offset } => self.anchor.p + offset,
             HandMotion::Force { .. } => self.anchor.p,
+        }
+    }
+
+    /// Move a live hand's target to `anchor + offset` (base frame), clamped to
+    /// [`LIVE_REACH_M`] per axis; the offset applied. A scripted hand ignores it (`None`).
+    pub fn set_live(&mut self, offset: Vector3<f64>) -> Option<Vector3<f64>> {
+        match &mut self.motion {
+            HandMotion::Live { offset: o } => {
+                *o = offset.map(|x| if x.is_finite() { x.clamp(-LIVE_REACH_M, LIVE_REACH_M) } else { 0.0 });
+                Some(*o)
+            }
+            _ => None,
         }
     }
 
@@ -217,6 +236,18 @@ impl World {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_live_hand_pulls_toward_its_clamped_target_and_a_script_ignores_it() {
+        let anchor = Pose::from_translation(Vector3::new(0.6, 0.2, 0.0));
+        let mut h = Hand::new(HandGrasp::default(), HandMotion::Live { offset: Vector3::zeros() }, anchor, vec![]);
+        assert_eq!(h.set_live(Vector3::new(0.05, 0.0, 9.0)), Some(Vector3::new(0.05, 0.0, LIVE_REACH_M)));
+        let w = h.wrench(1.0, &anchor, &Twist::zero());
+        assert!((w[0] - 0.05 * 600.0).abs() < 1e-9 && (w[2] - LIVE_REACH_M * 600.0).abs() < 1e-9, "{w:?}");
+        assert_eq!(h.set_live(Vector3::new(f64::NAN, 0.0, 0.0)), Some(Vector3::zeros()));
+        let mut s = Hand::new(HandGrasp::default(), HandMotion::Hold { offset: Vector3::zeros() }, anchor, vec![]);
+        assert_eq!(s.set_live(Vector3::x()), None);
+    }
 
     #[test]
     fn contact_is_unilateral() {

@@ -81,6 +81,13 @@ impl<T: Sequenced> Channel<T> {
         &self.cfg
     }
 
+    /// A new latency, jitter and loss from the next message on (those in flight keep theirs).
+    pub fn set(&mut self, latency_ms: f64, jitter_ms: f64, loss: f64) {
+        self.cfg.latency_ms = latency_ms;
+        self.cfg.jitter_ms = jitter_ms;
+        self.cfg.loss = loss;
+    }
+
     /// Put a message on the channel at time `t` (seconds).
     pub fn send(&mut self, t: f64, msg: T) {
         self.stats.sent += 1;

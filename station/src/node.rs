@@ -195,6 +195,9 @@ impl StationNode {
         if let Some(c) = inp.clutch {
             self.event(Event::Clutch { pressed: c.clutched });
         }
+        if let Some(c) = inp.channel {
+            self.channel.set(c.latency_ms, c.jitter_ms, c.loss);
+        }
         // every tick while overloaded (a clutch released meanwhile must not engage), and once
         // when it is over
         if inp.overloaded || self.overloaded {

@@ -8,7 +8,7 @@
 //! `tick_into` on [`Inbox::inputs`], then [`deliver`] what it produced.
 
 use crate::node::{Inputs, Tick};
-use protocol::{ClutchCmd, JointMeasurement, PoseMsg, Role, StationStatus, StationTelemetry};
+use protocol::{ChannelCmd, ClutchCmd, JointMeasurement, PoseMsg, Role, StationStatus, StationTelemetry};
 
 /// A station's network ports.
 pub trait Ports {
@@ -20,6 +20,11 @@ pub trait Ports {
     fn poses_rejected(&self) -> u64;
     /// The newest clutch command that arrived since the last call.
     fn recv_clutch(&mut self) -> Option<ClutchCmd>;
+    /// The newest setting of the injected channel since the last call (a console's; a
+    /// transport without one has none).
+    fn recv_channel(&mut self) -> Option<ChannelCmd> {
+        None
+    }
     /// Send this station's pose (`now`: the sender's clock at the send).
     fn send_pose(&mut self, now: f64, pose: &PoseMsg) -> Result<(), Self::Error>;
     fn send_status(&mut self, now: f64, status: &StationStatus) -> Result<(), Self::Error>;
@@ -34,6 +39,7 @@ pub trait Ports {
 pub struct Inbox {
     pub poses: Vec<(PoseMsg, f64)>,
     pub clutch: Option<ClutchCmd>,
+    pub channel: Option<ChannelCmd>,
     pub rejected: u64,
 }
 
@@ -43,6 +49,7 @@ impl Inbox {
         self.poses.clear();
         ports.recv_poses(&mut self.poses);
         self.clutch = ports.recv_clutch();
+        self.channel = ports.recv_channel();
         self.rejected = ports.poses_rejected();
     }
 
@@ -53,6 +60,7 @@ impl Inbox {
             peer_poses: &self.poses,
             poses_rejected: self.rejected,
             clutch: self.clutch,
+            channel: self.channel,
             overloaded: false,
         }
     }

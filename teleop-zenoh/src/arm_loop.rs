@@ -8,7 +8,7 @@ use crate::net::{self, NetError, Outbox};
 use crate::time::RunClock;
 use crate::timing::{Histogram, PeriodMeter};
 use crate::tracefile::TraceFile;
-use protocol::{keys, ArmTruth, JointMeasurement, JointSetpoint};
+use protocol::{keys, ArmTruth, HandTarget, JointMeasurement, JointSetpoint};
 use sim_arm::node::COLUMNS;
 use sim_arm::{ArmNode, ArmProcessConfig, ArmReport};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -29,6 +29,9 @@ pub fn run(
     let mut out = Outbox::<JointMeasurement>::declare(z, keys::measurement(&cfg.session, name))?;
     // the simulation's ground truth of the forces on the tool, for observers (no loop reads it)
     let mut truth = Outbox::<ArmTruth>::declare_for_observers(z, keys::truth(&cfg.session, name))?;
+    // a console's target for a live hand (the newest wins; a scripted hand ignores it)
+    let (_hand_inbox, hand_slot) = net::latest::<HandTarget>(z, keys::hand(&cfg.session, name), clock)?;
+    let mut hand_seq = None::<u64>;
     let names: Vec<String> = COLUMNS.iter().map(|s| s.to_string()).collect();
     let period = node.period();
     let end = cfg.run.duration_s;
@@ -56,6 +59,14 @@ pub fn run(
                 refused += 1;
                 if refused <= 10 || refused.is_power_of_two() {
                     tracing::warn!("{e}");
+                }
+            }
+        }
+        if let Some((h, _)) = hand_slot.lock().ok().and_then(|mut g| g.take()) {
+            if hand_seq != Some(h.seq) {
+                hand_seq = Some(h.seq);
+                if node.set_hand_target(&h).is_none() && h.seq == 1 {
+                    tracing::warn!("a hand target came, but this arm's hand is not live: ignored");
                 }
             }
         }

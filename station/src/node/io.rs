@@ -35,6 +35,8 @@ pub struct Inputs<'a> {
     pub poses_rejected: u64,
     /// The newest clutch command that arrived since the last tick.
     pub clutch: Option<ClutchCmd>,
+    /// The newest setting of the injected channel since the last tick (a console's).
+    pub channel: Option<protocol::ChannelCmd>,
     /// The driver finds the host not keeping up ([`crate::overload::OverloadMeter`]; always
     /// false in virtual time).
     pub overloaded: bool,

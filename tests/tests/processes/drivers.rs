@@ -47,6 +47,7 @@ fn in_memory_and_zenoh_drivers_give_the_same_setpoints() {
                 peer_poses: &[(p, t)],
                 poses_rejected: 0,
                 clutch: None,
+                channel: None,
                 overloaded: false,
             },
         );
