@@ -8,6 +8,7 @@
 
 pub mod commands;
 pub mod compose;
+pub mod console;
 pub mod fleet;
 pub mod group;
 pub mod images;

@@ -102,6 +102,15 @@ pub fn run(req: &RunRequest, cfg: &TeleopConfig, rig: &Rig, duration_s: f64, dir
         };
         ros2_bridge(&mut group, &session, &ports, &bridge, clock.epoch_unix)?;
     }
+    let console = match &req.console {
+        Some(bind) => {
+            let c = crate::console::start(bind, sc, cfg, &session, &ports, clock)?;
+            let open = if c.addr.ip().is_loopback() { "" } else { " (beyond loopback: the page has no authentication)" };
+            eprintln!("[teleop] console: open http://{}/{open}", c.addr);
+            Some(c)
+        }
+        None => None,
+    };
     let mut progress = Progress::new("processes", duration_s, "real time", req.progress);
     let dies = cfg.scenario.master_dies_s;
     let mut clutch = Clutch::open(&cfg.scenario.clutch, &session, &ports)?;
@@ -118,6 +127,9 @@ pub fn run(req: &RunRequest, cfg: &TeleopConfig, rig: &Rig, duration_s: f64, dir
         }
         Ok(group_poll(&mut group, now, duration_s, (dies > 0.0).then_some("master-station")))
     })?;
+    if let Some(c) = console {
+        tracing::info!(refused = c.refused(), "console stopped");
+    }
     group.stop_all(Duration::from_secs(5));
     let interrupted = match ended {
         Ended::Failed(why) => bail!(why),

@@ -11,8 +11,8 @@ pub use report::run::{fresh_dir, RunOutput};
 pub fn run(req: &RunRequest) -> Result<RunOutput> {
     if req.in_process {
         anyhow::ensure!(
-            req.live.is_none() && req.ros2_port.is_none() && req.ros2_router.is_none(),
-            "--live, --ros2 and --ros2-router need the processes (leave out --in-process): virtual time runs faster than real time"
+            req.live.is_none() && req.ros2_port.is_none() && req.ros2_router.is_none() && req.console.is_none(),
+            "the console, --live, --ros2 and --ros2-router need the processes (leave out --in-process): virtual time runs faster than real time"
         );
         return report::run::in_process(req);
     }

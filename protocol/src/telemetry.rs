@@ -19,6 +19,9 @@ pub struct StationTelemetry {
     /// quasi-static wrench (the real-to-simulated spring, `Ko J(qr) (qr - q)`).
     pub wrench: [f64; 6],
     pub observer: bool,
+    /// The age of the peer pose loop a followed in this step, from its publication (s; the
+    /// injected channel's delay included); -1 when loop a followed none.
+    pub pose_age_s: f64,
 }
 
 /// The arm simulator's wrenches on the tool (force N, torque N·m about the tool point, in the
@@ -95,7 +98,8 @@ impl Message for StationTelemetry {
     const NAME: &'static str = "StationTelemetry";
     fn check(&self) -> Result<(), DecodeError> {
         finite(Self::NAME, "t", &[self.t])?;
-        finite(Self::NAME, "wrench", &self.wrench)
+        finite(Self::NAME, "wrench", &self.wrench)?;
+        finite(Self::NAME, "pose_age_s", &[self.pose_age_s])
     }
 }
 
@@ -122,6 +126,7 @@ mod tests {
             t: 1.5,
             wrench: [1.0, -2.0, 0.5, 0.0, 0.0, 0.1],
             observer: true,
+            pose_age_s: 0.012,
         };
         assert_eq!(decode::<StationTelemetry>(&encode(&t)), Ok(t));
         let mut bad = t;

@@ -29,6 +29,8 @@ pub struct RunRequest {
     /// As processes: the bridge also connects to this endpoint (the ROS graph's router,
     /// `rmw_zenohd`), e.g. `tcp/127.0.0.1:7447`.
     pub ros2_router: Option<String>,
+    /// As processes: serve the operator console (`teleop console`) on this address.
+    pub console: Option<String>,
 }
 
 impl RunRequest {
@@ -49,6 +51,7 @@ impl RunRequest {
             ros2_port: None,
             live: None,
             ros2_router: None,
+            console: None,
         }
     }
 

@@ -322,7 +322,7 @@ impl StationNode {
             self.columns = std::mem::take(&mut row.names);
         }
         tick.row = Some(row.take_values());
-        tick.telemetry = Some(self.telemetry(m));
+        tick.telemetry = Some(self.telemetry(m, now, tick.peer_stamp));
     }
 
     /// Loop a's target this cycle, as the mode says after the link's event: none while
@@ -371,7 +371,7 @@ impl StationNode {
 
     /// The step's force estimate for observers: the momentum observer's wrench where it runs,
     /// else loop b's quasi-static one (base frame).
-    fn telemetry(&self, m: &JointMeasurement) -> protocol::StationTelemetry {
+    fn telemetry(&self, m: &JointMeasurement, now: f64, peer_stamp: Option<f64>) -> protocol::StationTelemetry {
         let out = &self.station.last().out;
         let quasi_static = || out.loops.iter().find(|l| l.name == "b").and_then(|l| l.wrench_torque);
         let (w, observer) = match out.wrench_observer {
@@ -384,6 +384,8 @@ impl StationNode {
             t: m.t,
             wrench: [w[0], w[1], w[2], w[3], w[4], w[5]],
             observer,
+            // from the peer's publication: a pose is stamped for one period after it
+            pose_age_s: peer_stamp.map_or(-1.0, |s| now - (s - self.dt)),
         }
     }
 

@@ -6,6 +6,8 @@ use deploy::commands::{self, emit, out_dir};
 use setup::{RunRequest, Scenario, TeleopConfig};
 use std::path::PathBuf;
 
+#[path = "teleop/console_args.rs"]
+mod console_args;
 #[path = "teleop/run_args.rs"]
 mod run_args;
 
@@ -43,6 +45,9 @@ enum ClutchState {
 enum Cmd {
     /// Run a scenario and write summary.json, trace.csv and plots to DIR.
     Run(run_args::RunArgs),
+    /// Drive the master arm yourself from a web page: the scenario's processes with the hand
+    /// live, the page on 127.0.0.1:8080 (README "Console").
+    Console(console_args::ConsoleArgs),
     /// Write the processes' configuration files for a scenario (to start them by hand, e.g. on
     /// separate machines): sim-arm-left.toml, master-station.toml, and with a slave
     /// sim-arm-right.toml, slave-station.toml. They agree on the run's epoch when all are up.
@@ -218,6 +223,10 @@ enum Cmd {
 fn main() -> Result<()> {
     teleop_zenoh::cli::init_logging();
     match Cli::parse().cmd {
+        Cmd::Console(args) => {
+            let out = deploy::run(&args.request())?;
+            eprintln!("[teleop] wrote {}", out.dir.display());
+        }
         Cmd::Run(args) => {
             let req = args.request();
             let out = deploy::run(&req)?;

@@ -5,6 +5,7 @@ mod drivers;
 mod features_processes;
 mod fleet;
 mod hosts;
+mod console;
 mod launch;
 mod ros2;
 mod security;

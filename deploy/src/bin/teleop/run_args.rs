@@ -66,6 +66,7 @@ impl RunArgs {
             ros2_port: self.ros2,
             live: self.live,
             ros2_router: self.ros2_router,
+            console: None,
         }
     }
 }

@@ -1,0 +1,40 @@
+//! `teleop console`'s flags: a scenario as processes with its hand live, and the page.
+
+use super::ConfigArgs;
+use setup::{RunRequest, Scenario};
+use std::path::PathBuf;
+
+#[derive(clap::Args)]
+pub struct ConsoleArgs {
+    /// The scenario whose arms, object and loops to drive (its hand script is replaced by yours).
+    #[arg(default_value = "teleop")]
+    pub scenario: Scenario,
+    /// Where the page is served. The page has no authentication: bind beyond loopback only on
+    /// a network you trust.
+    #[arg(long, value_name = "ADDR", default_value = deploy::console::DEFAULT_BIND)]
+    pub bind: String,
+    /// How long the processes run, s (Ctrl-C stops earlier and writes what ran).
+    #[arg(long, value_name = "S", default_value_t = 600.0)]
+    pub duration: f64,
+    #[command(flatten)]
+    pub cfg: ConfigArgs,
+    /// Output folder (default: a fresh folder under runs/).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+}
+
+impl ConsoleArgs {
+    pub fn request(self) -> RunRequest {
+        let mut sets = self.cfg.sets;
+        sets.push("hand.live=true".into());
+        let mut r = RunRequest::new(self.scenario);
+        r.in_process = false;
+        r.duration_s = Some(self.duration);
+        r.config = self.cfg.config;
+        r.sets = sets;
+        r.out = self.out;
+        r.progress = true;
+        r.console = Some(self.bind);
+        r
+    }
+}

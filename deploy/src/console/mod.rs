@@ -1,0 +1,142 @@
+//! `teleop console`: a scenario with its hand driven by a person from a web page. The four
+//! processes run as `teleop run` starts them, the master arm's hand live (`hand.live`); the
+//! console is a client of the same session: it reads what the page shows from the session's
+//! keys ([`view`]) and sends the page's inputs on them ([`Commands`]: the hand target, the
+//! clutch, the injected channel), through the same seam as every other process. [`server`]
+//! serves the page and its WebSocket; [`input`] reads what the page sends.
+
+pub mod input;
+pub mod server;
+pub mod view;
+
+use anyhow::{Context, Result};
+use itasc::Pose;
+use nalgebra::Vector3;
+use protocol::{keys, ChannelCmd, HandTarget};
+use setup::config::TeleopConfig;
+use setup::rig::Scenario;
+use std::sync::Arc;
+use teleop_zenoh::net::Outbox;
+use view::{ArmView, Shared};
+
+/// Where the console listens unless told: loopback (the page has no authentication).
+pub const DEFAULT_BIND: &str = "127.0.0.1:8080";
+
+/// The page's inputs onto the session's keys.
+pub struct Commands {
+    hand: Outbox<HandTarget>,
+    clutch: teleop_zenoh::clutch::ClutchSender,
+    channel: Outbox<ChannelCmd>,
+    /// The master's registration (its teleoperation frame in its base): a target in the
+    /// teleoperation frame goes to the arm in its base.
+    registration: Pose,
+    seq: u64,
+}
+
+impl Commands {
+    fn target(&mut self, seen: &Shared, p: [f64; 3], clamped: bool) -> Result<()> {
+        self.seq += 1;
+        let base = self.registration.r * Vector3::from(p);
+        self.hand.put(&HandTarget { seq: self.seq, offset: base.into() })?;
+        if let Ok(mut s) = seen.lock() {
+            s.target = p;
+            s.clamped = clamped;
+        }
+        Ok(())
+    }
+
+    fn clutch(&mut self, seen: &Shared, on: bool) -> Result<()> {
+        self.clutch.send(on)?;
+        if let Ok(mut s) = seen.lock() {
+            s.clutched = on;
+        }
+        Ok(())
+    }
+
+    fn channel(&mut self, seen: &Shared, latency_ms: f64, jitter_ms: f64, loss: f64) -> Result<()> {
+        self.seq += 1;
+        self.channel.put(&ChannelCmd { seq: self.seq, latency_ms, jitter_ms, loss })?;
+        if let Ok(mut s) = seen.lock() {
+            s.channel = [latency_ms, jitter_ms, loss];
+        }
+        Ok(())
+    }
+}
+
+/// A running console: dropped, it stops serving and unsubscribes.
+pub struct Console {
+    pub addr: std::net::SocketAddr,
+    hub: Arc<server::Hub>,
+    _subs: Vec<teleop_zenoh::net::Inbox>,
+    _z: zenoh::Session,
+}
+
+impl Drop for Console {
+    fn drop(&mut self) {
+        self.hub.stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    }
+}
+
+impl Console {
+    pub fn refused(&self) -> u64 {
+        self.hub.refused.load(std::sync::atomic::Ordering::Relaxed)
+    }
+}
+
+/// Start the console on `bind` for the processes of `session` listening on `ports`.
+pub fn start(
+    bind: &str,
+    sc: Scenario,
+    cfg: &TeleopConfig,
+    session: &str,
+    ports: &[u16],
+    clock: teleop_zenoh::RunClock,
+) -> Result<Console> {
+    let t = teleop_zenoh::TransportArgs {
+        connect: ports.iter().map(|p| format!("tcp/127.0.0.1:{p}")).collect(),
+        no_multicast_scouting: true,
+        ..Default::default()
+    };
+    let z = t.open().context("the console's zenoh session")?;
+    let view = |side: itasc::pr2::Side, reg: &station::config::Frame| -> Result<Arc<ArmView>> {
+        Ok(Arc::new(ArmView { model: itasc::pr2::try_arm(side)?, registration: reg.pose() }))
+    };
+    let m = view(cfg.master.side, &cfg.master.registration)?;
+    let s = view(cfg.slave.side, &cfg.slave.registration)?;
+    let anchor = {
+        let q0 = nalgebra::DVector::from_column_slice(&cfg.master.q0);
+        let p = m.model.fk(&q0).p;
+        m.registration.inverse().compose(&Pose::from_translation(p)).p.into()
+    };
+    let object = if sc.has_slave() {
+        let o = setup::rig::slave_object(sc, cfg, &s.model)?;
+        let reg_inv = s.registration.inverse();
+        let p = reg_inv.compose(&Pose::from_translation(Vector3::from(o.point))).p;
+        let n = reg_inv.r * Vector3::from(o.normal);
+        Some((p.into(), n.into()))
+    } else {
+        None
+    };
+    let seen = Shared::default();
+    if let Ok(mut g) = seen.lock() {
+        let c = &cfg.channel.to_slave;
+        g.channel = [c.latency_ms, c.jitter_ms, c.loss];
+    }
+    let subs = view::subscribe(
+        &z,
+        session,
+        [(cfg.master.side.name().to_string(), m.clone()), (cfg.slave.side.name().to_string(), s)],
+        clock,
+        &seen,
+    )?;
+    let commands = Commands {
+        hand: Outbox::declare(&z, keys::hand(session, cfg.master.side.name()))?,
+        clutch: teleop_zenoh::clutch::ClutchSender::open_on(&z, session)?,
+        channel: Outbox::declare(&z, keys::channel(session))?,
+        registration: m.registration,
+        seq: 0,
+    };
+    let hub = Arc::new(server::Hub::new(seen, commands, cfg.hand.grasp.k_lin, object, anchor));
+    let addr = server::serve(bind, hub.clone())?;
+    Ok(Console { addr, hub, _subs: subs, _z: z })
+}

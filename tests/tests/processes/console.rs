@@ -1,0 +1,113 @@
+//! `teleop console` driven by a real headless browser (`deploy/tests/console_browser.py`:
+//! Debian's chromium and chromium-driver, PyPI selenium; skipped with a message where they are
+//! missing, `.ci/run` installs them). The page's inputs are checked against the run's trace,
+//! the arms' ground truth: the master's real tool follows the dragged hand target, the slave's
+//! follows the master, the clutch holds the slave while the target moves on, the release
+//! re-engages through the speed cap, and the latency slider's 200 ms shows in the delay the
+//! master measures.
+
+use std::process::Command;
+
+fn browser_ready() -> Result<(), String> {
+    for f in ["/usr/bin/chromium", "/usr/bin/chromedriver"] {
+        if !std::path::Path::new(f).exists() {
+            return Err(format!("{f} is missing (apt-get install chromium chromium-driver)"));
+        }
+    }
+    let ok = Command::new("python3").args(["-c", "import selenium"]).output().is_ok_and(|o| o.status.success());
+    ok.then_some(()).ok_or_else(|| "python3 has no selenium (pip install selenium)".to_string())
+}
+
+fn col(tr: &station::trace::Trace, name: &str) -> Vec<f64> {
+    tr.col(name)
+}
+
+#[test]
+fn a_browser_drives_the_master_clutches_and_sets_the_delay() {
+    if let Err(why) = browser_ready() {
+        eprintln!("skipped: {why}");
+        return;
+    }
+    let _serial = crate::serial();
+    let bind = format!("127.0.0.1:{}", deploy::group::free_port().unwrap());
+    let url = format!("http://{bind}/");
+    let runner = std::thread::spawn(move || {
+        crate::run(setup::Scenario::Teleop, "console", &["hand.live=true"], |r| {
+            r.in_process = false;
+            r.duration_s = Some(36.0);
+            r.console = Some(bind);
+        })
+    });
+    let dir = std::env::temp_dir().join(format!("teleop-test-{}-console", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (out_json, shot) = (dir.join("browser.json"), dir.join("console.png"));
+    let o = Command::new("python3")
+        .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/../deploy/tests/console_browser.py"))
+        .arg(&url)
+        .arg(&out_json)
+        .arg(&shot)
+        .output()
+        .expect("python3 runs");
+    eprintln!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+    assert!(o.status.success(), "the browser script failed");
+    let (run, summary) = runner.join().expect("the run's thread");
+    let b: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out_json).unwrap()).unwrap();
+    let step = |k: &str| b["steps"][k].as_f64().unwrap_or_else(|| panic!("step {k}: {b}"));
+    let tr = &run.trace;
+    let (t, mx, sx) = (col(tr, "t"), col(tr, "m_real_x"), col(tr, "s_real_x"));
+    let at = |xs: &[f64], when: f64| {
+        let i = t.iter().position(|&x| x >= when).unwrap_or(t.len() - 1);
+        xs[i]
+    };
+    eprintln!("steps (run time, s): {}", b["steps"]);
+    assert!(summary.stable, "{:?}", summary.stability);
+
+    // 5 cm of hand target along x: the master's real tool moved at least 4 cm, the slave's followed within 2 s
+    let (t0, t1) = (step("arrows") - 0.2, step("clutch_on"));
+    let m_moved = at(&mx, t1) - at(&mx, t0);
+    let s_moved = at(&sx, t1) - at(&sx, t0);
+    eprintln!("target 5 cm: master real tool {:.1} mm, slave real tool {:.1} mm", m_moved * 1e3, s_moved * 1e3);
+    assert!((b["target_after_drag"][0].as_f64().unwrap() - 0.05).abs() < 0.006, "the page's target: {}", b["target_after_drag"]);
+    assert!(m_moved >= 0.04, "master moved {m_moved} m");
+    let lag = t.iter().zip(&mx).zip(&sx).filter(|((&x, _), _)| x > step("drag") + 2.0 && x < t1).map(|((_, m), s)| (m - s).abs());
+    let worst = lag.fold(0.0, f64::max);
+    assert!(s_moved >= 0.035 && worst < 0.01, "the slave follows within 2 s: moved {s_moved} m, {worst} m behind after");
+
+    // clutched: the slave's real tool still while the master's target moves 3 cm on
+    let (c0, c1) = (step("clutch_on") + 0.2, step("clutch_off"));
+    let s_span = t.iter().zip(&sx).filter(|(&x, _)| x >= c0 && x <= c1).map(|(_, s)| *s);
+    let (lo, hi) = s_span.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), s| (a.min(s), b.max(s)));
+    let m_on = at(&mx, c1) - at(&mx, c0);
+    eprintln!("clutched: slave real tool within {:.2} mm while the master moved {:.1} mm", (hi - lo) * 1e3, m_on * 1e3);
+    assert!(hi - lo < 0.001, "the slave moved {} m while clutched", hi - lo);
+    assert!(m_on > 0.015, "the master went on with the target: {m_on} m");
+    // released: re-engaged through the speed cap
+    let capped = col(tr, "s_engage_capped");
+    let after: Vec<f64> = t.iter().zip(&capped).filter(|(&x, _)| x > c1 && x < c1 + 3.0).map(|(_, c)| *c).collect();
+    assert!(after.iter().any(|&c| c == 1.0), "the slave re-engaged capped after the release");
+
+    // 200 ms on the slider: the master measures the delay of the slave's poses (its local model's input)
+    let delay = col(tr, "m_delay_ms");
+    let d0 = step("delay");
+    let late: Vec<f64> = t.iter().zip(&delay).filter(|(&x, &d)| x > d0 + 3.0 && d >= 0.0).map(|(_, d)| *d).collect();
+    let mean = late.iter().sum::<f64>() / late.len().max(1) as f64;
+    eprintln!("200 ms on the slider: the master measured {mean:.0} ms (pose age shown {})", b["pose_age_ms"]);
+    assert!(!late.is_empty() && (mean - 210.0).abs() < 40.0, "measured delay {mean} ms");
+    let age = b["pose_age_ms"]["master"].as_f64().unwrap();
+    assert!((age - 210.0).abs() < 60.0, "the page showed a pose age of {age} ms");
+
+    // the page: its frame rate, its refusals, a screenshot
+    let stats = &b["stats"];
+    let fps = stats["fps"].as_f64().unwrap();
+    let errors: Vec<&str> = stats["errors"].as_array().unwrap().iter().filter_map(|e| e.as_str()).collect();
+    // figures to report, not verdicts (timing on this machine varies): the frame rate, and the
+    // display latency of the five arrow steps taken at rest
+    let lat: Vec<f64> = stats["latencies"].as_array().unwrap().iter().filter_map(|v| v.as_f64()).take(5).collect();
+    eprintln!("page: {fps:.0} fps; display latency of the arrow steps {lat:.0?} ms; errors {errors:?}");
+    assert!(fps > 0.0 && !lat.is_empty(), "the page drew and measured");
+    assert!(errors.iter().any(|e| e.starts_with("not JSON")) && errors.iter().any(|e| e.contains("'latency_ms' -5")));
+    assert!(std::fs::metadata(&shot).unwrap().len() > 20_000, "a screenshot");
+    let keep = run.dir.join("console.png");
+    std::fs::copy(&shot, &keep).unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+}
