@@ -105,7 +105,8 @@ pub fn run(req: &RunRequest, cfg: &TeleopConfig, rig: &Rig, duration_s: f64, dir
     let console = match &req.console {
         Some(bind) => {
             let c = crate::console::start(bind, sc, cfg, &session, &ports, clock)?;
-            let open = if c.addr.ip().is_loopback() { "" } else { " (beyond loopback: the page has no authentication)" };
+            let open =
+                if c.addr.ip().is_loopback() { "" } else { " (beyond loopback: the page has no authentication)" };
             eprintln!("[teleop] console: open http://{}/{open}", c.addr);
             Some(c)
         }

@@ -49,7 +49,10 @@ impl Message for HandTarget {
     fn check(&self) -> Result<(), DecodeError> {
         finite(Self::NAME, "offset", &self.offset)?;
         if self.offset.iter().any(|x| x.abs() > 1.0) {
-            return Err(DecodeError::Invalid { name: Self::NAME, problem: format!("offset {:?} m is beyond 1 m", self.offset) });
+            return Err(DecodeError::Invalid {
+                name: Self::NAME,
+                problem: format!("offset {:?} m is beyond 1 m", self.offset),
+            });
         }
         Ok(())
     }

@@ -13,11 +13,25 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
 pub enum MotionSpec {
-    Circles { radius: f64, period_s: f64, ramp_s: f64, shift: [f64; 3], shift_at_s: f64, shift_ramp_s: f64 },
-    Hold { offset: [f64; 3] },
-    Force { force: [f64; 3], ramp_s: f64 },
+    Circles {
+        radius: f64,
+        period_s: f64,
+        ramp_s: f64,
+        shift: [f64; 3],
+        shift_at_s: f64,
+        shift_ramp_s: f64,
+    },
+    Hold {
+        offset: [f64; 3],
+    },
+    Force {
+        force: [f64; 3],
+        ramp_s: f64,
+    },
     /// A person's hand, its target set by an operator console as the run goes.
-    Live { offset: [f64; 3] },
+    Live {
+        offset: [f64; 3],
+    },
 }
 
 impl MotionSpec {

@@ -12,12 +12,23 @@ pub const REACH_M: f64 = sim_arm::world::LIVE_REACH_M;
 pub enum Input {
     /// The hand target, teleoperation frame, m from where the hand took the arm; whether it
     /// was clamped to [`REACH_M`].
-    Target { p: [f64; 3], clamped: bool },
-    Clutch { on: bool },
-    Channel { latency_ms: f64, jitter_ms: f64, loss: f64 },
+    Target {
+        p: [f64; 3],
+        clamped: bool,
+    },
+    Clutch {
+        on: bool,
+    },
+    Channel {
+        latency_ms: f64,
+        jitter_ms: f64,
+        loss: f64,
+    },
     /// The target back to where the hand took the arm.
     Reset,
-    Ping { id: u64 },
+    Ping {
+        id: u64,
+    },
 }
 
 fn number(v: &Value, key: &str, lo: f64, hi: f64) -> Result<f64, String> {
@@ -66,7 +77,10 @@ mod tests {
 
     #[test]
     fn inputs_are_read_and_bad_ones_named() {
-        assert_eq!(parse(r#"{"op":"target","p":[0.05,0,0]}"#), Ok(Input::Target { p: [0.05, 0.0, 0.0], clamped: false }));
+        assert_eq!(
+            parse(r#"{"op":"target","p":[0.05,0,0]}"#),
+            Ok(Input::Target { p: [0.05, 0.0, 0.0], clamped: false })
+        );
         assert_eq!(
             parse(r#"{"op":"target","p":[3,0,-1]}"#),
             Ok(Input::Target { p: [REACH_M, 0.0, -REACH_M], clamped: true }),

@@ -29,7 +29,13 @@ pub struct Hub {
 }
 
 impl Hub {
-    pub fn new(seen: Shared, commands: super::Commands, stiffness: f64, object: Option<([f64; 3], [f64; 3])>, anchor: [f64; 3]) -> Self {
+    pub fn new(
+        seen: Shared,
+        commands: super::Commands,
+        stiffness: f64,
+        object: Option<([f64; 3], [f64; 3])>,
+        anchor: [f64; 3],
+    ) -> Self {
         Hub {
             seen,
             commands: Mutex::new(commands),

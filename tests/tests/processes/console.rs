@@ -67,11 +67,23 @@ fn a_browser_drives_the_master_clutches_and_sets_the_delay() {
     let m_moved = at(&mx, t1) - at(&mx, t0);
     let s_moved = at(&sx, t1) - at(&sx, t0);
     eprintln!("target 5 cm: master real tool {:.1} mm, slave real tool {:.1} mm", m_moved * 1e3, s_moved * 1e3);
-    assert!((b["target_after_drag"][0].as_f64().unwrap() - 0.05).abs() < 0.006, "the page's target: {}", b["target_after_drag"]);
+    assert!(
+        (b["target_after_drag"][0].as_f64().unwrap() - 0.05).abs() < 0.006,
+        "the page's target: {}",
+        b["target_after_drag"]
+    );
     assert!(m_moved >= 0.04, "master moved {m_moved} m");
-    let lag = t.iter().zip(&mx).zip(&sx).filter(|((&x, _), _)| x > step("drag") + 2.0 && x < t1).map(|((_, m), s)| (m - s).abs());
+    let lag = t
+        .iter()
+        .zip(&mx)
+        .zip(&sx)
+        .filter(|((&x, _), _)| x > step("drag") + 2.0 && x < t1)
+        .map(|((_, m), s)| (m - s).abs());
     let worst = lag.fold(0.0, f64::max);
-    assert!(s_moved >= 0.035 && worst < 0.01, "the slave follows within 2 s: moved {s_moved} m, {worst} m behind after");
+    assert!(
+        s_moved >= 0.035 && worst < 0.01,
+        "the slave follows within 2 s: moved {s_moved} m, {worst} m behind after"
+    );
 
     // clutched: the slave's real tool still while the master's target moves 3 cm on
     let (c0, c1) = (step("clutch_on") + 0.2, step("clutch_off"));
@@ -84,7 +96,7 @@ fn a_browser_drives_the_master_clutches_and_sets_the_delay() {
     // released: re-engaged through the speed cap
     let capped = col(tr, "s_engage_capped");
     let after: Vec<f64> = t.iter().zip(&capped).filter(|(&x, _)| x > c1 && x < c1 + 3.0).map(|(_, c)| *c).collect();
-    assert!(after.iter().any(|&c| c == 1.0), "the slave re-engaged capped after the release");
+    assert!(after.contains(&1.0), "the slave re-engaged capped after the release");
 
     // 200 ms on the slider: the master measures the delay of the slave's poses (its local model's input)
     let delay = col(tr, "m_delay_ms");

@@ -1,11 +1,11 @@
 //! The integration tests of the real processes over Zenoh on loopback (and two network
 //! namespaces, and the security set-up): one binary, the launcher linked once.
 
+mod console;
 mod drivers;
 mod features_processes;
 mod fleet;
 mod hosts;
-mod console;
 mod launch;
 mod ros2;
 mod security;

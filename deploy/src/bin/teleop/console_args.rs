@@ -38,3 +38,25 @@ impl ConsoleArgs {
         r
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Wrap {
+        #[command(flatten)]
+        console: ConsoleArgs,
+    }
+
+    #[test]
+    fn the_page_binds_to_loopback_unless_asked_and_the_hand_is_live() {
+        let r = Wrap::parse_from(["teleop"]).console.request();
+        let bind: std::net::SocketAddr = r.console.as_deref().unwrap().parse().unwrap();
+        assert!(bind.ip().is_loopback(), "{bind}");
+        assert!(r.sets.contains(&"hand.live=true".to_string()) && !r.in_process);
+        let there = Wrap::parse_from(["teleop", "teleop", "--bind", "0.0.0.0:9000"]).console.request();
+        assert_eq!(there.console.as_deref(), Some("0.0.0.0:9000"));
+    }
+}
