@@ -11,7 +11,8 @@ PyPI selenium), driving a running `teleop console`:
 4. after 3 s holds the space bar (the clutch) and drags the target 3 cm further, holds 2 s,
    releases the space bar;
 5. sets the latency slider to 200 ms and waits 5 s;
-6. sends a malformed message and an out-of-range channel through the page's socket;
+6. sends a malformed message and an out-of-range channel through the page's socket, and opens
+   a second socket (a second tab) whose target must be refused;
 7. saves a screenshot.
 Writes the run's time of each step (the newest measurement's stamp the page has) and the page's figures (frame rate, latencies, errors) to
 OUT.json; the test reads the run's trace against them."""
@@ -57,7 +58,7 @@ def main():
     d = webdriver.Chrome(service=Service("/usr/bin/chromedriver"), options=opts)
     out = {"steps": {}}
     try:
-        deadline = time.time() + 30
+        deadline = time.time() + 90  # the launcher may first bring the binaries up to date
         while True:
             try:
                 d.get(url)
@@ -99,7 +100,18 @@ def main():
         out["pose_age_ms"] = d.execute_script("return consoleStats.state.pose_age_ms")
         out["channel"] = d.execute_script("return consoleStats.state.channel")
         d.execute_script("ws.send('{nope'); ws.send(JSON.stringify({op: 'channel', latency_ms: -5, jitter_ms: 0, loss: 0}))")
-        time.sleep(1)
+        # a second tab (a second socket): it watches, its target is refused
+        d.execute_script("""
+            window.second = {states: 0, operator: null, errors: []};
+            const w2 = new WebSocket('ws://' + location.host + '/ws');
+            w2.onmessage = (ev) => { const m = JSON.parse(ev.data);
+                if (m.op === 'state') { second.states++; second.operator = m.operator; }
+                if (m.op === 'error') second.errors.push(m.message); };
+            w2.onopen = () => setTimeout(() => w2.send(JSON.stringify({op: 'target', p: [0.2, 0, 0]})), 300);
+            window.w2 = w2;""")
+        time.sleep(1.5)
+        out["second_tab"] = d.execute_script("w2.close(); return second")
+        time.sleep(0.5)
         out["steps"]["end"] = run_t(d)
         out["stats"] = d.execute_script(STATS)
         d.save_screenshot(shot)

@@ -3,7 +3,7 @@ Foxglove's ws-protocol spec defines it), for the live view's test:
 
     python3 live_client.py ws://ADDR OUT.json --seconds S
 
-Connects (retrying for 20 s), reads `serverInfo` and `advertise`, sends a malformed message and
+Connects (retrying for 90 s), reads `serverInfo` and `advertise`, sends a malformed message and
 a subscription to a channel that does not exist (each must get a `status` error back and leave
 the connection up), subscribes to every advertised channel, and decodes each binary message
 (opcode 1, u32 subscription id, u64 ns timestamp, JSON) for S seconds; every `foxglove.*`
@@ -24,7 +24,7 @@ except ImportError:
 
 
 async def run(url, seconds):
-    deadline = time.time() + 20
+    deadline = time.time() + 90  # the launcher may first bring the binaries up to date
     while True:
         try:
             ws = await websockets.connect(url, subprotocols=["foxglove.websocket.v1"], max_size=None)

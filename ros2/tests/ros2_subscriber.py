@@ -82,7 +82,7 @@ def main():
 
     # wait for the bridge in the graph: its node token
     tokens = []
-    deadline = time.time() + 20
+    deadline = time.time() + 90  # the launcher may first bring the binaries up to date
     while time.time() < deadline and not any("/NN/" in k for k in tokens):
         tokens = [str(r.ok.key_expr) for r in s.liveliness().get("@ros2_lv/**", timeout=1.0) if r.ok]
         time.sleep(0.2)

@@ -118,6 +118,15 @@ fn a_browser_drives_the_master_clutches_and_sets_the_delay() {
     eprintln!("page: {fps:.0} fps; display latency of the arrow steps {lat:.0?} ms; errors {errors:?}");
     assert!(fps > 0.0 && !lat.is_empty(), "the page drew and measured");
     assert!(errors.iter().any(|e| e.starts_with("not JSON")) && errors.iter().any(|e| e.contains("'latency_ms' -5")));
+    // a second tab watches: it gets the state, is not the operator, and its target is refused
+    let second = &b["second_tab"];
+    eprintln!("second tab: {second}");
+    assert!(second["states"].as_u64().unwrap() > 10 && second["operator"] == false, "{second}");
+    assert!(second["errors"].as_array().unwrap().iter().any(|e| e.as_str().unwrap().contains("another tab is the operator")));
+    let end = step("end");
+    let still = t.iter().zip(&mx).filter(|(&x, _)| x > end - 1.5 && x <= end).map(|(_, m)| *m);
+    let (lo, hi) = still.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), m| (a.min(m), b.max(m)));
+    assert!(hi - lo < 0.002, "the refused target did not move the master: {} m", hi - lo);
     assert!(std::fs::metadata(&shot).unwrap().len() > 20_000, "a screenshot");
     let keep = run.dir.join("console.png");
     std::fs::copy(&shot, &keep).unwrap();
