@@ -28,8 +28,8 @@ impl RecordingScene {
         let mut object = None;
         let mut teleop_frames = Vec::new();
         let sides = [
-            ("m", "master", cfg.master.side, [0.25, 0.45, 0.95, 1.0]),
-            ("s", "slave", cfg.slave.side, [0.95, 0.55, 0.15, 1.0]),
+            ("m", "master", cfg.master.side, teleop_ros2::scene::COLORS[0]),
+            ("s", "slave", cfg.slave.side, teleop_ros2::scene::COLORS[1]),
         ];
         for (p, who, side, color) in sides {
             if p == "s" && !scenario.has_slave() {

@@ -11,6 +11,9 @@ use std::fmt::Write;
 /// The root frame of the scene.
 pub const WORLD: &str = "world";
 
+/// The arms' colours (RGBA), master and slave, as the plots draw them: blue and orange.
+pub const COLORS: [[f64; 4]; 2] = [[0.25, 0.45, 0.95, 1.0], [0.95, 0.55, 0.15, 1.0]];
+
 /// A URDF the scene cannot use.
 #[derive(Debug, thiserror::Error)]
 #[error("robot description for '{prefix}': {message}")]

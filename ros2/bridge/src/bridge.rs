@@ -98,11 +98,10 @@ pub fn run(args: &Args) -> Result<()> {
         None => find_epoch(&z, &args.session, Duration::from_secs(30))?,
     };
     let sides = [args.master_arm, args.slave_arm];
-    let colors = [[0.25, 0.45, 0.95, 1.0], [0.95, 0.55, 0.15, 1.0]];
     let arms: Vec<Arm> = [Role::Master, Role::Slave]
         .iter()
         .zip(sides)
-        .zip(colors)
+        .zip(teleop_ros2::scene::COLORS)
         .map(|((role, side), color)| Arm::new(role.name(), itasc::pr2::try_arm(side)?, side.urdf(), color))
         .collect::<Result<_>>()?;
     let zid = z.zid().to_string();

@@ -122,7 +122,11 @@ fn a_browser_drives_the_master_clutches_and_sets_the_delay() {
     let second = &b["second_tab"];
     eprintln!("second tab: {second}");
     assert!(second["states"].as_u64().unwrap() > 10 && second["operator"] == false, "{second}");
-    assert!(second["errors"].as_array().unwrap().iter().any(|e| e.as_str().unwrap().contains("another tab is the operator")));
+    assert!(second["errors"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|e| e.as_str().unwrap().contains("another tab is the operator")));
     let end = step("end");
     let still = t.iter().zip(&mx).filter(|(&x, _)| x > end - 1.5 && x <= end).map(|(_, m)| *m);
     let (lo, hi) = still.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), m| (a.min(m), b.max(m)));
