@@ -61,8 +61,7 @@ pub fn clutch(pressed: bool, session: &str, timeout_s: f64, transport: &teleop_z
         bail!("no station of session '{session}' subscribes to its clutch within {timeout_s} s (give --connect to a station or router)");
     }
     sender.send(pressed)?;
-    // let the reliable put leave before the session closes
-    std::thread::sleep(Duration::from_millis(200));
+    // the sender lingers on drop (`clutch::LINGER`) so that the reliable put leaves first
     Ok(())
 }
 

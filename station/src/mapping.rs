@@ -13,6 +13,11 @@
 //!   removes the offset from what it receives. `R_off` multiplies on the right, so the master's
 //!   rotations (in the teleoperation frame) are the slave's rotations, and its translations are
 //!   the slave's translations: the operator re-centres the master without the mapping turning.
+//! - **A rejoin's offset washes out.** After a loss the master re-indexes too (no jolt), but that
+//!   offset is only how far it moved during the outage. While engaged it moves back toward the
+//!   clutch's offset by at most `supervision.reindex_washout` times the master's own tool speed
+//!   per second ([`Offset::wash_toward`]): it moves only while the operator does, and the slave
+//!   then moves at `1 ± washout` times the master's speed along it.
 
 use crate::config::TeleopSettings;
 use itasc::pose::Pose;
@@ -124,6 +129,52 @@ impl Offset {
     }
 }
 
+impl Offset {
+    /// One step of this offset toward `goal`: its translation by at most `max_dp` (m), its
+    /// rotation by at most `max_angle` (rad) along the geodesic; never past `goal`. True once
+    /// it is there.
+    pub fn wash_toward(&mut self, goal: &Offset, max_dp: f64, max_angle: f64) -> bool {
+        let d = goal.dp - self.dp;
+        let n = d.norm();
+        self.dp = if n <= max_dp { goal.dp } else { self.dp + d * (max_dp.max(0.0) / n) };
+        let q = UnitQuaternion::from_rotation_matrix(&self.r);
+        let g = UnitQuaternion::from_rotation_matrix(&goal.r);
+        let angle = q.angle_to(&g);
+        self.r = if angle <= max_angle { goal.r } else { q.slerp(&g, max_angle.max(0.0) / angle).to_rotation_matrix() };
+        self.dp == goal.dp && self.r == goal.r
+    }
+}
+
+/// The master's offset as the node keeps it: the one it applies, the operator's (from the last
+/// clutch), and whether the applied one is washing out toward it after a rejoin.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct MasterOffset {
+    pub now: Offset,
+    pub clutch: Offset,
+    pub washing: bool,
+}
+
+impl MasterOffset {
+    /// Take the offset between `own` and `peer`, for `why`: the clutch's is kept, a rejoin's
+    /// washes out toward the clutch's.
+    pub fn take(&mut self, why: crate::mode::Reindex, own: &PoseMsg, peer: &PoseMsg) {
+        self.now = Offset::between(own, peer);
+        match why {
+            crate::mode::Reindex::Clutch => (self.clutch, self.washing) = (self.now, false),
+            crate::mode::Reindex::Rejoin => self.washing = self.now != self.clutch,
+        }
+    }
+
+    /// One engaged step of `dt` with the master's tool moving at `speed` (m/s) and `turn`
+    /// (rad/s): a rejoin's offset moves toward the clutch's by `rate` times as much.
+    pub fn wash(&mut self, rate: f64, speed: f64, turn: f64, dt: f64) {
+        if self.washing && rate > 0.0 {
+            let clutch = self.clutch;
+            self.washing = !self.now.wash_toward(&clutch, rate * speed * dt, rate * turn * dt);
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -175,5 +226,48 @@ mod tests {
         off.remove(&mut back);
         assert!((Vector3::from(back.p) - Vector3::from(own.p)).norm() < 1e-12);
         assert!(ang(rot(&back.quat).inverse() * rot(&own.quat)) < 1e-9);
+    }
+
+    #[test]
+    fn a_washout_steps_at_most_its_bound_and_never_overshoots() {
+        let goal = Offset { dp: Vector3::new(0.0, 0.01, 0.0), r: Rotation3::from_euler_angles(0.0, 0.0, 0.1) };
+        let mut off = Offset { dp: Vector3::new(0.05, 0.01, 0.0), r: Rotation3::from_euler_angles(0.0, 0.0, 0.4) };
+        let (mut steps, mut done) = (0, false);
+        while !done {
+            let before = off;
+            done = off.wash_toward(&goal, 0.004, 0.021);
+            let moved = (off.dp - before.dp).norm();
+            let turned = ang(before.r.inverse() * off.r);
+            assert!(moved <= 0.004 + 1e-15 && turned <= 0.021 + 1e-12, "step {steps}: {moved} m, {turned} rad");
+            // every step toward the goal: the distance left falls by the step, no overshoot
+            assert!((off.dp - goal.dp).norm() <= (before.dp - goal.dp).norm() - moved + 1e-12);
+            assert!(ang(off.r.inverse() * goal.r) <= ang(before.r.inverse() * goal.r) + 1e-12);
+            steps += 1;
+            assert!(steps < 100);
+        }
+        // 5 cm at 4 mm a step takes 13 steps, 0.3 rad at 0.021 takes 15: the rotation is last
+        assert_eq!(steps, 15);
+        assert_eq!(off, goal);
+        // the node's keeper: a clutch's offset stays, a rejoin's washes toward it
+        let own = msg([0.1, 0.0, 0.0], Rotation3::identity(), [0.0; 3]);
+        let peer = msg([0.12, 0.0, 0.0], Rotation3::identity(), [0.0; 3]);
+        let mut kept = MasterOffset::default();
+        kept.take(crate::mode::Reindex::Clutch, &own, &peer);
+        kept.wash(0.5, 1.0, 0.0, 0.01);
+        assert!(!kept.washing && (kept.now.dp.x - 0.02).abs() < 1e-15);
+        kept.take(crate::mode::Reindex::Rejoin, &own, &msg([0.2, 0.0, 0.0], Rotation3::identity(), [0.0; 3]));
+        assert!(kept.washing);
+        kept.wash(0.5, 1.0, 0.0, 0.01);
+        assert!((kept.now.dp.x - 0.095).abs() < 1e-12, "{}", kept.now.dp.x);
+        kept.wash(0.5, 0.0, 0.0, 0.01);
+        assert!((kept.now.dp.x - 0.095).abs() < 1e-12, "no motion, no washout");
+        for _ in 0..20 {
+            kept.wash(0.5, 1.0, 0.0, 0.01);
+        }
+        assert!(!kept.washing && kept.now == kept.clutch);
+        // no motion, no washout
+        let mut still = Offset { dp: Vector3::new(0.05, 0.0, 0.0), r: Rotation3::identity() };
+        assert!(!still.wash_toward(&Offset::default(), 0.0, 0.0));
+        assert_eq!(still.dp, Vector3::new(0.05, 0.0, 0.0));
     }
 }

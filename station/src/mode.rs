@@ -18,14 +18,18 @@
 //!   lifts whatever the pull. The cap is a transient: under delay loop a's pull never falls to
 //!   the ramp's speed, and a cap that waited for it held the master at 0.05 m/s for whole runs.
 //! - **Engaged { since }**: loop a pulls uncapped (`since`: when the engagement began).
-//! - A loss (the watchdog) leaves the master `Alone { retake_offset: true }` with
+//! - A loss (the watchdog) leaves the master `Alone { reindex: Some(Reindex::Rejoin) }` with
 //!   `supervision.rejoin_reindex`: on the rejoin it re-indexes as after the clutch, so that the
 //!   master is not pulled back to the slave that held still meanwhile (the jolt the operator felt
-//!   after a partition, a kill or a router restart); the cost is the offset the master moved.
+//!   after a partition, a kill or a router restart). The offset the master moved meanwhile is not
+//!   the operator's choice, so the node washes it out while engaged
+//!   (`supervision.reindex_washout`, [`crate::mapping::Offset::wash_toward`]): left, it shifted
+//!   the slave's workspace for good, and a shifted PR2 slave ran into its elbow's limit.
 //! - **Clutched { own, peer }**: the clutch is pressed here (`own`) or, at the slave, at the
 //!   master (`peer`, from its pose's flag). Loop a is out and no loss is counted. The master
-//!   takes its clutch offset anew at the next engagement (`Alone { retake_offset }`), so that
-//!   neither arm jumps.
+//!   takes its clutch offset anew at the next engagement
+//!   (`Alone { reindex: Some(Reindex::Clutch) }`), so that neither arm jumps; that offset is the
+//!   operator's, and stays.
 //!
 //! - **Overloaded**: the host cannot keep up (the driver measured more than
 //!   `supervision.overload_share` of its periods overrun over `overload_window_s`,
@@ -42,11 +46,31 @@ use serde::{Deserialize, Serialize};
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum Mode {
-    Alone { retake_offset: bool },
-    Engaging { since: f64 },
-    Engaged { since: f64 },
-    Clutched { own: bool, peer: bool },
+    /// `reindex`: the master takes the offset between the stations at the next engagement, and why.
+    Alone {
+        reindex: Option<Reindex>,
+    },
+    Engaging {
+        since: f64,
+    },
+    Engaged {
+        since: f64,
+    },
+    Clutched {
+        own: bool,
+        peer: bool,
+    },
     Overloaded,
+}
+
+/// Why the master takes an offset between the two stations on engaging.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Reindex {
+    /// After the operator's own clutch: the offset is the operator's, and stays.
+    Clutch,
+    /// After a loss or an overload: the offset is however far the master moved meanwhile, and
+    /// washes out while engaged.
+    Rejoin,
 }
 
 /// What the machine reacts to.
@@ -67,8 +91,9 @@ pub enum Event {
 /// What the node has to do because of a transition, besides following the new mode.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Actions {
-    /// Take the clutch offset between the two stations now (the master only, after a release).
-    pub take_offset: bool,
+    /// Take the offset between the two stations now, and why (the master only, after a release
+    /// or a rejoin).
+    pub take_offset: Option<Reindex>,
     /// An engagement was lost to the watchdog (the peer went silent).
     pub lost: bool,
 }
@@ -87,7 +112,7 @@ pub struct ModeConfig {
 
 impl Mode {
     /// The mode a station starts in.
-    pub const START: Mode = Mode::Alone { retake_offset: false };
+    pub const START: Mode = Mode::Alone { reindex: None };
 
     /// Loop a follows the peer.
     pub fn follows(self) -> bool {
@@ -141,12 +166,12 @@ fn rising_cap(elapsed: f64, cfg: &ModeConfig) -> f64 {
 pub fn next(mode: Mode, event: Event, cfg: &ModeConfig) -> (Mode, Actions) {
     let none = Actions::default();
     let master = cfg.role == Role::Master;
+    let clutch = master.then_some(Reindex::Clutch);
+    let rejoin = (master && cfg.reindex_on_rejoin).then_some(Reindex::Rejoin);
     match (mode, event) {
         // the host: out of any mode but the clutch's, back through `Alone`
         (Mode::Clutched { .. }, Event::Host { .. }) => (mode, none),
-        (Mode::Overloaded, Event::Host { overloaded: false }) => {
-            (Mode::Alone { retake_offset: master && cfg.reindex_on_rejoin }, none)
-        }
+        (Mode::Overloaded, Event::Host { overloaded: false }) => (Mode::Alone { reindex: rejoin }, none),
         (_, Event::Host { overloaded: true }) => (Mode::Overloaded, none),
         (m, Event::Host { overloaded: false }) => (m, none),
         (Mode::Overloaded, Event::Link { .. } | Event::Pulled { .. } | Event::Clutch { pressed: false }) => {
@@ -159,7 +184,7 @@ pub fn next(mode: Mode, event: Event, cfg: &ModeConfig) -> (Mode, Actions) {
             (Mode::Clutched { own: false, peer: true }, none)
         }
         (Mode::Clutched { own: true, peer: false }, Event::Clutch { pressed: false }) => {
-            (Mode::Alone { retake_offset: master }, none)
+            (Mode::Alone { reindex: clutch }, none)
         }
         (m, Event::Clutch { pressed: false }) => (m, none),
         // the slave follows the master's clutch (the master ignores the slave's flag)
@@ -169,18 +194,18 @@ pub fn next(mode: Mode, event: Event, cfg: &ModeConfig) -> (Mode, Actions) {
         (_, Event::Link { peer_clutched: true, .. }) if !master => (Mode::Clutched { own: false, peer: true }, none),
         (Mode::Clutched { own: true, .. }, Event::Link { .. }) => (Mode::Clutched { own: true, peer: false }, none),
         (Mode::Clutched { own: false, .. }, Event::Link { t, present, .. }) => {
-            next(Mode::Alone { retake_offset: master }, Event::Link { t, present, peer_clutched: false }, cfg)
+            next(Mode::Alone { reindex: clutch }, Event::Link { t, present, peer_clutched: false }, cfg)
         }
         // the watchdog
         (Mode::Engaging { .. } | Mode::Engaged { .. }, Event::Link { present: false, .. }) => {
-            (Mode::Alone { retake_offset: master && cfg.reindex_on_rejoin }, Actions { lost: true, ..none })
+            (Mode::Alone { reindex: rejoin }, Actions { lost: true, ..none })
         }
         (Mode::Alone { .. }, Event::Link { present: false, .. }) => (mode, none),
         // engagement
-        (Mode::Alone { retake_offset }, Event::Link { t, present: true, .. }) => {
+        (Mode::Alone { reindex }, Event::Link { t, present: true, .. }) => {
             let m = if cfg.ramp_s > 0.0 { Mode::Engaging { since: t } } else { Mode::Engaged { since: t } };
             // only the master keeps an offset (the slave's `Alone` never asks for one)
-            (m, Actions { take_offset: retake_offset && master, ..none })
+            (m, Actions { take_offset: reindex.filter(|_| master), ..none })
         }
         (Mode::Engaging { .. } | Mode::Engaged { .. }, Event::Link { present: true, .. }) => (mode, none),
         (Mode::Engaging { since }, Event::Pulled { t, pull })

@@ -22,7 +22,7 @@
 //! - a status message once a second and on every change of the mode.
 
 use crate::channel::Channel;
-use crate::mapping::{Mapping, Offset};
+use crate::mapping::{Mapping, MasterOffset};
 use crate::mediation::{Environment, Mediator};
 use crate::mode::{self, Event, Mode, ModeConfig};
 use crate::passivity::{StationPort, Tdpa};
@@ -59,8 +59,8 @@ pub struct StationNode {
     model: [protocol::Constraint; 3],
     /// Registration and scaling between the two stations' frames.
     mapping: Mapping,
-    /// The master's clutch offset between the two stations' frames.
-    offset: Offset,
+    /// The master's offset between the two stations' frames (the clutch's, or a rejoin's).
+    offset: MasterOffset,
     /// Loop b's configured feed-forward (the station-port controller scales it).
     ff_b: Option<(usize, f64)>,
     /// Loop b acts on the observer's wrench, and so does the station port's physical work: as
@@ -126,7 +126,7 @@ impl StationNode {
             model: Default::default(),
             port: StationPort::new(cfg.teleop.reservoir_j),
             mapping: Mapping::of(&cfg.teleop),
-            offset: Offset::default(),
+            offset: MasterOffset::default(),
             ff_b: station
                 .controller
                 .loops
@@ -344,11 +344,13 @@ impl StationNode {
             }
         }
         let role = self.station.role;
-        if actions.take_offset {
+        if let Some(why) = actions.take_offset {
             let own = base_to_msg(role, 0, now, &self.station.o2(), &Twist::zero(), &self.station.registration);
-            self.offset = Offset::between(&own, &msg);
+            self.offset.take(why, &own, &msg);
         }
-        self.offset.remove(&mut msg);
+        let tw = self.station.last().twist;
+        self.offset.wash(self.cfg.supervision.reindex_washout, tw.v.norm(), tw.w.norm(), self.dt);
+        self.offset.now.remove(&mut msg);
         if role == protocol::Role::Master {
             let last = self.station.last();
             let own = base_to_msg(role, 0, now, &self.station.o2(), &last.twist, &self.station.registration);
@@ -365,7 +367,7 @@ impl StationNode {
         pose.clutched = self.mode.own_clutch();
         pose.track_err = self.track_err.into();
         pose.model = self.model;
-        self.offset.apply(&mut pose);
+        self.offset.now.apply(&mut pose);
         pose
     }
 

@@ -69,9 +69,10 @@ pub fn record_passivity(
 }
 
 /// The clutch: pressed, and the master's offset (teleoperation frame; zero at the slave).
-pub fn record_clutch(row: &mut RowBuilder, prefix: &str, clutched: bool, offset: &crate::mapping::Offset) {
+pub fn record_clutch(row: &mut RowBuilder, prefix: &str, clutched: bool, offset: &crate::mapping::MasterOffset) {
     row.put(prefix, "clutched", flag(clutched));
-    row.put3(prefix, "offset", &offset.dp);
+    row.put3(prefix, "offset", &offset.now.dp);
+    row.put(prefix, "offset_washing", flag(offset.washing));
 }
 
 /// Loop f: the estimated force it acts on and its row's weight (0 when off or below the band).

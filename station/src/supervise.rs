@@ -38,6 +38,9 @@ pub struct Supervision {
     pub hold_damping_n_s_per_m: f64,
     /// After a loss, the master re-indexes on the rejoin (`crate::mode`).
     pub rejoin_reindex: bool,
+    /// While engaged, a rejoin's offset moves back toward the clutch's at this share of the
+    /// master's own tool speed (and angular speed); 0 keeps it ([`crate::mapping::MasterOffset`]).
+    pub reindex_washout: f64,
     /// The host is overloaded when more than this share of the periods over the last
     /// `overload_window_s` overran, and has recovered after `overload_recover_s` at or below
     /// half of it ([`crate::overload::OverloadMeter`]; 0: never). Real time only.
@@ -56,6 +59,7 @@ impl Default for Supervision {
             ramp_max_speed: 0.05,
             hold_damping_n_s_per_m: 80.0,
             rejoin_reindex: true,
+            reindex_washout: 0.5,
             overload_share: 0.05,
             overload_window_s: 0.5,
             overload_recover_s: 2.0,
@@ -72,6 +76,16 @@ impl Supervision {
         positive("supervision.ramp_max_speed", self.ramp_max_speed)?;
         non_negative("supervision.extrapolate_s", self.extrapolate_s)?;
         non_negative("supervision.hold_damping_n_s_per_m", self.hold_damping_n_s_per_m)?;
+        non_negative("supervision.reindex_washout", self.reindex_washout)?;
+        if self.reindex_washout >= 1.0 {
+            return Err(itasc::Invalid::new(
+                "supervision.reindex_washout",
+                format!(
+                    "is a share of the master's speed below 1 (the slave would stop or reverse), got {}",
+                    self.reindex_washout
+                ),
+            ));
+        }
         non_negative("supervision.overload_share", self.overload_share)?;
         if self.overload_share > 1.0 {
             return Err(itasc::Invalid::new(

@@ -7,8 +7,14 @@ use std::time::{Duration, Instant};
 use zenoh::qos::{CongestionControl, Priority};
 use zenoh::Wait;
 
+/// How long a sender that owns its session keeps it open once it has sent: a reliable put is
+/// queued, not delivered, when `put` returns, and closing the session drops what is queued (a
+/// console's release was lost that way at the end of a test).
+pub const LINGER: Duration = Duration::from_millis(200);
+
 pub struct ClutchSender {
     _z: Option<zenoh::Session>,
+    sent: bool,
     key: String,
     publisher: zenoh::pubsub::Publisher<'static>,
     seq: u64,
@@ -34,7 +40,7 @@ impl ClutchSender {
             .congestion_control(CongestionControl::Block)
             .wait()
             .map_err(|e| NetError::Declare { what: "publisher", key: key.clone(), message: e.to_string() })?;
-        Ok(Self { _z: None, key, publisher, seq: 0 })
+        Ok(Self { _z: None, sent: false, key, publisher, seq: 0 })
     }
 
     /// Wait until at least one station subscribes, up to `timeout`; whether one does.
@@ -56,6 +62,18 @@ impl ClutchSender {
             .put(encode(&cmd))
             .wait()
             .map_err(|e| NetError::Put { key: self.key.clone(), message: e.to_string() })?;
+        self.sent = true;
         Ok(cmd)
+    }
+}
+
+impl Drop for ClutchSender {
+    /// A sender with its own session lingers [`LINGER`] once it has sent, so that its last
+    /// command leaves before the session closes. On a shared session (`open_on`) the session's
+    /// owner decides.
+    fn drop(&mut self) {
+        if self._z.is_some() && self.sent {
+            std::thread::sleep(LINGER);
+        }
     }
 }

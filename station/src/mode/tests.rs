@@ -5,8 +5,11 @@ use super::*;
 const CFG_M: ModeConfig = ModeConfig { role: Role::Master, ramp_s: 2.0, ramp_max_speed: 0.05, reindex_on_rejoin: true };
 const CFG_S: ModeConfig = ModeConfig { role: Role::Slave, ramp_s: 2.0, ramp_max_speed: 0.05, reindex_on_rejoin: true };
 
-const ALONE: Mode = Mode::Alone { retake_offset: false };
-const ALONE_R: Mode = Mode::Alone { retake_offset: true };
+const ALONE: Mode = Mode::Alone { reindex: None };
+/// Alone, the master to re-index on engaging: after its own clutch (kept) or after a loss or an
+/// overload (washed out).
+const ALONE_C: Mode = Mode::Alone { reindex: Some(Reindex::Clutch) };
+const ALONE_R: Mode = Mode::Alone { reindex: Some(Reindex::Rejoin) };
 const ENGAGING: Mode = Mode::Engaging { since: 10.0 };
 const ENGAGED: Mode = Mode::Engaged { since: 10.0 };
 const CL_OWN: Mode = Mode::Clutched { own: true, peer: false };
@@ -34,7 +37,7 @@ const PULL_NONE: Event = Event::Pulled { t: 12.5, pull: None };
 const HOST_BAD: Event = Event::Host { overloaded: true };
 const HOST_OK: Event = Event::Host { overloaded: false };
 
-const MODES: [Mode; 8] = [ALONE, ALONE_R, ENGAGING, ENGAGED, CL_OWN, CL_PEER, CL_BOTH, OVER];
+const MODES: [Mode; 9] = [ALONE, ALONE_C, ALONE_R, ENGAGING, ENGAGED, CL_OWN, CL_PEER, CL_BOTH, OVER];
 const EVENTS: [Event; 14] = [
     PRESS,
     RELEASE,
@@ -52,9 +55,10 @@ const EVENTS: [Event; 14] = [
     HOST_OK,
 ];
 
-const NONE: Actions = Actions { take_offset: false, lost: false };
-const OFFSET: Actions = Actions { take_offset: true, lost: false };
-const LOST: Actions = Actions { take_offset: false, lost: true };
+const NONE: Actions = Actions { take_offset: None, lost: false };
+const OFFSET_C: Actions = Actions { take_offset: Some(Reindex::Clutch), lost: false };
+const OFFSET_R: Actions = Actions { take_offset: Some(Reindex::Rejoin), lost: false };
+const LOST: Actions = Actions { take_offset: None, lost: true };
 
 /// The expected row for `(mode, event)` at the master and at the slave, written out by hand.
 fn expected(mode: Mode, event: Event) -> [(Mode, Actions); 2] {
@@ -71,16 +75,18 @@ fn expected(mode: Mode, event: Event) -> [(Mode, Actions); 2] {
         (OVER, _) => both((OVER, NONE)),
         (_, PRESS) if matches!(mode, Mode::Clutched { peer: true, .. }) => both((CL_BOTH, NONE)),
         (_, PRESS) => both((CL_OWN, NONE)),
-        (CL_OWN, RELEASE) => [(ALONE_R, NONE), (ALONE, NONE)],
+        (CL_OWN, RELEASE) => [(ALONE_C, NONE), (ALONE, NONE)],
         (CL_BOTH, RELEASE) => both((CL_PEER, NONE)),
         (m, RELEASE) => both((m, NONE)),
         // the master ignores its peer's clutch flag; the slave is clutched by it in any mode
         (ALONE, PRESENT) => both((new_at(11.0), NONE)),
-        (ALONE_R, PRESENT) => [(new_at(11.0), OFFSET), (new_at(11.0), NONE)],
+        (ALONE_C, PRESENT) => [(new_at(11.0), OFFSET_C), (new_at(11.0), NONE)],
+        (ALONE_R, PRESENT) => [(new_at(11.0), OFFSET_R), (new_at(11.0), NONE)],
         (ALONE, PRESENT_CL) => [(new_at(11.0), NONE), (CL_PEER, NONE)],
-        (ALONE_R, PRESENT_CL) => [(new_at(11.0), OFFSET), (CL_PEER, NONE)],
-        (ALONE | ALONE_R, GONE) => both((mode, NONE)),
-        (ALONE | ALONE_R, GONE_CL) => [(mode, NONE), (CL_PEER, NONE)],
+        (ALONE_C, PRESENT_CL) => [(new_at(11.0), OFFSET_C), (CL_PEER, NONE)],
+        (ALONE_R, PRESENT_CL) => [(new_at(11.0), OFFSET_R), (CL_PEER, NONE)],
+        (ALONE | ALONE_C | ALONE_R, GONE) => both((mode, NONE)),
+        (ALONE | ALONE_C | ALONE_R, GONE_CL) => [(mode, NONE), (CL_PEER, NONE)],
         (ENGAGING | ENGAGED, PRESENT) => both((mode, NONE)),
         (ENGAGING | ENGAGED, PRESENT_CL) => [(mode, NONE), (CL_PEER, NONE)],
         // a loss: the master re-indexes when the peer is back
@@ -89,10 +95,10 @@ fn expected(mode: Mode, event: Event) -> [(Mode, Actions); 2] {
         (CL_OWN | CL_BOTH, PRESENT | GONE) => both((CL_OWN, NONE)),
         (CL_OWN | CL_BOTH, PRESENT_CL | GONE_CL) => [(CL_OWN, NONE), (CL_BOTH, NONE)],
         // the peer let go: engage at once if it is there (no loss counted either way)
-        (CL_PEER, PRESENT) => [(new_at(11.0), OFFSET), (new_at(11.0), NONE)],
-        (CL_PEER, GONE) => [(ALONE_R, NONE), (ALONE, NONE)],
-        (CL_PEER, PRESENT_CL) => [(new_at(11.0), OFFSET), (CL_PEER, NONE)],
-        (CL_PEER, GONE_CL) => [(ALONE_R, NONE), (CL_PEER, NONE)],
+        (CL_PEER, PRESENT) => [(new_at(11.0), OFFSET_C), (new_at(11.0), NONE)],
+        (CL_PEER, GONE) => [(ALONE_C, NONE), (ALONE, NONE)],
+        (CL_PEER, PRESENT_CL) => [(new_at(11.0), OFFSET_C), (CL_PEER, NONE)],
+        (CL_PEER, GONE_CL) => [(ALONE_C, NONE), (CL_PEER, NONE)],
         // the cap lifts after the ramp once loop a's pull is below the rising cap, and at two
         // ramps whatever the pull: a transient, never a lasting limit
         (ENGAGING, PULL_LATE_LOW | PULL_RISEN | PULL_TWO_RAMPS) => both((ENGAGED, NONE)),
@@ -112,7 +118,7 @@ fn every_event_in_every_mode() {
             rows += 2;
         }
     }
-    assert_eq!(rows, 224);
+    assert_eq!(rows, 252);
 }
 
 #[test]
@@ -147,10 +153,10 @@ fn the_wire_names_and_the_flags() {
     let wire: Vec<W> = MODES.iter().map(|m| m.wire()).collect();
     assert_eq!(
         wire,
-        [W::Alone, W::Alone, W::Engaging, W::Engaged, W::Clutched, W::Clutched, W::Clutched, W::Overloaded]
+        [W::Alone, W::Alone, W::Alone, W::Engaging, W::Engaged, W::Clutched, W::Clutched, W::Clutched, W::Overloaded]
     );
     let follows: Vec<bool> = MODES.iter().map(|m| m.follows()).collect();
-    assert_eq!(follows, [false, false, true, true, false, false, false, false]);
+    assert_eq!(follows, [false, false, false, true, true, false, false, false, false]);
     let own: Vec<bool> = MODES.iter().map(|m| m.own_clutch()).collect();
-    assert_eq!(own, [false, false, false, false, true, false, true, false]);
+    assert_eq!(own, [false, false, false, false, false, true, false, true, false]);
 }

@@ -138,3 +138,39 @@ fn a_partition_rejoins_without_a_jolt() {
     let (before, after, _) = figures("delay-partition-pull", &[part, "supervision.rejoin_reindex=false"]);
     assert!(after > before + 2.0, "pulled back: {after} N after against {before} N before");
 }
+
+/// A long partition early in `teleop` (the compose failure's shape: the link came up late and
+/// the master drew on alone): with the rejoin's offset washed out (the default,
+/// `supervision.reindex_washout = 0.5`) the slave never reaches a joint limit, the run is
+/// stable and the offset is gone by the end. The control keeps the offset
+/// (`reindex_washout = 0`): the slave's shifted circles run into its elbow's limit.
+#[test]
+fn a_rejoin_offset_washes_out() {
+    for end in [6.6, 8.5] {
+        let part = format!("scenario.partition=[[0.5, {end}]]");
+        let go = |name: &str, sets: &[&str]| {
+            let (out, j) = run(Scenario::Teleop, name, sets, |r| r.duration_s = Some(30.0));
+            let tr = report::outputs::read_csv(&out.dir.join("trace.csv")).unwrap();
+            let limited = tr.col("s_sim_limited").iter().filter(|v| **v > 0.5).count();
+            let offset = |i: usize| {
+                ["x", "y", "z"].iter().map(|a| tr.col(&format!("m_offset_{a}"))[i].powi(2)).sum::<f64>().sqrt()
+            };
+            let peak = (0..tr.len()).map(offset).fold(0.0, f64::max);
+            let washing = tr.col("m_offset_washing");
+            eprintln!(
+                "{name}: stable {}, {limited} rows at the slave's limits, offset peak {:.1} mm, at the end {:.2} mm, washing at the end {}",
+                j.stable,
+                peak * 1e3,
+                offset(tr.len() - 1) * 1e3,
+                washing[tr.len() - 1]
+            );
+            (j.stable, limited, peak, offset(tr.len() - 1))
+        };
+        let (stable, limited, peak, last) = go(&format!("rejoin-washout-{end}"), &[&part]);
+        assert!(stable && limited == 0, "washed out, partition to {end} s: stable {stable}, {limited} rows limited");
+        assert!(peak > 0.02 && last < 1e-4, "the offset was taken ({peak} m) and is gone ({last} m)");
+        let (stable, limited, _, last) = go(&format!("rejoin-kept-{end}"), &[&part, "supervision.reindex_washout=0"]);
+        assert!(!stable || limited > 0, "kept, partition to {end} s: the control reaches the limit");
+        assert!(last > 0.02, "kept: the offset stays ({last} m)");
+    }
+}
