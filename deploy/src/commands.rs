@@ -80,11 +80,22 @@ pub struct ModelReport {
     pub jacobian: Vec<Vec<f64>>,
 }
 
-/// The model: a URDF with its base and tip links, or the shipped PR2 arm `side`.
-pub fn model(urdf: Option<(&Path, &str, &str)>, side: itasc::pr2::Side, q: Vec<f64>) -> Result<ModelReport> {
-    let model = match urdf {
-        Some((path, base, tip)) => itasc::ArmModel::from_urdf_file(path, base, tip)?,
-        None => itasc::pr2::try_arm(side)?,
+/// Where `teleop model` takes its arm from.
+pub enum ModelFrom<'a> {
+    /// A URDF with its base and tip links.
+    Urdf(&'a Path, &'a str, &'a str),
+    /// A robot profile (a shipped name or a file): its chain with its tool frame.
+    Robot(String),
+    /// The shipped PR2 arm of this side.
+    Pr2(itasc::pr2::Side),
+}
+
+/// The model's tool pose and Jacobian at `q`.
+pub fn model(from: ModelFrom, q: Vec<f64>) -> Result<ModelReport> {
+    let model = match from {
+        ModelFrom::Urdf(path, base, tip) => itasc::ArmModel::from_urdf_file(path, base, tip)?,
+        ModelFrom::Robot(r) => itasc::profile::Profile::load(&r).map_err(|e| anyhow::anyhow!("--robot: {e}"))?.model,
+        ModelFrom::Pr2(side) => itasc::pr2::try_arm(side)?,
     };
     let q = nalgebra::DVector::from_vec(q);
     if let Err(e) = model.check_dof(&q) {
@@ -117,4 +128,22 @@ pub fn replay(file: &Path, out: Option<PathBuf>) -> Result<PathBuf> {
 /// The machine's cores (a sweep's default jobs).
 pub fn cores() -> usize {
     std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_model_of_a_robot_profile() {
+        let p = itasc::profile::Profile::load("panda").unwrap();
+        let r = model(ModelFrom::Robot("panda".into()), p.rest.clone()).unwrap();
+        assert_eq!((r.base.as_str(), r.tip.as_str(), r.joints.len()), ("panda_link0", "panda_hand_tcp", 7));
+        let t = p.rest_tool();
+        assert_eq!(r.position, [t.p.x, t.p.y, t.p.z]);
+        let e = model(ModelFrom::Robot("no-such-robot".into()), p.rest).unwrap_err().to_string();
+        assert!(e.starts_with("--robot: robot profile no-such-robot: file:"), "{e}");
+        let e = model(ModelFrom::Pr2(itasc::pr2::Side::Right), vec![0.0; 6]).unwrap_err().to_string();
+        assert!(e.starts_with("--q:") && e.contains("7 comma-separated"), "{e}");
+    }
 }

@@ -4,6 +4,8 @@
 //!
 //! - [`model`]: the arm as a serial chain (from URDF), FK of the tool frame, geometric Jacobian.
 //! - [`pr2`]: the project's own PR2 arm descriptions.
+//! - [`profile`]: a robot profile (one TOML file per arm: URDF, chain, joint controller, rest
+//!   pose, limits, gravity, tool frame); shipped: `pr2-left`, `pr2-right`, `panda`.
 //! - [`dynamics`]: the arm's rigid-body dynamics (RNEA, CRBA, forward dynamics), allocation-free:
 //!   the simulator's physics and, for a station, the model an observer needs.
 //! - [`angles`]: Z-Y-X minimal angles and their rate matrix `E` (eq. 3).
@@ -26,6 +28,7 @@ pub mod model;
 pub mod observer;
 pub mod pose;
 pub mod pr2;
+pub mod profile;
 pub mod sim_robot;
 pub mod solver;
 pub mod spd;

@@ -205,8 +205,12 @@ enum Cmd {
     /// Print the tool pose and the Jacobian of an arm model at joints q, as JSON.
     Model {
         /// A URDF file (default: the shipped PR2 arm, see --arm).
-        #[arg(long, requires_all = ["base", "tip"])]
+        #[arg(long, requires_all = ["base", "tip"], conflicts_with = "robot")]
         urdf: Option<PathBuf>,
+        /// A robot profile: a shipped name (pr2-left, pr2-right, panda) or a TOML file
+        /// (docs/robot-profiles.md); its chain with its tool frame.
+        #[arg(long)]
+        robot: Option<String>,
         #[arg(long)]
         base: Option<String>,
         #[arg(long)]
@@ -349,10 +353,17 @@ fn main() -> Result<()> {
             }
         }
         Cmd::Config { cfg } => emit(&TeleopConfig::load(cfg.config.as_deref(), &cfg.sets)?.to_toml())?,
-        Cmd::Model { urdf, base, tip, arm, q } => {
-            let urdf =
-                urdf.as_deref().map(|p| (p, base.as_deref().unwrap_or_default(), tip.as_deref().unwrap_or_default()));
-            emit(&(serde_json::to_string_pretty(&commands::model(urdf, arm, q)?)? + "\n"))?;
+        Cmd::Model { urdf, robot, base, tip, arm, q } => {
+            let from = match (urdf.as_deref(), robot) {
+                (Some(p), _) => commands::ModelFrom::Urdf(
+                    p,
+                    base.as_deref().unwrap_or_default(),
+                    tip.as_deref().unwrap_or_default(),
+                ),
+                (None, Some(r)) => commands::ModelFrom::Robot(r),
+                (None, None) => commands::ModelFrom::Pr2(arm),
+            };
+            emit(&(serde_json::to_string_pretty(&commands::model(from, q)?)? + "\n"))?;
         }
     }
     Ok(())

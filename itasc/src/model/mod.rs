@@ -54,6 +54,9 @@ pub struct Joint {
     /// Viscous damping (N·m·s/rad) and Coulomb friction from the URDF.
     pub damping: f64,
     pub friction: f64,
+    /// The joint this one mimics in the URDF (`<mimic joint=…>`), if any: the chain moves it
+    /// as its own joint, which a robot profile refuses.
+    pub mimic: Option<String>,
 }
 
 impl Joint {

@@ -113,6 +113,7 @@ fn from_robot(source: &str, robot: &Robot, base: &str, tip: &str) -> Result<ArmM
             effort,
             damping,
             friction,
+            mimic: j.mimic.as_ref().map(|m| m.joint.clone()),
         });
         pending = Pose::identity();
         link_frame.insert(j.child.link.clone(), (Some(joints.len() - 1), Pose::identity()));
