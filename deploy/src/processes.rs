@@ -128,16 +128,28 @@ pub fn run(req: &RunRequest, cfg: &TeleopConfig, rig: &Rig, duration_s: f64, dir
         }
         Ok(group_poll(&mut group, now, duration_s, (dies > 0.0).then_some("master-station")))
     })?;
-    if let Some(c) = console {
-        tracing::info!(refused = c.refused(), "console stopped");
-    }
+    let recordings = match console {
+        Some(c) => {
+            tracing::info!(refused = c.refused(), "console stopped");
+            c.recordings(clock.now().min(duration_s))
+        }
+        None => vec![],
+    };
     group.stop_all(Duration::from_secs(5));
     let interrupted = match ended {
         Ended::Failed(why) => bail!(why),
         e => e == Ended::Interrupted,
     };
     let wall_s = clock.now().min(duration_s).max(0.0);
-    collect(&group.dir, sc, wall_s, interrupted, dies > 0.0)
+    let (trace, stats) = collect(&group.dir, sc, wall_s, interrupted, dies > 0.0)?;
+    for (k, [from, to]) in recordings.into_iter().enumerate() {
+        match report::window::write(req, cfg, &trace, &stats, (k + 1, from, to), dir) {
+            Ok(d) => eprintln!("[teleop] recording {} ({from:.2}-{to:.2} s): {}", k + 1, d.display()),
+            // a window the run did not reach is said, and the run's own folder still written
+            Err(e) => eprintln!("[teleop] recording {}: not written: {e:#}", k + 1),
+        }
+    }
+    Ok((trace, stats))
 }
 
 /// The ROS 2 bridge beside the processes: their session on rmw_zenoh's keys, listening on

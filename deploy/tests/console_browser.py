@@ -10,7 +10,9 @@ PyPI selenium), driving a running `teleop console`:
 3. drags the target on the top view 2.5 cm further along +x (5 cm in all);
 4. after 3 s holds the space bar (the clutch) and drags the target 3 cm further, holds 2 s,
    releases the space bar;
-5. sets the latency slider to 200 ms and waits 5 s;
+5. sets the latency slider to 200 ms and waits 5 s; picks tdpa in the passivity list and waits
+   2 s for both stations' statuses to say so, with the record button pressed before and after
+   (one recording);
 6. sends a malformed message and an out-of-range channel through the page's socket, and opens
    a second socket (a second tab) whose target must be refused;
 7. saves a screenshot.
@@ -25,6 +27,7 @@ from selenium.webdriver.chrome.service import Service
 from selenium.webdriver.common.action_chains import ActionChains
 from selenium.webdriver.common.by import By
 from selenium.webdriver.common.keys import Keys
+from selenium.webdriver.support.ui import Select
 
 STATS = ("return window.consoleStats && {states: consoleStats.states, frames: consoleStats.frames, "
          "fps: consoleStats.fps, latencies: consoleStats.latencies, errors: consoleStats.errors, "
@@ -99,6 +102,17 @@ def main():
         time.sleep(5)
         out["pose_age_ms"] = d.execute_script("return consoleStats.state.pose_age_ms")
         out["channel"] = d.execute_script("return consoleStats.state.channel")
+        out["steps"]["record_on"] = run_t(d)
+        d.find_element(By.ID, "rec").click()
+        time.sleep(0.5)
+        out["steps"]["passivity"] = run_t(d)
+        Select(d.find_element(By.ID, "pc")).select_by_value("tdpa")
+        time.sleep(2)
+        out["passivity"] = d.execute_script("return consoleStats.state.passivity")
+        d.find_element(By.ID, "rec").click()
+        time.sleep(0.3)
+        out["steps"]["record_off"] = run_t(d)
+        out["recording"] = d.execute_script("return consoleStats.state.recording")
         d.execute_script("ws.send('{nope'); ws.send(JSON.stringify({op: 'channel', latency_ms: -5, jitter_ms: 0, loss: 0}))")
         # a second tab (a second socket): it watches, its target is refused
         d.execute_script("""

@@ -2,7 +2,9 @@
 //! message that decodes encodes back to bytes that decode to the same message.
 #![no_main]
 use libfuzzer_sys::fuzz_target;
-use protocol::{decode, encode, ClutchCmd, JointMeasurement, JointSetpoint, Message, PoseMsg, StationStatus};
+use protocol::{
+    decode, encode, ChannelCmd, ClutchCmd, JointMeasurement, JointSetpoint, Message, PassivityCmd, PoseMsg, StationStatus,
+};
 
 fn round_trip<M: Message + PartialEq + std::fmt::Debug>(data: &[u8]) {
     if let Ok(m) = decode::<M>(data) {
@@ -17,4 +19,6 @@ fuzz_target!(|data: &[u8]| {
     round_trip::<JointMeasurement>(data);
     round_trip::<StationStatus>(data);
     round_trip::<ClutchCmd>(data);
+    round_trip::<ChannelCmd>(data);
+    round_trip::<PassivityCmd>(data);
 });

@@ -11,7 +11,7 @@ pub mod rng;
 pub mod telemetry;
 
 pub use codec::{decode, encode, DecodeError, Message, MAX_MESSAGE_BYTES, PROTOCOL_VERSION};
-pub use telemetry::{ArmTruth, ChannelCmd, HandTarget, StationTelemetry};
+pub use telemetry::{ArmTruth, ChannelCmd, HandTarget, PassivityCmd, PassivityMode, StationTelemetry};
 
 use serde::{Deserialize, Serialize};
 
@@ -202,6 +202,8 @@ pub struct StationStatus {
     pub arm_present: bool,
     /// The clutch is pressed (this station's own command state).
     pub clutched: bool,
+    /// The passivity layer's mode the station runs (its configuration's, or a console's since).
+    pub passivity: PassivityMode,
     pub cycles: u64,
     pub clip_cycles: u64,
     /// Pose messages from the peer: received, dropped as stale, rejected by the decoder,

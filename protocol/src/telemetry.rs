@@ -1,7 +1,7 @@
 //! What observers of a run (the ROS 2 bridge, a console) take beside the control traffic; no
 //! loop reads these. A station's force estimate ([`StationTelemetry`]), and, in simulation
 //! only, the arm simulator's ground truth of the forces on the tool ([`ArmTruth`]); and what an
-//! operator console sends a simulated arm: its hand's target ([`HandTarget`]), and the stations their injected channel ([`ChannelCmd`]).
+//! operator console sends a simulated arm: its hand's target ([`HandTarget`]), and the stations their injected channel ([`ChannelCmd`]) and their passivity mode ([`PassivityCmd`]).
 
 use crate::codec::{DecodeError, Message};
 use crate::Role;
@@ -88,6 +88,63 @@ impl Message for ChannelCmd {
     }
 }
 
+/// The passivity layer's mode (`teleop.passivity`; docs/delay-and-passivity.md): the one type
+/// for the configuration, the stations, their status and the console's command.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum PassivityMode {
+    /// Observe only.
+    #[default]
+    Off,
+    /// Keep each station passive at its ports (loop b's feed-forward fades while the station's
+    /// observed energy is negative); the channel is observed only.
+    Tdpa,
+    /// As `tdpa`, and keep the channel passive too (loop a's target shaped).
+    TdpaChannel,
+}
+
+impl PassivityMode {
+    /// The station-port controller acts.
+    pub fn stations(self) -> bool {
+        self != PassivityMode::Off
+    }
+
+    /// The channel controller acts.
+    pub fn channel(self) -> bool {
+        self == PassivityMode::TdpaChannel
+    }
+
+    /// The trace's number for it (`pc_mode`): 0 off, 1 tdpa, 2 tdpa_channel.
+    pub fn index(self) -> u8 {
+        self as u8
+    }
+
+    /// The configuration's name for it.
+    pub fn name(self) -> &'static str {
+        match self {
+            PassivityMode::Off => "off",
+            PassivityMode::Tdpa => "tdpa",
+            PassivityMode::TdpaChannel => "tdpa_channel",
+        }
+    }
+}
+
+/// An operator's choice of the passivity layer's mode on both stations (the console's list),
+/// applied from their next step.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PassivityCmd {
+    pub seq: u64,
+    pub mode: PassivityMode,
+}
+
+impl Message for PassivityCmd {
+    const KIND: u8 = 10;
+    const NAME: &'static str = "PassivityCmd";
+    fn check(&self) -> Result<(), DecodeError> {
+        Ok(())
+    }
+}
+
 fn finite(name: &'static str, field: &'static str, v: &[f64]) -> Result<(), DecodeError> {
     if v.iter().all(|x| x.is_finite()) {
         Ok(())
@@ -149,5 +206,15 @@ mod tests {
         assert!(e.to_string().contains("loss 1.5"), "{e}");
         let far = HandTarget { seq: 2, offset: [2.0, 0.0, 0.0] };
         assert!(matches!(decode::<HandTarget>(&encode(&far)), Err(DecodeError::Invalid { .. })));
+        for mode in [PassivityMode::Off, PassivityMode::Tdpa, PassivityMode::TdpaChannel] {
+            let p = PassivityCmd { seq: 4, mode };
+            let b = encode(&p);
+            assert_eq!(decode::<PassivityCmd>(&b), Ok(p));
+            // version, kind, seq, then the mode's index
+            assert_eq!(b[2..], [4, mode.index()]);
+        }
+        // a mode past the last is refused by the decoder, not taken as another
+        let e = decode::<PassivityCmd>(&[crate::PROTOCOL_VERSION, 10, 4, 3]).unwrap_err();
+        assert!(matches!(e, DecodeError::Malformed { .. }), "{e}");
     }
 }

@@ -12,3 +12,4 @@ pub mod run;
 pub mod scene;
 pub mod soak_plot;
 pub mod sweep_table;
+pub mod window;

@@ -198,6 +198,11 @@ impl StationNode {
         if let Some(c) = inp.channel {
             self.channel.set(c.latency_ms, c.jitter_ms, c.loss);
         }
+        if let Some(p) = inp.passivity {
+            self.cfg.teleop.passivity = p.mode;
+            self.tdpa.set_mode(p.mode);
+            self.mode_changed = true; // a status says so at once
+        }
         // every tick while overloaded (a clutch released meanwhile must not engage), and once
         // when it is over
         if inp.overloaded || self.overloaded {

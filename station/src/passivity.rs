@@ -37,32 +37,12 @@ pub use station_port::StationPort;
 use crate::config::TeleopSettings;
 use crate::supervise::PeerTarget;
 use nalgebra::Vector3;
-use serde::{Deserialize, Serialize};
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum Mode {
-    /// Observe only.
-    #[default]
-    Off,
-    /// Keep each station passive at its ports ([`StationPort`]: loop b's feed-forward fades
-    /// while the station's observed energy is negative); the channel is observed only.
-    Tdpa,
-    /// As `tdpa`, and keep the channel passive too (loop a's target shaped, see above).
-    TdpaChannel,
-}
-
-impl Mode {
-    /// The station-port controller acts.
-    pub fn stations(self) -> bool {
-        self != Mode::Off
-    }
-
-    /// The channel controller acts.
-    pub fn channel(self) -> bool {
-        self == Mode::TdpaChannel
-    }
-}
+/// The mode (`teleop.passivity`): off, `tdpa` (the station ports, [`StationPort`]: loop b's
+/// feed-forward fades while the station's observed energy is negative) or `tdpa_channel` (and
+/// loop a's target shaped, see above). The wire's type, so that a console can set it live
+/// (`protocol::PassivityCmd`).
+pub use protocol::PassivityMode as Mode;
 
 /// Loop a as a spring: its stiffness per translational axis (N/m) and the lead of its fed-forward
 /// twist (s): loop a pulls the simulated tool toward `p + lead · v` as a spring of stiffness `ke`.
@@ -109,6 +89,16 @@ pub struct Tdpa {
 }
 
 impl Tdpa {
+    /// The mode it runs.
+    pub fn mode(&self) -> Mode {
+        self.cfg.passivity
+    }
+
+    /// Switch the mode from the next step on (a console's command); the observers run on.
+    pub fn set_mode(&mut self, mode: Mode) {
+        self.cfg.passivity = mode;
+    }
+
     pub fn new(cfg: TeleopSettings, coupling: Coupling) -> Self {
         Self {
             cfg,

@@ -8,7 +8,7 @@
 //! `tick_into` on [`Inbox::inputs`], then [`deliver`] what it produced.
 
 use crate::node::{Inputs, Tick};
-use protocol::{ChannelCmd, ClutchCmd, JointMeasurement, PoseMsg, Role, StationStatus, StationTelemetry};
+use protocol::{ChannelCmd, ClutchCmd, JointMeasurement, PassivityCmd, PoseMsg, Role, StationStatus, StationTelemetry};
 
 /// A station's network ports.
 pub trait Ports {
@@ -23,6 +23,10 @@ pub trait Ports {
     /// The newest setting of the injected channel since the last call (a console's; a
     /// transport without one has none).
     fn recv_channel(&mut self) -> Option<ChannelCmd> {
+        None
+    }
+    /// The newest choice of the passivity layer's mode since the last call (a console's).
+    fn recv_passivity(&mut self) -> Option<PassivityCmd> {
         None
     }
     /// Send this station's pose (`now`: the sender's clock at the send).
@@ -40,6 +44,7 @@ pub struct Inbox {
     pub poses: Vec<(PoseMsg, f64)>,
     pub clutch: Option<ClutchCmd>,
     pub channel: Option<ChannelCmd>,
+    pub passivity: Option<PassivityCmd>,
     pub rejected: u64,
 }
 
@@ -50,6 +55,7 @@ impl Inbox {
         ports.recv_poses(&mut self.poses);
         self.clutch = ports.recv_clutch();
         self.channel = ports.recv_channel();
+        self.passivity = ports.recv_passivity();
         self.rejected = ports.poses_rejected();
     }
 
@@ -61,6 +67,7 @@ impl Inbox {
             poses_rejected: self.rejected,
             clutch: self.clutch,
             channel: self.channel,
+            passivity: self.passivity,
             overloaded: false,
         }
     }

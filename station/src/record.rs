@@ -56,6 +56,7 @@ pub fn record_passivity(
     pc: &crate::passivity::Tdpa,
     port: &crate::passivity::StationPort,
 ) {
+    row.put(prefix, "pc_mode", f64::from(pc.mode().index()));
     row.put(prefix, "pc_sent", pc.sent);
     row.put(prefix, "pc_received", pc.received);
     row.put(prefix, "pc_peer_sent", pc.peer_sent);

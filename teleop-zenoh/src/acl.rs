@@ -10,7 +10,7 @@
 //! | `sim-arm-left` | `teleop/*/<master arm>/measurement`, `teleop/*/<master arm>/truth` |
 //! | `slave-station`, `sim-arm-right` | the same on the slave's side |
 //! | the other site's router | the other station's `teleop/*/<role>/**` only; into the remote site, also the clutch |
-//! | `operator-console` (operator site only) | `teleop/*/cmd/clutch`, `teleop/*/cmd/channel`: the operator's clutch and channel setting, to both stations; `teleop/*/<master arm>/hand`: the operator's hand target |
+//! | `operator-console` (operator site only) | `teleop/*/cmd/clutch`, `teleop/*/cmd/channel`, `teleop/*/cmd/passivity`: the operator's clutch, channel setting and passivity mode, to both stations; `teleop/*/<master arm>/hand`: the operator's hand target |
 
 use protocol::{keys, Role};
 use serde_json::{json, Value};
@@ -99,7 +99,7 @@ pub fn policy(site: &Site, other_arm: &str) -> Value {
         rule("put-station", &["put"], &["ingress"], vec![role_keys(site.role), keys::setpoint("*", &site.arm)]),
         rule("put-arm", &["put"], &["ingress"], vec![keys::measurement("*", &site.arm), keys::truth("*", &site.arm)]),
         rule("put-peer-station", &["put"], &["ingress"], vec![role_keys(peer.role)]),
-        rule("put-clutch", &["put"], &["ingress"], vec![keys::clutch("*"), keys::channel("*")]),
+        rule("put-clutch", &["put"], &["ingress"], vec![keys::clutch("*"), keys::channel("*"), keys::passivity("*")]),
         rule("put-hand", &["put"], &["ingress"], vec![keys::hand("*", &site.arm)]),
     ];
     let names = [site.station(), site.arm_process(), peer.station(), peer.arm_process()];
@@ -160,7 +160,10 @@ mod tests {
         // the clutch crosses from the operator site; no console at the remote site
         assert!(of("router-operator").as_array().unwrap().contains(&json!("put-clutch")));
         assert!(pol.iter().all(|x| x["subjects"] != json!([CONSOLE])));
-        assert_eq!(keys_of("put-clutch"), json!(["teleop/*/cmd/clutch", "teleop/*/cmd/channel"]));
+        assert_eq!(
+            keys_of("put-clutch"),
+            json!(["teleop/*/cmd/clutch", "teleop/*/cmd/channel", "teleop/*/cmd/passivity"])
+        );
     }
 
     #[test]

@@ -4,7 +4,7 @@
 
 use crate::net::{Latest, NetError, Outbox, Queue};
 use crate::time::RunClock;
-use protocol::{keys, ChannelCmd, ClutchCmd, PoseMsg, Role, StationStatus, StationTelemetry};
+use protocol::{keys, ChannelCmd, ClutchCmd, PassivityCmd, PoseMsg, Role, StationStatus, StationTelemetry};
 use station::ports::Ports;
 
 pub struct ZenohPorts {
@@ -15,6 +15,9 @@ pub struct ZenohPorts {
     // the injected channel's setting from a console (the newest wins)
     _channel_sub: crate::net::Inbox,
     channel: Latest<ChannelCmd>,
+    // the passivity layer's mode from a console (the newest wins)
+    _passivity_sub: crate::net::Inbox,
+    passivity: Latest<PassivityCmd>,
     pose_out: Outbox<PoseMsg>,
     status_out: Outbox<StationStatus>,
     telemetry_out: Outbox<StationTelemetry>,
@@ -26,10 +29,22 @@ impl ZenohPorts {
         let peer = Queue::<PoseMsg>::declare(z, keys::pose(session, role.peer()), clock)?;
         let (_clutch_sub, clutch) = crate::net::latest::<ClutchCmd>(z, keys::clutch(session), clock)?;
         let (_channel_sub, channel) = crate::net::latest::<ChannelCmd>(z, keys::channel(session), clock)?;
+        let (_passivity_sub, passivity) = crate::net::latest::<PassivityCmd>(z, keys::passivity(session), clock)?;
         let pose_out = Outbox::<PoseMsg>::declare(z, keys::pose(session, role))?;
         let status_out = Outbox::<StationStatus>::declare(z, keys::status(session, role))?;
         let telemetry_out = Outbox::<StationTelemetry>::declare_for_observers(z, keys::telemetry(session, role))?;
-        Ok(Self { peer, _clutch_sub, clutch, _channel_sub, channel, pose_out, status_out, telemetry_out })
+        Ok(Self {
+            peer,
+            _clutch_sub,
+            clutch,
+            _channel_sub,
+            channel,
+            _passivity_sub,
+            passivity,
+            pose_out,
+            status_out,
+            telemetry_out,
+        })
     }
 }
 
@@ -50,6 +65,10 @@ impl Ports for ZenohPorts {
 
     fn recv_channel(&mut self) -> Option<ChannelCmd> {
         self.channel.lock().ok().and_then(|mut g| g.take()).map(|(c, _)| c)
+    }
+
+    fn recv_passivity(&mut self) -> Option<PassivityCmd> {
+        self.passivity.lock().ok().and_then(|mut g| g.take()).map(|(c, _)| c)
     }
 
     fn send_pose(&mut self, _now: f64, pose: &PoseMsg) -> Result<(), NetError> {

@@ -1,5 +1,5 @@
 //! What a console page may send, read and checked (pure): a hand target, the clutch, the
-//! injected channel, a reset, a ping. Every refusal names what was wrong; a target outside the
+//! injected channel, the passivity mode, a recording's start and stop, a reset, a ping. Every refusal names what was wrong; a target outside the
 //! workspace is clamped, and the clamp said.
 
 use serde_json::Value;
@@ -23,6 +23,14 @@ pub enum Input {
         latency_ms: f64,
         jitter_ms: f64,
         loss: f64,
+    },
+    /// The passivity layer's mode on both stations.
+    Passivity {
+        mode: protocol::PassivityMode,
+    },
+    /// Start or stop a recording (its folder is written when the run ends).
+    Record {
+        on: bool,
     },
     /// The target back to where the hand took the arm.
     Reset,
@@ -64,9 +72,16 @@ pub fn parse(text: &str) -> Result<Input, String> {
             jitter_ms: number(&v, "jitter_ms", 0.0, 1000.0)?,
             loss: number(&v, "loss", 0.0, 1.0)?,
         }),
+        Some("passivity") => {
+            let m = v["mode"].as_str().ok_or("'mode' must be off, tdpa or tdpa_channel")?;
+            let mode = serde_json::from_value(Value::String(m.into()))
+                .map_err(|_| format!("'mode' {m} is not one of off, tdpa, tdpa_channel"))?;
+            Ok(Input::Passivity { mode })
+        }
+        Some("record") => Ok(Input::Record { on: v["on"].as_bool().ok_or("'on' must be true or false")? }),
         Some("reset") => Ok(Input::Reset),
         Some("ping") => Ok(Input::Ping { id: v["id"].as_u64().ok_or("'id' must be a whole number")? }),
-        Some(op) => Err(format!("op '{op}' is not one of target, clutch, channel, reset, ping")),
+        Some(op) => Err(format!("op '{op}' is not one of target, clutch, channel, passivity, record, reset, ping")),
         None => Err("a message without 'op'".into()),
     }
 }
@@ -91,6 +106,10 @@ mod tests {
             parse(r#"{"op":"channel","latency_ms":200,"jitter_ms":0,"loss":0}"#),
             Ok(Input::Channel { latency_ms: 200.0, jitter_ms: 0.0, loss: 0.0 })
         );
+        assert_eq!(
+            parse(r#"{"op":"passivity","mode":"tdpa_channel"}"#),
+            Ok(Input::Passivity { mode: protocol::PassivityMode::TdpaChannel })
+        );
         for (bad, says) in [
             ("{nope", "not JSON"),
             (r#"{"op":"target","p":[0,0]}"#, "'p'"),
@@ -98,6 +117,9 @@ mod tests {
             (r#"{"op":"clutch"}"#, "'on'"),
             (r#"{"op":"channel","latency_ms":-5,"jitter_ms":0,"loss":0}"#, "'latency_ms' -5"),
             (r#"{"op":"channel","latency_ms":5,"jitter_ms":0,"loss":2}"#, "'loss' 2"),
+            (r#"{"op":"passivity"}"#, "'mode' must be"),
+            (r#"{"op":"passivity","mode":"max"}"#, "'mode' max is not one of"),
+            (r#"{"op":"record","on":1}"#, "'on' must be"),
             (r#"{"op":"fly"}"#, "op 'fly'"),
             (r#"{"x":1}"#, "without 'op'"),
         ] {

@@ -2,7 +2,7 @@
 //! processes run as `teleop run` starts them, the master arm's hand live (`hand.live`); the
 //! console is a client of the same session: it reads what the page shows from the session's
 //! keys ([`view`]) and sends the page's inputs on them ([`Commands`]: the hand target, the
-//! clutch, the injected channel), through the same seam as every other process. [`server`]
+//! clutch, the injected channel, the passivity mode), through the same seam as every other process. [`server`]
 //! serves the page and its WebSocket; [`input`] reads what the page sends.
 
 pub mod input;
@@ -12,7 +12,7 @@ pub mod view;
 use anyhow::{Context, Result};
 use itasc::Pose;
 use nalgebra::Vector3;
-use protocol::{keys, ChannelCmd, HandTarget};
+use protocol::{keys, ChannelCmd, HandTarget, PassivityCmd};
 use setup::config::TeleopConfig;
 use setup::rig::Scenario;
 use std::sync::Arc;
@@ -27,6 +27,7 @@ pub struct Commands {
     hand: Outbox<HandTarget>,
     clutch: teleop_zenoh::clutch::ClutchSender,
     channel: Outbox<ChannelCmd>,
+    passivity: Outbox<PassivityCmd>,
     /// The master's registration (its teleoperation frame in its base): a target in the
     /// teleoperation frame goes to the arm in its base.
     registration: Pose,
@@ -50,6 +51,13 @@ impl Commands {
         if let Ok(mut s) = seen.lock() {
             s.clutched = on;
         }
+        Ok(())
+    }
+
+    fn passivity(&mut self, mode: protocol::PassivityMode) -> Result<()> {
+        self.seq += 1;
+        // the page shows what the stations' statuses then say
+        self.passivity.put(&PassivityCmd { seq: self.seq, mode })?;
         Ok(())
     }
 
@@ -80,6 +88,11 @@ impl Drop for Console {
 impl Console {
     pub fn refused(&self) -> u64 {
         self.hub.refused.load(std::sync::atomic::Ordering::Relaxed)
+    }
+
+    /// The page's recordings so far (run clock, s), one still open closed at `end`.
+    pub fn recordings(&self, end: f64) -> Vec<[f64; 2]> {
+        self.hub.seen.lock().map(|s| s.windows(end)).unwrap_or_default()
     }
 }
 
@@ -133,6 +146,7 @@ pub fn start(
         hand: Outbox::declare(&z, keys::hand(session, cfg.master.side.name()))?,
         clutch: teleop_zenoh::clutch::ClutchSender::open_on(&z, session)?,
         channel: Outbox::declare(&z, keys::channel(session))?,
+        passivity: Outbox::declare(&z, keys::passivity(session))?,
         registration: m.registration,
         seq: 0,
     };

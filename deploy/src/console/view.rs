@@ -46,6 +46,29 @@ pub struct Seen {
     pub clamped: bool,
     pub clutched: bool,
     pub channel: [f64; 3],
+    /// Recording from the page: the open window's start, and the closed windows (run clock, s).
+    pub recording: Option<f64>,
+    pub recordings: Vec<[f64; 2]>,
+}
+
+impl Seen {
+    /// Start (`on`) or stop a recording at the newest measurement's time; whether it changed.
+    pub fn record(&mut self, on: bool) -> bool {
+        match (on, self.recording) {
+            (true, None) => self.recording = Some(self.t),
+            (false, Some(from)) => {
+                self.recordings.push([from, self.t]);
+                self.recording = None;
+            }
+            _ => return false,
+        }
+        true
+    }
+
+    /// Every window, an open one closed at `end`.
+    pub fn windows(&self, end: f64) -> Vec<[f64; 2]> {
+        self.recordings.iter().copied().chain(self.recording.map(|from| [from, end])).collect()
+    }
 }
 
 pub type Shared = Arc<Mutex<Seen>>;
@@ -102,6 +125,8 @@ pub fn subscribe(
 pub fn snapshot(s: &Seen, operator: bool, stiffness: f64, object: Option<([f64; 3], [f64; 3])>) -> Value {
     let mode = |i: usize| s.status[i].as_ref().map(|v| v["mode"].clone()).unwrap_or(Value::Null);
     let holding = |i: usize| s.status[i].as_ref().map(|v| v["holding"].clone()).unwrap_or(Value::Null);
+    // what each station's status says it runs, not what was asked
+    let passivity = |i: usize| s.status[i].as_ref().map(|v| v["passivity"].clone()).unwrap_or(Value::Null);
     json!({
         "op": "state", "t": s.t,
         "m_real": s.real[0], "m_sim": s.sim[0], "s_sim": s.sim[1], "s_real": s.real[1],
@@ -109,11 +134,13 @@ pub fn snapshot(s: &Seen, operator: bool, stiffness: f64, object: Option<([f64; 
         "f_hand": s.world_force[0], "f_master_estimate": s.estimate[0], "f_contact": s.world_force[1],
         "modes": {"master": mode(0), "slave": mode(1)},
         "holding": {"master": holding(0), "slave": holding(1)},
+        "passivity": {"master": passivity(0), "slave": passivity(1)},
         "pose_age_ms": {"master": s.pose_age_ms[0], "slave": s.pose_age_ms[1]},
         "channel": {"latency_ms": s.channel[0], "jitter_ms": s.channel[1], "loss": s.channel[2]},
         "lost_injected": s.status[0].as_ref().map(|v| v["lost_injected"].clone()),
         "stiffness_n_per_m": stiffness, "operator": operator,
         "object": object.map(|(p, n)| json!({"point": p, "normal": n})),
         "reach_m": super::input::REACH_M,
+        "recording": {"since": s.recording, "windows": s.recordings},
     })
 }

@@ -37,6 +37,8 @@ pub struct Inputs<'a> {
     pub clutch: Option<ClutchCmd>,
     /// The newest setting of the injected channel since the last tick (a console's).
     pub channel: Option<protocol::ChannelCmd>,
+    /// The newest choice of the passivity layer's mode since the last tick (a console's).
+    pub passivity: Option<protocol::PassivityCmd>,
     /// The driver finds the host not keeping up ([`crate::overload::OverloadMeter`]; always
     /// false in virtual time).
     pub overloaded: bool,
@@ -103,6 +105,7 @@ impl super::StationNode {
             engage_ramp: self.mode.ramp_progress(now, self.mode_cfg.ramp_s),
             arm_present,
             clutched: self.mode.own_clutch(),
+            passivity: self.cfg.teleop.passivity,
             cycles: self.station.cycles,
             clip_cycles: self.station.clip_cycles,
             received: c.received,

@@ -196,3 +196,36 @@ fn an_overloaded_host_holds_the_slave_and_re_engages_through_the_ramp() {
     assert_eq!(modes, [W::Engaging, W::Overloaded, W::Engaging, W::Engaged], "{modes:?}");
     assert_eq!(n.report().peer_losses, 0, "an overload is not a loss");
 }
+
+/// A console's passivity command: the station runs the mode from that tick (its trace's
+/// `pc_mode` and its status say so, the status at once), and loop b's feed-forward is whole
+/// again when it is switched off.
+#[test]
+fn a_passivity_command_switches_the_mode_and_is_reported() {
+    use protocol::{PassivityCmd, PassivityMode as P};
+    let mut n = slave();
+    let q0 = StationArm::paper(Side::Right).q0;
+    let mut k = 0u64;
+    let mut tick = |n: &mut StationNode, cmd: Option<P>| {
+        k += 1;
+        let t = k as f64 * 0.01;
+        let m = meas(k, t, &q0);
+        let passivity = cmd.map(|mode| PassivityCmd { seq: k, mode });
+        let peer = [(peer_at(k, t, 0.0), t)];
+        n.tick(t, Inputs { measurement: Some((&m, t)), peer_poses: &peer, passivity, ..Default::default() })
+    };
+    let first = tick(&mut n, None);
+    let i = n.columns().iter().position(|c| c == "s_pc_mode").unwrap();
+    assert_eq!(first.row.as_ref().unwrap()[i], 0.0);
+    assert_eq!(first.status.unwrap().passivity, P::Off);
+    for (mode, index) in [(P::TdpaChannel, 2.0), (P::Tdpa, 1.0), (P::Off, 0.0)] {
+        let t = tick(&mut n, Some(mode));
+        assert_eq!(t.row.as_ref().unwrap()[i], index, "{mode:?}");
+        assert_eq!(t.status.expect("a status at once").passivity, mode);
+        let t = tick(&mut n, None);
+        assert_eq!((t.row.unwrap()[i], t.status.is_none()), (index, true), "{mode:?}: it stays, no new status");
+    }
+    if let Some((b, ff)) = n.ff_b {
+        assert_eq!(n.station.controller.loops[b].feed_forward, ff, "off: loop b's feed-forward whole");
+    }
+}

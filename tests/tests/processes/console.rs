@@ -4,7 +4,7 @@
 //! the arms' ground truth: the master's real tool follows the dragged hand target, the slave's
 //! follows the master, the clutch holds the slave while the target moves on, the release
 //! re-engages through the speed cap, and the latency slider's 200 ms shows in the delay the
-//! master measures.
+//! master measures, and the passivity list switches both stations (their traces' `pc_mode`).
 
 use std::process::Command;
 
@@ -23,7 +23,7 @@ fn col(tr: &station::trace::Trace, name: &str) -> Vec<f64> {
 }
 
 #[test]
-fn a_browser_drives_the_master_clutches_and_sets_the_delay() {
+fn a_browser_drives_the_master_clutches_and_sets_the_delay_and_passivity() {
     if let Err(why) = browser_ready() {
         eprintln!("skipped: {why}");
         return;
@@ -34,7 +34,7 @@ fn a_browser_drives_the_master_clutches_and_sets_the_delay() {
     let runner = std::thread::spawn(move || {
         crate::run(setup::Scenario::Teleop, "console", &["hand.live=true"], |r| {
             r.in_process = false;
-            r.duration_s = Some(36.0);
+            r.duration_s = Some(40.0);
             r.console = Some(bind);
         })
     });
@@ -107,6 +107,39 @@ fn a_browser_drives_the_master_clutches_and_sets_the_delay() {
     assert!(!late.is_empty() && (mean - 210.0).abs() < 40.0, "measured delay {mean} ms");
     let age = b["pose_age_ms"]["master"].as_f64().unwrap();
     assert!((age - 210.0).abs() < 60.0, "the page showed a pose age of {age} ms");
+
+    // tdpa from the passivity list: both stations run it (their traces' `pc_mode`, 0 off,
+    // 1 tdpa) within 1 s, and the page shows what their statuses say
+    let p0 = step("passivity");
+    for side in ["m", "s"] {
+        let mode = col(tr, &format!("{side}_pc_mode"));
+        let before = t.iter().zip(&mode).filter(|(&x, _)| x < p0).all(|(_, m)| *m == 0.0);
+        let after: Vec<f64> = t.iter().zip(&mode).filter(|(&x, _)| x > p0 + 1.0).map(|(_, m)| *m).collect();
+        let since = t.iter().zip(&mode).find(|(&x, &m)| x >= p0 && m == 1.0).map(|(x, _)| x - p0);
+        eprintln!("passivity list to tdpa: {side}_pc_mode 1 from {since:?} s after the pick");
+        assert!(before && !after.is_empty() && after.iter().all(|m| *m == 1.0), "{side}: pc_mode {before} {after:?}");
+    }
+    assert_eq!(b["passivity"], serde_json::json!({"master": "tdpa", "slave": "tdpa"}), "the page shows the statuses'");
+
+    // the record button, pressed before and after the passivity pick: one window, written when
+    // the run ended as a run folder holding exactly the run's rows in it (the writer against
+    // its source: plumbing)
+    let rec = &b["recording"];
+    eprintln!("recording: {rec}");
+    let w = rec["windows"].as_array().filter(|w| w.len() == 1).unwrap_or_else(|| panic!("one window: {rec}"));
+    let (from, to) = (w[0][0].as_f64().unwrap(), w[0][1].as_f64().unwrap());
+    assert!(from >= step("record_on") - 0.1 && to <= step("record_off") + 0.1 && to - from > 2.0, "{from}..{to}");
+    let folders: Vec<_> = std::fs::read_dir(run.dir.join("recordings")).unwrap().map(|e| e.unwrap().path()).collect();
+    assert_eq!(folders.len(), 1, "{folders:?}");
+    for f in ["summary.json", "trace.csv", "config.toml", "run.mcap", "recording.json"] {
+        assert!(folders[0].join(f).exists(), "{} in {}", f, folders[0].display());
+    }
+    let wtr = report::outputs::read_csv(&folders[0].join("trace.csv")).unwrap();
+    let inside: Vec<usize> = (0..t.len()).filter(|&k| t[k] >= from && t[k] < to).collect();
+    let wx = col(&wtr, "s_real_x");
+    eprintln!("recording {from:.2}..{to:.2} s: {} rows, the run has {} in it", wtr.len(), inside.len());
+    assert!(wtr.len() == inside.len() && inside.iter().zip(&wx).all(|(&k, x)| *x == sx[k]), "the window's rows");
+    assert!((col(&wtr, "t")[0] - (t[inside[0]] - from)).abs() < 1e-9, "t from the window's start");
 
     // the page: its frame rate, its refusals, a screenshot
     let stats = &b["stats"];

@@ -48,6 +48,7 @@ fn in_memory_and_zenoh_drivers_give_the_same_setpoints() {
                 poses_rejected: 0,
                 clutch: None,
                 channel: None,
+                passivity: None,
                 overloaded: false,
             },
         );
