@@ -142,13 +142,7 @@ pub fn run(req: &RunRequest, cfg: &TeleopConfig, rig: &Rig, duration_s: f64, dir
     };
     let wall_s = clock.now().min(duration_s).max(0.0);
     let (trace, stats) = collect(&group.dir, sc, wall_s, interrupted, dies > 0.0)?;
-    for (k, [from, to]) in recordings.into_iter().enumerate() {
-        match report::window::write(req, cfg, &trace, &stats, (k + 1, from, to), dir) {
-            Ok(d) => eprintln!("[teleop] recording {} ({from:.2}-{to:.2} s): {}", k + 1, d.display()),
-            // a window the run did not reach is said, and the run's own folder still written
-            Err(e) => eprintln!("[teleop] recording {}: not written: {e:#}", k + 1),
-        }
-    }
+    report::window::write_all(req, cfg, &trace, &stats, &recordings, dir);
     Ok((trace, stats))
 }
 

@@ -9,10 +9,18 @@ pub use report::run::{fresh_dir, RunOutput};
 /// Run a scenario and write its outputs (virtual time: [`report::run::in_process`]; processes:
 /// [`crate::processes`], then the same outputs). Returns where they went.
 pub fn run(req: &RunRequest) -> Result<RunOutput> {
+    if req.in_process && req.console.is_some() {
+        anyhow::ensure!(
+            req.live.is_none() && req.ros2_port.is_none() && req.ros2_router.is_none(),
+            "--live, --ros2 and --ros2-router need the processes: the console's in-process run has no session for them"
+        );
+        // the console's real-time run in this process
+        return crate::console::local::run(req);
+    }
     if req.in_process {
         anyhow::ensure!(
-            req.live.is_none() && req.ros2_port.is_none() && req.ros2_router.is_none() && req.console.is_none(),
-            "the console, --live, --ros2 and --ros2-router need the processes (leave out --in-process): virtual time runs faster than real time"
+            req.live.is_none() && req.ros2_port.is_none() && req.ros2_router.is_none(),
+            "--live, --ros2 and --ros2-router need the processes (leave out --in-process): virtual time runs faster than real time"
         );
         return report::run::in_process(req);
     }

@@ -65,6 +65,24 @@ pub fn write(
     Ok(dir)
 }
 
+/// Write every window (`[from, to]`, run clock) of the run in `run_dir`, and say where each
+/// went; a window that cannot be written is said, and the others are still written.
+pub fn write_all(
+    req: &RunRequest,
+    cfg: &TeleopConfig,
+    trace: &Trace,
+    stats: &RunStats,
+    windows: &[[f64; 2]],
+    run_dir: &Path,
+) {
+    for (k, [from, to]) in windows.iter().copied().enumerate() {
+        match write(req, cfg, trace, stats, (k + 1, from, to), run_dir) {
+            Ok(d) => eprintln!("[teleop] recording {} ({from:.2}-{to:.2} s): {}", k + 1, d.display()),
+            Err(e) => eprintln!("[teleop] recording {}: not written: {e:#}", k + 1),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -141,27 +141,46 @@ pub fn run_in_process(
     let dt = 1.0 / rate_hz;
     let n = (duration_s * rate_hz).round() as u64;
     let mut pair = Pair::new(rig, sc.slave_phase_s);
-    let (mut trace, mut us) = (Trace::default(), Vec::new());
+    let mut rec = Recorder::default();
     let wall = Instant::now();
-    let mut last_m: Vec<f64> = Vec::new();
     let mut clutch = ClutchScript::new(&sc.clutch);
-    let mut width = 0;
     for k in 0..n {
         let t = k as f64 * dt;
         // the operator's clutch reaches both stations in this period
         let cmd = clutch.due(t);
         pair.bus.cut = sc.partition.iter().any(|[a, b]| t >= *a && t < *b);
-        pair.step(t, cmd, t >= dies, &mut us);
-        let mut row = Vec::with_capacity(width);
+        pair.step(t, cmd, t >= dies, &mut rec.us);
+        rec.row(&mut pair, t, t >= dies);
+        progress.update(t);
+    }
+    progress.update(duration_s);
+    progress.finish();
+    rec.finish(&pair, wall.elapsed().as_secs_f64(), false)
+}
+
+/// A [`Pair`]'s trace and timing as it runs: one row per period (the master's, its arm's, the
+/// slave's, its arm's), and each station tick's wall time.
+#[derive(Default)]
+pub struct Recorder {
+    pub trace: Trace,
+    pub us: Vec<f64>,
+    last_m: Vec<f64>,
+    width: usize,
+}
+
+impl Recorder {
+    /// The row of the period at `t` just stepped (`dead`: the master did not tick).
+    pub fn row(&mut self, pair: &mut Pair, t: f64, dead: bool) {
+        let mut row = Vec::with_capacity(self.width);
         match pair.master_tick().row.as_ref() {
             Some(r) => {
-                last_m.clone_from(r);
+                self.last_m.clone_from(r);
                 row.extend_from_slice(r);
             }
             None => {
-                assert!(t >= dies, "the master steps every period in virtual time");
+                assert!(dead, "the master steps every period");
                 // its last row stands, as the merge of the processes' traces keeps it
-                row.extend_from_slice(&last_m);
+                row.extend_from_slice(&self.last_m);
                 row[0] = t;
             }
         }
@@ -171,24 +190,25 @@ pub fn run_in_process(
             row.extend_from_slice(slave_row.map_or(&[][..], |r| &r[1..]));
             row.extend_from_slice(&s_arm.row()[1..]);
         }
-        width = row.len();
-        if trace.names.is_empty() {
-            trace = Trace::new(pair.columns());
+        self.width = row.len();
+        if self.trace.names.is_empty() {
+            self.trace = Trace::new(pair.columns());
         }
-        trace.push(row);
-        progress.update(t);
+        self.trace.push(row);
     }
-    progress.update(duration_s);
-    progress.finish();
-    let rig = &pair.rig;
-    let stats = RunStats {
-        wall_s: wall.elapsed().as_secs_f64(),
-        step_us_p50: station::percentile(&mut us, 0.5),
-        step_us_p99: station::percentile(&mut us, 0.99),
-        master: rig.master.report(),
-        slave: rig.slave.as_ref().map(|(s, _)| s.report()),
-        arms: std::iter::once(&rig.m_arm).chain(rig.slave.as_ref().map(|(_, a)| a)).map(|a| a.report()).collect(),
-        interrupted: false,
-    };
-    (trace, stats)
+
+    /// The trace and the run's counters.
+    pub fn finish(mut self, pair: &Pair, wall_s: f64, interrupted: bool) -> (Trace, RunStats) {
+        let rig = &pair.rig;
+        let stats = RunStats {
+            wall_s,
+            step_us_p50: station::percentile(&mut self.us, 0.5),
+            step_us_p99: station::percentile(&mut self.us, 0.99),
+            master: rig.master.report(),
+            slave: rig.slave.as_ref().map(|(s, _)| s.report()),
+            arms: std::iter::once(&rig.m_arm).chain(rig.slave.as_ref().map(|(_, a)| a)).map(|a| a.report()).collect(),
+            interrupted,
+        };
+        (self.trace, stats)
+    }
 }

@@ -99,6 +99,9 @@ pub struct Bus {
     /// The link between the stations is cut: poses sent now are lost (a partition).
     pub cut: bool,
     clutch: [Option<ClutchCmd>; 2],
+    /// A console's channel setting and passivity mode, for both stations (the in-process console).
+    channel: [Option<ChannelCmd>; 2],
+    passivity: [Option<PassivityCmd>; 2],
     /// Statuses each station sent (index: `Role as usize`).
     pub statuses: [u64; 2],
 }
@@ -112,6 +115,16 @@ impl Bus {
     /// An operator's clutch command, for both stations.
     pub fn clutch(&mut self, cmd: ClutchCmd) {
         self.clutch = [Some(cmd); 2];
+    }
+
+    /// A console's setting of the injected channel, for both stations.
+    pub fn channel(&mut self, cmd: ChannelCmd) {
+        self.channel = [Some(cmd); 2];
+    }
+
+    /// A console's choice of the passivity mode, for both stations.
+    pub fn passivity(&mut self, cmd: PassivityCmd) {
+        self.passivity = [Some(cmd); 2];
     }
 }
 
@@ -138,6 +151,14 @@ impl Ports for BusPorts<'_> {
 
     fn recv_clutch(&mut self) -> Option<ClutchCmd> {
         self.bus.clutch[self.role as usize].take()
+    }
+
+    fn recv_channel(&mut self) -> Option<ChannelCmd> {
+        self.bus.channel[self.role as usize].take()
+    }
+
+    fn recv_passivity(&mut self) -> Option<PassivityCmd> {
+        self.bus.passivity[self.role as usize].take()
     }
 
     fn send_pose(&mut self, now: f64, pose: &PoseMsg) -> Result<(), Self::Error> {

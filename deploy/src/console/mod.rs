@@ -6,13 +6,14 @@
 //! serves the page and its WebSocket; [`input`] reads what the page sends.
 
 pub mod input;
+pub mod local;
 pub mod server;
 pub mod view;
 
 use anyhow::{Context, Result};
 use itasc::Pose;
 use nalgebra::Vector3;
-use protocol::{keys, ChannelCmd, HandTarget, PassivityCmd};
+use protocol::{keys, ChannelCmd, ClutchCmd, HandTarget, PassivityCmd};
 use setup::config::TeleopConfig;
 use setup::rig::Scenario;
 use std::sync::Arc;
@@ -22,12 +23,31 @@ use view::{ArmView, Shared};
 /// Where the console listens unless told: loopback (the page has no authentication).
 pub const DEFAULT_BIND: &str = "127.0.0.1:8080";
 
-/// The page's inputs onto the session's keys.
+/// Where the page's inputs go: the session's keys (the processes, the compose stack), or the
+/// in-process driver's ports ([`local`]).
+#[allow(clippy::large_enum_variant)] // one per console, never moved in a loop
+pub enum Sink {
+    Zenoh {
+        hand: Outbox<HandTarget>,
+        clutch: teleop_zenoh::clutch::ClutchSender,
+        channel: Outbox<ChannelCmd>,
+        passivity: Outbox<PassivityCmd>,
+    },
+    Local(std::sync::mpsc::Sender<LocalCmd>),
+}
+
+/// An input for the in-process driver: what the processes would get on their keys.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum LocalCmd {
+    Hand(HandTarget),
+    Clutch(ClutchCmd),
+    Channel(ChannelCmd),
+    Passivity(PassivityCmd),
+}
+
+/// The page's inputs onto the sink.
 pub struct Commands {
-    hand: Outbox<HandTarget>,
-    clutch: teleop_zenoh::clutch::ClutchSender,
-    channel: Outbox<ChannelCmd>,
-    passivity: Outbox<PassivityCmd>,
+    sink: Sink,
     /// The master's registration (its teleoperation frame in its base): a target in the
     /// teleoperation frame goes to the arm in its base.
     registration: Pose,
@@ -35,10 +55,21 @@ pub struct Commands {
 }
 
 impl Commands {
+    fn local(&self, c: LocalCmd) -> Result<()> {
+        match &self.sink {
+            Sink::Local(tx) => tx.send(c).map_err(|_| anyhow::anyhow!("the run has ended")),
+            Sink::Zenoh { .. } => unreachable!("local commands go to a local sink"),
+        }
+    }
+
     fn target(&mut self, seen: &Shared, p: [f64; 3], clamped: bool) -> Result<()> {
         self.seq += 1;
         let base = self.registration.r * Vector3::from(p);
-        self.hand.put(&HandTarget { seq: self.seq, offset: base.into() })?;
+        let h = HandTarget { seq: self.seq, offset: base.into() };
+        match &mut self.sink {
+            Sink::Zenoh { hand, .. } => hand.put(&h)?,
+            Sink::Local(_) => self.local(LocalCmd::Hand(h))?,
+        }
         if let Ok(mut s) = seen.lock() {
             s.target = p;
             s.clamped = clamped;
@@ -47,7 +78,13 @@ impl Commands {
     }
 
     fn clutch(&mut self, seen: &Shared, on: bool) -> Result<()> {
-        self.clutch.send(on)?;
+        self.seq += 1;
+        match &mut self.sink {
+            Sink::Zenoh { clutch, .. } => {
+                clutch.send(on)?;
+            }
+            Sink::Local(_) => self.local(LocalCmd::Clutch(ClutchCmd { seq: self.seq, clutched: on }))?,
+        }
         if let Ok(mut s) = seen.lock() {
             s.clutched = on;
         }
@@ -57,13 +94,21 @@ impl Commands {
     fn passivity(&mut self, mode: protocol::PassivityMode) -> Result<()> {
         self.seq += 1;
         // the page shows what the stations' statuses then say
-        self.passivity.put(&PassivityCmd { seq: self.seq, mode })?;
+        let cmd = PassivityCmd { seq: self.seq, mode };
+        match &mut self.sink {
+            Sink::Zenoh { passivity, .. } => passivity.put(&cmd)?,
+            Sink::Local(_) => self.local(LocalCmd::Passivity(cmd))?,
+        }
         Ok(())
     }
 
     fn channel(&mut self, seen: &Shared, latency_ms: f64, jitter_ms: f64, loss: f64) -> Result<()> {
         self.seq += 1;
-        self.channel.put(&ChannelCmd { seq: self.seq, latency_ms, jitter_ms, loss })?;
+        let cmd = ChannelCmd { seq: self.seq, latency_ms, jitter_ms, loss };
+        match &mut self.sink {
+            Sink::Zenoh { channel, .. } => channel.put(&cmd)?,
+            Sink::Local(_) => self.local(LocalCmd::Channel(cmd))?,
+        }
         if let Ok(mut s) = seen.lock() {
             s.channel = [latency_ms, jitter_ms, loss];
         }
@@ -75,8 +120,10 @@ impl Commands {
 pub struct Console {
     pub addr: std::net::SocketAddr,
     hub: Arc<server::Hub>,
+    /// The arms' frame facts (0 master, 1 slave), for a driver that feeds [`Console::seen`].
+    pub views: [Arc<ArmView>; 2],
     _subs: Vec<teleop_zenoh::net::Inbox>,
-    _z: zenoh::Session,
+    _z: Option<zenoh::Session>,
 }
 
 impl Drop for Console {
@@ -88,6 +135,11 @@ impl Drop for Console {
 impl Console {
     pub fn refused(&self) -> u64 {
         self.hub.refused.load(std::sync::atomic::Ordering::Relaxed)
+    }
+
+    /// What the page shows (the in-process driver writes it; the Zenoh console's subscriptions do).
+    pub fn seen(&self) -> &Shared {
+        &self.hub.seen
     }
 
     /// The page's recordings so far (run clock, s), one still open closed at `end`.
@@ -111,6 +163,29 @@ pub fn start(
         ..Default::default()
     };
     let z = t.open().context("the console's zenoh session")?;
+    let sink = Sink::Zenoh {
+        hand: Outbox::declare(&z, keys::hand(session, cfg.master.side.name()))?,
+        clutch: teleop_zenoh::clutch::ClutchSender::open_on(&z, session)?,
+        channel: Outbox::declare(&z, keys::channel(session))?,
+        passivity: Outbox::declare(&z, keys::passivity(session))?,
+    };
+    let mut c = serve(bind, sc, cfg, sink)?;
+    c._subs = view::subscribe(
+        &z,
+        session,
+        [
+            (cfg.master.side.name().to_string(), c.views[0].clone()),
+            (cfg.slave.side.name().to_string(), c.views[1].clone()),
+        ],
+        clock,
+        &c.hub.seen,
+    )?;
+    c._z = Some(z);
+    Ok(c)
+}
+
+/// Serve the page on `bind`, its inputs into `sink`; nothing feeds what it shows yet.
+pub fn serve(bind: &str, sc: Scenario, cfg: &TeleopConfig, sink: Sink) -> Result<Console> {
     let view = |side: itasc::pr2::Side, reg: &station::config::Frame| -> Result<Arc<ArmView>> {
         Ok(Arc::new(ArmView { model: itasc::pr2::try_arm(side)?, registration: reg.pose() }))
     };
@@ -135,22 +210,8 @@ pub fn start(
         let c = &cfg.channel.to_slave;
         g.channel = [c.latency_ms, c.jitter_ms, c.loss];
     }
-    let subs = view::subscribe(
-        &z,
-        session,
-        [(cfg.master.side.name().to_string(), m.clone()), (cfg.slave.side.name().to_string(), s)],
-        clock,
-        &seen,
-    )?;
-    let commands = Commands {
-        hand: Outbox::declare(&z, keys::hand(session, cfg.master.side.name()))?,
-        clutch: teleop_zenoh::clutch::ClutchSender::open_on(&z, session)?,
-        channel: Outbox::declare(&z, keys::channel(session))?,
-        passivity: Outbox::declare(&z, keys::passivity(session))?,
-        registration: m.registration,
-        seq: 0,
-    };
+    let commands = Commands { sink, registration: m.registration, seq: 0 };
     let hub = Arc::new(server::Hub::new(seen, commands, cfg.hand.grasp.k_lin, object, anchor));
     let addr = server::serve(bind, hub.clone())?;
-    Ok(Console { addr, hub, _subs: subs, _z: z })
+    Ok(Console { addr, hub, views: [m, s], _subs: Vec::new(), _z: None })
 }

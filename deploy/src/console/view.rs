@@ -51,6 +51,33 @@ pub struct Seen {
     pub recordings: Vec<[f64; 2]>,
 }
 
+/// What each message says, for arm `i` (0 master, 1 slave): one path for the Zenoh
+/// subscriptions and the in-process driver.
+impl Seen {
+    pub fn measurement(&mut self, i: usize, v: &ArmView, m: &JointMeasurement) {
+        self.real[i] = v.tele(&m.qr);
+        self.t = self.t.max(m.t);
+    }
+
+    pub fn setpoint(&mut self, i: usize, v: &ArmView, sp: &JointSetpoint) {
+        self.sim[i] = v.tele(&sp.q);
+    }
+
+    pub fn telemetry(&mut self, i: usize, v: &ArmView, t: &StationTelemetry) {
+        self.estimate[i] = Some(v.rotate(&t.wrench));
+        self.pose_age_ms[i] = (t.pose_age_s >= 0.0).then_some(t.pose_age_s * 1e3);
+    }
+
+    pub fn truth(&mut self, i: usize, v: &ArmView, a: &ArmTruth) {
+        let f: Vec<f64> = a.hand.iter().zip(&a.contact).map(|(h, c)| h + c).collect();
+        self.world_force[i] = Some(v.rotate(&[f[0], f[1], f[2], 0.0, 0.0, 0.0]));
+    }
+
+    pub fn status(&mut self, i: usize, st: &StationStatus) {
+        self.status[i] = serde_json::to_value(st).ok();
+    }
+}
+
 impl Seen {
     /// Start (`on`) or stop a recording at the newest measurement's time; whether it changed.
     pub fn record(&mut self, on: bool) -> bool {
@@ -87,34 +114,31 @@ pub fn subscribe(
         let (s, v) = (seen.clone(), view.clone());
         subs.push(Inbox::declare(z, keys::measurement(session, &arm), clock, move |m: JointMeasurement, _| {
             if let Ok(mut g) = s.lock() {
-                g.real[i] = v.tele(&m.qr);
-                g.t = g.t.max(m.t);
+                g.measurement(i, &v, &m);
             }
         })?);
         let (s, v) = (seen.clone(), view.clone());
         subs.push(Inbox::declare(z, keys::setpoint(session, &arm), clock, move |sp: JointSetpoint, _| {
             if let Ok(mut g) = s.lock() {
-                g.sim[i] = v.tele(&sp.q);
+                g.setpoint(i, &v, &sp);
             }
         })?);
         let (s, v) = (seen.clone(), view.clone());
         subs.push(Inbox::declare(z, keys::telemetry(session, role), clock, move |t: StationTelemetry, _| {
             if let Ok(mut g) = s.lock() {
-                g.estimate[i] = Some(v.rotate(&t.wrench));
-                g.pose_age_ms[i] = (t.pose_age_s >= 0.0).then_some(t.pose_age_s * 1e3);
+                g.telemetry(i, &v, &t);
             }
         })?);
         let (s, v) = (seen.clone(), view.clone());
         subs.push(Inbox::declare(z, keys::truth(session, &arm), clock, move |a: ArmTruth, _| {
             if let Ok(mut g) = s.lock() {
-                let f: Vec<f64> = a.hand.iter().zip(&a.contact).map(|(h, c)| h + c).collect();
-                g.world_force[i] = Some(v.rotate(&[f[0], f[1], f[2], 0.0, 0.0, 0.0]));
+                g.truth(i, &v, &a);
             }
         })?);
         let s = seen.clone();
         subs.push(Inbox::declare(z, keys::status(session, role), clock, move |st: StationStatus, _| {
             if let Ok(mut g) = s.lock() {
-                g.status[i] = serde_json::to_value(&st).ok();
+                g.status(i, &st);
             }
         })?);
     }

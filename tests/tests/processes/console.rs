@@ -138,7 +138,10 @@ fn a_browser_drives_the_master_clutches_and_sets_the_delay_and_passivity() {
     let inside: Vec<usize> = (0..t.len()).filter(|&k| t[k] >= from && t[k] < to).collect();
     let wx = col(&wtr, "s_real_x");
     eprintln!("recording {from:.2}..{to:.2} s: {} rows, the run has {} in it", wtr.len(), inside.len());
-    assert!(wtr.len() == inside.len() && inside.iter().zip(&wx).all(|(&k, x)| *x == sx[k]), "the window's rows");
+    assert!(
+        wtr.len() == inside.len() && inside.iter().zip(&wx).all(|(&k, x)| (x - sx[k]).abs() <= 1e-9),
+        "the window's rows (9 decimals)"
+    );
     assert!((col(&wtr, "t")[0] - (t[inside[0]] - from)).abs() < 1e-9, "t from the window's start");
 
     // the page: its frame rate, its refusals, a screenshot

@@ -2,6 +2,7 @@
 //! namespaces, and the security set-up): one binary, the launcher linked once.
 
 mod console;
+mod console_local;
 mod drivers;
 mod features_processes;
 mod fleet;

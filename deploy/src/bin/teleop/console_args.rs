@@ -13,7 +13,11 @@ pub struct ConsoleArgs {
     /// a network you trust.
     #[arg(long, value_name = "ADDR", default_value = deploy::console::DEFAULT_BIND)]
     pub bind: String,
-    /// How long the processes run, s (Ctrl-C stops earlier and writes what ran).
+    /// The four nodes in this process, paced by the wall clock (no processes, no network),
+    /// instead of the four processes over Zenoh.
+    #[arg(long)]
+    pub in_process: bool,
+    /// How long the run lasts, s (Ctrl-C stops earlier and writes what ran).
     #[arg(long, value_name = "S", default_value_t = 600.0)]
     pub duration: f64,
     #[command(flatten)]
@@ -28,7 +32,7 @@ impl ConsoleArgs {
         let mut sets = self.cfg.sets;
         sets.push("hand.live=true".into());
         let mut r = RunRequest::new(self.scenario);
-        r.in_process = false;
+        r.in_process = self.in_process;
         r.duration_s = Some(self.duration);
         r.config = self.cfg.config;
         r.sets = sets;
@@ -58,5 +62,6 @@ mod tests {
         assert!(r.sets.contains(&"hand.live=true".to_string()) && !r.in_process);
         let there = Wrap::parse_from(["teleop", "teleop", "--bind", "0.0.0.0:9000"]).console.request();
         assert_eq!(there.console.as_deref(), Some("0.0.0.0:9000"));
+        assert!(Wrap::parse_from(["teleop", "--in-process"]).console.request().in_process);
     }
 }
