@@ -41,7 +41,24 @@ pub struct ComposeRequest {
     pub down_for_s: f64,
     /// `(router service, at)`: restarted (killed and started at once) at `at`.
     pub restart_router: Option<(String, f64)>,
+    /// Serve the operator console on this address, a client of router-operator (`teleop
+    /// console --compose`): see [`CONSOLE_YAML`].
+    pub console: Option<String>,
 }
+
+/// The console's way into the operator site: the sites' networks are internal and docker
+/// publishes no port from an internal network, so a fourth network, `console`, holds
+/// router-operator only, and its QUIC port is published on the host's loopback, on a port
+/// docker picks (`docker-compose port` says which). The console joins as a zenoh client with
+/// the `operator-console` certificate, under the operator site's access control.
+pub const CONSOLE_YAML: &str = "# teleop console --compose: router-operator reachable from the host's loopback only
+services:
+  router-operator:
+    networks: [operator, wan, console]
+    ports: [\"127.0.0.1::7447/udp\"]
+networks:
+  console: {}
+";
 
 /// `SERVICE@SECONDS`.
 pub fn parse_at(s: &str) -> Result<(String, f64)> {
@@ -89,6 +106,8 @@ impl ComposeRequest {
 pub(crate) struct Stack {
     pub project: String,
     pub file: PathBuf,
+    /// Override files, applied over `file` in order.
+    pub overrides: Vec<PathBuf>,
     pub env: Vec<(String, String)>,
     pub logs: PathBuf,
     pub services: Vec<String>,
@@ -98,7 +117,11 @@ pub(crate) struct Stack {
 impl Stack {
     pub fn compose(&self, args: &[&str]) -> Command {
         let mut c = Command::new("docker-compose");
-        c.arg("-p").arg(&self.project).arg("-f").arg(&self.file).args(args);
+        c.arg("-p").arg(&self.project).arg("-f").arg(&self.file);
+        for o in &self.overrides {
+            c.arg("-f").arg(o);
+        }
+        c.args(args);
         c.envs(self.env.iter().map(|(k, v)| (k.as_str(), v.as_str())));
         c
     }
@@ -185,6 +208,11 @@ pub fn run(req: &ComposeRequest, dir: &Path) -> Result<Summary> {
     images::build_all()?;
     let file = dir.join("compose.yaml");
     std::fs::write(&file, COMPOSE_YAML)?;
+    let mut overrides = Vec::new();
+    if req.console.is_some() {
+        overrides.push(dir.join("compose.console.yaml"));
+        std::fs::write(&overrides[0], CONSOLE_YAML)?;
+    }
     let mut schedule = String::from("# the link's schedule, run time\n");
     if let Some((at, len)) = req.partition {
         schedule += &format!("{at}:cut\n{}:heal\n", at + len);
@@ -212,6 +240,7 @@ pub fn run(req: &ComposeRequest, dir: &Path) -> Result<Summary> {
     let mut stack = Stack {
         project: format!("teleop{}", std::process::id()),
         file,
+        overrides,
         env,
         logs: procs.clone(),
         services: SERVICES.iter().map(|s| s.to_string()).collect(),
@@ -222,6 +251,10 @@ pub fn run(req: &ComposeRequest, dir: &Path) -> Result<Summary> {
     stack.run(&["up", "-d", "--no-build"])?;
     let clock = teleop_zenoh::RunClock { epoch_unix: epoch };
     warn_late(clock.now(), START_MARGIN_S);
+    let console = match &req.console {
+        Some(bind) => Some(console_on(&stack, bind, sc, &cfg, &session, &dir.join("certs"), clock)?),
+        None => None,
+    };
     let mut faults: Vec<Fault> =
         req.partition.map(|(at, len)| Fault::new("partition of the link", at, at + len)).into_iter().collect();
     let mut pending: Vec<(f64, String, &'static str)> = Vec::new();
@@ -264,6 +297,7 @@ pub fn run(req: &ComposeRequest, dir: &Path) -> Result<Summary> {
         Ok(Poll::Go)
     })?;
     let interrupted = ended == Ended::Interrupted;
+    let recordings = console.map(|c| c.recordings(clock.now().min(duration_s))).unwrap_or_default();
     // the processes stop by themselves at the duration; wait for their reports
     let waited = std::time::Instant::now();
     while !PROCESSES.iter().all(|p| procs.join(format!("{p}.json")).exists())
@@ -304,5 +338,41 @@ pub fn run(req: &ComposeRequest, dir: &Path) -> Result<Summary> {
     summary.faults = Some(faults::figures(&faults, &trace, &slave, &cfg, duration_s));
     report::outputs::write_outputs(dir, sc, &cfg, &trace, &summary)?;
     report::fault_plot::plot(&trace, &slave, &faults, &cfg.supervision, &dir.join("faults.png"))?;
+    report::window::write_all(&req.run, &cfg, &trace, &stats, &recordings, dir);
     Ok(summary)
+}
+
+/// The console as a client of router-operator through its published port (see
+/// [`CONSOLE_YAML`]), with the operator-console identity.
+fn console_on(
+    stack: &Stack,
+    bind: &str,
+    sc: setup::rig::Scenario,
+    cfg: &setup::TeleopConfig,
+    session: &str,
+    certs: &Path,
+    clock: teleop_zenoh::RunClock,
+) -> Result<crate::console::Console> {
+    let out = stack
+        .compose(&["port", "--protocol", "udp", "router-operator", "7447"])
+        .stdin(Stdio::null())
+        .output()
+        .context("docker-compose port")?;
+    let published = String::from_utf8_lossy(&out.stdout).trim().to_string();
+    let port: u16 = published
+        .rsplit_once(':')
+        .and_then(|(_, p)| p.parse().ok())
+        .with_context(|| format!("router-operator's published QUIC port: docker-compose port said '{published}'"))?;
+    let transport = teleop_zenoh::TransportArgs {
+        connect: vec![format!("quic/127.0.0.1:{port}")],
+        mode: teleop_zenoh::transport::Mode::Client,
+        no_multicast_scouting: true,
+        tls_ca: Some(certs.join("ca.pem")),
+        tls_cert: Some(certs.join("operator-console.pem")),
+        tls_key: Some(certs.join("operator-console.key")),
+        ..Default::default()
+    };
+    let c = crate::console::start_on(bind, sc, cfg, session, &transport, clock)?;
+    eprintln!("[teleop] console (compose, through router-operator at 127.0.0.1:{port}): open http://{}/", c.addr);
+    Ok(c)
 }

@@ -30,6 +30,7 @@ fn run_point(req: &SweepRequest, p: &Point, dir: &Path) -> Result<Summary> {
                 partition: None,
                 kills: Vec::new(),
                 down_for_s: 2.0,
+                console: None,
                 restart_router: None,
             };
             crate::compose::run(&c, dir)

@@ -238,8 +238,8 @@ mod tests {
         trailing.push(0);
         assert_eq!(decode::<PoseMsg>(&trailing), Err(DecodeError::Trailing(1, "PoseMsg")));
         let mut v = good.clone();
-        v[0] = 9;
-        assert_eq!(decode::<PoseMsg>(&v), Err(DecodeError::Version { got: 9 }));
+        v[0] = PROTOCOL_VERSION + 1;
+        assert_eq!(decode::<PoseMsg>(&v), Err(DecodeError::Version { got: PROTOCOL_VERSION + 1 }));
         assert!(matches!(decode::<JointSetpoint>(&good), Err(DecodeError::Kind { .. })));
         assert!(matches!(decode::<PoseMsg>(&vec![1u8; MAX_MESSAGE_BYTES + 1]), Err(DecodeError::TooLarge(_))));
         let mut nan = pose();

@@ -27,10 +27,10 @@ use crate::mediation::{Environment, Mediator};
 use crate::mode::{self, Event, Mode, ModeConfig};
 use crate::passivity::{StationPort, Tdpa};
 use crate::record::{record, Measured};
-use crate::station::{base_to_msg, Station};
-use crate::supervise::{PeerLink, PeerTarget};
+use crate::station::Station;
+use crate::supervise::PeerLink;
 use crate::trace::RowBuilder;
-use itasc::pose::{Pose, Twist};
+use itasc::pose::Twist;
 use nalgebra::DVector;
 use protocol::{JointMeasurement, JointSetpoint, PoseMsg};
 
@@ -330,52 +330,6 @@ impl StationNode {
         tick.telemetry = Some(self.telemetry(m, now, tick.peer_stamp));
     }
 
-    /// Loop a's target this cycle, as the mode says after the link's event: none while
-    /// clutched (the master moves freely, the slave holds) or alone. The master's first target
-    /// after a release sets the offset anew (the slave held still meanwhile, so its pose is
-    /// exact), so neither arm jumps; `Engaging` bounds the speed as after any absence.
-    fn peer_target(&mut self, now: f64) -> Option<PeerTarget> {
-        let present = self.link.present(now);
-        let peer_clutched = self.link.peer_clutched();
-        let actions = self.event(Event::Link { t: now, present, peer_clutched });
-        if !self.mode.follows() {
-            return None;
-        }
-        let mut msg = self.link.carried(now)?;
-        if self.mediator.on && self.cfg.teleop.delay.playout {
-            // under delay: the peer's trajectory at a steady lag, not its newest pose
-            if let Some(m) = self.playout.at(now - self.link.playout_lag(), self.cfg.supervision.extrapolate_s) {
-                msg = m;
-            }
-        }
-        let role = self.station.role;
-        if let Some(why) = actions.take_offset {
-            let own = base_to_msg(role, 0, now, &self.station.o2(), &Twist::zero(), &self.station.registration);
-            self.offset.take(why, &own, &msg);
-        }
-        let tw = self.station.last().twist;
-        self.offset.wash(self.cfg.supervision.reindex_washout, tw.v.norm(), tw.w.norm(), self.dt);
-        self.offset.now.remove(&mut msg);
-        if role == protocol::Role::Master {
-            let last = self.station.last();
-            let own = base_to_msg(role, 0, now, &self.station.o2(), &last.twist, &self.station.registration);
-            msg = self.mediator.target(msg, &own, self.dt);
-        }
-        let speed_cap = self.mode.speed_cap(now, &self.mode_cfg);
-        Some(PeerTarget { msg, speed_cap })
-    }
-
-    /// This station's pose message (its own frame, the master's with the clutch offset).
-    fn outgoing(&self, t: f64, o2: &Pose, twist: &Twist) -> PoseMsg {
-        let mut pose = base_to_msg(self.station.role, self.pose_seq, t, o2, twist, &self.station.registration);
-        pose.energy = self.tdpa.sent;
-        pose.clutched = self.mode.own_clutch();
-        pose.track_err = self.track_err.into();
-        pose.model = self.model;
-        self.offset.now.apply(&mut pose);
-        pose
-    }
-
     /// Whether the clutch is pressed at this station.
     pub fn clutched(&self) -> bool {
         self.mode.own_clutch()
@@ -395,6 +349,7 @@ impl StationNode {
 mod delay;
 mod io;
 mod passivity;
+mod peer;
 mod telemetry;
 pub use io::{Inputs, NodeSettings, StationReport, Tick};
 

@@ -227,6 +227,24 @@ enum Cmd {
 fn main() -> Result<()> {
     teleop_zenoh::cli::init_logging();
     match Cli::parse().cmd {
+        Cmd::Console(args) if args.compose => {
+            let (name, out) = (format!("console-compose-{}", args.scenario.name()), args.out.clone());
+            let run = args.request();
+            let console = run.console.clone();
+            let req = deploy::compose::ComposeRequest {
+                run: deploy::RunRequest { out: None, console: None, ..run },
+                link: Default::default(),
+                link_seed: 1,
+                partition: None,
+                kills: vec![],
+                down_for_s: 2.0,
+                restart_router: None,
+                console,
+            };
+            let dir = out_dir(out, &name)?;
+            let summary = deploy::compose::run(&req, &dir)?;
+            eprintln!("[teleop] wrote {} (stable: {})", dir.display(), summary.stable);
+        }
         Cmd::Console(args) => {
             let out = deploy::run(&args.request())?;
             eprintln!("[teleop] wrote {}", out.dir.display());
@@ -291,6 +309,7 @@ fn main() -> Result<()> {
                 kills: kill.iter().map(|k| deploy::compose::parse_at(k)).collect::<Result<_>>()?,
                 down_for_s: down_for,
                 restart_router: restart_router_at.map(|at| (router.clone(), at)),
+                console: None,
             };
             let dir = out_dir(out, &format!("compose-{}", scenario.name()))?;
             let summary = deploy::compose::run(&req, &dir)?;

@@ -162,7 +162,20 @@ pub fn start(
         no_multicast_scouting: true,
         ..Default::default()
     };
-    let z = t.open().context("the console's zenoh session")?;
+    start_on(bind, sc, cfg, session, &t, clock)
+}
+
+/// Start the console on `bind` as a client of `session` through `transport` (the processes'
+/// ports on loopback, or the compose stack's operator router).
+pub fn start_on(
+    bind: &str,
+    sc: Scenario,
+    cfg: &TeleopConfig,
+    session: &str,
+    transport: &teleop_zenoh::TransportArgs,
+    clock: teleop_zenoh::RunClock,
+) -> Result<Console> {
+    let z = transport.open().context("the console's zenoh session")?;
     let sink = Sink::Zenoh {
         hand: Outbox::declare(&z, keys::hand(session, cfg.master.side.name()))?,
         clutch: teleop_zenoh::clutch::ClutchSender::open_on(&z, session)?,

@@ -162,6 +162,7 @@ pub(crate) fn compose(
     let stack = Stack {
         project: format!("teleopfleet{}", std::process::id()),
         file,
+        overrides: vec![],
         // 4N containers at once: docker-compose's default 60 s HTTP timeout is short for that
         env: vec![("COMPOSE_HTTP_TIMEOUT".into(), "300".into())],
         logs: procs.to_path_buf(),

@@ -15,8 +15,12 @@ pub struct ConsoleArgs {
     pub bind: String,
     /// The four nodes in this process, paced by the wall clock (no processes, no network),
     /// instead of the four processes over Zenoh.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "compose")]
     pub in_process: bool,
+    /// On the secured two-site compose stack (`teleop compose`'s), the console a client of the
+    /// operator site's router with the `operator-console` identity.
+    #[arg(long)]
+    pub compose: bool,
     /// How long the run lasts, s (Ctrl-C stops earlier and writes what ran).
     #[arg(long, value_name = "S", default_value_t = 600.0)]
     pub duration: f64,
@@ -63,5 +67,6 @@ mod tests {
         let there = Wrap::parse_from(["teleop", "teleop", "--bind", "0.0.0.0:9000"]).console.request();
         assert_eq!(there.console.as_deref(), Some("0.0.0.0:9000"));
         assert!(Wrap::parse_from(["teleop", "--in-process"]).console.request().in_process);
+        assert!(Wrap::try_parse_from(["teleop", "--in-process", "--compose"]).is_err());
     }
 }

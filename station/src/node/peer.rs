@@ -1,0 +1,58 @@
+//! The node's side of loop a's link: the peer's pose as loop a's target this cycle (the mode's
+//! event, the playout under delay, the master's offset and its washout, the local model), and
+//! this station's own pose message.
+
+use super::StationNode;
+use crate::mode::Event;
+use crate::station::base_to_msg;
+use crate::supervise::PeerTarget;
+use itasc::pose::{Pose, Twist};
+use protocol::PoseMsg;
+
+impl StationNode {
+    /// Loop a's target this cycle, as the mode says after the link's event: none while
+    /// clutched (the master moves freely, the slave holds) or alone. The master's first target
+    /// after a release sets the offset anew (the slave held still meanwhile, so its pose is
+    /// exact), so neither arm jumps; `Engaging` bounds the speed as after any absence.
+    pub(super) fn peer_target(&mut self, now: f64) -> Option<PeerTarget> {
+        let present = self.link.present(now);
+        let peer_clutched = self.link.peer_clutched();
+        let actions = self.event(Event::Link { t: now, present, peer_clutched });
+        if !self.mode.follows() {
+            return None;
+        }
+        let mut msg = self.link.carried(now)?;
+        if self.mediator.on && self.cfg.teleop.delay.playout {
+            // under delay: the peer's trajectory at a steady lag, not its newest pose
+            if let Some(m) = self.playout.at(now - self.link.playout_lag(), self.cfg.supervision.extrapolate_s) {
+                msg = m;
+            }
+        }
+        let role = self.station.role;
+        if let Some(why) = actions.take_offset {
+            let own = base_to_msg(role, 0, now, &self.station.o2(), &Twist::zero(), &self.station.registration);
+            self.offset.take(why, &own, &msg);
+        }
+        let tw = self.station.last().twist;
+        self.offset.wash(self.cfg.supervision.reindex_washout, tw.v.norm(), tw.w.norm(), self.dt);
+        self.offset.now.remove(&mut msg);
+        if role == protocol::Role::Master {
+            let last = self.station.last();
+            let own = base_to_msg(role, 0, now, &self.station.o2(), &last.twist, &self.station.registration);
+            msg = self.mediator.target(msg, &own, self.dt);
+        }
+        let speed_cap = self.mode.speed_cap(now, &self.mode_cfg);
+        Some(PeerTarget { msg, speed_cap })
+    }
+
+    /// This station's pose message (its own frame, the master's with the clutch offset).
+    pub(super) fn outgoing(&self, t: f64, o2: &Pose, twist: &Twist) -> PoseMsg {
+        let mut pose = base_to_msg(self.station.role, self.pose_seq, t, o2, twist, &self.station.registration);
+        pose.energy = self.tdpa.sent;
+        pose.clutched = self.mode.own_clutch();
+        pose.track_err = self.track_err.into();
+        pose.model = self.model;
+        self.offset.now.apply(&mut pose);
+        pose
+    }
+}
