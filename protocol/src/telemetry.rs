@@ -118,15 +118,6 @@ impl PassivityMode {
     pub fn index(self) -> u8 {
         self as u8
     }
-
-    /// The configuration's name for it.
-    pub fn name(self) -> &'static str {
-        match self {
-            PassivityMode::Off => "off",
-            PassivityMode::Tdpa => "tdpa",
-            PassivityMode::TdpaChannel => "tdpa_channel",
-        }
-    }
 }
 
 /// An operator's choice of the passivity layer's mode on both stations (the console's list),

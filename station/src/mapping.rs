@@ -127,9 +127,7 @@ impl Offset {
         }
         m.quat = quat(&(rot(&m.quat) * self.r.inverse()));
     }
-}
 
-impl Offset {
     /// One step of this offset toward `goal`: its translation by at most `max_dp` (m), its
     /// rotation by at most `max_angle` (rad) along the geodesic; never past `goal`. True once
     /// it is there.

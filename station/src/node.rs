@@ -199,7 +199,6 @@ impl StationNode {
             self.channel.set(c.latency_ms, c.jitter_ms, c.loss);
         }
         if let Some(p) = inp.passivity {
-            self.cfg.teleop.passivity = p.mode;
             self.tdpa.set_mode(p.mode);
             self.mode_changed = true; // a status says so at once
         }

@@ -6,7 +6,7 @@
 //! and truth, the stations' setpoints, telemetry and statuses), through [`super::view::Seen`]'s
 //! one path. Periods that start late are counted and said.
 
-use super::{LocalCmd, Sink};
+use super::{Command, Sink};
 use anyhow::Result;
 use protocol::JointInterface;
 use report::run::RunOutput;
@@ -75,12 +75,12 @@ pub fn run(req: &RunRequest) -> Result<RunOutput> {
         let mut clutch = None;
         while let Ok(c) = rx.try_recv() {
             match c {
-                LocalCmd::Hand(h) => {
+                Command::Hand(h) => {
                     pair.rig.m_arm.set_hand_target(&h);
                 }
-                LocalCmd::Clutch(c) => clutch = Some(c),
-                LocalCmd::Channel(c) => pair.bus.channel(c),
-                LocalCmd::Passivity(p) => pair.bus.passivity(p),
+                Command::Clutch(c) => clutch = Some(c),
+                Command::Channel(c) => pair.bus.channel(c),
+                Command::Passivity(p) => pair.bus.passivity(p),
             }
         }
         pair.step(t, clutch, false, &mut rec.us);

@@ -23,8 +23,17 @@ use view::{ArmView, Shared};
 /// Where the console listens unless told: loopback (the page has no authentication).
 pub const DEFAULT_BIND: &str = "127.0.0.1:8080";
 
+/// What the page asks for, as the processes would get it on their keys.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Command {
+    Hand(HandTarget),
+    Clutch(ClutchCmd),
+    Channel(ChannelCmd),
+    Passivity(PassivityCmd),
+}
+
 /// Where the page's inputs go: the session's keys (the processes, the compose stack), or the
-/// in-process driver's ports ([`local`]).
+/// in-process driver ([`local`]).
 #[allow(clippy::large_enum_variant)] // one per console, never moved in a loop
 pub enum Sink {
     Zenoh {
@@ -33,16 +42,24 @@ pub enum Sink {
         channel: Outbox<ChannelCmd>,
         passivity: Outbox<PassivityCmd>,
     },
-    Local(std::sync::mpsc::Sender<LocalCmd>),
+    Local(std::sync::mpsc::Sender<Command>),
 }
 
-/// An input for the in-process driver: what the processes would get on their keys.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum LocalCmd {
-    Hand(HandTarget),
-    Clutch(ClutchCmd),
-    Channel(ChannelCmd),
-    Passivity(PassivityCmd),
+impl Sink {
+    fn send(&mut self, c: Command) -> Result<()> {
+        match self {
+            Sink::Zenoh { hand, clutch, channel, passivity } => match c {
+                Command::Hand(h) => hand.put(&h)?,
+                Command::Clutch(k) => {
+                    clutch.send(k.clutched)?;
+                }
+                Command::Channel(k) => channel.put(&k)?,
+                Command::Passivity(k) => passivity.put(&k)?,
+            },
+            Sink::Local(tx) => tx.send(c).map_err(|_| anyhow::anyhow!("the run has ended"))?,
+        }
+        Ok(())
+    }
 }
 
 /// The page's inputs onto the sink.
@@ -55,21 +72,10 @@ pub struct Commands {
 }
 
 impl Commands {
-    fn local(&self, c: LocalCmd) -> Result<()> {
-        match &self.sink {
-            Sink::Local(tx) => tx.send(c).map_err(|_| anyhow::anyhow!("the run has ended")),
-            Sink::Zenoh { .. } => unreachable!("local commands go to a local sink"),
-        }
-    }
-
     fn target(&mut self, seen: &Shared, p: [f64; 3], clamped: bool) -> Result<()> {
         self.seq += 1;
         let base = self.registration.r * Vector3::from(p);
-        let h = HandTarget { seq: self.seq, offset: base.into() };
-        match &mut self.sink {
-            Sink::Zenoh { hand, .. } => hand.put(&h)?,
-            Sink::Local(_) => self.local(LocalCmd::Hand(h))?,
-        }
+        self.sink.send(Command::Hand(HandTarget { seq: self.seq, offset: base.into() }))?;
         if let Ok(mut s) = seen.lock() {
             s.target = p;
             s.clamped = clamped;
@@ -79,36 +85,22 @@ impl Commands {
 
     fn clutch(&mut self, seen: &Shared, on: bool) -> Result<()> {
         self.seq += 1;
-        match &mut self.sink {
-            Sink::Zenoh { clutch, .. } => {
-                clutch.send(on)?;
-            }
-            Sink::Local(_) => self.local(LocalCmd::Clutch(ClutchCmd { seq: self.seq, clutched: on }))?,
-        }
+        self.sink.send(Command::Clutch(ClutchCmd { seq: self.seq, clutched: on }))?;
         if let Ok(mut s) = seen.lock() {
             s.clutched = on;
         }
         Ok(())
     }
 
+    /// The page shows what the stations' statuses then say, not what was asked.
     fn passivity(&mut self, mode: protocol::PassivityMode) -> Result<()> {
         self.seq += 1;
-        // the page shows what the stations' statuses then say
-        let cmd = PassivityCmd { seq: self.seq, mode };
-        match &mut self.sink {
-            Sink::Zenoh { passivity, .. } => passivity.put(&cmd)?,
-            Sink::Local(_) => self.local(LocalCmd::Passivity(cmd))?,
-        }
-        Ok(())
+        self.sink.send(Command::Passivity(PassivityCmd { seq: self.seq, mode }))
     }
 
     fn channel(&mut self, seen: &Shared, latency_ms: f64, jitter_ms: f64, loss: f64) -> Result<()> {
         self.seq += 1;
-        let cmd = ChannelCmd { seq: self.seq, latency_ms, jitter_ms, loss };
-        match &mut self.sink {
-            Sink::Zenoh { channel, .. } => channel.put(&cmd)?,
-            Sink::Local(_) => self.local(LocalCmd::Channel(cmd))?,
-        }
+        self.sink.send(Command::Channel(ChannelCmd { seq: self.seq, latency_ms, jitter_ms, loss }))?;
         if let Ok(mut s) = seen.lock() {
             s.channel = [latency_ms, jitter_ms, loss];
         }

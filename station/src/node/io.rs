@@ -105,7 +105,7 @@ impl super::StationNode {
             engage_ramp: self.mode.ramp_progress(now, self.mode_cfg.ramp_s),
             arm_present,
             clutched: self.mode.own_clutch(),
-            passivity: self.cfg.teleop.passivity,
+            passivity: self.tdpa.mode(),
             cycles: self.station.cycles,
             clip_cycles: self.station.clip_cycles,
             received: c.received,

@@ -19,7 +19,7 @@ impl StationNode {
         let scale = self.port.update(self.tdpa.own_work, &w_port, &out.o1b_twist, &self.tau, &self.kq, dt);
         if let Some((i, ff)) = self.ff_b {
             // whole again when the mode is off (a console may switch it off mid-run)
-            let s = if self.cfg.teleop.passivity.stations() { scale } else { 1.0 };
+            let s = if self.tdpa.mode().stations() { scale } else { 1.0 };
             self.station.controller.loops[i].feed_forward = ff * s;
         }
         w_ctrl.fixed_rows::<3>(0).into()
