@@ -4,7 +4,8 @@
 //!   one frame; [`series`]: columns as vectors, RMS, percentiles.
 //! - [`metrics`]: the figures of a run, each declared once ([`metrics::FIGURES`] carries them
 //!   to the sweep's tables and plots); [`verdict`]: the stability verdict.
-//! - [`forces`]: the stations' force estimates against the simulators' true forces.
+//! - [`forces`]: the stations' force estimates against the simulators' true forces;
+//!   [`joint_damping`]: a PD joint controller's D term in them.
 //! - [`faults`]: what each fault (or clutch window) did; [`soak`]: a soak's windows;
 //!   [`fleet`]: N pairs on one network.
 //! - [`summary`]: summary.json as a typed [`summary::Summary`] (serialised and read back);
@@ -15,6 +16,7 @@ pub mod faults;
 pub mod fleet;
 pub mod forces;
 pub mod frames;
+pub mod joint_damping;
 pub mod merge;
 pub mod metrics;
 pub mod series;

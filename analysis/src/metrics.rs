@@ -136,6 +136,9 @@ pub struct Checks {
     pub fixture_deviation_free_space_max_m: Option<f64>,
     pub admittance_samples: Option<usize>,
     pub admittance_rel_error: Option<f64>,
+    /// On a PD joint controller: eq. 16's fit against the whole PD torque's force (the D term
+    /// left in), beside the measured figure's spring-only one. m/s/N.
+    pub admittance_pd_torque: Option<f64>,
     /// Samples left out because the simulated robot's joint velocity or position limit acted.
     pub admittance_samples_velocity_limited: Option<usize>,
     pub stiffness_master_force_n: Option<f64>,
@@ -232,27 +235,39 @@ pub fn compute(scenario: Scenario, cfg: &TeleopConfig, tr: &Trace) -> (Metrics, 
         let g = axis("scenario.admittance_axis", &sc.admittance_axis).expect("validated");
         let m_real_v = v3(tr, "m_real_v");
         // relative velocity of the simulated tool w.r.t. the real one, against the wrench the
-        // joint controller balances (minus the controller's own force on the arm), along the gap
-        let f: Vec<f64> = m_force.iter().map(|v| -v.dot(&g)).collect();
-        let fmax = f.iter().map(|v| v.abs()).fold(0.0, f64::max);
+        // joint controller balances (minus the controller's own force on the arm), along the gap;
+        // on a PD joint controller, against its spring's part (the D term's share taken out)
+        let d_term = crate::joint_damping::d_term_force(tr, cfg, "m");
+        let spring: Vec<Vector3<f64>> = match &d_term {
+            Some(d) => m_force.iter().zip(d).map(|(f, d)| f + d).collect(),
+            None => m_force.clone(),
+        };
         let limited = tr.col("m_sim_limited");
-        let (mut sxy, mut sxx, mut n, mut skipped) = (0.0, 0.0, 0, 0);
-        for k in 0..m_sim.len().saturating_sub(1) {
-            // eq. 16 is the law while no joint limit of the simulated robot acts; below 1 % of
-            // the peak force the gap is closed and only noise is left
-            if f[k].abs() < 0.01 * fmax {
-                continue;
+        let fit = |force: &[Vector3<f64>]| {
+            let f: Vec<f64> = force.iter().map(|v| -v.dot(&g)).collect();
+            let fmax = f.iter().map(|v| v.abs()).fold(0.0, f64::max);
+            let (mut sxy, mut sxx, mut n, mut skipped) = (0.0, 0.0, 0, 0);
+            for k in 0..m_sim.len().saturating_sub(1) {
+                // eq. 16 is the law while no joint limit of the simulated robot acts; below 1 % of
+                // the peak force the gap is closed and only noise is left
+                if f[k].abs() < 0.01 * fmax {
+                    continue;
+                }
+                if limited[k] > 0.0 {
+                    skipped += 1;
+                    continue;
+                }
+                let v_rel = (m_sim[k + 1] - m_sim[k]).dot(&g) / dt - m_real_v[k].dot(&g);
+                sxy += v_rel * f[k];
+                sxx += f[k] * f[k];
+                n += 1;
             }
-            if limited[k] > 0.0 {
-                skipped += 1;
-                continue;
-            }
-            let v_rel = (m_sim[k + 1] - m_sim[k]).dot(&g) / dt - m_real_v[k].dot(&g);
-            sxy += v_rel * f[k];
-            sxx += f[k] * f[k];
-            n += 1;
+            (if sxx > 0.0 { sxy / sxx } else { f64::NAN }, n, skipped)
+        };
+        let (measured, n, skipped) = fit(&spring);
+        if d_term.is_some() {
+            c.admittance_pd_torque = Some(fit(&m_force).0);
         }
-        let measured = if sxx > 0.0 { sxy / sxx } else { f64::NAN };
         let predicted = cfg.loops.b.admittance_lin;
         m.measured_admittance_m_per_s_per_n = Some(measured);
         m.predicted_admittance_m_per_s_per_n = Some(predicted);
@@ -308,8 +323,8 @@ pub fn compute(scenario: Scenario, cfg: &TeleopConfig, tr: &Trace) -> (Metrics, 
         // with motion scaling s the master's spring pulls toward the slave's pose over s
         let gap = mean(&range.clone().map(|k| (m_sim[k] - s_sim[k]).dot(&a)).collect::<Vec<_>>());
         if tr.has("s_contact_x") {
-            // the object's force on the slave against the master's: the operator feels the
-            // contact scaled by 1/s (both stations' springs are Ke)
+            // the object's force on the slave against the master's: with motion scale s and
+            // both stations' springs Ke, position-position renders f_s = s f_m
             let r = cfg.slave.registration.pose().r.inverse();
             let contact = v3(tr, "s_contact");
             let f_s = mean(&range.map(|k| -(r * contact[k]).dot(&a)).collect::<Vec<_>>());

@@ -42,7 +42,7 @@ pub fn plan(scenario: Scenario, session: &str, duration: f64, cfg: TeleopConfig,
     cfg.validate()?;
     let rig = setup::rig::build(scenario, &cfg)?;
     // epoch 0: the processes agree on one when they are all up
-    let plan = setup::plan::plan(scenario, &cfg, &rig, session, duration, 0.0);
+    let plan = setup::plan::plan(scenario, &cfg, &rig, session, duration, 0.0)?;
     plan.write(scenario, out)?;
     Ok(format!(
         "wrote the {} plan for session '{session}' to {}: start {:?}; t = 0 comes {:.1} s after the last is up",

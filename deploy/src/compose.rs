@@ -220,7 +220,7 @@ pub fn run(req: &ComposeRequest, dir: &Path) -> Result<Summary> {
     std::fs::write(procs.join("link.schedule"), schedule)?;
     let epoch = teleop_zenoh::unix_now() + START_MARGIN_S;
     let session = format!("compose-{}", epoch as u64);
-    plan(sc, &cfg, &rig, &session, duration_s, epoch).write(sc, &procs)?;
+    plan(sc, &cfg, &rig, &session, duration_s, epoch)?.write(sc, &procs)?;
     let (uid, gid) = uid_gid();
     let abs = |p: &Path| std::fs::canonicalize(p).with_context(|| format!("resolving {}", p.display()));
     let l = &req.link;

@@ -139,7 +139,7 @@ pub fn run(args: &FleetArgs) -> Result<(FleetSummary, PathBuf)> {
     let sessions: Vec<String> = (0..n).map(|i| format!("fleet-{}-p{i:02}", epoch as u64)).collect();
     let plans = sessions
         .iter()
-        .map(|s| setup::plan::plan(sc, &cfg, &rig, s, duration_s, epoch).files(sc))
+        .map(|s| setup::plan::plan(sc, &cfg, &rig, s, duration_s, epoch)?.files(sc))
         .collect::<Result<Vec<_>>>()?;
     let stop = interrupt_flag();
     stop.store(false, Ordering::Relaxed);

@@ -67,7 +67,7 @@ pub(crate) fn launch(
     }
     let epoch = teleop_zenoh::unix_now() + START_MARGIN_S;
     let session = format!("{kind}-{}-{}", std::process::id(), epoch as u64);
-    let files = plan(sc, cfg, rig, &session, duration_s, epoch).files(sc)?;
+    let files = plan(sc, cfg, rig, &session, duration_s, epoch)?.files(sc)?;
     let mut group = ProcessGroup::new(dir)?;
     group.traces = traces;
     group.realtime = cfg.realtime;
@@ -88,7 +88,7 @@ pub fn run(req: &RunRequest, cfg: &TeleopConfig, rig: &Rig, duration_s: f64, dir
     tracing::info!(scenario = sc.name(), duration_s, session = %session, "running the processes");
     if req.ros2_port.is_some() || req.live.is_some() || req.ros2_router.is_some() {
         let object = if sc.has_slave() {
-            let o = setup::rig::slave_object(sc, cfg, &itasc::pr2::try_arm(cfg.slave.side)?)?;
+            let o = setup::rig::slave_object(sc, cfg, &cfg.slave.profile()?.model)?;
             let [p, n] = [o.point, o.normal];
             Some(format!("{},{},{},{},{},{},{}", p[0], p[1], p[2], n[0], n[1], n[2], o.stiffness))
         } else {
@@ -99,6 +99,7 @@ pub fn run(req: &RunRequest, cfg: &TeleopConfig, rig: &Rig, duration_s: f64, dir
             live: req.live.clone(),
             router: req.ros2_router.clone(),
             object,
+            arms: [(cfg.master.side, cfg.master.robot.clone()), (cfg.slave.side, cfg.slave.robot.clone())],
         };
         ros2_bridge(&mut group, &session, &ports, &bridge, clock.epoch_unix)?;
     }
@@ -154,6 +155,8 @@ struct Bridge {
     live: Option<String>,
     router: Option<String>,
     object: Option<String>,
+    /// Each station's arm: its side (its keys) and its robot profile.
+    arms: [(itasc::pr2::Side, String); 2],
 }
 
 fn ros2_bridge(group: &mut ProcessGroup, session: &str, ports: &[u16], b: &Bridge, epoch: f64) -> Result<()> {
@@ -177,6 +180,9 @@ fn ros2_bridge(group: &mut ProcessGroup, session: &str, ports: &[u16], b: &Bridg
     }
     if let Some(o) = &b.object {
         args.extend(["--object".into(), o.clone()]);
+    }
+    for ((side, robot), who) in b.arms.iter().zip(["master", "slave"]) {
+        args.extend([format!("--{who}-arm"), side.name().into(), format!("--{who}-robot"), robot.clone()]);
     }
     group.spawn_plain("teleop-ros2", "teleop-ros2", &args)?;
     eprintln!("[teleop] ROS 2 (rmw_zenoh, Jazzy, domain 0): connect to tcp/127.0.0.1:{port}");

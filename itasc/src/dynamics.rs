@@ -331,6 +331,30 @@ impl Dynamics {
         cholesky_solve_in_place(&mut ws.m, qdd)
     }
 
+    /// As [`Self::forward_into`], with a joint damping `d` (N·m·s/rad, per joint) integrated
+    /// implicitly over a step `dt`: `(M + dt diag(d)) q̈ = tau − h`, where `tau` already holds the
+    /// explicit `−d q̇`. The next velocity `q̇ + dt q̈` then carries the damping at the step's
+    /// end, which is stable for any `d dt / M` (explicit Euler is not once it passes 2). No
+    /// allocation.
+    pub fn forward_damped_into(
+        &self,
+        ws: &mut Workspace,
+        qd: &DVector<f64>,
+        tau: &DVector<f64>,
+        d: &DVector<f64>,
+        dt: f64,
+        qdd: &mut DVector<f64>,
+    ) -> bool {
+        self.rnea_into(&ws.kin, qd, None, true, &mut ws.force, &mut ws.moment, &mut ws.h);
+        self.mass_matrix_into(&ws.kin, &mut ws.composite, &mut ws.m);
+        for i in 0..d.len() {
+            ws.m[(i, i)] += dt * d[i];
+        }
+        qdd.copy_from(tau);
+        *qdd -= &ws.h;
+        cholesky_solve_in_place(&mut ws.m, qdd)
+    }
+
     /// The bias forces `h(q, qd)` (`ws.h`: Coriolis and centrifugal, and gravity with this
     /// model's gravity) and `M(q)` (`ws.m`, not factorised) from `ws`'s kinematics. No allocation.
     pub fn bias_and_mass_into(&self, ws: &mut Workspace, qd: &DVector<f64>) {

@@ -18,6 +18,8 @@
 //! [tool]                           # the tool frame in the tip link (optional)
 //! xyz = [0.0, 0.0, 0.0]
 //! rpy = [0.0, 0.0, 0.0]
+//! [teleop_frame]                   # the teleoperation frame in the base (optional: the tool at rest)
+//! xyz = [0.62, -0.188, -0.10]
 //! ```
 //!
 //! Pure: a profile is parsed from text ([`Profile::from_toml_str`]); [`Profile::load`] reads a
@@ -78,6 +80,9 @@ struct File {
     limits: Limits,
     #[serde(default)]
     tool: Tool,
+    /// The teleoperation frame in the base link (default: the tool's pose at rest).
+    #[serde(default)]
+    teleop_frame: Option<Tool>,
     /// Where the description came from, and its licence (documentation only).
     #[serde(default)]
     source: Option<toml::Table>,
@@ -125,6 +130,9 @@ pub struct Profile {
     pub rest: Vec<f64>,
     /// The tool frame in the tip link.
     pub tool: Pose,
+    /// The teleoperation frame in the base link, as position and roll-pitch-yaw (the poses the
+    /// stations exchange are expressed in it: equations.md §7).
+    pub teleop_frame: ([f64; 3], [f64; 3]),
 }
 
 impl Profile {
@@ -255,6 +263,17 @@ impl Profile {
         }
         let tool = Pose::new(Vector3::from(t.xyz), Rotation3::from_euler_angles(t.rpy[0], t.rpy[1], t.rpy[2]));
         model.tip_offset = model.tip_offset.compose(&tool);
+        let teleop_frame = match &f.teleop_frame {
+            Some(t) if t.xyz.iter().chain(&t.rpy).any(|v| !v.is_finite()) => {
+                return Err(err("teleop_frame", format!("xyz and rpy must be finite, got {:?} {:?}", t.xyz, t.rpy)))
+            }
+            Some(t) => (t.xyz, t.rpy),
+            None => {
+                let at_rest = model.fk(&nalgebra::DVector::from_column_slice(&f.rest));
+                let (r, p, y) = at_rest.r.euler_angles();
+                (at_rest.p.into(), [r, p, y])
+            }
+        };
         Ok(Self {
             name: f.name,
             urdf,
@@ -266,12 +285,19 @@ impl Profile {
             gravity: f.gravity,
             rest: f.rest,
             tool,
+            teleop_frame,
         })
     }
 
     /// The tool's pose at the rest configuration, in the base link.
     pub fn rest_tool(&self) -> Pose {
         self.model.fk(&nalgebra::DVector::from_column_slice(&self.rest))
+    }
+
+    /// The motion scale that matches a master's workspace to a slave's: the ratio of their
+    /// reaches (`teleop.scale = "reach"`).
+    pub fn workspace_scale(master: &Profile, slave: &Profile) -> f64 {
+        slave.reach() / master.reach()
     }
 
     /// The arm's reach: the largest distance from the first joint's axis origin to the tool

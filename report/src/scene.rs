@@ -22,22 +22,23 @@ pub struct RecordingScene {
 }
 
 impl RecordingScene {
-    /// The PR2 arms of `cfg` and the object of `scenario` (none without a slave).
+    /// The arms of `cfg` (each from its robot profile) and the object of `scenario` (none without a slave).
     pub fn of(scenario: setup::rig::Scenario, cfg: &setup::config::TeleopConfig) -> anyhow::Result<Self> {
         let mut arms = Vec::new();
         let mut object = None;
         let mut teleop_frames = Vec::new();
         let sides = [
-            ("m", "master", cfg.master.side, teleop_ros2::scene::COLORS[0]),
-            ("s", "slave", cfg.slave.side, teleop_ros2::scene::COLORS[1]),
+            ("m", "master", &cfg.master, teleop_ros2::scene::COLORS[0]),
+            ("s", "slave", &cfg.slave, teleop_ros2::scene::COLORS[1]),
         ];
-        for (p, who, side, color) in sides {
+        for (p, who, arm, color) in sides {
             if p == "s" && !scenario.has_slave() {
                 continue;
             }
-            let model = itasc::pr2::try_arm(side)?;
+            let profile = arm.profile()?;
+            let model = profile.model;
             let names = model.joint_names();
-            let scene = ArmScene::new(who, side.urdf(), &names, color)?;
+            let scene = ArmScene::new(who, &profile.urdf, &names, color)?;
             if p == "s" {
                 let o = setup::rig::slave_object(scenario, cfg, &model)?;
                 object = Some((o, format!("{who}/{}", model.base)));

@@ -77,6 +77,9 @@ impl ArmScene {
                     let a = Vector3::new(j.axis.xyz[0], j.axis.xyz[1], j.axis.xyz[2]);
                     Some(a.try_normalize(1e-12).ok_or_else(|| bad(format!("joint '{}' has a zero axis", j.name)))?)
                 }
+                // a sliding joint off the arm's chain (the Panda's fingers) is locked at zero, as
+                // the arm's model locks it
+                _ if !joint_names.contains(&j.name) => None,
                 ref other => return Err(bad(format!("joint '{}' of type {other:?} is not drawn", j.name))),
             };
             let (p, r) = (j.origin.xyz, j.origin.rpy);

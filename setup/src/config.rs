@@ -1,10 +1,11 @@
 //! The effective configuration of a run: Table I defaults, then a TOML file (`--config`), then
 //! `--set KEY=VALUE` overrides. Unknown keys are errors that name the key.
 
+use crate::arms::{ArmSettings, OPTIONAL_KEYS};
 use crate::settings::{Channels, HandSettings, ScenarioSettings};
 use itasc::Invalid;
 use serde::{Deserialize, Serialize};
-use sim_arm::{ArmConfig, Object};
+use sim_arm::Object;
 use station::config::{Loops, Solver, StationArm};
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -12,16 +13,19 @@ use station::config::{Loops, Solver, StationArm};
 pub struct TeleopConfig {
     /// Controller rate of both stations, Hz (default: the arms' interface rate, 100 Hz).
     pub rate_hz: f64,
-    /// The master arm (left) and slave arm (right): side, start joints, registration.
+    /// The master arm (left) and slave arm (right): side, robot profile, start joints,
+    /// registration.
     pub master: StationArm,
     pub slave: StationArm,
-    /// Both arms' joint controllers and simulation (Table I `Kq`).
-    pub arm: ArmConfig,
+    /// Both arms' simulation; their joint controllers are their profiles' (Table I `Kq` for the
+    /// PR2) unless `arm.kq` / `arm.kd` / `arm.gravity` are set.
+    pub arm: ArmSettings,
     pub loops: Loops,
     pub solver: Solver,
     /// The operator's hand on the master arm.
     pub hand: HandSettings,
-    /// The object the slave touches in the `teleop` and `fixture` scenarios (slave base frame).
+    /// The object the slave touches in the `teleop` and `fixture` scenarios, in the slave's
+    /// teleoperation frame (`slave.registration`), so that it sits where it does for any arm.
     pub object: Object,
     pub scenario: ScenarioSettings,
     /// The pose channel into each station.
@@ -84,11 +88,12 @@ impl Default for TeleopConfig {
             rate_hz: 100.0,
             master: StationArm::paper(itasc::pr2::Side::Left),
             slave: StationArm::paper(itasc::pr2::Side::Right),
-            arm: ArmConfig::default(),
+            arm: ArmSettings::default(),
             loops: Loops::default(),
             solver: Solver::default(),
             hand: HandSettings::default(),
-            object: Object::default(),
+            // 8 cm ahead of the slave's tool at rest, facing it (the PR2's: x = 0.70 m in its base)
+            object: Object { point: [0.08, 0.0, 0.0], ..Object::default() },
             scenario: ScenarioSettings::default(),
             channel: Channels::default(),
             supervision: station::Supervision::default(),
@@ -138,6 +143,10 @@ impl TeleopConfig {
     pub fn with_set(&self, arg: &str) -> Result<Self, ConfigError> {
         let (key, raw) = arg.split_once('=').ok_or_else(|| ConfigError::SetSyntax { arg: arg.into() })?;
         let key = key.trim();
+        if key == "teleop.scale" && raw.trim() == "reach" {
+            let scale = self.reach_scale()?;
+            return self.with_set(&format!("teleop.scale={scale:?}"));
+        }
         let mut root = toml::Value::try_from(self)
             .map_err(|e| ConfigError::SetValue { arg: arg.into(), message: e.to_string() })?;
         let mut node = &mut root;
@@ -148,6 +157,14 @@ impl TeleopConfig {
                 key: key.into(),
                 hint: format!(" ('{}' is not a table)", parts[..i].join(".")),
             })?;
+            if i + 1 == parts.len() && OPTIONAL_KEYS.contains(&key) && !table.contains_key(*part) {
+                table.insert(part.to_string(), toml::Value::Array(Vec::new()));
+            }
+            // a new robot brings its own rest pose and teleoperation frame
+            if parts.len() == 2 && i == 1 && *part == "robot" && ["master", "slave"].contains(&parts[0]) {
+                table.remove("q0");
+                table.remove("registration");
+            }
             if !table.contains_key(*part) {
                 let known: Vec<&String> = table.keys().collect();
                 return Err(ConfigError::UnknownKey {
@@ -186,10 +203,7 @@ impl TeleopConfig {
             let side = self.master.side.name();
             return Err(Invalid::new("slave.side", format!("master and slave are both the {side} arm")).into());
         }
-        self.arm.validate(7, "pr2 arm").map_err(|e| match e {
-            sim_arm::ArmError::Invalid(i) => i,
-            other => Invalid::new("arm", other.to_string()),
-        })?;
+        self.arms()?;
         self.object.validate()?;
         self.channel.to_slave.validate().map_err(|e| e.within("channel.to_slave"))?;
         self.channel.to_master.validate().map_err(|e| e.within("channel.to_master"))?;
@@ -286,7 +300,12 @@ mod tests {
     #[test]
     fn defaults_are_table_one() {
         let c = TeleopConfig::default();
-        assert_eq!(c.arm.kq, vec![240.0, 120.0, 100.0, 70.0, 30.0, 30.0, 30.0]);
+        let (m, s) = c.arms().unwrap();
+        for a in [&m, &s] {
+            assert_eq!(a.sim.kq, vec![240.0, 120.0, 100.0, 70.0, 30.0, 30.0, 30.0]);
+            assert_eq!((a.sim.kd.clone(), a.sim.gravity), (vec![0.0; 7], itasc::profile::Gravity::Off));
+        }
+        assert_eq!((m.profile.name.as_str(), s.profile.name.as_str()), ("pr2-left", "pr2-right"));
         assert_eq!(c.loops.a.kp.axes(), [20.0; 6]);
         assert_eq!((c.loops.b.admittance_lin, c.loops.b.admittance_rot), (0.05, 0.1));
         assert_eq!(c.loops.c.kp.axes(), [1.0; 6]);
@@ -303,7 +322,9 @@ mod tests {
         assert_eq!(c.loops.b.weight, 2.0);
         assert_eq!(c.loops.b.wrench, station::config::WrenchMode::Pose);
         let c = c.with_set("arm.kq=[200,100,100,70,30,30,30]").unwrap();
-        assert_eq!(c.arm.kq[0], 200.0);
+        assert_eq!(c.arms().unwrap().1.sim.kq[0], 200.0);
+        let c = c.with_set("arm.gravity=compensated").unwrap();
+        assert_eq!(c.arms().unwrap().0.sim.gravity, itasc::profile::Gravity::Compensated);
         let c = c.with_set("loops.c.translations=[\"z\"]").unwrap();
         assert_eq!(c.loops.c.translations, vec!["z".to_string()]);
     }
@@ -330,6 +351,52 @@ mod tests {
         assert!(c.validate().unwrap_err().to_string().contains("channel.to_slave.loss"));
         let c = TeleopConfig::default().with_set("master.registration.xyz=[0, nan, 0]").unwrap();
         assert!(c.validate().unwrap_err().to_string().contains("master.registration"));
+    }
+
+    #[test]
+    fn a_robot_brings_its_rest_pose_and_its_frame() {
+        let c = TeleopConfig::default().with_set("master.robot=panda").unwrap();
+        let panda = itasc::profile::Profile::load("panda").unwrap();
+        assert_eq!((c.master.robot.as_str(), &c.master.q0), ("panda", &panda.rest));
+        assert_eq!((c.master.registration.xyz, c.master.registration.rpy), panda.teleop_frame);
+        assert_eq!(c.slave, TeleopConfig::default().slave, "the slave is untouched");
+        c.validate().unwrap();
+        let (m, _) = c.arms().unwrap();
+        assert_eq!((m.sim.kq.clone(), m.sim.kd.clone()), (panda.kq.clone(), panda.kd.clone()));
+        // set after the robot, q0 stays
+        let q = "master.q0=[0.1, -0.785398163, 0.0, -2.35619449, 0.0, 1.570796327, 0.785398163]";
+        assert_eq!(c.with_set(q).unwrap().master.q0[0], 0.1);
+        // in a file, the same
+        let f = TeleopConfig::from_toml("f.toml", "[master]\nside = \"left\"\nrobot = \"panda\"\n").unwrap();
+        assert_eq!(f.master, c.master);
+        let back = TeleopConfig::from_toml("printed", &c.to_toml()).unwrap();
+        assert_eq!(back, c);
+    }
+
+    #[test]
+    fn a_bad_robot_is_named() {
+        let e = TeleopConfig::default().with_set("slave.robot=no-such-robot").unwrap_err().to_string();
+        assert!(e.contains("slave.robot") && e.contains("no-such-robot") && e.contains("panda"), "{e}");
+        let e = TeleopConfig::from_toml("f.toml", "[slave]\nside = \"right\"\nrobot = \"nope\"\n").unwrap_err();
+        assert!(e.to_string().contains("f.toml") && e.to_string().contains("nope"), "{e}");
+        // seven joint values for a seven-joint arm, named by the arm's key
+        let c = TeleopConfig::default().with_set("master.q0=[0, 1]").unwrap();
+        let e = c.validate().unwrap_err().to_string();
+        assert!(e.contains("master.q0") && e.contains("pr2-left"), "{e}");
+        // a joint interface faster than the arm's
+        let c = TeleopConfig::default().with_set("arm.physics_hz=2000").unwrap().with_set("arm.interface_hz=2000");
+        let e = c.unwrap().validate().unwrap_err().to_string();
+        assert!(e.contains("arm.interface_hz") && e.contains("pr2-left") && e.contains("1000"), "{e}");
+    }
+
+    #[test]
+    fn the_scale_from_the_reaches() {
+        let c = TeleopConfig::default().with_set("master.robot=panda").unwrap().with_set("teleop.scale=reach").unwrap();
+        let (p, r) =
+            (itasc::profile::Profile::load("panda").unwrap(), itasc::profile::Profile::load("pr2-right").unwrap());
+        assert_eq!(c.teleop.scale, r.reach() / p.reach());
+        assert!((c.teleop.scale - 0.919).abs() < 0.01, "{}", c.teleop.scale);
+        assert_eq!(TeleopConfig::default().with_set("teleop.scale=reach").unwrap().teleop.scale, 1.0);
     }
 
     #[test]

@@ -31,44 +31,48 @@ pub fn plan(
     session: &str,
     duration_s: f64,
     epoch_unix: f64,
-) -> Plan {
+) -> Result<Plan> {
+    let (m, s) = cfg.arms()?;
     let run = RunTiming { epoch_unix, duration_s, processes: process_names(scenario) };
-    let station = |arm: &station::config::StationArm, q_sim: &[f64], channel, teleop, fixture| StationProcessConfig {
-        session: session.into(),
-        rate_hz: cfg.rate_hz,
-        arm: station::config::StationArm { q0: q_sim.to_vec(), ..arm.clone() },
-        kq: cfg.arm.kq.clone(),
-        loops: cfg.loops.clone(),
-        solver: cfg.solver.clone(),
-        supervision: cfg.supervision,
-        channel,
-        teleop,
-        fixture,
-        start_from_arm: scenario != Scenario::Admittance,
-        run: run.clone(),
-        teleop_settings: cfg.teleop,
-    };
+    let station =
+        |arm: &station::config::StationArm, kq: &[f64], q_sim: &[f64], channel, teleop, fixture| StationProcessConfig {
+            session: session.into(),
+            rate_hz: cfg.rate_hz,
+            arm: station::config::StationArm { q0: q_sim.to_vec(), ..arm.clone() },
+            kq: kq.to_vec(),
+            loops: cfg.loops.clone(),
+            solver: cfg.solver.clone(),
+            supervision: cfg.supervision,
+            channel,
+            teleop,
+            fixture,
+            start_from_arm: scenario != Scenario::Admittance,
+            run: run.clone(),
+            teleop_settings: cfg.teleop,
+        };
     let m_q = rig.master.station.robot.q.as_slice().to_vec();
-    let master = station(&cfg.master, &m_q, cfg.channel.to_master, scenario.has_slave(), false);
-    let slave = station(&cfg.slave, &cfg.slave.q0, cfg.channel.to_slave, true, scenario == Scenario::Fixture);
+    let master = station(&cfg.master, &m.sim.kq, &m_q, cfg.channel.to_master, scenario.has_slave(), false);
+    let slave =
+        station(&cfg.slave, &s.sim.kq, &cfg.slave.q0, cfg.channel.to_slave, true, scenario == Scenario::Fixture);
     let hand = rig.m_arm.sim.world.hand.as_ref().map(|h| HandSpec {
         grasp: h.grasp,
         motion: MotionSpec::from_motion(&h.motion),
         releases: h.releases.clone(),
     });
-    let arm = |side, q0: &[f64], hand, object| ArmProcessConfig {
+    let arm = |station: &station::config::StationArm, sim: &sim_arm::ArmConfig, hand, object| ArmProcessConfig {
         session: session.into(),
-        side,
-        q0: q0.to_vec(),
-        arm: cfg.arm.clone(),
+        side: station.side,
+        robot: Some(station.robot.clone()),
+        q0: station.q0.clone(),
+        arm: sim.clone(),
         hand,
         object,
         run: run.clone(),
     };
     let object = rig.slave.as_ref().and_then(|(_, a)| a.sim.world.object);
-    let left = arm(cfg.master.side, &cfg.master.q0, hand, None);
-    let right = arm(cfg.slave.side, &cfg.slave.q0, None, object);
-    Plan { master, slave, left, right }
+    let left = arm(&cfg.master, &m.sim, hand, None);
+    let right = arm(&cfg.slave, &s.sim, None, object);
+    Ok(Plan { master, slave, left, right })
 }
 
 impl Plan {

@@ -4,7 +4,7 @@
 use crate::config::TeleopConfig;
 use crate::settings::axis;
 use itasc::pose::Pose;
-use itasc::{pr2, Invalid};
+use itasc::Invalid;
 use nalgebra::{DVector, Vector3};
 use serde::Serialize;
 use sim_arm::{ArmNode, ArmSim, Hand, HandMotion, Object, World};
@@ -88,9 +88,9 @@ pub struct Rig {
     pub slave: Option<(StationNode, ArmNode)>,
 }
 
-/// The object on the slave's side in `scenario` (its arm's base frame): the configured one, or
-/// for the stiffness and force-limit pushes one placed a gap ahead of the slave's start along
-/// the push.
+/// The object on the slave's side in `scenario`, in its arm's base frame: the configured one
+/// (given in the slave's teleoperation frame), or for the stiffness and force-limit pushes one
+/// placed a gap ahead of the slave's start along the push.
 pub fn slave_object(scenario: Scenario, cfg: &TeleopConfig, s_model: &itasc::ArmModel) -> Result<Object, RigError> {
     let sc = &cfg.scenario;
     Ok(match scenario {
@@ -100,7 +100,11 @@ pub fn slave_object(scenario: Scenario, cfg: &TeleopConfig, s_model: &itasc::Arm
             let p = s_model.fk(&DVector::from_column_slice(&cfg.slave.q0)).p + a * sc.stiffness_object_gap_m;
             Object { point: p.into(), normal: (-a).into(), ..cfg.object }
         }
-        _ => cfg.object,
+        _ => {
+            let reg = cfg.slave.registration.pose();
+            let (p, n) = (Vector3::from(cfg.object.point), Vector3::from(cfg.object.normal));
+            Object { point: (reg.r * p + reg.p).into(), normal: (reg.r * n).into(), ..cfg.object }
+        }
     })
 }
 
@@ -123,10 +127,15 @@ fn teleop_shift(cfg: &TeleopConfig, at: f64) -> (Vector3<f64>, f64, f64) {
 }
 
 /// The node settings of a station: its incoming channel, and where its simulated robot starts.
-pub fn node_settings(scenario: Scenario, cfg: &TeleopConfig, channel: station::ChannelConfig) -> NodeSettings {
+pub fn node_settings(
+    scenario: Scenario,
+    cfg: &TeleopConfig,
+    kq: &[f64],
+    channel: station::ChannelConfig,
+) -> NodeSettings {
     NodeSettings {
         rate_hz: cfg.rate_hz,
-        kq: cfg.arm.kq.clone(),
+        kq: kq.to_vec(),
         supervision: cfg.supervision,
         channel,
         // the admittance check starts the simulated robot away from the arm on purpose
@@ -137,8 +146,8 @@ pub fn node_settings(scenario: Scenario, cfg: &TeleopConfig, channel: station::C
 }
 
 pub fn build(scenario: Scenario, cfg: &TeleopConfig) -> Result<Rig, RigError> {
-    let m_model = pr2::try_arm(cfg.master.side)?;
-    let s_model = pr2::try_arm(cfg.slave.side)?;
+    let (m, s) = cfg.arms()?;
+    let (m_model, s_model) = (m.profile.model.clone(), s.profile.model.clone());
     let m_q0 = DVector::from_column_slice(&cfg.master.q0);
     let m_anchor = m_model.fk(&m_q0);
     let solver = cfg.solver.to_core();
@@ -169,7 +178,7 @@ pub fn build(scenario: Scenario, cfg: &TeleopConfig) -> Result<Rig, RigError> {
     let motion = if cfg.hand.live { HandMotion::Live { offset: Vector3::zeros() } } else { motion };
     let releases = if scenario == Scenario::Release { sc.release_windows.clone() } else { Vec::new() };
     let m_world = World { hand: Some(Hand::new(grasp, motion, m_anchor, releases)), object: None };
-    let m_arm = ArmSim::new(m_model.clone(), cfg.arm.clone(), m_q0.clone(), m_world)?;
+    let m_arm = ArmSim::new(m_model.clone(), m.sim.clone(), m_q0.clone(), m_world)?;
 
     let mut sim_q0 = m_q0.clone();
     if scenario == Scenario::Admittance {
@@ -186,17 +195,18 @@ pub fn build(scenario: Scenario, cfg: &TeleopConfig) -> Result<Rig, RigError> {
     let mut m_arm_cfg = cfg.master.clone();
     m_arm_cfg.q0 = sim_q0.as_slice().to_vec();
     let master: Station =
-        station::roles::master(m_model, &m_arm_cfg, &cfg.arm.kq, &cfg.loops, solver, scenario.has_slave());
-    let master = StationNode::new(master, node_settings(scenario, cfg, cfg.channel.to_master));
+        station::roles::master(m_model, &m_arm_cfg, &m.sim.kq, &cfg.loops, solver, scenario.has_slave());
+    let master = StationNode::new(master, node_settings(scenario, cfg, &m.sim.kq, cfg.channel.to_master));
 
     let slave = if scenario.has_slave() {
         let s_q0 = DVector::from_column_slice(&cfg.slave.q0);
         let object = slave_object(scenario, cfg, &s_model)?;
         let world = World { hand: None, object: Some(object) };
-        let s_arm = ArmSim::new(s_model.clone(), cfg.arm.clone(), s_q0, world)?;
+        let s_arm = ArmSim::new(s_model.clone(), s.sim.clone(), s_q0, world)?;
         let st =
-            station::roles::slave(s_model, &cfg.slave, &cfg.arm.kq, &cfg.loops, solver, scenario == Scenario::Fixture);
-        Some((StationNode::new(st, node_settings(scenario, cfg, cfg.channel.to_slave)), ArmNode::new(s_arm)))
+            station::roles::slave(s_model, &cfg.slave, &s.sim.kq, &cfg.loops, solver, scenario == Scenario::Fixture);
+        let settings = node_settings(scenario, cfg, &s.sim.kq, cfg.channel.to_slave);
+        Some((StationNode::new(st, settings), ArmNode::new(s_arm)))
     } else {
         None
     };

@@ -10,15 +10,9 @@ use itasc::pose::{Pose, Twist};
 use nalgebra::{DVector, Vector3};
 use serde::{Deserialize, Serialize};
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Gravity {
-    /// Gravity switched off for the arm links, as in PR2's own Gazebo model (the real arm is
-    /// held up by a spring counterbalance the URDF does not model).
-    Off,
-    /// Gravity on, cancelled by an exact `g(qr)` feed-forward in the joint controller.
-    Compensated,
-}
+/// Gravity on the links: off (the PR2's spring counterbalance) or compensated by the joint
+/// controller's exact `g(qr)` feed-forward (the profile's `gravity`).
+pub use itasc::profile::Gravity;
 
 /// Joint controller and simulation settings of one arm.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -147,6 +141,8 @@ pub struct ArmSim {
     cfg: ArmConfig,
     kq: DVector<f64>,
     kd: DVector<f64>,
+    /// Any D gain: the D term is integrated implicitly ([`Dynamics::forward_damped_into`]).
+    implicit_d: bool,
     damping: DVector<f64>,
     effort: DVector<f64>,
     pub world: World,
@@ -197,6 +193,7 @@ impl ArmSim {
             dynamics,
             kq: DVector::from_vec(cfg.kq.clone()),
             kd: DVector::from_vec(cfg.kd.clone()),
+            implicit_d: cfg.kd.iter().any(|d| *d != 0.0),
             damping,
             effort: model.effort_limits(),
             steps_per_sample: (cfg.physics_hz / cfg.interface_hz).round() as u64,
@@ -365,7 +362,15 @@ impl ArmSim {
             let w = self.last_wrench.total();
             tau.gemv_tr(1.0, &self.ws.jac, &w, 1.0);
         }
-        if self.dynamics.forward_into(&mut self.ws, &self.qd, &tau, &mut self.qdd) {
+        // a PD joint controller's D term implicitly: a real servo runs it at its own, faster
+        // rate, and explicit Euler at 1 kHz rings on a light wrist (the Panda's joint 7:
+        // Kd dt / M ≈ 7); without a D term (the PR2) the step is as it always was
+        let ok = if self.implicit_d {
+            self.dynamics.forward_damped_into(&mut self.ws, &self.qd, &tau, &self.kd, dt, &mut self.qdd)
+        } else {
+            self.dynamics.forward_into(&mut self.ws, &self.qd, &tau, &mut self.qdd)
+        };
+        if ok {
             self.qd.axpy(dt, &self.qdd, 1.0);
             self.q.axpy(dt, &self.qd, 1.0);
         } else {

@@ -84,7 +84,12 @@ pub struct HandSpec {
 pub struct ArmProcessConfig {
     pub session: String,
     pub side: Side,
+    /// The arm's robot profile: a shipped name or a profile file (default: the PR2 arm of `side`).
+    #[serde(default)]
+    pub robot: Option<String>,
     pub q0: Vec<f64>,
+    /// The arm's joint controller and simulation (the planner takes `kq`, `kd` and `gravity`
+    /// from the profile).
     pub arm: ArmConfig,
     /// The operator's hand on this arm (grasping it at its start pose), if any.
     #[serde(default)]
@@ -107,10 +112,29 @@ impl ArmProcessConfig {
 
     /// The simulated arm at its start configuration, in its world.
     pub fn build(&self) -> Result<ArmSim, ArmError> {
-        let model = itasc::pr2::try_arm(self.side).map_err(|e| ArmError::Model(e.to_string()))?;
+        let robot = self.robot.clone().unwrap_or_else(|| format!("pr2-{}", self.side.name()));
+        let profile = itasc::profile::Profile::load(&robot).map_err(|e| ArmError::Model(e.to_string()))?;
+        check_interface(&profile, self.arm.interface_hz)?;
+        let model = profile.model;
         let q0 = DVector::from_column_slice(&self.q0);
         let anchor = if q0.len() == model.dof() { model.fk(&q0) } else { itasc::Pose::identity() };
         let hand = self.hand.as_ref().map(|h| Hand::new(h.grasp, h.motion.to_motion(), anchor, h.releases.clone()));
         ArmSim::new(model, self.arm.clone(), q0, World { hand, object: self.object })
     }
+}
+
+/// The rate a run asks of an arm's joint interface must be one the arm takes (the profile's
+/// `interface_hz`). Named as `arm.interface_hz`.
+pub fn check_interface(profile: &itasc::profile::Profile, interface_hz: f64) -> Result<(), ArmError> {
+    if interface_hz > profile.interface_hz {
+        return Err(Invalid::new(
+            "arm.interface_hz",
+            format!(
+                "{interface_hz} Hz is faster than the {} arm's joint interface takes ({} Hz, its profile's interface_hz)",
+                profile.name, profile.interface_hz
+            ),
+        )
+        .into());
+    }
+    Ok(())
 }

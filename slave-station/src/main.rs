@@ -3,7 +3,7 @@
 
 fn main() -> anyhow::Result<()> {
     teleop_zenoh::cli::station_main("slave-station", |cfg| {
-        let model = itasc::pr2::try_arm(cfg.arm.side)?;
+        let model = cfg.arm.profile()?.model;
         Ok(station::roles::slave(model, &cfg.arm, &cfg.kq, &cfg.loops, cfg.solver.to_core(), cfg.fixture))
     })
 }

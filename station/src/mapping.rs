@@ -74,13 +74,14 @@ impl Mapping {
         .into();
         for c in out.model.iter_mut() {
             let n = Vector3::from(c.n);
-            // a stiffness k along n: F = k s δx_m, so k s at the master
-            (c.n, c.d, c.k) = match own {
+            // a stiffness k along n keeps its number: position-position with a scale renders
+            // f_s = s f_m, and the slave's contact f_s = k δx_s = k s δx_m, so f_m = k δx_m
+            (c.n, c.d) = match own {
                 // x_s = R s x_m + t: n · x_s = d  ⇔  (Rᵀ n) · x_m = (d − n · t) / s
-                Role::Master => ((r.inverse() * n).into(), (c.d - n.dot(t)) / s, c.k * s),
+                Role::Master => ((r.inverse() * n).into(), (c.d - n.dot(t)) / s),
                 Role::Slave => {
                     let ns = r * n;
-                    (ns.into(), c.d * s + ns.dot(t), c.k / s)
+                    (ns.into(), c.d * s + ns.dot(t))
                 }
             };
         }
@@ -197,6 +198,22 @@ mod tests {
         for (a, b) in back.p.iter().chain(&back.v).chain(&back.quat).zip(m.p.iter().chain(&m.v).chain(&m.quat)) {
             assert!((a - b).abs() < 1e-12);
         }
+    }
+
+    #[test]
+    fn a_plane_maps_with_its_stiffness_unchanged() {
+        // the slave's plane x_s = 0.7 (normal -x), 5000 N/m, seen at a master at scale 0.5
+        let map = Mapping { scale: 0.5, registration: Pose::from_translation(Vector3::new(0.1, 0.0, 0.0)) };
+        let mut m = PoseMsg::at_rest(Role::Slave, 1, 0.0);
+        m.model[0] = protocol::Constraint { kind: Default::default(), n: [-1.0, 0.0, 0.0], d: -0.7, k: 5000.0 };
+        let at_master = map.to_own(Role::Master, &m);
+        let c = at_master.model[0];
+        // the plane at x_m = (0.7 - 0.1) / 0.5 = 1.2
+        assert!((c.d - -1.2).abs() < 1e-12 && c.n == [-1.0, 0.0, 0.0], "{c:?}");
+        // f_s = s f_m and f_s = k δx_s = k s δx_m, so the master renders k itself
+        assert_eq!(c.k, 5000.0);
+        let back = map.to_own(Role::Slave, &at_master).model[0];
+        assert!((back.d - -0.7).abs() < 1e-12 && back.k == 5000.0, "{back:?}");
     }
 
     /// A rotation's angle (through the quaternion: `Rotation3::angle`'s acos is NaN a few ulps

@@ -191,11 +191,11 @@ pub fn start_on(
 
 /// Serve the page on `bind`, its inputs into `sink`; nothing feeds what it shows yet.
 pub fn serve(bind: &str, sc: Scenario, cfg: &TeleopConfig, sink: Sink) -> Result<Console> {
-    let view = |side: itasc::pr2::Side, reg: &station::config::Frame| -> Result<Arc<ArmView>> {
-        Ok(Arc::new(ArmView { model: itasc::pr2::try_arm(side)?, registration: reg.pose() }))
+    let view = |arm: &station::config::StationArm| -> Result<Arc<ArmView>> {
+        Ok(Arc::new(ArmView { model: arm.profile()?.model, registration: arm.registration.pose() }))
     };
-    let m = view(cfg.master.side, &cfg.master.registration)?;
-    let s = view(cfg.slave.side, &cfg.slave.registration)?;
+    let m = view(&cfg.master)?;
+    let s = view(&cfg.slave)?;
     let anchor = {
         let q0 = nalgebra::DVector::from_column_slice(&cfg.master.q0);
         let p = m.model.fk(&q0).p;

@@ -87,6 +87,7 @@ pub fn run(args: &Args) -> Result<()> {
     }
     protocol::keys::check_session(&args.session).map_err(|e| anyhow::anyhow!("--session: {e}"))?;
     anyhow::ensure!(args.duration.is_finite() && args.duration >= 0.0, "--duration {}: must be >= 0", args.duration);
+    arms_of(args)?;
     let shutdown = teleop_zenoh::cli::shutdown_flag(args.die_with_parent)?;
     // timestamps on every sample, as rmw_zenoh's session config has them: the cache of a
     // transient-local topic (an advanced publisher) needs them
@@ -98,12 +99,7 @@ pub fn run(args: &Args) -> Result<()> {
         None => find_epoch(&z, &args.session, Duration::from_secs(30))?,
     };
     let sides = [args.master_arm, args.slave_arm];
-    let arms: Vec<Arm> = [Role::Master, Role::Slave]
-        .iter()
-        .zip(sides)
-        .zip(teleop_ros2::scene::COLORS)
-        .map(|((role, side), color)| Arm::new(role.name(), itasc::pr2::try_arm(side)?, side.urdf(), color))
-        .collect::<Result<_>>()?;
+    let arms = arms_of(args)?;
     let zid = z.zid().to_string();
     let node = Node::new(args.domain, &zid, 0, NODE_NAME);
     let _node_token = z.liveliness().declare_token(node.token()).wait().map_err(|e| anyhow::anyhow!("{e}"))?;
@@ -315,4 +311,21 @@ pub fn run(args: &Args) -> Result<()> {
     }
     eprintln!("teleop-ros2: stopped: {text}");
     Ok(())
+}
+
+/// Each station's arm from its robot profile (`--master-robot`, `--slave-robot`; default: the
+/// PR2 arm of its side). A profile that does not load is named with its flag.
+pub fn arms_of(args: &crate::Args) -> Result<Vec<Arm>> {
+    let given =
+        [(&args.master_robot, args.master_arm, "--master-robot"), (&args.slave_robot, args.slave_arm, "--slave-robot")];
+    [Role::Master, Role::Slave]
+        .iter()
+        .zip(given)
+        .zip(teleop_ros2::scene::COLORS)
+        .map(|((role, (robot, side, flag)), color)| {
+            let name = robot.clone().unwrap_or_else(|| format!("pr2-{}", side.name()));
+            let p = itasc::profile::Profile::load(&name).map_err(|e| anyhow::anyhow!("{flag} {name}: {e}"))?;
+            Arm::new(role.name(), p.model, &p.urdf, color)
+        })
+        .collect()
 }

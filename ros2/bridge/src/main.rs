@@ -31,6 +31,13 @@ pub struct Args {
     pub master_arm: itasc::pr2::Side,
     #[arg(long, default_value = "right")]
     pub slave_arm: itasc::pr2::Side,
+    /// The robot each station drives: a shipped profile (pr2-left, pr2-right, panda) or a
+    /// profile file (docs/robot-profiles.md). It names the joints, `/tf`'s chain and the URDF on
+    /// `/robot_description`. Default: the PR2 arm of the station's side.
+    #[arg(long, value_name = "NAME|FILE")]
+    pub master_robot: Option<String>,
+    #[arg(long, value_name = "NAME|FILE")]
+    pub slave_robot: Option<String>,
     /// The run's epoch (Unix s) to stamp with; absent: read from the session's epoch tokens.
     #[arg(long)]
     pub epoch_unix: Option<f64>,
@@ -78,5 +85,26 @@ mod tests {
         let e = format!("{:#}", bridge::run(&args).unwrap_err());
         assert!(e.contains("--session") && e.contains("a/b"), "{e}");
         assert!(Args::try_parse_from(["teleop-ros2", "--session", "lab", "--domain", "300"]).is_err());
+    }
+
+    #[test]
+    fn an_arm_of_a_robot_profile() {
+        // the default: the PR2 arm of each side, the joints of its model
+        let arms = bridge::arms_of(&Args::parse_from(["teleop-ros2", "--session", "lab"])).unwrap();
+        assert_eq!(arms[0].model.joint_names(), itasc::pr2::arm(itasc::pr2::Side::Left).joint_names());
+        assert_eq!(arms[1].model.joint_names(), itasc::pr2::arm(itasc::pr2::Side::Right).joint_names());
+        // a Panda master: its joints and its own chain in /tf
+        let args = Args::parse_from(["teleop-ros2", "--session", "lab", "--master-robot", "panda"]);
+        let arms = bridge::arms_of(&args).unwrap();
+        let names: Vec<String> = (1..=7).map(|i| format!("panda_joint{i}")).collect();
+        assert_eq!(arms[0].model.joint_names(), names);
+        let m =
+            protocol::JointMeasurement { seq: 1, t: 0.0, qr: vec![0.0; 7], qr_dot: vec![0.0; 7], tau: vec![0.0; 7] };
+        let tf = arms[0].tf(0.0, &m);
+        assert!(tf.transforms.iter().any(|t| t.child_frame_id == "master/panda_link7"), "{:?}", tf.transforms.len());
+        // a robot that is not there is refused with its flag
+        let args = Args::parse_from(["teleop-ros2", "--session", "lab", "--master-robot", "no-such-robot"]);
+        let e = format!("{:#}", bridge::run(&args).unwrap_err());
+        assert!(e.contains("--master-robot no-such-robot"), "{e}");
     }
 }

@@ -61,3 +61,16 @@ fn a_moving_joint_outside_the_joint_vector_is_named() {
     let e = ArmScene::new("master", "<robot", &[], [1.0; 4]).unwrap_err();
     assert!(e.to_string().contains("cannot parse"), "{e}");
 }
+
+#[test]
+fn joints_off_the_chain_are_drawn_locked() {
+    // the Panda's fingers are prismatic and off its chain: fixed at zero, as its model has them
+    let p = itasc::profile::Profile::load("panda").unwrap();
+    let scene = ArmScene::new("master", &p.urdf, &p.model.joint_names(), [0.0; 4]).unwrap();
+    assert!(scene.links().iter().any(|l| l == "master/panda_leftfinger"), "{:?}", scene.links());
+    // a prismatic joint on the chain is still refused
+    let mut names = p.model.joint_names();
+    names.push("panda_finger_joint1".into());
+    let e = ArmScene::new("master", &p.urdf, &names, [0.0; 4]).unwrap_err().to_string();
+    assert!(e.contains("panda_finger_joint1") && e.contains("Prismatic"), "{e}");
+}

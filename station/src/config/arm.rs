@@ -3,6 +3,7 @@
 
 use itasc::pose::Pose;
 use itasc::pr2::Side;
+use itasc::profile::Profile;
 use itasc::Invalid;
 use nalgebra::{Rotation3, Vector3};
 use serde::{Deserialize, Serialize};
@@ -31,15 +32,63 @@ impl Frame {
     }
 }
 
-/// The arm a station drives, its start configuration, and its registration: the pose of the
-/// common teleoperation frame in this arm's base (`torso_lift_link`). Poses exchanged between
-/// the stations are expressed in the teleoperation frame (equations.md §7).
+/// The arm a station drives (`robot`: a shipped profile's name or a profile file), its start
+/// configuration, and its registration: the pose of the common teleoperation frame in this arm's
+/// base. Poses exchanged between the stations are expressed in the teleoperation frame
+/// (equations.md §7). `side` names the arm's keys and processes (`sim-arm-left`); in the paper's
+/// layout the left arm is the master.
+///
+/// `q0` and `registration` default to the profile's rest pose and teleoperation frame, so
+/// `robot = "panda"` alone is a whole arm.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(try_from = "ArmFile", into = "ArmFile")]
 pub struct StationArm {
     pub side: Side,
+    pub robot: String,
     pub q0: Vec<f64>,
     pub registration: Frame,
+}
+
+/// A station's arm as written: the profile's values where `q0` or `registration` is left out.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ArmFile {
+    side: Side,
+    #[serde(default)]
+    robot: Option<String>,
+    #[serde(default)]
+    q0: Option<Vec<f64>>,
+    #[serde(default)]
+    registration: Option<Frame>,
+}
+
+impl TryFrom<ArmFile> for StationArm {
+    type Error = String;
+    fn try_from(f: ArmFile) -> Result<Self, String> {
+        let robot = f.robot.unwrap_or_else(|| default_robot(f.side).into());
+        let (q0, registration) = match (f.q0, f.registration) {
+            (Some(q0), Some(r)) => (q0, r),
+            (q0, r) => {
+                let p = Profile::load(&robot).map_err(|e| format!("robot: {e}"))?;
+                (q0.unwrap_or(p.rest), r.unwrap_or(Frame { xyz: p.teleop_frame.0, rpy: p.teleop_frame.1 }))
+            }
+        };
+        Ok(Self { side: f.side, robot, q0, registration })
+    }
+}
+
+impl From<StationArm> for ArmFile {
+    fn from(a: StationArm) -> Self {
+        Self { side: a.side, robot: Some(a.robot), q0: Some(a.q0), registration: Some(a.registration) }
+    }
+}
+
+/// The shipped profile of the PR2 arm of each side, the default.
+pub fn default_robot(side: Side) -> &'static str {
+    match side {
+        Side::Left => "pr2-left",
+        Side::Right => "pr2-right",
+    }
 }
 
 /// Nominal right-arm configuration: tool at (0.62, -0.188, -0.10) m in `torso_lift_link`,
@@ -47,12 +96,25 @@ pub struct StationArm {
 pub const RIGHT_Q0: [f64; 7] = [0.0, 1.157263, 0.0, -2.135548, std::f64::consts::PI, -0.978285, std::f64::consts::PI];
 
 impl StationArm {
+    /// The arm of a profile, at its rest pose and teleoperation frame.
+    pub fn of(side: Side, p: &Profile, robot: &str) -> Self {
+        let registration = Frame { xyz: p.teleop_frame.0, rpy: p.teleop_frame.1 };
+        Self { side, robot: robot.into(), q0: p.rest.clone(), registration }
+    }
+
+    /// The arm's profile (keys named without the table: `robot`).
+    pub fn profile(&self) -> Result<Profile, Invalid> {
+        Profile::load(&self.robot).map_err(|e| Invalid::new("robot", e.to_string()))
+    }
+
     /// Keys are named without the table (`q0`, `registration.xyz`).
     pub fn validate(&self) -> Result<(), Invalid> {
-        if self.q0.len() != 7 || self.q0.iter().any(|v| !v.is_finite()) {
+        let p = self.profile()?;
+        let n = p.model.dof();
+        if self.q0.len() != n || self.q0.iter().any(|v| !v.is_finite()) {
             return Err(Invalid::new(
                 "q0",
-                format!("must have 7 finite entries (one per PR2 arm joint), got {:?}", self.q0),
+                format!("must have {n} finite entries (one per joint of {}), got {:?}", p.name, self.q0),
             ));
         }
         let r = &self.registration;
@@ -65,16 +127,11 @@ impl StationArm {
         Ok(())
     }
 
-    /// The paper's layout: left arm master, right arm slave, each registered at its own rest pose.
+    /// The paper's layout: left arm master, right arm slave, the PR2 profiles, each registered
+    /// at its own rest pose.
     pub fn paper(side: Side) -> Self {
-        let q0 = match side {
-            Side::Right => RIGHT_Q0.to_vec(),
-            Side::Left => itasc::pr2::mirror(&RIGHT_Q0),
-        };
-        let y = match side {
-            Side::Right => -0.188,
-            Side::Left => 0.188,
-        };
-        Self { side, q0, registration: Frame { xyz: [0.62, y, -0.10], rpy: [0.0; 3] } }
+        let robot = default_robot(side);
+        let p = Profile::load(robot).expect("the shipped PR2 profiles load (tested)");
+        Self::of(side, &p, robot)
     }
 }

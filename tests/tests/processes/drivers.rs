@@ -68,7 +68,8 @@ fn in_memory_and_zenoh_drivers_give_the_same_setpoints() {
         "agree",
         0.0,
         epoch,
-    );
+    )
+    .unwrap();
     let port = free_port().unwrap();
     let args = teleop_zenoh::TransportArgs {
         listen: vec![format!("tcp/127.0.0.1:{port}")],

@@ -69,7 +69,7 @@ fn two_hosts_with_a_router_each_over_mutual_tls_share_one_epoch_and_run_stably()
         .unwrap();
     assert!(st.status.success(), "make-certs.sh: {}", String::from_utf8_lossy(&st.stderr));
     let plan_dir = out.join("plan");
-    plan(Scenario::Teleop, &cfg, &rig, "two-hosts", duration, 0.0).write(Scenario::Teleop, &plan_dir).unwrap();
+    plan(Scenario::Teleop, &cfg, &rig, "two-hosts", duration, 0.0).unwrap().write(Scenario::Teleop, &plan_dir).unwrap();
     let bin = deploy::group::binary("teleop-router").unwrap().parent().unwrap().to_path_buf();
     let site = |ns: &str, which: &str| {
         let mut c = Command::new("ip");

@@ -89,7 +89,7 @@ fn slave_station_takes_poses_rejects_garbage_and_keeps_sessions_apart() {
     let _serial = serial();
     let cfg = TeleopConfig::default();
     let rig = setup::rig::build(Scenario::Teleop, &cfg).unwrap();
-    let p = plan(Scenario::Teleop, &cfg, &rig, "garbage-a", 0.0, teleop_zenoh::unix_now() + 1.0);
+    let p = plan(Scenario::Teleop, &cfg, &rig, "garbage-a", 0.0, teleop_zenoh::unix_now() + 1.0).unwrap();
     let (pa, ps) = (free_port().unwrap(), free_port().unwrap());
     let mut g = ProcessGroup::new(&out_dir("proc-garbage")).unwrap();
     g.spawn("sim-arm-right", "sim-arm", &text(&p.right), pa, &[]).unwrap();
@@ -147,7 +147,7 @@ fn slave_holds_alone_for_60_s_and_reengages_gently() {
     let cfg = TeleopConfig::default();
     let rig = setup::rig::build(Scenario::Teleop, &cfg).unwrap();
     let epoch = teleop_zenoh::unix_now() + 2.0;
-    let p = plan(Scenario::Teleop, &cfg, &rig, "kill-test", 0.0, epoch);
+    let p = plan(Scenario::Teleop, &cfg, &rig, "kill-test", 0.0, epoch).unwrap();
     let ports: Vec<u16> = (0..4).map(|_| free_port().unwrap()).collect();
     let mut g = ProcessGroup::new(&out_dir("proc-kill")).unwrap();
     g.spawn("sim-arm-left", "sim-arm", &text(&p.left), ports[0], &[]).unwrap();

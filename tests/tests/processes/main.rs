@@ -8,6 +8,7 @@ mod features_processes;
 mod fleet;
 mod hosts;
 mod launch;
+mod robots_processes;
 mod ros2;
 mod security;
 mod sweep;

@@ -119,7 +119,7 @@ fn only_the_masters_certificate_may_publish_master_poses() {
     let rig = setup::rig::build(Scenario::Teleop, &config).unwrap();
     let epoch = teleop_zenoh::unix_now() + 3.0;
     let session = "secure";
-    let files = plan(Scenario::Teleop, &config, &rig, session, 14.0, epoch).files(Scenario::Teleop).unwrap();
+    let files = plan(Scenario::Teleop, &config, &rig, session, 14.0, epoch).unwrap().files(Scenario::Teleop).unwrap();
     for (bin, name) in [("sim-arm", "sim-arm-right"), ("slave-station", "slave-station")] {
         let text = &files.iter().find(|(n, _)| n == name).expect("the slave site's files").1;
         let mut a =

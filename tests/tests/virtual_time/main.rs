@@ -10,3 +10,4 @@ mod formulas;
 mod modes;
 mod observer;
 mod recording;
+mod robots;

@@ -1,0 +1,78 @@
+//! Other arms as processes (issue 24): the Panda pair's five scenarios at 500 Hz (two sim-arm,
+//! master-station, slave-station over Zenoh on loopback, in real time; 1 kHz is the ignored
+//! test below), and the Panda master of the PR2 slave. One at a time.
+
+use crate::run;
+use deploy::Scenario;
+use test_support::*;
+
+const PANDA_PAIR: [&str; 2] = ["master.robot=panda", "slave.robot=panda"];
+
+fn panda_processes(sc: Scenario, rate_hz: f64, duration_s: f64) -> Summary {
+    let _serial = crate::serial();
+    let (_, j) = run(sc, &format!("p-panda-{}-{rate_hz}", sc.name()), &PANDA_PAIR, |r| {
+        r.in_process = false;
+        r.duration_s = Some(duration_s);
+        r.rate_hz = Some(rate_hz);
+    });
+    assert_eq!(j.mode, "processes");
+    eprintln!(
+        "panda {} as processes at {rate_hz} Hz: stable {}; loop b clipped on {} master cycles",
+        sc.name(),
+        j.stable,
+        j.loop_b.master_clip_cycles
+    );
+    assert!(j.stable, "panda {} as processes at {rate_hz} Hz: {:?}", sc.name(), j.stability);
+    j
+}
+
+fn panda_five(rate_hz: f64) {
+    panda_processes(Scenario::Backdrive, rate_hz, 10.0);
+    for (sc, d) in [(Scenario::Teleop, 35.0), (Scenario::Fixture, 55.0)] {
+        let j = panda_processes(sc, rate_hz, d);
+        eprintln!("panda {} as processes: teleop error {:.2} mm", sc.name(), fig!(j.metrics.teleop_error_rms_m) * 1e3);
+        assert!(fig!(j.metrics.slave_contact_force_peak_n) > 1.0, "{}: the slave touched the object", sc.name());
+    }
+    let a = panda_processes(Scenario::Admittance, rate_hz, 1.0);
+    within(
+        fig!(a.metrics.measured_admittance_m_per_s_per_n),
+        fig!(a.metrics.predicted_admittance_m_per_s_per_n),
+        0.01,
+        &format!("panda eq. 16, processes at {rate_hz} Hz"),
+    );
+    let s = panda_processes(Scenario::Stiffness, rate_hz, 20.0);
+    within(
+        fig!(s.metrics.measured_stiffness_n_per_m),
+        fig!(s.metrics.predicted_stiffness_n_per_m),
+        0.01,
+        &format!("panda eq. 20, processes at {rate_hz} Hz"),
+    );
+    let k = fig!(s.checks.stiffness_applied_force_n) / fig!(s.checks.stiffness_sim_gap_m);
+    within(k, fig!(s.metrics.predicted_stiffness_n_per_m), 0.01, "panda eq. 20 from the hand's push, processes");
+}
+
+#[test]
+fn the_panda_pair_as_processes_at_500_hz() {
+    panda_five(500.0);
+}
+
+/// The FCI's own rate. Ignored: on two shared cores four 1 kHz processes fall behind when the
+/// host is busy (docs/robot-profiles.md); run by hand with `--ignored`.
+#[test]
+#[ignore]
+fn the_panda_pair_as_processes_at_1_khz() {
+    panda_five(1000.0);
+}
+
+/// The Panda master of the PR2 slave, motion scaled by the reaches, at the PR2's 100 Hz.
+#[test]
+fn the_mixed_pair_as_processes() {
+    let _serial = crate::serial();
+    let (_, j) = run(Scenario::Teleop, "p-mixed", &["master.robot=panda", "teleop.scale=reach"], |r| {
+        r.in_process = false;
+        r.duration_s = Some(10.0);
+    });
+    assert!(j.stable, "the mixed pair as processes: {:?}", j.stability);
+    eprintln!("the mixed pair as processes: teleop error {:.2} mm", fig!(j.metrics.teleop_error_rms_m) * 1e3);
+    assert!(fig!(j.metrics.teleop_error_rms_m) < 0.01);
+}
