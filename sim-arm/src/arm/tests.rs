@@ -145,3 +145,39 @@ fn setpoint_delay_holds_the_old_setpoint() {
     assert!(!arm.set_setpoint(&bad));
     assert!(!arm.set_setpoint(&DVector::zeros(3)));
 }
+
+/// The Panda's PD joint controller at 1 kHz: a 0.05 rad step on the wrist settles without the
+/// step-to-step ring explicit Euler gives its light wrist (`Kd dt / M` ≈ 7 on joint 7), and
+/// the D term damps (the wrist passes its setpoint less than a spring alone would).
+#[test]
+fn a_pd_joint_controller_settles_on_a_light_wrist() {
+    let p = itasc::profile::Profile::load("panda").unwrap();
+    let cfg = ArmConfig {
+        kq: p.kq.clone(),
+        kd: p.kd.clone(),
+        gravity: p.gravity,
+        interface_hz: 1000.0,
+        ..Default::default()
+    };
+    let q0 = DVector::from_column_slice(&p.rest);
+    let mut arm = ArmSim::new(p.model.clone(), cfg, q0.clone(), World::default()).unwrap();
+    let mut set = q0.clone();
+    set[6] += 0.05;
+    arm.set_setpoint(&set);
+    let (mut flips, mut last, mut peak) = (0, 0.0f64, 0.0f64);
+    // over-damped: Kd / Kq = 0.3 s on the wrist, so 2 s is nearly seven time constants
+    for k in 1..=2000 {
+        arm.advance_to(k as f64 * 1e-3);
+        let v = arm.measurement().qr_dot[6];
+        if v * last < 0.0 {
+            flips += 1;
+        }
+        last = v;
+        peak = peak.max(arm.measurement().qr[6] - set[6]);
+    }
+    let m = arm.measurement();
+    assert!((m.qr[6] - set[6]).abs() < 1e-3 && m.qr_dot[6].abs() < 1e-2, "{} {}", m.qr[6] - set[6], m.qr_dot[6]);
+    assert!(flips < 10, "the wrist rings: its velocity changed sign {flips} times in 2 s");
+    assert!(peak < 0.01, "overshoot {peak} rad of a 0.05 rad step");
+    assert_eq!(arm.faults, 0);
+}

@@ -6,7 +6,14 @@ use crate::run;
 use deploy::Scenario;
 use test_support::*;
 
-const PANDA_PAIR: [&str; 2] = ["master.robot=panda", "slave.robot=panda"];
+/// The object 5 cm ahead (`virtual_time::robots`: the Panda master lags the hand under its D term).
+const PANDA_PAIR: [&str; 5] = [
+    "master.robot=panda",
+    "slave.robot=panda",
+    "object.point=[0.05, 0, 0]",
+    "scenario.teleop_contact_s=15",
+    "scenario.fixture_contact_s=15",
+];
 
 fn panda_processes(sc: Scenario, rate_hz: f64, duration_s: f64) -> Summary {
     let _serial = crate::serial();
@@ -28,7 +35,8 @@ fn panda_processes(sc: Scenario, rate_hz: f64, duration_s: f64) -> Summary {
 
 fn panda_five(rate_hz: f64) {
     panda_processes(Scenario::Backdrive, rate_hz, 10.0);
-    for (sc, d) in [(Scenario::Teleop, 35.0), (Scenario::Fixture, 55.0)] {
+    // contact from 15 s, not 30 and 50 (the circles have reached their radius by 3 s)
+    for (sc, d) in [(Scenario::Teleop, 25.0), (Scenario::Fixture, 25.0)] {
         let j = panda_processes(sc, rate_hz, d);
         eprintln!("panda {} as processes: teleop error {:.2} mm", sc.name(), fig!(j.metrics.teleop_error_rms_m) * 1e3);
         assert!(fig!(j.metrics.slave_contact_force_peak_n) > 1.0, "{}: the slave touched the object", sc.name());

@@ -10,7 +10,10 @@ use test_support::*;
 /// The Panda's joint interface at 1 kHz (the FCI's rate; at 100 Hz loop b's rate limit cuts
 /// `𝒦p Ko`, 630 1/s on this arm, to 100: docs/robot-profiles.md).
 const RATE_HZ: f64 = 1000.0;
-const PANDA_PAIR: [&str; 2] = ["master.robot=panda", "slave.robot=panda"];
+/// The object 5 cm ahead, not 8: under its D term (about 300 N·s/m at the tool) the Panda master
+/// lags the operator's hand by up to 3.8 cm, so its circles' edge reaches 8.2 cm and the slave's
+/// 7.1 cm, short of the PR2's object (docs/robot-profiles.md).
+const PANDA_PAIR: [&str; 3] = ["master.robot=panda", "slave.robot=panda", "object.point=[0.05, 0, 0]"];
 const MIXED_PAIR: [&str; 2] = ["master.robot=panda", "teleop.scale=reach"];
 
 fn at(rate: f64, latency_ms: f64) -> impl FnOnce(&mut setup::RunRequest) {
@@ -30,10 +33,17 @@ fn the_panda_runs_the_paper_s_five_scenarios() {
         j
     };
     let b = run_p(Scenario::Backdrive);
-    eprintln!("panda backdrive: sim lag {:.2} mm", b.metrics.master_sim_lag_rms_m * 1e3);
+    eprintln!("panda backdrive: sim lag {:.2} µm", b.metrics.master_sim_lag_rms_m * 1e6);
     for sc in [Scenario::Teleop, Scenario::Fixture] {
         let j = run_p(sc);
-        eprintln!("panda {}: teleop error {:.2} mm", sc.name(), fig!(j.metrics.teleop_error_rms_m) * 1e3);
+        eprintln!(
+            "panda {}: teleop error {:.2} mm; contact {:.2} N peak; force fidelity {:.2} (the controller's) {:.2} (the hand's)",
+            sc.name(),
+            fig!(j.metrics.teleop_error_rms_m) * 1e3,
+            fig!(j.metrics.slave_contact_force_peak_n),
+            fig!(j.metrics.force_fidelity_rel_error),
+            fig!(j.metrics.force_fidelity_hand_rel_error)
+        );
         assert!(fig!(j.metrics.teleop_error_rms_m) < 0.03, "{}", sc.name());
         assert!(fig!(j.metrics.slave_contact_force_peak_n) > 1.0, "{}: the slave touched the object", sc.name());
     }
