@@ -130,4 +130,23 @@ fn each_bad_profile_is_refused_by_its_key() {
     assert!(e.problem.contains("colour"), "an unknown key is named: {e}");
     let e = Profile::load("no-such-robot").unwrap_err();
     assert!(e.key == "file" && e.problem.contains("pr2-left, pr2-right, panda"), "{e}");
+    let bad_frame = format!("{PANDA}\n[teleop_frame]\nxyz = [0.3, nan, 0.5]\n");
+    let e = refused(&bad_frame, None);
+    assert!(e.key == "teleop_frame" && e.problem.contains("finite"), "{e}");
+}
+
+#[test]
+fn the_teleoperation_frame() {
+    // the PR2's: the paper's layout, the rest tool position with the torso's axes
+    let r = Profile::load("pr2-right").unwrap();
+    assert_eq!(r.teleop_frame, ([0.62, -0.188, -0.10], [0.0; 3]));
+    // by default the tool's pose at rest: the Panda's hand points down there
+    let p = Profile::load("panda").unwrap();
+    let (xyz, rpy) = p.teleop_frame;
+    let frame = Pose::new(Vector3::from(xyz), Rotation3::from_euler_angles(rpy[0], rpy[1], rpy[2]));
+    let tool = p.rest_tool();
+    assert!(
+        (frame.p - tool.p).norm() < 1e-15 && (frame.r.matrix() - tool.r.matrix()).norm() < 1e-12,
+        "{frame:?} {tool:?}"
+    );
 }

@@ -136,3 +136,25 @@ pub fn check_clutch(s: &Summary, what: &str, cap_slack: f64) {
     assert!(rejoin <= cap_slack * c.speed_cap_mps, "{what}: re-engagement under the cap");
     assert!(after <= 1.2 * before, "{what}: the teleop error settles back within 2 s");
 }
+
+/// Whether this host wakes a sleeping thread on time for a loop at `rate_hz`: the p99 overshoot
+/// of 1 ms sleeps over 0.5 s, against a quarter of the period. A 500 Hz or 1 kHz processes run
+/// on a host that misses it spends its time `Overloaded` (the stations hold), which says nothing
+/// about the arm under test: such a test skips, naming the figure.
+pub fn host_keeps_up(rate_hz: f64) -> Result<f64, String> {
+    let mut late: Vec<f64> = (0..500)
+        .map(|_| {
+            let t = Instant::now();
+            std::thread::sleep(Duration::from_millis(1));
+            t.elapsed().as_secs_f64() * 1e6 - 1000.0
+        })
+        .collect();
+    late.sort_by(f64::total_cmp);
+    let p99 = late[495];
+    let bound = 0.25e6 / rate_hz;
+    if p99 <= bound {
+        Ok(p99)
+    } else {
+        Err(format!("this host wakes a 1 ms sleep {p99:.0} µs late (p99), above {bound:.0} µs for {rate_hz} Hz"))
+    }
+}

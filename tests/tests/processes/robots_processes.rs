@@ -34,6 +34,16 @@ fn panda_processes(sc: Scenario, rate_hz: f64, duration_s: f64) -> Summary {
 }
 
 fn panda_five(rate_hz: f64) {
+    // the host's wake-up latency, measured before, not the run's own overload counters
+    let _serial = crate::serial();
+    match host_keeps_up(rate_hz) {
+        Ok(p99) => eprintln!("the host wakes a 1 ms sleep {p99:.0} µs late (p99): running at {rate_hz} Hz"),
+        Err(why) => {
+            eprintln!("SKIPPED the Panda pair as processes at {rate_hz} Hz (stable, eq. 16, eq. 20): {why}");
+            return;
+        }
+    }
+    drop(_serial);
     panda_processes(Scenario::Backdrive, rate_hz, 10.0);
     // contact from 15 s, not 30 and 50 (the circles have reached their radius by 3 s)
     for (sc, d) in [(Scenario::Teleop, 25.0), (Scenario::Fixture, 25.0)] {
