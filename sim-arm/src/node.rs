@@ -40,7 +40,9 @@ pub struct ArmReport {
 /// the operator's hand holds the arm, 0 while it has let go (`Hand::releases`; 1 with no hand).
 /// `hand_work`, `contact_work`: the work the hand's and the object's wrenches did on the tool
 /// since the start (J; force and moment, at the physics rate): the ports' ground truth.
-pub const COLUMNS: [&str; 21] = [
+/// `driven`: 1 once the arm has taken a setpoint from its station (before, it holds its start:
+/// a processes run's first rows, which the verdict's energy does not start from).
+pub const COLUMNS: [&str; 22] = [
     "t",
     "hand_x",
     "hand_y",
@@ -62,6 +64,7 @@ pub const COLUMNS: [&str; 21] = [
     "grasp",
     "hand_work",
     "contact_work",
+    "driven",
 ];
 
 #[derive(Debug, Clone)]
@@ -146,7 +149,7 @@ impl ArmNode {
     }
 
     /// The trace row for the newest sample ([`COLUMNS`]).
-    pub fn row(&mut self) -> [f64; 21] {
+    pub fn row(&mut self) -> [f64; 22] {
         let w = self.sim.world_wrench();
         let (h, c) = (w.hand, w.contact);
         let (pose, twist, kinetic) = self.sim.tool_and_energy();
@@ -186,6 +189,7 @@ impl ArmNode {
             grasp,
             work.0,
             work.1,
+            if self.last_setpoint.is_some() { 1.0 } else { 0.0 },
         ]
     }
 

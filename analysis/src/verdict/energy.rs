@@ -108,10 +108,15 @@ pub(super) fn energy(tr: &Trace, cfg: &TeleopConfig, slave_fresh: &[bool]) -> En
             h_prev = h;
         }
     }
-    // the energy stored at the start (a set-up that starts stretched) is the first reference
-    let mut sum = -stored.first().copied().unwrap_or(0.0);
+    // the reference: the first row where every arm is driven by its station (as processes the
+    // first rows come before the first setpoint, and the set-up's first stretch of the joint
+    // springs is no port's work); the energy stored there (a set-up that starts stretched) is
+    // the first reference
+    let k0 = driven_from(tr);
+    let at = |v: &[f64], k: usize| v.get(k).copied().unwrap_or(0.0);
+    let mut sum = at(&w_op, k0) + at(&w_env, k0) + at(&boundary, k0) - at(&stored, k0);
     let mut top = sum;
-    for k in 1..t.len() {
+    for k in k0 + 1..t.len() {
         e.operator_in_j = w_op[k];
         e.environment_in_j = w_env[k];
         sum = e.operator_in_j + e.environment_in_j + boundary[k] - stored[k];
@@ -129,4 +134,11 @@ pub(super) fn energy(tr: &Trace, cfg: &TeleopConfig, slave_fresh: &[bool]) -> En
         }
     }
     e
+}
+
+/// The first row where every arm of the trace has taken a setpoint from its station (`*_driven`);
+/// 0 for a trace without the columns.
+pub(super) fn driven_from(tr: &Trace) -> usize {
+    let cols: Vec<Vec<f64>> = ["m_driven", "s_driven"].iter().filter(|c| tr.has(c)).map(|c| tr.col(c)).collect();
+    (0..tr.len()).find(|k| cols.iter().all(|c| c[*k] > 0.0)).unwrap_or(0)
 }

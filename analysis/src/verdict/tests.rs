@@ -334,3 +334,22 @@ fn a_restarted_slave_in_a_frame_taken_anew_is_not_an_oscillation() {
     let s = verdict(&rebased(&tr, 20.0, by));
     assert!(s.oscillation_max_m > Stability::MAX_OSCILLATION_M, "{s:#?}");
 }
+
+#[test]
+fn the_energy_starts_where_the_arms_are_driven() {
+    // as processes: the arms' first rows come before their stations' first setpoint; then the
+    // set-up's first setpoint stretches the master's joint springs by 1 J at 0.5 s, which the
+    // springs give back to the arm as it follows (no port did work on either side)
+    let tr = trace(30.0, calm(), |_, _, _| Vector3::zeros());
+    let stored = |t: f64| if t < 0.5 { 0.0 } else { 1.0 * (-(t - 0.5)).exp() };
+    let tr = with_column(&tr, "m_stored", stored);
+    // the control: without the columns, the stretch counts as energy handed back
+    let s = verdict(&tr);
+    assert!(!s.stable() && s.energy.ports_returned_max_j > 0.99, "{s:#?}");
+    let driven = with_column(&with_column(&tr, "m_driven", |t| f64::from(u8::from(t >= 0.5))), "s_driven", |_| 1.0);
+    let s = verdict(&driven);
+    assert!(s.stable() && s.energy.ports_returned_max_j < 1e-9, "{s:#?}");
+    // an arm never driven: the reference stays at the first row
+    let never = with_column(&tr, "m_driven", |_| 0.0);
+    assert!(verdict(&never).energy.ports_returned_max_j > 0.99);
+}
