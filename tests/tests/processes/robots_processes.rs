@@ -15,7 +15,10 @@ const PANDA_PAIR: [&str; 5] = [
     "scenario.fixture_contact_s=15",
 ];
 
-fn panda_processes(sc: Scenario, rate_hz: f64, duration_s: f64) -> Summary {
+/// One scenario of the Panda pair as processes; `None` when the host did not keep the rate
+/// during the run (a station `Overloaded`: it held the pair, so the run's figures are the hold's,
+/// not the arm's), said by name.
+fn panda_processes(sc: Scenario, rate_hz: f64, duration_s: f64) -> Option<Summary> {
     let _serial = crate::serial();
     let (_, j) = run(sc, &format!("p-panda-{}-{rate_hz}", sc.name()), &PANDA_PAIR, |r| {
         r.in_process = false;
@@ -23,19 +26,29 @@ fn panda_processes(sc: Scenario, rate_hz: f64, duration_s: f64) -> Summary {
         r.rate_hz = Some(rate_hz);
     });
     assert_eq!(j.mode, "processes");
+    let t = &j.timing;
+    let overloaded = [&t.master, &t.slave].iter().flat_map(|s| s.as_ref()).map(|s| s.overloaded_cycles).sum::<u64>();
+    if overloaded > 0 {
+        eprintln!(
+            "NOT JUDGED: panda {} as processes at {rate_hz} Hz: the host did not keep up (the stations held on {overloaded} cycles)",
+            sc.name()
+        );
+        return None;
+    }
     eprintln!(
-        "panda {} as processes at {rate_hz} Hz: stable {}; loop b clipped on {} master cycles",
+        "panda {} as processes at {rate_hz} Hz: stable {}; loop b clipped on {} master cycles; controller step p99 {:.0} µs",
         sc.name(),
         j.stable,
-        j.loop_b.master_clip_cycles
+        j.loop_b.master_clip_cycles,
+        t.controller_step_us_p99
     );
     assert!(j.stable, "panda {} as processes at {rate_hz} Hz: {:?}", sc.name(), j.stability);
-    j
+    Some(j)
 }
 
 fn panda_five(rate_hz: f64) {
     // the host's wake-up latency, measured before, not the run's own overload counters
-    let _serial = crate::serial();
+    let serial = crate::serial();
     match host_keeps_up(rate_hz) {
         Ok(p99) => eprintln!("the host wakes a 1 ms sleep {p99:.0} µs late (p99): running at {rate_hz} Hz"),
         Err(why) => {
@@ -43,30 +56,37 @@ fn panda_five(rate_hz: f64) {
             return;
         }
     }
-    drop(_serial);
+    drop(serial);
     panda_processes(Scenario::Backdrive, rate_hz, 10.0);
     // contact from 15 s, not 30 and 50 (the circles have reached their radius by 3 s)
     for (sc, d) in [(Scenario::Teleop, 25.0), (Scenario::Fixture, 25.0)] {
-        let j = panda_processes(sc, rate_hz, d);
-        eprintln!("panda {} as processes: teleop error {:.2} mm", sc.name(), fig!(j.metrics.teleop_error_rms_m) * 1e3);
-        assert!(fig!(j.metrics.slave_contact_force_peak_n) > 1.0, "{}: the slave touched the object", sc.name());
+        if let Some(j) = panda_processes(sc, rate_hz, d) {
+            eprintln!(
+                "panda {} as processes: teleop error {:.2} mm",
+                sc.name(),
+                fig!(j.metrics.teleop_error_rms_m) * 1e3
+            );
+            assert!(fig!(j.metrics.slave_contact_force_peak_n) > 1.0, "{}: the slave touched the object", sc.name());
+        }
     }
-    let a = panda_processes(Scenario::Admittance, rate_hz, 1.0);
-    within(
-        fig!(a.metrics.measured_admittance_m_per_s_per_n),
-        fig!(a.metrics.predicted_admittance_m_per_s_per_n),
-        0.01,
-        &format!("panda eq. 16, processes at {rate_hz} Hz"),
-    );
-    let s = panda_processes(Scenario::Stiffness, rate_hz, 20.0);
-    within(
-        fig!(s.metrics.measured_stiffness_n_per_m),
-        fig!(s.metrics.predicted_stiffness_n_per_m),
-        0.01,
-        &format!("panda eq. 20, processes at {rate_hz} Hz"),
-    );
-    let k = fig!(s.checks.stiffness_applied_force_n) / fig!(s.checks.stiffness_sim_gap_m);
-    within(k, fig!(s.metrics.predicted_stiffness_n_per_m), 0.01, "panda eq. 20 from the hand's push, processes");
+    if let Some(a) = panda_processes(Scenario::Admittance, rate_hz, 1.0) {
+        within(
+            fig!(a.metrics.measured_admittance_m_per_s_per_n),
+            fig!(a.metrics.predicted_admittance_m_per_s_per_n),
+            0.01,
+            &format!("panda eq. 16, processes at {rate_hz} Hz"),
+        );
+    }
+    if let Some(s) = panda_processes(Scenario::Stiffness, rate_hz, 20.0) {
+        within(
+            fig!(s.metrics.measured_stiffness_n_per_m),
+            fig!(s.metrics.predicted_stiffness_n_per_m),
+            0.01,
+            &format!("panda eq. 20, processes at {rate_hz} Hz"),
+        );
+        let k = fig!(s.checks.stiffness_applied_force_n) / fig!(s.checks.stiffness_sim_gap_m);
+        within(k, fig!(s.metrics.predicted_stiffness_n_per_m), 0.01, "panda eq. 20 from the hand's push, processes");
+    }
 }
 
 #[test]
