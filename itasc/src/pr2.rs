@@ -36,6 +36,14 @@ impl Side {
         format!("{}_gripper_tool_frame", self.prefix())
     }
 
+    /// The shipped robot profile of this arm (`itasc::profile`), an arm's default.
+    pub fn profile(self) -> &'static str {
+        match self {
+            Side::Left => "pr2-left",
+            Side::Right => "pr2-right",
+        }
+    }
+
     pub fn urdf(self) -> &'static str {
         match self {
             Side::Left => LEFT_ARM_URDF,

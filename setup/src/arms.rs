@@ -87,10 +87,7 @@ impl Arm {
             sim_arm::ArmError::Invalid(i) => i,
             other => Invalid::new(format!("arm ({which}: {})", profile.name), other.to_string()),
         })?;
-        sim_arm::files::check_interface(&profile, sim.interface_hz).map_err(|e| match e {
-            sim_arm::ArmError::Invalid(i) => i,
-            other => Invalid::new("arm.interface_hz", other.to_string()),
-        })?;
+        sim_arm::files::check_interface(&profile, sim.interface_hz)?;
         Ok(Self { profile, sim })
     }
 }

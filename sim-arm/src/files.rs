@@ -112,7 +112,7 @@ impl ArmProcessConfig {
 
     /// The simulated arm at its start configuration, in its world.
     pub fn build(&self) -> Result<ArmSim, ArmError> {
-        let robot = self.robot.clone().unwrap_or_else(|| format!("pr2-{}", self.side.name()));
+        let robot = self.robot.clone().unwrap_or_else(|| self.side.profile().into());
         let profile = itasc::profile::Profile::load(&robot).map_err(|e| ArmError::Model(e.to_string()))?;
         check_interface(&profile, self.arm.interface_hz)?;
         let model = profile.model;
@@ -125,7 +125,7 @@ impl ArmProcessConfig {
 
 /// The rate a run asks of an arm's joint interface must be one the arm takes (the profile's
 /// `interface_hz`). Named as `arm.interface_hz`.
-pub fn check_interface(profile: &itasc::profile::Profile, interface_hz: f64) -> Result<(), ArmError> {
+pub fn check_interface(profile: &itasc::profile::Profile, interface_hz: f64) -> Result<(), Invalid> {
     if interface_hz > profile.interface_hz {
         return Err(Invalid::new(
             "arm.interface_hz",
@@ -133,8 +133,7 @@ pub fn check_interface(profile: &itasc::profile::Profile, interface_hz: f64) -> 
                 "{interface_hz} Hz is faster than the {} arm's joint interface takes ({} Hz, its profile's interface_hz)",
                 profile.name, profile.interface_hz
             ),
-        )
-        .into());
+        ));
     }
     Ok(())
 }

@@ -323,7 +323,7 @@ pub fn arms_of(args: &crate::Args) -> Result<Vec<Arm>> {
         .zip(given)
         .zip(teleop_ros2::scene::COLORS)
         .map(|((role, (robot, side, flag)), color)| {
-            let name = robot.clone().unwrap_or_else(|| format!("pr2-{}", side.name()));
+            let name = robot.clone().unwrap_or_else(|| side.profile().into());
             let p = itasc::profile::Profile::load(&name).map_err(|e| anyhow::anyhow!("{flag} {name}: {e}"))?;
             Arm::new(role.name(), p.model, &p.urdf, color)
         })

@@ -65,7 +65,7 @@ struct ArmFile {
 impl TryFrom<ArmFile> for StationArm {
     type Error = String;
     fn try_from(f: ArmFile) -> Result<Self, String> {
-        let robot = f.robot.unwrap_or_else(|| default_robot(f.side).into());
+        let robot = f.robot.unwrap_or_else(|| f.side.profile().into());
         let (q0, registration) = match (f.q0, f.registration) {
             (Some(q0), Some(r)) => (q0, r),
             (q0, r) => {
@@ -80,14 +80,6 @@ impl TryFrom<ArmFile> for StationArm {
 impl From<StationArm> for ArmFile {
     fn from(a: StationArm) -> Self {
         Self { side: a.side, robot: Some(a.robot), q0: Some(a.q0), registration: Some(a.registration) }
-    }
-}
-
-/// The shipped profile of the PR2 arm of each side, the default.
-pub fn default_robot(side: Side) -> &'static str {
-    match side {
-        Side::Left => "pr2-left",
-        Side::Right => "pr2-right",
     }
 }
 
@@ -130,7 +122,7 @@ impl StationArm {
     /// The paper's layout: left arm master, right arm slave, the PR2 profiles, each registered
     /// at its own rest pose.
     pub fn paper(side: Side) -> Self {
-        let robot = default_robot(side);
+        let robot = side.profile();
         let p = Profile::load(robot).expect("the shipped PR2 profiles load (tested)");
         Self::of(side, &p, robot)
     }

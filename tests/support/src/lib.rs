@@ -158,3 +158,22 @@ pub fn host_keeps_up(rate_hz: f64) -> Result<f64, String> {
         Err(format!("this host wakes a 1 ms sleep {p99:.0} µs late (p99), above {bound:.0} µs for {rate_hz} Hz"))
     }
 }
+
+/// Eq. 16 in an `admittance` run: the measured admittance within `tol` of 𝒦p.
+pub fn eq16_within(j: &Summary, tol: f64, what: &str) {
+    within(
+        fig!(j.metrics.measured_admittance_m_per_s_per_n),
+        fig!(j.metrics.predicted_admittance_m_per_s_per_n),
+        tol,
+        what,
+    );
+}
+
+/// Eq. 20 in a `stiffness` run, within `tol`, twice: from the master's joint torques, and from
+/// the physical input, the hand's known push over the simulated tools' separation.
+pub fn eq20_within(j: &Summary, tol: f64, what: &str) {
+    let predicted = fig!(j.metrics.predicted_stiffness_n_per_m);
+    within(fig!(j.metrics.measured_stiffness_n_per_m), predicted, tol, what);
+    let k = fig!(j.checks.stiffness_applied_force_n) / fig!(j.checks.stiffness_sim_gap_m);
+    within(k, predicted, tol, &format!("{what}, from the hand's push"));
+}

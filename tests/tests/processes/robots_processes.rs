@@ -70,22 +70,10 @@ fn panda_five(rate_hz: f64) {
         }
     }
     if let Some(a) = panda_processes(Scenario::Admittance, rate_hz, 1.0) {
-        within(
-            fig!(a.metrics.measured_admittance_m_per_s_per_n),
-            fig!(a.metrics.predicted_admittance_m_per_s_per_n),
-            0.01,
-            &format!("panda eq. 16, processes at {rate_hz} Hz"),
-        );
+        eq16_within(&a, 0.01, &format!("panda eq. 16, processes at {rate_hz} Hz"));
     }
     if let Some(s) = panda_processes(Scenario::Stiffness, rate_hz, 20.0) {
-        within(
-            fig!(s.metrics.measured_stiffness_n_per_m),
-            fig!(s.metrics.predicted_stiffness_n_per_m),
-            0.01,
-            &format!("panda eq. 20, processes at {rate_hz} Hz"),
-        );
-        let k = fig!(s.checks.stiffness_applied_force_n) / fig!(s.checks.stiffness_sim_gap_m);
-        within(k, fig!(s.metrics.predicted_stiffness_n_per_m), 0.01, "panda eq. 20 from the hand's push, processes");
+        eq20_within(&s, 0.01, &format!("panda eq. 20, processes at {rate_hz} Hz"));
     }
 }
 

@@ -50,33 +50,16 @@ fn the_panda_runs_the_paper_s_five_scenarios() {
     // eq. 16 against the spring torque Kq (q_set − q) (the D term's share taken out), and the
     // whole PD torque's figure beside it
     let a = run_p(Scenario::Admittance);
-    within(
-        fig!(a.metrics.measured_admittance_m_per_s_per_n),
-        fig!(a.metrics.predicted_admittance_m_per_s_per_n),
-        0.01,
-        "panda eq. 16",
-    );
+    eq16_within(&a, 0.01, "panda eq. 16");
     eprintln!(
         "panda eq. 16 on the whole PD torque: {:.6}; against the hand's impulse: {:.5} m/(s·N)",
         fig!(a.checks.admittance_pd_torque),
         fig!(a.metrics.measured_admittance_hand_m_per_s_per_n)
     );
     let s = run_p(Scenario::Stiffness);
-    within(
-        fig!(s.metrics.measured_stiffness_n_per_m),
-        fig!(s.metrics.predicted_stiffness_n_per_m),
-        0.01,
-        "panda eq. 20",
-    );
+    eq20_within(&s, 0.01, "panda eq. 20");
     let f = fig!(s.checks.stiffness_master_force_n);
     assert!((f - 2.0).abs() < 0.02, "the force from the Panda master's torques is the hand's 2 N: {f}");
-    applied_over_gap(&s, "panda eq. 20 from the hand's push");
-}
-
-/// Eq. 20 from the physical input: the hand's known push over the simulated tools' separation.
-fn applied_over_gap(j: &Summary, what: &str) {
-    let k = fig!(j.checks.stiffness_applied_force_n) / fig!(j.checks.stiffness_sim_gap_m);
-    within(k, fig!(j.metrics.predicted_stiffness_n_per_m), 0.01, what);
 }
 
 /// The Panda master and the PR2 slave against the PR2 pair, at the same rate and delay.
@@ -100,13 +83,7 @@ fn mixed_against_pr2(latency_ms: f64) {
     // in the master's frame (the slave's over the scale)
     let (_, j) = run(Scenario::Stiffness, &format!("mixed-stiffness-{tag}"), &MIXED_PAIR, at(RATE_HZ, latency_ms));
     assert!(j.stable, "mixed stiffness at {tag}: {:?}", j.stability);
-    within(
-        fig!(j.metrics.measured_stiffness_n_per_m),
-        fig!(j.metrics.predicted_stiffness_n_per_m),
-        0.01,
-        &format!("mixed eq. 20 at {tag}"),
-    );
-    applied_over_gap(&j, &format!("mixed eq. 20 at {tag} from the hand's push"));
+    eq20_within(&j, 0.01, &format!("mixed eq. 20 at {tag}"));
     // the slave's contact force (the object's, ground truth) over the master's is the scale
     let cfg = setup::TeleopConfig::load(None, &MIXED_PAIR.map(String::from)).unwrap();
     let ratio = fig!(j.checks.stiffness_slave_contact_force_n) / fig!(j.checks.stiffness_master_force_n);
