@@ -9,8 +9,9 @@
 //! - [`faults`]: what each fault (or clutch window) did; [`soak`]: a soak's windows;
 //!   [`fleet`]: N pairs on one network.
 //! - [`summary`]: summary.json as a typed [`summary::Summary`] (serialised and read back);
-//!   [`sweep`]: a sweep's rows.
+//!   [`sweep`]: a sweep's rows; [`brief`]: the summary a person reads at a glance.
 
+pub mod brief;
 pub mod delay;
 pub mod faults;
 pub mod fleet;

@@ -9,7 +9,7 @@ use setup::stats::RunStats;
 use station::trace::Trace;
 use station::StationReport;
 
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, Default)]
 pub struct Timing {
     pub wall_s: f64,
     pub controller_step_us_p50: f64,
@@ -74,7 +74,7 @@ impl LoopFigures {
     }
 }
 
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, Default)]
 pub struct LoopBReport {
     /// Which wrench estimate drove loop b: "torque" (exact) or "pose" (eq. 17 as printed).
     pub wrench: String,
@@ -122,7 +122,7 @@ impl NetDirection {
     }
 }
 
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, Default)]
 pub struct Network {
     pub master_to_slave: NetDirection,
     pub slave_to_master: NetDirection,

@@ -74,18 +74,52 @@ impl Stability {
     pub const MAX_SEPARATION_M: f64 = 0.05;
 
     pub fn stable(&self) -> bool {
-        self.finite
-            && self.nonfinite_cycles == 0
-            && self.traced_rows > 0
-            && self.max_joint_speed_ratio <= 1.0
-            && self.max_tool_accel_rms_mps2 < Self::MAX_ACCEL_RMS
-            && (self.oscillation_windows > 0 || !self.oscillation_judgeable)
-            && self.oscillation_max_m < Self::MAX_OSCILLATION_M
-            && self.excursion_max_m < Self::MAX_EXCURSION_M
-            && self.separation_max_m < Self::MAX_SEPARATION_M
-            && !self.growing_oscillation
-            && self.energy.ports_returned_max_j < Self::MAX_RETURNED_J
+        self.criteria().iter().all(|c| c.holds)
     }
+
+    /// Every criterion of the verdict with its figure and its bound: the one definition
+    /// [`Stability::stable`] and the run's short summary both read.
+    pub fn criteria(&self) -> Vec<Criterion> {
+        let c = |name, figure: f64, bound: String, holds| {
+            // the numeric bound after the comparison, where there is one (for "how close")
+            let limit = bound.split_whitespace().nth(1).and_then(|b| b.parse::<f64>().ok()).filter(|l| *l > 0.0);
+            Criterion { name, figure, bound, limit, holds }
+        };
+        vec![
+            c("non-finite values", f64::from(u8::from(!self.finite)) + self.nonfinite_cycles as f64, "= 0".into(), self.finite && self.nonfinite_cycles == 0),
+            c("traced rows", self.traced_rows as f64, "> 0".into(), self.traced_rows > 0),
+            c("joint speed / limit", self.max_joint_speed_ratio, "<= 1".into(), self.max_joint_speed_ratio <= 1.0),
+            c("tool accel RMS m/s²", self.max_tool_accel_rms_mps2, format!("< {}", Self::MAX_ACCEL_RMS), self.max_tool_accel_rms_mps2 < Self::MAX_ACCEL_RMS),
+            c(
+                "oscillation windows judged",
+                self.oscillation_windows as f64,
+                "> 0 (a long enough trace)".into(),
+                self.oscillation_windows > 0 || !self.oscillation_judgeable,
+            ),
+            c("oscillation m", self.oscillation_max_m, format!("< {}", Self::MAX_OSCILLATION_M), self.oscillation_max_m < Self::MAX_OSCILLATION_M),
+            c("excursion m", self.excursion_max_m, format!("< {}", Self::MAX_EXCURSION_M), self.excursion_max_m < Self::MAX_EXCURSION_M),
+            c("separation m", self.separation_max_m, format!("< {}", Self::MAX_SEPARATION_M), self.separation_max_m < Self::MAX_SEPARATION_M),
+            c("growing oscillation", f64::from(u8::from(self.growing_oscillation)), "= 0".into(), !self.growing_oscillation),
+            c(
+                "energy handed back J",
+                self.energy.ports_returned_max_j,
+                format!("< {}", Self::MAX_RETURNED_J),
+                self.energy.ports_returned_max_j < Self::MAX_RETURNED_J,
+            ),
+        ]
+    }
+}
+
+/// One criterion of the stability verdict: its figure in this run, its bound, whether it holds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Criterion {
+    pub name: &'static str,
+    pub figure: f64,
+    pub bound: String,
+    /// The bound's number where it is an upper limit (`< 5`, `<= 1`): `figure / limit` says how
+    /// close the run came.
+    pub limit: Option<f64>,
+    pub holds: bool,
 }
 
 fn rms(xs: &[f64]) -> f64 {

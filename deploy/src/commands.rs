@@ -16,6 +16,28 @@ pub fn emit(text: &str) -> Result<()> {
     }
 }
 
+/// The plots a run can write, the one to open first first: the scenario's own figure, the
+/// faults', then the paper's.
+const PLOTS: &[&str] = &[
+    "admittance.png",
+    "stiffness.png",
+    "force_limit.png",
+    "faults.png",
+    "clutch.png",
+    "positions_forces.png",
+    "forces_estimated.png",
+];
+
+/// What `teleop run` and `teleop compose` print at the end: the full summary.json with `json`,
+/// else the short summary ([`analysis::brief`]) naming the folder and the plot to open first.
+pub fn report(summary: &analysis::Summary, dir: &Path, json: bool) -> Result<()> {
+    if json {
+        return emit(&(serde_json::to_string_pretty(summary)? + "\n"));
+    }
+    let plots: Vec<&str> = PLOTS.iter().copied().filter(|p| dir.join(p).exists()).collect();
+    emit(&analysis::brief::brief(summary, &dir.display().to_string(), &plots))
+}
+
 /// A run's folder: `out` if given, else a fresh folder under `runs/` named after `stem` (not
 /// created: a sweep checks every point before it writes anything).
 pub fn folder(out: Option<PathBuf>, stem: &str) -> Result<PathBuf> {

@@ -1,7 +1,8 @@
 //! The shipped profiles' dynamics against pinocchio (PyPI `pin`), an independent rigid-body
 //! library: the mass matrix `M(q)` and the bias forces `C(q, q̇) q̇ + g(q)` at 5 configurations,
 //! within 1e-9 relative. Pinocchio reads the same URDF; the joints off the chain (the Panda's
-//! fingers) are locked at zero, as the arm model merges them. Skips with a message without `pin`.
+//! fingers) are locked at zero, as the arm model merges them. Needs python3 with numpy and pinocchio
+//! (`pip install numpy pin`); skips, naming them, without.
 
 use itasc::dynamics::Dynamics;
 use itasc::profile::Profile;
@@ -39,6 +40,7 @@ print(json.dumps(out))
 "#;
 
 fn compare(name: &str) {
+    test_needs::need!(test_needs::python(&["numpy", "pinocchio"]));
     let p = Profile::load(name).unwrap();
     let n = p.model.dof();
     let dir = std::env::temp_dir().join(format!("itasc-pinocchio-{}-{name}", std::process::id()));
@@ -75,15 +77,8 @@ fn compare(name: &str) {
     std::fs::remove_dir_all(&dir).ok();
     let out = match run {
         Ok(o) if o.status.success() => o.stdout,
-        Ok(o) if String::from_utf8_lossy(&o.stderr).contains("No module named 'pinocchio'") => {
-            eprintln!("SKIPPED: pinocchio is not installed (pip install pin)");
-            return;
-        }
         Ok(o) => panic!("pinocchio failed: {}", String::from_utf8_lossy(&o.stderr)),
-        Err(e) => {
-            eprintln!("SKIPPED: no python3 ({e})");
-            return;
-        }
+        Err(e) => panic!("python3 ran a moment ago and now does not: {e}"),
     };
     let got: Vec<serde_json::Value> = serde_json::from_slice(&out).unwrap();
     let dyns = Dynamics::new(&p.model, Vector3::new(0.0, 0.0, -9.81));

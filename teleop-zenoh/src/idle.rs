@@ -57,12 +57,12 @@ mod tests {
     #[test]
     fn held_while_the_guard_lives() {
         let Some(before) = in_force() else {
-            eprintln!("skipped: /dev/cpu_dma_latency cannot be read here");
+            test_needs::not_judged("/dev/cpu_dma_latency cannot be read here");
             assert!(CpuLatency::hold(0).is_none() || in_force().is_none());
             return;
         };
         let Some(g) = CpuLatency::hold(0) else {
-            eprintln!("skipped: the request is refused here (not root)");
+            test_needs::not_judged("the latency request is refused here (not root)");
             return;
         };
         assert_eq!(in_force(), Some(0));

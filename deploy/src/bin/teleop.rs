@@ -109,6 +109,9 @@ enum Cmd {
         cfg: ConfigArgs,
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
+        /// Print the whole summary.json at the end (default: a short summary).
+        #[arg(long)]
+        json: bool,
     },
     /// Run a scenario over a grid of one-way latencies (× seeds × `--vary` values): one run
     /// per point, each with its folder and summary.json, then sweep.csv, sweep.md and sweep.png.
@@ -250,10 +253,10 @@ fn main() -> Result<()> {
             eprintln!("[teleop] wrote {}", out.dir.display());
         }
         Cmd::Run(args) => {
+            let json = args.json;
             let req = args.request();
             let out = deploy::run(&req)?;
-            emit(&(serde_json::to_string_pretty(&out.summary)? + "\n"))?;
-            eprintln!("[teleop] wrote {}", out.dir.display());
+            commands::report(&out.summary, &out.dir, json)?;
             if out.summary.interrupted {
                 std::process::exit(130);
             }
@@ -288,6 +291,7 @@ fn main() -> Result<()> {
             router,
             cfg,
             out,
+            json,
         } => {
             let mut run = RunRequest::new(scenario);
             run.in_process = false;
@@ -313,8 +317,7 @@ fn main() -> Result<()> {
             };
             let dir = out_dir(out, &format!("compose-{}", scenario.name()))?;
             let summary = deploy::compose::run(&req, &dir)?;
-            emit(&(serde_json::to_string_pretty(&summary)? + "\n"))?;
-            eprintln!("[teleop] wrote {}", dir.display());
+            commands::report(&summary, &dir, json)?;
             if summary.interrupted {
                 std::process::exit(130);
             }

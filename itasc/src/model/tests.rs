@@ -12,7 +12,10 @@ fn shared_pr2(file: &str) -> Option<PathBuf> {
     if p.exists() {
         Some(p)
     } else {
-        eprintln!("SKIPPED: {} is absent (no ../shared beside this clone)", p.display());
+        test_needs::skip(&test_needs::Missing {
+            what: format!("{} (the paper's files, ../shared beside this clone)", p.display()),
+            install: "check the clone out beside ../shared".into(),
+        });
         None
     }
 }

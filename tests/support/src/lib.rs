@@ -4,6 +4,8 @@
 //! virtual-time test binary links none; the processes' binary passes its launcher in
 //! ([`run_by`]).
 
+pub mod wire;
+
 pub use analysis::series::v3;
 pub use analysis::Summary;
 use report::run::RunOutput;

@@ -1,5 +1,5 @@
 //! `teleop console` driven by a real headless browser (`deploy/tests/console_browser.py`:
-//! Debian's chromium and chromium-driver, PyPI selenium; skipped with a message where they are
+//! Debian's chromium and chromium-driver, PyPI selenium; skipped, naming what is
 //! missing, `.ci/run` installs them). The page's inputs are checked against the run's trace,
 //! the arms' ground truth: the master's real tool follows the dragged hand target, the slave's
 //! follows the master, the clutch holds the slave while the target moves on, the release
@@ -8,15 +8,6 @@
 
 use std::process::Command;
 
-fn browser_ready() -> Result<(), String> {
-    for f in ["/usr/bin/chromium", "/usr/bin/chromedriver"] {
-        if !std::path::Path::new(f).exists() {
-            return Err(format!("{f} is missing (apt-get install chromium chromium-driver)"));
-        }
-    }
-    let ok = Command::new("python3").args(["-c", "import selenium"]).output().is_ok_and(|o| o.status.success());
-    ok.then_some(()).ok_or_else(|| "python3 has no selenium (pip install selenium)".to_string())
-}
 
 fn col(tr: &station::trace::Trace, name: &str) -> Vec<f64> {
     tr.col(name)
@@ -24,10 +15,11 @@ fn col(tr: &station::trace::Trace, name: &str) -> Vec<f64> {
 
 #[test]
 fn a_browser_drives_the_master_clutches_and_sets_the_delay_and_passivity() {
-    if let Err(why) = browser_ready() {
-        eprintln!("skipped: {why}");
-        return;
-    }
+    test_needs::need!(
+        test_needs::file("/usr/bin/chromium".as_ref(), "apt-get install chromium"),
+        test_needs::file("/usr/bin/chromedriver".as_ref(), "apt-get install chromium-driver"),
+        test_needs::python(&["selenium"]),
+    );
     let _serial = crate::serial();
     let bind = format!("127.0.0.1:{}", deploy::group::free_port().unwrap());
     let url = format!("http://{bind}/");

@@ -48,7 +48,15 @@ fn two_pairs_on_loopback_run_apart_and_leave_nothing_behind() {
     for file in ["fleet.json", "fleet.md", "fleet.png"] {
         assert!(dir.join(file).exists(), "{file}");
     }
-    let left = std::process::Command::new("pgrep").args(["-f", &out.display().to_string()]).output().unwrap();
-    assert!(left.stdout.is_empty(), "left running: {}", String::from_utf8_lossy(&left.stdout));
+    // every process whose command line names the run's folder (/proc, not pgrep: no procps needed)
+    let needle = out.display().to_string();
+    let left: Vec<String> = std::fs::read_dir("/proc")
+        .unwrap()
+        .flatten()
+        .filter_map(|e| std::fs::read(e.path().join("cmdline")).ok())
+        .map(|c| String::from_utf8_lossy(&c).replace('\0', " "))
+        .filter(|c| c.contains(&needle))
+        .collect();
+    assert!(left.is_empty(), "left running: {left:?}");
     let _ = std::fs::remove_dir_all(&out);
 }

@@ -3,7 +3,7 @@
 //! no epoch, and `deploy/hosts/site.sh` on each host a second apart (a router per site, joined
 //! over mutual TLS with access control; the arm and station clients of their router). The four
 //! processes must agree on one epoch through the routers, run on it, deliver their poses, stay
-//! stable and stop together at its duration. Needs root and `ip`; without them it says SKIPPED.
+//! stable and stop together at its duration. Needs root and `ip` (iproute2); without them it skips, naming them.
 
 use deploy::{Scenario, TeleopConfig};
 use setup::plan::plan;
@@ -29,13 +29,11 @@ fn ip(args: &[&str]) -> bool {
 #[allow(clippy::zombie_processes)]
 #[test]
 fn two_hosts_with_a_router_each_over_mutual_tls_share_one_epoch_and_run_stably() {
+    test_needs::need!(test_needs::netns(), test_needs::program("openssl", &["version"], "openssl"));
     let _serial = crate::serial();
     let id = std::process::id() % 10_000;
     let (a, b) = (format!("tele-a{id}"), format!("tele-b{id}"));
-    if !ip(&["netns", "add", &a]) {
-        eprintln!("SKIPPED: cannot create a network namespace here (needs root and iproute2)");
-        return;
-    }
+    assert!(ip(&["netns", "add", &a]), "ip netns add {a}, after the probe could");
     let _ns = Namespaces(vec![a.clone(), b.clone()]);
     let net = format!("10.231.{}", id % 250);
     let (va, vb) = (format!("va{id}"), format!("vb{id}"));

@@ -264,3 +264,41 @@ fn teleop_clutch_sends_on_the_clutch_key() {
     let out = run("on", "bad/session");
     assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("--session"));
 }
+
+/// The first command's end as a person reads it: at most 15 lines, stable or not and why, the
+/// headline figures, and last the folder with the plot to open first; `--json` prints the
+/// summary.json it wrote, whole.
+#[test]
+fn teleop_run_ends_with_a_short_summary_and_json_on_request() {
+    let teleop = deploy::group::binary("teleop").unwrap();
+    let out = out_dir("brief");
+    let run = |json: bool, dir: &std::path::Path| {
+        let mut c = std::process::Command::new(&teleop);
+        c.args(["run", "teleop", "--in-process", "--duration", "35", "--out"]).arg(dir);
+        if json {
+            c.arg("--json");
+        }
+        let o = c.output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8(o.stdout).unwrap()
+    };
+    let short = run(false, &out.join("short"));
+    eprintln!("{short}");
+    let lines: Vec<&str> = short.lines().collect();
+    assert!(lines.len() <= 15, "{} lines", lines.len());
+    assert!(lines[0].starts_with("teleop (in-process), 35.0 s at 100 Hz") && lines[0].ends_with(": STABLE"), "{}", lines[0]);
+    let last = lines.last().unwrap();
+    let folder = out.join("short").display().to_string();
+    assert_eq!(*last, format!("wrote {folder}: open positions_forces.png first (every figure in summary.json; --json prints it)"));
+    let s: test_support::Summary =
+        serde_json::from_str(&std::fs::read_to_string(out.join("short/summary.json")).unwrap()).unwrap();
+    let te = fig!(s.metrics.teleop_error_rms_m) * 1e3;
+    assert!(short.contains(&format!("teleop error (s.s. − m.s.) RMS {te:.2} mm")), "the figure is summary.json's");
+    let sent = s.network.master_to_slave.sent;
+    assert!(short.contains(&format!("delivered of {sent} sent")), "the poses are summary.json's");
+    let json = run(true, &out.join("json"));
+    let printed: serde_json::Value = serde_json::from_str(&json).expect("--json prints JSON alone");
+    let written: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("json/summary.json")).unwrap()).unwrap();
+    assert_eq!(printed, written, "--json prints the summary.json it wrote");
+}

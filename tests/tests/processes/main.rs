@@ -8,6 +8,7 @@ mod features_processes;
 mod fleet;
 mod hosts;
 mod launch;
+mod protocol_client;
 mod robots_processes;
 mod ros2;
 mod security;

@@ -5,14 +5,10 @@
 //! own deserialiser), joins `/robot_description` late through the publisher's cache, and presses
 //! and releases the clutch with a `std_msgs/Bool`. In the same run a Foxglove WebSocket client
 //! (`ros2/tests/live_client.py`, PyPI websockets) subscribes to the live view and decodes a
-//! message on every channel it advertises. Skipped with a message where python3, zenoh, rosbags
-//! or websockets is missing (`.ci/run` installs them).
+//! message on every channel it advertises. Skipped, naming what is missing, without python3's
+//! zenoh and rosbags (the live view's part without websockets); `.ci/run` installs them.
 
 use std::process::Command;
-
-fn python_has(modules: &str) -> bool {
-    Command::new("python3").args(["-c", &format!("import {modules}")]).output().is_ok_and(|o| o.status.success())
-}
 
 /// `(t, row)` of a process's trace CSV (`#` lines are its header comments).
 fn csv(path: &std::path::Path) -> (Vec<String>, Vec<Vec<f64>>) {
@@ -25,12 +21,8 @@ fn csv(path: &std::path::Path) -> (Vec<String>, Vec<Vec<f64>>) {
 
 #[test]
 fn a_ros2_subscriber_decodes_the_joint_states_and_presses_the_clutch() {
-    if !python_has("zenoh, rosbags.typesys") {
-        eprintln!(
-            "skipped: python3 with eclipse-zenoh and rosbags is needed (pip install eclipse-zenoh==1.10.2 rosbags)"
-        );
-        return;
-    }
+    test_needs::need!(test_needs::python(&["zenoh", "rosbags.typesys"]));
+    let live_view = test_needs::python(&["websockets"]);
     let _serial = crate::serial();
     let port = deploy::group::free_port().unwrap();
     let live = format!("127.0.0.1:{}", deploy::group::free_port().unwrap());
@@ -46,7 +38,7 @@ fn a_ros2_subscriber_decodes_the_joint_states_and_presses_the_clutch() {
     // the processes start 2 s before t = 0; the subscriber waits for the bridge's token
     std::thread::sleep(std::time::Duration::from_secs(3));
     let live_out = std::env::temp_dir().join(format!("teleop-test-{}-live.json", std::process::id()));
-    let viewer = python_has("websockets").then(|| {
+    let viewer = live_view.is_ok().then(|| {
         Command::new("python3")
             .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/../ros2/tests/live_client.py"))
             .arg(format!("ws://{live}"))
@@ -142,7 +134,7 @@ fn a_ros2_subscriber_decodes_the_joint_states_and_presses_the_clutch() {
 
     // the live view: every advertised channel decoded, its schema kept, bad input answered
     let Some(viewer) = viewer else {
-        eprintln!("skipped the live view's check: python3 has no websockets (pip install websockets)");
+        test_needs::skip_part("the live view's check", &live_view.unwrap_err());
         return;
     };
     let o = viewer.wait_with_output().unwrap();

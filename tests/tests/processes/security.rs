@@ -74,6 +74,7 @@ fn motion(tr: &station::trace::Trace, from: f64, to: f64) -> f64 {
 
 #[test]
 fn only_the_masters_certificate_may_publish_master_poses() {
+    test_needs::need!(test_needs::program("openssl", &["version"], "openssl"));
     let _serial = crate::serial();
     let out = out_dir("security");
     let certs: PathBuf = out.join("certs");

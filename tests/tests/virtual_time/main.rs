@@ -9,5 +9,6 @@ mod feed_forward;
 mod formulas;
 mod modes;
 mod observer;
+pub mod protocol_page;
 mod recording;
 mod robots;

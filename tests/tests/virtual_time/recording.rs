@@ -1,36 +1,10 @@
-//! run.mcap read back by an independent reader (the Python `mcap` package from PyPI, installed
-//! here with pip when missing; skipped with a notice where pip cannot install it), its topics
+//! run.mcap read back by an independent reader (the Python `mcap` package from PyPI; that part
+//! skipped, naming it, without it), its topics
 //! as docs/realtime.md lists them, its values against trace.csv, and `teleop replay`'s reader.
 
 use report::recording::{read, TOPICS};
 use setup::Scenario;
-use std::path::Path;
 use std::process::Command;
-
-/// A Python path where `import mcap` works, or `None` (with the reason) when it cannot be had.
-fn python_mcap(dir: &Path) -> Result<Option<String>, String> {
-    let ok = |pp: Option<&str>| {
-        let mut c = Command::new("python3");
-        c.args(["-c", "import mcap.reader"]);
-        if let Some(p) = pp {
-            c.env("PYTHONPATH", p);
-        }
-        c.output().is_ok_and(|o| o.status.success())
-    };
-    if ok(None) {
-        return Ok(None);
-    }
-    let target = dir.join("pymcap");
-    let t = target.to_string_lossy().to_string();
-    let pip = Command::new("python3")
-        .args(["-m", "pip", "install", "--quiet", "--disable-pip-version-check", "--target", &t, "mcap"])
-        .output()
-        .map_err(|e| format!("python3 not runnable: {e}"))?;
-    if !pip.status.success() || !ok(Some(&t)) {
-        return Err(format!("pip could not install mcap: {}", String::from_utf8_lossy(&pip.stderr).trim()));
-    }
-    Ok(Some(t))
-}
 
 const READER: &str = r#"
 import csv, json, sys
@@ -83,19 +57,13 @@ fn run_mcap_opens_in_the_python_reader_and_matches_the_trace() {
     assert!(a.iter().zip(&b).all(|(x, y)| (x - y).abs() <= 5.1e-7), "replay's s_real_y is the trace's to 1e-6");
     let png = report::recording::replay(&mcap, &out.dir.join("replay")).unwrap();
     assert!(std::fs::metadata(png).unwrap().len() > 10_000, "replay plots");
-    let pypath = match python_mcap(&out.dir) {
-        Ok(p) => p,
-        Err(why) => {
-            eprintln!("SKIPPED: the independent reader is not available ({why})");
-            return;
-        }
-    };
+    if let Err(m) = test_needs::python(&["mcap.reader"]) {
+        test_needs::skip_part("the independent reader", &m);
+        return;
+    }
     let want: Vec<(&str, &str)> = TOPICS.iter().map(|(t, s, _)| (*t, *s)).collect();
     let mut c = Command::new("python3");
     c.args(["-c", READER]).arg(&mcap).arg(out.dir.join("trace.csv")).arg(serde_json::to_string(&want).unwrap());
-    if let Some(p) = pypath {
-        c.env("PYTHONPATH", p);
-    }
     let o = c.output().unwrap();
     let (so, se) = (String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
     assert!(o.status.success(), "the Python reader refused run.mcap:\n{so}\n{se}");
@@ -122,12 +90,13 @@ fn the_docs_list_every_topic_and_replay_refuses_what_is_not_a_recording() {
 }
 
 /// The main job's recording for Foxglove (report/tests/check_mcap.py, with PyPI mcap, zstandard
-/// and jsonschema; skipped with a notice without them): every `foxglove.*` message valid against
+/// and jsonschema; skipped, naming them, without them): every `foxglove.*` message valid against
 /// Foxglove's strict schema, zstd chunks, /robot_description a URDF of both arms, /tf every
 /// link in every second; and at most a quarter of the 26.7 MB the uncompressed recording of the
 /// 60 s main job was.
 #[test]
 fn the_main_jobs_recording_is_what_foxglove_draws_in_a_quarter_of_the_size() {
+    test_needs::need!(test_needs::python(&["mcap.reader", "zstandard", "jsonschema"]));
     let (out, _) = test_support::run(Scenario::Teleop, "mcap-foxglove", &[], |_| {});
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/../report/tests/check_mcap.py");
     let o = Command::new("python3")
@@ -139,5 +108,5 @@ fn the_main_jobs_recording_is_what_foxglove_draws_in_a_quarter_of_the_size() {
     let (so, se) = (String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
     eprintln!("{}{}", so.trim(), se.trim());
     assert!(o.status.success(), "check_mcap.py refused run.mcap:\n{so}\n{se}");
-    assert!(so.starts_with("run.mcap ok") || so.starts_with("skipped:"), "{so}");
+    assert!(so.starts_with("run.mcap ok"), "the check ran: {so}");
 }

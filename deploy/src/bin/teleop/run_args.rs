@@ -46,6 +46,10 @@ pub struct RunArgs {
     /// (default 127.0.0.1:8765; no authentication, so loopback unless you say otherwise).
     #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = deploy::processes::LIVE_DEFAULT)]
     pub live: Option<String>,
+    /// Print the whole summary.json at the end (default: a short summary, the folder and the
+    /// plot to open first; summary.json is written either way).
+    #[arg(long)]
+    pub json: bool,
 }
 
 impl RunArgs {
