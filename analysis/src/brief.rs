@@ -122,7 +122,11 @@ mod tests {
 
     /// A stable teleop run's figures (those of the main job, in virtual time).
     fn summary() -> Summary {
-        let mut m = crate::metrics::Metrics { teleop_error_rms_m: Some(0.00342), master_force_peak_n: 4.1, ..Default::default() };
+        let mut m = crate::metrics::Metrics {
+            teleop_error_rms_m: Some(0.00342),
+            master_force_peak_n: 4.1,
+            ..Default::default()
+        };
         m.slave_force_peak_n = Some(3.8);
         let mut st = crate::verdict::Stability {
             finite: true,

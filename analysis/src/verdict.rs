@@ -86,20 +86,50 @@ impl Stability {
             Criterion { name, figure, bound, limit, holds }
         };
         vec![
-            c("non-finite values", f64::from(u8::from(!self.finite)) + self.nonfinite_cycles as f64, "= 0".into(), self.finite && self.nonfinite_cycles == 0),
+            c(
+                "non-finite values",
+                f64::from(u8::from(!self.finite)) + self.nonfinite_cycles as f64,
+                "= 0".into(),
+                self.finite && self.nonfinite_cycles == 0,
+            ),
             c("traced rows", self.traced_rows as f64, "> 0".into(), self.traced_rows > 0),
             c("joint speed / limit", self.max_joint_speed_ratio, "<= 1".into(), self.max_joint_speed_ratio <= 1.0),
-            c("tool accel RMS m/s²", self.max_tool_accel_rms_mps2, format!("< {}", Self::MAX_ACCEL_RMS), self.max_tool_accel_rms_mps2 < Self::MAX_ACCEL_RMS),
+            c(
+                "tool accel RMS m/s²",
+                self.max_tool_accel_rms_mps2,
+                format!("< {}", Self::MAX_ACCEL_RMS),
+                self.max_tool_accel_rms_mps2 < Self::MAX_ACCEL_RMS,
+            ),
             c(
                 "oscillation windows judged",
                 self.oscillation_windows as f64,
                 "> 0 (a long enough trace)".into(),
                 self.oscillation_windows > 0 || !self.oscillation_judgeable,
             ),
-            c("oscillation m", self.oscillation_max_m, format!("< {}", Self::MAX_OSCILLATION_M), self.oscillation_max_m < Self::MAX_OSCILLATION_M),
-            c("excursion m", self.excursion_max_m, format!("< {}", Self::MAX_EXCURSION_M), self.excursion_max_m < Self::MAX_EXCURSION_M),
-            c("separation m", self.separation_max_m, format!("< {}", Self::MAX_SEPARATION_M), self.separation_max_m < Self::MAX_SEPARATION_M),
-            c("growing oscillation", f64::from(u8::from(self.growing_oscillation)), "= 0".into(), !self.growing_oscillation),
+            c(
+                "oscillation m",
+                self.oscillation_max_m,
+                format!("< {}", Self::MAX_OSCILLATION_M),
+                self.oscillation_max_m < Self::MAX_OSCILLATION_M,
+            ),
+            c(
+                "excursion m",
+                self.excursion_max_m,
+                format!("< {}", Self::MAX_EXCURSION_M),
+                self.excursion_max_m < Self::MAX_EXCURSION_M,
+            ),
+            c(
+                "separation m",
+                self.separation_max_m,
+                format!("< {}", Self::MAX_SEPARATION_M),
+                self.separation_max_m < Self::MAX_SEPARATION_M,
+            ),
+            c(
+                "growing oscillation",
+                f64::from(u8::from(self.growing_oscillation)),
+                "= 0".into(),
+                !self.growing_oscillation,
+            ),
             c(
                 "energy handed back J",
                 self.energy.ports_returned_max_j,

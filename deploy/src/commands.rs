@@ -38,6 +38,14 @@ pub fn report(summary: &analysis::Summary, dir: &Path, json: bool) -> Result<()>
     emit(&analysis::brief::brief(summary, &dir.display().to_string(), &plots))
 }
 
+/// What `--set teleop.scale=reach` computed, to tell the user (`None` without it).
+pub fn reach_note(req: &setup::RunRequest) -> Result<Option<String>> {
+    if !req.sets.iter().any(|s| s.replace(' ', "") == "teleop.scale=reach") {
+        return Ok(None);
+    }
+    Ok(Some(req.config()?.reach_note()?))
+}
+
 /// A run's folder: `out` if given, else a fresh folder under `runs/` named after `stem` (not
 /// created: a sweep checks every point before it writes anything).
 pub fn folder(out: Option<PathBuf>, stem: &str) -> Result<PathBuf> {

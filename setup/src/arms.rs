@@ -101,8 +101,53 @@ impl TeleopConfig {
     /// The motion scale that matches the master's workspace to the slave's: the ratio of the
     /// arms' reaches (`--set teleop.scale=reach`).
     pub fn reach_scale(&self) -> Result<f64, Invalid> {
-        let m = self.master.profile().map_err(|e| e.within("master"))?;
-        let s = self.slave.profile().map_err(|e| e.within("slave"))?;
+        let (m, s) = self.profiles()?;
         Ok(Profile::workspace_scale(&m, &s))
+    }
+
+    fn profiles(&self) -> Result<(Profile, Profile), Invalid> {
+        Ok((
+            self.master.profile().map_err(|e| e.within("master"))?,
+            self.slave.profile().map_err(|e| e.within("slave"))?,
+        ))
+    }
+
+    /// What `teleop.scale=reach` computed, in words.
+    pub fn reach_note(&self) -> Result<String, Invalid> {
+        let (m, s) = self.profiles()?;
+        Ok(format!(
+            "teleop.scale=reach: the slave ({}) reaches {:.3} m, the master ({}) {:.3} m: s = {:.4}",
+            s.name,
+            s.reach(),
+            m.name,
+            m.reach(),
+            Profile::workspace_scale(&m, &s)
+        ))
+    }
+
+    /// Motion scaling up (s > 1) is for a master that reaches less than its slave, as far as
+    /// the reaches' ratio: beyond it the master's workspace maps past the slave's reach (the
+    /// PR2 pair at s = 1.5 measured: not stable in contact, docs/features.md). Scaling down is
+    /// not limited here.
+    pub fn check_scale(&self) -> Result<(), Invalid> {
+        let s = self.teleop.scale;
+        if s <= 1.0 {
+            return Ok(());
+        }
+        let (m, sl) = self.profiles()?;
+        let (rm, rs) = (m.reach(), sl.reach());
+        if s * rm > rs * (1.0 + 1e-9) {
+            return Err(Invalid::new(
+                "teleop.scale",
+                format!(
+                    "{s} maps the master's reach ({}, {rm:.3} m) onto {:.3} m, past the slave's ({}, {rs:.3} m): scaling up is allowed to the reaches' ratio, {:.4} for this pair (teleop.scale=reach)",
+                    m.name,
+                    s * rm,
+                    sl.name,
+                    rs / rm
+                ),
+            ));
+        }
+        Ok(())
     }
 }

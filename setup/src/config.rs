@@ -210,6 +210,7 @@ impl TeleopConfig {
         self.scenario.validate()?;
         self.supervision.validate()?;
         self.teleop.validate()?;
+        self.check_scale()?;
         if self.realtime.priority > 99 {
             let p = self.realtime.priority;
             return Err(Invalid::new("realtime.priority", format!("must be 0 (off) or 1..=99, got {p}")).into());

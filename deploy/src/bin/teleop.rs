@@ -255,6 +255,9 @@ fn main() -> Result<()> {
         Cmd::Run(args) => {
             let json = args.json;
             let req = args.request();
+            if let Some(note) = commands::reach_note(&req)? {
+                eprintln!("[teleop] {note}");
+            }
             let out = deploy::run(&req)?;
             commands::report(&out.summary, &out.dir, json)?;
             if out.summary.interrupted {
@@ -374,7 +377,13 @@ fn main() -> Result<()> {
                 println!("{name}");
             }
         }
-        Cmd::Config { cfg } => emit(&TeleopConfig::load(cfg.config.as_deref(), &cfg.sets)?.to_toml())?,
+        Cmd::Config { cfg } => {
+            let c = TeleopConfig::load(cfg.config.as_deref(), &cfg.sets)?;
+            if cfg.sets.iter().any(|s| s.replace(' ', "") == "teleop.scale=reach") {
+                eprintln!("[teleop] {}", c.reach_note()?);
+            }
+            emit(&c.to_toml())?
+        }
         Cmd::Model { urdf, robot, base, tip, arm, q } => {
             let from = match (urdf.as_deref(), robot) {
                 (Some(p), _) => commands::ModelFrom::Urdf(

@@ -119,6 +119,36 @@ fn the_scale_from_the_reaches() {
     assert_eq!(c.teleop.scale, r.reach() / p.reach());
     assert!((c.teleop.scale - 0.919).abs() < 0.01, "{}", c.teleop.scale);
     assert_eq!(TeleopConfig::default().with_set("teleop.scale=reach").unwrap().teleop.scale, 1.0);
+    let note = c.reach_note().unwrap();
+    assert!(note.contains("the slave (pr2-right) reaches") && note.contains("the master (panda)"), "{note}");
+    assert!(note.ends_with(&format!("s = {:.4}", c.teleop.scale)), "{note}");
+}
+
+/// Scaling up: for a master that reaches less (the PR2 master of a Panda slave, 1.0886), up to
+/// the reaches' ratio; past it refused, naming the scale, both reaches and the ratio.
+#[test]
+fn scaling_up_to_the_reaches_ratio_and_no_further() {
+    let c = TeleopConfig::default().with_set("slave.robot=panda").unwrap().with_set("teleop.scale=reach").unwrap();
+    c.validate().unwrap();
+    let (m, s) = (itasc::profile::Profile::load("pr2-left").unwrap(), itasc::profile::Profile::load("panda").unwrap());
+    assert_eq!(c.teleop.scale, s.reach() / m.reach());
+    assert!(c.teleop.scale > 1.05, "{}", c.teleop.scale);
+    let over = c.with_set(&format!("teleop.scale={}", c.teleop.scale * 1.01)).unwrap();
+    let e = over.validate().unwrap_err().to_string();
+    assert!(e.contains("teleop.scale") && e.contains("past the slave's (panda"), "{e}");
+    assert!(e.contains(&format!("{:.4} for this pair", c.teleop.scale)), "{e}");
+    // the PR2 pair: the reaches are equal, so 1 is as far as it goes
+    let e = TeleopConfig::default().with_set("teleop.scale=1.5").unwrap().validate().unwrap_err().to_string();
+    assert!(e.contains("1.5 maps the master's reach (pr2-left") && e.contains("1.0000 for this pair"), "{e}");
+    for bad in ["0", "-1", "nan", "inf"] {
+        let e = TeleopConfig::default().with_set(&format!("teleop.scale={bad}")).map(|c| c.validate());
+        let text = match e {
+            Ok(Err(e)) => e.to_string(),
+            Err(e) => e.to_string(),
+            Ok(Ok(())) => panic!("teleop.scale={bad} accepted"),
+        };
+        assert!(text.contains("teleop.scale"), "{bad}: {text}");
+    }
 }
 
 #[test]

@@ -68,7 +68,8 @@ pub struct TeleopSettings {
     pub drift_tau_s: f64,
     /// Largest margin the passivity controllers may spend, J.
     pub reservoir_j: f64,
-    /// Motion scaling s in (0, 1]: the slave's translation is s times the master's (in the
+    /// Motion scaling s > 0 (above 1 as far as the arms' reaches allow: `setup`'s
+    /// `TeleopConfig::check_scale`): the slave's translation is s times the master's (in the
     /// teleoperation frame, about its origin), and the master's target from the slave 1/s times
     /// the slave's. Rotations are not scaled.
     pub scale: f64,
@@ -96,8 +97,8 @@ impl TeleopSettings {
     pub fn validate(&self) -> Result<(), Invalid> {
         itasc::invalid::positive("teleop.drift_tau_s", self.drift_tau_s)?;
         itasc::invalid::positive("teleop.reservoir_j", self.reservoir_j)?;
-        if !(self.scale > 0.0 && self.scale <= 1.0) {
-            return Err(Invalid::new("teleop.scale", format!("must be in (0, 1], got {}", self.scale)));
+        if !(self.scale.is_finite() && self.scale > 0.0) {
+            return Err(Invalid::new("teleop.scale", format!("must be a number > 0, got {}", self.scale)));
         }
         self.registration.validate()?;
         self.delay.validate()

@@ -219,6 +219,9 @@ mod tests {
         assert_eq!(reached, 1);
         assert_eq!(held.len(), 1, "{held:?}");
         let text = &held[0];
-        assert!(text.starts_with("SKIPPED: tests::need_returns_at_the_first_missing_check_and_logs_it needs w (i;"), "{text}");
+        assert!(
+            text.starts_with("SKIPPED: tests::need_returns_at_the_first_missing_check_and_logs_it needs w (i;"),
+            "{text}"
+        );
     }
 }

@@ -52,4 +52,3 @@ pub fn client_decodes(dir: &Path, payloads: &[(String, Vec<u8>)]) -> Vec<serde_j
     assert!(o.status.success(), "the client written from docs/protocol.md failed:\n{text}");
     serde_json::from_str(&std::fs::read_to_string(&output).unwrap()).unwrap()
 }
-

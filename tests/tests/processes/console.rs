@@ -8,7 +8,6 @@
 
 use std::process::Command;
 
-
 fn col(tr: &station::trace::Trace, name: &str) -> Vec<f64> {
     tr.col(name)
 }

@@ -286,10 +286,17 @@ fn teleop_run_ends_with_a_short_summary_and_json_on_request() {
     eprintln!("{short}");
     let lines: Vec<&str> = short.lines().collect();
     assert!(lines.len() <= 15, "{} lines", lines.len());
-    assert!(lines[0].starts_with("teleop (in-process), 35.0 s at 100 Hz") && lines[0].ends_with(": STABLE"), "{}", lines[0]);
+    assert!(
+        lines[0].starts_with("teleop (in-process), 35.0 s at 100 Hz") && lines[0].ends_with(": STABLE"),
+        "{}",
+        lines[0]
+    );
     let last = lines.last().unwrap();
     let folder = out.join("short").display().to_string();
-    assert_eq!(*last, format!("wrote {folder}: open positions_forces.png first (every figure in summary.json; --json prints it)"));
+    assert_eq!(
+        *last,
+        format!("wrote {folder}: open positions_forces.png first (every figure in summary.json; --json prints it)")
+    );
     let s: test_support::Summary =
         serde_json::from_str(&std::fs::read_to_string(out.join("short/summary.json")).unwrap()).unwrap();
     let te = fig!(s.metrics.teleop_error_rms_m) * 1e3;

@@ -101,9 +101,13 @@ fn a_client_written_from_the_protocol_page_decodes_a_runs_traffic() {
         *seen.entry(d["message"].as_str().unwrap().to_string()).or_default() += 1;
     }
     eprintln!("decoded from the page alone, per message: {seen:?}");
-    for (name, at_least) in
-        [("PoseMsg", 100), ("JointMeasurement", 100), ("JointSetpoint", 100), ("StationStatus", 4), ("StationTelemetry", 50)]
-    {
+    for (name, at_least) in [
+        ("PoseMsg", 100),
+        ("JointMeasurement", 100),
+        ("JointSetpoint", 100),
+        ("StationStatus", 4),
+        ("StationTelemetry", 50),
+    ] {
         assert!(seen.get(name).copied().unwrap_or(0) >= at_least, "{name}: {seen:?}");
     }
     for k in [keys::pose(session, Role::Master), keys::pose(session, Role::Slave), keys::status(session, Role::Slave)] {

@@ -52,7 +52,9 @@ fn panda_five(rate_hz: f64) {
     match host_keeps_up(rate_hz) {
         Ok(p99) => eprintln!("the host wakes a 1 ms sleep {p99:.0} µs late (p99): running at {rate_hz} Hz"),
         Err(why) => {
-            test_needs::not_judged(&format!("the Panda pair as processes at {rate_hz} Hz (stable, eq. 16, eq. 20): {why}"));
+            test_needs::not_judged(&format!(
+                "the Panda pair as processes at {rate_hz} Hz (stable, eq. 16, eq. 20): {why}"
+            ));
             return;
         }
     }

@@ -90,7 +90,10 @@ fn variants() -> Vec<(&'static str, Vec<String>)> {
             .map(name)
             .to_vec(),
         ),
-        ("PassivityMode", [PassivityMode::Off, PassivityMode::Tdpa, PassivityMode::TdpaChannel].map(pm).map(name).to_vec()),
+        (
+            "PassivityMode",
+            [PassivityMode::Off, PassivityMode::Tdpa, PassivityMode::TdpaChannel].map(pm).map(name).to_vec(),
+        ),
         (
             "ConstraintKind",
             [ConstraintKind::None, ConstraintKind::Unilateral, ConstraintKind::Bilateral].map(ck).map(name).to_vec(),
@@ -105,11 +108,17 @@ fn the_protocol_page_has_the_version_every_key_kind_and_variant() {
         doc.contains(&format!("[version: u8 = {PROTOCOL_VERSION}]")),
         "docs/protocol.md's byte layout does not say version {PROTOCOL_VERSION}"
     );
-    assert!(doc.contains(&format!("Protocol version {PROTOCOL_VERSION} (")), "the page's history starts at {PROTOCOL_VERSION}");
+    assert!(
+        doc.contains(&format!("Protocol version {PROTOCOL_VERSION} (")),
+        "the page's history starts at {PROTOCOL_VERSION}"
+    );
     let keys = key_templates();
     assert!(keys.len() >= 15, "read {} key templates from keys.rs: {keys:?}", keys.len());
     for k in &keys {
-        assert!(doc.contains(&format!("`{k}`")), "docs/protocol.md's key table lacks `{k}` (built in protocol/src/keys.rs)");
+        assert!(
+            doc.contains(&format!("`{k}`")),
+            "docs/protocol.md's key table lacks `{k}` (built in protocol/src/keys.rs)"
+        );
     }
     let kinds = kinds();
     assert_eq!(kinds.len(), 10, "{kinds:?}");
@@ -183,18 +192,37 @@ fn samples() -> Vec<(String, Vec<u8>, serde_json::Value)> {
     let s = "lab";
     vec![
         one(keys::pose(s, Role::Slave), pose),
-        one(keys::setpoint(s, "right"), JointSetpoint { seq: 77, t_send: 1.01, t_meas: 1.0, q: vec![0.1, -0.2, 0.3, 0.4, -0.5, 0.6, 0.7] }),
+        one(
+            keys::setpoint(s, "right"),
+            JointSetpoint { seq: 77, t_send: 1.01, t_meas: 1.0, q: vec![0.1, -0.2, 0.3, 0.4, -0.5, 0.6, 0.7] },
+        ),
         one(
             keys::measurement(s, "left"),
-            JointMeasurement { seq: 200, t: 2.0, qr: vec![0.5; 7], qr_dot: vec![-0.1, 0.0, 0.1, 0.2, 0.3, 0.4, 0.5], tau: vec![1.5; 7] },
+            JointMeasurement {
+                seq: 200,
+                t: 2.0,
+                qr: vec![0.5; 7],
+                qr_dot: vec![-0.1, 0.0, 0.1, 0.2, 0.3, 0.4, 0.5],
+                tau: vec![1.5; 7],
+            },
         ),
         one(keys::status(s, Role::Master), status),
         one(keys::clutch(s), ClutchCmd { seq: 2, clutched: true }),
         one(
             keys::telemetry(s, Role::Slave),
-            StationTelemetry { station: Role::Slave, seq: 5, t: 0.5, wrench: [1.0, 2.0, 3.0, 0.1, 0.2, 0.3], observer: true, pose_age_s: 0.012 },
+            StationTelemetry {
+                station: Role::Slave,
+                seq: 5,
+                t: 0.5,
+                wrench: [1.0, 2.0, 3.0, 0.1, 0.2, 0.3],
+                observer: true,
+                pose_age_s: 0.012,
+            },
         ),
-        one(keys::truth(s, "right"), ArmTruth { seq: 6, t: 0.6, hand: [0.0; 6], contact: [-3.0, 0.5, 0.0, 0.0, 0.01, 0.0] }),
+        one(
+            keys::truth(s, "right"),
+            ArmTruth { seq: 6, t: 0.6, hand: [0.0; 6], contact: [-3.0, 0.5, 0.0, 0.0, 0.01, 0.0] },
+        ),
         one(keys::hand(s, "left"), HandTarget { seq: 7, offset: [0.05, -0.01, 0.02] }),
         one(keys::channel(s), ChannelCmd { seq: 8, latency_ms: 200.0, jitter_ms: 20.0, loss: 0.05 }),
         one(keys::passivity(s), PassivityCmd { seq: 9, mode: PassivityMode::Tdpa }),

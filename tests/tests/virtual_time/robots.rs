@@ -1,7 +1,7 @@
 //! Other arms than the PR2 (issue 24, docs/robot-profiles.md), in virtual time: the Franka
 //! Emika Panda as both arms of a pair in the paper's five scenarios, and the heterogeneous pair
 //! (a Panda master, a PR2 slave, motion scaled by the arms' reaches) in `teleop`, `fixture` and
-//! `stiffness`, at 0 and 100 ms of delay. The figures are the simulators' ground truth: the real
+//! `stiffness`, at 0 and 100 ms of delay; and scaled up, the PR2 master of a Panda slave. The figures are the simulators' ground truth: the real
 //! tools, the arms' measured torques, the hand's known push.
 
 use setup::Scenario;
@@ -15,6 +15,8 @@ const RATE_HZ: f64 = 1000.0;
 /// 7.1 cm, short of the PR2's object (docs/robot-profiles.md).
 const PANDA_PAIR: [&str; 3] = ["master.robot=panda", "slave.robot=panda", "object.point=[0.05, 0, 0]"];
 const MIXED_PAIR: [&str; 2] = ["master.robot=panda", "teleop.scale=reach"];
+/// The PR2 master of a Panda slave: scaled up by the reaches' ratio.
+const UP_PAIR: [&str; 2] = ["slave.robot=panda", "teleop.scale=reach"];
 
 fn at(rate: f64, latency_ms: f64) -> impl FnOnce(&mut setup::RunRequest) {
     move |r| {
@@ -99,4 +101,45 @@ fn the_mixed_pair_without_delay() {
 #[test]
 fn the_mixed_pair_at_100_ms() {
     mixed_against_pr2(100.0);
+}
+
+/// Scaling up for a master that reaches less than its slave: the PR2 master of a Panda slave
+/// at `teleop.scale=reach` (1.0886): stable in `teleop`, `fixture` and `stiffness`; eq. 20 in
+/// the master's coordinates; the slave's contact force (the object's, ground truth) over the
+/// master's push is the scale. The teleoperation error is reported against the PR2 pair's, not
+/// bounded (measured 4.8x at 0 ms, docs/features.md).
+fn scaled_up(latency_ms: f64) {
+    let tag = format!("{latency_ms}ms");
+    let cfg = setup::TeleopConfig::load(None, &UP_PAIR.map(String::from)).unwrap();
+    assert!(cfg.teleop.scale > 1.05, "the PR2 master reaches less than the Panda: {}", cfg.teleop.scale);
+    for sc in [Scenario::Teleop, Scenario::Fixture] {
+        let (_, pr2) = run(sc, &format!("pr2-{}-{tag}", sc.name()), &[], at(RATE_HZ, latency_ms));
+        let (_, up) = run(sc, &format!("up-{}-{tag}", sc.name()), &UP_PAIR, at(RATE_HZ, latency_ms));
+        assert!(up.stable, "scaled up {} at {tag}: {:?}", sc.name(), up.stability);
+        let (e_u, e_p) = (fig!(up.metrics.teleop_error_rms_m), fig!(pr2.metrics.teleop_error_rms_m));
+        eprintln!(
+            "scaled up ({:.4}) {} at {tag}: teleop error {:.2} mm against the PR2 pair's {:.2} mm ({:.2}x)",
+            cfg.teleop.scale,
+            sc.name(),
+            e_u * 1e3,
+            e_p * 1e3,
+            e_u / e_p
+        );
+    }
+    let (_, j) = run(Scenario::Stiffness, &format!("up-stiffness-{tag}"), &UP_PAIR, at(RATE_HZ, latency_ms));
+    assert!(j.stable, "scaled up stiffness at {tag}: {:?}", j.stability);
+    eq20_within(&j, 0.01, &format!("scaled up eq. 20 at {tag}"));
+    let ratio = fig!(j.checks.stiffness_slave_contact_force_n) / fig!(j.checks.stiffness_master_force_n);
+    eprintln!("scaled up at {tag}: slave contact over master force {ratio:.4}, scale {:.4}", cfg.teleop.scale);
+    assert!((ratio - cfg.teleop.scale).abs() < 0.01 * cfg.teleop.scale, "{ratio} vs {}", cfg.teleop.scale);
+}
+
+#[test]
+fn scaled_up_for_a_master_that_reaches_less_without_delay() {
+    scaled_up(0.0);
+}
+
+#[test]
+fn scaled_up_for_a_master_that_reaches_less_at_100_ms() {
+    scaled_up(100.0);
 }
