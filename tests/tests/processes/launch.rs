@@ -16,7 +16,8 @@ use zenoh::Wait;
 /// in real time, and the two cores of this machine do not carry two such systems at once.
 use crate::serial;
 
-fn session_to(ports: &[u16]) -> zenoh::Session {
+/// A peer of the test, scouting off, connected to each of `ports` on loopback.
+pub fn session_to(ports: &[u16]) -> zenoh::Session {
     let mut c = zenoh::Config::default();
     c.insert_json5("mode", "\"peer\"").unwrap();
     c.insert_json5("scouting/multicast/enabled", "false").unwrap();

@@ -15,6 +15,9 @@ use std::time::Duration;
 use test_support::out_dir;
 use zenoh::Wait;
 
+/// A sample's key and its bytes, as captured.
+type Payload = (String, Vec<u8>);
+
 fn as_json<M: Message>(b: &[u8]) -> serde_json::Value {
     serde_json::to_value(decode::<M>(b).unwrap_or_else(|e| panic!("{}: {e}", M::NAME))).unwrap()
 }
@@ -38,15 +41,8 @@ fn a_client_written_from_the_protocol_page_decodes_a_runs_traffic() {
     g.spawn("master-station", "master-station", &text(&p.master), ports[1], &ports[..1]).unwrap();
     g.spawn("sim-arm-right", "sim-arm", &text(&p.right), ports[2], &ports[..2]).unwrap();
     g.spawn("slave-station", "slave-station", &text(&p.slave), ports[3], &ports[..3]).unwrap();
-    let mut c = zenoh::Config::default();
-    c.insert_json5("mode", "\"peer\"").unwrap();
-    c.insert_json5("scouting/multicast/enabled", "false").unwrap();
-    c.insert_json5("scouting/gossip/enabled", "false").unwrap();
-    c.insert_json5("listen/endpoints", "[\"tcp/127.0.0.1:0\"]").unwrap();
-    let eps: Vec<String> = ports.iter().map(|p| format!("\"tcp/127.0.0.1:{p}\"")).collect();
-    c.insert_json5("connect/endpoints", &format!("[{}]", eps.join(","))).unwrap();
-    let z = zenoh::open(c).wait().unwrap();
-    let got: Arc<Mutex<Vec<(String, Vec<u8>)>>> = Arc::default();
+    let z = crate::launch::session_to(&ports);
+    let got: Arc<Mutex<Vec<Payload>>> = Arc::default();
     let sink = got.clone();
     let _sub = z
         .declare_subscriber(format!("teleop/{session}/**"))
@@ -63,7 +59,7 @@ fn a_client_written_from_the_protocol_page_decodes_a_runs_traffic() {
     let payloads = std::mem::take(&mut *got.lock().unwrap());
     // every message kind the run carries, capped per key so the client's input stays small
     let mut per_key = std::collections::BTreeMap::<String, usize>::new();
-    let picked: Vec<(String, Vec<u8>)> = payloads
+    let picked: Vec<Payload> = payloads
         .into_iter()
         .filter(|(k, _)| {
             let n = per_key.entry(k.clone()).or_default();

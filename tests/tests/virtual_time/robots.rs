@@ -66,31 +66,47 @@ fn the_panda_runs_the_paper_s_five_scenarios() {
 
 /// The Panda master and the PR2 slave against the PR2 pair, at the same rate and delay.
 fn mixed_against_pr2(latency_ms: f64) {
+    against_pr2("mixed", &MIXED_PAIR, latency_ms, Some(2.0));
+    // eq. 20 in the master's coordinates: the hand's push over the simulated tools' separation
+    // in the master's frame (the slave's over the scale)
+    scaled_stiffness("mixed", &MIXED_PAIR, latency_ms);
+}
+
+/// `teleop` and `fixture` for `pair` against the PR2 pair at the same rate and delay: stable,
+/// and the teleoperation error within `max_ratio` of the PR2 pair's where one is given (else
+/// reported only).
+fn against_pr2(what: &str, pair: &[&str], latency_ms: f64, max_ratio: Option<f64>) {
     let tag = format!("{latency_ms}ms");
     for sc in [Scenario::Teleop, Scenario::Fixture] {
         let (_, pr2) = run(sc, &format!("pr2-{}-{tag}", sc.name()), &[], at(RATE_HZ, latency_ms));
-        let (_, mixed) = run(sc, &format!("mixed-{}-{tag}", sc.name()), &MIXED_PAIR, at(RATE_HZ, latency_ms));
-        assert!(mixed.stable, "mixed {} at {tag}: {:?}", sc.name(), mixed.stability);
-        let (e_m, e_p) = (fig!(mixed.metrics.teleop_error_rms_m), fig!(pr2.metrics.teleop_error_rms_m));
+        let (_, other) = run(sc, &format!("{what}-{}-{tag}", sc.name()), pair, at(RATE_HZ, latency_ms));
+        assert!(other.stable, "{what} {} at {tag}: {:?}", sc.name(), other.stability);
+        let (e_o, e_p) = (fig!(other.metrics.teleop_error_rms_m), fig!(pr2.metrics.teleop_error_rms_m));
         eprintln!(
-            "mixed pair {} at {tag}: teleop error {:.2} mm against the PR2 pair's {:.2} mm ({:.2}x)",
+            "{what} pair {} at {tag}: teleop error {:.2} mm against the PR2 pair's {:.2} mm ({:.2}x)",
             sc.name(),
-            e_m * 1e3,
+            e_o * 1e3,
             e_p * 1e3,
-            e_m / e_p
+            e_o / e_p
         );
-        assert!(e_m <= 2.0 * e_p, "mixed {} at {tag}: within 2x the PR2 pair's", sc.name());
+        if let Some(r) = max_ratio {
+            assert!(e_o <= r * e_p, "{what} {} at {tag}: within {r}x the PR2 pair's", sc.name());
+        }
     }
-    // eq. 20 in the master's coordinates: the hand's push over the simulated tools' separation
-    // in the master's frame (the slave's over the scale)
-    let (_, j) = run(Scenario::Stiffness, &format!("mixed-stiffness-{tag}"), &MIXED_PAIR, at(RATE_HZ, latency_ms));
-    assert!(j.stable, "mixed stiffness at {tag}: {:?}", j.stability);
-    eq20_within(&j, 0.01, &format!("mixed eq. 20 at {tag}"));
-    // the slave's contact force (the object's, ground truth) over the master's is the scale
-    let cfg = setup::TeleopConfig::load(None, &MIXED_PAIR.map(String::from)).unwrap();
+}
+
+/// `stiffness` for a scaled pair: stable, eq. 20 in the master's coordinates to 1 %, and the
+/// slave's contact force (the object's, ground truth) over the master's push the scale to 1 %.
+fn scaled_stiffness(what: &str, pair: &[&str], latency_ms: f64) {
+    let tag = format!("{latency_ms}ms");
+    let (_, j) = run(Scenario::Stiffness, &format!("{what}-stiffness-{tag}"), pair, at(RATE_HZ, latency_ms));
+    assert!(j.stable, "{what} stiffness at {tag}: {:?}", j.stability);
+    eq20_within(&j, 0.01, &format!("{what} eq. 20 at {tag}"));
+    let sets: Vec<String> = pair.iter().map(|s| s.to_string()).collect();
+    let scale = setup::TeleopConfig::load(None, &sets).unwrap().teleop.scale;
     let ratio = fig!(j.checks.stiffness_slave_contact_force_n) / fig!(j.checks.stiffness_master_force_n);
-    eprintln!("mixed pair at {tag}: slave contact over master force {ratio:.4}, scale {:.4}", cfg.teleop.scale);
-    assert!((ratio - cfg.teleop.scale).abs() < 0.01 * cfg.teleop.scale, "{ratio} vs {}", cfg.teleop.scale);
+    eprintln!("{what} pair at {tag}: slave contact over master force {ratio:.4}, scale {scale:.4}");
+    assert!((ratio - scale).abs() < 0.01 * scale, "{ratio} vs {scale}");
 }
 
 #[test]
@@ -109,29 +125,10 @@ fn the_mixed_pair_at_100_ms() {
 /// master's push is the scale. The teleoperation error is reported against the PR2 pair's, not
 /// bounded (measured 4.8x at 0 ms, docs/features.md).
 fn scaled_up(latency_ms: f64) {
-    let tag = format!("{latency_ms}ms");
     let cfg = setup::TeleopConfig::load(None, &UP_PAIR.map(String::from)).unwrap();
     assert!(cfg.teleop.scale > 1.05, "the PR2 master reaches less than the Panda: {}", cfg.teleop.scale);
-    for sc in [Scenario::Teleop, Scenario::Fixture] {
-        let (_, pr2) = run(sc, &format!("pr2-{}-{tag}", sc.name()), &[], at(RATE_HZ, latency_ms));
-        let (_, up) = run(sc, &format!("up-{}-{tag}", sc.name()), &UP_PAIR, at(RATE_HZ, latency_ms));
-        assert!(up.stable, "scaled up {} at {tag}: {:?}", sc.name(), up.stability);
-        let (e_u, e_p) = (fig!(up.metrics.teleop_error_rms_m), fig!(pr2.metrics.teleop_error_rms_m));
-        eprintln!(
-            "scaled up ({:.4}) {} at {tag}: teleop error {:.2} mm against the PR2 pair's {:.2} mm ({:.2}x)",
-            cfg.teleop.scale,
-            sc.name(),
-            e_u * 1e3,
-            e_p * 1e3,
-            e_u / e_p
-        );
-    }
-    let (_, j) = run(Scenario::Stiffness, &format!("up-stiffness-{tag}"), &UP_PAIR, at(RATE_HZ, latency_ms));
-    assert!(j.stable, "scaled up stiffness at {tag}: {:?}", j.stability);
-    eq20_within(&j, 0.01, &format!("scaled up eq. 20 at {tag}"));
-    let ratio = fig!(j.checks.stiffness_slave_contact_force_n) / fig!(j.checks.stiffness_master_force_n);
-    eprintln!("scaled up at {tag}: slave contact over master force {ratio:.4}, scale {:.4}", cfg.teleop.scale);
-    assert!((ratio - cfg.teleop.scale).abs() < 0.01 * cfg.teleop.scale, "{ratio} vs {}", cfg.teleop.scale);
+    against_pr2("scaled up", &UP_PAIR, latency_ms, None);
+    scaled_stiffness("scaled up", &UP_PAIR, latency_ms);
 }
 
 #[test]
