@@ -90,6 +90,25 @@ pub fn brief(s: &Summary, folder: &str, plots: &[&str]) -> String {
             d(&net.slave_to_master)
         );
     }
+    let guarded: Vec<String> = s
+        .arms
+        .iter()
+        .filter(|a| a.setpoints_stale + a.setpoints_limited + a.setpoints_refused + a.watchdog_holds > 0)
+        .map(|a| {
+            format!(
+                "{}: {} stale refused, {} limited, {} malformed, {} watchdog holds",
+                a.arm, a.setpoints_stale, a.setpoints_limited, a.setpoints_refused, a.watchdog_holds
+            )
+        })
+        .collect();
+    if !guarded.is_empty() {
+        let _ = writeln!(
+            o,
+            "arm setpoints of {} received: {}",
+            s.arms.iter().map(|a| a.setpoints_received).sum::<u64>(),
+            guarded.join("; ")
+        );
+    }
     if let Some(f) = s.forces.iter().find(|f| f.station == "master" && f.phase == "free") {
         let _ = writeln!(
             o,
@@ -160,6 +179,7 @@ mod tests {
             forces: vec![],
             delay: Default::default(),
             network: crate::summary::Network { master_to_slave: dir, slave_to_master: dir },
+            arms: vec![],
             physics_faults: 0,
             link: None,
             faults: None,

@@ -122,6 +122,23 @@ impl NetDirection {
     }
 }
 
+/// What an arm's joint interface did with its station's setpoints (`sim_arm::ArmReport`): none
+/// stale or jumping is ever acted on.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct ArmGuard {
+    /// `master` or `slave`: whose arm.
+    pub arm: String,
+    pub setpoints_received: u64,
+    /// Malformed (wrong length, not finite).
+    pub setpoints_refused: u64,
+    /// Computed from a measurement older than `arm.setpoint_max_age_ms`: refused.
+    pub setpoints_stale: u64,
+    /// Stepped beyond the joints' velocity limits over one period: limited.
+    pub setpoints_limited: u64,
+    /// Times the watchdog held the arm (no setpoint taken for `arm.setpoint_timeout_ms`).
+    pub watchdog_holds: u64,
+}
+
 #[derive(Debug, Clone, Serialize, Deserialize, Default)]
 pub struct Network {
     pub master_to_slave: NetDirection,
@@ -153,6 +170,9 @@ pub struct Summary {
     #[serde(default)]
     pub delay: crate::delay::DelayFigures,
     pub network: Network,
+    /// Each arm's refused, stale and limited setpoints and its watchdog's holds.
+    #[serde(default)]
+    pub arms: Vec<ArmGuard>,
     pub physics_faults: u64,
     /// `teleop compose`: the link service's report (settings, per-direction counters, events).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -221,6 +241,19 @@ pub fn summarize(
             master_to_slave: NetDirection::between(&stats.master, slave),
             slave_to_master: NetDirection::between(slave, &stats.master),
         },
+        arms: stats
+            .arms
+            .iter()
+            .zip(["master", "slave"])
+            .map(|(a, arm)| ArmGuard {
+                arm: arm.into(),
+                setpoints_received: a.setpoints_received,
+                setpoints_refused: a.setpoints_refused,
+                setpoints_stale: a.setpoints_stale,
+                setpoints_limited: a.setpoints_limited,
+                watchdog_holds: a.watchdog_holds,
+            })
+            .collect(),
         physics_faults,
         link: None,
         faults: None,

@@ -30,6 +30,8 @@ pub struct ArmSettings {
     pub stop_damping: f64,
     pub setpoint_delay_ms: f64,
     pub setpoint_timeout_ms: f64,
+    pub setpoint_max_age_ms: f64,
+    pub setpoint_step_limit: bool,
 }
 
 /// The keys of `arm` that are absent unless set (`--set` may still set them).
@@ -49,6 +51,8 @@ impl Default for ArmSettings {
             stop_damping: a.stop_damping,
             setpoint_delay_ms: a.setpoint_delay_ms,
             setpoint_timeout_ms: a.setpoint_timeout_ms,
+            setpoint_max_age_ms: a.setpoint_max_age_ms,
+            setpoint_step_limit: a.setpoint_step_limit,
         }
     }
 }
@@ -67,6 +71,8 @@ impl ArmSettings {
             stop_damping: self.stop_damping,
             setpoint_delay_ms: self.setpoint_delay_ms,
             setpoint_timeout_ms: self.setpoint_timeout_ms,
+            setpoint_max_age_ms: self.setpoint_max_age_ms,
+            setpoint_step_limit: self.setpoint_step_limit,
         }
     }
 }

@@ -64,13 +64,19 @@ pub fn plan(
         side: station.side,
         robot: Some(station.robot.clone()),
         q0: station.q0.clone(),
+        setpoint0: None,
         arm: sim.clone(),
         hand,
         object,
         run: run.clone(),
     };
     let object = rig.slave.as_ref().and_then(|(_, a)| a.sim.world.object);
-    let left = arm(&cfg.master, &m.sim, hand, None);
+    let mut left = arm(&cfg.master, &m.sim, hand, None);
+    // the rig's pre-loaded spring (admittance), as the in-process arm has it
+    let s0 = rig.m_arm.sim.setpoint();
+    if s0.as_slice() != cfg.master.q0.as_slice() {
+        left.setpoint0 = Some(s0.as_slice().to_vec());
+    }
     let right = arm(&cfg.slave, &s.sim, None, object);
     Ok(Plan { master, slave, left, right })
 }

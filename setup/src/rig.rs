@@ -192,6 +192,10 @@ pub fn build(scenario: Scenario, cfg: &TeleopConfig) -> Result<Rig, RigError> {
         }
         sim_q0 = q;
     }
+    // the spring pre-loaded toward the simulated robot: its first setpoint is no jump
+    let mut m_arm = m_arm;
+    let preloaded = m_arm.preload(&sim_q0);
+    debug_assert!(preloaded, "the IK's answer has the arm's joints");
     let mut m_arm_cfg = cfg.master.clone();
     m_arm_cfg.q0 = sim_q0.as_slice().to_vec();
     let master: Station =

@@ -39,7 +39,18 @@ pub struct ArmConfig {
     /// the arm where it is, not where the last setpoint (a moving station's, ahead of the arm)
     /// told it to go. 0: off.
     pub setpoint_timeout_ms: f64,
+    /// A setpoint computed from a measurement older than this is refused (ms: the arm's clock
+    /// less the setpoint's `t_meas`); the arm keeps the setpoint in force, and the watchdog holds
+    /// it if no fresh one follows. 0: off. A command is never applied however stale
+    /// (`ArmNode::apply`).
+    pub setpoint_max_age_ms: f64,
+    /// Each setpoint's step from the one in force is limited, per joint, to what the joint's
+    /// velocity limit (the profile's) allows in one interface period.
+    pub setpoint_step_limit: bool,
 }
+
+/// The default bound on a setpoint's age (`arm.setpoint_max_age_ms`).
+pub const SETPOINT_MAX_AGE_MS: f64 = 30.0;
 
 impl Default for ArmConfig {
     fn default() -> Self {
@@ -54,6 +65,8 @@ impl Default for ArmConfig {
             stop_damping: 2.0,
             setpoint_delay_ms: 0.0,
             setpoint_timeout_ms: 50.0,
+            setpoint_max_age_ms: SETPOINT_MAX_AGE_MS,
+            setpoint_step_limit: true,
         }
     }
 }
@@ -108,6 +121,7 @@ impl ArmConfig {
             .into());
         }
         itasc::invalid::non_negative("arm.setpoint_timeout_ms", self.setpoint_timeout_ms)?;
+        itasc::invalid::non_negative("arm.setpoint_max_age_ms", self.setpoint_max_age_ms)?;
         if !(self.setpoint_delay_ms.is_finite() && (0.0..=1000.0).contains(&self.setpoint_delay_ms)) {
             return Err(itasc::Invalid::new(
                 "arm.setpoint_delay_ms",
@@ -246,6 +260,18 @@ impl ArmSim {
         } else {
             self.pending.push_back((self.steps + delay_steps, q_set.clone()));
         }
+        true
+    }
+
+    /// Start with the joint controller's setpoint at `q_set` instead of the joints' position (a
+    /// spring pre-loaded against what holds the arm: the `admittance` set-up, whose simulated
+    /// robot starts away from the arm). False, and nothing changed, for a wrong length or a
+    /// non-finite entry.
+    pub fn preload(&mut self, q_set: &DVector<f64>) -> bool {
+        if q_set.len() != self.q_set.len() || !q_set.iter().all(|v| v.is_finite()) {
+            return false;
+        }
+        self.q_set.copy_from(q_set);
         true
     }
 

@@ -88,6 +88,10 @@ pub struct ArmProcessConfig {
     #[serde(default)]
     pub robot: Option<String>,
     pub q0: Vec<f64>,
+    /// The joint controller's setpoint at start, when it is not `q0` (the `admittance` set-up:
+    /// a spring pre-loaded toward where the station's simulated robot starts).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub setpoint0: Option<Vec<f64>>,
     /// The arm's joint controller and simulation (the planner takes `kq`, `kd` and `gravity`
     /// from the profile).
     pub arm: ArmConfig,
@@ -119,7 +123,15 @@ impl ArmProcessConfig {
         let q0 = DVector::from_column_slice(&self.q0);
         let anchor = if q0.len() == model.dof() { model.fk(&q0) } else { itasc::Pose::identity() };
         let hand = self.hand.as_ref().map(|h| Hand::new(h.grasp, h.motion.to_motion(), anchor, h.releases.clone()));
-        ArmSim::new(model, self.arm.clone(), q0, World { hand, object: self.object })
+        let dof = model.dof();
+        let name = model.name.clone();
+        let mut sim = ArmSim::new(model, self.arm.clone(), q0, World { hand, object: self.object })?;
+        if let Some(s) = &self.setpoint0 {
+            if !sim.preload(&DVector::from_column_slice(s)) {
+                return Err(ArmError::WrongLength { field: "setpoint0", got: s.len(), expected: dof, model: name });
+            }
+        }
+        Ok(sim)
     }
 }
 

@@ -23,6 +23,14 @@ pub struct ArmReport {
     /// Times the setpoint watchdog held the arm where it was (its station went silent).
     #[serde(default)]
     pub watchdog_holds: u64,
+    /// Setpoints refused as stale: computed from a measurement older than
+    /// `arm.setpoint_max_age_ms` (the setpoint in force stays).
+    #[serde(default)]
+    pub setpoints_stale: u64,
+    /// Setpoints whose step from the one in force was limited to the joints' velocity limits
+    /// over one interface period (`arm.setpoint_step_limit`).
+    #[serde(default)]
+    pub setpoints_limited: u64,
     /// Filled in by a real-time driver: the loop's wall-clock timing (zeros in virtual time).
     #[serde(default)]
     pub timing: protocol::LoopTiming,
@@ -40,9 +48,13 @@ pub struct ArmReport {
 /// the operator's hand holds the arm, 0 while it has let go (`Hand::releases`; 1 with no hand).
 /// `hand_work`, `contact_work`: the work the hand's and the object's wrenches did on the tool
 /// since the start (J; force and moment, at the physics rate): the ports' ground truth.
-/// `driven`: 1 once the arm has taken a setpoint from its station (before, it holds its start:
-/// a processes run's first rows, which the verdict's energy does not start from).
-pub const COLUMNS: [&str; 22] = [
+/// `driven`: 1 once the arm has taken a setpoint from its station as sent, not limited (before,
+/// it holds its start, a processes run's first rows, or its step limit takes up a station that
+/// started away from it, the `admittance` set-up: rows the verdict's energy does not start
+/// from).
+/// `sp_stale`, `sp_limited`: the setpoints refused as stale and limited in their step so far
+/// ([`ArmReport::setpoints_stale`], [`ArmReport::setpoints_limited`]).
+pub const COLUMNS: [&str; 24] = [
     "t",
     "hand_x",
     "hand_y",
@@ -65,6 +77,8 @@ pub const COLUMNS: [&str; 22] = [
     "hand_work",
     "contact_work",
     "driven",
+    "sp_stale",
+    "sp_limited",
 ];
 
 #[derive(Debug, Clone)]
@@ -74,17 +88,22 @@ pub struct ArmNode {
     /// When the newest setpoint came (arm time), and whether the watchdog holds the arm.
     last_setpoint_t: Option<f64>,
     held: bool,
+    /// The setpoint last handed to the joint controller (the reference of the step limit;
+    /// `None` after a hold: the controller's own).
+    commanded: Option<DVector<f64>>,
+    /// A setpoint has been taken as sent (`driven`).
+    driven: bool,
     latest: Option<JointMeasurement>,
     report: ArmReport,
 }
 
-/// The refusal of a setpoint the joint controller cannot take.
+/// The refusal of a setpoint: one the joint controller cannot take, or one too old to act on.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("setpoint {seq} refused: {n} entries (the arm has {dof}) or a non-finite entry")]
-pub struct Refused {
-    pub seq: u64,
-    pub n: usize,
-    pub dof: usize,
+pub enum Refused {
+    #[error("setpoint {seq} refused: {n} entries (the arm has {dof}) or a non-finite entry")]
+    Malformed { seq: u64, n: usize, dof: usize },
+    #[error("setpoint {seq} refused as stale: computed from a measurement {age_ms:.1} ms old (arm.setpoint_max_age_ms = {max_ms})")]
+    Stale { seq: u64, age_ms: f64, max_ms: f64 },
 }
 
 impl ArmNode {
@@ -94,6 +113,8 @@ impl ArmNode {
             last_setpoint: None,
             last_setpoint_t: None,
             held: false,
+            commanded: None,
+            driven: false,
             latest: None,
             report: ArmReport::default(),
         }
@@ -104,21 +125,60 @@ impl ArmNode {
         1.0 / self.sim.config().interface_hz
     }
 
-    /// Apply a setpoint from the next physics step (once per sequence number).
+    /// Apply a setpoint from the next physics step (once per sequence number), unless it is
+    /// malformed or stale (refused: the setpoint in force stays, and only an applied one feeds
+    /// the watchdog); its step from the setpoint in force limited to the joints' velocity limits
+    /// over one interface period. Every refusal and every limited step is counted.
     pub fn apply(&mut self, sp: &JointSetpoint) -> Result<(), Refused> {
         if self.last_setpoint == Some(sp.seq) {
             return Ok(());
         }
         self.last_setpoint = Some(sp.seq);
+        self.report.setpoints_received += 1;
+        let dof = self.sim.model.dof();
+        if sp.q.len() != dof || sp.q.iter().any(|v| !v.is_finite()) {
+            self.report.setpoints_refused += 1;
+            return Err(Refused::Malformed { seq: sp.seq, n: sp.q.len(), dof });
+        }
+        let max_ms = self.sim.config().setpoint_max_age_ms;
+        let age_ms = (self.sim.time() - sp.t_meas) * 1e3;
+        if max_ms > 0.0 && age_ms > max_ms {
+            self.report.setpoints_stale += 1;
+            return Err(Refused::Stale { seq: sp.seq, age_ms, max_ms });
+        }
+        let mut q = DVector::from_column_slice(&sp.q);
+        if self.sim.config().setpoint_step_limit && self.limit_step(&mut q) {
+            self.report.setpoints_limited += 1;
+        } else {
+            self.driven = true;
+        }
+        let taken = self.sim.set_setpoint(&q);
+        debug_assert!(taken, "checked above");
+        self.commanded = Some(q);
         self.last_setpoint_t = Some(self.sim.time());
         self.held = false;
-        self.report.setpoints_received += 1;
-        if self.sim.set_setpoint(&DVector::from_column_slice(&sp.q)) {
-            Ok(())
-        } else {
-            self.report.setpoints_refused += 1;
-            Err(Refused { seq: sp.seq, n: sp.q.len(), dof: self.sim.model.dof() })
+        Ok(())
+    }
+
+    /// Limit `q`'s step from the setpoint in force to `velocity · period` per joint (a joint
+    /// without a finite, positive limit is not limited); whether any joint was (beyond
+    /// rounding: a station's simulated robot at its speed limit steps exactly that far).
+    fn limit_step(&self, q: &mut DVector<f64>) -> bool {
+        let period = self.period();
+        let from = self.commanded.as_ref().unwrap_or(self.sim.setpoint());
+        let mut limited = false;
+        for (i, j) in self.sim.model.joints.iter().enumerate() {
+            if !(j.velocity.is_finite() && j.velocity > 0.0) {
+                continue;
+            }
+            let max = j.velocity * period;
+            let step = q[i] - from[i];
+            if step.abs() > max * (1.0 + 1e-9) {
+                q[i] = from[i] + max.copysign(step);
+                limited = true;
+            }
         }
+        limited
     }
 
     /// Run the physics up to `now` (the run's clock). Returns the joint-interface sample taken
@@ -129,6 +189,7 @@ impl ArmNode {
         if let (Some(t), false) = (self.last_setpoint_t, self.held) {
             if timeout > 0.0 && self.sim.time() - t > timeout {
                 self.sim.hold_here();
+                self.commanded = None;
                 self.held = true;
                 self.report.watchdog_holds += 1;
             }
@@ -149,7 +210,7 @@ impl ArmNode {
     }
 
     /// The trace row for the newest sample ([`COLUMNS`]).
-    pub fn row(&mut self) -> [f64; 22] {
+    pub fn row(&mut self) -> [f64; 24] {
         let w = self.sim.world_wrench();
         let (h, c) = (w.hand, w.contact);
         let (pose, twist, kinetic) = self.sim.tool_and_energy();
@@ -189,7 +250,9 @@ impl ArmNode {
             grasp,
             work.0,
             work.1,
-            if self.last_setpoint.is_some() { 1.0 } else { 0.0 },
+            if self.driven { 1.0 } else { 0.0 },
+            self.report.setpoints_stale as f64,
+            self.report.setpoints_limited as f64,
         ]
     }
 
@@ -261,13 +324,103 @@ mod watchdog_tests {
 
     #[test]
     fn a_silent_station_leaves_the_arm_where_it_is() {
-        let (moved, holds) = shoulder_after_silence(crate::ArmConfig::default());
+        // the 0.2 rad in one setpoint, as a station that jumped would send it (the step limit,
+        // tested below, would take it up over ten periods)
+        let jump = crate::ArmConfig { setpoint_step_limit: false, ..Default::default() };
+        let (moved, holds) = shoulder_after_silence(jump.clone());
         assert_eq!(holds, 1);
         assert!(moved > 0.0 && moved < 0.1, "held 50 ms after the last setpoint, short of 0.2 rad: {moved}");
         // with the watchdog off it goes all the way
-        let (moved, holds) =
-            shoulder_after_silence(crate::ArmConfig { setpoint_timeout_ms: 0.0, ..Default::default() });
+        let (moved, holds) = shoulder_after_silence(crate::ArmConfig { setpoint_timeout_ms: 0.0, ..jump });
         assert_eq!(holds, 0);
         assert!((moved - 0.2).abs() < 0.02, "{moved}");
+    }
+}
+
+/// No stale or jumping command reaches the joint controller: a setpoint older than
+/// `arm.setpoint_max_age_ms` is refused (and does not feed the watchdog), a step beyond the
+/// joints' velocity limits over one period is limited; each counted, each with its control.
+#[cfg(test)]
+mod guard_tests {
+    use super::*;
+
+    fn node() -> (ArmNode, Vec<f64>, f64) {
+        let model = itasc::pr2::try_arm(itasc::pr2::Side::Right).unwrap();
+        let v0 = model.joints[0].velocity;
+        let q0 = vec![0.0, 1.157263, 0.0, -2.135548, std::f64::consts::PI, -0.978285, std::f64::consts::PI];
+        let sim =
+            ArmSim::new(model, crate::ArmConfig::default(), DVector::from_vec(q0.clone()), crate::World::default());
+        let mut n = ArmNode::new(sim.unwrap());
+        for k in 0..=100 {
+            n.tick(k as f64 * 0.01);
+        }
+        (n, q0, v0)
+    }
+
+    fn sp(seq: u64, t_meas: f64, q: &[f64]) -> JointSetpoint {
+        JointSetpoint { seq, t_send: t_meas, t_meas, q: q.to_vec() }
+    }
+
+    #[test]
+    fn a_stale_setpoint_is_refused_and_a_fresh_one_taken() {
+        let (mut n, q0, _) = node();
+        let now = n.sim.time();
+        assert!((now - 1.0).abs() < 1e-9, "{now}");
+        let mut q = q0.clone();
+        q[0] += 0.01;
+        let max = n.sim.config().setpoint_max_age_ms;
+        let e = n.apply(&sp(1, now - (max + 1.0) * 1e-3, &q)).unwrap_err();
+        assert!(matches!(e, Refused::Stale { seq: 1, .. }), "{e}");
+        assert!(e.to_string().contains("ms old (arm.setpoint_max_age_ms = 30)"), "{e}");
+        assert_eq!(n.report().setpoints_stale, 1);
+        assert_eq!(n.sim.setpoint()[0], q0[0], "the setpoint in force stays");
+        // the control: the same command, one period old, is taken
+        n.apply(&sp(2, now - 0.01, &q)).unwrap();
+        assert_eq!(n.sim.setpoint()[0], q[0]);
+        assert_eq!((n.report().setpoints_stale, n.report().setpoints_limited), (1, 0));
+    }
+
+    #[test]
+    fn stale_setpoints_do_not_keep_the_watchdog_away() {
+        let (mut n, q0, _) = node();
+        n.apply(&sp(1, 1.0, &q0)).unwrap();
+        // 100 ms of setpoints each computed from the measurement of t = 1 s: all refused
+        for k in 1..=10 {
+            let t = 1.0 + k as f64 * 0.01;
+            let e = n.apply(&sp(1 + k, 1.0 - 0.031, &q0));
+            assert!(matches!(e, Err(Refused::Stale { .. })), "{e:?}");
+            n.tick(t);
+        }
+        assert_eq!(n.report().setpoints_stale, 10);
+        assert_eq!(n.report().watchdog_holds, 1, "held 50 ms after the last setpoint it took");
+    }
+
+    #[test]
+    fn a_jump_is_taken_up_at_the_joints_velocity_limit() {
+        let (mut n, q0, v0) = node();
+        let step = v0 * n.period();
+        let mut far = q0.clone();
+        far[0] += 0.2;
+        n.apply(&sp(1, 1.0, &far)).unwrap();
+        assert!((n.sim.setpoint()[0] - q0[0] - step).abs() < 1e-12, "one period at {v0} rad/s");
+        assert_eq!(n.sim.setpoint()[1], q0[1], "the other joints as asked");
+        assert_eq!(n.report().setpoints_limited, 1);
+        // the same target each period: the setpoint walks there at the limit, then stops limiting
+        let mut k = 1;
+        while n.report().setpoints_limited == k {
+            k += 1;
+            let t = 1.0 + k as f64 * 0.01;
+            n.tick(t);
+            n.apply(&sp(k, t, &far)).unwrap();
+            assert!(k < 100, "never got there");
+        }
+        assert_eq!(n.sim.setpoint()[0], far[0]);
+        assert_eq!(n.report().setpoints_limited, (0.2 / step).floor() as u64, "{step}");
+        // the control: a step within the limit is not limited
+        let before = n.report().setpoints_limited;
+        let mut near = far.clone();
+        near[0] += 0.5 * step;
+        n.apply(&sp(k + 1, n.sim.time(), &near)).unwrap();
+        assert_eq!((n.sim.setpoint()[0], n.report().setpoints_limited), (near[0], before));
     }
 }
