@@ -12,6 +12,8 @@ use std::collections::VecDeque;
 pub struct OverloadMeter {
     share: f64,
     window_s: f64,
+    /// The loop's period, s: a cycle that skipped `n` periods covers `n + 1` of them.
+    period_s: f64,
     recover_s: f64,
     /// (wall time, periods, overruns) per cycle over the window.
     cycles: VecDeque<(f64, u64, u64)>,
@@ -29,6 +31,7 @@ impl OverloadMeter {
         Self {
             share: s.overload_share,
             window_s: s.overload_window_s,
+            period_s: 1.0 / rate_hz,
             recover_s: s.overload_recover_s,
             cycles: VecDeque::with_capacity(n),
             periods: 0,
@@ -54,8 +57,12 @@ impl OverloadMeter {
         }
         let share = self.overruns as f64 / self.periods.max(1) as f64;
         if !self.overloaded {
-            // only over a full window: a start-up's first missed period is not a share
-            let full = self.cycles.front().is_some_and(|c| t - c.0 >= 0.9 * self.window_s);
+            // only over a full window: a start-up's first missed period is not a share. A cycle
+            // covers the periods it skipped: one that came after a freeze longer than the window
+            // fills it alone (it was judged only once the window had refilled: 0.46 s after a
+            // 1.1 s SIGSTOP of the slave station, which had meanwhile pulled its arm engaged)
+            let full =
+                self.cycles.front().is_some_and(|c| t - (c.0 - c.1 as f64 * self.period_s) >= 0.9 * self.window_s);
             if full && share > self.share {
                 self.overloaded = true;
                 self.calm_since = None;
@@ -129,6 +136,29 @@ mod tests {
         }
         let back = back.expect("recovered");
         assert!(back > 2.0 && back < 2.6, "{back}");
+    }
+
+    /// A station frozen (SIGSTOP) and continued: its first cycle after skipped the periods of the
+    /// freeze, longer than the window, and says overloaded at once; the control, a cycle late by
+    /// 20 periods (20 of the window's 520), does not.
+    #[test]
+    fn a_freeze_longer_than_the_window_is_overloaded_on_the_first_cycle_after() {
+        let mut m = meter();
+        let mut t = 0.0;
+        for _ in 0..2000 {
+            t += 1e-3;
+            assert!(!m.cycle(t, 0));
+        }
+        // the control first: 20 periods late, 20 of the window's 520 periods (3.8 % < 5 %)
+        t += 21e-3;
+        assert!(!m.cycle(t, 20), "{}", m.share());
+        for _ in 0..1000 {
+            t += 1e-3;
+            assert!(!m.cycle(t, 0));
+        }
+        // frozen for 1.1 s
+        t += 1.101;
+        assert!(m.cycle(t, 1100), "overloaded on the first cycle after the freeze: {}", m.share());
     }
 
     #[test]

@@ -55,22 +55,13 @@ pub fn run(
         let meas = joints.read();
         inbox.fill(&mut ports);
         let started = Instant::now();
-        let mut inputs = inbox.inputs(meas.as_ref().map(|(m, a)| (m, *a)));
-        inputs.overloaded = overloaded;
-        node.tick_into(now, inputs, &mut tick);
-        if let Some(sp) = &tick.setpoint {
-            // the same cycles as the meter's: a wake without a measurement steps nothing
-            overloaded_cycles += u64::from(overloaded);
-            let us = started.elapsed().as_secs_f64() * 1e6;
-            step_us.record(us);
-            window.step_us.record(us);
-            joints.write(sp).unwrap_or_else(|e| tracing::warn!("{e}"));
-            let seq = meas.as_ref().map_or(0, |(m, _)| m.seq);
-            let skipped = last_seq.map_or(0, |l| seq.saturating_sub(l + 1));
+        // a new measurement is a cycle: the periods it skipped are judged before the node steps
+        // on it, so that the first step after a freeze already holds
+        let new = meas.as_ref().map(|(m, _)| m.seq).filter(|s| last_seq != Some(*s));
+        let skipped = new.map_or(0, |seq| last_seq.map_or(0, |l| seq.saturating_sub(l + 1)));
+        let wall = started_at.elapsed().as_secs_f64();
+        if let Some(seq) = new {
             last_seq = Some(seq);
-            let wall = started_at.elapsed().as_secs_f64();
-            meter.cycle(wall, skipped);
-            window.cycle(wall, skipped, now);
             let was = overloaded;
             overloaded = overload.cycle(wall, skipped);
             if overloaded != was {
@@ -87,6 +78,19 @@ pub fn run(
                     );
                 }
             }
+        }
+        let mut inputs = inbox.inputs(meas.as_ref().map(|(m, a)| (m, *a)));
+        inputs.overloaded = overloaded;
+        node.tick_into(now, inputs, &mut tick);
+        if let Some(sp) = &tick.setpoint {
+            // the same cycles as the meter's: a wake without a measurement steps nothing
+            overloaded_cycles += u64::from(overloaded);
+            let us = started.elapsed().as_secs_f64() * 1e6;
+            step_us.record(us);
+            window.step_us.record(us);
+            joints.write(sp).unwrap_or_else(|e| tracing::warn!("{e}"));
+            meter.cycle(wall, skipped);
+            window.cycle(wall, skipped, now);
             if let Some(stamp) = tick.peer_stamp {
                 // from the peer's publication: a pose is stamped for one period after it
                 pose_age.record((now - (stamp - period)) * 1e6);

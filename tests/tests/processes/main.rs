@@ -6,6 +6,7 @@ mod console_local;
 mod drivers;
 mod features_processes;
 mod fleet;
+mod freeze;
 mod hosts;
 mod launch;
 mod protocol_client;

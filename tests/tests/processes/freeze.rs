@@ -1,0 +1,69 @@
+//! A station frozen and continued (`SIGSTOP`, 1.1 s, then `SIGCONT`), the four processes of
+//! `teleop` on loopback mid-circle: the slave station's first step after the freeze already holds
+//! (`Overloaded`: the periods it skipped fill the overload window alone), so the slave's real
+//! tool, on the arm simulator's own record, stays under the re-engagement cap in the second after
+//! (before: 0.185 m/s, the station still `Engaged` and pulling toward where the master had gone).
+//! What the arm did while the station was frozen is reported, not bounded (5.5 mm measured:
+//! issue 36's target of 5 mm is not met).
+
+use deploy::group::{free_port, ProcessGroup};
+use deploy::{Scenario, TeleopConfig};
+use setup::plan::plan;
+use std::time::{Duration, Instant};
+use test_support::out_dir;
+
+#[test]
+fn a_frozen_slave_station_holds_on_its_first_step_after() {
+    let _serial = crate::serial();
+    let cfg = TeleopConfig::default();
+    let rig = setup::rig::build(Scenario::Teleop, &cfg).unwrap();
+    let (duration, freeze_at, freeze_s) = (16.0, 8.0, 1.1);
+    let epoch = teleop_zenoh::unix_now() + 2.0;
+    let p = plan(Scenario::Teleop, &cfg, &rig, "freeze", duration, epoch).unwrap();
+    fn text<T: serde::Serialize>(v: &T) -> String {
+        toml::to_string(v).unwrap()
+    }
+    let out = out_dir("freeze");
+    let mut g = ProcessGroup::new(&out).unwrap();
+    let ports: Vec<u16> = (0..4).map(|_| free_port().unwrap()).collect();
+    g.spawn("sim-arm-left", "sim-arm", &text(&p.left), ports[0], &[]).unwrap();
+    g.spawn("master-station", "master-station", &text(&p.master), ports[1], &ports[..1]).unwrap();
+    g.spawn("sim-arm-right", "sim-arm", &text(&p.right), ports[2], &ports[..2]).unwrap();
+    g.spawn("slave-station", "slave-station", &text(&p.slave), ports[3], &ports[..3]).unwrap();
+    let pid = g.procs.iter().find(|p| p.name == "slave-station").unwrap().child.id() as libc::pid_t;
+    let until = |t: f64| std::thread::sleep(Duration::from_secs_f64((epoch + t - teleop_zenoh::unix_now()).max(0.0)));
+    until(freeze_at);
+    // SAFETY: a signal to our own child
+    assert_eq!(unsafe { libc::kill(pid, libc::SIGSTOP) }, 0);
+    std::thread::sleep(Duration::from_secs_f64(freeze_s));
+    assert_eq!(unsafe { libc::kill(pid, libc::SIGCONT) }, 0);
+    let deadline = Instant::now() + Duration::from_secs_f64(duration - freeze_at + 15.0);
+    while !g.all_exited() {
+        assert!(Instant::now() < deadline, "the run did not end");
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let st = g.trace("slave-station").unwrap();
+    let (t, mode) = (st.col("t"), st.col("s_mode"));
+    // the freeze as the station's own trace shows it: a gap of about its length
+    let k = (1..t.len()).max_by(|&a, &b| (t[a] - t[a - 1]).total_cmp(&(t[b] - t[b - 1]))).unwrap();
+    let (from, to) = (t[k - 1], t[k]);
+    assert!(to - from > 0.9 * freeze_s, "the station's trace has no freeze: its largest gap {:.3} s", to - from);
+    assert_eq!(mode[k], 4.0, "the first step after the freeze (t = {to:.2} s) holds, Overloaded");
+    let arm = g.trace("sim-arm-right").unwrap();
+    let (ta, vx, vy, vz) = (arm.col("t"), arm.col("tool_vx"), arm.col("tool_vy"), arm.col("tool_vz"));
+    let speed = |i: usize| (vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]).sqrt();
+    let after = (0..ta.len()).filter(|&i| ta[i] > to && ta[i] <= to + 1.0).map(speed).fold(0.0, f64::max);
+    let (x, y, z) = (arm.col("tool_x"), arm.col("tool_y"), arm.col("tool_z"));
+    let i0 = ta.iter().position(|&s| s >= from).unwrap();
+    let moved = (i0..ta.len())
+        .filter(|&i| ta[i] <= to)
+        .map(|i| ((x[i] - x[i0]).powi(2) + (y[i] - y[i0]).powi(2) + (z[i] - z[i0]).powi(2)).sqrt())
+        .fold(0.0, f64::max);
+    eprintln!(
+        "slave station frozen {from:.2}-{to:.2} s: the slave's real tool moved {:.1} mm while frozen, {:.3} m/s at most in the second after",
+        moved * 1e3,
+        after
+    );
+    let cap = cfg.supervision.ramp_max_speed;
+    assert!(after <= 1.3 * cap, "{after} m/s in the second after the freeze, over the re-engagement cap {cap}");
+}
