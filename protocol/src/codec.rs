@@ -6,7 +6,7 @@ use crate::{ClutchCmd, JointMeasurement, JointSetpoint, PoseMsg, StationStatus};
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 
-pub const PROTOCOL_VERSION: u8 = 9;
+pub const PROTOCOL_VERSION: u8 = 10;
 /// Larger payloads are rejected before they are parsed.
 pub const MAX_MESSAGE_BYTES: usize = 4096;
 /// Joint vectors longer than this are rejected (a serial arm, not a snake).
@@ -211,8 +211,8 @@ mod tests {
         let b = encode(&pose());
         assert_eq!(&b[..5], &[PROTOCOL_VERSION, 1, 0, 42, 0]); // version, kind, station=master, seq=42 (varint), t_send...
         assert_eq!(&b[4..12], &1.25f64.to_le_bytes());
-        // ..., energy, clutched, track_err, then three model planes (kind, n, d)
-        let tail = 8 * 3 + 3 * (1 + 8 * 5);
+        // ..., energy, clutched, holding, track_err, then three model planes (kind, n, d)
+        let tail = 1 + 8 * 3 + 3 * (1 + 8 * 5);
         assert_eq!(b.len(), 2 + 1 + 1 + 8 * (1 + 3 + 4 + 3 + 3 + 1) + 1 + tail);
         let clutched = b.len() - 1 - tail;
         assert_eq!(&b[clutched - 8..clutched], &pose().energy.to_le_bytes());

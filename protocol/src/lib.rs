@@ -60,6 +60,9 @@ pub struct PoseMsg {
     pub energy: f64,
     /// The sender is clutched (its operator disengaged it): the receiver does not follow it.
     pub clutched: bool,
+    /// The sender holds (its host cannot keep up: `Overloaded`): the receiver treats it as
+    /// absent, no pull toward it, and re-engages through the ramp when it stops.
+    pub holding: bool,
     /// The sender's simulated tool less the target its loop a pulled toward at this step (m,
     /// teleoperation frame; zeros without a target): what a Smith-style predictor at the peer
     /// corrects its local model with (`station::mediation`).
@@ -105,6 +108,7 @@ impl PoseMsg {
             w: [0.0; 3],
             energy: 0.0,
             clutched: false,
+            holding: false,
             track_err: [0.0; 3],
             model: [Constraint::default(); 3],
         }

@@ -97,6 +97,7 @@ pub fn base_to_msg(role: Role, seq: u64, t: f64, pose: &Pose, twist: &Twist, reg
         w: tw.w.into(),
         energy: 0.0,
         clutched: false,
+        holding: false,
         track_err: [0.0; 3],
         model: Default::default(),
     }

@@ -165,8 +165,10 @@ impl PeerLink {
         self.last.is_some_and(|(m, _)| m.clutched)
     }
 
+    /// The peer's newest pose is fresh, and the peer does not say it holds (a holding peer is
+    /// absent: loop a does not pull toward it).
     pub fn present(&self, t: f64) -> bool {
-        self.last.is_some_and(|(_, tr)| t - tr <= self.timeout())
+        self.last.is_some_and(|(m, tr)| t - tr <= self.timeout() && !m.holding)
     }
 
     /// The peer's pose carried to `t` with its twist (over at most `extrapolate_s` either way;

@@ -43,7 +43,7 @@ pub fn run(
     // Event-driven: wake on the arm's measurement. Without one for a period (the arm silent),
     // tick anyway: the node holds, republishes its pose, and its status stays due.
     let wait = Duration::from_secs_f64(period);
-    let (mut seen, mut last_seq) = (0u64, None::<u64>);
+    let (mut seen, mut last_seq, mut last_wall) = (0u64, None::<u64>, None::<f64>);
     let mut tick = Tick::default();
     // the host keeping up: overrun periods over a window (`Mode::Overloaded` while it is not)
     let mut overload = station::overload::OverloadMeter::new(&cfg.supervision, cfg.rate_hz);
@@ -62,8 +62,12 @@ pub fn run(
         let wall = started_at.elapsed().as_secs_f64();
         if let Some(seq) = new {
             last_seq = Some(seq);
+            // the periods this station was away, by its own clock, whatever measurement came
+            // first after (after a SIGSTOP the first may be an old one from the backlog, no gap)
+            let away = last_wall.map_or(0, |w: f64| (((wall - w) / period).round() as u64).saturating_sub(1));
+            last_wall = Some(wall);
             let was = overloaded;
-            overloaded = overload.cycle(wall, skipped);
+            overloaded = overload.cycle(wall, skipped.max(away));
             if overloaded != was {
                 let share = 100.0 * overload.share();
                 if overloaded {

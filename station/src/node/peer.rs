@@ -50,6 +50,7 @@ impl StationNode {
         let mut pose = base_to_msg(self.station.role, self.pose_seq, t, o2, twist, &self.station.registration);
         pose.energy = self.tdpa.sent;
         pose.clutched = self.mode.own_clutch();
+        pose.holding = self.mode == crate::mode::Mode::Overloaded;
         pose.track_err = self.track_err.into();
         pose.model = self.model;
         self.offset.now.apply(&mut pose);

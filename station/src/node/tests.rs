@@ -197,6 +197,41 @@ fn an_overloaded_host_holds_the_slave_and_re_engages_through_the_ramp() {
     assert_eq!(n.report().peer_losses, 0, "an overload is not a loss");
 }
 
+/// A peer that says it holds (its host overloaded) is absent: no pull toward it, its pose says so
+/// from the holding station, and loop a engages again through the ramp when it stops holding.
+/// The control: the same poses without the flag keep the pair engaged.
+#[test]
+fn a_holding_peer_is_absent_and_a_holding_station_says_so() {
+    use protocol::StationMode as W;
+    let run = |flag: bool| {
+        let mut n = slave();
+        let q0 = StationArm::paper(Side::Right).q0;
+        let mut modes = vec![];
+        for k in 0..800u64 {
+            let t = k as f64 * 0.01;
+            let m = wobbling(k + 1, t, &q0);
+            let mut p = peer_at(k + 1, t, 0.0);
+            p.holding = flag && (2.5..3.5).contains(&t);
+            n.tick(t, Inputs { measurement: Some((&m, t)), peer_poses: &[(p, t)], ..Default::default() });
+            if modes.last() != Some(&n.mode().wire()) {
+                modes.push(n.mode().wire());
+            }
+            if p.holding && t > 2.6 {
+                assert!(!n.mode().follows() && n.station.holding(), "no pull toward a holding peer at {t}");
+            }
+        }
+        modes
+    };
+    assert_eq!(run(true), [W::Engaging, W::Engaged, W::Alone, W::Engaging, W::Engaged]);
+    assert_eq!(run(false), [W::Engaging, W::Engaged], "the control");
+    // the holding station's own pose carries the flag
+    let mut n = slave();
+    let q0 = StationArm::paper(Side::Right).q0;
+    let m = meas(1, 0.0, &q0);
+    let t = n.tick(0.0, Inputs { measurement: Some((&m, 0.0)), overloaded: true, ..Default::default() });
+    assert!(t.pose.expect("a pose").holding && n.mode() == crate::mode::Mode::Overloaded);
+}
+
 /// A console's passivity command: the station runs the mode from that tick (its trace's
 /// `pc_mode` and its status say so, the status at once), and loop b's feed-forward is whole
 /// again when it is switched off.

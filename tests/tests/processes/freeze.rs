@@ -3,8 +3,10 @@
 //! (`Overloaded`: the periods it skipped fill the overload window alone), so the slave's real
 //! tool, on the arm simulator's own record, stays under the re-engagement cap in the second after
 //! (before: 0.185 m/s, the station still `Engaged` and pulling toward where the master had gone).
-//! What the arm did while the station was frozen is reported, not bounded (5.5 mm measured:
-//! issue 36's target of 5 mm is not met).
+//! The slave says it holds (`PoseMsg::holding`), so the master does not pull toward it: its force
+//! while the slave holds stays within 2 N of its peak before the freeze (after, as the pair
+//! re-engages, it does not: 2.4-6.0 N against 1.45 N, reported). What the arm did while the station was frozen
+//! is reported, not bounded (5.1-5.5 mm measured: issue 36's target of 5 mm is not met).
 
 use deploy::group::{free_port, ProcessGroup};
 use deploy::{Scenario, TeleopConfig};
@@ -66,4 +68,21 @@ fn a_frozen_slave_station_holds_on_its_first_step_after() {
     );
     let cap = cfg.supervision.ramp_max_speed;
     assert!(after <= 1.3 * cap, "{after} m/s in the second after the freeze, over the re-engagement cap {cap}");
+    // the master is not pulled toward the held slave: its force (its joint controller's, at the
+    // tool) while the slave holds within 2 N of its peak before the freeze. After the slave lets
+    // go the master re-engages with the rejoin's offset washing out, which pulls it: reported.
+    let held_until = (k..t.len()).find(|&i| mode[i] != 4.0).map_or(duration, |i| t[i]);
+    let ms = g.trace("master-station").unwrap();
+    let (tm, f) = (ms.col("t"), test_support::v3(&ms, "m_force"));
+    let peak =
+        |a: f64, b: f64| (0..tm.len()).filter(|&i| tm[i] >= a && tm[i] < b).map(|i| f[i].norm()).fold(0.0, f64::max);
+    let (before, held, after) = (peak(2.0, from), peak(from, held_until), peak(held_until, duration));
+    eprintln!(
+        "the master's force: {before:.2} N at most before the freeze, {held:.2} N while the slave held (to {held_until:.2} s), {after:.2} N after"
+    );
+    assert!(held_until > to + 1.0, "the slave held on after the freeze (to {held_until:.2} s)");
+    assert!(
+        held <= before + 2.0,
+        "the master was pulled toward the held slave: {held:.2} N against {before:.2} N before"
+    );
 }

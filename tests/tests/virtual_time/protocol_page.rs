@@ -153,6 +153,7 @@ fn samples() -> Vec<(String, Vec<u8>, serde_json::Value)> {
         .with_w([0.4, -0.5, 0.6])
         .with_energy(-0.25)
         .with_clutched(true);
+    pose.holding = true;
     pose.track_err = [1e-3, -2e-3, 3e-3];
     pose.model[1] = Constraint { kind: ConstraintKind::Unilateral, n: [0.0, 0.0, 1.0], d: 0.08, k: 200.0 };
     pose.model[2] = Constraint { kind: ConstraintKind::Bilateral, n: [1.0, 0.0, 0.0], d: -0.01, k: 0.0 };
