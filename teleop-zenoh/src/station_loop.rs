@@ -63,8 +63,11 @@ pub fn run(
         if let Some(seq) = new {
             last_seq = Some(seq);
             // the periods this station was away, by its own clock, whatever measurement came
-            // first after (after a SIGSTOP the first may be an old one from the backlog, no gap)
-            let away = last_wall.map_or(0, |w: f64| (((wall - w) / period).round() as u64).saturating_sub(1));
+            // first after (after a SIGSTOP the first may be an old one from the backlog, no
+            // gap); counted only beyond `peer_timeout_s`, as long as it would wait for its peer:
+            // a wake late by a period or two is the sequence gap's to count, as before
+            let gap = last_wall.map_or(0.0, |w: f64| wall - w);
+            let away = if gap > cfg.supervision.peer_timeout_s { (gap / period).round() as u64 - 1 } else { 0 };
             last_wall = Some(wall);
             let was = overloaded;
             overloaded = overload.cycle(wall, skipped.max(away));

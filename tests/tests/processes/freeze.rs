@@ -8,9 +8,7 @@
 //! re-engages, it does not: 2.4-6.0 N against 1.45 N, reported). What the arm did while the station was frozen
 //! is reported, not bounded (5.1-5.5 mm measured: issue 36's target of 5 mm is not met).
 
-use deploy::group::{free_port, ProcessGroup};
-use deploy::{Scenario, TeleopConfig};
-use setup::plan::plan;
+use deploy::TeleopConfig;
 use std::time::{Duration, Instant};
 use test_support::out_dir;
 
@@ -18,20 +16,9 @@ use test_support::out_dir;
 fn a_frozen_slave_station_holds_on_its_first_step_after() {
     let _serial = crate::serial();
     let cfg = TeleopConfig::default();
-    let rig = setup::rig::build(Scenario::Teleop, &cfg).unwrap();
     let (duration, freeze_at, freeze_s) = (16.0, 8.0, 1.1);
     let epoch = teleop_zenoh::unix_now() + 2.0;
-    let p = plan(Scenario::Teleop, &cfg, &rig, "freeze", duration, epoch).unwrap();
-    fn text<T: serde::Serialize>(v: &T) -> String {
-        toml::to_string(v).unwrap()
-    }
-    let out = out_dir("freeze");
-    let mut g = ProcessGroup::new(&out).unwrap();
-    let ports: Vec<u16> = (0..4).map(|_| free_port().unwrap()).collect();
-    g.spawn("sim-arm-left", "sim-arm", &text(&p.left), ports[0], &[]).unwrap();
-    g.spawn("master-station", "master-station", &text(&p.master), ports[1], &ports[..1]).unwrap();
-    g.spawn("sim-arm-right", "sim-arm", &text(&p.right), ports[2], &ports[..2]).unwrap();
-    g.spawn("slave-station", "slave-station", &text(&p.slave), ports[3], &ports[..3]).unwrap();
+    let (mut g, _) = crate::four("freeze", duration, epoch, &out_dir("freeze"));
     let pid = g.procs.iter().find(|p| p.name == "slave-station").unwrap().child.id() as libc::pid_t;
     let until = |t: f64| std::thread::sleep(Duration::from_secs_f64((epoch + t - teleop_zenoh::unix_now()).max(0.0)));
     until(freeze_at);

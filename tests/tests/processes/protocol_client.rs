@@ -6,10 +6,7 @@
 //! arms), the statuses and the telemetry; and what they say must be the run's: seven joints, the
 //! sequence numbers rising, the stamps inside the run.
 
-use deploy::group::{free_port, ProcessGroup};
-use deploy::{Scenario, TeleopConfig};
 use protocol::*;
-use setup::plan::plan;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 use test_support::out_dir;
@@ -26,21 +23,10 @@ fn as_json<M: Message>(b: &[u8]) -> serde_json::Value {
 fn a_client_written_from_the_protocol_page_decodes_a_runs_traffic() {
     test_needs::need!(test_needs::program("python3", &["--version"], "python3"));
     let _serial = crate::serial();
-    let cfg = TeleopConfig::default();
-    let rig = setup::rig::build(Scenario::Teleop, &cfg).unwrap();
     let session = "wire-page";
     let duration = 4.0;
-    let p = plan(Scenario::Teleop, &cfg, &rig, session, duration, teleop_zenoh::unix_now() + 2.0).unwrap();
-    fn text<T: serde::Serialize>(v: &T) -> String {
-        toml::to_string(v).unwrap()
-    }
     let out = out_dir("protocol-client");
-    let mut g = ProcessGroup::new(&out).unwrap();
-    let ports: Vec<u16> = (0..4).map(|_| free_port().unwrap()).collect();
-    g.spawn("sim-arm-left", "sim-arm", &text(&p.left), ports[0], &[]).unwrap();
-    g.spawn("master-station", "master-station", &text(&p.master), ports[1], &ports[..1]).unwrap();
-    g.spawn("sim-arm-right", "sim-arm", &text(&p.right), ports[2], &ports[..2]).unwrap();
-    g.spawn("slave-station", "slave-station", &text(&p.slave), ports[3], &ports[..3]).unwrap();
+    let (mut g, ports) = crate::four(session, duration, teleop_zenoh::unix_now() + 2.0, &out);
     let z = crate::launch::session_to(&ports);
     let got: Arc<Mutex<Vec<Payload>>> = Arc::default();
     let sink = got.clone();
