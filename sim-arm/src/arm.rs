@@ -45,7 +45,8 @@ pub struct ArmConfig {
     /// (`ArmNode::apply`).
     pub setpoint_max_age_ms: f64,
     /// Each setpoint's step from the one in force is limited, per joint, to what the joint's
-    /// velocity limit (the profile's) allows in one interface period.
+    /// velocity limit (the profile's) allows over the time between the measurements the two
+    /// setpoints answer, one to two interface periods (`ArmNode::apply`).
     pub setpoint_step_limit: bool,
 }
 

@@ -28,7 +28,7 @@ pub struct ArmReport {
     #[serde(default)]
     pub setpoints_stale: u64,
     /// Setpoints whose step from the one in force was limited to the joints' velocity limits
-    /// over one interface period (`arm.setpoint_step_limit`).
+    /// over one to two interface periods (`arm.setpoint_step_limit`).
     #[serde(default)]
     pub setpoints_limited: u64,
     /// Filled in by a real-time driver: the loop's wall-clock timing (zeros in virtual time).
@@ -93,6 +93,8 @@ pub struct ArmNode {
     commanded: Option<DVector<f64>>,
     /// A setpoint has been taken as sent (`driven`).
     driven: bool,
+    /// The `t_meas` of the setpoint last taken (the step limit's time span).
+    last_t_meas: Option<f64>,
     latest: Option<JointMeasurement>,
     report: ArmReport,
 }
@@ -115,6 +117,7 @@ impl ArmNode {
             held: false,
             commanded: None,
             driven: false,
+            last_t_meas: None,
             latest: None,
             report: ArmReport::default(),
         }
@@ -128,7 +131,7 @@ impl ArmNode {
     /// Apply a setpoint from the next physics step (once per sequence number), unless it is
     /// malformed or stale (refused: the setpoint in force stays, and only an applied one feeds
     /// the watchdog); its step from the setpoint in force limited to the joints' velocity limits
-    /// over one interface period. Every refusal and every limited step is counted.
+    /// over one to two interface periods. Every refusal and every limited step is counted.
     pub fn apply(&mut self, sp: &JointSetpoint) -> Result<(), Refused> {
         if self.last_setpoint == Some(sp.seq) {
             return Ok(());
@@ -147,7 +150,7 @@ impl ArmNode {
             return Err(Refused::Stale { seq: sp.seq, age_ms, max_ms });
         }
         let mut q = DVector::from_column_slice(&sp.q);
-        if self.sim.config().setpoint_step_limit && self.limit_step(&mut q) {
+        if self.sim.config().setpoint_step_limit && self.limit_step(&mut q, sp.t_meas) {
             self.report.setpoints_limited += 1;
         } else {
             self.driven = true;
@@ -155,16 +158,21 @@ impl ArmNode {
         let taken = self.sim.set_setpoint(&q);
         debug_assert!(taken, "checked above");
         self.commanded = Some(q);
+        self.last_t_meas = Some(sp.t_meas);
         self.last_setpoint_t = Some(self.sim.time());
         self.held = false;
         Ok(())
     }
 
-    /// Limit `q`'s step from the setpoint in force to `velocity · period` per joint (a joint
-    /// without a finite, positive limit is not limited); whether any joint was (beyond
+    /// Limit `q`'s step from the setpoint in force to `velocity · span` per joint (a joint
+    /// without a finite, positive limit is not limited), `span` the time between the
+    /// measurements the two setpoints answer, one to two periods: a station steps at most two
+    /// periods' worth (its `dt` clamp), after a measurement it never stepped on, or when the arm
+    /// took only the newer of two; after a freeze, two. Whether any joint was limited (beyond
     /// rounding: a station's simulated robot at its speed limit steps exactly that far).
-    fn limit_step(&self, q: &mut DVector<f64>) -> bool {
-        let period = self.period();
+    fn limit_step(&self, q: &mut DVector<f64>, t_meas: f64) -> bool {
+        let t = self.period();
+        let period = self.last_t_meas.map_or(t, |prev| (t_meas - prev).clamp(t, 2.0 * t));
         let from = self.commanded.as_ref().unwrap_or(self.sim.setpoint());
         let mut limited = false;
         for (i, j) in self.sim.model.joints.iter().enumerate() {
@@ -339,7 +347,8 @@ mod watchdog_tests {
 
 /// No stale or jumping command reaches the joint controller: a setpoint older than
 /// `arm.setpoint_max_age_ms` is refused (and does not feed the watchdog), a step beyond the
-/// joints' velocity limits over one period is limited; each counted, each with its control.
+/// joints' velocity limits over one to two periods is limited; each counted, each with its
+/// control.
 #[cfg(test)]
 mod guard_tests {
     use super::*;
@@ -409,7 +418,8 @@ mod guard_tests {
         let mut k = 1;
         while n.report().setpoints_limited == k {
             k += 1;
-            let t = 1.0 + k as f64 * 0.01;
+            // one period after the one before
+            let t = 1.0 + (k - 1) as f64 * 0.01;
             n.tick(t);
             n.apply(&sp(k, t, &far)).unwrap();
             assert!(k < 100, "never got there");
@@ -418,9 +428,25 @@ mod guard_tests {
         assert_eq!(n.report().setpoints_limited, (0.2 / step).floor() as u64, "{step}");
         // the control: a step within the limit is not limited
         let before = n.report().setpoints_limited;
-        let mut near = far.clone();
+        let (mut near, t) = (far.clone(), 1.0 + k as f64 * 0.01);
         near[0] += 0.5 * step;
-        n.apply(&sp(k + 1, n.sim.time(), &near)).unwrap();
+        n.tick(t);
+        n.apply(&sp(k + 1, t, &near)).unwrap();
         assert_eq!((n.sim.setpoint()[0], n.report().setpoints_limited), (near[0], before));
+        // a setpoint answering a measurement two periods after the last one taken (the station
+        // skipped one) may step twice as far, and no further even after a long silence
+        let t = t + 0.02;
+        n.tick(t);
+        let mut two = near.clone();
+        two[0] -= 2.0 * step;
+        n.apply(&sp(k + 2, t, &two)).unwrap();
+        assert_eq!((n.sim.setpoint()[0], n.report().setpoints_limited), (two[0], before));
+        let t = t + 0.04;
+        n.tick(t);
+        let mut four = two.clone();
+        four[0] += 4.0 * step;
+        n.apply(&sp(k + 3, t, &four)).unwrap();
+        assert!((n.sim.setpoint()[0] - (two[0] + 2.0 * step)).abs() < 1e-12, "two periods' worth");
+        assert_eq!(n.report().setpoints_limited, before + 1);
     }
 }
