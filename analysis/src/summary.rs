@@ -133,7 +133,7 @@ pub struct ArmGuard {
     pub setpoints_refused: u64,
     /// Computed from a measurement older than `arm.setpoint_max_age_ms`: refused.
     pub setpoints_stale: u64,
-    /// Stepped beyond the joints' velocity limits over one period: limited.
+    /// Stepped beyond the joints' velocity limits over one to two periods: limited.
     pub setpoints_limited: u64,
     /// Times the watchdog held the arm (no setpoint taken for `arm.setpoint_timeout_ms`).
     pub watchdog_holds: u64,

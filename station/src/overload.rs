@@ -93,6 +93,15 @@ mod tests {
         OverloadMeter::new(&Supervision::default(), 1000.0)
     }
 
+    /// `n` cycles on time at 1 kHz from `t`, none overloaded; the time after.
+    fn on_time(m: &mut OverloadMeter, mut t: f64, n: usize) -> f64 {
+        for _ in 0..n {
+            t += 1e-3;
+            assert!(!m.cycle(t, 0), "at {t}");
+        }
+        t
+    }
+
     #[test]
     fn a_host_that_keeps_up_is_never_overloaded_and_one_that_does_not_is_within_a_window() {
         let mut m = meter();
@@ -144,18 +153,11 @@ mod tests {
     #[test]
     fn a_freeze_longer_than_the_window_is_overloaded_on_the_first_cycle_after() {
         let mut m = meter();
-        let mut t = 0.0;
-        for _ in 0..2000 {
-            t += 1e-3;
-            assert!(!m.cycle(t, 0));
-        }
+        let mut t = on_time(&mut m, 0.0, 2000);
         // the control first: 20 periods late, 20 of the window's 520 periods (3.8 % < 5 %)
         t += 21e-3;
         assert!(!m.cycle(t, 20), "{}", m.share());
-        for _ in 0..1000 {
-            t += 1e-3;
-            assert!(!m.cycle(t, 0));
-        }
+        let mut t = on_time(&mut m, t, 1000);
         // frozen for 1.1 s
         t += 1.101;
         assert!(m.cycle(t, 1100), "overloaded on the first cycle after the freeze: {}", m.share());

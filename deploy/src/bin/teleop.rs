@@ -6,6 +6,8 @@ use deploy::commands::{self, emit, out_dir};
 use setup::{RunRequest, Scenario, TeleopConfig};
 use std::path::PathBuf;
 
+#[path = "teleop/compose_args.rs"]
+mod compose_args;
 #[path = "teleop/console_args.rs"]
 mod console_args;
 #[path = "teleop/run_args.rs"]
@@ -69,50 +71,7 @@ enum Cmd {
     /// mutual TLS and access control; faults on a schedule. Writes summary.json ("mode":
     /// "compose", the link's report, what each fault did), trace.csv, positions_forces.png,
     /// faults.png and the containers' files and logs under processes/.
-    Compose {
-        scenario: Scenario,
-        #[arg(long, value_name = "S")]
-        duration: Option<f64>,
-        /// One-way delay in the link service between the sites, ms (the application channel is
-        /// `--set channel.to_slave.latency_ms=...`).
-        #[arg(long, value_name = "L", default_value_t = 0.0)]
-        link_delay_ms: f64,
-        /// The link's jitter, ms.
-        #[arg(long, value_name = "J", default_value_t = 0.0)]
-        link_jitter_ms: f64,
-        /// Probability that a chunk on the link pays one TCP retransmission timeout (200 ms).
-        #[arg(long, value_name = "P", default_value_t = 0.0)]
-        link_loss: f64,
-        /// Bandwidth limit of the link each way, kbit/s (0: none).
-        #[arg(long, value_name = "KBPS", default_value_t = 0.0)]
-        link_rate_kbps: f64,
-        /// The link's random seed.
-        #[arg(long, value_name = "N", default_value_t = 1)]
-        link_seed: u64,
-        /// Cut the link at S (run time) ...
-        #[arg(long, value_name = "S", requires = "partition_for")]
-        partition_at: Option<f64>,
-        /// ... for S seconds.
-        #[arg(long, value_name = "S", requires = "partition_at")]
-        partition_for: Option<f64>,
-        /// Kill SERVICE (SIGKILL) at S and start it again --down-for later (repeatable).
-        #[arg(long, value_name = "SERVICE@S")]
-        kill: Vec<String>,
-        #[arg(long, value_name = "S", default_value_t = 2.0)]
-        down_for: f64,
-        /// Restart a router (--router) at S.
-        #[arg(long, value_name = "S")]
-        restart_router_at: Option<f64>,
-        #[arg(long, default_value = "router-remote")]
-        router: String,
-        #[command(flatten)]
-        cfg: ConfigArgs,
-        #[arg(long, value_name = "DIR")]
-        out: Option<PathBuf>,
-        /// Print the whole summary.json at the end (default: a short summary).
-        #[arg(long)]
-        json: bool,
-    },
+    Compose(compose_args::ComposeArgs),
     /// Run a scenario over a grid of one-way latencies (× seeds × `--vary` values): one run
     /// per point, each with its folder and summary.json, then sweep.csv, sweep.md and sweep.png.
     Sweep {
@@ -278,47 +237,10 @@ fn main() -> Result<()> {
             let cfg = TeleopConfig::load(cfg.config.as_deref(), &cfg.sets)?;
             eprintln!("[teleop] {}", commands::plan(scenario, &session, duration, cfg, &out)?);
         }
-        Cmd::Compose {
-            scenario,
-            duration,
-            link_delay_ms,
-            link_jitter_ms,
-            link_loss,
-            link_rate_kbps,
-            link_seed,
-            partition_at,
-            partition_for,
-            kill,
-            down_for,
-            restart_router_at,
-            router,
-            cfg,
-            out,
-            json,
-        } => {
-            let mut run = RunRequest::new(scenario);
-            run.in_process = false;
-            run.duration_s = duration;
-            run.config = cfg.config;
-            run.sets = cfg.sets;
-            run.progress = true;
-            let req = deploy::compose::ComposeRequest {
-                run,
-                link: link::lane::LinkSettings {
-                    delay_ms: link_delay_ms,
-                    jitter_ms: link_jitter_ms,
-                    loss: link_loss,
-                    rate_kbps: link_rate_kbps,
-                    cut: false,
-                },
-                link_seed,
-                partition: partition_at.zip(partition_for),
-                kills: kill.iter().map(|k| deploy::compose::parse_at(k)).collect::<Result<_>>()?,
-                down_for_s: down_for,
-                restart_router: restart_router_at.map(|at| (router.clone(), at)),
-                console: None,
-            };
-            let dir = out_dir(out, &format!("compose-{}", scenario.name()))?;
+        Cmd::Compose(args) => {
+            let (json, out, stem) = (args.json, args.out.clone(), format!("compose-{}", args.scenario.name()));
+            let req = args.request()?;
+            let dir = out_dir(out, &stem)?;
             let summary = deploy::compose::run(&req, &dir)?;
             commands::report(&summary, &dir, json)?;
             if summary.interrupted {
