@@ -60,8 +60,9 @@ pub struct PoseMsg {
     pub energy: f64,
     /// The sender is clutched (its operator disengaged it): the receiver does not follow it.
     pub clutched: bool,
-    /// The sender holds (its host cannot keep up: `Overloaded`): the receiver treats it as
-    /// absent, no pull toward it, and re-engages through the ramp when it stops.
+    /// The receiver must not follow the sender: its host cannot keep up (`Overloaded`), or it is
+    /// a master not engaged yet (`Alone`, `Aligning`). The receiver treats it as absent, no pull
+    /// toward it, and re-engages through the ramp when it stops.
     pub holding: bool,
     /// The sender's simulated tool less the target its loop a pulled toward at this step (m,
     /// teleoperation frame; zeros without a target): what a Smith-style predictor at the peer
@@ -185,6 +186,8 @@ pub enum StationMode {
     Clutched,
     /// The host cannot keep up (too many overrun periods): loop a out, the slave holding still.
     Overloaded,
+    /// The master turns toward the slave's orientation before it engages (the slave holds).
+    Aligning,
 }
 
 /// What a station is doing, published at 1 Hz and on every change of its mode.

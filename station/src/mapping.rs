@@ -151,17 +151,45 @@ pub struct MasterOffset {
     pub now: Offset,
     pub clutch: Offset,
     pub washing: bool,
+    /// The orientation taken at an alignment is turning back to the clutch's ([`Self::align`]),
+    /// and for how long it has (s).
+    pub aligning: bool,
+    pub aligned_for_s: f64,
 }
+
+/// An alignment's turn rate rises from 0 to its cap over this long (s): a turn that starts at
+/// full rate jerked both simulated tools by 5 mm in 0.3 s.
+pub const ALIGN_RISE_S: f64 = 2.0;
 
 impl MasterOffset {
     /// Take the offset between `own` and `peer`, for `why`: the clutch's is kept, a rejoin's
-    /// washes out toward the clutch's.
+    /// washes out toward the clutch's, an alignment's orientation turns back to the clutch's.
     pub fn take(&mut self, why: crate::mode::Reindex, own: &PoseMsg, peer: &PoseMsg) {
-        self.now = Offset::between(own, peer);
+        let between = Offset::between(own, peer);
+        self.aligning = false;
         match why {
-            crate::mode::Reindex::Clutch => (self.clutch, self.washing) = (self.now, false),
-            crate::mode::Reindex::Rejoin => self.washing = self.now != self.clutch,
+            crate::mode::Reindex::Clutch => (self.now, self.clutch, self.washing) = (between, between, false),
+            crate::mode::Reindex::Rejoin => (self.now, self.washing) = (between, between != self.clutch),
+            crate::mode::Reindex::Align => (self.now.r, self.aligning, self.aligned_for_s) = (between.r, true, 0.0),
         }
+    }
+
+    /// One step `dt` of an alignment: the orientation turns toward the clutch's at `max_turn`
+    /// rad/s (rising to it over [`ALIGN_RISE_S`]), whatever the operator does: the slave's
+    /// tool turns to the registered orientation at that speed.
+    pub fn align(&mut self, max_turn: f64, dt: f64) {
+        if self.aligning {
+            self.aligned_for_s += dt;
+            let goal = Offset { dp: self.now.dp, r: self.clutch.r };
+            let rate = max_turn * (self.aligned_for_s / ALIGN_RISE_S).min(1.0);
+            self.aligning = !self.now.wash_toward(&goal, 0.0, rate * dt);
+        }
+    }
+
+    /// How far the applied orientation is from the clutch's (rad): what an alignment has left.
+    pub fn misalign(&self) -> f64 {
+        UnitQuaternion::from_rotation_matrix(&self.now.r)
+            .angle_to(&UnitQuaternion::from_rotation_matrix(&self.clutch.r))
     }
 
     /// One engaged step of `dt` with the master's tool moving at `speed` (m/s) and `turn`
@@ -241,6 +269,29 @@ mod tests {
         off.remove(&mut back);
         assert!((Vector3::from(back.p) - Vector3::from(own.p)).norm() < 1e-12);
         assert!(ang(rot(&back.quat).inverse() * rot(&own.quat)) < 1e-9);
+    }
+
+    #[test]
+    fn an_alignment_takes_the_orientation_alone_and_turns_it_back_at_its_rate() {
+        let own = msg([0.1, 0.0, 0.0], Rotation3::identity(), [0.0; 3]);
+        let peer = msg([0.13, 0.0, 0.0], Rotation3::from_euler_angles(0.0, 0.0, 1.0), [0.0; 3]);
+        let mut off = MasterOffset::default();
+        off.take(crate::mode::Reindex::Align, &own, &peer);
+        assert!(off.now.dp == Vector3::zeros() && (off.misalign() - 1.0).abs() < 1e-12, "the orientation alone");
+        let (dt, max_turn) = (0.01, 0.2);
+        let (mut t, mut last) = (0.0, off.misalign());
+        while off.aligning {
+            off.align(max_turn, dt);
+            t += dt;
+            let turned = last - off.misalign();
+            // rising to the rate over ALIGN_RISE_S, never past it
+            assert!(turned <= max_turn * (t / ALIGN_RISE_S).min(1.0) * dt + 1e-12, "at {t}: {turned} rad");
+            last = off.misalign();
+            assert!(t < 10.0);
+        }
+        assert!(off.misalign() == 0.0 && off.now.dp == Vector3::zeros());
+        // 1 rad at 0.2 rad/s after a 2 s rise (0.2 rad): 2 + 0.8 / 0.2 = 6 s
+        assert!((t - 6.0).abs() < 0.02, "{t} s");
     }
 
     #[test]

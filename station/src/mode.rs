@@ -4,7 +4,9 @@
 //! ```text
 //!            peer present        ramp over and loop a's pull < the rising cap, or 2 ramps over
 //!   Alone ───────────────▶ Engaging ─────────────────────────────────────▶ Engaged
-//!     ▲  ◀──── peer gone (a loss) ─────┘ ◀──────────── peer gone (a loss) ───┘
+//!     ▲ │ ◀─── peer gone (a loss) ─────┘ ◀──────────── peer gone (a loss) ───┘
+//!     │ │ (master, no offset to take)        ▲
+//!     │ └──────────▶ Aligning ── the alignment's offset is within align_tolerance_rad
 //!     │
 //!     └── release ── Clutched ◀── press (here), or the slave's peer says it is clutched (any mode)
 //! ```
@@ -17,6 +19,17 @@
 //!   (`Kp,a |p_error|`) is below it, so that lifting it is not a jump either; at `2 ramp_s` it
 //!   lifts whatever the pull. The cap is a transient: under delay loop a's pull never falls to
 //!   the ramp's speed, and a cap that waited for it held the master at 0.05 m/s for whole runs.
+//! - **Aligning { since }** (the master only): an engagement that takes no offset (the first of a
+//!   run; a rejoin without `supervision.rejoin_reindex`) takes the orientation between the two
+//!   tools as an offset (`Reindex::Align`: no wrist turns at engagement), then turns that offset
+//!   back to the registration's at `supervision.align_max_turn` rad/s
+//!   ([`crate::mapping::MasterOffset::align`]): the slave's tool turns to the registered
+//!   orientation at that speed, the operator's hand holding the master where it is. The ramp's
+//!   speed cap runs as while engaging. Once the offset is within `align_tolerance_rad` of the
+//!   registration's the master is `Engaging` (same `since`). Until the master has engaged its
+//!   poses say `holding`, so the slave never follows a pose sent before the offset was taken.
+//!   A turned registration (a camera frame 90° about z) yanked both wrists toward each other at
+//!   engagement before (2.8 J handed back at 0 ms).
 //! - **Engaged { since }**: loop a pulls uncapped (`since`: when the engagement began).
 //! - A loss (the watchdog) leaves the master `Alone { reindex: Some(Reindex::Rejoin) }` with
 //!   `supervision.rejoin_reindex`: on the rejoin it re-indexes as after the clutch, so that the
@@ -50,6 +63,9 @@ pub enum Mode {
     Alone {
         reindex: Option<Reindex>,
     },
+    Aligning {
+        since: f64,
+    },
     Engaging {
         since: f64,
     },
@@ -71,6 +87,9 @@ pub enum Reindex {
     /// After a loss or an overload: the offset is however far the master moved meanwhile, and
     /// washes out while engaged.
     Rejoin,
+    /// An engagement with no offset of the operator's to take (the first): the orientation
+    /// between the two tools alone, turned back to the registration's while `Aligning`.
+    Align,
 }
 
 /// What the machine reacts to.
@@ -82,8 +101,8 @@ pub enum Event {
     /// pose fresh, and does it say the peer is clutched.
     Link { t: f64, present: bool, peer_clutched: bool },
     /// After the controller ran at time `t`: loop a's pull on the simulated tool (m/s), if it
-    /// was active.
-    Pulled { t: f64, pull: Option<f64> },
+    /// was active, and the angle between this station's tool and loop a's target (rad).
+    Pulled { t: f64, pull: Option<f64>, misalign: Option<f64> },
     /// The driver's verdict on the host: it cannot keep up (`overloaded`), or it can again.
     Host { overloaded: bool },
 }
@@ -105,6 +124,10 @@ pub struct ModeConfig {
     /// The engagement ramp: duration (s) and the tool-speed cap during it (m/s).
     pub ramp_s: f64,
     pub ramp_max_speed: f64,
+    /// The ramp's angular-speed cap (rad/s), rising with the speed cap.
+    pub ramp_max_turn: f64,
+    /// When the master's alignment is done: its offset within this of the registration's (rad).
+    pub align_tolerance: f64,
     /// After a loss the master takes the offset between the two stations anew when the peer is
     /// back (as after the clutch): the rejoin pulls neither arm (`supervision.rejoin_reindex`).
     pub reindex_on_rejoin: bool,
@@ -116,7 +139,7 @@ impl Mode {
 
     /// Loop a follows the peer.
     pub fn follows(self) -> bool {
-        matches!(self, Mode::Engaging { .. } | Mode::Engaged { .. })
+        matches!(self, Mode::Aligning { .. } | Mode::Engaging { .. } | Mode::Engaged { .. })
     }
 
     /// The clutch is pressed at this station.
@@ -128,6 +151,7 @@ impl Mode {
     pub fn wire(self) -> protocol::StationMode {
         match self {
             Mode::Alone { .. } => protocol::StationMode::Alone,
+            Mode::Aligning { .. } => protocol::StationMode::Aligning,
             Mode::Engaging { .. } => protocol::StationMode::Engaging,
             Mode::Engaged { .. } => protocol::StationMode::Engaged,
             Mode::Clutched { .. } => protocol::StationMode::Clutched,
@@ -138,9 +162,15 @@ impl Mode {
     /// The simulated tool's speed cap at `t` (m/s), while engaging.
     pub fn speed_cap(self, t: f64, cfg: &ModeConfig) -> Option<f64> {
         match self {
-            Mode::Engaging { since } => Some(rising_cap(t - since, cfg)),
+            Mode::Aligning { since } | Mode::Engaging { since } => Some(rising_cap(t - since, cfg)),
             _ => None,
         }
+    }
+
+    /// The simulated tool's angular-speed cap at `t` (rad/s), while engaging: the speed cap's
+    /// share of `ramp_max_speed` times `ramp_max_turn`.
+    pub fn turn_cap(self, t: f64, cfg: &ModeConfig) -> Option<f64> {
+        self.speed_cap(t, cfg).map(|v| v / cfg.ramp_max_speed * cfg.ramp_max_turn)
     }
 
     /// Progress of the engagement's ramp at `t`, in [0, 1] (0 while not following).
@@ -152,6 +182,15 @@ impl Mode {
             Mode::Engaging { .. } | Mode::Engaged { .. } => 1.0,
             _ => 0.0,
         }
+    }
+}
+
+/// An engagement begun at `t`: through the ramp, unless there is none.
+fn engaging(t: f64, cfg: &ModeConfig) -> Mode {
+    if cfg.ramp_s > 0.0 {
+        Mode::Engaging { since: t }
+    } else {
+        Mode::Engaged { since: t }
     }
 }
 
@@ -197,18 +236,25 @@ pub fn next(mode: Mode, event: Event, cfg: &ModeConfig) -> (Mode, Actions) {
             next(Mode::Alone { reindex: clutch }, Event::Link { t, present, peer_clutched: false }, cfg)
         }
         // the watchdog
-        (Mode::Engaging { .. } | Mode::Engaged { .. }, Event::Link { present: false, .. }) => {
+        (Mode::Aligning { .. } | Mode::Engaging { .. } | Mode::Engaged { .. }, Event::Link { present: false, .. }) => {
             (Mode::Alone { reindex: rejoin }, Actions { lost: true, ..none })
         }
         (Mode::Alone { .. }, Event::Link { present: false, .. }) => (mode, none),
         // engagement
-        (Mode::Alone { reindex }, Event::Link { t, present: true, .. }) => {
-            let m = if cfg.ramp_s > 0.0 { Mode::Engaging { since: t } } else { Mode::Engaged { since: t } };
-            // only the master keeps an offset (the slave's `Alone` never asks for one)
-            (m, Actions { take_offset: reindex.filter(|_| master), ..none })
+        // a master with no offset to take aligns first
+        (Mode::Alone { reindex: None }, Event::Link { t, present: true, .. }) if master => {
+            (Mode::Aligning { since: t }, Actions { take_offset: Some(Reindex::Align), ..none })
         }
-        (Mode::Engaging { .. } | Mode::Engaged { .. }, Event::Link { present: true, .. }) => (mode, none),
-        (Mode::Engaging { since }, Event::Pulled { t, pull })
+        (Mode::Alone { reindex }, Event::Link { t, present: true, .. }) => {
+            (engaging(t, cfg), Actions { take_offset: reindex.filter(|_| master), ..none })
+        }
+        (Mode::Aligning { .. } | Mode::Engaging { .. } | Mode::Engaged { .. }, Event::Link { present: true, .. }) => {
+            (mode, none)
+        }
+        (Mode::Aligning { since }, Event::Pulled { misalign: Some(a), .. }) if a <= cfg.align_tolerance => {
+            (engaging(since, cfg), none)
+        }
+        (Mode::Engaging { since }, Event::Pulled { t, pull, .. })
             if t - since >= 2.0 * cfg.ramp_s
                 || (t - since >= cfg.ramp_s && pull.is_some_and(|p| p < rising_cap(t - since, cfg))) =>
         {

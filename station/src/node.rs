@@ -113,6 +113,8 @@ impl StationNode {
                 role: station.role,
                 ramp_s: cfg.supervision.ramp_s,
                 ramp_max_speed: cfg.supervision.ramp_max_speed,
+                ramp_max_turn: cfg.supervision.ramp_max_turn,
+                align_tolerance: cfg.supervision.align_tolerance_rad,
                 reindex_on_rejoin: cfg.supervision.rejoin_reindex,
             },
             mode_changed: false,
@@ -288,7 +290,7 @@ impl StationNode {
         let target = self.tdpa.filter(target, x, dt);
         self.station.step(dt, &self.qr, &self.qr_dot, target.as_ref());
         let pull = self.station.last().pull;
-        self.event(Event::Pulled { t: now, pull });
+        self.event(Event::Pulled { t: now, pull, misalign: Some(self.offset.misalign()) });
         let f_ctrl = self.station_port(dt);
         self.update_environment(&f_ctrl, target_p.as_ref(), dt);
         let step = self.station.last();

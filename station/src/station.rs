@@ -218,11 +218,14 @@ impl Station {
             return;
         }
         last.qdot.copy_from(&out.qdot);
-        // Engaging: the simulated tool's speed capped; the mode lifts the cap on loop a's pull
+        // Engaging: the simulated tool's speed and angular speed capped; the mode lifts the caps
+        // on loop a's pull
         if let Some(cap) = peer.and_then(|p| p.speed_cap) {
-            let v = tool_speed(&out.jacobian, &last.qdot);
-            if v > cap {
-                last.qdot *= cap / v;
+            let (v, w) = tool_speeds(&out.jacobian, &last.qdot);
+            let turn_cap = peer.and_then(|p| p.turn_cap).unwrap_or(f64::INFINITY);
+            let scale = (cap / v.max(1e-300)).min(turn_cap / w.max(1e-300));
+            if scale < 1.0 {
+                last.qdot *= scale;
             }
             last.pull = peer_pull(&self.controller, out);
         }
@@ -275,13 +278,13 @@ impl Blend {
     }
 }
 
-/// `|J_v qdot|`, the tool point's speed.
-fn tool_speed(jac: &nalgebra::DMatrix<f64>, qdot: &DVector<f64>) -> f64 {
-    let mut v = nalgebra::Vector3::zeros();
+/// `|J_v qdot|` and `|J_w qdot|`, the tool point's speed and angular speed.
+fn tool_speeds(jac: &nalgebra::DMatrix<f64>, qdot: &DVector<f64>) -> (f64, f64) {
+    let mut t = nalgebra::Vector6::zeros();
     for (c, q) in qdot.iter().enumerate() {
-        v += jac.fixed_view::<3, 1>(0, c) * *q;
+        t += jac.fixed_view::<6, 1>(0, c) * *q;
     }
-    v.norm()
+    (t.fixed_rows::<3>(0).norm(), t.fixed_rows::<3>(3).norm())
 }
 
 /// Loop a's pull on the simulated tool, `Kp,a |p_error|` (m/s), while it is active.

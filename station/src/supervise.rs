@@ -34,6 +34,14 @@ pub struct Supervision {
     /// Re-engagement ramp duration, s, and the tool speed cap during it, m/s.
     pub ramp_s: f64,
     pub ramp_max_speed: f64,
+    /// The engagement's cap on the simulated tool's angular speed, rad/s, rising and lifted
+    /// with the speed cap (an orientation the peer reached meanwhile is taken up this fast).
+    pub ramp_max_turn: f64,
+    /// The alignment at an engagement that takes no offset (the first;
+    /// [`crate::mode::Mode::Aligning`]): the orientation offset taken then turns back to the
+    /// registration's at most this fast (rad/s); within `align_tolerance_rad` it is done.
+    pub align_max_turn: f64,
+    pub align_tolerance_rad: f64,
     /// The hold's Cartesian damping through the setpoint (`Station::hold_damping_n_s_per_m`), N·s/m.
     pub hold_damping_n_s_per_m: f64,
     /// After a loss, the master re-indexes on the rejoin (`crate::mode`).
@@ -57,6 +65,9 @@ impl Default for Supervision {
             extrapolate_s: 0.025,
             ramp_s: 2.0,
             ramp_max_speed: 0.05,
+            ramp_max_turn: 0.5,
+            align_max_turn: 0.2,
+            align_tolerance_rad: 0.05,
             hold_damping_n_s_per_m: 80.0,
             rejoin_reindex: true,
             reindex_washout: 0.5,
@@ -74,6 +85,9 @@ impl Supervision {
         positive("supervision.peer_timeout_s", self.peer_timeout_s)?;
         positive("supervision.arm_timeout_s", self.arm_timeout_s)?;
         positive("supervision.ramp_max_speed", self.ramp_max_speed)?;
+        positive("supervision.align_max_turn", self.align_max_turn)?;
+        positive("supervision.ramp_max_turn", self.ramp_max_turn)?;
+        positive("supervision.align_tolerance_rad", self.align_tolerance_rad)?;
         non_negative("supervision.extrapolate_s", self.extrapolate_s)?;
         non_negative("supervision.hold_damping_n_s_per_m", self.hold_damping_n_s_per_m)?;
         non_negative("supervision.reindex_washout", self.reindex_washout)?;
@@ -105,6 +119,8 @@ pub struct PeerTarget {
     pub msg: PoseMsg,
     /// Cap on the simulated tool's speed while engaging (m/s), if any ([`crate::mode::Mode::Engaging`]).
     pub speed_cap: Option<f64>,
+    /// And on its angular speed (rad/s), with it.
+    pub turn_cap: Option<f64>,
 }
 
 /// The peer's newest pose and when it arrived: presence and carry-to-now. The engagement

@@ -35,6 +35,7 @@ impl StationNode {
         }
         let tw = self.station.last().twist;
         self.offset.wash(self.cfg.supervision.reindex_washout, tw.v.norm(), tw.w.norm(), self.dt);
+        self.offset.align(self.cfg.supervision.align_max_turn, self.dt);
         self.offset.now.remove(&mut msg);
         if role == protocol::Role::Master {
             let last = self.station.last();
@@ -42,7 +43,8 @@ impl StationNode {
             msg = self.mediator.target(msg, &own, self.dt);
         }
         let speed_cap = self.mode.speed_cap(now, &self.mode_cfg);
-        Some(PeerTarget { msg, speed_cap })
+        let turn_cap = self.mode.turn_cap(now, &self.mode_cfg);
+        Some(PeerTarget { msg, speed_cap, turn_cap })
     }
 
     /// This station's pose message (its own frame, the master's with the clutch offset).
@@ -50,7 +52,14 @@ impl StationNode {
         let mut pose = base_to_msg(self.station.role, self.pose_seq, t, o2, twist, &self.station.registration);
         pose.energy = self.tdpa.sent;
         pose.clutched = self.mode.own_clutch();
-        pose.holding = self.mode == crate::mode::Mode::Overloaded;
+        // the peer must not follow: this station holds (overloaded), or is a master that has not
+        // engaged yet (the offset it takes at the engagement is not in its poses before it: a
+        // slave that followed them would turn toward the unaligned orientation for a round trip)
+        pose.holding = match self.mode {
+            crate::mode::Mode::Overloaded => true,
+            crate::mode::Mode::Alone { .. } => self.station.role == protocol::Role::Master,
+            _ => false,
+        };
         pose.track_err = self.track_err.into();
         pose.model = self.model;
         self.offset.now.apply(&mut pose);

@@ -16,7 +16,7 @@ fn tdpa(mode: Mode) -> Tdpa {
 
 fn peer(x: f64, energy: f64) -> Option<PeerTarget> {
     let msg = PoseMsg::at_rest(Role::Master, 1, 0.0).with_p([x, 0.0, 0.0]).with_energy(energy);
-    Some(PeerTarget { msg, speed_cap: None })
+    Some(PeerTarget { msg, speed_cap: None, turn_cap: None })
 }
 
 fn x(v: f64) -> Vector3<f64> {

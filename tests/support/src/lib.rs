@@ -14,13 +14,35 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 /// A fresh, empty folder for one test's outputs (numbered: two tests of one binary that run
-/// the same settings at once do not share it).
+/// the same settings at once do not share it). The first call of a test binary removes the
+/// folders of test binaries that have ended ([`sweep_ended`]): a suite's traces are a few GB,
+/// and kept from run to run they filled a CI machine's disk.
 pub fn out_dir(name: &str) -> PathBuf {
     static N: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    static SWEEP: std::sync::Once = std::sync::Once::new();
+    SWEEP.call_once(|| sweep_ended(&std::env::temp_dir()));
     let k = N.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     let d = std::env::temp_dir().join(format!("teleop-test-{}-{k}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     d
+}
+
+/// Remove the `teleop-test-<pid>-…` folders in `dir` whose process has ended (no `/proc/<pid>`):
+/// the outputs of the test binaries before this one. Those of a binary still running stay.
+pub fn sweep_ended(dir: &Path) {
+    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    for e in entries.flatten() {
+        let name = e.file_name();
+        let Some(pid) = name.to_str().and_then(|n| n.strip_prefix("teleop-test-")).and_then(|r| r.split('-').next())
+        else {
+            continue;
+        };
+        let Ok(pid) = pid.parse::<u32>() else { continue };
+        if pid != std::process::id() && !Path::new(&format!("/proc/{pid}")).exists() {
+            let p = e.path();
+            let _ = if p.is_dir() { std::fs::remove_dir_all(&p) } else { std::fs::remove_file(&p) };
+        }
+    }
 }
 
 /// Run a scenario with `--set` overrides through `runner` (virtual time: [`run`]); returns the
@@ -178,4 +200,29 @@ pub fn eq20_within(j: &Summary, tol: f64, what: &str) {
     within(fig!(j.metrics.measured_stiffness_n_per_m), predicted, tol, what);
     let k = fig!(j.checks.stiffness_applied_force_n) / fig!(j.checks.stiffness_sim_gap_m);
     within(k, predicted, tol, &format!("{what}, from the hand's push"));
+}
+
+#[cfg(test)]
+mod sweep_tests {
+    #[test]
+    fn the_sweep_removes_ended_binaries_outputs_and_keeps_running_ones() {
+        let root = std::env::temp_dir().join(format!("sweep-check-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&root);
+        // a pid past the kernel's largest is never running
+        let max: u64 =
+            std::fs::read_to_string("/proc/sys/kernel/pid_max").map_or(4_194_304, |s| s.trim().parse().unwrap());
+        let ended = root.join(format!("teleop-test-{}-0-run", max + 1));
+        let ended_file = root.join(format!("teleop-test-{}-live.json", max + 2));
+        let own = root.join(format!("teleop-test-{}-0-run", std::process::id()));
+        let running = root.join("teleop-test-1-0-run"); // init's pid: always running
+        let other = root.join(format!("other-{}", max + 1));
+        for d in [&ended, &own, &running, &other] {
+            std::fs::create_dir_all(d.join("sub")).unwrap();
+        }
+        std::fs::write(&ended_file, "{}").unwrap();
+        super::sweep_ended(&root);
+        assert!(!ended.exists() && !ended_file.exists(), "an ended binary's outputs go");
+        assert!(own.exists() && running.exists() && other.exists(), "a running one's, and anything else, stay");
+        std::fs::remove_dir_all(&root).unwrap();
+    }
 }

@@ -3,6 +3,7 @@
 
 mod delay;
 mod docs;
+mod engagement;
 mod experiments;
 mod features;
 mod feed_forward;

@@ -67,7 +67,8 @@ fn variants() -> Vec<(&'static str, Vec<String>)> {
         | StationMode::Engaging
         | StationMode::Engaged
         | StationMode::Clutched
-        | StationMode::Overloaded => m,
+        | StationMode::Overloaded
+        | StationMode::Aligning => m,
     };
     let pm = |m: PassivityMode| match m {
         PassivityMode::Off | PassivityMode::Tdpa | PassivityMode::TdpaChannel => m,
@@ -85,6 +86,7 @@ fn variants() -> Vec<(&'static str, Vec<String>)> {
                 StationMode::Engaged,
                 StationMode::Clutched,
                 StationMode::Overloaded,
+                StationMode::Aligning,
             ]
             .map(mode)
             .map(name)
