@@ -38,7 +38,7 @@ pub const TOPICS: [(&str, &str, &str); 20] = [
     ("/slave/contact_force", "foxglove.Vector3", "the object on the slave arm (simulator), N"),
     ("/master/observer_force", "foxglove.Vector3", "master momentum observer's external force at the tool, N"),
     ("/slave/observer_force", "foxglove.Vector3", "slave momentum observer's external force at the tool, N"),
-    ("/master/loop_status", "teleop.LoopStatus", "master: mode (0 alone, 1 engaging, 2 engaged, 3 clutched, 4 overloaded), peer, hold, caps, clutch, sigma_min, watchdog age"),
+    ("/master/loop_status", "teleop.LoopStatus", "master: mode (0 alone, 1 engaging, 2 engaged, 3 clutched, 4 overloaded, 5 aligning), peer, hold, caps, clutch, sigma_min, watchdog age"),
     ("/slave/loop_status", "teleop.LoopStatus", "slave loops: the same"),
     ("/network", "teleop.NetworkCounters", "pose stream counters per direction and loop timing (end of run)"),
 ];
