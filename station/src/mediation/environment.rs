@@ -15,6 +15,9 @@ pub struct Environment {
     /// there) until the simulated tool is found `forget_m` behind it with no force.
     contact: Option<(Vector3<f64>, f64, f64)>,
     touching: bool,
+    /// While the slave's force limit (loop f) acts: the slave's simulated tool, where it
+    /// stopped ([`Environment::limited`]).
+    limited: Option<Vector3<f64>>,
     /// The fixture's planes (teleoperation frame), from loop c.
     fixture: Vec<Constraint>,
 }
@@ -23,7 +26,19 @@ impl Environment {
     /// `fixture`: loop c's constrained translational directions through its line's origin,
     /// as planes in the teleoperation frame.
     pub fn new(cfg: DelaySettings, fixture: Vec<Constraint>) -> Self {
-        Self { cfg, contact: None, touching: false, fixture }
+        Self { cfg, contact: None, touching: false, limited: None, fixture }
+    }
+
+    /// Whether the slave's force limit acts this step, and if so the slave's simulated tool
+    /// (teleoperation frame). While it acts the force stays at the limit however deep the
+    /// master's target goes, and `|F|` over that depth would soften the plane the master
+    /// renders: at 20 ms the master sank 128 mm into the object through a plane that had learnt
+    /// 47 N/m, its slave pressing 6 N against a 3 N limit. So the stiffness neither falls nor
+    /// stays below `|F|` over the simulated tool's depth: the master is held where the slave
+    /// stopped (at the simulated tool's depth it feels the limit's force), and feels the
+    /// operator's extra push as the plane's spring, as loop a's spring renders it without delay.
+    pub fn limited(&mut self, sim: Option<Vector3<f64>>) {
+        self.limited = sim;
     }
 
     /// One step: the observed force on the real tool, the real tool, and the target loop a
@@ -55,11 +70,18 @@ impl Environment {
                     let k_now = f / pen;
                     if k == 0.0 {
                         k_now
+                    } else if self.limited.is_some() && k_now < k {
+                        k
                     } else {
                         k + (k_now - k) * (dt / self.cfg.stiffness_tau_s).min(1.0)
                     }
                 }
                 _ => k,
+            };
+            // held where the slave stopped: no softer than the limit's force at its depth
+            let k = match self.limited {
+                Some(sim) => k.max(f / (d - n.dot(&sim)).max(0.002)),
+                None => k,
             };
             self.contact = Some((n, d, k));
         } else if let Some((n, d, _)) = self.contact {

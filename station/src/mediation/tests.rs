@@ -223,6 +223,33 @@ fn the_slave_estimates_the_stiffness_the_master_should_feel() {
     assert!((m[0].k - 204.0).abs() < 1e-9, "{}", m[0].k);
 }
 
+/// While the slave's force limit acts, the force no longer answers the master's depth: the
+/// plane may not soften, and is no softer than the limit's force at the simulated tool's depth.
+/// The control: the same readings without the limit soften it.
+#[test]
+fn a_force_limit_keeps_the_plane_from_softening() {
+    let x = Vector3::new(0.05, 0.0, 0.0);
+    let f = Vector3::new(-3.0, 0.0, 0.0);
+    // the limit holds the force at 3 N while the master's target goes from 10 to 60 mm deep
+    let run = |limited: Option<Vector3<f64>>| {
+        let mut e = Environment::new(DelaySettings::default(), Vec::new());
+        let mut k = 0.0;
+        for i in 0..200 {
+            e.limited(limited.filter(|_| i > 0));
+            let depth = 0.01 + 0.05 * f64::from(i) / 199.0;
+            k = e.update(&f, &x, Some(&Vector3::new(0.05 + depth, 0.0, 0.0)), 0.01)[0].k;
+        }
+        k
+    };
+    let free = run(None);
+    assert!(free < 200.0, "without the limit the plane softens toward 3 N / 60 mm: {free}");
+    // with it: the first reading's 300 N/m holds, and the simulated tool 5 mm deep sets 600
+    let held = run(Some(Vector3::new(0.055, 0.0, 0.0)));
+    assert!((held - 600.0).abs() < 1e-9, "{held}");
+    let far = run(Some(Vector3::new(0.09, 0.0, 0.0)));
+    assert!((far - 300.0).abs() < 1e-9, "no softer than learnt before: {far}");
+}
+
 #[test]
 fn a_softer_plane_is_rendered_through_part_of_loop_as_spring() {
     let mut m = engaged(Transparency::Mediated);

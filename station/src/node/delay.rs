@@ -32,6 +32,8 @@ impl StationNode {
         let out = &self.station.last().out;
         let f_world = out.wrench_observer.map_or(-f_ctrl, |w| Vector3::new(w[0], w[1], w[2]));
         let inv = self.station.registration.inverse();
+        let sim = inv.compose(&out.o2).p;
+        env.limited(out.force_limit.is_some_and(|l| l.weight > 0.0).then_some(sim));
         let real = inv.compose(&out.o1b).p;
         self.model = env.update(&(inv.r * f_world), &real, target_p, dt);
     }

@@ -8,6 +8,7 @@ mod experiments;
 mod features;
 mod feed_forward;
 mod formulas;
+mod limits;
 mod modes;
 mod observer;
 pub mod protocol_page;
