@@ -101,6 +101,31 @@ impl TeleopSettings {
             return Err(Invalid::new("teleop.scale", format!("must be a number > 0, got {}", self.scale)));
         }
         self.registration.validate()?;
-        self.delay.validate()
+        self.delay.validate()?;
+        self.check_passivity_with_delay()
+    }
+
+    /// The channel's passivity layer shapes loop a's target from the peer's pose; under delay
+    /// the local model replaces that target, and the two together were unstable in the option
+    /// grid (docs/delay-and-passivity.md): refused, with the reason.
+    fn check_passivity_with_delay(&self) -> Result<(), Invalid> {
+        use crate::mediation::Transparency;
+        if self.passivity != crate::passivity::Mode::TdpaChannel || self.delay.mode == Transparency::Direct {
+            return Ok(());
+        }
+        let measured = match self.delay.mode {
+            Transparency::Mediated => "0.59-0.64 J handed back at 50, 200 and 500 ms",
+            _ => "0.22 J handed back at 500 ms",
+        };
+        Err(Invalid::new(
+            "teleop.passivity",
+            format!(
+                "tdpa_channel cannot run with teleop.delay.mode={}: it shapes loop a's target from the slave's pose, which the delay's local model replaces, and the two were unstable together ({measured}, 20 % jitter, 5 % loss); use tdpa, or tdpa_channel with teleop.delay.mode=direct",
+                match self.delay.mode {
+                    Transparency::Mediated => "mediated",
+                    _ => "predicted",
+                }
+            ),
+        ))
     }
 }

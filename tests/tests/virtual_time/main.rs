@@ -11,6 +11,7 @@ mod formulas;
 mod limits;
 mod modes;
 mod observer;
+mod options;
 pub mod protocol_page;
 mod recording;
 mod robots;

@@ -1,0 +1,46 @@
+//! Issue 36: the passivity layer × the delay mode (`teleop.passivity` × `teleop.delay.mode`),
+//! each pair either stable on the delay grid or refused at start with the reason. `teleop`, 60 s
+//! in virtual time, at 0, 50, 200 and 500 ms with 20 % jitter and 5 % loss above 0, seed 1,
+//! judged by the verdict on the arm simulators' record. Not yet either: plain position-position
+//! (`direct` with `off` or `tdpa`) and `predicted` with `off` or `tdpa`, which run and are
+//! unstable at long delays (docs/delay-and-passivity.md, *Every option*).
+
+use setup::Scenario;
+use test_support::*;
+
+#[test]
+fn the_channel_layer_is_refused_with_the_local_model_and_says_why() {
+    for mode in ["mediated", "predicted"] {
+        let sets = ["teleop.passivity=tdpa_channel".to_string(), format!("teleop.delay.mode={mode}")];
+        let e = setup::TeleopConfig::load(None, &sets).map(|_| ()).unwrap_err().to_string();
+        eprintln!("{mode}: {e}");
+        assert!(e.contains("teleop.passivity") && e.contains("unstable") && e.contains("use tdpa"), "{e}");
+    }
+    // the control: with the slave's pose as the target it runs
+    let sets = ["teleop.passivity=tdpa_channel".to_string(), "teleop.delay.mode=direct".to_string()];
+    assert!(setup::TeleopConfig::load(None, &sets).is_ok());
+}
+
+#[test]
+fn the_allowed_pairs_are_stable_on_the_delay_grid() {
+    for (passivity, mode) in [("off", "mediated"), ("tdpa", "mediated"), ("tdpa_channel", "direct")] {
+        for ms in [0.0, 50.0, 200.0, 500.0] {
+            let sets = [format!("teleop.passivity={passivity}"), format!("teleop.delay.mode={mode}")];
+            let sets: Vec<&str> = sets.iter().map(String::as_str).collect();
+            let (_, s) = run(Scenario::Teleop, &format!("grid-{passivity}-{mode}-{ms}"), &sets, |r| {
+                let noisy = ms > 0.0;
+                r.latency_ms = Some(ms);
+                r.jitter_ms = Some(if noisy { 0.2 * ms } else { 0.0 });
+                r.loss = Some(if noisy { 0.05 } else { 0.0 });
+                r.seed = Some(1);
+            });
+            let returned = s.stability.energy.ports_returned_max_j;
+            eprintln!(
+                "{passivity} × {mode} at {ms} ms: stable {}, {returned:.3} J handed back, teleop error {:.1} mm",
+                s.stable,
+                fig!(s.metrics.teleop_error_rms_m) * 1e3
+            );
+            assert!(s.stable, "{passivity} × {mode} at {ms} ms: {:?}", s.stability);
+        }
+    }
+}
