@@ -6,12 +6,14 @@ protocol; PyPI websockets), then checked against the run's trace (the arms' grou
 1. waits for the page's socket and for the slave station to be engaged;
 2. ramps the hand target 2.5 mm every 0.1 s to 5 cm along x, then waits 3 s (5 mm every 0.1 s
    was judged a growing oscillation once: the step's settling, 3.5 mm then 0.56 and 0.21 mm);
-3. picks tdpa_channel (its command crosses into the remote site through the link, under both
-   sites' access control) and starts a recording; 3 s later stops it;
+3. picks tdpa_channel, which the console refuses with the reason (the pair runs the delay's
+   local model, and the two were unstable together), then tdpa (its command crosses into the
+   remote site through the link, under both sites' access control), and starts a recording;
+   3 s later stops it;
 4. waits for the run's folder (RUN_DIR/summary.json) and asserts: the master's real tool moved
-   at least 4 cm and the slave's at least 3.5 cm; both stations' pc_mode was 0 before the pick
-   and 2 from 1 s after it; the page showed both statuses' tdpa_channel; the recording holds
-   exactly the run's rows in its window."""
+   at least 4 cm and the slave's at least 3.5 cm; exactly that one refusal; both stations'
+   pc_mode was 0 before the pick and 1 from 1 s after it; the page showed both statuses' tdpa;
+   the recording holds exactly the run's rows in its window."""
 import asyncio
 import csv
 import json
@@ -33,6 +35,7 @@ async def drive(addr):
                 raise
             await asyncio.sleep(0.5)
     state = {}
+    refused = []
 
     async def read(secs):
         end = time.time() + secs
@@ -44,7 +47,7 @@ async def drive(addr):
             if m["op"] == "state":
                 state.update(m)
             elif m["op"] == "error":
-                raise SystemExit(f"the console refused an input: {m}")
+                refused.append(m.get("message", ""))
 
     await read(1.0)
     while (state.get("modes") or {}).get("slave") != "engaged":
@@ -58,11 +61,15 @@ async def drive(addr):
     await read(3.0)
     steps["passivity"] = state["t"]
     await ws.send(json.dumps({"op": "passivity", "mode": "tdpa_channel"}))
+    await read(0.3)
+    await ws.send(json.dumps({"op": "passivity", "mode": "tdpa"}))
     await ws.send(json.dumps({"op": "record", "on": True}))
     await read(3.0)
     await ws.send(json.dumps({"op": "record", "on": False}))
     await read(1.0)
     await ws.close()
+    assert len(refused) == 1 and "tdpa_channel cannot run with teleop.delay.mode=mediated" in refused[0], refused
+    print("refused:", refused[0])
     return steps, state
 
 
@@ -77,7 +84,7 @@ def main():
     addr, run = sys.argv[1], sys.argv[2]
     steps, state = asyncio.run(drive(addr))
     print("steps (run time, s):", steps, "page:", state.get("passivity"))
-    assert state["passivity"] == {"master": "tdpa_channel", "slave": "tdpa_channel"}, state.get("passivity")
+    assert state["passivity"] == {"master": "tdpa", "slave": "tdpa"}, state.get("passivity")
     deadline = time.time() + 180
     while not os.path.exists(os.path.join(run, "summary.json")):
         assert time.time() < deadline, "the run's folder was never written"
@@ -100,9 +107,9 @@ def main():
         mode = tr[f"{side}_pc_mode"]
         before = [v for x, v in zip(t, mode) if x < t1]
         after = [v for x, v in zip(t, mode) if x > t1 + 1.0]
-        since = next((x - t1 for x, v in zip(t, mode) if x >= t1 and v == 2.0), None)
-        print(f"tdpa_channel across the sites: {side}_pc_mode 2 from {since} s after the pick")
-        assert before and all(v == 0.0 for v in before) and after and all(v == 2.0 for v in after), side
+        since = next((x - t1 for x, v in zip(t, mode) if x >= t1 and v == 1.0), None)
+        print(f"tdpa across the sites: {side}_pc_mode 1 from {since} s after the pick")
+        assert before and all(v == 0.0 for v in before) and after and all(v == 1.0 for v in after), side
     (folder,) = os.listdir(os.path.join(run, "recordings"))
     rec = os.path.join(run, "recordings", folder)
     note = json.load(open(os.path.join(rec, "recording.json")))

@@ -201,7 +201,13 @@ impl StationNode {
             self.channel.set(c.latency_ms, c.jitter_ms, c.loss);
         }
         if let Some(p) = inp.passivity {
-            self.tdpa.set_mode(p.mode);
+            // a choice the configuration would refuse is refused live too (counted; the status
+            // keeps saying the mode that runs)
+            if self.cfg.teleop.allows(p.mode).is_ok() {
+                self.tdpa.set_mode(p.mode);
+            } else {
+                self.report.passivity_refused += 1;
+            }
             self.mode_changed = true; // a status says so at once
         }
         // every tick while overloaded (a clutch released meanwhile must not engage), and once

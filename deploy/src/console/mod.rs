@@ -68,6 +68,8 @@ pub struct Commands {
     /// The master's registration (its teleoperation frame in its base): a target in the
     /// teleoperation frame goes to the arm in its base.
     registration: Pose,
+    /// The pair's settings: a passivity choice they would refuse is refused here, with the reason.
+    teleop: station::config::TeleopSettings,
     seq: u64,
 }
 
@@ -94,6 +96,7 @@ impl Commands {
 
     /// The page shows what the stations' statuses then say, not what was asked.
     fn passivity(&mut self, mode: protocol::PassivityMode) -> Result<()> {
+        self.teleop.allows(mode).map_err(|e| anyhow::anyhow!("{e}"))?;
         self.seq += 1;
         self.sink.send(Command::Passivity(PassivityCmd { seq: self.seq, mode }))
     }
@@ -215,7 +218,7 @@ pub fn serve(bind: &str, sc: Scenario, cfg: &TeleopConfig, sink: Sink) -> Result
         let c = &cfg.channel.to_slave;
         g.channel = [c.latency_ms, c.jitter_ms, c.loss];
     }
-    let commands = Commands { sink, registration: m.registration, seq: 0 };
+    let commands = Commands { sink, registration: m.registration, teleop: cfg.teleop, seq: 0 };
     let hub = Arc::new(server::Hub::new(seen, commands, cfg.hand.grasp.k_lin, object, anchor));
     let addr = server::serve(bind, hub.clone())?;
     Ok(Console { addr, hub, views: [m, s], _subs: Vec::new(), _z: None })

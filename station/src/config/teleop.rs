@@ -102,15 +102,16 @@ impl TeleopSettings {
         }
         self.registration.validate()?;
         self.delay.validate()?;
-        self.check_passivity_with_delay()
+        self.allows(self.passivity)
     }
 
-    /// The channel's passivity layer shapes loop a's target from the peer's pose; under delay
-    /// the local model replaces that target, and the two together were unstable in the option
-    /// grid (docs/delay-and-passivity.md): refused, with the reason.
-    fn check_passivity_with_delay(&self) -> Result<(), Invalid> {
+    /// Whether this pair may run the passivity layer `passivity` (at start, and when a console
+    /// or any client switches it live). The channel's layer shapes loop a's target from the
+    /// peer's pose; under delay the local model replaces that target, and the two together were
+    /// unstable in the option grid (docs/delay-and-passivity.md): refused, with the reason.
+    pub fn allows(&self, passivity: crate::passivity::Mode) -> Result<(), Invalid> {
         use crate::mediation::Transparency;
-        if self.passivity != crate::passivity::Mode::TdpaChannel || self.delay.mode == Transparency::Direct {
+        if passivity != crate::passivity::Mode::TdpaChannel || self.delay.mode == Transparency::Direct {
             return Ok(());
         }
         let measured = match self.delay.mode {

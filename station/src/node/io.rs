@@ -87,6 +87,9 @@ pub struct StationReport {
     pub statuses_sent: u64,
     #[serde(default)]
     pub mode_changes: u64,
+    /// Passivity commands refused (`TeleopSettings::allows`): the mode kept.
+    #[serde(default)]
+    pub passivity_refused: u64,
 }
 
 impl super::StationNode {

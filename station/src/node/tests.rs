@@ -253,14 +253,23 @@ fn a_passivity_command_switches_the_mode_and_is_reported() {
     let i = n.columns().iter().position(|c| c == "s_pc_mode").unwrap();
     assert_eq!(first.row.as_ref().unwrap()[i], 0.0);
     assert_eq!(first.status.unwrap().passivity, P::Off);
-    for (mode, index) in [(P::TdpaChannel, 2.0), (P::Tdpa, 1.0), (P::Off, 0.0)] {
+    // tdpa_channel with the delay's local model (the default, mediated) is refused: the mode
+    // stays off, the status says so at once, the refusal is counted
+    for (mode, runs, index) in [(P::TdpaChannel, P::Off, 0.0), (P::Tdpa, P::Tdpa, 1.0), (P::Off, P::Off, 0.0)] {
         let t = tick(&mut n, Some(mode));
         assert_eq!(t.row.as_ref().unwrap()[i], index, "{mode:?}");
-        assert_eq!(t.status.expect("a status at once").passivity, mode);
+        assert_eq!(t.status.expect("a status at once").passivity, runs);
         let t = tick(&mut n, None);
         assert_eq!((t.row.unwrap()[i], t.status.is_none()), (index, true), "{mode:?}: it stays, no new status");
     }
+    assert_eq!(n.report().passivity_refused, 1);
     if let Some((b, ff)) = n.ff_b {
         assert_eq!(n.station.controller.loops[b].feed_forward, ff, "off: loop b's feed-forward whole");
     }
+    // the control: with the slave's pose as loop a's target (direct) it runs
+    let mut n = slave();
+    n.cfg.teleop.delay.mode = crate::mediation::Transparency::Direct;
+    tick(&mut n, None);
+    let t = tick(&mut n, Some(P::TdpaChannel));
+    assert_eq!((t.row.unwrap()[i], n.report().passivity_refused), (2.0, 0));
 }

@@ -1,7 +1,8 @@
 //! `teleop console --in-process`: the four nodes in the launcher's process, paced by the wall
 //! clock, the page's inputs through the in-memory ports. A WebSocket client (the page's own
-//! protocol) steps the hand target 5 mm every 0.1 s to 5 cm, picks `tdpa_channel`, records a
-//! window; the run's trace (the arms' ground truth) says what happened.
+//! protocol) steps the hand target 5 mm every 0.1 s to 5 cm, picks `tdpa_channel` (refused, with
+//! the reason: the pair runs the delay's local model) and then `tdpa`, records a window; the
+//! run's trace (the arms' ground truth) says what happened.
 
 use std::net::TcpStream;
 use std::time::{Duration, Instant};
@@ -28,7 +29,8 @@ fn operate(addr: &str) -> Vec<(&'static str, f64)> {
     };
     let (mut ws, _) = tungstenite::client(format!("ws://{addr}/ws"), stream).expect("the WebSocket handshake");
     let mut t = 0.0;
-    let read_for = |ws: &mut tungstenite::WebSocket<TcpStream>, secs: f64, t: &mut f64| {
+    let mut refused: Vec<String> = vec![];
+    let mut read_for = |ws: &mut tungstenite::WebSocket<TcpStream>, secs: f64, t: &mut f64| {
         let end = Instant::now() + Duration::from_secs_f64(secs);
         while Instant::now() < end {
             if let Ok(Message::Text(m)) = ws.read() {
@@ -36,7 +38,9 @@ fn operate(addr: &str) -> Vec<(&'static str, f64)> {
                 if v["op"] == "state" {
                     *t = v["t"].as_f64().unwrap_or(*t);
                 }
-                assert_ne!(v["op"], "error", "the console refused an input: {v}");
+                if v["op"] == "error" {
+                    refused.push(v["message"].as_str().unwrap_or_default().to_string());
+                }
             }
         }
     };
@@ -51,12 +55,20 @@ fn operate(addr: &str) -> Vec<(&'static str, f64)> {
     read_for(&mut ws, 3.0, &mut t);
     steps.push(("passivity", t));
     ws.send(Message::text(r#"{"op":"passivity","mode":"tdpa_channel"}"#)).unwrap();
+    read_for(&mut ws, 0.3, &mut t);
+    ws.send(Message::text(r#"{"op":"passivity","mode":"tdpa"}"#)).unwrap();
     ws.send(Message::text(r#"{"op":"record","on":true}"#)).unwrap();
     read_for(&mut ws, 3.0, &mut t);
     ws.send(Message::text(r#"{"op":"record","on":false}"#)).unwrap();
     read_for(&mut ws, 0.5, &mut t);
     steps.push(("end", t));
     let _ = ws.close(None);
+    drop(read_for);
+    // one refusal, the channel layer's, naming why
+    assert!(
+        refused.len() == 1 && refused[0].contains("tdpa_channel cannot run with teleop.delay.mode=mediated"),
+        "the console refused: {refused:?}"
+    );
     steps
 }
 
@@ -92,7 +104,7 @@ fn the_console_runs_in_process_in_real_time() {
     for side in ["m", "s"] {
         let mode = col(tr, &format!("{side}_pc_mode"));
         let after: Vec<f64> = t.iter().zip(&mode).filter(|(&x, _)| x > t1 + 0.5).map(|(_, m)| *m).collect();
-        assert!(!after.is_empty() && after.iter().all(|m| *m == 2.0), "{side}_pc_mode after the pick");
+        assert!(!after.is_empty() && after.iter().all(|m| *m == 1.0), "{side}_pc_mode after the pick (tdpa)");
         assert!(t.iter().zip(&mode).all(|(&x, m)| x >= t1 || *m == 0.0), "{side}_pc_mode 0 before it");
     }
     // the recording: exactly the run's rows in its window
