@@ -20,6 +20,11 @@
 
 x-process: &process
   user: "${TELEOP_UID:-0}:${TELEOP_GID:-0}"
+  # real-time scheduling where the host allows it: CAP_SYS_NICE, which a root user in the
+  # container has (the processes ask with --rt-priority; a refusal is logged and reported as
+  # rt_priority 0 in summary.json's timing). An rtprio ulimit for other users is not set: a
+  # docker daemon without the right to raise it (this machine's) cannot start the container.
+  cap_add: [SYS_NICE]
   environment:
     RUST_LOG: "${TELEOP_RUST_LOG:-warn}"
   volumes:
@@ -56,7 +61,7 @@ services:
   sim-arm-left:
     <<: *process
     image: itasc-teleop/sim-arm:latest
-    command: [--config, /data/sim-arm-left.toml, --trace, /data/sim-arm-left.csv, --report, /data/sim-arm-left.json,
+    command: [--config, /data/sim-arm-left.toml, --trace, /data/sim-arm-left.csv, --report, /data/sim-arm-left.json, --rt-priority, "${TELEOP_ARM_RT_PRIORITY:-0}",
               --mode, client, --connect, "quic/router-operator:7447", --no-multicast-scouting,
               --tls-ca, /certs/ca.pem, --tls-cert, /certs/sim-arm-left.pem, --tls-key, /certs/sim-arm-left.key]
     networks: [operator]
@@ -65,7 +70,7 @@ services:
   master-station:
     <<: *process
     image: itasc-teleop/master-station:latest
-    command: [--config, /data/master-station.toml, --trace, /data/master-station.csv, --report, /data/master-station.json,
+    command: [--config, /data/master-station.toml, --trace, /data/master-station.csv, --report, /data/master-station.json, --rt-priority, "${TELEOP_RT_PRIORITY:-0}",
               --mode, client, --connect, "quic/router-operator:7447", --no-multicast-scouting,
               --tls-ca, /certs/ca.pem, --tls-cert, /certs/master-station.pem, --tls-key, /certs/master-station.key]
     networks: [operator]
@@ -74,7 +79,7 @@ services:
   sim-arm-right:
     <<: *process
     image: itasc-teleop/sim-arm:latest
-    command: [--config, /data/sim-arm-right.toml, --trace, /data/sim-arm-right.csv, --report, /data/sim-arm-right.json,
+    command: [--config, /data/sim-arm-right.toml, --trace, /data/sim-arm-right.csv, --report, /data/sim-arm-right.json, --rt-priority, "${TELEOP_ARM_RT_PRIORITY:-0}",
               --mode, client, --connect, "quic/router-remote:7447", --no-multicast-scouting,
               --tls-ca, /certs/ca.pem, --tls-cert, /certs/sim-arm-right.pem, --tls-key, /certs/sim-arm-right.key]
     networks: [remote]
@@ -83,7 +88,7 @@ services:
   slave-station:
     <<: *process
     image: itasc-teleop/slave-station:latest
-    command: [--config, /data/slave-station.toml, --trace, /data/slave-station.csv, --report, /data/slave-station.json,
+    command: [--config, /data/slave-station.toml, --trace, /data/slave-station.csv, --report, /data/slave-station.json, --rt-priority, "${TELEOP_RT_PRIORITY:-0}",
               --mode, client, --connect, "quic/router-remote:7447", --no-multicast-scouting,
               --tls-ca, /certs/ca.pem, --tls-cert, /certs/slave-station.pem, --tls-key, /certs/slave-station.key]
     networks: [remote]

@@ -52,12 +52,18 @@ pub struct LoopFigures {
     pub pose_age_us_p99: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub pose_age_us_max: Option<f64>,
+    /// The `SCHED_FIFO` priority the loop thread was granted (0: the normal scheduler, asked
+    /// for or refused).
+    #[serde(default)]
+    pub rt_priority: u8,
 }
 
 impl LoopFigures {
-    /// `None` for a loop that was not timed (virtual time); `arm` picks the latency it reports.
-    pub fn of(t: &protocol::LoopTiming, arm: bool) -> Option<Self> {
+    /// `None` for a loop that was not timed (virtual time); `arm` picks the latency it reports;
+    /// `rt_priority` the process reported.
+    pub fn of(t: &protocol::LoopTiming, arm: bool, rt_priority: u8) -> Option<Self> {
         (t.cycles > 0).then(|| Self {
+            rt_priority,
             cycles: t.cycles,
             period_jitter_us_p50: t.period_jitter_us_p50,
             period_jitter_us_p99: t.period_jitter_us_p99,
@@ -220,10 +226,10 @@ pub fn summarize(
             controller_step_us_p50: stats.step_us_p50,
             controller_step_us_p99: stats.step_us_p99,
             realtime_factor: duration_s / stats.wall_s.max(1e-9),
-            master: LoopFigures::of(&stats.master.timing, false),
-            slave: stats.slave.as_ref().and_then(|s| LoopFigures::of(&s.timing, false)),
-            sim_left: stats.arms.first().and_then(|a| LoopFigures::of(&a.timing, true)),
-            sim_right: stats.arms.get(1).and_then(|a| LoopFigures::of(&a.timing, true)),
+            master: LoopFigures::of(&stats.master.timing, false, stats.master.rt_priority),
+            slave: stats.slave.as_ref().and_then(|s| LoopFigures::of(&s.timing, false, s.rt_priority)),
+            sim_left: stats.arms.first().and_then(|a| LoopFigures::of(&a.timing, true, a.rt_priority)),
+            sim_right: stats.arms.get(1).and_then(|a| LoopFigures::of(&a.timing, true, a.rt_priority)),
         },
         stability,
         checks,

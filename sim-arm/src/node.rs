@@ -34,6 +34,10 @@ pub struct ArmReport {
     /// Filled in by a real-time driver: the loop's wall-clock timing (zeros in virtual time).
     #[serde(default)]
     pub timing: protocol::LoopTiming,
+    /// Filled in by a real-time driver: the `SCHED_FIFO` priority its loop thread was granted
+    /// (0: the normal scheduler).
+    #[serde(default)]
+    pub rt_priority: u8,
 }
 
 /// The arm trace's columns: the sample time, then the world's forces at the tool (N, arm base

@@ -39,7 +39,7 @@ fn main() {
         let held = CpuLatency::hold(0);
         measure(if held.is_some() { "normal scheduler, idle latency 0" } else { "normal (idle request refused)" });
     }
-    loop_priority(20);
+    let _ = loop_priority(20);
     measure("SCHED_FIFO 20, CPUs idle");
     let held = CpuLatency::hold(0);
     measure(if held.is_some() { "SCHED_FIFO 20, idle latency 0" } else { "SCHED_FIFO (idle request refused)" });

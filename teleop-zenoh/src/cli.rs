@@ -98,7 +98,7 @@ pub fn start(
         args.timing_window
     );
     // before any thread starts (the signal handler's, zenoh's): they inherit the policy
-    crate::timing::loop_priority(args.rt_threads_priority);
+    let _ = crate::timing::loop_priority(args.rt_threads_priority);
     let shutdown = shutdown_flag(args.die_with_parent)?;
     let z = args.transport.open()?;
     let agreed = clock::agree(&z, session, me, timing, &shutdown)?;
@@ -143,8 +143,9 @@ pub fn station_main(
     let _alive = crate::net::alive(&z, protocol::keys::alive(&cfg.session, name))?;
     let Some(agreed) = agreed else { return Ok(()) };
     let file = trace_file(args, &cfg.session, &agreed.clock);
-    crate::timing::loop_priority(args.rt_priority);
+    let rt_priority = crate::timing::loop_priority(args.rt_priority);
     let _awake = args.cpu_latency_us.and_then(crate::idle::CpuLatency::hold);
-    let report = crate::station_loop::run(&cfg, node, &z, agreed.clock, &shutdown, file, args.timing_window)?;
+    let mut report = crate::station_loop::run(&cfg, node, &z, agreed.clock, &shutdown, file, args.timing_window)?;
+    report.rt_priority = rt_priority;
     write_report(&report, args)
 }

@@ -229,10 +229,11 @@ pub fn tight_timer_slack() {
 }
 
 /// Put this thread under `SCHED_FIFO` at `priority` (0: leave it). A refusal (no privilege, not
-/// Linux) is logged and the thread runs on under the normal scheduler.
-pub fn loop_priority(priority: u8) {
+/// Linux) is logged and the thread runs on under the normal scheduler. Returns the priority
+/// granted (0: none), for the process's report.
+pub fn loop_priority(priority: u8) -> u8 {
     if priority == 0 {
-        return;
+        return 0;
     }
     #[cfg(target_os = "linux")]
     {
@@ -241,13 +242,17 @@ pub fn loop_priority(priority: u8) {
         let r = unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) };
         if r == 0 {
             tracing::info!(priority, "loop thread under SCHED_FIFO");
-        } else {
-            let e = std::io::Error::last_os_error();
-            tracing::warn!("--rt-priority {priority}: SCHED_FIFO refused ({e}); running under the normal scheduler");
+            return priority;
         }
+        let e = std::io::Error::last_os_error();
+        tracing::warn!("--rt-priority {priority}: SCHED_FIFO refused ({e}); running under the normal scheduler");
+        0
     }
     #[cfg(not(target_os = "linux"))]
-    tracing::warn!("--rt-priority {priority}: SCHED_FIFO is Linux only; running under the normal scheduler");
+    {
+        tracing::warn!("--rt-priority {priority}: SCHED_FIFO is Linux only; running under the normal scheduler");
+        0
+    }
 }
 
 /// Sleep until Unix time `unix_s` (returns at once if it has passed). On Linux an absolute

@@ -34,8 +34,9 @@ fn main() -> anyhow::Result<()> {
     let _alive = teleop_zenoh::net::alive(&z, protocol::keys::alive(&cfg.session, &me))?;
     let Some(agreed) = agreed else { return Ok(()) };
     let file = cli::trace_file(args, &cfg.session, &agreed.clock);
-    teleop_zenoh::timing::loop_priority(args.rt_priority);
+    let rt_priority = teleop_zenoh::timing::loop_priority(args.rt_priority);
     let _awake = args.cpu_latency_us.and_then(teleop_zenoh::idle::CpuLatency::hold);
-    let report = teleop_zenoh::arm_loop::run(&cfg, node, &z, agreed.clock, &shutdown, file, args.timing_window)?;
+    let mut report = teleop_zenoh::arm_loop::run(&cfg, node, &z, agreed.clock, &shutdown, file, args.timing_window)?;
+    report.rt_priority = rt_priority;
     cli::write_report(&report, args)
 }

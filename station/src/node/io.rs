@@ -90,6 +90,10 @@ pub struct StationReport {
     /// Passivity commands refused (`TeleopSettings::allows`): the mode kept.
     #[serde(default)]
     pub passivity_refused: u64,
+    /// Filled in by a real-time driver: the `SCHED_FIFO` priority its loop thread was granted
+    /// (0: the normal scheduler).
+    #[serde(default)]
+    pub rt_priority: u8,
 }
 
 impl super::StationNode {
