@@ -80,6 +80,19 @@ fn processes_match_virtual_time() {
         eprintln!("{dir}: sent {sent}, received {received}");
         assert!(received >= 0.95 * sent, "{dir}: {n:?}");
     }
+    // the priority each loop thread was granted, as its process reported it: the defaults
+    // (realtime.priority 20, arm_priority 30) where this host grants SCHED_FIFO (CAP_SYS_NICE,
+    // bit 23 of CapEff), none where it does not
+    let cap_eff = std::fs::read_to_string("/proc/self/status").unwrap();
+    let cap_eff = cap_eff.lines().find_map(|l| l.strip_prefix("CapEff:")).map(str::trim).unwrap_or("0");
+    let nice = u64::from_str_radix(cap_eff, 16).unwrap_or(0) & (1 << 23) != 0;
+    let t = &real.timing;
+    let got: Vec<u8> = [&t.master, &t.slave, &t.sim_left, &t.sim_right]
+        .iter()
+        .map(|f| f.as_ref().expect("timed").rt_priority)
+        .collect();
+    eprintln!("loop threads' SCHED_FIFO priorities (master, slave, left arm, right arm): {got:?}, CAP_SYS_NICE {nice}");
+    assert_eq!(got, if nice { vec![20, 20, 30, 30] } else { vec![0; 4] });
 }
 
 /// A master pose published on the session's key reaches slave-station; garbage, truncated,
