@@ -57,7 +57,7 @@ impl Default for ArmConfig {
             stop_stiffness: 200.0,
             stop_damping: 2.0,
             setpoint_delay_ms: 0.0,
-            setpoint_timeout_ms: 50.0,
+            setpoint_timeout_ms: 30.0,
             setpoint_max_age_ms: SETPOINT_MAX_AGE_MS,
             setpoint_step_limit: true,
         }

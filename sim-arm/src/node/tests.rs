@@ -142,7 +142,8 @@ mod guard {
         two[0] -= 2.0 * step;
         n.apply(&sp(k + 2, t, &two)).unwrap();
         assert_eq!((n.sim.setpoint()[0], n.report().setpoints_limited), (two[0], before));
-        let t = t + 0.04;
+        // (25 ms: within the 30 ms watchdog, which would hold the arm and start afresh)
+        let t = t + 0.025;
         n.tick(t);
         let mut four = two.clone();
         four[0] += 4.0 * step;

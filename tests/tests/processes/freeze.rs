@@ -5,8 +5,9 @@
 //! (before: 0.185 m/s, the station still `Engaged` and pulling toward where the master had gone).
 //! The slave says it holds (`PoseMsg::holding`), so the master does not pull toward it: its force
 //! while the slave holds stays within 2 N of its peak before the freeze (after, as the pair
-//! re-engages, it does not: 2.4-6.0 N against 1.45 N, reported). What the arm did while the station was frozen
-//! is reported, not bounded (5.1-5.5 mm measured: issue 36's target of 5 mm is not met).
+//! re-engages, it does not: 2.4-6.0 N against 1.45 N, reported). While the station is frozen the
+//! arm's setpoint watchdog (30 ms) holds it: its real tool moves under issue 36's 5 mm (4.2 and
+//! 4.6 mm measured; 5.1-5.5 mm with the watchdog at 50 ms).
 
 use deploy::TeleopConfig;
 use std::time::{Duration, Instant};
@@ -53,6 +54,7 @@ fn a_frozen_slave_station_holds_on_its_first_step_after() {
         moved * 1e3,
         after
     );
+    assert!(moved < 0.005, "the slave's real tool moved {moved} m while its station was frozen");
     let cap = cfg.supervision.ramp_max_speed;
     assert!(after <= 1.3 * cap, "{after} m/s in the second after the freeze, over the re-engagement cap {cap}");
     // the master is not pulled toward the held slave: its force (its joint controller's, at the
