@@ -237,8 +237,8 @@ pub fn run(req: &ComposeRequest, dir: &Path) -> Result<Summary> {
         ("LINK_RATE_KBPS".into(), l.rate_kbps.to_string()),
         ("LINK_SEED".into(), req.link_seed.to_string()),
         // the loops' real-time priorities, as `teleop run` gives its processes (realtime.*)
-        ("TELEOP_RT_PRIORITY".into(), cfg.realtime.priority.to_string()),
-        ("TELEOP_ARM_RT_PRIORITY".into(), rt_arm(&cfg.realtime).to_string()),
+        ("TELEOP_RT_PRIORITY".into(), cfg.realtime.loop_priority(false).to_string()),
+        ("TELEOP_ARM_RT_PRIORITY".into(), cfg.realtime.loop_priority(true).to_string()),
     ];
     let mut stack = Stack {
         project: format!("teleop{}", std::process::id()),
@@ -378,14 +378,4 @@ fn console_on(
     let c = crate::console::start_on(bind, sc, cfg, session, &transport, clock)?;
     eprintln!("[teleop] console (compose, through router-operator at 127.0.0.1:{port}): open http://{}/", c.addr);
     Ok(c)
-}
-
-/// An arm's loop priority in a stack: above the stations', as `RealtimeSettings::process_args`
-/// gives it (0 when the stations run under the normal scheduler).
-fn rt_arm(r: &setup::config::RealtimeSettings) -> u8 {
-    if r.priority > 0 {
-        r.arm_priority
-    } else {
-        0
-    }
 }

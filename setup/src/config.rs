@@ -68,10 +68,19 @@ impl RealtimeSettings {
         Self { priority: 0, arm_priority: 30, all_threads: false, cpus_awake: false }
     }
 
+    /// A process's loop-thread priority (`arm`: a `sim-arm`, above the stations; 0 for all when
+    /// the stations run under the normal scheduler).
+    pub fn loop_priority(&self, arm: bool) -> u8 {
+        if arm && self.priority > 0 {
+            self.arm_priority
+        } else {
+            self.priority
+        }
+    }
+
     /// The flags a process of a run is started with (`arm`: a `sim-arm`).
     pub fn process_args(&self, arm: bool) -> Vec<String> {
-        let own = if arm && self.priority > 0 { self.arm_priority } else { self.priority };
-        let mut a = vec!["--rt-priority".to_string(), own.to_string()];
+        let mut a = vec!["--rt-priority".to_string(), self.loop_priority(arm).to_string()];
         if self.all_threads && self.priority > 0 {
             a.extend(["--rt-threads-priority".to_string(), self.priority.to_string()]);
         }

@@ -296,7 +296,9 @@ impl StationNode {
         let target = self.tdpa.filter(target, x, dt);
         self.station.step(dt, &self.qr, &self.qr_dot, target.as_ref());
         let pull = self.station.last().pull;
-        self.event(Event::Pulled { t: now, pull, misalign: Some(self.offset.misalign()) });
+        // what the alignment has left, only while it runs (not on every step)
+        let misalign = matches!(self.mode, Mode::Aligning { .. }).then(|| self.offset.misalign());
+        self.event(Event::Pulled { t: now, pull, misalign });
         let f_ctrl = self.station_port(dt);
         self.update_environment(&f_ctrl, target_p.as_ref(), dt);
         let step = self.station.last();
