@@ -13,6 +13,7 @@
 
 pub mod brief;
 pub mod delay;
+pub mod fault_matrix;
 pub mod faults;
 pub mod fleet;
 pub mod forces;

@@ -3,12 +3,13 @@
 //!
 //! - [`run`]: one run in virtual time or as [`processes`] (over [`group`]: spawn, stop,
 //!   collect); [`compose`]: the two-site docker-compose stack with faults, over [`images`].
-//! - [`sweep`] and [`soak`]: experiments made of runs; [`fleet`]: N pairs on one network. Every real-time experiment waits on the
+//! - [`sweep`] and [`soak`]: experiments made of runs; [`faults`]: the fault matrix; [`fleet`]: N pairs on one network. Every real-time experiment waits on the
 //!   one [`watch`] loop.
 
 pub mod commands;
 pub mod compose;
 pub mod console;
+pub mod faults;
 pub mod fleet;
 pub mod group;
 pub mod images;

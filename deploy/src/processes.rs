@@ -80,6 +80,19 @@ pub(crate) fn launch(
 }
 
 pub fn run(req: &RunRequest, cfg: &TeleopConfig, rig: &Rig, duration_s: f64, dir: &Path) -> Result<(Trace, RunStats)> {
+    run_with(req, cfg, rig, duration_s, dir, &mut |_, _| Ok(()))
+}
+
+/// [`run`], with `act(now, group)` called on every poll of the watch (a fault schedule: signals
+/// to the processes, load beside them); an error from it ends the run with it.
+pub fn run_with(
+    req: &RunRequest,
+    cfg: &TeleopConfig,
+    rig: &Rig,
+    duration_s: f64,
+    dir: &Path,
+    act: &mut dyn FnMut(f64, &mut ProcessGroup) -> Result<()>,
+) -> Result<(Trace, RunStats)> {
     let sc = req.scenario;
     let stop = interrupt_flag();
     stop.store(false, Ordering::Relaxed);
@@ -116,9 +129,10 @@ pub fn run(req: &RunRequest, cfg: &TeleopConfig, rig: &Rig, duration_s: f64, dir
     let mut progress = Progress::new("processes", duration_s, "real time", req.progress);
     let dies = cfg.scenario.master_dies_s;
     let mut clutch = Clutch::open(&cfg.scenario.clutch, &session, &ports)?;
-    let every = Duration::from_millis(if clutch.is_some() { 5 } else { 100 });
+    let every = Duration::from_millis(if clutch.is_some() { 5 } else { 10 });
     let watch = Watch { clock, duration_s, grace_s: 5.0, every, progress: &mut progress };
     let ended = watch.run(&stop, |now| {
+        act(now, &mut group)?;
         if let Some(c) = clutch.as_mut() {
             c.tick(now);
         }

@@ -3,6 +3,7 @@
 //! sweep's tables ([`sweep_table`]).
 
 pub mod estimates_plot;
+pub mod fault_matrix_plot;
 pub mod fault_plot;
 pub mod fleet_plot;
 pub mod outputs;

@@ -8,6 +8,10 @@
 //! dropped and counted as `dropped_stale` — unless nothing was delivered for
 //! [`RESTART_AFTER_S`]: then an old sequence number means the sender restarted, and its new
 //! stream is taken (counted in `restarts`).
+//!
+//! A stall (`stall_from_s`, `stall_s`) is a link that freezes and then delivers its backlog at
+//! once: every message that would arrive within `[from, from + s)` arrives at `from + s`, as a
+//! reliable link's queue does when it unblocks (counted in `stalled`).
 
 use crate::rng::SplitMix64;
 use protocol::Sequenced;
@@ -24,11 +28,15 @@ pub struct ChannelConfig {
     /// Probability in [0, 1] that a message is lost.
     pub loss: f64,
     pub seed: u64,
+    /// A stall: from this run time (s) for `stall_s` nothing arrives; then the backlog at once.
+    pub stall_from_s: f64,
+    /// The stall's length, s (0: none).
+    pub stall_s: f64,
 }
 
 impl Default for ChannelConfig {
     fn default() -> Self {
-        Self { latency_ms: 0.0, jitter_ms: 0.0, loss: 0.0, seed: 1 }
+        Self { latency_ms: 0.0, jitter_ms: 0.0, loss: 0.0, seed: 1, stall_from_s: 0.0, stall_s: 0.0 }
     }
 }
 
@@ -37,6 +45,8 @@ impl ChannelConfig {
     pub fn validate(&self) -> Result<(), itasc::Invalid> {
         itasc::invalid::non_negative("latency_ms", self.latency_ms)?;
         itasc::invalid::non_negative("jitter_ms", self.jitter_ms)?;
+        itasc::invalid::non_negative("stall_from_s", self.stall_from_s)?;
+        itasc::invalid::non_negative("stall_s", self.stall_s)?;
         if !(0.0..=1.0).contains(&self.loss) {
             return Err(itasc::Invalid::new("loss", format!("must be a probability in [0, 1], got {}", self.loss)));
         }
@@ -53,6 +63,9 @@ pub struct ChannelStats {
     pub lost_injected: u64,
     #[serde(default)]
     pub restarts: u64,
+    /// Messages held by the stall until it ended.
+    #[serde(default)]
+    pub stalled: u64,
 }
 
 #[derive(Debug, Clone)]
@@ -97,7 +110,14 @@ impl<T: Sequenced> Channel<T> {
         }
         let jitter = if self.cfg.jitter_ms > 0.0 { self.cfg.jitter_ms * (2.0 * self.rng.uniform() - 1.0) } else { 0.0 };
         let delay = ((self.cfg.latency_ms + jitter) * 1e-3).max(0.0);
-        self.in_flight.push((t + delay, msg));
+        let (from, to) = (self.cfg.stall_from_s, self.cfg.stall_from_s + self.cfg.stall_s);
+        let arrive = if self.cfg.stall_s > 0.0 && (from..to).contains(&(t + delay)) {
+            self.stats.stalled += 1;
+            to
+        } else {
+            t + delay
+        };
+        self.in_flight.push((arrive, msg));
     }
 
     /// The newest message that has arrived by time `t`, if it is newer than the last delivered.
@@ -182,6 +202,34 @@ mod tests {
         assert!(c.stats.dropped_stale > 0, "jitter of +-20 ms at 1 kHz reorders");
         let s = c.stats;
         assert!(s.received + s.dropped_stale + s.superseded <= s.sent);
+    }
+
+    #[test]
+    fn a_stall_holds_then_delivers_the_newest_of_its_backlog_at_once() {
+        let cfg = ChannelConfig { latency_ms: 10.0, stall_from_s: 1.005, stall_s: 0.5, ..Default::default() };
+        let mut c = Channel::new(cfg);
+        let mut got = Vec::new();
+        for k in 0..200u64 {
+            let t = k as f64 * 0.01;
+            c.send(t, M(k));
+            if let Some(m) = c.recv(t) {
+                got.push((k, m.0));
+            }
+        }
+        // each step takes the message of the step before; nothing arrives within [1.005, 1.505)
+        let at = |k: u64| got.iter().find(|(j, _)| *j == k).map(|p| p.1);
+        assert_eq!(at(100), Some(99));
+        assert!((101..=150).all(|k| at(k).is_none()), "{got:?}");
+        // then the backlog (sent at 1.00-1.49) at once with the message sent at 1.50: the newest wins
+        assert_eq!(at(151), Some(150));
+        assert_eq!((c.stats.stalled, c.stats.superseded), (50, 50));
+        // control: no stall, every message delivered 10 ms later
+        let mut c = Channel::new(ChannelConfig { latency_ms: 10.0, ..Default::default() });
+        let n = (0..200u64).filter(|k| {
+            c.send(*k as f64 * 0.01, M(*k));
+            c.recv(*k as f64 * 0.01).is_some()
+        });
+        assert_eq!(n.count(), 199);
     }
 
     #[test]

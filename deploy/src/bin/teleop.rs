@@ -117,6 +117,10 @@ enum Cmd {
     /// fleet.json, fleet.md and fleet.png (pose age, teleop error, jitter, CPU per process, the
     /// link's bytes per pair, the routers' CPU).
     Fleet(deploy::fleet::FleetArgs),
+    /// The fault matrix as processes on loopback: each process frozen (SIGSTOP) for 0.3, 1 and
+    /// 3 s, busy threads beside the pair, a link stall; in motion and contact, 100 Hz and 1 kHz.
+    /// Writes faults.md, faults.json and faults.png.
+    Faults(deploy::faults::FaultsArgs),
     /// Press (`on`) or release (`off`) the clutch of a running session: one command on its
     /// clutch key (`teleop/<session>/cmd/clutch`), to both stations. While pressed the master
     /// moves freely and the slave holds; on release the master takes the offset anew.
@@ -292,6 +296,10 @@ fn main() -> Result<()> {
         Cmd::Fleet(args) => {
             let (f, dir) = deploy::fleet::run(&args)?;
             emit(&f.table())?;
+            eprintln!("[teleop] wrote {}", dir.display());
+        }
+        Cmd::Faults(args) => {
+            let dir = deploy::faults::run(&args)?;
             eprintln!("[teleop] wrote {}", dir.display());
         }
         Cmd::Images => {

@@ -1,0 +1,54 @@
+//! faults.png of `teleop faults`: for each situation and rate, every fault's slave motion (the
+//! slave arm's own record: its real tool's distance from where it was when the fault began)
+//! against the time since it began, with the bound.
+
+use crate::plot::{PlotError, Series, VF};
+use plotters::style::RGBColor;
+use std::path::Path;
+
+/// One fault's curve: its panel (situation and rate), its label, (s since start, mm) points, and
+/// its bound (mm).
+pub struct Curve {
+    pub panel: String,
+    pub label: String,
+    pub points: Vec<(f64, f64)>,
+    pub bound_mm: f64,
+}
+
+const COLORS: [RGBColor; 8] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(23, 190, 207),
+];
+
+pub fn plot(curves: &[Curve], path: &Path) -> Result<(), PlotError> {
+    let mut names: Vec<&str> = curves.iter().map(|c| c.panel.as_str()).collect();
+    names.dedup();
+    let mut panels = Vec::new();
+    for name in names {
+        let mine: Vec<&Curve> = curves.iter().filter(|c| c.panel == name).collect();
+        let x1 = mine.iter().flat_map(|c| c.points.last().map(|p| p.0)).fold(1.0, f64::max);
+        let mut series: Vec<Series> = mine
+            .iter()
+            .enumerate()
+            .map(|(i, c)| Series {
+                label: c.label.clone(),
+                color: COLORS[i % COLORS.len()],
+                width: if i < COLORS.len() { 2 } else { 1 },
+                points: c.points.clone(),
+            })
+            .collect();
+        let bound = mine.first().map_or(5.0, |c| c.bound_mm);
+        series.push(Series { label: format!("bound {bound} mm"), color: VF, width: 1, points: vec![(0.0, bound), (x1, bound)] });
+        panels.push((format!("{name}: slave real tool from its place at the fault's start"), "time since the fault began [s]", "distance [mm]".to_string(), series));
+    }
+    if panels.is_empty() {
+        return Ok(());
+    }
+    crate::plot::panels(path, "fault matrix: the slave arm's record", 1, &panels)
+}
