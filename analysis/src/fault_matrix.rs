@@ -40,10 +40,15 @@ pub struct Row {
     pub slave_moved_m: Option<f64>,
     /// The same from the peer timeout + 0.5 s after the start (faults longer than that), m.
     pub slave_moved_stopped_m: Option<f64>,
-    /// How long the slave station was `Overloaded` (held) from the start to 1 s after the end, s.
+    /// How long the slave station was `Overloaded` (held) in the holds that overlap the fault or
+    /// the second after it, s (whole holds: a station's trace has no rows while it is frozen).
     pub slave_held_s: f64,
-    /// The slave's simulated tool, fastest over the re-engagement ramp after the fault, m/s.
+    /// The slave's simulated tool, fastest over the re-engagement ramp after the fault, m/s
+    /// (reported: the slave may move as fast as the master does, and close the gap at the cap).
     pub rejoin_speed_mps: Option<f64>,
+    /// How fast the gap between the two simulated tools (the slave in the master's frame) closed
+    /// at most over the ramp, m/s: what the cap bounds ([`closing_speed`]).
+    pub rejoin_closing_mps: Option<f64>,
     pub speed_cap_mps: f64,
     /// The master's force (its station's estimate at the tool): its peak over [`BEFORE_S`] before
     /// the fault, and from the fault's start to `after_s` after its end, N.
@@ -72,22 +77,30 @@ pub struct RunRow {
     pub failed: Vec<String>,
 }
 
-/// Largest distance of an arm's tool (`tool_x..z` of its own trace) from where it was at `from`,
-/// over `[from, to]`.
+/// Largest distance of an arm's tool (`tool_x..z` of its own trace) from where it was at `from`
+/// (its last row then), over its rows in `[from, to]` and the first row after: a frozen arm
+/// simulator has no rows while frozen, and its first row after shows where it went.
 pub fn arm_motion(arm: &Trace, from: f64, to: f64) -> Option<f64> {
     let d = distance(arm, from, from, to);
     (!d.is_empty()).then(|| d.iter().map(|p| p.1).fold(0.0, f64::max))
 }
 
-/// An arm's tool distance from where it was at `origin` (m), at each of its rows in `[a, b]`.
+/// An arm's tool distance (m) from where it was at `origin` (its last row at or before it), at
+/// each of its rows in `[a, b]` and at the first row after `b`.
 pub fn distance(arm: &Trace, origin: f64, a: f64, b: f64) -> Vec<(f64, f64)> {
     if !(arm.has("t") && arm.has("tool_x")) {
         return Vec::new();
     }
     let t = arm.col("t");
     let p = crate::series::v3(arm, "tool");
-    let Some(k0) = t.iter().position(|v| *v >= origin) else { return Vec::new() };
-    (0..t.len()).filter(|k| t[*k] >= a && t[*k] <= b).map(|k| (t[k], (p[k] - p[k0]).norm())).collect()
+    let Some(k0) = t.iter().rposition(|v| *v <= origin).or_else(|| t.iter().position(|v| *v >= origin)) else {
+        return Vec::new();
+    };
+    let after = t.iter().position(|v| *v > b);
+    (0..t.len())
+        .filter(|k| (t[*k] >= a && t[*k] <= b) || Some(*k) == after)
+        .map(|k| (t[k], (p[k] - p[k0]).norm()))
+        .collect()
 }
 
 /// What a fault is, for its bounds: the pair cut apart (a process or the link frozen: the
@@ -139,6 +152,32 @@ fn force_peak(tr: &Trace, a: f64, b: f64) -> Option<f64> {
     (0..t.len()).filter(|k| t[*k] >= a && t[*k] <= b).map(|k| f[k].norm()).reduce(f64::max)
 }
 
+/// A change of the master's offset by more than this from one row to the next is a re-index (a
+/// washout moves it by half the master's tool speed: 0.2 mm a row at 0.04 m/s and 100 Hz), m.
+pub const OFFSET_TAKE_M: f64 = 0.001;
+
+/// The fastest change of the gap between the simulated tools (`s_sim` in the master's frame less
+/// `m_sim`) over `[a, b]` of the merged trace, as 0.1 s differences (10 rows at 100 Hz, 100 at
+/// 1 kHz: `rows`), m/s.
+pub fn closing_speed(tr: &Trace, cfg: &setup::config::TeleopConfig, a: f64, b: f64, rows: usize) -> Option<f64> {
+    if !(tr.has("s_sim_x") && tr.has("m_sim_x")) {
+        return None;
+    }
+    let (t, s, m) = (tr.col("t"), crate::frames::slave_in_master(tr, cfg, "s_sim"), crate::series::v3(tr, "m_sim"));
+    // the master's re-index moves the frame at once: a window over it is no closing
+    let offset = crate::series::v3_if(tr, "m_offset");
+    let take = |k: usize| offset.as_ref().is_some_and(|o| k > 0 && (o[k] - o[k - 1]).norm() > OFFSET_TAKE_M);
+    (rows..t.len())
+        .filter(|k| t[*k] > a && t[*k] <= b && t[*k] > t[k - rows])
+        .filter(|k| !(k - rows + 1..=*k).any(take))
+        .map(|k| ((s[k] - m[k]) - (s[k - rows] - m[k - rows])).norm() / (t[k] - t[k - rows]))
+        .reduce(f64::max)
+}
+
+/// The rejoin's speed is a 0.1 s difference of the slave station's traced positions: at the cap
+/// it reads the cap to within rounding, so the bound is the cap plus this share (1 %).
+pub const SPEED_TOLERANCE: f64 = 1.01;
+
 /// The window before a fault in which the master's force is its reference, s.
 pub const BEFORE_S: f64 = 5.0;
 
@@ -151,6 +190,7 @@ pub fn row(
     run: &str,
     class: Class,
     f: &FaultFigures,
+    closing_mps: Option<f64>,
     tr: &Traces,
     stop_after_s: f64,
     after_s: f64,
@@ -158,11 +198,18 @@ pub fn row(
     let b = Bounds::at(rate_hz);
     let (start, end) = (f.fault.start_s, f.fault.end_s);
     let windows = holds(tr.slave, start, end + 1.0);
-    let held_s = windows.iter().map(|(a, e)| e.min(end + 1.0) - a.max(start)).sum::<f64>();
+    let held_s = windows.iter().map(|(a, e)| e - a).sum::<f64>();
     let (moved, stopped) = match class {
         Class::Cut => {
             let stopped_from = start + stop_after_s;
-            (arm_motion(tr.arm, start, end), (stopped_from < end).then(|| arm_motion(tr.arm, stopped_from, end)).flatten())
+            // once stopped: only where the arm ran then, rows of its own less than 0.1 s apart (a
+            // frozen arm simulator has none, and its first row after holds the whole of its motion)
+            let rows_then = tr.arm.has("t") && {
+                let t = tr.arm.col("t");
+                (1..t.len()).any(|k| t[k] >= stopped_from && t[k] <= end && t[k] - t[k - 1] < 0.1)
+            };
+            let stopped = (stopped_from < end && rows_then).then(|| arm_motion(tr.arm, stopped_from, end)).flatten();
+            (arm_motion(tr.arm, start, end), stopped)
         }
         // from each hold's start: the pair teleoperates while the station keeps up
         Class::Load => (windows.iter().filter_map(|(a, e)| arm_motion(tr.arm, *a, *e)).reduce(f64::max), None),
@@ -176,8 +223,8 @@ pub fn row(
     if let Some(s) = stopped.filter(|s| *s > b.stopped_m) {
         misses.push(format!("{:.1} mm once stopped > {:.0}", s * 1e3, b.stopped_m * 1e3));
     }
-    if let Some(v) = f.rejoin_sim_speed_max_mps.filter(|v| *v > f.speed_cap_mps) {
-        misses.push(format!("rejoin {v:.3} m/s > cap {:.3}", f.speed_cap_mps));
+    if let Some(v) = closing_mps.filter(|v| *v > f.speed_cap_mps * SPEED_TOLERANCE) {
+        misses.push(format!("rejoin closes at {v:.3} m/s > cap {:.3}", f.speed_cap_mps));
     }
     let (before, after) = (force_peak(tr.merged, start - BEFORE_S, start), force_peak(tr.merged, start, end + after_s));
     if let (Some(a), Some(p)) = (before, after) {
@@ -196,6 +243,7 @@ pub fn row(
         slave_moved_stopped_m: stopped,
         slave_held_s: held_s,
         rejoin_speed_mps: f.rejoin_sim_speed_max_mps,
+        rejoin_closing_mps: closing_mps,
         speed_cap_mps: f.speed_cap_mps,
         master_force_before_n: before,
         master_force_after_n: after,
@@ -214,11 +262,11 @@ fn num(v: Option<f64>, d: usize) -> String {
 /// faults.md: every fault, then every run.
 pub fn table(rows: &[Row], runs: &[RunRow]) -> String {
     let mut s = String::from(
-        "| situation | rate | fault | slave moved (mm) | once stopped (mm) | held (s) | rejoin speed (m/s) | master force before / after (N) | met |\n|---|---|---|---|---|---|---|---|---|\n",
+        "| situation | rate | fault | slave moved (mm) | once stopped (mm) | held (s) | rejoin: slave speed, closing (m/s) | master force before / after (N) | met |\n|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
         s += &format!(
-            "| {} | {} Hz | {} | {} | {} | {:.2} | {} (cap {:.2}) | {} / {} | {} |\n",
+            "| {} | {} Hz | {} | {} | {} | {:.2} | {}, {} (cap {:.2}) | {} / {} | {} |\n",
             r.situation,
             r.rate_hz,
             r.fault,
@@ -226,6 +274,7 @@ pub fn table(rows: &[Row], runs: &[RunRow]) -> String {
             mm(r.slave_moved_stopped_m),
             r.slave_held_s,
             num(r.rejoin_speed_mps, 3),
+            num(r.rejoin_closing_mps, 3),
             r.speed_cap_mps,
             num(r.master_force_before_n, 2),
             num(r.master_force_after_n, 2),
@@ -294,30 +343,31 @@ mod tests {
 
     #[test]
     fn a_row_meets_its_bounds_or_names_each_miss() {
-        // 0.01 mm a row: 1 mm over the 1 s fault, 0.45 mm from 5.55 s on; force 1.5 N, then 2 N
+        // 0.01 mm a row: 1 mm over the 1 s fault (and the first row after), 0.45 mm from 5.55 s
+        // on; force 1.5 N, then 2 N
         let tr = run(1e-5, 1.5, 2.0);
-        let r = row("motion", 100.0, "r", Class::Cut, &figures(0.04), &traces(&tr), 0.55, 3.0);
-        assert!((r.slave_moved_m.unwrap() - 1e-3).abs() < 1e-9, "{:?}", r.slave_moved_m);
-        assert!((r.slave_moved_stopped_m.unwrap() - 0.45e-3).abs() < 1e-9);
+        let r = row("motion", 100.0, "r", Class::Cut, &figures(0.04), Some(0.04), &traces(&tr), 0.55, 3.0);
+        assert!((r.slave_moved_m.unwrap() - 1.01e-3).abs() < 1e-9, "{:?}", r.slave_moved_m);
+        assert!((r.slave_moved_stopped_m.unwrap() - 0.46e-3).abs() < 1e-9);
         assert!((r.slave_held_s - 0.3).abs() < 0.011, "{}", r.slave_held_s);
         assert!(r.misses.is_empty(), "{:?}", r.misses);
         // control: 10 mm over the fault (5 at 100 Hz, 2 at 1 kHz), too fast a rejoin, a force rise of 3.1 N
         let tr = run(1e-4, 1.5, 4.6);
-        let r = row("motion", 1000.0, "r", Class::Cut, &figures(0.06), &traces(&tr), 0.55, 3.0);
+        let r = row("motion", 1000.0, "r", Class::Cut, &figures(0.06), Some(0.06), &traces(&tr), 0.55, 3.0);
         assert_eq!(r.misses.len(), 4, "{:?}", r.misses);
-        assert!(r.misses[0].starts_with("slave moved 10.0 mm > 2"), "{:?}", r.misses);
-        assert!(table(&[r], &[]).contains("**no**: slave moved 10.0 mm"));
+        assert!(r.misses[0].starts_with("slave moved 10.1 mm > 2"), "{:?}", r.misses);
+        assert!(table(&[r], &[]).contains("**no**: slave moved 10.1 mm"));
     }
 
     #[test]
     fn under_load_only_the_holds_count() {
         // 0.1 mm a row: 10 mm over the fault, but 3 mm within the hold (5.2-5.5 s): met at 100 Hz
         let tr = run(1e-4, 1.5, 1.5);
-        let r = row("motion", 100.0, "r", Class::Load, &figures(0.04), &traces(&tr), 0.55, 3.0);
+        let r = row("motion", 100.0, "r", Class::Load, &figures(0.04), Some(0.04), &traces(&tr), 0.55, 3.0);
         assert!((r.slave_moved_m.unwrap() - 3e-3).abs() < 1.1e-4, "{:?}", r.slave_moved_m);
         assert!(r.misses.is_empty(), "{:?}", r.misses);
         // control: the same as a cut, 10 mm
-        let r = row("motion", 100.0, "r", Class::Cut, &figures(0.04), &traces(&tr), 0.55, 3.0);
-        assert!(r.misses[0].starts_with("slave moved 10.0 mm > 5"), "{:?}", r.misses);
+        let r = row("motion", 100.0, "r", Class::Cut, &figures(0.04), Some(0.04), &traces(&tr), 0.55, 3.0);
+        assert!(r.misses[0].starts_with("slave moved 10.1 mm > 5"), "{:?}", r.misses);
     }
 }

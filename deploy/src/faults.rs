@@ -30,11 +30,11 @@ pub enum Set {
 pub struct FaultsArgs {
     #[arg(long, value_enum, default_value = "all")]
     pub set: Set,
-    /// Only the runs whose name contains this (freeze-slave-station-0.3s, ... -1s, -3s,
-    /// freeze-master-station-*, freeze-sim-arm-right-*, freeze-sim-arm-left-*, busy, busy-rt,
-    /// stall).
-    #[arg(long)]
-    pub only: Option<String>,
+    /// Only the runs whose name contains one of these, comma separated
+    /// (freeze-slave-station-0.3s, ... -1s, -3s, freeze-master-station-*, freeze-sim-arm-right-*,
+    /// freeze-sim-arm-left-*, busy, busy-rt, stall).
+    #[arg(long, value_delimiter = ',')]
+    pub only: Vec<String>,
     /// Extra `--set key=value` for every run.
     #[arg(long = "set-key", value_name = "KEY=VALUE")]
     pub sets: Vec<String>,
@@ -246,16 +246,26 @@ fn one(sc: Scenario, rate_hz: f64, s: &Schedule, sets: &[String], dir: &Path) ->
         .zip(&s.steps)
         .map(|(f, st)| {
             let class = if matches!(st.act, Act::Starve { .. }) { Class::Load } else { Class::Cut };
-            fault_matrix::row(situation, rate_hz, &s.name, class, f, &traces, stop_after, AFTER_S)
+            let rows = (0.1 * rate_hz).round().max(1.0) as usize;
+            let closing = f.rejoin_s.and_then(|r| {
+                fault_matrix::closing_speed(&out.trace, &cfg, r, r + cfg.supervision.ramp_s, rows)
+            });
+            fault_matrix::row(situation, rate_hz, &s.name, class, f, closing, &traces, stop_after, AFTER_S)
         })
         .collect();
     let bound_mm = Bounds::at(rate_hz).frozen_m * 1e3;
+    // a panel per frozen process, and one for the load and the stall; each curve over its fault
+    // (the slave follows again after it)
+    let group = match s.steps.first().map(|st| st.act) {
+        Some(Act::Freeze(p)) => format!("{p} frozen"),
+        _ => "busy threads, stall".into(),
+    };
     let curves = faults
         .iter()
         .map(|f| Curve {
-            panel: format!("{situation}, {rate_hz} Hz"),
+            panel: format!("{situation}, {rate_hz} Hz, {group}"),
             label: f.kind.clone(),
-            points: fault_matrix::distance(&arm, f.start_s, f.start_s - 0.5, f.end_s + 3.0)
+            points: fault_matrix::distance(&arm, f.start_s, f.start_s - 0.5, f.end_s + 0.2)
                 .into_iter()
                 .map(|(t, d)| (t - f.start_s, d * 1e3))
                 .collect(),
@@ -302,9 +312,14 @@ pub fn run(args: &FaultsArgs) -> Result<PathBuf> {
             (Scenario::Stiffness, 1000.0),
         ],
     };
-    let runs: Vec<Schedule> =
-        schedules().into_iter().filter(|s| args.only.as_deref().is_none_or(|o| s.name.contains(o))).collect();
-    anyhow::ensure!(!runs.is_empty(), "--only {:?}: no run of the matrix has that in its name", args.only);
+    let names: Vec<String> = schedules().into_iter().map(|s| s.name).collect();
+    if let Some(o) = args.only.iter().find(|o| !names.iter().any(|n| n.contains(o.as_str()))) {
+        anyhow::bail!("--only {o}: no run of the matrix has that in its name (the runs: {})", names.join(", "));
+    }
+    let runs: Vec<Schedule> = schedules()
+        .into_iter()
+        .filter(|s| args.only.is_empty() || args.only.iter().any(|o| s.name.contains(o.as_str())))
+        .collect();
     let (mut rows, mut run_rows, mut curves) = (Vec::new(), Vec::new(), Vec::new());
     let total = variants.len() * runs.len();
     for (k, (sc, rate)) in variants.iter().flat_map(|v| runs.iter().map(move |s| (v, s))).enumerate() {
@@ -313,10 +328,13 @@ pub fn run(args: &FaultsArgs) -> Result<PathBuf> {
         eprintln!("[faults] {}/{total}: {} at {rate_hz} Hz, {} ({} s)", k + 1, sc.name(), rate.name, rate.duration_s);
         let (r, rr, c) = one(sc, rate_hz, rate, &args.sets, &dir)?;
         for row in &r {
+            let moved = row.slave_moved_m.map_or("no hold".to_string(), |m| format!("{:.2} mm", m * 1e3));
             eprintln!(
-                "[faults]   {}: slave moved {:.2} mm{}",
+                "[faults]   {}: slave moved {moved}, held {:.2} s, master force {:.2} N, then {:.2} N{}",
                 row.fault,
-                row.slave_moved_m.unwrap_or(f64::NAN) * 1e3,
+                row.slave_held_s,
+                row.master_force_before_n.unwrap_or(f64::NAN),
+                row.master_force_after_n.unwrap_or(f64::NAN),
                 if row.misses.is_empty() { String::new() } else { format!(" — missed: {}", row.misses.join("; ")) }
             );
         }

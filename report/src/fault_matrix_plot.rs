@@ -1,6 +1,6 @@
-//! faults.png of `teleop faults`: for each situation and rate, every fault's slave motion (the
-//! slave arm's own record: its real tool's distance from where it was when the fault began)
-//! against the time since it began, with the bound.
+//! faults.png of `teleop faults`: for each situation, rate and kind of fault, each fault's slave
+//! motion (the slave arm's own record: its real tool's distance from where it was when the
+//! fault began) against the time since it began, over the fault, with the bound.
 
 use crate::plot::{PlotError, Series, VF};
 use plotters::style::RGBColor;
@@ -45,10 +45,11 @@ pub fn plot(curves: &[Curve], path: &Path) -> Result<(), PlotError> {
             .collect();
         let bound = mine.first().map_or(5.0, |c| c.bound_mm);
         series.push(Series { label: format!("bound {bound} mm"), color: VF, width: 1, points: vec![(0.0, bound), (x1, bound)] });
-        panels.push((format!("{name}: slave real tool from its place at the fault's start"), "time since the fault began [s]", "distance [mm]".to_string(), series));
+        panels.push((name.to_string(), "time since the fault began [s]", "slave real tool from its start [mm]".to_string(), series));
     }
     if panels.is_empty() {
         return Ok(());
     }
-    crate::plot::panels(path, "fault matrix: the slave arm's record", 1, &panels)
+    let title = "fault matrix: the slave's real tool (its arm's record) from where it was as each fault began, over the fault";
+    crate::plot::panels(path, title, 2, &panels)
 }

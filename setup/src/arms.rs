@@ -6,7 +6,7 @@ use crate::config::TeleopConfig;
 use itasc::profile::{Gravity, Profile};
 use itasc::Invalid;
 use serde::{Deserialize, Serialize};
-use sim_arm::ArmConfig;
+use sim_arm::{ArmConfig, Watchdog};
 use station::config::StationArm;
 
 /// `arm.*`: the simulation of both arms. The joint controller comes from each arm's profile.
@@ -32,6 +32,13 @@ pub struct ArmSettings {
     pub setpoint_timeout_ms: f64,
     pub setpoint_max_age_ms: f64,
     pub setpoint_step_limit: bool,
+    /// The master's arm's watchdog: `yield` (free in the operator's hand while its station is
+    /// away) or `hold`.
+    pub master_watchdog: Watchdog,
+    /// The slave's arm's watchdog: `hold` (it must not move on its own) or `yield`.
+    pub slave_watchdog: Watchdog,
+    /// The watchdog's hold, damped: each joint's D gain at least `Kq` times this, s.
+    pub hold_damping_s: f64,
 }
 
 /// The keys of `arm` that are absent unless set (`--set` may still set them).
@@ -53,13 +60,17 @@ impl Default for ArmSettings {
             setpoint_timeout_ms: a.setpoint_timeout_ms,
             setpoint_max_age_ms: a.setpoint_max_age_ms,
             setpoint_step_limit: a.setpoint_step_limit,
+            master_watchdog: Watchdog::Yield,
+            slave_watchdog: Watchdog::Hold,
+            hold_damping_s: a.hold_damping_s,
         }
     }
 }
 
 impl ArmSettings {
-    /// The simulation of the arm of `profile`, with its joint controller.
-    pub fn of(&self, profile: &Profile) -> ArmConfig {
+    /// The simulation of the arm of `profile`, with its joint controller; `master`: the master's
+    /// arm (its watchdog).
+    pub fn of(&self, profile: &Profile, master: bool) -> ArmConfig {
         ArmConfig {
             kq: self.kq.clone().unwrap_or_else(|| profile.kq.clone()),
             kd: self.kd.clone().unwrap_or_else(|| profile.kd.clone()),
@@ -73,6 +84,8 @@ impl ArmSettings {
             setpoint_timeout_ms: self.setpoint_timeout_ms,
             setpoint_max_age_ms: self.setpoint_max_age_ms,
             setpoint_step_limit: self.setpoint_step_limit,
+            watchdog: if master { self.master_watchdog } else { self.slave_watchdog },
+            hold_damping_s: self.hold_damping_s,
         }
     }
 }
@@ -88,7 +101,7 @@ impl Arm {
     /// `which` is `master` or `slave`, for the keys of an error.
     pub fn of(cfg: &TeleopConfig, which: &str, station: &StationArm) -> Result<Self, Invalid> {
         let profile = station.profile().map_err(|e| e.within(which))?;
-        let sim = cfg.arm.of(&profile);
+        let sim = cfg.arm.of(&profile, which == "master");
         sim.validate(profile.model.dof(), &profile.name).map_err(|e| match e {
             sim_arm::ArmError::Invalid(i) => i,
             other => Invalid::new(format!("arm ({which}: {})", profile.name), other.to_string()),

@@ -10,7 +10,7 @@ use itasc::pose::{Pose, Twist};
 use nalgebra::{DVector, Vector3};
 
 mod config;
-pub use config::{ArmConfig, ArmError, Gravity, SETPOINT_MAX_AGE_MS};
+pub use config::{ArmConfig, ArmError, Gravity, Watchdog, SETPOINT_MAX_AGE_MS};
 
 /// One joint-interface sample.
 #[derive(Debug, Clone, PartialEq)]
@@ -37,6 +37,8 @@ pub struct ArmSim {
     q: DVector<f64>,
     qd: DVector<f64>,
     q_set: DVector<f64>,
+    /// The setpoint follows the joints ([`ArmSim::yield_here`]) until the next one is set.
+    yielding: bool,
     /// Setpoints in transit: (physics step at which it applies, setpoint).
     pending: std::collections::VecDeque<(u64, DVector<f64>)>,
     steps: u64,
@@ -88,6 +90,7 @@ impl ArmSim {
             cfg,
             world,
             q_set: q0.clone(),
+            yielding: false,
             pending: std::collections::VecDeque::new(),
             qd: DVector::zeros(n),
             latest: Measurement { t: 0.0, qr: q0.clone(), qr_dot: DVector::zeros(n), tau: DVector::zeros(n) },
@@ -129,6 +132,8 @@ impl ArmSim {
             return false;
         }
         let delay_steps = (self.cfg.setpoint_delay_ms * 1e-3 * self.cfg.physics_hz).round() as u64;
+        self.yielding = false;
+        self.undamp();
         if delay_steps == 0 {
             self.q_set.copy_from(q_set);
         } else {
@@ -154,6 +159,40 @@ impl ArmSim {
     pub fn hold_here(&mut self) {
         self.pending.clear();
         self.q_set = self.q.clone();
+    }
+
+    /// [`ArmSim::hold_here`], damped: each joint's D gain at least `Kq · hold_damping_s` until
+    /// the next setpoint (the watchdog's hold).
+    pub fn hold_damped(&mut self) {
+        self.hold_here();
+        let tau = self.cfg.hold_damping_s;
+        if tau > 0.0 {
+            for i in 0..self.kd.len() {
+                self.kd[i] = self.kd[i].max(self.kq[i] * tau);
+            }
+            self.implicit_d = true;
+        }
+    }
+
+    /// The joint controller's own D gains again (after [`ArmSim::hold_damped`]).
+    fn undamp(&mut self) {
+        if self.cfg.hold_damping_s > 0.0 {
+            self.kd.copy_from_slice(&self.cfg.kd);
+            self.implicit_d = self.cfg.kd.iter().any(|d| *d != 0.0);
+        }
+    }
+
+    /// Yield: from now until the next setpoint, the setpoint is the joints' position at every
+    /// physics step, so the position term exerts nothing (the D term, the joints' damping and a
+    /// compensated gravity stay); setpoints in transit are dropped.
+    pub fn yield_here(&mut self) {
+        self.hold_here();
+        self.yielding = true;
+    }
+
+    /// Whether the arm yields ([`ArmSim::yield_here`]).
+    pub fn yielding(&self) -> bool {
+        self.yielding
     }
 
     pub fn setpoint(&self) -> &DVector<f64> {
@@ -224,6 +263,9 @@ impl ArmSim {
 
     /// Take the joint-interface sample into `latest`, reusing its buffers.
     fn sample(&mut self) {
+        if self.yielding {
+            self.q_set.copy_from(&self.q);
+        }
         self.latest.t = self.time();
         self.latest.qr.copy_from(&self.q);
         self.latest.qr_dot.copy_from(&self.qd);
@@ -236,6 +278,9 @@ impl ArmSim {
         while self.pending.front().is_some_and(|(at, _)| *at <= self.steps) {
             let (_, q) = self.pending.pop_front().expect("checked");
             self.q_set = q;
+        }
+        if self.yielding {
+            self.q_set.copy_from(&self.q);
         }
         let dt = 1.0 / self.cfg.physics_hz;
         let mut tau = std::mem::take(&mut self.tau);

@@ -10,7 +10,7 @@ pub mod files;
 pub mod node;
 pub mod world;
 
-pub use arm::{ArmConfig, ArmError, ArmSim, Gravity, Measurement};
+pub use arm::{ArmConfig, ArmError, ArmSim, Gravity, Measurement, Watchdog};
 pub use files::{ArmProcessConfig, HandSpec, MotionSpec};
 pub use node::{ArmNode, ArmReport};
 pub use world::{Hand, HandGrasp, HandMotion, Object, World, WorldWrench};

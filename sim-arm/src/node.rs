@@ -184,15 +184,23 @@ impl ArmNode {
     /// Run the physics up to `now` (the run's clock). Returns the joint-interface sample taken
     /// on the way, if one was (the first tick returns the start state).
     pub fn tick(&mut self, now: f64) -> Option<&JointMeasurement> {
-        let sampled = self.sim.advance_to(now.max(0.0));
         let timeout = self.sim.config().setpoint_timeout_ms / 1000.0;
+        let mut sampled = false;
         if let (Some(t), false) = (self.last_setpoint_t, self.held) {
-            if timeout > 0.0 && self.sim.time() - t > timeout {
-                self.sim.hold_here();
+            if timeout > 0.0 && now - t > timeout {
+                // the watchdog is the hardware's: it acts at its own time even when this tick
+                // comes late (the node's process frozen), not after the physics caught up under
+                // the last setpoint
+                sampled = self.sim.advance_to((t + timeout).max(0.0));
+                match self.sim.config().watchdog {
+                    crate::arm::Watchdog::Hold => self.sim.hold_damped(),
+                    crate::arm::Watchdog::Yield => self.sim.yield_here(),
+                }
                 self.held = true;
                 self.report.watchdog_holds += 1;
             }
         }
+        sampled |= self.sim.advance_to(now.max(0.0));
         if !sampled && self.report.samples > 0 {
             return None;
         }

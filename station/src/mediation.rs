@@ -190,6 +190,14 @@ impl Mediator {
         }
     }
 
+    /// Start the delay estimate again, the local model out (after this station's own overload:
+    /// the backlog it read after a freeze aged by the freeze; left, it switched the local model
+    /// in at 0 ms of network delay). A long delay switches it in again from the next pose.
+    pub fn restart(&mut self) {
+        self.delay = DelayEstimate::default();
+        (self.on, self.blend) = (false, 0.0);
+    }
+
     /// A peer pose arrived `age_s` after its stamp.
     pub fn arrived(&mut self, age_s: f64, dt: f64) {
         let first = self.delay.ms.is_none();

@@ -34,6 +34,10 @@ use itasc::pose::Twist;
 use nalgebra::DVector;
 use protocol::{JointMeasurement, JointSetpoint, PoseMsg};
 
+/// A measurement at most this many periods old (its time against the station's clock) is fresh:
+/// one the station can resync its simulated robot to after an overload.
+pub const RESYNC_FRESH_PERIODS: f64 = 3.0;
+
 pub struct StationNode {
     pub station: Station,
     cfg: NodeSettings,
@@ -48,6 +52,9 @@ pub struct StationNode {
     mode_changed: bool,
     /// The driver's newest word on the host (an `Event::Host` on each change).
     overloaded: bool,
+    /// The simulated robot starts again from the arm at the next fresh measurement (after an
+    /// overload).
+    resync: bool,
     channel: Channel<PoseMsg>,
     tdpa: Tdpa,
     port: StationPort,
@@ -119,6 +126,7 @@ impl StationNode {
             },
             mode_changed: false,
             overloaded: false,
+            resync: false,
             channel: Channel::new(cfg.channel),
             tdpa: Tdpa::new(cfg.teleop, cfg.coupling),
             mediator: Mediator::new(cfg.teleop.delay, cfg.coupling),
@@ -213,6 +221,17 @@ impl StationNode {
         // every tick while overloaded (a clutch released meanwhile must not engage), and once
         // when it is over
         if inp.overloaded || self.overloaded {
+            // the host was away: the arm's watchdog may have held or yielded it meanwhile (a
+            // master's moves on in the operator's hand), so the simulated robot starts again from
+            // the arm, as at the start: else its joint controller pulls the arm back to where the
+            // simulated robot was (17 N at the master after a 1 s freeze of its station)
+            self.resync |= inp.overloaded && !self.overloaded;
+            if !inp.overloaded {
+                // over: what the station measured of the link meanwhile was its own absence
+                self.link.restart_age();
+                self.mediator.restart();
+                self.playout.clear();
+            }
             self.overloaded = inp.overloaded;
             self.event(Event::Host { overloaded: inp.overloaded });
         }
@@ -239,7 +258,11 @@ impl StationNode {
             self.report.held_cycles += 1;
             self.pose_seq += 1;
             let o2 = self.station.o2();
-            tick.pose = Some(self.outgoing(now, &o2, &Twist::zero()));
+            let mut pose = self.outgoing(now, &o2, &Twist::zero());
+            // no fresh measurement: this station cannot move its arm, so its peer must not pull
+            // toward it (a slave's arm frozen for 1 s: 4.6 N at the master, against 1.45 N)
+            pose.holding = true;
+            tick.pose = Some(pose);
         }
         if tick.pose.is_some() {
             self.report.poses_sent += 1;
@@ -276,10 +299,17 @@ impl StationNode {
         self.qr.copy_from_slice(&m.qr);
         self.qr_dot.copy_from_slice(&m.qr_dot);
         self.tau.copy_from_slice(&m.tau);
-        if self.last_meas.is_none() && self.cfg.start_from_arm {
+        if (self.last_meas.is_none() && self.cfg.start_from_arm) || self.resync {
             // start where the arm is: a station (re)started while its arm was moved away from
-            // its configured start must not yank it back
+            // its configured start must not yank it back; the same after an overload, until a
+            // fresh measurement has been taken (the first after a freeze may be an old one from
+            // the transport's backlog: resynced to it alone, a master's joint controller pulled
+            // the operator back to where the arm had been, 26 N after a 3 s freeze), and for a
+            // master all through the overload (it yields to the operator while it cannot keep up)
             self.station.robot.q.copy_from(&self.qr);
+            let fresh = now - m.t <= RESYNC_FRESH_PERIODS * self.dt;
+            let yielding = self.overloaded && self.station.role == protocol::Role::Master;
+            self.resync = !(fresh && !yielding);
         }
         let dt_meas = self.last_meas.map_or(0.0, |(_, tm)| m.t - tm);
         let dt = if self.last_meas.is_some() { dt_meas.clamp(0.25 * self.dt, 2.0 * self.dt) } else { self.dt };

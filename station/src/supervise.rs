@@ -150,6 +150,13 @@ impl PeerLink {
         self.cfg.peer_timeout_s + 6.0 * self.age_dev
     }
 
+    /// Forget the arrival-age statistics (after this station's own overload: the backlog it
+    /// read after a freeze aged by the freeze, not by the network; left, it stretched the peer
+    /// timeout and the playout's lag by seconds).
+    pub fn restart_age(&mut self) {
+        (self.age_mean, self.age_dev) = (None, 0.0);
+    }
+
     /// How long since the newest pose arrived at `t` (infinite before the first), s.
     pub fn age(&self, t: f64) -> f64 {
         self.last.map_or(f64::INFINITY, |(_, tr)| t - tr)

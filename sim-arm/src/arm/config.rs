@@ -40,6 +40,24 @@ pub struct ArmConfig {
     /// velocity limit (the profile's) allows over the time between the measurements the two
     /// setpoints answer, one to two interface periods (`ArmNode::apply`).
     pub setpoint_step_limit: bool,
+    /// What the watchdog does when the setpoints stop: `hold` the arm where it is (a slave: it
+    /// must not move on its own), or `yield` (the setpoint follows the joints, so the position
+    /// term exerts nothing: a master stays free in the operator's hand instead of becoming a
+    /// wall while its station is away).
+    pub watchdog: Watchdog,
+    /// The watchdog's hold is damped: while it holds, each joint's D gain is at least `Kq` times
+    /// this, s (the time constant of the damping through the setpoint `q_hold − τ q̇`), so that
+    /// the arm stops where it is instead of ringing about it on its springs. 0: undamped.
+    pub hold_damping_s: f64,
+}
+
+/// The setpoint watchdog's action ([`ArmConfig::watchdog`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Watchdog {
+    #[default]
+    Hold,
+    Yield,
 }
 
 /// The default bound on a setpoint's age (`arm.setpoint_max_age_ms`).
@@ -60,6 +78,8 @@ impl Default for ArmConfig {
             setpoint_timeout_ms: 30.0,
             setpoint_max_age_ms: SETPOINT_MAX_AGE_MS,
             setpoint_step_limit: true,
+            watchdog: Watchdog::Hold,
+            hold_damping_s: 0.2,
         }
     }
 }
@@ -115,6 +135,7 @@ impl ArmConfig {
         }
         itasc::invalid::non_negative("arm.setpoint_timeout_ms", self.setpoint_timeout_ms)?;
         itasc::invalid::non_negative("arm.setpoint_max_age_ms", self.setpoint_max_age_ms)?;
+        itasc::invalid::non_negative("arm.hold_damping_s", self.hold_damping_s)?;
         if !(self.setpoint_delay_ms.is_finite() && (0.0..=1000.0).contains(&self.setpoint_delay_ms)) {
             return Err(itasc::Invalid::new(
                 "arm.setpoint_delay_ms",

@@ -42,6 +42,65 @@ mod watchdog {
         assert_eq!(holds, 0);
         assert!((moved - 0.2).abs() < 0.02, "{moved}");
     }
+
+    /// The watchdog's hold is damped: the arm, moving when its station went silent, stops where
+    /// it is instead of ringing about it on its joint springs (the PR2 has no D gains). The
+    /// control: `hold_damping_s = 0` (0.012 against 0.120 rad/s measured).
+    #[test]
+    fn the_watchdogs_hold_is_damped() {
+        let ring = |hold_damping_s: f64| {
+            let model = itasc::pr2::try_arm(itasc::pr2::Side::Right).unwrap();
+            let q0 = DVector::from_vec(vec![0.0, 1.157263, 0.0, -2.135548, 3.14159, -0.978285, 3.14159]);
+            let cfg = crate::ArmConfig { hold_damping_s, ..Default::default() };
+            let mut node = ArmNode::new(ArmSim::new(model, cfg, q0.clone(), crate::World::default()).unwrap());
+            node.tick(0.0);
+            node.apply(&JointSetpoint { seq: 1, t_send: 0.0, t_meas: 0.0, q: q0.as_slice().to_vec() }).unwrap();
+            let mut v = DVector::zeros(7);
+            v[0] = 0.3;
+            node.sim.set_velocity(v);
+            // the watchdog holds at 30 ms; the shoulder's speed from 0.3 s to 1 s after
+            let mut late: f64 = 0.0;
+            for k in 1..=100 {
+                node.tick(k as f64 * 0.01);
+                if k >= 30 {
+                    late = late.max(node.sim.measurement().qr_dot[0].abs());
+                }
+            }
+            late
+        };
+        let (damped, undamped) = (ring(0.2), ring(0.0));
+        assert!(damped < 0.02 && undamped > 0.1, "the shoulder after 0.3 s: {damped} rad/s damped, {undamped} undamped");
+    }
+
+    /// A master's arm yields when its station goes silent: pushed (the shoulder set moving at
+    /// 0.5 rad/s after the watchdog fired), it is not pulled back, and its joint controller
+    /// exerts nothing; the control, `hold`, pulls it back.
+    #[test]
+    fn a_yielding_arm_is_free_and_a_holding_one_springs_back() {
+        let push = |watchdog: crate::Watchdog| {
+            let model = itasc::pr2::try_arm(itasc::pr2::Side::Right).unwrap();
+            let q0 = DVector::from_vec(vec![0.0, 1.157263, 0.0, -2.135548, 3.14159, -0.978285, 3.14159]);
+            let cfg = crate::ArmConfig { watchdog, ..Default::default() };
+            let mut node = ArmNode::new(ArmSim::new(model, cfg, q0.clone(), crate::World::default()).unwrap());
+            node.tick(0.0);
+            node.apply(&JointSetpoint { seq: 1, t_send: 0.0, t_meas: 0.0, q: q0.as_slice().to_vec() }).unwrap();
+            node.tick(0.05);
+            assert_eq!(node.report().watchdog_holds, 1);
+            let mut v = DVector::zeros(7);
+            v[0] = 0.5;
+            node.sim.set_velocity(v);
+            let mut tau_max: f64 = 0.0;
+            for k in 6..=200 {
+                node.tick(k as f64 * 0.01);
+                tau_max = tau_max.max(node.sim.measurement().tau[0].abs());
+            }
+            (node.sim.measurement().qr[0] - q0[0], tau_max)
+        };
+        let (moved, tau) = push(crate::Watchdog::Yield);
+        assert!(moved > 0.02 && tau < 1e-9, "yielding: moved {moved} rad, shoulder torque {tau} N·m");
+        let (moved, tau) = push(crate::Watchdog::Hold);
+        assert!(moved.abs() < 0.02 && tau > 0.1, "holding: moved {moved} rad, shoulder torque {tau} N·m");
+    }
 }
 
 /// No stale or jumping command reaches the joint controller: a setpoint older than

@@ -6,9 +6,14 @@ use itasc::pr2::Side;
 use protocol::Role;
 
 fn slave() -> StationNode {
-    let arm = StationArm::paper(Side::Right);
+    node(Role::Slave)
+}
+
+fn node(role: Role) -> StationNode {
+    let side = if role == Role::Slave { Side::Right } else { Side::Left };
+    let arm = StationArm::paper(side);
     let loops = Loops::default();
-    let model = itasc::pr2::arm(Side::Right);
+    let model = itasc::pr2::arm(side);
     let kq = vec![240.0, 120.0, 100.0, 70.0, 30.0, 30.0, 30.0];
     let controller = Controller {
         model,
@@ -17,8 +22,8 @@ fn slave() -> StationNode {
         solver: Default::default(),
         force_limit: None,
     };
-    let mut st = Station::new(Role::Slave, controller, DVector::from_column_slice(&arm.q0), arm.registration.pose());
-    st.hold_on_loss = true;
+    let mut st = Station::new(role, controller, DVector::from_column_slice(&arm.q0), arm.registration.pose());
+    st.hold_on_loss = role == Role::Slave;
     let cfg = NodeSettings {
         rate_hz: 100.0,
         kq,
@@ -69,12 +74,15 @@ fn a_silent_arm_holds_and_republishes_the_pose() {
     let mut n = slave();
     let q0 = StationArm::paper(Side::Right).q0;
     let m = meas(1, 0.0, &q0);
-    n.tick(0.0, Inputs { measurement: Some((&m, 0.0)), ..Default::default() });
-    // 0.2 s later the same sample is stale (arm_timeout_s = 0.1): no step, a pose per period
+    let first = n.tick(0.0, Inputs { measurement: Some((&m, 0.0)), ..Default::default() });
+    assert!(!first.pose.expect("a pose").holding, "the control: a fresh measurement, not holding");
+    // 0.2 s later the same sample is stale (arm_timeout_s = 0.1): no step, a pose per period,
+    // each saying it holds (the peer must not pull toward an arm this station cannot move)
     let mut poses = 0;
     for k in 0..10 {
         let t = n.tick(0.2 + 0.01 * k as f64, Inputs { measurement: Some((&m, 0.0)), ..Default::default() });
         assert!(t.setpoint.is_none());
+        assert!(t.pose.as_ref().is_none_or(|p| p.holding), "a held pose says so");
         poses += t.pose.is_some() as usize;
     }
     assert!((9..=10).contains(&poses), "{poses}");
@@ -195,6 +203,31 @@ fn an_overloaded_host_holds_the_slave_and_re_engages_through_the_ramp() {
     // the ramp again (the peer is there), and engaged after it
     assert_eq!(modes, [W::Engaging, W::Overloaded, W::Engaging, W::Engaged], "{modes:?}");
     assert_eq!(n.report().peer_losses, 0, "an overload is not a loss");
+}
+
+/// A station back from an overload starts again from its arm: a master's arm moved on in the
+/// operator's hand meanwhile (its watchdog yields), and the first setpoint after is where the arm
+/// is, not a pull back to where the simulated robot was. The control: the same measurement
+/// without the overload, the setpoint still 0.029 rad short of the arm (7 N·m at the shoulder).
+#[test]
+fn a_station_back_from_an_overload_starts_from_its_arm() {
+    let first_after = |overloaded: bool| {
+        let mut n = node(Role::Master);
+        let q0 = StationArm::paper(Side::Left).q0;
+        for k in 0..100u64 {
+            let m = meas(k + 1, k as f64 * 0.01, &q0);
+            n.tick(k as f64 * 0.01, Inputs { measurement: Some((&m, k as f64 * 0.01)), ..Default::default() });
+        }
+        let mut moved = q0.clone();
+        moved[0] += 0.05;
+        let m = meas(101, 1.0, &moved);
+        let t = n.tick(1.0, Inputs { measurement: Some((&m, 1.0)), overloaded, ..Default::default() });
+        t.setpoint.expect("stepped").q[0] - moved[0]
+    };
+    let resynced = first_after(true);
+    assert!(resynced.abs() < 1e-9, "the setpoint {resynced} rad from the arm");
+    let control = first_after(false);
+    assert!(control.abs() > 0.02, "the control: {control} rad from the arm");
 }
 
 /// A peer that says it holds (its host overloaded) is absent: no pull toward it, its pose says so

@@ -4,6 +4,7 @@
 mod console;
 mod console_local;
 mod drivers;
+mod faults;
 mod features_processes;
 mod fleet;
 mod freeze;
