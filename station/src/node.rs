@@ -309,7 +309,7 @@ impl StationNode {
             self.station.robot.q.copy_from(&self.qr);
             let fresh = now - m.t <= RESYNC_FRESH_PERIODS * self.dt;
             let yielding = self.overloaded && self.station.role == protocol::Role::Master;
-            self.resync = !(fresh && !yielding);
+            self.resync &= !(fresh && !yielding);
         }
         let dt_meas = self.last_meas.map_or(0.0, |(_, tm)| m.t - tm);
         let dt = if self.last_meas.is_some() { dt_meas.clamp(0.25 * self.dt, 2.0 * self.dt) } else { self.dt };

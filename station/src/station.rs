@@ -218,24 +218,18 @@ impl Station {
             return;
         }
         last.qdot.copy_from(&out.qdot);
-        // Engaging: how fast the simulated tool closes the gap to its target is capped (speed
-        // and angular speed); the mode lifts the caps on loop a's pull. Only the closing is: the
-        // slave may always move as fast as its target does (the peer's own speed is added to the
-        // cap), and the master's motion is capped only beyond its real tool's (what loop a
-        // adds), so that neither lags a moving operator. Capped whole, both did: at the rejoin
-        // after a 1 s freeze of the slave station the pair's gap grew through the ramp and the
-        // operator's force with it (5.9 N against 1.45 N before; `teleop faults`).
-        if let Some(p) = peer.filter(|p| p.speed_cap.is_some()) {
+        // Engaging: the simulated tool's speed and angular speed capped; the mode lifts the caps
+        // on loop a's pull. The slave's whole motion is capped; the master's only beyond its real
+        // tool's (what loop a adds), so that the operator is never held back: capped whole, the
+        // master's simulated tool lagged an operator faster than the cap and its joint
+        // controller pulled the hand back (`teleop faults`, docs/features.md)
+        if let Some(cap) = peer.and_then(|p| p.speed_cap) {
             let relative = self.role == Role::Master;
-            let (follow_v, follow_w) = if relative {
+            if relative {
                 last.qdot -= qr_dot;
-                (0.0, 0.0)
-            } else {
-                (Vector3::from(p.msg.v).norm(), Vector3::from(p.msg.w).norm())
-            };
-            let cap = p.speed_cap.unwrap_or(f64::INFINITY) + follow_v;
-            let turn_cap = p.turn_cap.unwrap_or(f64::INFINITY) + follow_w;
+            }
             let (v, w) = tool_speeds(&out.jacobian, &last.qdot);
+            let turn_cap = peer.and_then(|p| p.turn_cap).unwrap_or(f64::INFINITY);
             let scale = (cap / v.max(1e-300)).min(turn_cap / w.max(1e-300));
             if scale < 1.0 {
                 last.qdot *= scale;

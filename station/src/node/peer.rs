@@ -35,9 +35,6 @@ impl StationNode {
             let own = base_to_msg(role, 0, now, &self.station.o2(), &Twist::zero(), &self.station.registration);
             self.offset.take(why, &own, &msg);
         }
-        // washed through the ramp too: the ramp caps only how fast the slave closes the gap to
-        // its target, not its following of it (`Station::step`), so a washout of half the
-        // master's speed stays within the cap up to 0.1 m/s of it
         let tw = self.station.last().twist;
         self.offset.wash(self.cfg.supervision.reindex_washout, tw.v.norm(), tw.w.norm(), self.dt);
         self.offset.align(self.cfg.supervision.align_max_turn, self.dt);

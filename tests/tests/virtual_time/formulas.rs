@@ -148,10 +148,11 @@ fn backdrive_apparent_damping() {
 /// Motion scaling in contact. With the engagement cap a transient (issue 20), `stiffness` with
 /// `teleop.scale` 0.5 or 0.2 is unstable at 0 ms (85 mm and 177 mm of oscillation): the figures
 /// this test asserted before (eq. 20 within 5 % in the master's coordinates, the slave's force
-/// s times the master's) held only under a cap that never lifted (400 N/m, 0.49). Since the cap
-/// bounds only how fast the slave closes the gap to its target, not its following of the
-/// master (issue 36's fault matrix), a lasting cap no longer holds the pair still: 353 N/m
-/// (11.7 % off eq. 20), printed, not asserted; the verdict still judges no row. Not fixed
+/// s times the master's) held only under a cap that never lifted. Under a cap that lasts the
+/// whole run they come back (400 N/m), and the verdict judges no row. The slave's force over the
+/// master's was 0.49 there too; since the master's cap bounds only its motion beyond its real
+/// tool's (issue 36's fault matrix: a whole cap held the operator back), the master under the
+/// lasting cap is not held still and it reads 0.549, printed, not asserted. Not fixed
 /// (docs/features.md).
 #[test]
 fn scaled_stiffness_is_eq20_only_under_a_lasting_cap() {
@@ -160,13 +161,10 @@ fn scaled_stiffness_is_eq20_only_under_a_lasting_cap() {
         eprintln!("scale {s}: {:?}", j.stability);
         assert!(!j.stable && j.stability.oscillation_max_m > 0.05, "scale {s}: {:?}", j.stability);
     }
-    // a cap that never lifts: a verdict that judged no row
+    // a cap that never lifts holds it still: the figures of before, and a verdict that judged no row
     let (_, j) = run(Scenario::Stiffness, "scaled-capped", &["teleop.scale=0.5", "supervision.ramp_s=1000"], |_| {});
+    within(fig!(j.metrics.measured_stiffness_n_per_m), 400.0, 0.05, "Ke with scale 0.5 under the cap");
     let (f_m, f_s) = (fig!(j.checks.stiffness_master_force_n), fig!(j.checks.stiffness_slave_contact_force_n));
-    eprintln!(
-        "under a lasting cap: Ke {:.1} N/m (eq. 20: 400), slave force over master force {:.3} (s = 0.5)",
-        fig!(j.metrics.measured_stiffness_n_per_m),
-        f_s / f_m
-    );
+    eprintln!("slave force over master force under the lasting cap: {:.3} (s = 0.5)", f_s / f_m);
     assert!(!j.stable && j.stability.oscillation_windows == 0, "{:?}", j.stability);
 }
