@@ -198,7 +198,7 @@ pub fn row(
     let b = Bounds::at(rate_hz);
     let (start, end) = (f.fault.start_s, f.fault.end_s);
     let windows = holds(tr.slave, start, end + 1.0);
-    let held_s = windows.iter().map(|(a, e)| e - a).sum::<f64>();
+    let held_s = windows.iter().map(|(a, e)| e - a).sum::<f64>().max(0.0); // (an empty sum is -0)
     let (moved, stopped) = match class {
         Class::Cut => {
             let stopped_from = start + stop_after_s;

@@ -3,7 +3,8 @@
 //! and 3 s; busy threads beside the pair for 5 s (at normal priority, then at the stations'
 //! real-time priority within the kernel's real-time throttling); a link that stalls for 0.5 s
 //! and then delivers its backlog at once (the injected channel's stall, both ways). Each run
-//! in motion (`teleop`'s circle) and in contact (`stiffness`' push), at 100 Hz and 1 kHz. Then
+//! in motion (`teleop`'s circle) and in contact (the circle drawn on an object), at 100 Hz and
+//! 1 kHz. Then
 //! one table (faults.md), faults.json and one plot (faults.png); each run's own folder too.
 
 use crate::group::ProcessGroup;
@@ -35,6 +36,12 @@ pub struct FaultsArgs {
     /// freeze-sim-arm-left-*, busy, busy-rt, stall).
     #[arg(long, value_delimiter = ',')]
     pub only: Vec<String>,
+    /// Only these situations (motion, contact), comma separated.
+    #[arg(long, value_delimiter = ',')]
+    pub situations: Vec<String>,
+    /// Only these rates (100, 1000), comma separated.
+    #[arg(long, value_delimiter = ',')]
+    pub rates: Vec<f64>,
     /// Extra `--set key=value` for every run.
     #[arg(long = "set-key", value_name = "KEY=VALUE")]
     pub sets: Vec<String>,
@@ -212,9 +219,43 @@ impl Drop for Executor {
     }
 }
 
+/// Where the pair is when the fault comes: drawing its circle in free space, or drawing it on an
+/// object (`teleop` with its contact from 2 s: the circle shifted 5 cm into the object over 4 s,
+/// so the slave is in contact at the fault; the hand holds a position, as an operator's does).
+/// (`stiffness`, whose scripted hand is a constant 2 N force with no position, flies off with
+/// the free master while the slave holds: 0.4 m in 1 s, 25-100 N at the rejoin; a force source is
+/// no operator, so it is not the matrix's contact.)
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Situation {
+    Motion,
+    Contact,
+}
+
+impl Situation {
+    fn name(self) -> &'static str {
+        match self {
+            Situation::Motion => "motion",
+            Situation::Contact => "contact",
+        }
+    }
+
+    fn sets(self) -> Vec<String> {
+        match self {
+            Situation::Motion => vec![],
+            Situation::Contact => vec!["scenario.teleop_contact_s=2".into()],
+        }
+    }
+}
+
 /// A run of the matrix: its request, folder, schedule.
-fn one(sc: Scenario, rate_hz: f64, s: &Schedule, sets: &[String], dir: &Path) -> Result<(Vec<Row>, RunRow, Vec<Curve>)> {
-    let mut req = RunRequest::new(sc);
+fn one(
+    situation: Situation,
+    rate_hz: f64,
+    s: &Schedule,
+    sets: &[String],
+    dir: &Path,
+) -> Result<(Vec<Row>, RunRow, Vec<Curve>)> {
+    let mut req = RunRequest::new(Scenario::Teleop);
     req.in_process = false;
     req.duration_s = Some(s.duration_s);
     req.rate_hz = Some(rate_hz);
@@ -238,7 +279,7 @@ fn one(sc: Scenario, rate_hz: f64, s: &Schedule, sets: &[String], dir: &Path) ->
     let slave = crate::group::read_csv(&dir.join("processes/slave-station.csv"))?;
     let arm = crate::group::read_csv(&dir.join("processes/sim-arm-right.csv"))?;
     let traces = fault_matrix::Traces { merged: &out.trace, slave: &slave, arm: &arm };
-    let situation = if sc == Scenario::Teleop { "motion" } else { "contact" };
+    let situation = situation.name();
     let figs = analysis::faults::figures(&faults, &out.trace, &slave, &cfg, duration_s);
     let stop_after = cfg.supervision.peer_timeout_s + STOP_ALLOWANCE_S;
     let rows: Vec<Row> = figs
@@ -303,15 +344,21 @@ pub fn run(args: &FaultsArgs) -> Result<PathBuf> {
         None => report::run::fresh_dir("faults")?,
     };
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
-    let variants: Vec<(Scenario, f64)> = match args.set {
-        Set::Quick => vec![(Scenario::Teleop, 100.0)],
-        Set::All => vec![
-            (Scenario::Teleop, 100.0),
-            (Scenario::Stiffness, 100.0),
-            (Scenario::Teleop, 1000.0),
-            (Scenario::Stiffness, 1000.0),
-        ],
-    };
+    let all = [(Situation::Motion, 100.0), (Situation::Contact, 100.0), (Situation::Motion, 1000.0), (Situation::Contact, 1000.0)];
+    for s in &args.situations {
+        anyhow::ensure!(["motion", "contact"].contains(&s.as_str()), "--situations {s}: motion or contact");
+    }
+    let variants: Vec<(Situation, f64)> = match args.set {
+        Set::Quick => vec![(Situation::Motion, 100.0)],
+        Set::All => all.to_vec(),
+    }
+    .into_iter()
+    .filter(|(s, r)| {
+        (args.situations.is_empty() || args.situations.iter().any(|n| n == s.name()))
+            && (args.rates.is_empty() || args.rates.contains(r))
+    })
+    .collect();
+    anyhow::ensure!(!variants.is_empty(), "--situations and --rates leave no part of the matrix");
     let names: Vec<String> = schedules().into_iter().map(|s| s.name).collect();
     if let Some(o) = args.only.iter().find(|o| !names.iter().any(|n| n.contains(o.as_str()))) {
         anyhow::bail!("--only {o}: no run of the matrix has that in its name (the runs: {})", names.join(", "));
@@ -323,10 +370,12 @@ pub fn run(args: &FaultsArgs) -> Result<PathBuf> {
     let (mut rows, mut run_rows, mut curves) = (Vec::new(), Vec::new(), Vec::new());
     let total = variants.len() * runs.len();
     for (k, (sc, rate)) in variants.iter().flat_map(|v| runs.iter().map(move |s| (v, s))).enumerate() {
-        let (sc, rate_hz) = (sc.0, sc.1);
-        let dir = out.join(format!("{}-{}hz-{}", sc.name(), rate_hz, rate.name));
-        eprintln!("[faults] {}/{total}: {} at {rate_hz} Hz, {} ({} s)", k + 1, sc.name(), rate.name, rate.duration_s);
-        let (r, rr, c) = one(sc, rate_hz, rate, &args.sets, &dir)?;
+        let (situation, rate_hz) = (sc.0, sc.1);
+        let dir = out.join(format!("{}-{}hz-{}", situation.name(), rate_hz, rate.name));
+        eprintln!("[faults] {}/{total}: {} at {rate_hz} Hz, {} ({} s)", k + 1, situation.name(), rate.name, rate.duration_s);
+        let mut sets = situation.sets();
+        sets.extend(args.sets.iter().cloned());
+        let (r, rr, c) = one(situation, rate_hz, rate, &sets, &dir)?;
         for row in &r {
             let moved = row.slave_moved_m.map_or("no hold".to_string(), |m| format!("{:.2} mm", m * 1e3));
             eprintln!(

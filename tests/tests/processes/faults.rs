@@ -22,7 +22,14 @@ fn the_fault_matrix_holds_the_slave_and_spares_the_operator() {
         "stall",
     ];
     let out = out_dir("faults");
-    let args = FaultsArgs { set: Set::Quick, only: only.map(String::from).to_vec(), sets: vec![], out: Some(out.clone()) };
+    let args = FaultsArgs {
+        set: Set::Quick,
+        only: only.map(String::from).to_vec(),
+        situations: vec![],
+        rates: vec![],
+        sets: vec![],
+        out: Some(out.clone()),
+    };
     let dir = deploy::faults::run(&args).expect("the matrix ran");
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("faults.json")).unwrap()).unwrap();

@@ -5,9 +5,10 @@
 //! (before: 0.185 m/s, the station still `Engaged` and pulling toward where the master had gone).
 //! The slave says it holds (`PoseMsg::holding`), so the master does not pull toward it: its force
 //! while the slave holds stays within 2 N of its peak before the freeze (after, as the pair
-//! re-engages, not always: 1.12-1.15 N in 4 of 5 runs, 4.98 N in one, against 1.45 N; reported). While the station is frozen the
-//! arm's setpoint watchdog (30 ms) holds it: its real tool moves under issue 36's 5 mm (4.2 and
-//! 4.6 mm measured; 5.1-5.5 mm with the watchdog at 50 ms).
+//! re-engages, printed: 1.13 N against 1.45 N; the fault matrix asserts it, `faults.rs`). While
+//! the station is frozen the arm's setpoint watchdog (30 ms, a damped hold) holds it: its real
+//! tool moves under issue 36's 5 mm (2.2 mm measured; 4.2-4.6 mm undamped, 5.1-5.5 mm with the
+//! watchdog at 50 ms).
 
 use deploy::TeleopConfig;
 use std::time::{Duration, Instant};
