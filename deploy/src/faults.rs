@@ -1,11 +1,7 @@
-//! `teleop faults`: the fault matrix as processes on loopback. Each run is the four processes of
-//! a pair with a schedule of faults mid-run: `SIGSTOP` then `SIGCONT` of one process for 0.3, 1
-//! and 3 s; busy threads beside the pair for 5 s (at normal priority, then at the stations'
-//! real-time priority within the kernel's real-time throttling); a link that stalls for 0.5 s
-//! and then delivers its backlog at once (the injected channel's stall, both ways). Each run
-//! in motion (`teleop`'s circle) and in contact (the circle drawn on an object), at 100 Hz and
-//! 1 kHz. Then
-//! one table (faults.md), faults.json and one plot (faults.png); each run's own folder too.
+//! `teleop faults`: the fault matrix as processes on loopback, one fault per run of the pair's
+//! four processes: `SIGSTOP`/`SIGCONT` of a process for 0.3, 1 and 3 s; busy threads for 5 s (at
+//! normal, then at the stations' real-time priority); a link stall of 0.5 s (docs/faults.md). In
+//! motion and in contact, at 100 Hz and 1 kHz; then faults.md, faults.json and faults.png.
 
 use crate::group::ProcessGroup;
 use analysis::fault_matrix::{self, Bounds, Class, Row, RunRow};
@@ -219,12 +215,8 @@ impl Drop for Executor {
     }
 }
 
-/// Where the pair is when the fault comes: drawing its circle in free space, or drawing it on an
-/// object (`teleop` with its contact from 2 s: the circle shifted 5 cm into the object over 4 s,
-/// so the slave is in contact at the fault; the hand holds a position, as an operator's does).
-/// (`stiffness`, whose scripted hand is a constant 2 N force with no position, flies off with
-/// the free master while the slave holds: 0.4 m in 1 s, 25-100 N at the rejoin; a force source is
-/// no operator, so it is not the matrix's contact.)
+/// Where the pair is at the fault: its circle in free space, or drawn 5 cm into an object
+/// (`teleop`, contact from 2 s; `stiffness`'s hand is a force source, no operator: docs/faults.md).
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Situation {
     Motion,
