@@ -146,11 +146,15 @@ fn report(line: &str) {
     if HELD.with(|h| h.borrow_mut().as_mut().map(|v| v.push(line.to_string())).is_some()) {
         return;
     }
+    // one write of the whole line, newline included: `writeln!` writes the line and its newline
+    // apart, and two tests skipping at once interleaved them into one line of the skip file
+    // (which `.ci/run`'s count then did not find in the output)
+    let whole = format!("{line}\n");
     // std::io::stderr() directly: libtest captures the print macros, not the handle
-    let _ = writeln!(std::io::stderr(), "{line}");
+    let _ = std::io::stderr().lock().write_all(whole.as_bytes());
     if let Some(path) = std::env::var_os("TELEOP_SKIPS") {
         if let Ok(mut f) = std::fs::OpenOptions::new().create(true).append(true).open(path) {
-            let _ = writeln!(f, "{line}");
+            let _ = f.write_all(whole.as_bytes());
         }
     }
 }
