@@ -121,7 +121,15 @@ struct Executor {
 impl Executor {
     fn new(steps: Vec<Step>, rt_priority: u8) -> Self {
         let n = steps.len();
-        Self { steps, started: vec![None; n], ended: vec![None; n], frozen: vec![], busy: vec![], rt_priority, notes: vec![] }
+        Self {
+            steps,
+            started: vec![None; n],
+            ended: vec![None; n],
+            frozen: vec![],
+            busy: vec![],
+            rt_priority,
+            notes: vec![],
+        }
     }
 
     fn tick(&mut self, now: f64, g: &mut ProcessGroup) -> Result<()> {
@@ -131,7 +139,8 @@ impl Executor {
                 self.started[i] = Some(now);
                 match s.act {
                     Act::Freeze(name) => {
-                        let p = g.procs.iter().find(|p| p.name == name).with_context(|| format!("no process {name}"))?;
+                        let p =
+                            g.procs.iter().find(|p| p.name == name).with_context(|| format!("no process {name}"))?;
                         let pid = p.child.id() as libc::pid_t;
                         // SAFETY: a signal to our own child
                         if unsafe { libc::kill(pid, libc::SIGSTOP) } != 0 {
@@ -164,7 +173,8 @@ impl Executor {
             .and_then(|s| s.trim().parse::<i64>().ok())
             .is_some_and(|v| v >= 0);
         if rt && !throttled {
-            self.notes.push("busy threads at RT priority not started: the kernel does not throttle real-time threads".into());
+            self.notes
+                .push("busy threads at RT priority not started: the kernel does not throttle real-time threads".into());
             return;
         }
         let until = Instant::now() + Duration::from_secs_f64(secs);
@@ -262,8 +272,7 @@ fn one(
     }
     let (cfg, duration_s, rig, dir) = report::run::prepare(&req)?;
     let mut ex = Executor::new(s.steps.clone(), cfg.realtime.loop_priority(false));
-    let (trace, stats) =
-        crate::processes::run_with(&req, &cfg, &rig, duration_s, &dir, &mut |now, g| ex.tick(now, g))?;
+    let (trace, stats) = crate::processes::run_with(&req, &cfg, &rig, duration_s, &dir, &mut |now, g| ex.tick(now, g))?;
     let faults = ex.faults();
     let notes = std::mem::take(&mut ex.notes);
     drop(ex);
@@ -280,9 +289,9 @@ fn one(
         .map(|(f, st)| {
             let class = if matches!(st.act, Act::Starve { .. }) { Class::Load } else { Class::Cut };
             let rows = (0.1 * rate_hz).round().max(1.0) as usize;
-            let closing = f.rejoin_s.and_then(|r| {
-                fault_matrix::closing_speed(&out.trace, &cfg, r, r + cfg.supervision.ramp_s, rows)
-            });
+            let closing = f
+                .rejoin_s
+                .and_then(|r| fault_matrix::closing_speed(&out.trace, &cfg, r, r + cfg.supervision.ramp_s, rows));
             fault_matrix::row(situation, rate_hz, &s.name, class, f, closing, &traces, stop_after, AFTER_S)
         })
         .collect();
@@ -336,7 +345,12 @@ pub fn run(args: &FaultsArgs) -> Result<PathBuf> {
         None => report::run::fresh_dir("faults")?,
     };
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
-    let all = [(Situation::Motion, 100.0), (Situation::Contact, 100.0), (Situation::Motion, 1000.0), (Situation::Contact, 1000.0)];
+    let all = [
+        (Situation::Motion, 100.0),
+        (Situation::Contact, 100.0),
+        (Situation::Motion, 1000.0),
+        (Situation::Contact, 1000.0),
+    ];
     for s in &args.situations {
         anyhow::ensure!(["motion", "contact"].contains(&s.as_str()), "--situations {s}: motion or contact");
     }
@@ -364,7 +378,13 @@ pub fn run(args: &FaultsArgs) -> Result<PathBuf> {
     for (k, (sc, rate)) in variants.iter().flat_map(|v| runs.iter().map(move |s| (v, s))).enumerate() {
         let (situation, rate_hz) = (sc.0, sc.1);
         let dir = out.join(format!("{}-{}hz-{}", situation.name(), rate_hz, rate.name));
-        eprintln!("[faults] {}/{total}: {} at {rate_hz} Hz, {} ({} s)", k + 1, situation.name(), rate.name, rate.duration_s);
+        eprintln!(
+            "[faults] {}/{total}: {} at {rate_hz} Hz, {} ({} s)",
+            k + 1,
+            situation.name(),
+            rate.name,
+            rate.duration_s
+        );
         let mut sets = situation.sets();
         sets.extend(args.sets.iter().cloned());
         let (r, rr, c) = one(situation, rate_hz, rate, &sets, &dir)?;
@@ -391,7 +411,8 @@ pub fn run(args: &FaultsArgs) -> Result<PathBuf> {
     std::fs::write(out.join("faults.md"), &table)?;
     let json = serde_json::json!({ "faults": rows, "runs": run_rows });
     std::fs::write(out.join("faults.json"), serde_json::to_string_pretty(&json)? + "\n")?;
-    report::fault_matrix_plot::plot(&curves, &out.join("faults.png")).map_err(|e| anyhow::anyhow!("faults.png: {}", e.0))?;
+    report::fault_matrix_plot::plot(&curves, &out.join("faults.png"))
+        .map_err(|e| anyhow::anyhow!("faults.png: {}", e.0))?;
     print!("{table}");
     Ok(out)
 }

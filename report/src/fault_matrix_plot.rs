@@ -44,12 +44,23 @@ pub fn plot(curves: &[Curve], path: &Path) -> Result<(), PlotError> {
             })
             .collect();
         let bound = mine.first().map_or(5.0, |c| c.bound_mm);
-        series.push(Series { label: format!("bound {bound} mm"), color: VF, width: 1, points: vec![(0.0, bound), (x1, bound)] });
-        panels.push((name.to_string(), "time since the fault began [s]", "slave real tool from its start [mm]".to_string(), series));
+        series.push(Series {
+            label: format!("bound {bound} mm"),
+            color: VF,
+            width: 1,
+            points: vec![(0.0, bound), (x1, bound)],
+        });
+        panels.push((
+            name.to_string(),
+            "time since the fault began [s]",
+            "slave real tool from its start [mm]".to_string(),
+            series,
+        ));
     }
     if panels.is_empty() {
         return Ok(());
     }
-    let title = "fault matrix: the slave's real tool (its arm's record) from where it was as each fault began, over the fault";
+    let title =
+        "fault matrix: the slave's real tool (its arm's record) from where it was as each fault began, over the fault";
     crate::plot::panels(path, title, 2, &panels)
 }

@@ -69,7 +69,10 @@ mod watchdog {
             late
         };
         let (damped, undamped) = (ring(0.2), ring(0.0));
-        assert!(damped < 0.02 && undamped > 0.1, "the shoulder after 0.3 s: {damped} rad/s damped, {undamped} undamped");
+        assert!(
+            damped < 0.02 && undamped > 0.1,
+            "the shoulder after 0.3 s: {damped} rad/s damped, {undamped} undamped"
+        );
     }
 
     /// A master's arm yields when its station goes silent: pushed (the shoulder set moving at

@@ -48,5 +48,7 @@ fn the_fault_matrix_holds_the_slave_and_spares_the_operator() {
         assert!(r["failed"].as_array().unwrap().is_empty(), "{r}");
     }
     assert!(std::fs::metadata(dir.join("faults.png")).unwrap().len() > 10_000, "faults.png");
-    assert!(std::fs::read_to_string(dir.join("faults.md")).unwrap().contains("| motion | 100 Hz | freeze slave-station 1 s |"));
+    assert!(std::fs::read_to_string(dir.join("faults.md"))
+        .unwrap()
+        .contains("| motion | 100 Hz | freeze slave-station 1 s |"));
 }
