@@ -2,8 +2,7 @@
 //! motion (the slave arm's own record: its real tool's distance from where it was when the
 //! fault began) against the time since it began, over the fault, with the bound.
 
-use crate::plot::{PlotError, Series, VF};
-use plotters::style::RGBColor;
+use crate::plot::{PlotError, Series, PALETTE, VF};
 use std::path::Path;
 
 /// One fault's curve: its panel (situation and rate), its label, (s since start, mm) points, and
@@ -14,17 +13,6 @@ pub struct Curve {
     pub points: Vec<(f64, f64)>,
     pub bound_mm: f64,
 }
-
-const COLORS: [RGBColor; 8] = [
-    RGBColor(31, 119, 180),
-    RGBColor(255, 127, 14),
-    RGBColor(44, 160, 44),
-    RGBColor(214, 39, 40),
-    RGBColor(148, 103, 189),
-    RGBColor(140, 86, 75),
-    RGBColor(227, 119, 194),
-    RGBColor(23, 190, 207),
-];
 
 pub fn plot(curves: &[Curve], path: &Path) -> Result<(), PlotError> {
     let mut names: Vec<&str> = curves.iter().map(|c| c.panel.as_str()).collect();
@@ -38,8 +26,8 @@ pub fn plot(curves: &[Curve], path: &Path) -> Result<(), PlotError> {
             .enumerate()
             .map(|(i, c)| Series {
                 label: c.label.clone(),
-                color: COLORS[i % COLORS.len()],
-                width: if i < COLORS.len() { 2 } else { 1 },
+                color: PALETTE[i % PALETTE.len()],
+                width: if i < PALETTE.len() { 2 } else { 1 },
                 points: c.points.clone(),
             })
             .collect();

@@ -110,6 +110,18 @@ pub const SS: RGBColor = RGBColor(255, 127, 14);
 pub const SR: RGBColor = RGBColor(214, 39, 40);
 pub const VF: RGBColor = RGBColor(150, 150, 150);
 
+/// Colours for a panel's many series (a sweep's, a fault matrix's), in order.
+pub const PALETTE: [RGBColor; 8] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(255, 127, 14),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(23, 190, 207),
+    RGBColor(127, 127, 127),
+];
+
 pub fn series(tr: &Trace, col: &str, label: &str, color: RGBColor, sign: f64) -> Series {
     let t = tr.col("t");
     let v = tr.col(col);

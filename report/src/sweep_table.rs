@@ -2,11 +2,10 @@
 //! `sweep.png` (against latency; one line per `--vary` combination and seed, unstable points
 //! marked). The metric columns are [`analysis::metrics::FIGURES`], each declared once.
 
-use crate::plot::{PlotError, Series};
+use crate::plot::{PlotError, Series, PALETTE};
 use analysis::metrics::FIGURES;
 use analysis::sweep::Row;
 use anyhow::{Context, Result};
-use plotters::style::RGBColor;
 use setup::grid::SweepRequest;
 use std::fmt::Write as _;
 
@@ -126,17 +125,6 @@ pub fn markdown(req: &SweepRequest, rows: &[Row]) -> String {
     s
 }
 
-const COLORS: [RGBColor; 8] = [
-    RGBColor(31, 119, 180),
-    RGBColor(214, 39, 40),
-    RGBColor(44, 160, 44),
-    RGBColor(255, 127, 14),
-    RGBColor(148, 103, 189),
-    RGBColor(140, 86, 75),
-    RGBColor(23, 190, 207),
-    RGBColor(127, 127, 127),
-];
-
 pub fn plot(req: &SweepRequest, rows: &[Row], path: &std::path::Path) -> Result<(), PlotError> {
     let mut groups: Vec<(String, Vec<&Row>)> = Vec::new();
     for r in rows {
@@ -149,7 +137,7 @@ pub fn plot(req: &SweepRequest, rows: &[Row], path: &std::path::Path) -> Result<
     let metric = |f: &dyn Fn(&Row) -> f64| -> Vec<Series> {
         let mut out = Vec::new();
         for (i, (label, g)) in groups.iter().enumerate() {
-            let color = COLORS[i % COLORS.len()];
+            let color = PALETTE[i % PALETTE.len()];
             out.push(Series {
                 label: label.clone(),
                 color,

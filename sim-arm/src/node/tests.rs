@@ -6,20 +6,29 @@ mod watchdog {
     use nalgebra::DVector;
     use protocol::JointSetpoint;
 
-    /// A setpoint 0.2 rad away on the shoulder at t = 0, then 3 s of silence: how far it went.
-    fn shoulder_after_silence(cfg: crate::ArmConfig) -> (f64, u64) {
+    /// The PR2's right arm at rest under `cfg`, ticked once; its start.
+    fn pr2(cfg: crate::ArmConfig) -> (ArmNode, DVector<f64>) {
         let model = itasc::pr2::try_arm(itasc::pr2::Side::Right).unwrap();
-        let q0 = DVector::from_vec(vec![
-            0.0,
-            1.157263,
-            0.0,
-            -2.135548,
-            std::f64::consts::PI,
-            -0.978285,
-            std::f64::consts::PI,
-        ]);
+        let pi = std::f64::consts::PI;
+        let q0 = DVector::from_vec(vec![0.0, 1.157263, 0.0, -2.135548, pi, -0.978285, pi]);
         let mut node = ArmNode::new(ArmSim::new(model, cfg, q0.clone(), crate::World::default()).unwrap());
         node.tick(0.0);
+        (node, q0)
+    }
+
+    /// [`pr2`] given its start as its setpoint at t = 0, then the shoulder set moving at `v` rad/s.
+    fn pushed(cfg: crate::ArmConfig, v: f64) -> (ArmNode, DVector<f64>) {
+        let (mut node, q0) = pr2(cfg);
+        node.apply(&JointSetpoint { seq: 1, t_send: 0.0, t_meas: 0.0, q: q0.as_slice().to_vec() }).unwrap();
+        let mut qd = DVector::zeros(7);
+        qd[0] = v;
+        node.sim.set_velocity(qd);
+        (node, q0)
+    }
+
+    /// A setpoint 0.2 rad away on the shoulder at t = 0, then 3 s of silence: how far it went.
+    fn shoulder_after_silence(cfg: crate::ArmConfig) -> (f64, u64) {
+        let (mut node, q0) = pr2(cfg);
         let mut q = q0.as_slice().to_vec();
         q[0] += 0.2;
         node.apply(&JointSetpoint { seq: 1, t_send: 0.0, t_meas: 0.0, q }).unwrap();
@@ -49,15 +58,7 @@ mod watchdog {
     #[test]
     fn the_watchdogs_hold_is_damped() {
         let ring = |hold_damping_s: f64| {
-            let model = itasc::pr2::try_arm(itasc::pr2::Side::Right).unwrap();
-            let q0 = DVector::from_vec(vec![0.0, 1.157263, 0.0, -2.135548, 3.14159, -0.978285, 3.14159]);
-            let cfg = crate::ArmConfig { hold_damping_s, ..Default::default() };
-            let mut node = ArmNode::new(ArmSim::new(model, cfg, q0.clone(), crate::World::default()).unwrap());
-            node.tick(0.0);
-            node.apply(&JointSetpoint { seq: 1, t_send: 0.0, t_meas: 0.0, q: q0.as_slice().to_vec() }).unwrap();
-            let mut v = DVector::zeros(7);
-            v[0] = 0.3;
-            node.sim.set_velocity(v);
+            let (mut node, _) = pushed(crate::ArmConfig { hold_damping_s, ..Default::default() }, 0.3);
             // the watchdog holds at 30 ms; the shoulder's speed from 0.3 s to 1 s after
             let mut late: f64 = 0.0;
             for k in 1..=100 {
@@ -81,11 +82,8 @@ mod watchdog {
     #[test]
     fn a_yielding_arm_is_free_and_a_holding_one_springs_back() {
         let push = |watchdog: crate::Watchdog| {
-            let model = itasc::pr2::try_arm(itasc::pr2::Side::Right).unwrap();
-            let q0 = DVector::from_vec(vec![0.0, 1.157263, 0.0, -2.135548, 3.14159, -0.978285, 3.14159]);
-            let cfg = crate::ArmConfig { watchdog, ..Default::default() };
-            let mut node = ArmNode::new(ArmSim::new(model, cfg, q0.clone(), crate::World::default()).unwrap());
-            node.tick(0.0);
+            // the watchdog fires at 30 ms; the push from 50 ms on
+            let (mut node, q0) = pr2(crate::ArmConfig { watchdog, ..Default::default() });
             node.apply(&JointSetpoint { seq: 1, t_send: 0.0, t_meas: 0.0, q: q0.as_slice().to_vec() }).unwrap();
             node.tick(0.05);
             assert_eq!(node.report().watchdog_holds, 1);
