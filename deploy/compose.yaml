@@ -35,7 +35,7 @@ services:
   router-operator:
     <<: *process
     image: itasc-teleop/router:latest
-    command: [--site, operator, --listen, "quic/0.0.0.0:7447", --no-multicast-scouting,
+    command: [--site, operator, --rt-priority, "${TELEOP_ROUTER_RT_PRIORITY:-0}", --listen, "quic/0.0.0.0:7447", --no-multicast-scouting,
               --tls-ca, /certs/ca.pem, --tls-cert, /certs/router-operator.pem, --tls-key, /certs/router-operator.key]
     networks: [operator, wan]
 
@@ -53,7 +53,7 @@ services:
   router-remote:
     <<: *process
     image: itasc-teleop/router:latest
-    command: [--site, remote, --listen, "quic/0.0.0.0:7447", --connect, "quic/link:7447", --no-multicast-scouting,
+    command: [--site, remote, --rt-priority, "${TELEOP_ROUTER_RT_PRIORITY:-0}", --listen, "quic/0.0.0.0:7447", --connect, "quic/link:7447", --no-multicast-scouting,
               --tls-ca, /certs/ca.pem, --tls-cert, /certs/router-remote.pem, --tls-key, /certs/router-remote.key]
     networks: [remote, wan]
     depends_on: [link]

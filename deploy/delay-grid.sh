@@ -15,9 +15,9 @@ for sc in teleop fixture stiffness release; do
   # the same with no engagement cap at all
   $T sweep $sc $GRID --set supervision.ramp_s=0 --out $OUT/ramp0/$sc
   # plain position-position, the control
-  $T sweep $sc $GRID --set teleop.delay.mode=direct --out $OUT/plain/$sc
+  $T sweep $sc $GRID --set teleop.delay.mode=direct --set teleop.delay.guard=false --out $OUT/plain/$sc
   # the passivity layer of before (station ports)
-  $T sweep $sc $GRID --set teleop.delay.mode=direct --set teleop.passivity=tdpa --out $OUT/tdpa/$sc
+  $T sweep $sc $GRID --set teleop.delay.mode=direct --set teleop.delay.guard=false --set teleop.passivity=tdpa --out $OUT/tdpa/$sc
   # the Smith-style predictor
-  $T sweep $sc $GRID --set teleop.delay.mode=predicted --out $OUT/predicted/$sc
+  $T sweep $sc $GRID --set teleop.delay.mode=predicted --set teleop.delay.guard=false --out $OUT/predicted/$sc
 done

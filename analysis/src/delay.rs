@@ -34,6 +34,12 @@ pub struct DelayFigures {
     pub master_delay_estimate_ms: Option<f64>,
     pub model_work_j: f64,
     pub model_damping_n_s_per_m: Option<f64>,
+    /// The range guard (`teleop.delay.guard`): the share of rows it had handed `direct` or
+    /// `predicted` to the mediated model, and when it first did (s).
+    #[serde(default)]
+    pub guard_share: f64,
+    #[serde(default)]
+    pub guard_first_s: Option<f64>,
     /// `scenario.release_windows` (the `release` scenario): what the master did each time the
     /// operator let go.
     #[serde(default)]
@@ -116,6 +122,11 @@ pub fn figures(tr: &Trace, cfg: &TeleopConfig, lag_s: f64, releases: &[[f64; 2]]
         f.master_delay_estimate_ms = last(tr, "m_delay_ms").filter(|d| *d >= 0.0);
         f.model_work_j = last(tr, "m_model_work").unwrap_or(0.0);
         f.model_damping_n_s_per_m = last(tr, "m_model_damping");
+    }
+    if tr.has("m_delay_guard") {
+        let g = tr.col("m_delay_guard");
+        f.guard_share = g.iter().filter(|x| **x > 0.5).count() as f64 / g.len().max(1) as f64;
+        f.guard_first_s = g.iter().position(|x| *x > 0.5).map(|k| t[k]);
     }
     if tr.has("m_real_v_x") {
         let v = v3(tr, "m_real_v");

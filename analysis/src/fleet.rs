@@ -13,6 +13,10 @@ pub struct ProcessCpu {
     pub cores: f64,
     /// Its busiest thread's share of one core (a router's thread that runs out shows here).
     pub busiest_thread_cores: f64,
+    /// The lowest and the highest `SCHED_FIFO` priority over its threads, as the kernel has them
+    /// at the window's end (/proc; 0: the normal scheduler).
+    #[serde(default)]
+    pub rt_priority: [u8; 2],
 }
 
 /// One pair's figures.
@@ -216,7 +220,11 @@ impl FleetSummary {
             s += &format!("; link {:.1} kB/s per pair", b / 1e3);
         }
         for c in &self.shared.infrastructure {
-            s += &format!("; {} {:.3} cores (busiest thread {:.3})", c.name, c.cores, c.busiest_thread_cores);
+            let [lo, hi] = c.rt_priority;
+            s += &format!(
+                "; {} {:.3} cores (busiest thread {:.3}, SCHED_FIFO {lo}..{hi})",
+                c.name, c.cores, c.busiest_thread_cores
+            );
         }
         s + "\n"
     }
@@ -241,7 +249,7 @@ mod tests {
             overruns: 1,
             overloaded_cycles: 0,
             trace_rows_dropped: 0,
-            cpu: vec![ProcessCpu { name: "m".into(), cores: 0.1, busiest_thread_cores: 0.05 }],
+            cpu: vec![ProcessCpu { name: "m".into(), cores: 0.1, busiest_thread_cores: 0.05, rt_priority: [0, 0] }],
             cpu_cores: 0.1,
         }
     }

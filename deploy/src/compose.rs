@@ -239,6 +239,7 @@ pub fn run(req: &ComposeRequest, dir: &Path) -> Result<Summary> {
         // the loops' real-time priorities, as `teleop run` gives its processes (realtime.*)
         ("TELEOP_RT_PRIORITY".into(), cfg.realtime.loop_priority(false).to_string()),
         ("TELEOP_ARM_RT_PRIORITY".into(), cfg.realtime.loop_priority(true).to_string()),
+        ("TELEOP_ROUTER_RT_PRIORITY".into(), cfg.realtime.router().to_string()),
     ];
     let mut stack = Stack {
         project: format!("teleop{}", std::process::id()),

@@ -145,7 +145,7 @@ pub fn run(args: &FleetArgs) -> Result<(FleetSummary, PathBuf)> {
     stop.store(false, Ordering::Relaxed);
     let mut running: Box<dyn Running> = match args.mode {
         FleetMode::Loopback => Box::new(launch::loopback(&cfg, &procs, &plans)?),
-        FleetMode::Compose => Box::new(launch::compose(args, &dir, &procs, &plans, epoch, window)?),
+        FleetMode::Compose => Box::new(launch::compose(args, &cfg, &dir, &procs, &plans, epoch, window)?),
     };
     let clock = teleop_zenoh::RunClock { epoch_unix: epoch };
     crate::compose::warn_late(clock.now(), margin_s);

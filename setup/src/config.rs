@@ -52,20 +52,23 @@ pub struct TeleopConfig {
 pub struct RealtimeSettings {
     pub priority: u8,
     pub arm_priority: u8,
+    /// A zenoh router's (every thread): between the stations' and the arms', so that the
+    /// stations' loops cannot starve the poses' path.
+    pub router_priority: u8,
     pub all_threads: bool,
     pub cpus_awake: bool,
 }
 
 impl Default for RealtimeSettings {
     fn default() -> Self {
-        Self { priority: 20, arm_priority: 30, all_threads: true, cpus_awake: true }
+        Self { priority: 20, arm_priority: 30, router_priority: 25, all_threads: true, cpus_awake: true }
     }
 }
 
 impl RealtimeSettings {
     /// The normal scheduler, CPUs free to idle.
     pub fn off() -> Self {
-        Self { priority: 0, arm_priority: 30, all_threads: false, cpus_awake: false }
+        Self { priority: 0, arm_priority: 30, router_priority: 25, all_threads: false, cpus_awake: false }
     }
 
     /// A process's loop-thread priority (`arm`: a `sim-arm`, above the stations; 0 for all when
@@ -75,6 +78,15 @@ impl RealtimeSettings {
             self.arm_priority
         } else {
             self.priority
+        }
+    }
+
+    /// A router's priority (0 when the stations run under the normal scheduler).
+    pub fn router(&self) -> u8 {
+        if self.priority > 0 {
+            self.router_priority
+        } else {
+            0
         }
     }
 
@@ -227,6 +239,10 @@ impl TeleopConfig {
         if !(1..=99).contains(&self.realtime.arm_priority) {
             let p = self.realtime.arm_priority;
             return Err(Invalid::new("realtime.arm_priority", format!("must be 1..=99, got {p}")).into());
+        }
+        if !(1..=99).contains(&self.realtime.router_priority) {
+            let p = self.realtime.router_priority;
+            return Err(Invalid::new("realtime.router_priority", format!("must be 1..=99, got {p}")).into());
         }
         let h = &self.hand;
         itasc::invalid::positive("hand.period_s", h.period_s)?;

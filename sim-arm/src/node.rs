@@ -90,6 +90,9 @@ pub struct ArmNode {
     /// When the newest setpoint came (arm time), and whether the watchdog holds the arm.
     last_setpoint_t: Option<f64>,
     held: bool,
+    /// When the watchdog last acted (arm time): a setpoint computed from a measurement before it
+    /// answers an arm that has since held or yielded, and is refused.
+    held_at: Option<f64>,
     /// The `t_meas` of the setpoint last taken (the step limit's time span).
     last_t_meas: Option<f64>,
     latest: Option<JointMeasurement>,
@@ -103,6 +106,8 @@ pub enum Refused {
     Malformed { seq: u64, n: usize, dof: usize },
     #[error("setpoint {seq} refused as stale: computed from a measurement {age_ms:.1} ms old (arm.setpoint_max_age_ms = {max_ms})")]
     Stale { seq: u64, age_ms: f64, max_ms: f64 },
+    #[error("setpoint {seq} refused as stale: computed from the measurement of {t_meas:.3} s, before the watchdog acted at {held_at:.3} s (the arm has held or yielded since)")]
+    BeforeHold { seq: u64, t_meas: f64, held_at: f64 },
 }
 
 impl ArmNode {
@@ -112,6 +117,7 @@ impl ArmNode {
             last_setpoint: None,
             last_setpoint_t: None,
             held: false,
+            held_at: None,
             last_t_meas: None,
             latest: None,
             report: ArmReport::default(),
@@ -143,6 +149,13 @@ impl ArmNode {
         if max_ms > 0.0 && age_ms > max_ms {
             self.report.setpoints_stale += 1;
             return Err(Refused::Stale { seq: sp.seq, age_ms, max_ms });
+        }
+        // a yielding arm has moved on in the operator's hand since (and a held one stopped): a
+        // setpoint from before would pull it back to where its station last saw it (a master
+        // station frozen 3 s: 8.3 N once in six runs)
+        if let Some(held_at) = self.held_at.filter(|&h| sp.t_meas < h) {
+            self.report.setpoints_stale += 1;
+            return Err(Refused::BeforeHold { seq: sp.seq, t_meas: sp.t_meas, held_at });
         }
         let mut q = DVector::from_column_slice(&sp.q);
         if self.sim.config().setpoint_step_limit && self.limit_step(&mut q, sp.t_meas) {
@@ -191,7 +204,9 @@ impl ArmNode {
                 // the watchdog is the hardware's: it acts at its own time even when this tick
                 // comes late (the node's process frozen), not after the physics caught up under
                 // the last setpoint
-                sampled = self.sim.advance_to((t + timeout).max(0.0));
+                let at = (t + timeout).max(0.0);
+                sampled = self.sim.advance_to(at);
+                self.held_at = Some(self.sim.time());
                 match self.sim.config().watchdog {
                     crate::arm::Watchdog::Hold => self.sim.hold_damped(),
                     crate::arm::Watchdog::Yield => self.sim.yield_here(),

@@ -26,116 +26,17 @@
 //! Either is switched in by the measured one-way delay ([`DelayEstimate`]): above
 //! `engage_ms` the target blends from the slave's pose to the local model over `blend_s`, below
 //! `release_ms` back. Below the switch the target is the slave's pose untouched, bit for bit.
+//!
+//! **The range guard** (`teleop.delay.guard`). `direct` and `predicted` are stable only up to a
+//! measured delay (`direct_range_ms`, `predicted_range_ms`: the option grid's and the stability
+//! map's, docs/delay-and-passivity.md). Past it the target blends to the `mediated` model, which
+//! is stable at every delay measured, and stays there until the delay is below `release_ms` and
+//! the blend is out again ([`Mediator::guarding`]). Not with the channel's layer
+//! (`tdpa_channel`), with which `direct` is stable at every delay and `mediated` is not.
 
 use crate::passivity::Coupling;
-use itasc::Invalid;
 use nalgebra::{UnitQuaternion, Vector3};
 use protocol::{Constraint, ConstraintKind, PoseMsg};
-use serde::{Deserialize, Serialize};
-
-/// What replaces the slave's delayed pose in the master's loop a.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum Transparency {
-    /// The slave's pose at any delay (plain position-position).
-    Direct,
-    /// The master's own tool plus the slave's tracking error.
-    Predicted,
-    /// The master's own tool projected on the slave's environment model.
-    #[default]
-    Mediated,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct DelaySettings {
-    pub mode: Transparency,
-    /// The local model blends in above this measured one-way delay, and out below `release_ms`.
-    pub engage_ms: f64,
-    pub release_ms: f64,
-    /// How long the blend takes either way, s.
-    pub blend_s: f64,
-    /// The delay estimate's time constant, s.
-    pub estimate_tau_s: f64,
-    /// The slave's contact: on above this observed force, off below `contact_off_n`.
-    pub contact_on_n: f64,
-    pub contact_off_n: f64,
-    /// The contact plane's low-pass time constant (normal and offset), s, and its stiffness's.
-    pub model_tau_s: f64,
-    pub stiffness_tau_s: f64,
-    /// Work a moving plane may do on the operator per contact, J, and the power at which that
-    /// budget comes back (the drift compensation's), W.
-    pub model_budget_j: f64,
-    pub drift_power_w: f64,
-    /// The master's local model of the slave's free-motion drag: its prior, N·s/m, the
-    /// identification's time constant, s, and its bound, N·s/m.
-    pub damping_prior_n_s_per_m: f64,
-    pub damping_tau_s: f64,
-    pub damping_max_n_s_per_m: f64,
-    /// While the local model is on, loop b reads the observer's blend (`crate::node`), and loop
-    /// a follows the peer's poses played out at a steady lag (`crate::playout`).
-    pub loop_b_observer: bool,
-    pub playout: bool,
-    /// A remembered plane is forgotten when the slave's simulated tool is this far behind it
-    /// with no force, m.
-    pub forget_m: f64,
-}
-
-impl Default for DelaySettings {
-    fn default() -> Self {
-        Self {
-            mode: Transparency::Mediated,
-            engage_ms: 15.0,
-            release_ms: 10.0,
-            blend_s: 1.0,
-            estimate_tau_s: 0.5,
-            contact_on_n: 0.6,
-            contact_off_n: 0.3,
-            model_tau_s: 0.05,
-            stiffness_tau_s: 0.5,
-            model_budget_j: 0.02,
-            drift_power_w: 0.002,
-            forget_m: 0.005,
-            loop_b_observer: true,
-            playout: true,
-            damping_prior_n_s_per_m: 20.0,
-            damping_tau_s: 2.0,
-            damping_max_n_s_per_m: 100.0,
-        }
-    }
-}
-
-/// `hi` must be above `lo` (both `teleop.delay.<key>`; a NaN is not above anything).
-fn above(hi: (&str, f64), lo: (&str, f64)) -> Result<(), Invalid> {
-    if hi.1.partial_cmp(&lo.1) == Some(std::cmp::Ordering::Greater) {
-        return Ok(());
-    }
-    Err(Invalid::new(
-        format!("teleop.delay.{}", hi.0),
-        format!("must be above teleop.delay.{} ({}), got {}", lo.0, lo.1, hi.1),
-    ))
-}
-
-impl DelaySettings {
-    /// Keys are named as `teleop.delay.<key>`.
-    pub fn validate(&self) -> Result<(), Invalid> {
-        use itasc::invalid::{non_negative, positive};
-        non_negative("teleop.delay.release_ms", self.release_ms)?;
-        above(("engage_ms", self.engage_ms), ("release_ms", self.release_ms))?;
-        positive("teleop.delay.blend_s", self.blend_s)?;
-        positive("teleop.delay.estimate_tau_s", self.estimate_tau_s)?;
-        positive("teleop.delay.contact_off_n", self.contact_off_n)?;
-        above(("contact_on_n", self.contact_on_n), ("contact_off_n", self.contact_off_n))?;
-        positive("teleop.delay.model_tau_s", self.model_tau_s)?;
-        positive("teleop.delay.stiffness_tau_s", self.stiffness_tau_s)?;
-        non_negative("teleop.delay.model_budget_j", self.model_budget_j)?;
-        non_negative("teleop.delay.drift_power_w", self.drift_power_w)?;
-        positive("teleop.delay.forget_m", self.forget_m)?;
-        non_negative("teleop.delay.damping_prior_n_s_per_m", self.damping_prior_n_s_per_m)?;
-        positive("teleop.delay.damping_tau_s", self.damping_tau_s)?;
-        non_negative("teleop.delay.damping_max_n_s_per_m", self.damping_max_n_s_per_m)
-    }
-}
 
 /// The one-way delay of the peer's poses, from their stamps on the shared epoch: each arrival's
 /// age (`now − t_send`, plus the period the stamp runs ahead), low-passed.
@@ -172,6 +73,11 @@ pub struct Mediator {
     /// The slave's free-motion drag as the master's local model has it, N·s/m: identified from
     /// the slave's poses (`Ke` times its tracking error against its velocity), from a prior.
     pub damping: f64,
+    /// The range guard's delay bound for the mode in force (`None`: no guard).
+    range_ms: Option<f64>,
+    /// The guard has handed the target to the `mediated` model; and how often it has.
+    guarding: bool,
+    pub guard_trips: u64,
 }
 
 impl Mediator {
@@ -187,6 +93,29 @@ impl Mediator {
             model_work_j: 0.0,
             penetration: 0.0,
             damping: cfg.damping_prior_n_s_per_m,
+            range_ms: cfg.range_ms(crate::passivity::Mode::Off),
+            guarding: false,
+            guard_trips: 0,
+        }
+    }
+
+    /// The passivity layer in force (at start and when it is switched live): it decides whether
+    /// the range guard acts.
+    pub fn set_passivity(&mut self, passivity: crate::passivity::Mode) {
+        self.range_ms = self.cfg.range_ms(passivity);
+    }
+
+    /// Whether the range guard has handed the target to the `mediated` model.
+    pub fn guarding(&self) -> bool {
+        self.guarding
+    }
+
+    /// The model loop a's target comes from now.
+    fn mode(&self) -> Transparency {
+        if self.guarding {
+            Transparency::Mediated
+        } else {
+            self.cfg.mode
         }
     }
 
@@ -195,7 +124,7 @@ impl Mediator {
     /// in at 0 ms of network delay). A long delay switches it in again from the next pose.
     pub fn restart(&mut self) {
         self.delay = DelayEstimate::default();
-        (self.on, self.blend) = (false, 0.0);
+        (self.on, self.blend, self.guarding) = (false, 0.0, false);
     }
 
     /// A peer pose arrived `age_s` after its stamp.
@@ -203,7 +132,11 @@ impl Mediator {
         let first = self.delay.ms.is_none();
         self.delay.arrived(age_s, dt, self.cfg.estimate_tau_s);
         let ms = self.delay.ms.unwrap_or(0.0);
-        if self.cfg.mode != Transparency::Direct {
+        if self.range_ms.is_some_and(|r| ms > r) && !self.guarding {
+            self.guarding = true;
+            self.guard_trips += 1;
+        }
+        if self.mode() != Transparency::Direct {
             if ms > self.cfg.engage_ms {
                 if first {
                     // long from the first pose on: the slave's delayed pose is never followed
@@ -223,6 +156,10 @@ impl Mediator {
         let rate = dt / self.cfg.blend_s;
         self.blend = if self.on { (self.blend + rate).min(1.0) } else { (self.blend - rate).max(0.0) };
         self.penetration = 0.0;
+        if self.guarding && !self.on && self.blend == 0.0 {
+            // the delay is back below release_ms and the mediated model is out: the mode again
+            self.guarding = false;
+        }
         if !self.on && self.blend == 0.0 {
             // out (plain position-position, and always in `direct`): nothing to render
             return peer;
@@ -230,7 +167,7 @@ impl Mediator {
         let x = Vector3::from(own.p);
         self.render(&peer.model, &x, dt);
         self.identify(&peer, dt);
-        let (p, v) = match self.cfg.mode {
+        let (p, v) = match self.mode() {
             Transparency::Direct => return peer,
             Transparency::Predicted => (x + Vector3::from(peer.track_err), Vector3::from(own.v)),
             Transparency::Mediated => {
@@ -347,8 +284,10 @@ fn stiffness(k: f64, ke: f64) -> f64 {
 }
 
 pub use environment::{fixture_planes, station_fixture, Environment};
+pub use settings::{DelaySettings, Transparency};
 
 mod environment;
+mod settings;
 
 #[cfg(test)]
 mod tests;

@@ -106,7 +106,7 @@ impl StationNode {
             }
         });
         let delay = cfg.teleop.delay;
-        if delay.mode != crate::mediation::Transparency::Direct && delay.loop_b_observer {
+        if (delay.mode != crate::mediation::Transparency::Direct || delay.guard) && delay.loop_b_observer {
             // loop b may switch to the observer's blend under delay: keep the blend warm
             station.blend_read = true;
         }
@@ -129,7 +129,11 @@ impl StationNode {
             resync: false,
             channel: Channel::new(cfg.channel),
             tdpa: Tdpa::new(cfg.teleop, cfg.coupling),
-            mediator: Mediator::new(cfg.teleop.delay, cfg.coupling),
+            mediator: {
+                let mut m = Mediator::new(cfg.teleop.delay, cfg.coupling);
+                m.set_passivity(cfg.teleop.passivity);
+                m
+            },
             environment: (station.role == protocol::Role::Slave)
                 .then(|| Environment::new(cfg.teleop.delay, crate::mediation::station_fixture(&station))),
             track_err: nalgebra::Vector3::zeros(),
@@ -213,6 +217,7 @@ impl StationNode {
             // keeps saying the mode that runs)
             if self.cfg.teleop.allows(p.mode).is_ok() {
                 self.tdpa.set_mode(p.mode);
+                self.mediator.set_passivity(p.mode);
             } else {
                 self.report.passivity_refused += 1;
             }

@@ -140,5 +140,7 @@ pub fn record_mediation(
     row.put(prefix, "model_work", m.model_work_j);
     row.put(prefix, "model_damping", m.damping);
     row.put(prefix, "mediation_on", flag(m.on));
+    // the range guard has handed `direct` or `predicted` to the mediated model
+    row.put(prefix, "delay_guard", flag(m.guarding()));
     row.put(prefix, "model_contact", flag(env.is_some_and(|e| e.in_contact())));
 }

@@ -47,6 +47,12 @@ pub struct RouterCli {
     /// Get SIGTERM when the parent process dies (for launchers and tests).
     #[arg(long)]
     pub die_with_parent: bool,
+    /// Run every thread of the router under SCHED_FIFO at this priority (set before the
+    /// session opens: zenoh's threads inherit it; 0: the normal scheduler). Above the stations'
+    /// loops, which would otherwise starve the poses' path. Needs root or CAP_SYS_NICE; without
+    /// it the router says so and runs normally.
+    #[arg(long, value_name = "N", default_value_t = 0, value_parser = clap::value_parser!(u8).range(0..=99))]
+    pub rt_priority: u8,
     #[command(flatten)]
     pub transport: TransportArgs,
 }
@@ -161,6 +167,7 @@ pub fn router_main() -> Result<()> {
     init_logging();
     let cfg = cli.config()?;
     let stop = crate::cli::shutdown_flag(cli.die_with_parent)?;
+    let rt_priority = crate::timing::loop_priority(cli.rt_priority);
     let session =
         zenoh::Wait::wait(zenoh::open(cfg)).map_err(|e| anyhow::anyhow!("zenoh: cannot open the router: {e}"))?;
     tracing::info!(
@@ -169,6 +176,7 @@ pub fn router_main() -> Result<()> {
         site = ?cli.site,
         listen = ?cli.transport.listen,
         connect = ?cli.transport.connect,
+        rt_priority,
         "router up"
     );
     while !stop.load(Ordering::Relaxed) {

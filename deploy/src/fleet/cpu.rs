@@ -27,6 +27,12 @@ fn stat_ticks(text: &str) -> Option<u64> {
     Some(f.get(11)?.parse::<u64>().ok()? + f.get(12)?.parse::<u64>().ok()?)
 }
 
+/// The `rt_priority` field (40) of a /proc/.../stat line (0: not `SCHED_FIFO`/`SCHED_RR`).
+fn stat_rt_priority(text: &str) -> Option<u8> {
+    let rest = &text[text.rfind(')')? + 1..];
+    rest.split_whitespace().nth(37)?.parse().ok()
+}
+
 /// Every process's utime + stime (ticks), by pid.
 fn all_ticks() -> HashMap<u32, u64> {
     let mut out = HashMap::new();
@@ -45,19 +51,27 @@ fn all_ticks() -> HashMap<u32, u64> {
 struct Ticks {
     total: u64,
     threads: HashMap<String, u64>,
+    /// The lowest and highest real-time priority over the threads.
+    rt: [u8; 2],
 }
 
 fn ticks(pid: u32) -> Option<Ticks> {
     let total = stat_ticks(&std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?)?;
     let mut threads = HashMap::new();
+    let mut rt = [u8::MAX, 0];
     if let Ok(dir) = std::fs::read_dir(format!("/proc/{pid}/task")) {
         for e in dir.flatten() {
-            if let Some(t) = std::fs::read_to_string(e.path().join("stat")).ok().as_deref().and_then(stat_ticks) {
+            let Ok(text) = std::fs::read_to_string(e.path().join("stat")) else { continue };
+            if let Some(t) = stat_ticks(&text) {
                 threads.insert(e.file_name().to_string_lossy().into_owned(), t);
+            }
+            if let Some(p) = stat_rt_priority(&text) {
+                rt = [rt[0].min(p), rt[1].max(p)];
             }
         }
     }
-    Some(Ticks { total, threads })
+    rt[0] = rt[0].min(rt[1]);
+    Some(Ticks { total, threads, rt })
 }
 
 /// One sample of a set of named processes.
@@ -88,7 +102,12 @@ impl Sample {
                 .fold(0.0, f64::max);
             out.insert(
                 name.clone(),
-                ProcessCpu { name: name.clone(), cores: share(a.total, b.total), busiest_thread_cores: busiest },
+                ProcessCpu {
+                    name: name.clone(),
+                    cores: share(a.total, b.total),
+                    busiest_thread_cores: busiest,
+                    rt_priority: b.rt,
+                },
             );
         }
         out
@@ -112,6 +131,11 @@ mod tests {
         let line = "4242 (tx (0) x) S 1 2 3 4 5 6 7 8 9 10 250 50 0 0 20 0 9 0 100 2000 300";
         assert_eq!(stat_ticks(line), Some(300));
         assert_eq!(stat_ticks("garbage"), None);
+        // a real line (a router's thread under SCHED_FIFO 25): rt_priority is field 40, policy 41
+        let fifo = "77 (tx-0) S 1 77 77 0 -1 4194624 90 0 0 0 5 7 0 0 -26 0 12 0 300 1000 200 \
+                    18446744073709551615 1 1 0 0 0 0 0 4096 0 0 0 0 17 1 25 1 0 0 0 0 0 0 0 0 0 0 0";
+        assert_eq!((stat_ticks(fifo), stat_rt_priority(fifo)), (Some(12), Some(25)));
+        assert_eq!(stat_rt_priority(line), None, "too short a line is no priority");
     }
 
     #[test]
@@ -129,6 +153,8 @@ mod tests {
         // one thread spinning: close to one core (the tick is 10 ms: 300 ms is ±2 ticks)
         assert!(cpu.cores > 0.6 && cpu.cores < 1.3, "{cpu:?}");
         assert!(cpu.busiest_thread_cores > 0.6, "{cpu:?}");
+        // the test runs under the normal scheduler
+        assert_eq!(cpu.rt_priority, [0, 0], "{cpu:?}");
         let host = a.host_busy_cores(&b);
         assert!(host >= cpu.cores * 0.9, "the host ({host}) holds this process ({cpu:?})");
     }

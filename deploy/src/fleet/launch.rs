@@ -43,7 +43,14 @@ pub(crate) fn prepare_loopback() -> Result<()> {
 pub(crate) fn loopback(cfg: &TeleopConfig, procs: &Path, plans: &Plans) -> Result<Loopback> {
     let port = free_port()?;
     let mut router = ProcessGroup::new(procs)?;
-    let listen = vec!["--listen".to_string(), format!("tcp/127.0.0.1:{port}"), "--no-multicast-scouting".into()];
+    let listen = vec![
+        "--listen".to_string(),
+        format!("tcp/127.0.0.1:{port}"),
+        "--no-multicast-scouting".into(),
+        // above the stations' loops: a starved router is a starved link for every pair
+        "--rt-priority".into(),
+        cfg.realtime.router().to_string(),
+    ];
     router.spawn_plain("teleop-router", "teleop-router", &listen)?;
     wait_listening(port, Duration::from_secs(10), &procs.join("teleop-router.log"))?;
     let client: Vec<String> =
@@ -122,6 +129,7 @@ pub(crate) fn prepare_compose(dir: &Path) -> Result<()> {
 
 pub(crate) fn compose(
     args: &FleetArgs,
+    cfg: &TeleopConfig,
     dir: &Path,
     procs: &Path,
     plans: &Plans,
@@ -155,6 +163,7 @@ pub(crate) fn compose(
         },
         link_seed: args.link_seed,
         epoch_unix: epoch,
+        realtime: cfg.realtime,
     };
     files.link.validate().map_err(|e| anyhow::anyhow!("--link-...: {e}"))?;
     let file = dir.join("compose.yaml");

@@ -37,6 +37,9 @@ pub struct StackFiles<'a> {
     pub link: LinkSettings,
     pub link_seed: u64,
     pub epoch_unix: f64,
+    /// The loops' and the routers' `SCHED_FIFO` priorities, as `teleop compose` asks for them
+    /// (`cap_add: SYS_NICE`; a host that refuses is logged and reported as priority 0).
+    pub realtime: setup::config::RealtimeSettings,
 }
 
 fn image(process: &str) -> &'static str {
@@ -54,7 +57,7 @@ impl StackFiles<'_> {
         let (u, g) = self.uid_gid;
         let _ = write!(
             out,
-            "    user: \"{u}:{g}\"\n    environment:\n      RUST_LOG: \"{}\"\n    volumes:\n      - \"{}:/data\"\n      - \"{}:/certs:ro\"\n",
+            "    user: \"{u}:{g}\"\n    cap_add: [SYS_NICE]\n    environment:\n      RUST_LOG: \"{}\"\n    volumes:\n      - \"{}:/data\"\n      - \"{}:/certs:ro\"\n",
             self.rust_log,
             data.display(),
             self.certs.display()
@@ -74,7 +77,8 @@ impl StackFiles<'_> {
         self.common(&mut y, run);
         let _ = writeln!(
             y,
-            "    image: itasc-teleop/router:latest\n    command: [--site, operator, --listen, \"quic/0.0.0.0:7447\", --no-multicast-scouting, {}]\n    networks: [operator, wan]",
+            "    image: itasc-teleop/router:latest\n    command: [--site, operator, --rt-priority, \"{}\", --listen, \"quic/0.0.0.0:7447\", --no-multicast-scouting, {}]\n    networks: [operator, wan]",
+            self.realtime.router(),
             Self::tls("router-operator")
         );
         let l = &self.link;
@@ -91,7 +95,8 @@ impl StackFiles<'_> {
         self.common(&mut y, run);
         let _ = writeln!(
             y,
-            "    image: itasc-teleop/router:latest\n    command: [--site, remote, --listen, \"quic/0.0.0.0:7447\", --connect, \"quic/link:7447\", --no-multicast-scouting, {}]\n    networks: [remote, wan]\n    depends_on: [link]",
+            "    image: itasc-teleop/router:latest\n    command: [--site, remote, --rt-priority, \"{}\", --listen, \"quic/0.0.0.0:7447\", --connect, \"quic/link:7447\", --no-multicast-scouting, {}]\n    networks: [remote, wan]\n    depends_on: [link]",
+            self.realtime.router(),
             Self::tls("router-remote")
         );
         for pair in 0..self.pairs {
@@ -102,8 +107,9 @@ impl StackFiles<'_> {
                 let _ = writeln!(
                     y,
                     "    image: itasc-teleop/{}:latest\n    command: [--config, /data/{process}.toml, --trace, /data/{process}.csv, --report, /data/{process}.json, \
-                     --mode, client, --connect, \"quic/router-{site}:7447\", --no-multicast-scouting, {}]\n    networks: [{site}]\n    depends_on: [router-{site}]",
+                     --rt-priority, \"{}\", --mode, client, --connect, \"quic/router-{site}:7447\", --no-multicast-scouting, {}]\n    networks: [{site}]\n    depends_on: [router-{site}]",
                     image(process),
+                    self.realtime.loop_priority(process.starts_with("sim-arm")),
                     Self::tls(process)
                 );
             }
@@ -138,6 +144,7 @@ mod tests {
             link: LinkSettings { delay_ms: 20.0, ..Default::default() },
             link_seed: 3,
             epoch_unix: 1.5,
+            realtime: setup::config::RealtimeSettings::default(),
         };
         let y = f.yaml();
         assert_eq!(f.services().len(), 11);
@@ -149,5 +156,10 @@ mod tests {
         assert!(y.contains("--delay-ms, \"20\""));
         assert!(y.contains("/certs/slave-station.pem"));
         assert_eq!(y.matches("internal: true").count(), 3, "every network stays internal");
+        // real-time where the host allows it: routers above the stations, arms above both
+        assert_eq!(y.matches("cap_add: [SYS_NICE]").count(), 11);
+        assert_eq!(y.matches("--rt-priority, \"25\"").count(), 2, "the routers");
+        assert_eq!(y.matches("--rt-priority, \"30\"").count(), 4, "the arms");
+        assert_eq!(y.matches("--rt-priority, \"20\"").count(), 4, "the stations");
     }
 }

@@ -18,6 +18,9 @@ fn realtime_flags_per_process() {
     assert_eq!(RealtimeSettings::off().process_args(true), s(&["--rt-priority", "0"]));
     let e = TeleopConfig::default().with_set("realtime.arm_priority=0").unwrap().validate().unwrap_err();
     assert!(e.to_string().contains("realtime.arm_priority"), "{e}");
+    let e = TeleopConfig::default().with_set("realtime.router_priority=100").unwrap().validate().unwrap_err();
+    assert!(e.to_string().contains("realtime.router_priority"), "{e}");
+    assert_eq!((TeleopConfig::default().realtime.router(), RealtimeSettings::off().router()), (25, 0));
 }
 
 #[test]

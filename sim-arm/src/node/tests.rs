@@ -165,6 +165,26 @@ mod guard {
         assert_eq!(n.report().watchdog_holds, 1, "held 50 ms after the last setpoint it took");
     }
 
+    /// After the watchdog acted, a setpoint computed from a measurement before that moment is
+    /// refused (the arm has held or yielded since: taken, it would pull the arm back to where
+    /// its station last saw it); the control, one from a measurement after, is taken.
+    #[test]
+    fn after_the_watchdog_only_a_setpoint_from_a_later_measurement_is_taken() {
+        let (mut n, q0, _) = node();
+        n.apply(&sp(1, 1.0, &q0)).unwrap();
+        n.tick(1.05);
+        assert_eq!(n.report().watchdog_holds, 1, "held at 1.03 s");
+        let mut q = q0.clone();
+        q[0] += 0.01;
+        // 20 ms old, within the age bound, but from before the hold
+        let e = n.apply(&sp(2, 1.03 - 0.001, &q)).unwrap_err();
+        assert!(matches!(e, Refused::BeforeHold { seq: 2, .. }), "{e}");
+        assert!(e.to_string().contains("before the watchdog acted at 1.030 s"), "{e}");
+        assert_eq!((n.report().setpoints_stale, n.sim.setpoint()[0]), (1, q0[0]));
+        n.apply(&sp(3, 1.04, &q)).unwrap();
+        assert_eq!((n.report().setpoints_stale, n.sim.setpoint()[0]), (1, q[0]));
+    }
+
     #[test]
     fn a_jump_is_taken_up_at_the_joints_velocity_limit() {
         let (mut n, q0, v0) = node();

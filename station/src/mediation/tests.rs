@@ -15,10 +15,12 @@ fn wall(d: f64) -> [Constraint; 3] {
     m
 }
 
-/// A mediator switched on (the delay measured over `engage_ms`) and fully blended.
-/// (No drag model: `damping_prior_n_s_per_m = 0`, and nothing moves to identify one.)
+/// A mediator switched on (the delay measured over `engage_ms`) and fully blended, in `mode`
+/// (no range guard). (No drag model: `damping_prior_n_s_per_m = 0`, and nothing moves to
+/// identify one.)
 fn engaged(mode: Transparency) -> Mediator {
-    let cfg = DelaySettings { mode, damping_prior_n_s_per_m: 0.0, drift_power_w: 0.0, ..Default::default() };
+    let cfg =
+        DelaySettings { mode, damping_prior_n_s_per_m: 0.0, drift_power_w: 0.0, guard: false, ..Default::default() };
     let mut m = Mediator::new(cfg, coupling());
     for _ in 0..200 {
         m.arrived(0.2, 0.01);
@@ -57,13 +59,53 @@ fn below_the_switch_the_target_is_the_peer_bit_for_bit() {
 }
 
 #[test]
-fn direct_never_switches() {
-    let mut m = Mediator::new(DelaySettings { mode: Transparency::Direct, ..Default::default() }, coupling());
+fn direct_without_its_guard_never_switches() {
+    let cfg = DelaySettings { mode: Transparency::Direct, guard: false, ..Default::default() };
+    let mut m = Mediator::new(cfg, coupling());
     let peer = pose([0.01, 0.0, 0.0], [0.0; 3]);
     for _ in 0..500 {
         m.arrived(0.5, 0.01);
         assert_eq!(m.target(peer, &pose([0.0; 3], [0.0; 3]), 0.01), peer);
     }
+    assert_eq!((m.guarding(), m.guard_trips), (false, 0));
+}
+
+/// The range guard: `direct` follows the peer bit for bit up to `direct_range_ms` (the control:
+/// 18 ms), hands the target to the mediated model past it (25 ms: the master's own tool, in free
+/// motion), blending over `blend_s`, and gives it back, blended out, once the delay is below
+/// `release_ms`. With the channel's layer it never acts.
+#[test]
+fn the_guard_hands_direct_to_the_mediated_model_past_its_range_and_back() {
+    let cfg = DelaySettings { mode: Transparency::Direct, damping_prior_n_s_per_m: 0.0, ..Default::default() };
+    let mut m = Mediator::new(cfg, coupling());
+    let (peer, own) = (pose([0.01, 0.0, 0.0], [0.0; 3]), pose([0.0; 3], [0.0; 3]));
+    let run = |m: &mut Mediator, age_s: f64, n: usize| {
+        let mut t = peer;
+        for _ in 0..n {
+            m.arrived(age_s, 0.01);
+            t = m.target(peer, &own, 0.01);
+        }
+        t
+    };
+    assert_eq!(run(&mut m, 0.018, 500), peer, "within its range");
+    assert!(!m.guarding() && !m.on);
+    let t = run(&mut m, 0.025, 500);
+    assert!(m.guarding() && m.on && m.blend == 1.0 && m.guard_trips == 1);
+    assert_eq!(t.p, own.p, "the mediated model: the master's own tool in free motion");
+    // back below release_ms: the blend goes out over blend_s, then direct again
+    let t = run(&mut m, 0.005, 300);
+    assert!(!m.guarding() && m.blend == 0.0 && t == peer, "{} {}", m.blend, t.p[0]);
+    // the channel's layer: direct is stable with it at every delay, the mediated model is not
+    let mut m = Mediator::new(cfg, coupling());
+    m.set_passivity(crate::passivity::Mode::TdpaChannel);
+    assert_eq!(run(&mut m, 0.5, 300), peer);
+    assert_eq!(m.guard_trips, 0);
+    // `predicted` has its own range (50 ms): 40 ms stays predicted, 60 ms is handed over
+    let mut m = Mediator::new(DelaySettings { mode: Transparency::Predicted, ..cfg }, coupling());
+    run(&mut m, 0.04, 300);
+    assert!(m.on && !m.guarding());
+    run(&mut m, 0.06, 300);
+    assert!(m.guarding());
 }
 
 #[test]

@@ -30,7 +30,7 @@ fn virtual_time_sweep_catches_the_unstable_point_and_tdpa_recovers_it() {
     let mut req = request(Mode::InProcess, &[0.0, 50.0], "sweep-vt");
     req.base.duration_s = Some(40.0);
     // plain position-position under delay, not the default's local model
-    req.base.sets = vec!["teleop.delay.mode=direct".into()];
+    req.base.sets = vec!["teleop.delay.mode=direct".into(), "teleop.delay.guard=false".into()];
     req.vary = vec!["teleop.passivity=off,tdpa".parse::<Vary>().unwrap()];
     let rows = run(&req).expect("sweep runs");
     assert_eq!(rows.len(), 4);
@@ -62,7 +62,7 @@ fn processes_sweep_at_0_50_and_200_ms() {
     let _serial = crate::serial();
     let mut plain = request(Mode::Processes, &[50.0], "sweep-proc-plain");
     plain.base.duration_s = Some(30.0);
-    plain.base.sets = vec!["teleop.delay.mode=direct".into()];
+    plain.base.sets = vec!["teleop.delay.mode=direct".into(), "teleop.delay.guard=false".into()];
     let rows = run(&plain).expect("sweep runs");
     eprintln!("plain 50 ms: {:?}", rows[0]);
     assert!(!rows[0].stable, "{:?}", rows[0]);

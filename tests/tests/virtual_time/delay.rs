@@ -7,7 +7,8 @@
 use setup::Scenario;
 use test_support::*;
 
-const PLAIN: &[&str] = &["teleop.delay.mode=direct"];
+/// Plain position-position under any delay: `direct` without its range guard.
+const PLAIN: &[&str] = &["teleop.delay.mode=direct", "teleop.delay.guard=false"];
 
 fn at(latency_ms: f64, jitter_ms: f64, loss: f64) -> impl FnOnce(&mut setup::RunRequest) {
     move |r| {
@@ -99,7 +100,7 @@ fn a_released_master_comes_to_rest() {
         assert_eq!(j.delay.releases.len(), 2);
         assert!(j.delay.releases.iter().all(|r| r.at_rest_in_time), "{lat} ms: {:?}", j.delay.releases);
     }
-    let tdpa = &["teleop.delay.mode=direct", "teleop.passivity=tdpa"];
+    let tdpa = &["teleop.delay.mode=direct", "teleop.delay.guard=false", "teleop.passivity=tdpa"];
     let (_, j) = run(Scenario::Release, "delay-release-tdpa", tdpa, at(200.0, 0.0, 0.0));
     assert!(j.delay.releases.iter().any(|r| !r.at_rest_in_time), "{:?}", j.delay.releases);
 }

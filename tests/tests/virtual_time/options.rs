@@ -1,9 +1,10 @@
 //! Issue 36: the passivity layer × the delay mode (`teleop.passivity` × `teleop.delay.mode`),
 //! each pair either stable on the delay grid or refused at start with the reason. `teleop`, 60 s
 //! in virtual time, at 0, 50, 200 and 500 ms with 20 % jitter and 5 % loss above 0, seed 1,
-//! judged by the verdict on the arm simulators' record. Not yet either: plain position-position
-//! (`direct` with `off` or `tdpa`) and `predicted` with `off` or `tdpa`, which run and are
-//! unstable at long delays (docs/delay-and-passivity.md, *Every option*).
+//! judged by the verdict on the arm simulators' record. `direct` and `predicted` with `off` or
+//! `tdpa` are unstable past their range (docs/delay-and-passivity.md, *Every option*): their
+//! range guard hands them to the mediated model there, which is what keeps them stable, and the
+//! test says so (the guard's share of the run, 0 within the range).
 
 use setup::Scenario;
 use test_support::*;
@@ -41,6 +42,38 @@ fn the_allowed_pairs_are_stable_on_the_delay_grid() {
                 fig!(s.metrics.teleop_error_rms_m) * 1e3
             );
             assert!(s.stable, "{passivity} × {mode} at {ms} ms: {:?}", s.stability);
+        }
+    }
+}
+
+#[test]
+fn the_guarded_modes_are_stable_on_the_delay_grid_through_their_guard() {
+    for (passivity, mode) in [("off", "direct"), ("tdpa", "direct"), ("off", "predicted"), ("tdpa", "predicted")] {
+        for ms in [0.0, 50.0, 200.0, 500.0] {
+            let sets = [format!("teleop.passivity={passivity}"), format!("teleop.delay.mode={mode}")];
+            let sets: Vec<&str> = sets.iter().map(String::as_str).collect();
+            let (_, s) = run(Scenario::Teleop, &format!("guard-{passivity}-{mode}-{ms}"), &sets, |r| {
+                let noisy = ms > 0.0;
+                r.latency_ms = Some(ms);
+                r.jitter_ms = Some(if noisy { 0.2 * ms } else { 0.0 });
+                r.loss = Some(if noisy { 0.05 } else { 0.0 });
+                r.seed = Some(1);
+            });
+            let returned = s.stability.energy.ports_returned_max_j;
+            let (share, first) = (s.delay.guard_share, s.delay.guard_first_s);
+            eprintln!(
+                "{passivity} × {mode} at {ms} ms: stable {}, {returned:.3} J handed back, guard on {:.0} % of the run from {first:?} s",
+                s.stable,
+                100.0 * share
+            );
+            assert!(s.stable, "{passivity} × {mode} at {ms} ms: {:?}", s.stability);
+            // within the range the guard does nothing; past it, it is what acts
+            let range = if mode == "direct" { 20.0 } else { 50.0 };
+            if ms == 0.0 {
+                assert_eq!(share, 0.0, "{passivity} × {mode} at 0 ms");
+            } else if ms > range {
+                assert!(share > 0.9, "{passivity} × {mode} at {ms} ms: guard on {share}");
+            }
         }
     }
 }
