@@ -151,6 +151,26 @@ pub fn figures(
         .collect()
 }
 
+/// How long a slave station held (`Overloaded`: its host could not keep up), and how far its
+/// real tool moved meanwhile, from where it was as each hold began (the slave arm's own record,
+/// the merged trace's `s_tool`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Held {
+    pub seconds: f64,
+    pub windows: usize,
+    /// The largest such motion over the holds, m (`None`: it never held, or no arm record).
+    pub slave_motion_max_m: Option<f64>,
+}
+
+/// [`Held`] from the slave station's own rows (`slave`, its mode) and the merged trace `tr`.
+pub fn held(slave: &Trace, tr: &Trace) -> Held {
+    let w = crate::fault_matrix::holds(slave, f64::NEG_INFINITY, f64::INFINITY);
+    let tool = v3_if(tr, "s_tool");
+    let t = if tr.has("t") { tr.col("t") } else { Vec::new() };
+    let motion = tool.and_then(|p| w.iter().filter_map(|(a, b)| max_from(&t, &p, *a, *b)).reduce(f64::max));
+    Held { seconds: w.iter().map(|(a, b)| b - a).sum(), windows: w.len(), slave_motion_max_m: motion }
+}
+
 /// The scripted clutch windows as the slave station lived them: from its first clutched row
 /// (the command's arrival) to its first row released again.
 pub fn clutch_windows(script: &[[f64; 2]], slave: &Trace) -> Vec<Fault> {
@@ -187,5 +207,36 @@ mod tests {
         let (a, b) = gap(&tr, 20.0).unwrap();
         assert!((a - 20.6).abs() < 0.01 && (b - 22.5).abs() < 0.01, "{a} {b}");
         assert_eq!(gap(&tr, 23.0), None);
+    }
+
+    /// Two holds (1.0-1.5 s, 3.0-3.2 s); the slave's tool drifts 2 mm in the first and 7 mm in
+    /// the second, and 50 mm outside them (moving freely, which does not count).
+    #[test]
+    fn held_sums_the_holds_and_measures_the_tool_within_them() {
+        let mut slave = Trace::new(vec!["t".into(), "s_mode".into()]);
+        let mut tr = Trace::new(["t", "s_tool_x", "s_tool_y", "s_tool_z"].map(String::from).to_vec());
+        let mut x = 0.0;
+        for k in 0..400 {
+            let t = k as f64 * 0.01;
+            let (first, second) = ((1.0..1.5).contains(&t), (3.0..3.2).contains(&t));
+            slave.push(vec![t, if first || second { 4.0 } else { 1.0 }]);
+            x += if first {
+                0.002 / 50.0
+            } else if second {
+                0.007 / 20.0
+            } else {
+                0.05 / 330.0
+            };
+            tr.push(vec![t, x, 0.0, 0.0]);
+        }
+        let h = held(&slave, &tr);
+        assert_eq!(h.windows, 2);
+        assert!((h.seconds - 0.7).abs() < 0.011, "{h:?}");
+        let m = h.slave_motion_max_m.unwrap();
+        assert!((m - 0.007).abs() < 0.0005, "the second hold's 7 mm: {h:?}");
+        // the control: a run that never held
+        let mut calm = Trace::new(vec!["t".into(), "s_mode".into()]);
+        calm.push(vec![0.0, 1.0]);
+        assert_eq!(held(&calm, &tr), Held::default());
     }
 }

@@ -40,6 +40,9 @@ pub struct PairFigures {
     pub overruns: u64,
     pub overloaded_cycles: u64,
     pub trace_rows_dropped: u64,
+    /// How long its slave station held (`Overloaded`), and how far its real tool moved meanwhile.
+    #[serde(default)]
+    pub held: crate::faults::Held,
     /// Its four processes' CPU, and their sum (cores).
     pub cpu: Vec<ProcessCpu>,
     pub cpu_cores: f64,
@@ -51,7 +54,7 @@ fn loops(s: &Summary) -> impl Iterator<Item = &LoopFigures> {
 }
 
 impl PairFigures {
-    pub fn of(pair: usize, session: &str, s: &Summary, cpu: Vec<ProcessCpu>) -> Self {
+    pub fn of(pair: usize, session: &str, s: &Summary, held: crate::faults::Held, cpu: Vec<ProcessCpu>) -> Self {
         let t = &s.timing;
         let stations = [&t.master, &t.slave];
         let age = |f: fn(&LoopFigures) -> Option<f64>| {
@@ -71,6 +74,7 @@ impl PairFigures {
             overruns: loops(s).map(|l| l.overruns).sum(),
             overloaded_cycles: loops(s).map(|l| l.overloaded_cycles).sum(),
             trace_rows_dropped: loops(s).map(|l| l.trace_rows_dropped).sum(),
+            held,
             cpu_cores: cpu.iter().map(|c| c.cores).sum(),
             cpu,
         }
@@ -187,13 +191,13 @@ impl FleetSummary {
         let mm = |v: Option<f64>| v.map_or("–".into(), |x| format!("{:.2}", x * 1e3));
         let mut s = format!(
             "# {} pairs, {} ({}), {} Hz, {} s, link delay {} ms\n\n\
-             | pair | stable | teleop error [mm] | aligned error [mm] | pose age p50 / p99 / max [ms] | jitter p99 [µs] | overruns | CPU [cores] |\n\
-             |---|---|---|---|---|---|---|---|\n",
+             | pair | stable | teleop error [mm] | aligned error [mm] | pose age p50 / p99 / max [ms] | jitter p99 [µs] | overruns | held [s] (times) | slave moved while held [mm] | CPU [cores] |\n\
+             |---|---|---|---|---|---|---|---|---|---|\n",
             self.pairs, self.mode, self.scenario, self.rate_hz, self.duration_s, self.link_delay_ms
         );
         for p in &self.pair {
             s += &format!(
-                "| {} | {} | {} | {} | {:.1} / {:.1} / {:.1} | {:.0} | {} | {:.3} |\n",
+                "| {} | {} | {} | {} | {:.1} / {:.1} / {:.1} | {:.0} | {} | {:.2} ({}) | {} | {:.3} |\n",
                 p.pair,
                 if p.stable { "yes" } else { "**no**" },
                 mm(p.teleop_error_rms_m),
@@ -203,6 +207,9 @@ impl FleetSummary {
                 p.pose_age_us_max / 1e3,
                 p.jitter_us_p99,
                 p.overruns,
+                p.held.seconds,
+                p.held.windows,
+                mm(p.held.slave_motion_max_m),
                 p.cpu_cores,
             );
         }
@@ -249,6 +256,7 @@ mod tests {
             overruns: 1,
             overloaded_cycles: 0,
             trace_rows_dropped: 0,
+            held: Default::default(),
             cpu: vec![ProcessCpu { name: "m".into(), cores: 0.1, busiest_thread_cores: 0.05, rt_priority: [0, 0] }],
             cpu_cores: 0.1,
         }

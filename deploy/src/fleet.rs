@@ -193,7 +193,9 @@ pub fn run(args: &FleetArgs) -> Result<(FleetSummary, PathBuf)> {
                 c
             })
             .collect();
-        pairs.push(PairFigures::of(i, session, &s, own));
+        // how long the slave held while its host could not keep up, and whether its arm stayed
+        let held = analysis::faults::held(&crate::group::read_csv(&pd.join("slave-station.csv"))?, &trace);
+        pairs.push(PairFigures::of(i, session, &s, held, own));
     }
     let infra = |cpu: &HashMap<String, ProcessCpu>| {
         let mut v: Vec<ProcessCpu> = cpu.values().filter(|c| !stack::is_pair_service(&c.name)).cloned().collect();

@@ -194,11 +194,48 @@ impl MasterOffset {
 
     /// One engaged step of `dt` with the master's tool moving at `speed` (m/s) and `turn`
     /// (rad/s): a rejoin's offset moves toward the clutch's by `rate` times as much.
-    pub fn wash(&mut self, rate: f64, speed: f64, turn: f64, dt: f64) {
+    pub fn wash(&mut self, rate: f64, speed: f64, turn: f64, dt: f64, contact: &Contact) {
         if self.washing && rate > 0.0 {
-            let clutch = self.clutch;
+            let (clutch, before) = (self.clutch, self.now.dp);
             self.washing = !self.now.wash_toward(&clutch, rate * speed * dt, rate * turn * dt);
+            let step = self.now.dp - before;
+            let kept = contact.not_deeper(step);
+            if kept != step {
+                self.now.dp = before + kept;
+                self.washing = true;
+            }
         }
+    }
+}
+
+/// What the slave's pose says of its contact, in the master's frame with the offset (the
+/// frame the offset moves the slave's target in): its environment model's planes and its tool.
+#[derive(Debug, Clone, Copy)]
+pub struct Contact<'a> {
+    pub planes: &'a [protocol::Constraint],
+    pub slave_p: Vector3<f64>,
+}
+
+/// The slave's tool counts as on a plane within this of it (m).
+pub const ON_PLANE_M: f64 = 1e-3;
+
+impl Contact<'_> {
+    pub const NONE: Contact<'static> = Contact { planes: &[], slave_p: Vector3::new(0.0, 0.0, 0.0) };
+
+    /// `step` of the slave's target without the components that would push it deeper into a
+    /// contact plane its tool is on: a rejoin's washout moves the slave's target while the
+    /// operator moves, and into a contact it pressed the object harder than the operator had
+    /// (5.3-6.4 N at the master against 3.3 N before a 0.3-1 s freeze).
+    pub fn not_deeper(&self, mut step: Vector3<f64>) -> Vector3<f64> {
+        for c in self.planes.iter().filter(|c| c.kind == protocol::ConstraintKind::Unilateral) {
+            let n = Vector3::from(c.n);
+            let on = n.dot(&self.slave_p) - c.d < ON_PLANE_M;
+            let into = n.dot(&step);
+            if on && into < 0.0 {
+                step -= n * into;
+            }
+        }
+        step
     }
 }
 
@@ -319,21 +356,55 @@ mod tests {
         let peer = msg([0.12, 0.0, 0.0], Rotation3::identity(), [0.0; 3]);
         let mut kept = MasterOffset::default();
         kept.take(crate::mode::Reindex::Clutch, &own, &peer);
-        kept.wash(0.5, 1.0, 0.0, 0.01);
+        kept.wash(0.5, 1.0, 0.0, 0.01, &Contact::NONE);
         assert!(!kept.washing && (kept.now.dp.x - 0.02).abs() < 1e-15);
         kept.take(crate::mode::Reindex::Rejoin, &own, &msg([0.2, 0.0, 0.0], Rotation3::identity(), [0.0; 3]));
         assert!(kept.washing);
-        kept.wash(0.5, 1.0, 0.0, 0.01);
+        kept.wash(0.5, 1.0, 0.0, 0.01, &Contact::NONE);
         assert!((kept.now.dp.x - 0.095).abs() < 1e-12, "{}", kept.now.dp.x);
-        kept.wash(0.5, 0.0, 0.0, 0.01);
+        kept.wash(0.5, 0.0, 0.0, 0.01, &Contact::NONE);
         assert!((kept.now.dp.x - 0.095).abs() < 1e-12, "no motion, no washout");
         for _ in 0..20 {
-            kept.wash(0.5, 1.0, 0.0, 0.01);
+            kept.wash(0.5, 1.0, 0.0, 0.01, &Contact::NONE);
         }
         assert!(!kept.washing && kept.now == kept.clutch);
         // no motion, no washout
         let mut still = Offset { dp: Vector3::new(0.05, 0.0, 0.0), r: Rotation3::identity() };
         assert!(!still.wash_toward(&Offset::default(), 0.0, 0.0));
         assert_eq!(still.dp, Vector3::new(0.05, 0.0, 0.0));
+    }
+
+    /// A rejoin's washout never deepens a contact: with the slave's tool on a plane (the object
+    /// beyond x = 0.1, `n = -x`), the step into it is dropped and the step along it kept; the
+    /// step out of it is taken; the controls: the same step with the tool 2 mm off the plane,
+    /// and with no plane, is taken whole.
+    #[test]
+    fn a_washout_never_pushes_the_slave_deeper_into_a_contact() {
+        let wall = [protocol::Constraint {
+            kind: protocol::ConstraintKind::Unilateral,
+            n: [-1.0, 0.0, 0.0],
+            d: -0.1,
+            k: 1000.0,
+        }];
+        let on = Contact { planes: &wall, slave_p: Vector3::new(0.1003, 0.0, 0.0) };
+        let off = Contact { planes: &wall, slave_p: Vector3::new(0.098, 0.0, 0.0) };
+        let (deeper, out) = (Vector3::new(0.002, 0.001, 0.0), Vector3::new(-0.002, 0.001, 0.0));
+        assert_eq!(on.not_deeper(deeper), Vector3::new(0.0, 0.001, 0.0));
+        assert_eq!(on.not_deeper(out), out);
+        assert_eq!(off.not_deeper(deeper), deeper);
+        assert_eq!(Contact::NONE.not_deeper(deeper), deeper);
+        // the keeper: washing toward a clutch offset 1 cm deeper, on the plane it stays where it is
+        let own = msg([0.1, 0.0, 0.0], Rotation3::identity(), [0.0; 3]);
+        let mut kept = MasterOffset::default();
+        kept.take(crate::mode::Reindex::Clutch, &own, &msg([0.11, 0.0, 0.0], Rotation3::identity(), [0.0; 3]));
+        kept.take(crate::mode::Reindex::Rejoin, &own, &own);
+        for _ in 0..100 {
+            kept.wash(0.5, 1.0, 0.0, 0.01, &on);
+        }
+        assert!(kept.washing && kept.now.dp == Vector3::zeros(), "{:?}", kept.now.dp);
+        for _ in 0..100 {
+            kept.wash(0.5, 1.0, 0.0, 0.01, &off);
+        }
+        assert!(!kept.washing && kept.now == kept.clutch);
     }
 }

@@ -36,7 +36,8 @@ impl StationNode {
             self.offset.take(why, &own, &msg);
         }
         let tw = self.station.last().twist;
-        self.offset.wash(self.cfg.supervision.reindex_washout, tw.v.norm(), tw.w.norm(), self.dt);
+        let contact = crate::mapping::Contact { planes: &msg.model, slave_p: nalgebra::Vector3::from(msg.p) };
+        self.offset.wash(self.cfg.supervision.reindex_washout, tw.v.norm(), tw.w.norm(), self.dt, &contact);
         self.offset.align(self.cfg.supervision.align_max_turn, self.dt);
         self.offset.now.remove(&mut msg);
         if role == protocol::Role::Master {
