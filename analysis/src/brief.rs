@@ -93,11 +93,18 @@ pub fn brief(s: &Summary, folder: &str, plots: &[&str]) -> String {
     let guarded: Vec<String> = s
         .arms
         .iter()
-        .filter(|a| a.setpoints_stale + a.setpoints_limited + a.setpoints_refused + a.watchdog_holds > 0)
+        .filter(|a| {
+            a.setpoints_stale + a.setpoints_limited + a.setpoints_refused + a.watchdog_holds + a.setpoints_withheld > 0
+        })
         .map(|a| {
             format!(
-                "{}: {} stale refused, {} limited, {} malformed, {} watchdog holds",
-                a.arm, a.setpoints_stale, a.setpoints_limited, a.setpoints_refused, a.watchdog_holds
+                "{}: {} stale refused, {} limited, {} malformed, {} watchdog holds, {} withheld while overloaded",
+                a.arm,
+                a.setpoints_stale,
+                a.setpoints_limited,
+                a.setpoints_refused,
+                a.watchdog_holds,
+                a.setpoints_withheld
             )
         })
         .collect();

@@ -43,6 +43,10 @@ pub struct PairFigures {
     /// How long its slave station held (`Overloaded`), and how far its real tool moved meanwhile.
     #[serde(default)]
     pub held: crate::faults::Held,
+    /// Not stable only because it held so long that the verdict had nothing to judge (no
+    /// window with the pair engaged): every other criterion holds. Not counted as stable.
+    #[serde(default)]
+    pub held_unjudged: bool,
     /// Its four processes' CPU, and their sum (cores).
     pub cpu: Vec<ProcessCpu>,
     pub cpu_cores: f64,
@@ -74,11 +78,19 @@ impl PairFigures {
             overruns: loops(s).map(|l| l.overruns).sum(),
             overloaded_cycles: loops(s).map(|l| l.overloaded_cycles).sum(),
             trace_rows_dropped: loops(s).map(|l| l.trace_rows_dropped).sum(),
+            held_unjudged: held_unjudged(&s.stability, &held),
             held,
             cpu_cores: cpu.iter().map(|c| c.cores).sum(),
             cpu,
         }
     }
+}
+
+/// A run that held (`held`) and fails the verdict on one criterion only: no window with the
+/// pair engaged to judge an oscillation in.
+pub fn held_unjudged(v: &crate::verdict::Stability, held: &crate::faults::Held) -> bool {
+    let failed: Vec<&str> = v.criteria().into_iter().filter(|c| !c.holds).map(|c| c.name).collect();
+    held.windows > 0 && failed == ["oscillation windows judged"]
 }
 
 /// Worst, median and best of a figure over the pairs.
@@ -126,6 +138,9 @@ pub struct FleetSummary {
     /// The link's configured one-way delay (compose), ms.
     pub link_delay_ms: f64,
     pub pairs_stable: usize,
+    /// Pairs that held all along, with nothing for the verdict to judge ([`PairFigures::held_unjudged`]).
+    #[serde(default)]
+    pub pairs_held_unjudged: usize,
     pub all_stable: bool,
     /// The worst pair's pose age p99 above the link's configured delay and one control period
     /// (ms). A station uses the peer's pose at its next cycle on the run's shared time grid, so
@@ -169,6 +184,7 @@ impl FleetSummary {
             duration_s,
             link_delay_ms,
             pairs_stable: stable,
+            pairs_held_unjudged: pairs.iter().filter(|p| p.held_unjudged).count(),
             all_stable: n > 0 && stable == n,
             pose_age_p99_over_link_ms: pose_age_us_p99.map(|s| s.max / 1000.0 - link_delay_ms - 1000.0 / rate_hz),
             pose_age_us_p99,
@@ -199,7 +215,13 @@ impl FleetSummary {
             s += &format!(
                 "| {} | {} | {} | {} | {:.1} / {:.1} / {:.1} | {:.0} | {} | {:.2} ({}) | {} | {:.3} |\n",
                 p.pair,
-                if p.stable { "yes" } else { "**no**" },
+                if p.stable {
+                    "yes"
+                } else if p.held_unjudged {
+                    "held (not judged)"
+                } else {
+                    "**no**"
+                },
                 mm(p.teleop_error_rms_m),
                 mm(p.aligned_error_rms_m),
                 p.pose_age_us_p50 / 1e3,
@@ -214,10 +236,11 @@ impl FleetSummary {
             );
         }
         s += &format!(
-            "\n{}/{} stable; worst pose age p99 {} ms over the link's delay and one period; CPU {:.3} cores per pair; \
+            "\n{}/{} stable ({} held, not judged); worst pose age p99 {} ms over the link's delay and one period; CPU {:.3} cores per pair; \
              host {:.2} of {} cores busy",
             self.pairs_stable,
             self.pairs,
+            self.pairs_held_unjudged,
             self.pose_age_p99_over_link_ms.map_or("–".into(), |v| format!("{v:.2}")),
             self.cpu_cores_per_pair,
             self.shared.host_busy_cores,
@@ -257,9 +280,29 @@ mod tests {
             overloaded_cycles: 0,
             trace_rows_dropped: 0,
             held: Default::default(),
+            held_unjudged: false,
             cpu: vec![ProcessCpu { name: "m".into(), cores: 0.1, busiest_thread_cores: 0.05, rt_priority: [0, 0] }],
             cpu_cores: 0.1,
         }
+    }
+
+    /// Held all along with nothing to judge; the controls: a pair that never held, and one that
+    /// held and handed energy back.
+    #[test]
+    fn a_pair_that_held_all_along_is_held_not_stable() {
+        let v = crate::verdict::Stability {
+            finite: true,
+            traced_rows: 1000,
+            oscillation_judgeable: true,
+            oscillation_windows: 0,
+            ..Default::default()
+        };
+        let held = crate::faults::Held { seconds: 29.5, windows: 1, slave_motion_max_m: Some(0.0007) };
+        assert!(!v.stable() && held_unjudged(&v, &held));
+        assert!(!held_unjudged(&v, &crate::faults::Held::default()));
+        let mut e = v.clone();
+        e.energy.ports_returned_max_j = 1.0;
+        assert!(!held_unjudged(&e, &held));
     }
 
     #[test]

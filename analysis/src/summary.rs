@@ -143,6 +143,9 @@ pub struct ArmGuard {
     pub setpoints_limited: u64,
     /// Times the watchdog held the arm (no setpoint taken for `arm.setpoint_timeout_ms`).
     pub watchdog_holds: u64,
+    /// Setpoints its station computed while `Overloaded` and did not send (the station's count).
+    #[serde(default)]
+    pub setpoints_withheld: u64,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize, Default)]
@@ -250,9 +253,10 @@ pub fn summarize(
         arms: stats
             .arms
             .iter()
-            .zip(["master", "slave"])
-            .map(|(a, arm)| ArmGuard {
+            .zip([("master", Some(&stats.master)), ("slave", stats.slave.as_ref())])
+            .map(|(a, (arm, station))| ArmGuard {
                 arm: arm.into(),
+                setpoints_withheld: station.map_or(0, |s| s.setpoints_withheld),
                 setpoints_received: a.setpoints_received,
                 setpoints_refused: a.setpoints_refused,
                 setpoints_stale: a.setpoints_stale,

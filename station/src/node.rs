@@ -309,12 +309,12 @@ impl StationNode {
             // its configured start must not yank it back; the same after an overload, until a
             // fresh measurement has been taken (the first after a freeze may be an old one from
             // the transport's backlog: resynced to it alone, a master's joint controller pulled
-            // the operator back to where the arm had been, 26 N after a 3 s freeze), and for a
-            // master all through the overload (it yields to the operator while it cannot keep up)
+            // the operator back to where the arm had been, 26 N after a 3 s freeze), and all
+            // through the overload: a simulated robot stepped at a starved host's irregular
+            // times oscillated (a slave's shoulder lift 1.05-1.59 rad at 16 pairs on 2 cores)
             self.station.robot.q.copy_from(&self.qr);
             let fresh = now - m.t <= RESYNC_FRESH_PERIODS * self.dt;
-            let yielding = self.overloaded && self.station.role == protocol::Role::Master;
-            self.resync &= !(fresh && !yielding);
+            self.resync &= !(fresh && !self.overloaded);
         }
         let dt_meas = self.last_meas.map_or(0.0, |(_, tm)| m.t - tm);
         let dt = if self.last_meas.is_some() { dt_meas.clamp(0.25 * self.dt, 2.0 * self.dt) } else { self.dt };
@@ -350,7 +350,14 @@ impl StationNode {
         sp.t_meas = m.t;
         sp.q.clear();
         sp.q.extend_from_slice(step.setpoint.as_slice());
-        tick.setpoint = Some(sp);
+        if self.overloaded {
+            // a loop that cannot keep time commands nothing: the arm's watchdog holds it damped
+            // (a slave) or yields it to the operator (a master) until the host keeps up again
+            self.report.setpoints_withheld += 1;
+            self.spare_setpoint = Some(sp);
+        } else {
+            tick.setpoint = Some(sp);
+        }
         self.pose_seq += 1;
         tick.pose = Some(self.outgoing(now + dt, &step.o2_next, &step.twist));
         let naming = self.columns.is_empty();

@@ -166,8 +166,9 @@ pub fn router_main() -> Result<()> {
     }
     init_logging();
     let cfg = cli.config()?;
-    let stop = crate::cli::shutdown_flag(cli.die_with_parent)?;
+    // first: every thread started after (the signal handler's, zenoh's) inherits it
     let rt_priority = crate::timing::loop_priority(cli.rt_priority);
+    let stop = crate::cli::shutdown_flag(cli.die_with_parent)?;
     let session =
         zenoh::Wait::wait(zenoh::open(cfg)).map_err(|e| anyhow::anyhow!("zenoh: cannot open the router: {e}"))?;
     tracing::info!(

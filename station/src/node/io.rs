@@ -65,6 +65,10 @@ pub struct StationReport {
     pub clip_cycles: u64,
     /// Ticks without a fresh measurement that republished the pose, and peer losses seen.
     pub held_cycles: u64,
+    /// Steps while `Overloaded` whose setpoint was not sent: the arm's watchdog holds (a slave)
+    /// or yields (a master) instead of acting on a loop that cannot keep time.
+    #[serde(default)]
+    pub setpoints_withheld: u64,
     pub peer_losses: u64,
     pub poses_sent: u64,
     /// Peer poses handed to the node (decoded and accepted by the driver).

@@ -188,16 +188,17 @@ fn an_overloaded_host_holds_the_slave_and_re_engages_through_the_ramp() {
         if modes.last() != Some(&n.mode().wire()) {
             modes.push(n.mode().wire());
         }
-        let sp = tick.setpoint.unwrap().q;
-        if overloaded && t > 2.05 {
-            // loop a out: the setpoint is the arm's joints at the overload, constant
-            if let Some(prev) = &last {
-                assert_eq!(&sp, prev, "constant setpoint while overloaded at t = {t}");
-            }
-            last = Some(sp);
+        if overloaded {
+            // nothing the arm would act on: its watchdog holds it meanwhile
+            assert!(tick.setpoint.is_none(), "a setpoint sent while overloaded at t = {t}");
             assert!(n.station.holding() && !n.mode().follows());
+        } else {
+            // the control: every other step sends one
+            last = Some(tick.setpoint.expect("a setpoint").q);
         }
     }
+    assert!(last.is_some());
+    assert_eq!(n.report().setpoints_withheld, 100, "the 100 steps of the overload");
     use protocol::StationMode as W;
     // the first ramp (2 s) cut by the overload, then `Alone` and at once, within the same tick,
     // the ramp again (the peer is there), and engaged after it
@@ -208,7 +209,7 @@ fn an_overloaded_host_holds_the_slave_and_re_engages_through_the_ramp() {
 /// A station back from an overload starts again from its arm: a master's arm moved on in the
 /// operator's hand meanwhile (its watchdog yields), and the first setpoint after is where the arm
 /// is, not a pull back to where the simulated robot was. The control: the same measurement
-/// without the overload, the setpoint still 0.029 rad short of the arm (7 N·m at the shoulder).
+/// without the overload, the setpoint still 0.01 rad or more short of the arm (0.0198 measured).
 #[test]
 fn a_station_back_from_an_overload_starts_from_its_arm() {
     let first_after = |overloaded: bool| {
@@ -222,12 +223,16 @@ fn a_station_back_from_an_overload_starts_from_its_arm() {
         moved[0] += 0.05;
         let m = meas(101, 1.0, &moved);
         let t = n.tick(1.0, Inputs { measurement: Some((&m, 1.0)), overloaded, ..Default::default() });
+        assert_eq!(t.setpoint.is_none(), overloaded, "withheld while overloaded");
+        // the next step, the host keeping up again
+        let m = meas(102, 1.01, &moved);
+        let t = n.tick(1.01, Inputs { measurement: Some((&m, 1.01)), ..Default::default() });
         t.setpoint.expect("stepped").q[0] - moved[0]
     };
     let resynced = first_after(true);
     assert!(resynced.abs() < 1e-9, "the setpoint {resynced} rad from the arm");
     let control = first_after(false);
-    assert!(control.abs() > 0.02, "the control: {control} rad from the arm");
+    assert!(control.abs() > 0.01, "the control: {control} rad from the arm");
 }
 
 /// A peer that says it holds (its host overloaded) is absent: no pull toward it, its pose says so
