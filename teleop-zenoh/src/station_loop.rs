@@ -89,13 +89,16 @@ pub fn run(
         let mut inputs = inbox.inputs(meas.as_ref().map(|(m, a)| (m, *a)));
         inputs.overloaded = overloaded;
         node.tick_into(now, inputs, &mut tick);
-        if let Some(sp) = &tick.setpoint {
-            // the same cycles as the meter's: a wake without a measurement steps nothing
+        // the node stepped (a wake without a measurement steps nothing); an overloaded step
+        // sends no setpoint, but it is a cycle of the loop all the same
+        if tick.row.is_some() {
             overloaded_cycles += u64::from(overloaded);
             let us = started.elapsed().as_secs_f64() * 1e6;
             step_us.record(us);
             window.step_us.record(us);
-            joints.write(sp).unwrap_or_else(|e| tracing::warn!("{e}"));
+            if let Some(sp) = &tick.setpoint {
+                joints.write(sp).unwrap_or_else(|e| tracing::warn!("{e}"));
+            }
             meter.cycle(wall, skipped);
             window.cycle(wall, skipped, now);
             if let Some(stamp) = tick.peer_stamp {
