@@ -3,7 +3,8 @@
 //! `fixture` at 0, 20, 50, 100 and 200 ms, with 20 % jitter and 5 % loss above 0, judged on the
 //! arm simulator's contact force and the fixture's deviation (ground truth). Before the fix the
 //! limit was lost as soon as the local model switched in: 6.0 N at the end, 1.16 J handed back
-//! at 20 ms. 500 ms is not met yet (docs/features.md, *Force limit*).
+//! at 20 ms. 500 ms is not met yet (docs/features.md, *Force limit*). The last test runs both in
+//! `direct` and `predicted` too.
 
 use setup::Scenario;
 use test_support::*;
@@ -45,5 +46,31 @@ fn the_fixture_holds_at_every_delay() {
         eprintln!("fixture at {ms} ms: deviation {:.2} mm", dev * 1e3);
         assert!(s.stable, "{ms} ms: {:?}", s.stability);
         assert!(dev < 0.005, "{ms} ms: deviation {dev} m");
+    }
+}
+
+/// The same constraints in the other delay modes (`direct`, `predicted`, with their range guard,
+/// which hands them to the mediated model past 20 and 50 ms): the force limit's end within 1 %
+/// and its peak within 1.1× (1.25× at 0 ms, as above), the fixture within 5 mm.
+#[test]
+fn the_constraints_hold_in_every_delay_mode() {
+    for mode in ["direct", "predicted"] {
+        for ms in [0.0, 20.0, 50.0, 200.0] {
+            let set = format!("teleop.delay.mode={mode}");
+            let (_, s) = run(Scenario::ForceLimit, &format!("flimit-{mode}-{ms}"), &[set.as_str()], at(ms));
+            let (end, peak) =
+                (fig!(s.checks.force_limit_slave_contact_end_n), fig!(s.metrics.slave_contact_force_peak_n));
+            let guard = s.delay.guard_share;
+            eprintln!("force limit, {mode} at {ms} ms: end {end:.3} N, peak {peak:.3} N, guard {guard:.2}");
+            assert!(s.stable, "{mode} at {ms} ms: {:?}", s.stability);
+            assert!((end - 3.0).abs() <= 0.03, "{mode} at {ms} ms: the contact ends at {end} N");
+            let bound = if ms == 0.0 { 1.25 } else { 1.1 };
+            assert!(peak <= bound * 3.0, "{mode} at {ms} ms: peak {peak} N");
+            let (_, s) = run(Scenario::Fixture, &format!("fixture-{mode}-{ms}"), &[set.as_str()], at(ms));
+            let dev = fig!(s.metrics.fixture_deviation_max_m);
+            eprintln!("fixture, {mode} at {ms} ms: deviation {:.2} mm, guard {:.2}", dev * 1e3, s.delay.guard_share);
+            assert!(s.stable, "{mode} at {ms} ms: {:?}", s.stability);
+            assert!(dev < 0.005, "{mode} at {ms} ms: deviation {dev} m");
+        }
     }
 }
