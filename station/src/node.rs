@@ -223,23 +223,7 @@ impl StationNode {
             }
             self.mode_changed = true; // a status says so at once
         }
-        // every tick while overloaded (a clutch released meanwhile must not engage), and once
-        // when it is over
-        if inp.overloaded || self.overloaded {
-            // the host was away: the arm's watchdog may have held or yielded it meanwhile (a
-            // master's moves on in the operator's hand), so the simulated robot starts again from
-            // the arm, as at the start: else its joint controller pulls the arm back to where the
-            // simulated robot was (17 N at the master after a 1 s freeze of its station)
-            self.resync |= inp.overloaded && !self.overloaded;
-            if !inp.overloaded {
-                // over: what the station measured of the link meanwhile was its own absence
-                self.link.restart_age();
-                self.mediator.restart();
-                self.playout.clear();
-            }
-            self.overloaded = inp.overloaded;
-            self.event(Event::Host { overloaded: inp.overloaded });
-        }
+        self.host(inp.overloaded);
         for (msg, at) in inp.peer_poses {
             self.report.poses_received += 1;
             // registration and motion scaling: the peer's pose in this station's frame
@@ -398,6 +382,7 @@ impl StationNode {
 }
 
 mod delay;
+mod host;
 mod io;
 mod passivity;
 mod peer;
