@@ -35,25 +35,28 @@ pub fn plan(
     let (m, s) = cfg.arms()?;
     let run = RunTiming { epoch_unix, duration_s, processes: process_names(scenario) };
     let station =
-        |arm: &station::config::StationArm, kq: &[f64], q_sim: &[f64], channel, teleop, fixture| StationProcessConfig {
-            session: session.into(),
-            rate_hz: cfg.rate_hz,
-            arm: station::config::StationArm { q0: q_sim.to_vec(), ..arm.clone() },
-            kq: kq.to_vec(),
-            loops: cfg.loops.clone(),
-            solver: cfg.solver.clone(),
-            supervision: cfg.supervision,
-            channel,
-            teleop,
-            fixture,
-            start_from_arm: scenario != Scenario::Admittance,
-            run: run.clone(),
-            teleop_settings: cfg.teleop,
+        |arm: &station::config::StationArm, kq: &[f64], q_sim: &[f64], channel, teleop, fixture, peer_fixture| {
+            StationProcessConfig {
+                session: session.into(),
+                rate_hz: cfg.rate_hz,
+                arm: station::config::StationArm { q0: q_sim.to_vec(), ..arm.clone() },
+                kq: kq.to_vec(),
+                loops: cfg.loops.clone(),
+                solver: cfg.solver.clone(),
+                supervision: cfg.supervision,
+                channel,
+                teleop,
+                fixture,
+                peer_fixture,
+                start_from_arm: scenario != Scenario::Admittance,
+                run: run.clone(),
+                teleop_settings: cfg.teleop,
+            }
         };
     let m_q = rig.master.station.robot.q.as_slice().to_vec();
-    let master = station(&cfg.master, &m.sim.kq, &m_q, cfg.channel.to_master, scenario.has_slave(), false);
-    let slave =
-        station(&cfg.slave, &s.sim.kq, &cfg.slave.q0, cfg.channel.to_slave, true, scenario == Scenario::Fixture);
+    let fixture = scenario == Scenario::Fixture;
+    let master = station(&cfg.master, &m.sim.kq, &m_q, cfg.channel.to_master, scenario.has_slave(), false, fixture);
+    let slave = station(&cfg.slave, &s.sim.kq, &cfg.slave.q0, cfg.channel.to_slave, true, fixture, false);
     let hand = rig.m_arm.sim.world.hand.as_ref().map(|h| HandSpec {
         grasp: h.grasp,
         motion: MotionSpec::from_motion(&h.motion),

@@ -142,6 +142,8 @@ pub fn node_settings(
         start_from_arm: scenario != Scenario::Admittance,
         teleop: cfg.teleop,
         coupling: station::passivity::Coupling::of(&cfg.loops),
+        // the master's (the slave's own offset is unused): its peer's fixture holds the orientation
+        peer_holds_orientation: scenario == Scenario::Fixture && cfg.loops.c.hold_rotation,
     }
 }
 

@@ -29,6 +29,10 @@ pub struct StationProcessConfig {
     pub teleop: bool,
     #[serde(default)]
     pub fixture: bool,
+    /// The peer has the fixture (the master's file): [`NodeSettings::peer_holds_orientation`]
+    /// where it holds the orientation (`loops.c.hold_rotation`).
+    #[serde(default)]
+    pub peer_fixture: bool,
     /// Start the simulated robot at the arm's first measured joints instead of `arm.q0`.
     #[serde(default = "yes")]
     pub start_from_arm: bool,
@@ -71,6 +75,7 @@ impl StationProcessConfig {
             start_from_arm: self.start_from_arm,
             teleop: self.teleop_settings,
             coupling: crate::passivity::Coupling::of(&self.loops),
+            peer_holds_orientation: self.peer_fixture && self.loops.c.hold_rotation,
         }
     }
 }

@@ -186,6 +186,13 @@ impl MasterOffset {
         }
     }
 
+    /// Keep the orientation an alignment took as the operator's, as a clutch does: nothing to
+    /// turn back (its peer cannot turn).
+    pub fn keep_orientation(&mut self) {
+        self.clutch.r = self.now.r;
+        self.aligning = false;
+    }
+
     /// How far the applied orientation is from the clutch's (rad): what an alignment has left.
     pub fn misalign(&self) -> f64 {
         UnitQuaternion::from_rotation_matrix(&self.now.r)

@@ -158,3 +158,27 @@ fn a_washout_never_pushes_the_slave_deeper_into_a_contact() {
     }
     assert!(!kept.washing && kept.now == kept.clutch);
 }
+
+/// An alignment against a slave whose fixture holds its orientation keeps the offset it took
+/// (nothing turns, nothing left to align); the control, the same alignment, turns it back.
+#[test]
+fn an_alignment_kept_turns_nothing() {
+    let own = msg([0.1, 0.0, 0.0], Rotation3::identity(), [0.0; 3]);
+    let peer = msg([0.1, 0.0, 0.0], Rotation3::from_euler_angles(0.0, 0.0, 1.0), [0.0; 3]);
+    let run = |keep: bool| {
+        let mut off = MasterOffset::default();
+        off.take(crate::mode::Reindex::Align, &own, &peer);
+        if keep {
+            off.keep_orientation();
+        }
+        let taken = off.now.r;
+        for _ in 0..100 {
+            off.align(0.2, 0.01);
+        }
+        (ang(taken.inverse() * off.now.r), off.misalign())
+    };
+    let (turned, left) = run(true);
+    assert!(turned == 0.0 && left == 0.0, "{turned} {left}");
+    let (turned, left) = run(false);
+    assert!(turned > 0.01 && left < 1.0 - 0.01, "the control: {turned} rad turned, {left} left");
+}

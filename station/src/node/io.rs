@@ -21,6 +21,10 @@ pub struct NodeSettings {
     /// The passivity layer on loop a's coupling, and that coupling as a spring.
     pub teleop: TeleopSettings,
     pub coupling: Coupling,
+    /// The peer (a slave with a virtual fixture that holds its orientation) cannot turn: an
+    /// engagement's alignment keeps the orientation offset it takes, as a clutch does, instead
+    /// of turning it back to the registration's against the fixture.
+    pub peer_holds_orientation: bool,
 }
 
 /// What the driver hands the node in one tick.

@@ -34,6 +34,12 @@ impl StationNode {
         if let Some(why) = actions.take_offset {
             let own = base_to_msg(role, 0, now, &self.station.o2(), &Twist::zero(), &self.station.registration);
             self.offset.take(why, &own, &msg);
+            if why == crate::mode::Reindex::Align && self.cfg.peer_holds_orientation {
+                // a fixture holds the slave's orientation: turning the offset back to the
+                // registration's pulled the master round against the hand (2.87 J at 0 ms,
+                // registration 90° about z)
+                self.offset.keep_orientation();
+            }
         }
         let tw = self.station.last().twist;
         let contact = crate::mapping::Contact { planes: &msg.model, slave_p: nalgebra::Vector3::from(msg.p) };

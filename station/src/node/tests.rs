@@ -32,6 +32,7 @@ fn node(role: Role) -> StationNode {
         start_from_arm: true,
         teleop: Default::default(),
         coupling: crate::passivity::Coupling::of(&loops),
+        peer_holds_orientation: false,
     };
     StationNode::new(st, cfg)
 }
