@@ -99,3 +99,23 @@ fn a_turned_registration_re_engages_after_a_clutch_without_a_yank() {
         s.stability.energy.ports_returned_max_j
     );
 }
+
+/// With the fixture, which holds the slave's orientation, a turned registration's alignment keeps
+/// the offset it takes instead of turning the master round against the hand (2.87 J handed back
+/// at 0 ms before, unstable). 60 s at 0 and 50 ms (20 % jitter, 5 % loss), seed 1: stable, at
+/// most 0.05 J, the fixture's deviation under 5 mm (the arm simulators' record).
+#[test]
+fn a_turned_registration_with_the_fixture_does_not_fight_it() {
+    for ms in [0.0, 50.0] {
+        let (_, s) = run(Scenario::Fixture, &format!("turned-fixture-{ms}"), &[TURNED], |r| {
+            r.latency_ms = Some(ms);
+            r.jitter_ms = Some(0.2 * ms);
+            r.loss = Some(if ms > 0.0 { 0.05 } else { 0.0 });
+            r.seed = Some(1);
+        });
+        let (returned, dev) = (s.stability.energy.ports_returned_max_j, fig!(s.metrics.fixture_deviation_max_m));
+        eprintln!("turned fixture at {ms} ms: stable {}, {returned:.3} J, deviation {:.2} mm", s.stable, dev * 1e3);
+        assert!(s.stable, "{ms} ms: {:?}", s.stability);
+        assert!(returned <= 0.05 && dev < 0.005, "{ms} ms: {returned} J, {dev} m");
+    }
+}
