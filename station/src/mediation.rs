@@ -136,7 +136,11 @@ impl Mediator {
             self.guarding = true;
             self.guard_trips += 1;
         }
-        if self.mode() != Transparency::Direct {
+        if self.guarding && self.range_ms.is_none() {
+            // the guard no longer applies (switched live to the channel's layer, with which the
+            // mediated model is unstable): the blend goes out, then the mode is back
+            self.on = false;
+        } else if self.mode() != Transparency::Direct {
             if ms > self.cfg.engage_ms {
                 if first {
                     // long from the first pose on: the slave's delayed pose is never followed

@@ -95,6 +95,15 @@ fn the_guard_hands_direct_to_the_mediated_model_past_its_range_and_back() {
     // back below release_ms: the blend goes out over blend_s, then direct again
     let t = run(&mut m, 0.005, 300);
     assert!(!m.guarding() && m.blend == 0.0 && t == peer, "{} {}", m.blend, t.p[0]);
+    // switched live to the channel's layer while guarding: the blend goes out over blend_s
+    // (not a jump), then direct again
+    run(&mut m, 0.025, 300);
+    assert!(m.guarding() && m.blend == 1.0);
+    m.set_passivity(crate::passivity::Mode::TdpaChannel);
+    run(&mut m, 0.025, 50);
+    assert!(m.guarding() && (m.blend - 0.5).abs() < 1e-9, "halfway out: {}", m.blend);
+    assert_eq!(run(&mut m, 0.025, 60), peer);
+    assert!(!m.guarding());
     // the channel's layer: direct is stable with it at every delay, the mediated model is not
     let mut m = Mediator::new(cfg, coupling());
     m.set_passivity(crate::passivity::Mode::TdpaChannel);
