@@ -75,9 +75,8 @@ pub struct Mediator {
     pub damping: f64,
     /// The range guard's delay bound for the mode in force (`None`: no guard).
     range_ms: Option<f64>,
-    /// The guard has handed the target to the `mediated` model; and how often it has.
+    /// The guard has handed the target to the `mediated` model (the trace's `delay_guard`).
     guarding: bool,
-    pub guard_trips: u64,
 }
 
 impl Mediator {
@@ -95,7 +94,6 @@ impl Mediator {
             damping: cfg.damping_prior_n_s_per_m,
             range_ms: cfg.range_ms(crate::passivity::Mode::Off),
             guarding: false,
-            guard_trips: 0,
         }
     }
 
@@ -132,10 +130,7 @@ impl Mediator {
         let first = self.delay.ms.is_none();
         self.delay.arrived(age_s, dt, self.cfg.estimate_tau_s);
         let ms = self.delay.ms.unwrap_or(0.0);
-        if self.range_ms.is_some_and(|r| ms > r) && !self.guarding {
-            self.guarding = true;
-            self.guard_trips += 1;
-        }
+        self.guarding |= self.range_ms.is_some_and(|r| ms > r);
         if self.guarding && self.range_ms.is_none() {
             // the guard no longer applies (switched live to the channel's layer, with which the
             // mediated model is unstable): the blend goes out, then the mode is back

@@ -67,7 +67,7 @@ fn direct_without_its_guard_never_switches() {
         m.arrived(0.5, 0.01);
         assert_eq!(m.target(peer, &pose([0.0; 3], [0.0; 3]), 0.01), peer);
     }
-    assert_eq!((m.guarding(), m.guard_trips), (false, 0));
+    assert!(!m.guarding());
 }
 
 /// The range guard: `direct` follows the peer bit for bit up to `direct_range_ms` (the control:
@@ -90,7 +90,7 @@ fn the_guard_hands_direct_to_the_mediated_model_past_its_range_and_back() {
     assert_eq!(run(&mut m, 0.018, 500), peer, "within its range");
     assert!(!m.guarding() && !m.on);
     let t = run(&mut m, 0.025, 500);
-    assert!(m.guarding() && m.on && m.blend == 1.0 && m.guard_trips == 1);
+    assert!(m.guarding() && m.on && m.blend == 1.0);
     assert_eq!(t.p, own.p, "the mediated model: the master's own tool in free motion");
     // back below release_ms: the blend goes out over blend_s, then direct again
     let t = run(&mut m, 0.005, 300);
@@ -108,7 +108,7 @@ fn the_guard_hands_direct_to_the_mediated_model_past_its_range_and_back() {
     let mut m = Mediator::new(cfg, coupling());
     m.set_passivity(crate::passivity::Mode::TdpaChannel);
     assert_eq!(run(&mut m, 0.5, 300), peer);
-    assert_eq!(m.guard_trips, 0);
+    assert!(!m.guarding());
     // `predicted` has its own range (50 ms): 40 ms stays predicted, 60 ms is handed over
     let mut m = Mediator::new(DelaySettings { mode: Transparency::Predicted, ..cfg }, coupling());
     run(&mut m, 0.04, 300);

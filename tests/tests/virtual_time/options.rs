@@ -9,6 +9,20 @@
 use setup::Scenario;
 use test_support::*;
 
+/// `teleop` with `passivity` × `mode` at `ms` one way (20 % jitter, 5 % loss above 0), seed 1.
+fn at(passivity: &str, mode: &str, ms: f64, label: &str) -> analysis::Summary {
+    let sets = [format!("teleop.passivity={passivity}"), format!("teleop.delay.mode={mode}")];
+    let sets: Vec<&str> = sets.iter().map(String::as_str).collect();
+    let (_, s) = run(Scenario::Teleop, &format!("{label}-{passivity}-{mode}-{ms}"), &sets, |r| {
+        let noisy = ms > 0.0;
+        r.latency_ms = Some(ms);
+        r.jitter_ms = Some(if noisy { 0.2 * ms } else { 0.0 });
+        r.loss = Some(if noisy { 0.05 } else { 0.0 });
+        r.seed = Some(1);
+    });
+    s
+}
+
 #[test]
 fn the_channel_layer_is_refused_with_the_local_model_and_says_why() {
     for mode in ["mediated", "predicted"] {
@@ -26,15 +40,7 @@ fn the_channel_layer_is_refused_with_the_local_model_and_says_why() {
 fn the_allowed_pairs_are_stable_on_the_delay_grid() {
     for (passivity, mode) in [("off", "mediated"), ("tdpa", "mediated"), ("tdpa_channel", "direct")] {
         for ms in [0.0, 50.0, 200.0, 500.0] {
-            let sets = [format!("teleop.passivity={passivity}"), format!("teleop.delay.mode={mode}")];
-            let sets: Vec<&str> = sets.iter().map(String::as_str).collect();
-            let (_, s) = run(Scenario::Teleop, &format!("grid-{passivity}-{mode}-{ms}"), &sets, |r| {
-                let noisy = ms > 0.0;
-                r.latency_ms = Some(ms);
-                r.jitter_ms = Some(if noisy { 0.2 * ms } else { 0.0 });
-                r.loss = Some(if noisy { 0.05 } else { 0.0 });
-                r.seed = Some(1);
-            });
+            let s = at(passivity, mode, ms, "grid");
             let returned = s.stability.energy.ports_returned_max_j;
             eprintln!(
                 "{passivity} × {mode} at {ms} ms: stable {}, {returned:.3} J handed back, teleop error {:.1} mm",
@@ -50,15 +56,7 @@ fn the_allowed_pairs_are_stable_on_the_delay_grid() {
 fn the_guarded_modes_are_stable_on_the_delay_grid_through_their_guard() {
     for (passivity, mode) in [("off", "direct"), ("tdpa", "direct"), ("off", "predicted"), ("tdpa", "predicted")] {
         for ms in [0.0, 50.0, 200.0, 500.0] {
-            let sets = [format!("teleop.passivity={passivity}"), format!("teleop.delay.mode={mode}")];
-            let sets: Vec<&str> = sets.iter().map(String::as_str).collect();
-            let (_, s) = run(Scenario::Teleop, &format!("guard-{passivity}-{mode}-{ms}"), &sets, |r| {
-                let noisy = ms > 0.0;
-                r.latency_ms = Some(ms);
-                r.jitter_ms = Some(if noisy { 0.2 * ms } else { 0.0 });
-                r.loss = Some(if noisy { 0.05 } else { 0.0 });
-                r.seed = Some(1);
-            });
+            let s = at(passivity, mode, ms, "guard");
             let returned = s.stability.energy.ports_returned_max_j;
             let (share, first) = (s.delay.guard_share, s.delay.guard_first_s);
             eprintln!(
