@@ -80,7 +80,13 @@ pub fn brief(s: &Summary, folder: &str, plots: &[&str]) -> String {
         n(m.slave_force_peak_n),
         n(m.slave_contact_force_peak_n)
     );
-    let d = |x: &crate::summary::NetDirection| format!("{} delivered of {} sent", x.delivered, x.sent);
+    let d = |x: &crate::summary::NetDirection| {
+        let old = if x.too_old > 0 { format!(", {} too old (absent)", x.too_old) } else { String::new() };
+        format!(
+            "{} delivered of {} sent ({:.0} Hz), age p50 {:.0} / p99 {:.0} / max {:.0} ms{old}",
+            x.delivered, x.sent, x.received_hz, x.pose_age_ms_p50, x.pose_age_ms_p99, x.pose_age_ms_max
+        )
+    };
     let net = &s.network;
     if net.master_to_slave.sent + net.slave_to_master.sent > 0 {
         let _ = writeln!(
@@ -166,7 +172,16 @@ mod tests {
             ..Default::default()
         };
         st.energy.ports_returned_max_j = 0.012;
-        let dir = crate::summary::NetDirection { sent: 5999, received: 5999, delivered: 5994, ..Default::default() };
+        let dir = crate::summary::NetDirection {
+            sent: 5999,
+            received: 5999,
+            delivered: 5994,
+            received_hz: 99.98,
+            pose_age_ms_p50: 12.1,
+            pose_age_ms_p99: 25.0,
+            pose_age_ms_max: 31.0,
+            ..Default::default()
+        };
         Summary {
             scenario: "teleop".into(),
             mode: "processes".into(),
@@ -204,7 +219,7 @@ mod tests {
         assert!(lines[1].starts_with("  all 10 criteria hold; closest to their bounds: "), "{b}");
         assert!(lines.last().unwrap().starts_with("wrote runs/x: open positions_forces.png first"), "{b}");
         assert!(b.contains("teleop error (s.s. − m.s.) RMS 3.42 mm"), "{b}");
-        assert!(b.contains("poses: master → slave 5994 delivered of 5999 sent"), "{b}");
+        assert!(b.contains("poses: master → slave 5994 delivered of 5999 sent (100 Hz), age p50 12 / p99 25 / max 31 ms"), "{b}");
         // the closest: the separation (0.021 of 0.05) and the joint speed (0.41 of 1)
         assert_eq!(lines[1], "  all 10 criteria hold; closest to their bounds: separation m 0.0210 (< 0.05), joint speed / limit 0.410 (<= 1)");
     }

@@ -40,6 +40,13 @@ pub struct DelayFigures {
     pub guard_share: f64,
     #[serde(default)]
     pub guard_first_s: Option<f64>,
+    /// The master's round trip to the slave and the slave's clock offset as the master measured
+    /// them from the echoes at the end (ms; `station::round_trip`): the round trip is the
+    /// stamps' plus a period each side, the offset the slave's clock less the master's.
+    #[serde(default)]
+    pub master_rtt_ms: Option<f64>,
+    #[serde(default)]
+    pub master_clock_offset_ms: Option<f64>,
     /// `scenario.release_windows` (the `release` scenario): what the master did each time the
     /// operator let go.
     #[serde(default)]
@@ -122,6 +129,10 @@ pub fn figures(tr: &Trace, cfg: &TeleopConfig, lag_s: f64, releases: &[[f64; 2]]
         f.master_delay_estimate_ms = last(tr, "m_delay_ms").filter(|d| *d >= 0.0);
         f.model_work_j = last(tr, "m_model_work").unwrap_or(0.0);
         f.model_damping_n_s_per_m = last(tr, "m_model_damping");
+    }
+    if tr.has("m_rtt_ms") {
+        f.master_rtt_ms = last(tr, "m_rtt_ms").filter(|d| *d >= 0.0);
+        f.master_clock_offset_ms = f.master_rtt_ms.and(last(tr, "m_clock_offset_ms"));
     }
     if tr.has("m_delay_guard") {
         let g = tr.col("m_delay_guard");

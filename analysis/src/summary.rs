@@ -110,6 +110,21 @@ pub struct NetDirection {
     pub rejected: u64,
     /// Lost on purpose by the injected channel.
     pub lost_injected: u64,
+    /// Poses older than `supervision.pose_max_age_s` when they arrived: treated as absent.
+    #[serde(default)]
+    pub too_old: u64,
+    /// Decoded and accepted by the receiver per second of the run.
+    #[serde(default)]
+    pub received_hz: f64,
+    /// The age of the pose loop a followed, each engaged step of the receiver, from the
+    /// pose's stamp (its publication, on the receiver's clock through the round trip), ms:
+    /// median, 99th percentile and largest. A queue that grows shows here at once.
+    #[serde(default)]
+    pub pose_age_ms_p50: f64,
+    #[serde(default)]
+    pub pose_age_ms_p99: f64,
+    #[serde(default)]
+    pub pose_age_ms_max: f64,
 }
 
 impl NetDirection {
@@ -117,6 +132,11 @@ impl NetDirection {
     pub fn between(sender: &StationReport, receiver: &StationReport) -> Self {
         let c = &receiver.channel;
         Self {
+            too_old: receiver.poses_too_old,
+            received_hz: 0.0,
+            pose_age_ms_p50: 0.0,
+            pose_age_ms_p99: 0.0,
+            pose_age_ms_max: 0.0,
             sent: sender.poses_sent,
             received: receiver.poses_received,
             delivered: c.received,
@@ -125,6 +145,21 @@ impl NetDirection {
             rejected: receiver.poses_rejected,
             lost_injected: c.lost_injected,
         }
+    }
+
+    /// The receive rate over `duration_s` and the pose age from the receiver's trace column
+    /// (`m_pose_age_ms` or `s_pose_age_ms`; its steps with no pose followed, -1, left out).
+    pub fn with_age(mut self, tr: &Trace, column: &str, duration_s: f64) -> Self {
+        self.received_hz = self.received as f64 / duration_s.max(1e-9);
+        if tr.has(column) {
+            let ages: Vec<f64> = tr.col(column).into_iter().filter(|a| *a >= 0.0).collect();
+            if !ages.is_empty() {
+                self.pose_age_ms_p50 = crate::series::percentile(&ages, 0.5);
+                self.pose_age_ms_p99 = crate::series::percentile(&ages, 0.99);
+                self.pose_age_ms_max = ages.iter().copied().fold(0.0, f64::max);
+            }
+        }
+        self
     }
 }
 
@@ -247,8 +282,8 @@ pub fn summarize(
         },
         forces: crate::forces::compare(tr, cfg),
         network: Network {
-            master_to_slave: NetDirection::between(&stats.master, slave),
-            slave_to_master: NetDirection::between(slave, &stats.master),
+            master_to_slave: NetDirection::between(&stats.master, slave).with_age(tr, "s_pose_age_ms", duration_s),
+            slave_to_master: NetDirection::between(slave, &stats.master).with_age(tr, "m_pose_age_ms", duration_s),
         },
         arms: stats
             .arms
@@ -274,5 +309,29 @@ pub fn summarize(
             crate::delay::configured_lag_s(cfg, 0.0),
             if scenario == Scenario::Release { &cfg.scenario.release_windows } else { &[] },
         ),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The age distribution leaves out the steps with no pose followed (-1), and the rate is
+    /// per second of the run. The control: a column that is all -1 gives no ages at all.
+    #[test]
+    fn pose_age_is_taken_from_the_receivers_column() {
+        let mut tr = Trace::new(vec!["t".into(), "s_pose_age_ms".into(), "m_pose_age_ms".into()]);
+        for k in 0..200 {
+            let age = if k < 100 { -1.0 } else { 10.0 + (k % 10) as f64 };
+            tr.push(vec![k as f64 * 0.01, age, -1.0]);
+        }
+        let d = NetDirection { received: 150, ..Default::default() };
+        let m2s = d.with_age(&tr, "s_pose_age_ms", 2.0);
+        assert_eq!(m2s.received_hz, 75.0);
+        assert_eq!(m2s.pose_age_ms_max, 19.0);
+        assert!((m2s.pose_age_ms_p50 - 14.5).abs() <= 0.5, "{}", m2s.pose_age_ms_p50);
+        assert!(m2s.pose_age_ms_p99 >= 19.0 - 1e-9, "{}", m2s.pose_age_ms_p99);
+        let s2m = d.with_age(&tr, "m_pose_age_ms", 2.0);
+        assert_eq!((s2m.pose_age_ms_p50, s2m.pose_age_ms_p99, s2m.pose_age_ms_max), (0.0, 0.0, 0.0));
     }
 }

@@ -64,16 +64,27 @@ pub fn out_dir(out: Option<PathBuf>, stem: &str) -> Result<PathBuf> {
 
 /// `teleop plan`: the processes' configuration files for `scenario` in `out`; returns what to
 /// tell the user.
-pub fn plan(scenario: Scenario, session: &str, duration: f64, cfg: TeleopConfig, out: &Path) -> Result<String> {
+pub fn plan(
+    scenario: Scenario,
+    session: &str,
+    duration: f64,
+    epoch_unix: f64,
+    cfg: TeleopConfig,
+    out: &Path,
+) -> Result<String> {
     protocol::keys::check_session(session).context("--session")?;
     ensure!(duration.is_finite() && duration >= 0.0, "--duration {duration}: must be >= 0");
+    ensure!(epoch_unix.is_finite() && epoch_unix >= 0.0, "--epoch-unix {epoch_unix}: must be a Unix time >= 0 (0: agree)");
     let mut cfg = cfg;
     scenario.adjust(&mut cfg);
     cfg.validate()?;
     let rig = setup::rig::build(scenario, &cfg)?;
     // epoch 0: the processes agree on one when they are all up
-    let plan = setup::plan::plan(scenario, &cfg, &rig, session, duration, 0.0)?;
+    let plan = setup::plan::plan(scenario, &cfg, &rig, session, duration, epoch_unix)?;
     plan.write(scenario, out)?;
+    if epoch_unix > 0.0 {
+        return Ok(format!("wrote the {} plan for session '{session}' to {}: t = 0 at Unix time {epoch_unix}", scenario.name(), out.display()));
+    }
     Ok(format!(
         "wrote the {} plan for session '{session}' to {}: start {:?}; t = 0 comes {:.1} s after the last is up",
         scenario.name(),

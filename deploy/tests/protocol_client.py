@@ -132,6 +132,11 @@ class Reader:
             return self.f64()
         if ty == "[f64]":
             return [self.f64() for _ in range(self.varint())]
+        if ty.endswith("?"):
+            b = self.take(1)[0]
+            if b > 1:
+                raise ValueError(f"option byte {b}")
+            return self.value(ty[:-1]) if b == 1 else None
         m = re.match(r"^(\d+)×(\w+)$", ty)
         if m:
             return [self.value(m[2]) for _ in range(int(m[1]))]

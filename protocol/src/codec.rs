@@ -6,7 +6,7 @@ use crate::{ClutchCmd, JointMeasurement, JointSetpoint, PoseMsg, StationStatus};
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 
-pub const PROTOCOL_VERSION: u8 = 11;
+pub const PROTOCOL_VERSION: u8 = 12;
 /// Larger payloads are rejected before they are parsed.
 pub const MAX_MESSAGE_BYTES: usize = 4096;
 /// Joint vectors longer than this are rejected (a serial arm, not a snake).
@@ -32,10 +32,22 @@ pub enum DecodeError {
     Invalid { name: &'static str, problem: String },
 }
 
-/// A message the protocol carries: its kind byte and its own checks.
+/// How a message type must be carried (docs/protocol.md, *Which stream goes where*).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Delivery {
+    /// A periodic stream where the newest sample wins: a late one is worthless and a lost one
+    /// costs nothing. Best effort (unreliable QUIC datagrams where the link offers them): a
+    /// retransmission would hold every newer sample behind the lost one.
+    Newest,
+    /// Every message, in order (commands and status): reliable.
+    Every,
+}
+
+/// A message the protocol carries: its kind byte, how it is carried and its own checks.
 pub trait Message: Serialize + DeserializeOwned {
     const KIND: u8;
     const NAME: &'static str;
+    const DELIVERY: Delivery;
     fn check(&self) -> Result<(), DecodeError>;
 }
 
@@ -65,6 +77,7 @@ fn joints(name: &'static str, field: &'static str, v: &[f64], n: Option<usize>) 
 impl Message for PoseMsg {
     const KIND: u8 = 1;
     const NAME: &'static str = "PoseMsg";
+    const DELIVERY: Delivery = Delivery::Newest;
     fn check(&self) -> Result<(), DecodeError> {
         let n = Self::NAME;
         finite(n, "t_send", &[self.t_send])?;
@@ -74,6 +87,12 @@ impl Message for PoseMsg {
         finite(n, "w", &self.w)?;
         finite(n, "energy", &[self.energy])?;
         finite(n, "track_err", &self.track_err)?;
+        if let Some(e) = self.echo {
+            finite(n, "echo.t", &[e.t])?;
+            if !(e.held.is_finite() && e.held >= 0.0) {
+                return Err(DecodeError::Invalid { name: n, problem: format!("echo.held {} s, must be >= 0", e.held) });
+            }
+        }
         for c in self.model.iter().filter(|c| c.kind != crate::ConstraintKind::None) {
             finite(n, "model.n", &c.n)?;
             finite(n, "model.d", &[c.d])?;
@@ -102,6 +121,7 @@ impl Message for PoseMsg {
 impl Message for JointSetpoint {
     const KIND: u8 = 2;
     const NAME: &'static str = "JointSetpoint";
+    const DELIVERY: Delivery = Delivery::Newest;
     fn check(&self) -> Result<(), DecodeError> {
         finite(Self::NAME, "t_send", &[self.t_send])?;
         finite(Self::NAME, "t_meas", &[self.t_meas])?;
@@ -112,6 +132,7 @@ impl Message for JointSetpoint {
 impl Message for JointMeasurement {
     const KIND: u8 = 3;
     const NAME: &'static str = "JointMeasurement";
+    const DELIVERY: Delivery = Delivery::Newest;
     fn check(&self) -> Result<(), DecodeError> {
         finite(Self::NAME, "t", &[self.t])?;
         joints(Self::NAME, "qr", &self.qr, None)?;
@@ -123,6 +144,7 @@ impl Message for JointMeasurement {
 impl Message for StationStatus {
     const KIND: u8 = 4;
     const NAME: &'static str = "StationStatus";
+    const DELIVERY: Delivery = Delivery::Every;
     fn check(&self) -> Result<(), DecodeError> {
         finite(Self::NAME, "t", &[self.t])?;
         finite(Self::NAME, "engage_ramp", &[self.engage_ramp])?;
@@ -147,6 +169,7 @@ impl Message for StationStatus {
 impl Message for ClutchCmd {
     const KIND: u8 = 5;
     const NAME: &'static str = "ClutchCmd";
+    const DELIVERY: Delivery = Delivery::Every;
     fn check(&self) -> Result<(), DecodeError> {
         Ok(())
     }

@@ -10,7 +10,7 @@ pub mod keys;
 pub mod rng;
 pub mod telemetry;
 
-pub use codec::{decode, encode, DecodeError, Message, MAX_MESSAGE_BYTES, PROTOCOL_VERSION};
+pub use codec::{decode, encode, DecodeError, Delivery, Message, MAX_MESSAGE_BYTES, PROTOCOL_VERSION};
 pub use telemetry::{ArmTruth, ChannelCmd, HandTarget, PassivityCmd, PassivityMode, StationTelemetry};
 
 use serde::{Deserialize, Serialize};
@@ -71,6 +71,20 @@ pub struct PoseMsg {
     /// The sender's model of what holds its simulated tool (the slave's contact and fixture,
     /// `station::mediation`): what the master renders locally under delay.
     pub model: [Constraint; 3],
+    /// The round trip's half from this side: the newest peer pose this station had received
+    /// when it sent this one (`None` before the first). The receiver measures the round trip
+    /// from it without trusting this station's clock ([`Echo`]).
+    pub echo: Option<Echo>,
+}
+
+/// The newest peer pose a station had received when it sent a pose: the peer's own stamp
+/// (`t`, the peer's clock) and how long it had held it (`held`: the sending pose's `t_send`
+/// less that pose's arrival, both on the sender's clock). The peer then has NTP's four stamps
+/// (`station::round_trip`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Echo {
+    pub t: f64,
+    pub held: f64,
 }
 
 /// One plane of a station's environment model, `n · x = d` in the teleoperation frame (`n` a
@@ -112,6 +126,7 @@ impl PoseMsg {
             holding: false,
             track_err: [0.0; 3],
             model: [Constraint::default(); 3],
+            echo: None,
         }
     }
     pub fn with_p(mut self, p: [f64; 3]) -> Self {
@@ -136,6 +151,13 @@ impl PoseMsg {
     }
     pub fn with_clutched(mut self, clutched: bool) -> Self {
         self.clutched = clutched;
+        self
+    }
+    /// An echo of the pose's own stamp, held for no time: a test peer with no station behind it
+    /// that is on the receiver's clock (a station follows a peer only once an echo has told it
+    /// the peer's clock, `station::round_trip`).
+    pub fn echoed(mut self) -> Self {
+        self.echo = Some(Echo { t: self.t_send, held: 0.0 });
         self
     }
 }

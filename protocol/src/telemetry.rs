@@ -3,6 +3,7 @@
 //! only, the arm simulator's ground truth of the forces on the tool ([`ArmTruth`]); and what an
 //! operator console sends a simulated arm: its hand's target ([`HandTarget`]), and the stations their injected channel ([`ChannelCmd`]) and their passivity mode ([`PassivityCmd`]).
 
+use crate::codec::Delivery;
 use crate::codec::{DecodeError, Message};
 use crate::Role;
 use serde::{Deserialize, Serialize};
@@ -46,6 +47,7 @@ pub struct HandTarget {
 impl Message for HandTarget {
     const KIND: u8 = 8;
     const NAME: &'static str = "HandTarget";
+    const DELIVERY: Delivery = Delivery::Every;
     fn check(&self) -> Result<(), DecodeError> {
         finite(Self::NAME, "offset", &self.offset)?;
         if self.offset.iter().any(|x| x.abs() > 1.0) {
@@ -72,6 +74,7 @@ pub struct ChannelCmd {
 impl Message for ChannelCmd {
     const KIND: u8 = 9;
     const NAME: &'static str = "ChannelCmd";
+    const DELIVERY: Delivery = Delivery::Every;
     fn check(&self) -> Result<(), DecodeError> {
         finite(Self::NAME, "latency_ms", &[self.latency_ms, self.jitter_ms, self.loss])?;
         let bad = |problem: String| Err(DecodeError::Invalid { name: Self::NAME, problem });
@@ -131,6 +134,7 @@ pub struct PassivityCmd {
 impl Message for PassivityCmd {
     const KIND: u8 = 10;
     const NAME: &'static str = "PassivityCmd";
+    const DELIVERY: Delivery = Delivery::Every;
     fn check(&self) -> Result<(), DecodeError> {
         Ok(())
     }
@@ -147,6 +151,7 @@ fn finite(name: &'static str, field: &'static str, v: &[f64]) -> Result<(), Deco
 impl Message for StationTelemetry {
     const KIND: u8 = 6;
     const NAME: &'static str = "StationTelemetry";
+    const DELIVERY: Delivery = Delivery::Newest;
     fn check(&self) -> Result<(), DecodeError> {
         finite(Self::NAME, "t", &[self.t])?;
         finite(Self::NAME, "wrench", &self.wrench)?;
@@ -157,6 +162,7 @@ impl Message for StationTelemetry {
 impl Message for ArmTruth {
     const KIND: u8 = 7;
     const NAME: &'static str = "ArmTruth";
+    const DELIVERY: Delivery = Delivery::Newest;
     fn check(&self) -> Result<(), DecodeError> {
         finite(Self::NAME, "t", &[self.t])?;
         finite(Self::NAME, "hand", &self.hand)?;

@@ -50,6 +50,7 @@ pub fn csv(rows: &[Row]) -> String {
         let _ = write!(s, ",{}", f.key);
     }
     s.push_str(",free_hand_force_rms_n,free_aligned_error_rms_m,cap_share_after_two_ramps,mediation_on_share,releases_at_rest,release_rest_max_s");
+    s.push_str(",master_delay_estimate_ms,master_rtt_ms,m2s_received_hz,m2s_delivered,m2s_pose_age_p50_ms,m2s_pose_age_p99_ms,m2s_pose_age_max_ms,s2m_pose_age_p99_ms");
     s.push_str(",dir\n");
     for r in rows {
         let _ = write!(s, "{},{},{},{}", r.latency_ms, r.jitter_ms, r.loss, r.seed);
@@ -77,6 +78,19 @@ pub fn csv(rows: &[Row]) -> String {
             releases_at_rest(r).map_or("".into(), |b| b.to_string()),
             opt(release_rest_max(r)),
         );
+        let (m2s, s2m) = (&r.network.master_to_slave, &r.network.slave_to_master);
+        let _ = write!(
+            s,
+            ",{},{},{:.2},{},{:.2},{:.2},{:.2},{:.2}",
+            opt(d.master_delay_estimate_ms),
+            opt(d.master_rtt_ms),
+            m2s.received_hz,
+            m2s.delivered,
+            m2s.pose_age_ms_p50,
+            m2s.pose_age_ms_p99,
+            m2s.pose_age_ms_max,
+            s2m.pose_age_ms_p99,
+        );
         let _ = writeln!(s, ",{}", r.dir);
     }
     s
@@ -91,7 +105,8 @@ pub fn markdown(req: &SweepRequest, rows: &[Row]) -> String {
         let _ = write!(s, " {} ({}) |", f.label, f.unit);
     }
     s.push_str(" free hand RMS (N) | free aligned error (mm) | cap after 2 ramps | released at rest |");
-    s.push_str("\n|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    s.push_str(" measured delay (ms) | m→s received (Hz) | m→s pose age p50 / p99 / max (ms) | s→m pose age p99 (ms) |");
+    s.push_str("\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     s.push_str(&"---|".repeat(FIGURES.len()));
     s.push('\n');
     for r in rows {
@@ -119,6 +134,17 @@ pub fn markdown(req: &SweepRequest, rows: &[Row]) -> String {
             num(d.free_aligned_error_rms_m.unwrap_or(f64::NAN) * 1e3, 1),
             num(d.cap_share_after_two_ramps, 3),
             releases_at_rest(r).map_or("-", |b| if b { "yes" } else { "**no**" }),
+        );
+        let (m2s, s2m) = (&r.network.master_to_slave, &r.network.slave_to_master);
+        let _ = write!(
+            s,
+            " {} | {} | {} / {} / {} | {} |",
+            num(d.master_delay_estimate_ms.unwrap_or(f64::NAN), 0),
+            num(m2s.received_hz, 1),
+            num(m2s.pose_age_ms_p50, 0),
+            num(m2s.pose_age_ms_p99, 0),
+            num(m2s.pose_age_ms_max, 0),
+            num(s2m.pose_age_ms_p99, 0),
         );
         s.push('\n');
     }

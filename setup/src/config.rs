@@ -228,6 +228,13 @@ impl TeleopConfig {
         self.object.validate()?;
         self.channel.to_slave.validate().map_err(|e| e.within("channel.to_slave"))?;
         self.channel.to_master.validate().map_err(|e| e.within("channel.to_master"))?;
+        if !self.channel.slave_clock_ms.is_finite() {
+            return Err(Invalid::new(
+                "channel.slave_clock_ms",
+                format!("must be a finite number of ms, got {}", self.channel.slave_clock_ms),
+            )
+            .into());
+        }
         self.scenario.validate()?;
         self.supervision.validate()?;
         self.teleop.validate()?;

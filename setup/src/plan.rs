@@ -53,10 +53,21 @@ pub fn plan(
                 teleop_settings: cfg.teleop,
             }
         };
+    // the slave host's clock, ahead by `channel.slave_clock_ms`: its processes' run time is
+    // that much ahead, as their epoch that much earlier on the common clock would make it
+    let slave_run = RunTiming { epoch_unix: epoch_unix - 1e-3 * cfg.channel.slave_clock_ms, ..run.clone() };
+    if cfg.channel.slave_clock_ms != 0.0 && epoch_unix == 0.0 {
+        anyhow::bail!(
+            "channel.slave_clock_ms = {} needs a plan with an epoch (--epoch-unix): the processes that agree on one \
+             through the routers share it",
+            cfg.channel.slave_clock_ms
+        );
+    }
     let m_q = rig.master.station.robot.q.as_slice().to_vec();
     let fixture = scenario == Scenario::Fixture;
     let master = station(&cfg.master, &m.sim.kq, &m_q, cfg.channel.to_master, scenario.has_slave(), false, fixture);
-    let slave = station(&cfg.slave, &s.sim.kq, &cfg.slave.q0, cfg.channel.to_slave, true, fixture, false);
+    let mut slave = station(&cfg.slave, &s.sim.kq, &cfg.slave.q0, cfg.channel.to_slave, true, fixture, false);
+    slave.run = slave_run.clone();
     let hand = rig.m_arm.sim.world.hand.as_ref().map(|h| HandSpec {
         grasp: h.grasp,
         motion: MotionSpec::from_motion(&h.motion),
@@ -80,7 +91,8 @@ pub fn plan(
     if s0.as_slice() != cfg.master.q0.as_slice() {
         left.setpoint0 = Some(s0.as_slice().to_vec());
     }
-    let right = arm(&cfg.slave, &s.sim, None, object);
+    let mut right = arm(&cfg.slave, &s.sim, None, object);
+    right.run = slave_run;
     Ok(Plan { master, slave, left, right })
 }
 

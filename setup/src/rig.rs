@@ -202,7 +202,7 @@ pub fn build(scenario: Scenario, cfg: &TeleopConfig) -> Result<Rig, RigError> {
     m_arm_cfg.q0 = sim_q0.as_slice().to_vec();
     let master: Station =
         station::roles::master(m_model, &m_arm_cfg, &m.sim.kq, &cfg.loops, solver, scenario.has_slave());
-    let master = StationNode::new(master, node_settings(scenario, cfg, &m.sim.kq, cfg.channel.to_master));
+    let master = StationNode::new(master, node_settings(scenario, cfg, &m.sim.kq, cfg.channel.for_master()));
 
     let slave = if scenario.has_slave() {
         let s_q0 = DVector::from_column_slice(&cfg.slave.q0);
@@ -211,7 +211,7 @@ pub fn build(scenario: Scenario, cfg: &TeleopConfig) -> Result<Rig, RigError> {
         let s_arm = ArmSim::new(s_model.clone(), s.sim.clone(), s_q0, world)?;
         let st =
             station::roles::slave(s_model, &cfg.slave, &s.sim.kq, &cfg.loops, solver, scenario == Scenario::Fixture);
-        let settings = node_settings(scenario, cfg, &s.sim.kq, cfg.channel.to_slave);
+        let settings = node_settings(scenario, cfg, &s.sim.kq, cfg.channel.for_slave());
         Some((StationNode::new(st, settings), ArmNode::new(s_arm)))
     } else {
         None

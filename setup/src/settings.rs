@@ -33,6 +33,22 @@ pub struct Channels {
     pub to_slave: ChannelConfig,
     /// Poses travelling slave → master.
     pub to_master: ChannelConfig,
+    /// The slave host's clock reads this far ahead of the master host's, ms (hosts without a
+    /// common time source). In virtual time the stations' stamps arrive shifted by it (each
+    /// node's `ChannelConfig::peer_clock_ms`); as processes the slave site's arm and station run
+    /// on an epoch this much earlier (`setup::plan`), as that host would. The stations measure
+    /// the delay from the round trip, which does not depend on it (`station::round_trip`).
+    pub slave_clock_ms: f64,
+}
+
+impl Channels {
+    /// Each station's incoming channel as its node runs it: the peer's clock offset added.
+    pub fn for_master(&self) -> ChannelConfig {
+        ChannelConfig { peer_clock_ms: self.slave_clock_ms, ..self.to_master }
+    }
+    pub fn for_slave(&self) -> ChannelConfig {
+        ChannelConfig { peer_clock_ms: -self.slave_clock_ms, ..self.to_slave }
+    }
 }
 
 /// Scenario parameters (all overridable with `--set scenario.KEY=VALUE`).

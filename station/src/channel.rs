@@ -32,11 +32,17 @@ pub struct ChannelConfig {
     pub stall_from_s: f64,
     /// The stall's length, s (0: none).
     pub stall_s: f64,
+    /// The sender's clock reads this far ahead of the receiver's, ms: its stamps arrive shifted
+    /// by it (a host without a common time source, in virtual time). Not a key of its own: the
+    /// harness sets it from `channel.slave_clock_ms` (the master's channel that, the slave's its
+    /// negative); processes run on their hosts' own clocks instead.
+    #[serde(skip)]
+    pub peer_clock_ms: f64,
 }
 
 impl Default for ChannelConfig {
     fn default() -> Self {
-        Self { latency_ms: 0.0, jitter_ms: 0.0, loss: 0.0, seed: 1, stall_from_s: 0.0, stall_s: 0.0 }
+        Self { latency_ms: 0.0, jitter_ms: 0.0, loss: 0.0, seed: 1, stall_from_s: 0.0, stall_s: 0.0, peer_clock_ms: 0.0 }
     }
 }
 
@@ -47,6 +53,9 @@ impl ChannelConfig {
         itasc::invalid::non_negative("jitter_ms", self.jitter_ms)?;
         itasc::invalid::non_negative("stall_from_s", self.stall_from_s)?;
         itasc::invalid::non_negative("stall_s", self.stall_s)?;
+        if !self.peer_clock_ms.is_finite() {
+            return Err(itasc::Invalid::new("peer_clock_ms", format!("must be finite, got {}", self.peer_clock_ms)));
+        }
         if !(0.0..=1.0).contains(&self.loss) {
             return Err(itasc::Invalid::new("loss", format!("must be a probability in [0, 1], got {}", self.loss)));
         }

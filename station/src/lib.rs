@@ -17,6 +17,7 @@ pub mod playout;
 pub mod ports;
 pub mod record;
 pub mod roles;
+pub mod round_trip;
 pub use protocol::rng;
 pub mod station;
 pub mod supervise;

@@ -56,6 +56,8 @@ pub struct StationNode {
     /// overload).
     resync: bool,
     channel: Channel<PoseMsg>,
+    /// The round trip to the peer: its clock's offset, what this station echoes.
+    clock: crate::round_trip::RoundTrip,
     tdpa: Tdpa,
     port: StationPort,
     /// The master's local model of the slave under delay; the slave's environment model and
@@ -128,6 +130,7 @@ impl StationNode {
             overloaded: false,
             resync: false,
             channel: Channel::new(cfg.channel),
+            clock: Default::default(),
             tdpa: Tdpa::new(cfg.teleop, cfg.coupling),
             mediator: {
                 let mut m = Mediator::new(cfg.teleop.delay, cfg.coupling);
@@ -229,12 +232,7 @@ impl StationNode {
             // registration and motion scaling: the peer's pose in this station's frame
             self.channel.send(*at, self.mapping.to_own(self.station.role, msg));
         }
-        if let Some(m) = self.channel.recv(now) {
-            // the stamp runs a period ahead of the send (the time the pose is valid for)
-            self.mediator.arrived(now - m.t_send + self.dt, self.dt);
-            self.link.observe(m, now);
-            self.playout.push(m);
-        }
+        self.arrived(now);
         let dof = self.kq.len();
         let fresh = inp.measurement.filter(|(m, at)| {
             now - at <= self.cfg.supervision.arm_timeout_s && m.qr.len() == dof && m.tau.len() == dof
@@ -354,9 +352,12 @@ impl StationNode {
         record(row, prefix, &self.station, step, &measured, self.mode);
         crate::record::record_passivity(row, prefix, &self.tdpa, &self.port);
         crate::record::record_mediation(row, prefix, &self.mediator, self.environment.as_ref());
+        crate::record::record_round_trip(row, prefix, &self.clock, self.dt);
         crate::record::record_clutch(row, prefix, self.mode.own_clutch(), &self.offset);
         // the watchdog's input: how long since the peer's newest pose arrived
         row.put(prefix, "peer_age", self.link.age(now).min(1e3));
+        // the age of the peer pose loop a followed this step, from its publication (-1: none)
+        row.put(prefix, "pose_age_ms", tick.peer_stamp.map_or(-1.0, |s| 1e3 * (now - s + self.dt)));
         crate::record::record_force_limit(row, prefix, &step.out);
         if naming {
             self.columns = std::mem::take(&mut row.names);

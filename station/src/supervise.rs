@@ -27,6 +27,11 @@ use serde::{Deserialize, Serialize};
 pub struct Supervision {
     /// The peer is gone when its newest pose is older than this, s.
     pub peer_timeout_s: f64,
+    /// A peer pose older than this when it arrives (from its stamp, on this station's clock
+    /// through the round trip's offset) is treated as absent, s: a queue that delivers poses
+    /// seconds late makes the station hold, not render a model seconds old. Above the longest
+    /// delay the delay mode is meant for (docs/delay-and-passivity.md).
+    pub pose_max_age_s: f64,
     /// The arm is gone when its newest measurement is older than this, s.
     pub arm_timeout_s: f64,
     /// Longest extrapolation of the peer's last pose with its twist, s.
@@ -61,6 +66,7 @@ impl Default for Supervision {
     fn default() -> Self {
         Self {
             peer_timeout_s: 0.05,
+            pose_max_age_s: 2.0,
             arm_timeout_s: 0.1,
             extrapolate_s: 0.025,
             ramp_s: 2.0,
@@ -83,6 +89,7 @@ impl Supervision {
     pub fn validate(&self) -> Result<(), itasc::Invalid> {
         use itasc::invalid::{non_negative, positive};
         positive("supervision.peer_timeout_s", self.peer_timeout_s)?;
+        positive("supervision.pose_max_age_s", self.pose_max_age_s)?;
         positive("supervision.arm_timeout_s", self.arm_timeout_s)?;
         positive("supervision.ramp_max_speed", self.ramp_max_speed)?;
         positive("supervision.align_max_turn", self.align_max_turn)?;

@@ -1,5 +1,7 @@
 //! The zenoh adapter's messaging (the transport flags and the session are in
-//! [`crate::transport`]): publishers of protocol messages (express, real-time priority, drop under congestion), and
+//! [`crate::transport`]): publishers of protocol messages (express, real-time priority, drop
+//! under congestion; best effort for the protocol's newest-wins streams, `Delivery::Newest`,
+//! which then ride a link's unreliable datagrams where it has them: QUIC with `mixed_rel=1`), and
 //! subscribers that keep only the newest decoded sample and count what they reject.
 
 use crate::time::RunClock;
@@ -7,7 +9,7 @@ use protocol::{decode, encode, Message};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::Duration;
-use zenoh::qos::{CongestionControl, Priority};
+use zenoh::qos::{CongestionControl, Priority, Reliability};
 use zenoh::Wait;
 
 pub use crate::transport::{Mode, TransportArgs};
@@ -49,6 +51,7 @@ impl<M: Message> Outbox<M> {
             .express(true)
             .priority(priority)
             .congestion_control(CongestionControl::Drop)
+            .reliability(reliability::<M>())
             .wait()
             .map_err(|e| NetError::Declare { what: "publisher", key: key.clone(), message: e.to_string() })?;
         Ok(Self { key, publisher, sent: 0, _m: Default::default() })
@@ -66,6 +69,14 @@ impl<M: Message> Outbox<M> {
     /// Whether a subscriber on this key is known (tests wait on it before the first put).
     pub fn matched(&self) -> bool {
         self.publisher.matching_status().wait().map(|s| s.matching()).unwrap_or(false)
+    }
+}
+
+/// The zenoh reliability a message type is published with (`protocol::Delivery`).
+pub fn reliability<M: Message>() -> Reliability {
+    match M::DELIVERY {
+        protocol::Delivery::Newest => Reliability::BestEffort,
+        protocol::Delivery::Every => Reliability::Reliable,
     }
 }
 

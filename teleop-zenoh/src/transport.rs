@@ -27,7 +27,9 @@ pub const CLIENT_CONNECT_TIMEOUT_MS: i64 = 20_000;
 /// Transport flags shared by every binary.
 #[derive(Debug, Clone, Default, clap::Args)]
 pub struct TransportArgs {
-    /// Endpoints to connect to, e.g. `tcp/192.168.1.10:7447` or `quic/router-remote:7447` (repeatable).
+    /// Endpoints to connect to, e.g. `tcp/192.168.1.10:7447` or `quic/router-remote:7447`
+    /// (repeatable). A `quic/` endpoint gets `mixed_rel=1` unless it says otherwise: the
+    /// newest-wins streams then ride unreliable datagrams beside the reliable stream.
     #[arg(long, value_name = "ENDPOINT")]
     pub connect: Vec<String>,
     /// Endpoints to listen on (default in peer mode: `tcp/127.0.0.1:0`, loopback only).
@@ -56,8 +58,25 @@ pub struct TransportArgs {
 }
 
 fn json_list(v: &[String]) -> String {
-    let items: Vec<String> = v.iter().map(|e| format!("{e:?}")).collect();
+    let items: Vec<String> = v.iter().map(|e| format!("{:?}", with_datagrams(e))).collect();
     format!("[{}]", items.join(","))
+}
+
+/// A `quic/` endpoint that does not say `mixed_rel` gets `mixed_rel=1`: one QUIC connection with
+/// a reliable stream (commands, status) and unreliable datagrams beside it (the newest-wins
+/// streams, `protocol::Delivery::Newest`), both under the same TLS. An endpoint that says
+/// `mixed_rel=0` is kept: its best-effort messages then ride the reliable stream. Other
+/// protocols are unchanged.
+pub fn with_datagrams(endpoint: &str) -> String {
+    if !endpoint.starts_with("quic/") || endpoint.contains("mixed_rel=") {
+        return endpoint.to_string();
+    }
+    let (head, config) = match endpoint.find('#') {
+        Some(i) => endpoint.split_at(i),
+        None => (endpoint, ""),
+    };
+    let sep = if head.contains('?') { ";" } else { "?" };
+    format!("{head}{sep}mixed_rel=1{config}")
 }
 
 fn existing(flag: &str, p: &Path) -> Result<String, NetError> {
@@ -171,6 +190,18 @@ mod tests {
         let a = TransportArgs { connect: vec!["not an endpoint".into()], ..Default::default() };
         let e = a.config().map(|_| ()).unwrap_err().to_string();
         assert!(e.contains("--connect"), "{e}");
+    }
+
+    #[test]
+    fn quic_endpoints_carry_datagrams_unless_told_not_to() {
+        assert_eq!(with_datagrams("quic/link:7447"), "quic/link:7447?mixed_rel=1");
+        assert_eq!(with_datagrams("quic/a:1?multistream=0"), "quic/a:1?multistream=0;mixed_rel=1");
+        assert_eq!(with_datagrams("quic/a:1#iface=eth0"), "quic/a:1?mixed_rel=1#iface=eth0");
+        assert_eq!(with_datagrams("quic/a:1?mixed_rel=0"), "quic/a:1?mixed_rel=0");
+        assert_eq!(with_datagrams("tcp/127.0.0.1:0"), "tcp/127.0.0.1:0");
+        let a = TransportArgs { listen: vec!["quic/127.0.0.1:0".into()], ..Default::default() };
+        let listen = a.config().unwrap().get_json("listen/endpoints").unwrap();
+        assert!(listen.contains("mixed_rel=1"), "{listen}");
     }
 
     #[test]

@@ -61,6 +61,10 @@ enum Cmd {
         /// Every process stops S seconds after the agreed epoch (default: run until Ctrl-C).
         #[arg(long, value_name = "S", default_value_t = 0.0)]
         duration: f64,
+        /// The run's epoch, a Unix time (s); 0: the processes agree on one when they are all
+        /// up. `channel.slave_clock_ms` needs one (the slave host's files get it shifted).
+        #[arg(long, value_name = "T", default_value_t = 0.0)]
+        epoch_unix: f64,
         #[command(flatten)]
         cfg: ConfigArgs,
         #[arg(long, value_name = "DIR")]
@@ -237,9 +241,9 @@ fn main() -> Result<()> {
             deploy::soak::run(&req)?;
         }
         Cmd::Replay { file, out } => println!("{}", commands::replay(&file, out)?.display()),
-        Cmd::Plan { scenario, session, duration, cfg, out } => {
+        Cmd::Plan { scenario, session, duration, epoch_unix, cfg, out } => {
             let cfg = TeleopConfig::load(cfg.config.as_deref(), &cfg.sets)?;
-            eprintln!("[teleop] {}", commands::plan(scenario, &session, duration, cfg, &out)?);
+            eprintln!("[teleop] {}", commands::plan(scenario, &session, duration, epoch_unix, cfg, &out)?);
         }
         Cmd::Compose(args) => {
             let (json, out, stem) = (args.json, args.out.clone(), format!("compose-{}", args.scenario.name()));

@@ -77,6 +77,13 @@ pub struct StationReport {
     pub poses_sent: u64,
     /// Peer poses handed to the node (decoded and accepted by the driver).
     pub poses_received: u64,
+    /// Peer poses that arrived before the peer's clock was known (no echo back yet): not
+    /// followed (`crate::round_trip`).
+    #[serde(default)]
+    pub poses_before_sync: u64,
+    /// Peer poses older than `supervision.pose_max_age_s` when they arrived: treated as absent.
+    #[serde(default)]
+    pub poses_too_old: u64,
     /// Filled in by the driver: payloads its decoders refused.
     pub poses_rejected: u64,
     pub measurements_rejected: u64,

@@ -56,6 +56,34 @@ impl StationNode {
         Some(PeerTarget { msg, speed_cap, turn_cap })
     }
 
+    /// The newest peer pose off the injected channel, if any: its stamp put on this clock by
+    /// the round trip (`crate::round_trip`), then the delay's measurement, the link and the
+    /// playout; before the first echo (the peer's clock unknown) and past
+    /// `supervision.pose_max_age_s` it is counted and not followed.
+    pub(super) fn arrived(&mut self, now: f64) {
+        let Some(mut m) = self.channel.recv(now) else { return };
+        // the injected channel's clock offset (the peer's clock ahead of this one's)
+        m.t_send += 1e-3 * self.channel.config().peer_clock_ms;
+        self.clock.received(&m, now);
+        if self.clock.synced() {
+            // the peer's stamp on this clock; it runs a period ahead of the send (the time
+            // the pose is valid for)
+            m.t_send = self.clock.to_own(m.t_send);
+            let age = now - m.t_send + self.dt;
+            if age > self.cfg.supervision.pose_max_age_s {
+                // seconds late (a queue somewhere): absent, the station holds
+                self.report.poses_too_old += 1;
+            } else {
+                self.mediator.arrived(age, self.dt);
+                self.link.observe(m, now);
+                self.playout.push(m);
+            }
+        } else {
+            // its clock is not known yet (no echo back): the peer is not there for loop a
+            self.report.poses_before_sync += 1;
+        }
+    }
+
     /// This station's pose message (its own frame, the master's with the clutch offset).
     pub(super) fn outgoing(&self, t: f64, o2: &Pose, twist: &Twist) -> PoseMsg {
         let mut pose = base_to_msg(self.station.role, self.pose_seq, t, o2, twist, &self.station.registration);
@@ -71,6 +99,7 @@ impl StationNode {
         };
         pose.track_err = self.track_err.into();
         pose.model = self.model;
+        pose.echo = self.clock.echo(t);
         self.offset.now.apply(&mut pose);
         pose
     }

@@ -49,7 +49,7 @@ fn wobbling(seq: u64, t: f64, q0: &[f64]) -> JointMeasurement {
 }
 
 fn peer_at(seq: u64, t: f64, x: f64) -> PoseMsg {
-    PoseMsg::at_rest(Role::Master, seq, t).with_p([x, 0.0, 0.0])
+    PoseMsg::at_rest(Role::Master, seq, t).with_p([x, 0.0, 0.0]).echoed()
 }
 
 #[test]
@@ -311,4 +311,34 @@ fn a_passivity_command_switches_the_mode_and_is_reported() {
     tick(&mut n, None);
     let t = tick(&mut n, Some(P::TdpaChannel));
     assert_eq!((t.row.unwrap()[i], n.report().passivity_refused), (2.0, 0));
+}
+
+/// A pose older than `supervision.pose_max_age_s` when it arrives (a queue that delivers
+/// seconds late) is treated as absent: counted, never followed, so the slave stays alone. The
+/// control: the same poses stamped fresh engage it; and a pose before any echo (the peer's clock
+/// unknown) is not followed either.
+#[test]
+fn a_pose_seconds_old_is_absent() {
+    let run = |age_s: f64, echoed: bool| {
+        let mut n = slave();
+        let q0 = StationArm::paper(Side::Right).q0;
+        let mut engaged = 0;
+        for k in 0..100u64 {
+            let t = 3.0 + k as f64 * 0.01;
+            let m = meas(k + 1, t, &q0);
+            // a peer on this clock whose path takes `age_s` each way: its echo of this
+            // station's stamp from a round trip ago (the offset comes out 0)
+            let mut p = peer_at(k + 1, t - age_s, 0.0);
+            p.echo = echoed.then_some(protocol::Echo { t: t - 2.0 * age_s, held: 0.0 });
+            let tick = n.tick(t, Inputs { measurement: Some((&m, t)), peer_poses: &[(p, t)], ..Default::default() });
+            engaged += usize::from(tick.peer_stamp.is_some());
+        }
+        (engaged, n.report())
+    };
+    let (engaged, r) = run(2.5, true);
+    assert_eq!((engaged, r.poses_too_old), (0, 100), "2.5 s old: absent");
+    let (engaged, r) = run(0.02, true);
+    assert!(engaged > 90 && r.poses_too_old == 0, "the control, 20 ms old: followed on {engaged} steps");
+    let (engaged, r) = run(0.02, false);
+    assert_eq!((engaged, r.poses_before_sync), (0, 100), "no echo: the peer's clock is unknown");
 }

@@ -22,7 +22,7 @@ const N: u64 = 100;
 
 fn peer(k: u64, t: f64) -> PoseMsg {
     let x = 0.02 * (3.0 * t).sin();
-    PoseMsg::at_rest(Role::Master, k + 1, t).with_p([x, 0.01 * t, 0.0])
+    PoseMsg::at_rest(Role::Master, k + 1, t).with_p([x, 0.01 * t, 0.0]).echoed()
 }
 
 #[test]

@@ -37,7 +37,7 @@ fn wait_for(what: &str, timeout: Duration, mut f: impl FnMut() -> bool) {
 }
 
 fn pose(seq: u64, t: f64) -> PoseMsg {
-    PoseMsg::at_rest(Role::Master, seq, t)
+    PoseMsg::at_rest(Role::Master, seq, t).echoed()
 }
 
 fn text<T: serde::Serialize>(v: &T) -> String {

@@ -1,8 +1,10 @@
 //! The integration tests of the real processes over Zenoh on loopback (and two network
 //! namespaces, and the security set-up): one binary, the launcher linked once.
 
+mod clocks;
 mod console;
 mod console_local;
+mod datagrams;
 mod drivers;
 mod faults;
 mod features_processes;

@@ -57,7 +57,7 @@ fn publish_master_poses(args: &TransportArgs, session: &str, clock: teleop_zenoh
     let mut seq = 1_000;
     while clock.now() < to {
         let t = clock.now();
-        let msg = PoseMsg::at_rest(Role::Master, seq, t).with_p([0.05, 0.0, 0.0]);
+        let msg = PoseMsg::at_rest(Role::Master, seq, t).with_p([0.05, 0.0, 0.0]).echoed();
         let _ = out.put(&msg);
         seq += 1;
         std::thread::sleep(Duration::from_millis(10));

@@ -175,3 +175,43 @@ fn a_rejoin_offset_washes_out() {
         assert!(last > 0.02, "kept: the offset stays ({last} m)");
     }
 }
+
+/// Two hosts whose clocks disagree (issue 37): the slave's clock 150 ms and 1 s ahead and behind
+/// (`channel.slave_clock_ms`: the injected channels shift each other's stamps), at 0 and 150
+/// ms of real one-way delay. The master measures the delay from the round trip
+/// (`station::round_trip`): within 10 ms of the true one, the delay's local model on exactly as
+/// often as with agreeing clocks (±2 % of the rows), and stable. The control: the offset the
+/// master estimates is the one injected, so the stamps really were that far apart.
+#[test]
+fn the_delay_is_measured_whatever_the_clocks_say() {
+    for lat in [0.0, 150.0] {
+        let run_at = |theta: f64| {
+            let set = format!("channel.slave_clock_ms={theta}");
+            let sets = [set.as_str()];
+            let (_, j) = run(Scenario::Teleop, &format!("clocks-{lat}-{theta}"), &sets, |r| {
+                at(lat, 0.0, 0.0)(r);
+                r.duration_s = Some(20.0);
+            });
+            j
+        };
+        let agree = run_at(0.0);
+        for theta in [150.0, -150.0, 1000.0, -1000.0] {
+            let j = run_at(theta);
+            let est = fig!(j.delay.master_delay_estimate_ms);
+            let off = fig!(j.delay.master_clock_offset_ms);
+            eprintln!(
+                "{lat} ms, slave clock {theta:+} ms: delay {est:.1} ms, offset {off:.1} ms, rtt {:?} ms, model on {:.3} (agreeing {:.3})",
+                j.delay.master_rtt_ms, j.delay.mediation_on_share, agree.delay.mediation_on_share
+            );
+            assert!(j.stable, "{lat} ms, {theta} ms: {:?}", j.stability);
+            assert!((est - lat).abs() <= 10.0, "{lat} ms, {theta} ms: measured {est} ms");
+            assert!((off - theta).abs() <= 10.0, "{lat} ms, {theta} ms: offset {off} ms");
+            assert!(
+                (j.delay.mediation_on_share - agree.delay.mediation_on_share).abs() <= 0.02,
+                "{lat} ms, {theta} ms: model on {} vs {} with agreeing clocks",
+                j.delay.mediation_on_share,
+                agree.delay.mediation_on_share
+            );
+        }
+    }
+}

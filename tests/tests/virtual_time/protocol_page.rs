@@ -159,6 +159,7 @@ fn samples() -> Vec<(String, Vec<u8>, serde_json::Value)> {
     pose.track_err = [1e-3, -2e-3, 3e-3];
     pose.model[1] = Constraint { kind: ConstraintKind::Unilateral, n: [0.0, 0.0, 1.0], d: 0.08, k: 200.0 };
     pose.model[2] = Constraint { kind: ConstraintKind::Bilateral, n: [1.0, 0.0, 0.0], d: -0.01, k: 0.0 };
+    pose.echo = Some(Echo { t: 12.38, held: 0.004 });
     let status = StationStatus {
         station: Role::Master,
         seq: 129,
@@ -195,6 +196,8 @@ fn samples() -> Vec<(String, Vec<u8>, serde_json::Value)> {
     let s = "lab";
     vec![
         one(keys::pose(s, Role::Slave), pose),
+        // the first pose of a run: nothing to echo yet
+        one(keys::pose(s, Role::Master), PoseMsg::at_rest(Role::Master, 1, 0.01)),
         one(
             keys::setpoint(s, "right"),
             JointSetpoint { seq: 77, t_send: 1.01, t_meas: 1.0, q: vec![0.1, -0.2, 0.3, 0.4, -0.5, 0.6, 0.7] },

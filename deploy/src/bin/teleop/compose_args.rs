@@ -15,10 +15,12 @@ pub struct ComposeArgs {
     /// `--set channel.to_slave.latency_ms=...`).
     #[arg(long, value_name = "L", default_value_t = 0.0)]
     pub link_delay_ms: f64,
-    /// The link's jitter, ms.
+    /// The link's jitter, ms: each datagram's delay uniform on [L - J, L + J] (it may reorder),
+    /// as the injected channel's.
     #[arg(long, value_name = "J", default_value_t = 0.0)]
     pub link_jitter_ms: f64,
-    /// Probability that a chunk on the link pays one TCP retransmission timeout (200 ms).
+    /// Probability that a datagram on the link is dropped (the sites' QUIC runs over UDP; the
+    /// poses ride its datagrams, so a loss costs that pose alone, as on the injected channel).
     #[arg(long, value_name = "P", default_value_t = 0.0)]
     pub link_loss: f64,
     /// Bandwidth limit of the link each way, kbit/s (0: none).

@@ -1,0 +1,180 @@
+//! The delay measured from the round trip, without trusting the peer's clock. Pure; time is an
+//! input.
+//!
+//! Two hosts do not share a clock: a peer stamp read against this station's clock is the delay
+//! plus the offset between the clocks, and tens of milliseconds of offset are ordinary. So every
+//! pose echoes the newest peer pose this station had received (`PoseMsg::echo`: the peer's
+//! stamp and how long it was held), and from one echo this side has NTP's four stamps:
+//! - `t1`: this station's own stamp, echoed back (its clock);
+//! - `t2 = t3 − held`: when the peer received it (the peer's clock);
+//! - `t3`: the echoing pose's stamp (the peer's clock);
+//! - `t4`: when that pose arrived here (this clock).
+//!
+//! The round trip `(t4 − t1) − (t3 − t2)` needs neither clock to agree with the other; the
+//! offset `θ = ((t2 − t1) + (t3 − t4)) / 2` (the peer's clock less this one's) is exact when
+//! the two ways take as long as each other, and otherwise off by half their difference (which no
+//! measurement from the two ends can tell apart from an offset). Of the samples of the last
+//! [`WINDOW_S`], the one with the shortest round trip gives the offset (NTP's clock filter: the
+//! least queued sample is the least asymmetric). The peer's stamps are then read on this clock as
+//! `t − θ`: the pose's age, the delay estimate that switches the local model in, the playout and
+//! the carry-to-now all see the one-way delay, whatever the two clocks say.
+//!
+//! Stamps run a period ahead of their send (`t_send` is the time the pose is valid for), on
+//! both sides alike, so the round trip measured from stamps is the true one less one period of
+//! each station; the offset is unaffected where the two periods are equal.
+
+use protocol::{Echo, PoseMsg};
+use std::collections::VecDeque;
+
+/// How far back the offset's samples reach, s: long enough for a least-queued sample under
+/// jitter, short against clock drift (50 ppm: 0.1 ms over it).
+pub const WINDOW_S: f64 = 2.0;
+
+/// One echo's figures, s.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Sample {
+    at: f64,
+    rtt: f64,
+    offset: f64,
+}
+
+/// This station's side of the round trip: what it echoes and what it measured.
+#[derive(Debug, Clone, Default)]
+pub struct RoundTrip {
+    /// The newest peer pose received: its stamp (peer clock) and its arrival (this clock).
+    newest: Option<(f64, f64)>,
+    samples: VecDeque<Sample>,
+    /// The offset in force (the peer's clock less this one's), s; `None` before the first echo.
+    pub offset_s: Option<f64>,
+    /// The newest sample's round trip from the stamps, s (the true one less a period each side).
+    pub rtt_s: Option<f64>,
+    /// Echoes refused: a round trip below zero (a corrupt or foreign echo).
+    pub refused: u64,
+}
+
+impl RoundTrip {
+    /// The echo for an outgoing pose stamped `t_send` (this clock).
+    pub fn echo(&self, t_send: f64) -> Option<Echo> {
+        self.newest.map(|(t, at)| Echo { t, held: (t_send - at).max(0.0) })
+    }
+
+    /// A peer pose arrived at `now` (this clock): the newest is kept for the echo, and its echo
+    /// of this station's pose, if any, is a sample.
+    pub fn received(&mut self, msg: &PoseMsg, now: f64) {
+        if self.newest.is_none_or(|(t, _)| msg.t_send > t) {
+            self.newest = Some((msg.t_send, now));
+        }
+        let Some(e) = msg.echo else { return };
+        let (t1, t3, t4) = (e.t, msg.t_send, now);
+        let t2 = t3 - e.held;
+        let rtt = (t4 - t1) - e.held;
+        if !rtt.is_finite() || rtt < 0.0 {
+            self.refused += 1;
+            return;
+        }
+        let offset = 0.5 * ((t2 - t1) + (t3 - t4));
+        self.samples.push_back(Sample { at: now, rtt, offset });
+        while self.samples.front().is_some_and(|s| now - s.at > WINDOW_S) {
+            self.samples.pop_front();
+        }
+        let best = self.samples.iter().min_by(|a, b| a.rtt.total_cmp(&b.rtt)).expect("just pushed");
+        self.offset_s = Some(best.offset);
+        self.rtt_s = Some(rtt);
+    }
+
+    /// Whether the peer's clock is known (an echo came back).
+    pub fn synced(&self) -> bool {
+        self.offset_s.is_some()
+    }
+
+    /// A peer stamp on this station's clock.
+    pub fn to_own(&self, t_peer: f64) -> f64 {
+        t_peer - self.offset_s.unwrap_or(0.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use protocol::Role;
+
+    /// Two stations at 100 Hz, the slave's clock `theta` ahead, one-way delays from `delay`
+    /// (its argument: toward the slave): both sides' round trips after `n` exchanges.
+    fn exchange(theta: f64, delay: &mut dyn FnMut(bool) -> f64, n: usize) -> (RoundTrip, RoundTrip) {
+        let dt = 0.01;
+        let (mut m, mut s) = (RoundTrip::default(), RoundTrip::default());
+        // in flight: (true arrival time, message, to the master?)
+        let mut wire: Vec<(f64, PoseMsg, bool)> = Vec::new();
+        for k in 0..n {
+            let t = k as f64 * dt; // true time
+            let ts = t + 0.004; // the slave ticks 4 ms into each period
+            for (now_true, master_tick) in [(t, true), (ts, false)] {
+                let mut i = 0;
+                while i < wire.len() {
+                    if wire[i].2 == master_tick && wire[i].0 <= now_true {
+                        let (_, msg, _) = wire.remove(i);
+                        if master_tick {
+                            m.received(&msg, now_true);
+                        } else {
+                            s.received(&msg, now_true + theta);
+                        }
+                    } else {
+                        i += 1;
+                    }
+                }
+                let (side, own_now, role) =
+                    if master_tick { (&m, now_true, Role::Master) } else { (&s, now_true + theta, Role::Slave) };
+                let mut pose = PoseMsg::at_rest(role, k as u64, own_now + dt);
+                pose.echo = side.echo(own_now + dt);
+                wire.push((now_true + delay(master_tick), pose, !master_tick));
+            }
+        }
+        (m, s)
+    }
+
+    #[test]
+    fn the_offset_and_the_round_trip_do_not_depend_on_the_clocks() {
+        for theta in [0.0, 0.15, -0.15, 1.0, -1.0] {
+            let (m, s) = exchange(theta, &mut |_| 0.15, 300);
+            let off = m.offset_s.expect("synced");
+            // arrivals are seen at the next tick: up to a period of asymmetry, half of it in the offset
+            assert!((off - theta).abs() <= 0.006, "theta {theta}: offset {off}");
+            assert!((s.offset_s.unwrap() + theta).abs() <= 0.006, "theta {theta}: slave's {:?}", s.offset_s);
+            // the stamps' round trip: 300 ms, plus the wait for each side's tick, less a period each
+            let rtt = m.rtt_s.unwrap();
+            assert!((0.28..=0.30).contains(&rtt), "theta {theta}: rtt {rtt}");
+            // the control: the shared-epoch reading is off by the offset
+            assert!(theta == 0.0 || (m.to_own(1.0) - 1.0).abs() > 0.1);
+        }
+    }
+
+    #[test]
+    fn jitter_is_filtered_by_the_least_queued_sample() {
+        let mut rng = protocol::rng::SplitMix64::new(3);
+        let (m, _) = exchange(0.15, &mut |_| 0.2 + 0.04 * (2.0 * rng.uniform() - 1.0), 500);
+        let off = m.offset_s.unwrap();
+        assert!((off - 0.15).abs() < 0.01, "offset {off}");
+    }
+
+    #[test]
+    fn an_asymmetric_path_shows_as_half_its_difference() {
+        // 200 ms toward the slave, 100 ms back, same clocks: the offset reads +50 ms
+        let (m, _) = exchange(0.0, &mut |toward_slave| if toward_slave { 0.2 } else { 0.1 }, 300);
+        let off = m.offset_s.unwrap();
+        assert!((off - 0.05).abs() < 0.006, "offset {off}");
+    }
+
+    #[test]
+    fn before_the_first_echo_nothing_is_known_and_a_bad_echo_is_refused() {
+        let mut r = RoundTrip::default();
+        assert!(!r.synced() && r.echo(1.0).is_none());
+        r.received(&PoseMsg::at_rest(Role::Slave, 1, 0.5), 0.6);
+        assert!(!r.synced());
+        assert_eq!(r.echo(0.7), Some(Echo { t: 0.5, held: 0.7 - 0.6 }));
+        // an echo of a stamp from this station's future: a negative round trip
+        let mut bad = PoseMsg::at_rest(Role::Slave, 2, 0.7);
+        bad.echo = Some(Echo { t: 5.0, held: 0.0 });
+        r.received(&bad, 0.8);
+        assert_eq!((r.refused, r.synced()), (1, false));
+    }
+}
