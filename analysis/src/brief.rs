@@ -219,7 +219,10 @@ mod tests {
         assert!(lines[1].starts_with("  all 10 criteria hold; closest to their bounds: "), "{b}");
         assert!(lines.last().unwrap().starts_with("wrote runs/x: open positions_forces.png first"), "{b}");
         assert!(b.contains("teleop error (s.s. − m.s.) RMS 3.42 mm"), "{b}");
-        assert!(b.contains("poses: master → slave 5994 delivered of 5999 sent (100 Hz), age p50 12 / p99 25 / max 31 ms"), "{b}");
+        assert!(
+            b.contains("poses: master → slave 5994 delivered of 5999 sent (100 Hz), age p50 12 / p99 25 / max 31 ms"),
+            "{b}"
+        );
         // the closest: the separation (0.021 of 0.05) and the joint speed (0.41 of 1)
         assert_eq!(lines[1], "  all 10 criteria hold; closest to their bounds: separation m 0.0210 (< 0.05), joint speed / limit 0.410 (<= 1)");
     }

@@ -74,7 +74,10 @@ pub fn plan(
 ) -> Result<String> {
     protocol::keys::check_session(session).context("--session")?;
     ensure!(duration.is_finite() && duration >= 0.0, "--duration {duration}: must be >= 0");
-    ensure!(epoch_unix.is_finite() && epoch_unix >= 0.0, "--epoch-unix {epoch_unix}: must be a Unix time >= 0 (0: agree)");
+    ensure!(
+        epoch_unix.is_finite() && epoch_unix >= 0.0,
+        "--epoch-unix {epoch_unix}: must be a Unix time >= 0 (0: agree)"
+    );
     let mut cfg = cfg;
     scenario.adjust(&mut cfg);
     cfg.validate()?;
@@ -83,7 +86,11 @@ pub fn plan(
     let plan = setup::plan::plan(scenario, &cfg, &rig, session, duration, epoch_unix)?;
     plan.write(scenario, out)?;
     if epoch_unix > 0.0 {
-        return Ok(format!("wrote the {} plan for session '{session}' to {}: t = 0 at Unix time {epoch_unix}", scenario.name(), out.display()));
+        return Ok(format!(
+            "wrote the {} plan for session '{session}' to {}: t = 0 at Unix time {epoch_unix}",
+            scenario.name(),
+            out.display()
+        ));
     }
     Ok(format!(
         "wrote the {} plan for session '{session}' to {}: start {:?}; t = 0 comes {:.1} s after the last is up",

@@ -234,8 +234,9 @@ mod tests {
         let b = encode(&pose());
         assert_eq!(&b[..5], &[PROTOCOL_VERSION, 1, 0, 42, 0]); // version, kind, station=master, seq=42 (varint), t_send...
         assert_eq!(&b[4..12], &1.25f64.to_le_bytes());
-        // ..., energy, clutched, holding, track_err, then three model planes (kind, n, d)
-        let tail = 1 + 8 * 3 + 3 * (1 + 8 * 5);
+        // ..., energy, clutched, holding, track_err, three model planes (kind, n, d), then the
+        // echo (an option: 0 for none, or 1 and two f64)
+        let tail = 1 + 8 * 3 + 3 * (1 + 8 * 5) + 1;
         assert_eq!(b.len(), 2 + 1 + 1 + 8 * (1 + 3 + 4 + 3 + 3 + 1) + 1 + tail);
         let clutched = b.len() - 1 - tail;
         assert_eq!(&b[clutched - 8..clutched], &pose().energy.to_le_bytes());
@@ -247,6 +248,14 @@ mod tests {
         let mut bad = encode(&c);
         bad[clutched] = 2;
         assert!(matches!(decode::<PoseMsg>(&bad), Err(DecodeError::Malformed { .. })));
+        // with an echo: the option's tag 1, then t and held
+        let mut e = pose();
+        e.echo = Some(crate::Echo { t: 2.5, held: 0.01 });
+        let eb = encode(&e);
+        assert_eq!(eb.len(), b.len() + 16);
+        assert_eq!(eb[b.len() - 1], 1);
+        assert_eq!(&eb[b.len()..b.len() + 8], &2.5f64.to_le_bytes());
+        assert_eq!(decode::<PoseMsg>(&eb).unwrap(), e);
         let cmd = ClutchCmd { seq: 3, clutched: true };
         assert_eq!(encode(&cmd), vec![PROTOCOL_VERSION, 5, 3, 1]);
         assert_eq!(decode::<ClutchCmd>(&encode(&cmd)).unwrap(), cmd);

@@ -105,7 +105,9 @@ pub fn markdown(req: &SweepRequest, rows: &[Row]) -> String {
         let _ = write!(s, " {} ({}) |", f.label, f.unit);
     }
     s.push_str(" free hand RMS (N) | free aligned error (mm) | cap after 2 ramps | released at rest |");
-    s.push_str(" measured delay (ms) | m→s received (Hz) | m→s pose age p50 / p99 / max (ms) | s→m pose age p99 (ms) |");
+    s.push_str(
+        " measured delay (ms) | m→s received (Hz) | m→s pose age p50 / p99 / max (ms) | s→m pose age p99 (ms) |",
+    );
     s.push_str("\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     s.push_str(&"---|".repeat(FIGURES.len()));
     s.push('\n');

@@ -42,7 +42,15 @@ pub struct ChannelConfig {
 
 impl Default for ChannelConfig {
     fn default() -> Self {
-        Self { latency_ms: 0.0, jitter_ms: 0.0, loss: 0.0, seed: 1, stall_from_s: 0.0, stall_s: 0.0, peer_clock_ms: 0.0 }
+        Self {
+            latency_ms: 0.0,
+            jitter_ms: 0.0,
+            loss: 0.0,
+            seed: 1,
+            stall_from_s: 0.0,
+            stall_s: 0.0,
+            peer_clock_ms: 0.0,
+        }
     }
 }
 
@@ -131,12 +139,18 @@ impl<T: Sequenced> Channel<T> {
 
     /// The newest message that has arrived by time `t`, if it is newer than the last delivered.
     pub fn recv(&mut self, t: f64) -> Option<T> {
-        let mut best: Option<T> = None;
+        self.recv_at(t).map(|(m, _)| m)
+    }
+
+    /// The same, with the time it arrived (at most `t`): a round trip timed to the arrival,
+    /// not to the tick that reads it, is not skewed by the wait for that tick.
+    pub fn recv_at(&mut self, t: f64) -> Option<(T, f64)> {
+        let mut best: Option<(T, f64)> = None;
         let mut arrived = 0u64;
         let mut i = 0;
         while i < self.in_flight.len() {
             if self.in_flight[i].0 <= t + 1e-12 {
-                let (_, msg) = self.in_flight.swap_remove(i);
+                let (arrive, msg) = self.in_flight.swap_remove(i);
                 arrived += 1;
                 if self.last_seq.is_some_and(|s| msg.seq() <= s) && t - self.last_delivery_t > RESTART_AFTER_S {
                     self.last_seq = None;
@@ -147,14 +161,14 @@ impl<T: Sequenced> Channel<T> {
                     arrived -= 1;
                     continue;
                 }
-                if best.as_ref().is_none_or(|b| msg.seq() > b.seq()) {
-                    best = Some(msg);
+                if best.as_ref().is_none_or(|(b, _)| msg.seq() > b.seq()) {
+                    best = Some((msg, arrive.min(t)));
                 }
             } else {
                 i += 1;
             }
         }
-        if let Some(b) = &best {
+        if let Some((b, _)) = &best {
             self.stats.received += 1;
             self.stats.superseded += arrived - 1;
             self.last_seq = Some(b.seq());
@@ -182,6 +196,16 @@ mod tests {
         c.send(0.0, M(0));
         assert_eq!(c.recv(0.0), Some(M(0)));
         assert_eq!(c.recv(0.01), None);
+    }
+
+    /// A message read a tick after it arrived carries its arrival time, not the tick's.
+    #[test]
+    fn the_arrival_time_is_the_messages() {
+        let mut c = Channel::new(ChannelConfig { latency_ms: 30.0, ..Default::default() });
+        c.send(0.004, M(0));
+        let (m, at) = c.recv_at(0.04).unwrap();
+        assert_eq!(m, M(0));
+        assert!((at - 0.034).abs() < 1e-12, "{at}");
     }
 
     #[test]

@@ -130,7 +130,7 @@ impl StationNode {
             overloaded: false,
             resync: false,
             channel: Channel::new(cfg.channel),
-            clock: Default::default(),
+            clock: crate::round_trip::RoundTrip::new(1.0 / cfg.rate_hz),
             tdpa: Tdpa::new(cfg.teleop, cfg.coupling),
             mediator: {
                 let mut m = Mediator::new(cfg.teleop.delay, cfg.coupling);
@@ -352,7 +352,7 @@ impl StationNode {
         record(row, prefix, &self.station, step, &measured, self.mode);
         crate::record::record_passivity(row, prefix, &self.tdpa, &self.port);
         crate::record::record_mediation(row, prefix, &self.mediator, self.environment.as_ref());
-        crate::record::record_round_trip(row, prefix, &self.clock, self.dt);
+        crate::record::record_round_trip(row, prefix, &self.clock);
         crate::record::record_clutch(row, prefix, self.mode.own_clutch(), &self.offset);
         // the watchdog's input: how long since the peer's newest pose arrived
         row.put(prefix, "peer_age", self.link.age(now).min(1e3));

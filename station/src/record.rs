@@ -146,9 +146,8 @@ pub fn record_mediation(
 }
 
 /// The round trip to the peer (`crate::round_trip`) and the peer clock's offset, ms (-1 and 0
-/// before the first echo). The stamps run a period ahead on each side: the round trip is theirs
-/// plus `2 dt` (both stations at this station's period).
-pub fn record_round_trip(row: &mut RowBuilder, prefix: &str, r: &crate::round_trip::RoundTrip, dt: f64) {
-    row.put(prefix, "rtt_ms", r.rtt_s.map_or(-1.0, |s| 1e3 * (s + 2.0 * dt)));
+/// before the first echo).
+pub fn record_round_trip(row: &mut RowBuilder, prefix: &str, r: &crate::round_trip::RoundTrip) {
+    row.put(prefix, "rtt_ms", r.rtt_s.map_or(-1.0, |s| 1e3 * s));
     row.put(prefix, "clock_offset_ms", 1e3 * r.offset_s.unwrap_or(0.0));
 }

@@ -15,20 +15,30 @@
 //! the two ways take as long as each other, and otherwise off by half their difference (which no
 //! measurement from the two ends can tell apart from an offset). Of the samples of the last
 //! [`WINDOW_S`], the one with the shortest round trip gives the offset (NTP's clock filter: the
-//! least queued sample is the least asymmetric). The peer's stamps are then read on this clock as
+//! least queued sample is the least asymmetric). As the window slides the best sample changes,
+//! and under jitter its offset hops by up to half the jitter: the offset in force therefore
+//! follows it at most [`SLEW_S_PER_S`] (NTP slews likewise), and steps only at the first echo
+//! and when it is more than [`STEP_S`] away (a clock that was set; counted in `steps`). The
+//! peer's stamps are then read on this clock as
 //! `t − θ`: the pose's age, the delay estimate that switches the local model in, the playout and
 //! the carry-to-now all see the one-way delay, whatever the two clocks say.
 //!
 //! Stamps run a period ahead of their send (`t_send` is the time the pose is valid for), on
-//! both sides alike, so the round trip measured from stamps is the true one less one period of
-//! each station; the offset is unaffected where the two periods are equal.
+//! both sides alike, so the round trip read from the stamps is the true one less one period of
+//! each station: [`RoundTrip::new`] takes that lead and adds it back (both stations at this
+//! station's period). The offset is unaffected where the two periods are equal.
 
 use protocol::{Echo, PoseMsg};
 use std::collections::VecDeque;
 
 /// How far back the offset's samples reach, s: long enough for a least-queued sample under
-/// jitter, short against clock drift (50 ppm: 0.1 ms over it).
-pub const WINDOW_S: f64 = 2.0;
+/// jitter, short against clock drift (50 ppm: 0.4 ms over it).
+pub const WINDOW_S: f64 = 8.0;
+/// The fastest the offset in force follows the best sample, s per s (10 ms/s; drift between
+/// hosts is 1/200 of it).
+pub const SLEW_S_PER_S: f64 = 0.01;
+/// A best sample further than this from the offset in force is stepped to, s (NTP's 128 ms).
+pub const STEP_S: f64 = 0.128;
 
 /// One echo's figures, s.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -41,18 +51,29 @@ struct Sample {
 /// This station's side of the round trip: what it echoes and what it measured.
 #[derive(Debug, Clone, Default)]
 pub struct RoundTrip {
+    /// How far each station's stamps run ahead of its sends, s (its period).
+    lead: f64,
     /// The newest peer pose received: its stamp (peer clock) and its arrival (this clock).
     newest: Option<(f64, f64)>,
     samples: VecDeque<Sample>,
     /// The offset in force (the peer's clock less this one's), s; `None` before the first echo.
     pub offset_s: Option<f64>,
-    /// The newest sample's round trip from the stamps, s (the true one less a period each side).
+    /// The newest sample's round trip, s.
     pub rtt_s: Option<f64>,
-    /// Echoes refused: a round trip below zero (a corrupt or foreign echo).
+    /// Echoes refused: a round trip below minus one period (a corrupt or foreign echo).
     pub refused: u64,
+    /// Times the offset was stepped rather than slewed (the first echo is one).
+    pub steps: u64,
+    /// When the offset in force was last moved (this clock).
+    moved_at: f64,
 }
 
 impl RoundTrip {
+    /// A station whose stamps run `lead_s` (its period) ahead of its sends.
+    pub fn new(lead_s: f64) -> Self {
+        Self { lead: lead_s, ..Default::default() }
+    }
+
     /// The echo for an outgoing pose stamped `t_send` (this clock).
     pub fn echo(&self, t_send: f64) -> Option<Echo> {
         self.newest.map(|(t, at)| Echo { t, held: (t_send - at).max(0.0) })
@@ -67,8 +88,8 @@ impl RoundTrip {
         let Some(e) = msg.echo else { return };
         let (t1, t3, t4) = (e.t, msg.t_send, now);
         let t2 = t3 - e.held;
-        let rtt = (t4 - t1) - e.held;
-        if !rtt.is_finite() || rtt < 0.0 {
+        let rtt = (t4 - t1) - e.held + 2.0 * self.lead;
+        if !rtt.is_finite() || rtt < -self.lead {
             self.refused += 1;
             return;
         }
@@ -77,8 +98,18 @@ impl RoundTrip {
         while self.samples.front().is_some_and(|s| now - s.at > WINDOW_S) {
             self.samples.pop_front();
         }
-        let best = self.samples.iter().min_by(|a, b| a.rtt.total_cmp(&b.rtt)).expect("just pushed");
-        self.offset_s = Some(best.offset);
+        let best = self.samples.iter().min_by(|a, b| a.rtt.total_cmp(&b.rtt)).expect("just pushed").offset;
+        self.offset_s = Some(match self.offset_s {
+            Some(o) if (best - o).abs() <= STEP_S => {
+                let max = SLEW_S_PER_S * (now - self.moved_at).max(0.0);
+                o + (best - o).clamp(-max, max)
+            }
+            _ => {
+                self.steps += 1;
+                best
+            }
+        });
+        self.moved_at = now;
         self.rtt_s = Some(rtt);
     }
 
@@ -102,7 +133,7 @@ mod tests {
     /// (its argument: toward the slave): both sides' round trips after `n` exchanges.
     fn exchange(theta: f64, delay: &mut dyn FnMut(bool) -> f64, n: usize) -> (RoundTrip, RoundTrip) {
         let dt = 0.01;
-        let (mut m, mut s) = (RoundTrip::default(), RoundTrip::default());
+        let (mut m, mut s) = (RoundTrip::new(dt), RoundTrip::new(dt));
         // in flight: (true arrival time, message, to the master?)
         let mut wire: Vec<(f64, PoseMsg, bool)> = Vec::new();
         for k in 0..n {
@@ -140,9 +171,9 @@ mod tests {
             // arrivals are seen at the next tick: up to a period of asymmetry, half of it in the offset
             assert!((off - theta).abs() <= 0.006, "theta {theta}: offset {off}");
             assert!((s.offset_s.unwrap() + theta).abs() <= 0.006, "theta {theta}: slave's {:?}", s.offset_s);
-            // the stamps' round trip: 300 ms, plus the wait for each side's tick, less a period each
+            // the round trip: 300 ms, plus the wait for each side's tick (6 and 4 ms here)
             let rtt = m.rtt_s.unwrap();
-            assert!((0.28..=0.30).contains(&rtt), "theta {theta}: rtt {rtt}");
+            assert!((0.309..=0.311).contains(&rtt), "theta {theta}: rtt {rtt}");
             // the control: the shared-epoch reading is off by the offset
             assert!(theta == 0.0 || (m.to_own(1.0) - 1.0).abs() > 0.1);
         }
@@ -156,6 +187,40 @@ mod tests {
         assert!((off - 0.15).abs() < 0.01, "offset {off}");
     }
 
+    /// The offset in force under 100 ms of jitter: once settled it moves at most the slew per
+    /// second and stays within 10 ms of the truth; the control, the best sample of each moment
+    /// (no slew), hops by more.
+    #[test]
+    fn the_offset_slews_and_does_not_hop() {
+        let dt = 0.01;
+        let mut rng = protocol::rng::SplitMix64::new(5);
+        let mut r = RoundTrip::new(dt);
+        let (mut prev, mut worst_step, mut worst_err, mut raw_hop) = (None::<f64>, 0.0f64, 0.0f64, 0.0f64);
+        let mut raw_prev = None::<f64>;
+        let theta = 0.15;
+        for k in 0..3000 {
+            let t = k as f64 * dt;
+            let (d1, d2) = (0.5 + 0.1 * (2.0 * rng.uniform() - 1.0), 0.5 + 0.1 * (2.0 * rng.uniform() - 1.0));
+            // this side sent at t - d1 - d2 - held; the peer held it 5 ms
+            let mut msg = PoseMsg::at_rest(Role::Slave, k, t - d2 + theta + dt);
+            msg.echo = Some(Echo { t: t - d1 - d2 - 0.005 + dt, held: 0.005 + dt });
+            r.received(&msg, t);
+            let o = r.offset_s.unwrap();
+            if t > 10.0 {
+                worst_err = worst_err.max((o - theta).abs());
+                worst_step = worst_step.max((o - prev.unwrap()).abs());
+                let raw = 0.5 * (d2 - d1) + theta;
+                raw_hop = raw_hop.max((raw - raw_prev.unwrap()).abs());
+            }
+            prev = Some(o);
+            raw_prev = Some(0.5 * (d2 - d1) + theta);
+        }
+        assert!(worst_step <= SLEW_S_PER_S * dt + 1e-12, "step {worst_step}");
+        assert!(worst_err <= 0.01, "error {worst_err}");
+        assert!(raw_hop > 0.05, "control: one sample's offset hops {raw_hop}");
+        assert_eq!(r.steps, 1);
+    }
+
     #[test]
     fn an_asymmetric_path_shows_as_half_its_difference() {
         // 200 ms toward the slave, 100 ms back, same clocks: the offset reads +50 ms
@@ -166,7 +231,7 @@ mod tests {
 
     #[test]
     fn before_the_first_echo_nothing_is_known_and_a_bad_echo_is_refused() {
-        let mut r = RoundTrip::default();
+        let mut r = RoundTrip::new(0.01);
         assert!(!r.synced() && r.echo(1.0).is_none());
         r.received(&PoseMsg::at_rest(Role::Slave, 1, 0.5), 0.6);
         assert!(!r.synced());

@@ -100,6 +100,7 @@ pub fn base_to_msg(role: Role, seq: u64, t: f64, pose: &Pose, twist: &Twist, reg
         holding: false,
         track_err: [0.0; 3],
         model: Default::default(),
+        echo: None,
     }
 }
 

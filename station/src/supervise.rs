@@ -139,6 +139,8 @@ pub struct PeerLink {
     /// The poses' age at arrival (`t − t_send`): its running mean and mean absolute deviation, s.
     age_mean: Option<f64>,
     age_dev: f64,
+    /// Poses in the statistics since they (re)started.
+    age_n: u64,
 }
 
 /// The time constant of the arrival-age statistics, s.
@@ -146,7 +148,7 @@ const AGE_TAU_S: f64 = 1.0;
 
 impl PeerLink {
     pub fn new(cfg: Supervision) -> Self {
-        Self { cfg, last: None, age_mean: None, age_dev: 0.0 }
+        Self { cfg, last: None, age_mean: None, age_dev: 0.0, age_n: 0 }
     }
 
     /// How long the newest pose may be old before the peer is gone: `peer_timeout_s`, plus six
@@ -161,7 +163,7 @@ impl PeerLink {
     /// read after a freeze aged by the freeze, not by the network; left, it stretched the peer
     /// timeout and the playout's lag by seconds).
     pub fn restart_age(&mut self) {
-        (self.age_mean, self.age_dev) = (None, 0.0);
+        (self.age_mean, self.age_dev, self.age_n) = (None, 0.0, 0);
     }
 
     /// How long since the newest pose arrived at `t` (infinite before the first), s.
@@ -179,7 +181,11 @@ impl PeerLink {
     pub fn observe(&mut self, msg: PoseMsg, t: f64) {
         let dt = self.last.map_or(0.0, |(_, tr)| (t - tr).max(0.0));
         let age = t - msg.t_send;
-        let a = (dt / AGE_TAU_S).min(1.0);
+        // over the first poses a plain mean (weight 1/n), then the time constant: started
+        // from 0 the deviation read a jittery channel as steady for its first second, and the
+        // peer flapped absent at its first engagement (500 ms ± 100 ms, 10 % loss)
+        self.age_n += 1;
+        let a = (dt / AGE_TAU_S).max(1.0 / self.age_n as f64).min(1.0);
         match self.age_mean {
             None => self.age_mean = Some(age),
             Some(m) => {
@@ -243,6 +249,29 @@ mod tests {
             l.observe(msg(k, 0.0, 0.0).tap_t(t - 0.2 - 0.04 * (2.0 * rng.uniform() - 1.0)), t);
         }
         assert!((l.timeout() - 0.17).abs() < 0.02, "{}", l.timeout());
+    }
+
+    /// From the first poses of a jittery channel (500 ms ± 100 ms, one in four delivered) the
+    /// allowance is already near its settled value; the control, the time constant alone from
+    /// a deviation of 0, allows less than half of it after the same 0.4 s.
+    #[test]
+    fn the_jitter_allowance_is_there_from_the_first_poses() {
+        let mut rng = protocol::rng::SplitMix64::new(11);
+        let ages: Vec<f64> = (0..10).map(|_| 0.5 + 0.1 * (2.0 * rng.uniform() - 1.0)).collect();
+        let mut l = PeerLink::new(Supervision::default());
+        let (mut mean, mut dev) = (ages[0], 0.0f64);
+        for (k, age) in ages.iter().enumerate() {
+            let t = 1.0 + 0.04 * k as f64;
+            l.observe(msg(k as u64, 0.0, 0.0).tap_t(t - age), t);
+            if k > 0 {
+                dev += ((age - mean).abs() - dev) * 0.04 / AGE_TAU_S;
+                mean += (age - mean) * 0.04 / AGE_TAU_S;
+            }
+        }
+        // settled: a uniform jitter of ±100 ms has a mean absolute deviation of 50 ms
+        let allowance = l.timeout() - 0.05;
+        assert!(allowance > 0.15, "allowance {allowance}");
+        assert!(6.0 * dev < 0.5 * allowance, "control: {} against {allowance}", 6.0 * dev);
     }
 
     trait Stamp {

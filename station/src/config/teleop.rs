@@ -109,10 +109,22 @@ impl TeleopSettings {
     /// or any client switches it live). The channel's layer shapes loop a's target from the
     /// peer's pose; under delay the local model replaces that target, and the two together were
     /// unstable in the option grid (docs/delay-and-passivity.md): refused, with the reason.
+    /// With `direct` it sat on the verdict's bounds (a growing oscillation at 0 ms that one
+    /// engagement tick decides, 0.089 J handed back at 200 ms): refused too, except for the
+    /// stability study (`teleop.delay.guard=false`, the plain scheme).
     pub fn allows(&self, passivity: crate::passivity::Mode) -> Result<(), Invalid> {
         use crate::mediation::Transparency;
-        if passivity != crate::passivity::Mode::TdpaChannel || self.delay.mode == Transparency::Direct {
+        if passivity != crate::passivity::Mode::TdpaChannel {
             return Ok(());
+        }
+        if self.delay.mode == Transparency::Direct {
+            if !self.delay.guard {
+                return Ok(());
+            }
+            return Err(Invalid::new(
+                "teleop.passivity",
+                "tdpa_channel with teleop.delay.mode=direct is not safe at every delay: at 0 ms its oscillation grew (3.3-3.8 mm against the verdict's 3 mm, decided by when the pair engaged), at 200 ms +- 40 ms with 5 % loss it handed back 0.089 J (bound 0.05 J); use tdpa (or teleop.delay.guard=false, the plain scheme, for the stability study only)",
+            ));
         }
         let measured = match self.delay.mode {
             Transparency::Mediated => "0.59-0.64 J handed back at 50, 200 and 500 ms",

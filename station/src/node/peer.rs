@@ -61,10 +61,16 @@ impl StationNode {
     /// playout; before the first echo (the peer's clock unknown) and past
     /// `supervision.pose_max_age_s` it is counted and not followed.
     pub(super) fn arrived(&mut self, now: f64) {
-        let Some(mut m) = self.channel.recv(now) else { return };
-        // the injected channel's clock offset (the peer's clock ahead of this one's)
-        m.t_send += 1e-3 * self.channel.config().peer_clock_ms;
-        self.clock.received(&m, now);
+        let Some((mut m, at)) = self.channel.recv_at(now) else { return };
+        // the injected channel's clock offset (the peer's clock ahead of this one's): the
+        // peer's stamp moves; so does the echo of this station's stamp, which the peer saw
+        // moved the other way and sent back as it saw it (on two hosts it is sent back as is)
+        let shift = 1e-3 * self.channel.config().peer_clock_ms;
+        m.t_send += shift;
+        if let Some(e) = m.echo.as_mut() {
+            e.t += shift;
+        }
+        self.clock.received(&m, at);
         if self.clock.synced() {
             // the peer's stamp on this clock; it runs a period ahead of the send (the time
             // the pose is valid for)

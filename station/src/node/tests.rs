@@ -305,9 +305,11 @@ fn a_passivity_command_switches_the_mode_and_is_reported() {
     if let Some((b, ff)) = n.ff_b {
         assert_eq!(n.station.controller.loops[b].feed_forward, ff, "off: loop b's feed-forward whole");
     }
-    // the control: with the slave's pose as loop a's target (direct) it runs
+    // the control: with the slave's pose as loop a's target (direct) and the guard off (the
+    // stability study's plain scheme) it runs
     let mut n = slave();
     n.cfg.teleop.delay.mode = crate::mediation::Transparency::Direct;
+    n.cfg.teleop.delay.guard = false;
     tick(&mut n, None);
     let t = tick(&mut n, Some(P::TdpaChannel));
     assert_eq!((t.row.unwrap()[i], n.report().passivity_refused), (2.0, 0));

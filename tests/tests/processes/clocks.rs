@@ -49,7 +49,10 @@ fn the_delay_is_measured_whatever_the_hosts_clocks_say() {
             assert!(j.stable, "{lat} ms, {theta} ms: {:?}", j.stability);
             assert!((est - truth).abs() <= 10.0, "{lat} ms, {theta} ms: measured {est} ms, agreeing {truth} ms");
             assert!((off - theta).abs() <= 10.0, "{lat} ms, {theta} ms: offset {off} ms");
-            assert!((share > 0.5) == (on > 0.5) && (share == 0.0) == (on == 0.0), "{lat} ms, {theta} ms: model on {share} vs {on}");
+            assert!(
+                (share > 0.5) == (on > 0.5) && (share == 0.0) == (on == 0.0),
+                "{lat} ms, {theta} ms: model on {share} vs {on}"
+            );
         }
     }
 }

@@ -56,7 +56,8 @@ fn ages_through_the_link(certs: &Path, mixed_rel: &str) -> (Vec<f64>, usize) {
         a.lock().unwrap().push(1e3 * (at - m.t_send));
     })
     .unwrap();
-    let client = args(certs, "master-station", Mode::Client, ep(relay_port), false).open().expect("the client connects");
+    let client =
+        args(certs, "master-station", Mode::Client, ep(relay_port), false).open().expect("the client connects");
     let mut out = Outbox::<PoseMsg>::declare(&client, key).unwrap();
     std::thread::sleep(Duration::from_millis(1500)); // the subscription reaches the client
     ages.lock().unwrap().clear();

@@ -31,14 +31,19 @@ fn the_channel_layer_is_refused_with_the_local_model_and_says_why() {
         eprintln!("{mode}: {e}");
         assert!(e.contains("teleop.passivity") && e.contains("unstable") && e.contains("use tdpa"), "{e}");
     }
-    // the control: with the slave's pose as the target it runs
+    // with the slave's pose as the target it sat on the verdict's bounds: refused too, with
+    // the figures
     let sets = ["teleop.passivity=tdpa_channel".to_string(), "teleop.delay.mode=direct".to_string()];
-    assert!(setup::TeleopConfig::load(None, &sets).is_ok());
+    let e = setup::TeleopConfig::load(None, &sets).map(|_| ()).unwrap_err().to_string();
+    assert!(e.contains("not safe at every delay") && e.contains("0.089 J") && e.contains("use tdpa"), "{e}");
+    // the control: the stability study's plain scheme runs it
+    let study = [sets[0].clone(), sets[1].clone(), "teleop.delay.guard=false".to_string()];
+    assert!(setup::TeleopConfig::load(None, &study).is_ok());
 }
 
 #[test]
 fn the_allowed_pairs_are_stable_on_the_delay_grid() {
-    for (passivity, mode) in [("off", "mediated"), ("tdpa", "mediated"), ("tdpa_channel", "direct")] {
+    for (passivity, mode) in [("off", "mediated"), ("tdpa", "mediated")] {
         for ms in [0.0, 50.0, 200.0, 500.0] {
             let s = at(passivity, mode, ms, "grid");
             let returned = s.stability.energy.ports_returned_max_j;

@@ -252,7 +252,8 @@ fn a_client_written_from_the_page_decodes_every_kind() {
     let dir = test_support::out_dir("protocol-page-control");
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(dir.join("protocol.md"), doc).unwrap();
-    let hex: String = samples[3].1.iter().map(|x| format!("{x:02x}")).collect();
+    let status = samples.iter().find(|(k, _, _)| k.ends_with("/master/status")).expect("a status sample");
+    let hex: String = status.1.iter().map(|x| format!("{x:02x}")).collect();
     std::fs::write(dir.join("p.json"), serde_json::json!([{"key": "status", "hex": hex}]).to_string()).unwrap();
     let o = std::process::Command::new("python3")
         .arg(test_support::wire::CLIENT)
