@@ -65,19 +65,39 @@ fn json_list(v: &[String]) -> String {
 /// A `quic/` endpoint that does not say `mixed_rel` gets `mixed_rel=1`: one QUIC connection with
 /// a reliable stream (commands, status) and unreliable datagrams beside it (the newest-wins
 /// streams, `protocol::Delivery::Newest`), both under the same TLS. An endpoint that says
-/// `mixed_rel=0` is kept: its best-effort messages then ride the reliable stream. Other
-/// protocols are unchanged.
+/// `mixed_rel=0` is kept: its best-effort messages then ride the reliable stream. Every `quic/`
+/// endpoint also gets a fixed congestion window unless it names one (`fixed_window`, the
+/// vendored link's one patch). Other protocols are unchanged.
 pub fn with_datagrams(endpoint: &str) -> String {
-    if !endpoint.starts_with("quic/") || endpoint.contains("mixed_rel=") {
+    if !endpoint.starts_with("quic/") {
         return endpoint.to_string();
     }
     let (head, config) = match endpoint.find('#') {
         Some(i) => endpoint.split_at(i),
         None => (endpoint, ""),
     };
-    let sep = if head.contains('?') { ";" } else { "?" };
-    format!("{head}{sep}mixed_rel=1{config}")
+    let head = if head.contains("mixed_rel=") {
+        head.to_string()
+    } else {
+        format!("{head}{}mixed_rel=1", if head.contains('?') { ";" } else { "?" })
+    };
+    // a fixed congestion window (the vendored link's patch, vendor/README.md): QUIC datagrams
+    // are congestion controlled, and quinn's Cubic held a 30 kB/s pose stream under 5 % loss
+    // below its rate and queued it for seconds in a 1 MiB datagram buffer
+    let config = if config.contains("fixed_window=") {
+        config.to_string()
+    } else if config.is_empty() {
+        format!("#fixed_window={FIXED_WINDOW_PACKETS}")
+    } else {
+        format!("{config};fixed_window={FIXED_WINDOW_PACKETS}")
+    };
+    format!("{head}{config}")
 }
+
+/// The fixed congestion window of the adapter's QUIC links, packets of 1200 bytes (300 kB): a
+/// pair's poses both ways are about 36 kB/s, so 16 pairs at a 1 s round trip fit in flight;
+/// the datagram send buffer is a quarter of it (the queue a burst may build).
+pub const FIXED_WINDOW_PACKETS: u32 = 256;
 
 fn existing(flag: &str, p: &Path) -> Result<String, NetError> {
     if !p.is_file() {
@@ -194,10 +214,11 @@ mod tests {
 
     #[test]
     fn quic_endpoints_carry_datagrams_unless_told_not_to() {
-        assert_eq!(with_datagrams("quic/link:7447"), "quic/link:7447?mixed_rel=1");
-        assert_eq!(with_datagrams("quic/a:1?multistream=0"), "quic/a:1?multistream=0;mixed_rel=1");
-        assert_eq!(with_datagrams("quic/a:1#iface=eth0"), "quic/a:1?mixed_rel=1#iface=eth0");
-        assert_eq!(with_datagrams("quic/a:1?mixed_rel=0"), "quic/a:1?mixed_rel=0");
+        assert_eq!(with_datagrams("quic/link:7447"), "quic/link:7447?mixed_rel=1#fixed_window=256");
+        assert_eq!(with_datagrams("quic/a:1?multistream=0"), "quic/a:1?multistream=0;mixed_rel=1#fixed_window=256");
+        assert_eq!(with_datagrams("quic/a:1#iface=eth0"), "quic/a:1?mixed_rel=1#iface=eth0;fixed_window=256");
+        assert_eq!(with_datagrams("quic/a:1?mixed_rel=0"), "quic/a:1?mixed_rel=0#fixed_window=256");
+        assert_eq!(with_datagrams("quic/a:1#fixed_window=8"), "quic/a:1?mixed_rel=1#fixed_window=8");
         assert_eq!(with_datagrams("tcp/127.0.0.1:0"), "tcp/127.0.0.1:0");
         let a = TransportArgs { listen: vec!["quic/127.0.0.1:0".into()], ..Default::default() };
         let listen = a.config().unwrap().get_json("listen/endpoints").unwrap();

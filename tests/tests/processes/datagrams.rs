@@ -4,12 +4,17 @@
 //! publishes poses at 100 Hz for 6 s with the adapter's publisher (`Outbox`, best effort for a
 //! `Delivery::Newest` message); the router's subscriber stamps each arrival on the same clock.
 //!
-//! With the adapter's endpoints (`mixed_rel=1`, `teleop_zenoh::transport::with_datagrams`): at
-//! least (1 − loss − 3 %) of the poses arrive, and their age stays within the link's delay plus
-//! its jitter plus 15 ms at the 99th percentile: a lost datagram costs that pose alone. The
-//! control, the same link with `mixed_rel=0` (the reliable stream): each loss becomes a
-//! retransmission a round trip later that holds every pose behind it, and the 99th percentile
-//! is over 300 ms — so the test can fail, and the first run really took the datagram path.
+//! With the adapter's endpoints (`mixed_rel=1` and the fixed congestion window,
+//! `teleop_zenoh::transport::with_datagrams`): the poses' age stays within the link's delay plus
+//! its jitter plus 15 ms at the 99th percentile (a lost datagram costs that pose alone, and
+//! nothing queues them), and as many arrive as the injected channel's model of the same link
+//! predicts: each datagram delayed on its own by `L + U(−J, J)` and lost with probability
+//! `loss`, and a pose that arrives after a newer one dropped (zenoh's best-effort channel drops
+//! a frame older than the last it received; the stations' channel keeps the newest alike), the
+//! fraction averaged over 200 draws, within 6 points. The control, the same link with
+//! `mixed_rel=0` (the reliable stream): each loss becomes a retransmission a round trip later
+//! that holds every pose behind it, and the 99th percentile is over 300 ms — so the test can
+//! fail, and the first run really took the datagram path.
 
 use protocol::{keys, PoseMsg, Role};
 use std::net::UdpSocket;
@@ -74,6 +79,32 @@ fn ages_through_the_link(certs: &Path, mixed_rel: &str) -> (Vec<f64>, usize) {
     (got, n)
 }
 
+/// The fraction of `n` poses at 100 Hz that arrive newer than every pose before them, on the
+/// injected channel's model of the link, averaged over `draws`.
+fn in_order_share(n: usize, draws: u64) -> f64 {
+    let mut total = 0.0;
+    for seed in 1..=draws {
+        let mut rng = protocol::rng::SplitMix64::new(seed);
+        let arrivals: Vec<Option<f64>> = (0..n)
+            .map(|k| {
+                let lost = rng.uniform() < LOSS;
+                let d = DELAY_MS + JITTER_MS * (2.0 * rng.uniform() - 1.0);
+                (!lost).then_some(10.0 * k as f64 + d)
+            })
+            .collect();
+        // a pose is taken if it arrives before every later one that arrives
+        let (mut earliest_later, mut taken) = (f64::INFINITY, 0usize);
+        for a in arrivals.iter().rev().flatten() {
+            if *a < earliest_later {
+                taken += 1;
+            }
+            earliest_later = earliest_later.min(*a);
+        }
+        total += taken as f64 / n as f64;
+    }
+    total / draws as f64
+}
+
 fn p(xs: &[f64], q: f64) -> f64 {
     let mut v = xs.to_vec();
     v.sort_by(f64::total_cmp);
@@ -104,7 +135,14 @@ fn poses_cross_a_lossy_link_as_datagrams_without_head_of_line_blocking() {
         );
     }
     let bound = DELAY_MS + JITTER_MS + 15.0;
-    assert!(dgram.len() as f64 >= (1.0 - LOSS - 0.03) * n as f64, "datagrams: {} of {n} arrived", dgram.len());
+    let predicted = in_order_share(n, 200);
+    let share = dgram.len() as f64 / n as f64;
+    eprintln!(
+        "the channel's model of the link predicts {:.1} % in order; {:.1} % arrived",
+        1e2 * predicted,
+        1e2 * share
+    );
+    assert!((share - predicted).abs() <= 0.06, "datagrams: {share:.3} arrived, the model predicts {predicted:.3}");
     assert!(dgram.len() < n, "datagrams: none lost on a 10 % lossy link ({}): not the datagram path", dgram.len());
     assert!(p(&dgram, 0.99) <= bound, "datagrams: age p99 {:.1} ms over {bound} ms", p(&dgram, 0.99));
     assert!(p(&stream, 0.99) > 300.0, "the control: the reliable stream's p99 {:.1} ms", p(&stream, 0.99));
