@@ -141,7 +141,9 @@ pub fn run_with(
             // to the slave that is the same as a crash: its poses stop
             group.stop("master-station", Duration::from_secs(5));
         }
-        Ok(group_poll(&mut group, now, duration_s, (dies > 0.0).then_some("master-station")))
+        // a slave host whose clock runs ahead (`channel.slave_clock_ms`) ends that much sooner
+        let ends = duration_s - (1e-3 * cfg.channel.slave_clock_ms).max(0.0);
+        Ok(group_poll(&mut group, now, ends, (dies > 0.0).then_some("master-station")))
     })?;
     let recordings = match console {
         Some(c) => {
@@ -156,7 +158,8 @@ pub fn run_with(
         e => e == Ended::Interrupted,
     };
     let wall_s = clock.now().min(duration_s).max(0.0);
-    let (trace, stats) = collect(&group.dir, sc, wall_s, interrupted, dies > 0.0)?;
+    let (trace, stats) =
+        collect_shifted(&group.dir, sc, wall_s, interrupted, dies > 0.0, 1e-3 * cfg.channel.slave_clock_ms)?;
     report::window::write_all(req, cfg, &trace, &stats, &recordings, dir);
     Ok((trace, stats))
 }
@@ -243,13 +246,37 @@ pub fn collect(
     interrupted: bool,
     master_dies: bool,
 ) -> Result<(Trace, RunStats)> {
+    collect_shifted(dir, sc, wall_s, interrupted, master_dies, 0.0)
+}
+
+/// The same, the slave site's traces first put on the master host's clock: that host's clock
+/// read `slave_clock_s` ahead (`channel.slave_clock_ms`, the experiment's input), so each of
+/// its rows is stamped that much late. The stations never use it; only this after-the-fact
+/// join of the two hosts' records does.
+pub fn collect_shifted(
+    dir: &Path,
+    sc: Scenario,
+    wall_s: f64,
+    interrupted: bool,
+    master_dies: bool,
+    slave_clock_s: f64,
+) -> Result<(Trace, RunStats)> {
     let trace_of = |name: &str| read_csv(&dir.join(format!("{name}.csv")));
+    let slave_trace_of = |name: &str| -> Result<Trace> {
+        let mut tr = trace_of(name)?;
+        // the row's time and the station's measurement time are that host's clock readings
+        let cols: Vec<usize> = ["t", "s_meas_t"].into_iter().filter_map(|c| tr.index(c)).collect();
+        for i in cols {
+            tr.rows.iter_mut().for_each(|r| r[i] -= slave_clock_s);
+        }
+        Ok(tr)
+    };
     let (m, mr): (Trace, StationReport) = (trace_of("master-station")?, report(dir, "master-station")?);
     let (l, lr): (Trace, ArmReport) = (trace_of("sim-arm-left")?, report(dir, "sim-arm-left")?);
     let mut arms = vec![lr];
     let (trace, slave) = if sc.has_slave() {
-        let (s, sr): (Trace, StationReport) = (trace_of("slave-station")?, report(dir, "slave-station")?);
-        let (r, rr): (Trace, ArmReport) = (trace_of("sim-arm-right")?, report(dir, "sim-arm-right")?);
+        let (s, sr): (Trace, StationReport) = (slave_trace_of("slave-station")?, report(dir, "slave-station")?);
+        let (r, rr): (Trace, ArmReport) = (slave_trace_of("sim-arm-right")?, report(dir, "sim-arm-right")?);
         arms.push(rr);
         (merge(&time_base(&m, Some(&s)), &[(&m, ""), (&l, "m"), (&s, ""), (&r, "s")]), Some(sr))
     } else {

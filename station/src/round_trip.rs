@@ -17,8 +17,11 @@
 //! [`WINDOW_S`], the one with the shortest round trip gives the offset (NTP's clock filter: the
 //! least queued sample is the least asymmetric). As the window slides the best sample changes,
 //! and under jitter its offset hops by up to half the jitter: the offset in force therefore
-//! follows it at most [`SLEW_S_PER_S`] (NTP slews likewise), and steps only at the first echo
-//! and when it is more than [`STEP_S`] away (a clock that was set; counted in `steps`). The
+//! follows it at most [`SLEW_S_PER_S`] (NTP slews likewise), and steps only when it is more than
+//! [`STEP_S`] away (a clock that was set; counted in `steps`, with the first echo). Over the
+//! first window it takes the best sample as it is: nothing has slid out yet, so the best only
+//! gets better (a first sample queued behind the start-up, 100 ms off, slewed out over 10 s
+//! and switched the delay's model on at 0 ms). The
 //! peer's stamps are then read on this clock as
 //! `t − θ`: the pose's age, the delay estimate that switches the local model in, the playout and
 //! the carry-to-now all see the one-way delay, whatever the two clocks say.
@@ -66,6 +69,8 @@ pub struct RoundTrip {
     pub steps: u64,
     /// When the offset in force was last moved (this clock).
     moved_at: f64,
+    /// When the first echo came back (this clock).
+    first_at: Option<f64>,
 }
 
 impl RoundTrip {
@@ -99,7 +104,9 @@ impl RoundTrip {
             self.samples.pop_front();
         }
         let best = self.samples.iter().min_by(|a, b| a.rtt.total_cmp(&b.rtt)).expect("just pushed").offset;
+        let first = *self.first_at.get_or_insert(now);
         self.offset_s = Some(match self.offset_s {
+            Some(_) if now - first <= WINDOW_S => best,
             Some(o) if (best - o).abs() <= STEP_S => {
                 let max = SLEW_S_PER_S * (now - self.moved_at).max(0.0);
                 o + (best - o).clamp(-max, max)
