@@ -131,7 +131,7 @@ pub fn figures(tr: &Trace, cfg: &TeleopConfig, lag_s: f64, releases: &[[f64; 2]]
         f.model_damping_n_s_per_m = last(tr, "m_model_damping");
     }
     if tr.has("m_rtt_ms") {
-        f.master_rtt_ms = last(tr, "m_rtt_ms").filter(|d| *d >= 0.0);
+        f.master_rtt_ms = last(tr, "m_rtt_ms").filter(|d| *d > -0.5); // -1: no echo yet
         f.master_clock_offset_ms = f.master_rtt_ms.and(last(tr, "m_clock_offset_ms"));
     }
     if tr.has("m_delay_guard") {

@@ -18,10 +18,13 @@
 //! least queued sample is the least asymmetric). As the window slides the best sample changes,
 //! and under jitter its offset hops by up to half the jitter: the offset in force therefore
 //! follows it at most [`SLEW_S_PER_S`] (NTP slews likewise), and steps only when it is more than
-//! [`STEP_S`] away (a clock that was set; counted in `steps`, with the first echo). Over the
-//! first window it takes the best sample as it is: nothing has slid out yet, so the best only
-//! gets better (a first sample queued behind the start-up, 100 ms off, slewed out over 10 s
-//! and switched the delay's model on at 0 ms). The
+//! [`STEP_S`] away (a clock that was set; counted in `steps`, with the first echo). A best
+//! sample whose round trip is under half the one before it is taken as it is: the earlier one
+//! was queued (a first sample queued behind the start-up, 100 ms off, slewed out over 10 s and
+//! switched the delay's model on at 0 ms), and an offset is only known to half its round trip.
+//! Under steady jitter the best's round trip changes little, and it slews (taken as it is over
+//! a first window instead, the offset jumped under 40 ms of jitter and the force limit peaked at
+//! 3.42 N against 3.07 N at 200 ms). The
 //! peer's stamps are then read on this clock as
 //! `t − θ`: the pose's age, the delay estimate that switches the local model in, the playout and
 //! the carry-to-now all see the one-way delay, whatever the two clocks say.
@@ -69,8 +72,8 @@ pub struct RoundTrip {
     pub steps: u64,
     /// When the offset in force was last moved (this clock).
     moved_at: f64,
-    /// When the first echo came back (this clock).
-    first_at: Option<f64>,
+    /// The round trip of the best sample the offset in force follows, s.
+    best_rtt: f64,
 }
 
 impl RoundTrip {
@@ -103,10 +106,11 @@ impl RoundTrip {
         while self.samples.front().is_some_and(|s| now - s.at > WINDOW_S) {
             self.samples.pop_front();
         }
-        let best = self.samples.iter().min_by(|a, b| a.rtt.total_cmp(&b.rtt)).expect("just pushed").offset;
-        let first = *self.first_at.get_or_insert(now);
+        let b = *self.samples.iter().min_by(|a, b| a.rtt.total_cmp(&b.rtt)).expect("just pushed");
+        let (best, better) = (b.offset, b.rtt < 0.5 * self.best_rtt);
+        self.best_rtt = b.rtt;
         self.offset_s = Some(match self.offset_s {
-            Some(_) if now - first <= WINDOW_S => best,
+            Some(_) if better => best,
             Some(o) if (best - o).abs() <= STEP_S => {
                 let max = SLEW_S_PER_S * (now - self.moved_at).max(0.0);
                 o + (best - o).clamp(-max, max)
@@ -234,6 +238,32 @@ mod tests {
         let (m, _) = exchange(0.0, &mut |toward_slave| if toward_slave { 0.2 } else { 0.1 }, 300);
         let off = m.offset_s.unwrap();
         assert!((off - 0.05).abs() < 0.006, "offset {off}");
+    }
+
+    /// A first echo queued 300 ms on the way back (the start-up) reads the offset 150 ms off;
+    /// the next clean one, with a round trip under half of it, is taken as it is. The control:
+    /// a clean sample whose round trip is not under half the one in force is slewed to.
+    #[test]
+    fn a_much_better_sample_is_taken_at_once_and_a_slightly_better_one_slewed_to() {
+        let dt = 0.01;
+        let at = |r: &mut RoundTrip, t: f64, back: f64| {
+            // this side's stamp sent at t - 0.01 - back; the peer held it 0; same clocks
+            let mut msg = PoseMsg::at_rest(Role::Slave, (t * 100.0) as u64, t - back + dt);
+            msg.echo = Some(Echo { t: t - back - 0.01 + dt, held: dt });
+            r.received(&msg, t);
+            r.offset_s.unwrap()
+        };
+        let mut r = RoundTrip::new(dt);
+        let first = at(&mut r, 1.0, 0.31);
+        assert!((first + 0.15).abs() < 0.001, "queued: {first}");
+        let clean = at(&mut r, 1.01, 0.01);
+        assert!(clean.abs() < 0.001, "taken at once: {clean}");
+        assert_eq!(r.steps, 1);
+        // the control: 40 ms then 30 ms round trips, offsets 10 ms apart
+        let mut c = RoundTrip::new(dt);
+        at(&mut c, 1.0, 0.03);
+        let o = at(&mut c, 1.01, 0.02);
+        assert!((o - (-0.01 + SLEW_S_PER_S * 0.01)).abs() < 1e-9, "slewed: {o}");
     }
 
     #[test]
