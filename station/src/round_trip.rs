@@ -77,9 +77,11 @@ pub struct RoundTrip {
 }
 
 impl RoundTrip {
-    /// A station whose stamps run `lead_s` (its period) ahead of its sends.
+    /// A station whose stamps run `lead_s` (its period) ahead of its sends. The window's samples
+    /// are allocated here (one a period), so that a step allocates nothing.
     pub fn new(lead_s: f64) -> Self {
-        Self { lead: lead_s, ..Default::default() }
+        let n = if lead_s > 0.0 { (WINDOW_S / lead_s).ceil() as usize + 2 } else { 0 };
+        Self { lead: lead_s, samples: VecDeque::with_capacity(n), ..Default::default() }
     }
 
     /// The echo for an outgoing pose stamped `t_send` (this clock).

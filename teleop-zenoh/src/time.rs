@@ -1,5 +1,7 @@
 //! The run's time: seconds since the run's epoch (Unix time), the clock every driver and every
-//! stamp on the wire uses.
+//! stamp on the wire uses. Two hosts' clocks need not agree: the stations read a peer's stamps
+//! through the offset their round trip measures (`station::round_trip`, NTP's four stamps), so
+//! a host whose clock is off shifts only when its run starts and ends.
 
 use std::time::Duration;
 

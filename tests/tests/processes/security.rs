@@ -1,7 +1,8 @@
 //! QUIC with mutual TLS, and access control, on loopback: the two sites' routers (`teleop-router`, deny by
 //! default), the slave site's arm and station as their router's clients, and three intruders.
 //! - A process with no certificate cannot connect at all (QUIC without a client certificate, or
-//!   plain TCP, to the router's mutual-TLS QUIC listener).
+//!   plain TCP, to the router's mutual-TLS QUIC listener), nor one whose certificate another CA
+//!   signed (on the datagram path, `mixed_rel=1`); the lab's own certificate does (the control).
 //! - A process with a valid certificate of the wrong identity (the lab's `visitor`, and
 //!   `sim-arm-right`'s own, stolen) publishes master poses 5 cm away for 3 s: they never reach
 //!   the slave station (loop a never engages), the slave arm does not move, and the remote
@@ -114,6 +115,24 @@ fn only_the_masters_certificate_may_publish_master_poses() {
     let mut cfg = none.config().unwrap();
     cfg.insert_json5("connect/timeout_ms", "3000").unwrap();
     assert!(zenoh::Wait::wait(zenoh::open(cfg)).is_err(), "plain TCP to the router connected");
+    // a rogue certificate: the master's name, signed by another CA, on the datagram path (the
+    // adapter's `quic/` endpoints carry `mixed_rel=1`); it trusts the lab's CA, so only the
+    // router's check of the client's chain can refuse it
+    let rogue_dir = out.join("rogue");
+    std::fs::create_dir_all(&rogue_dir).unwrap();
+    let st = Command::new("bash").arg(certs.join("make-certs.sh")).arg(&rogue_dir).output().unwrap();
+    assert!(st.status.success(), "make-certs.sh (rogue): {}", String::from_utf8_lossy(&st.stderr));
+    let mut rogue = client(&certs, Some("master-station"), &ep(p_re));
+    rogue.tls_cert = Some(rogue_dir.join("master-station.pem"));
+    rogue.tls_key = Some(rogue_dir.join("master-station.key"));
+    let mut cfg = rogue.config().unwrap();
+    assert!(cfg.get_json("connect/endpoints").unwrap().contains("mixed_rel=1"), "the datagram path");
+    cfg.insert_json5("connect/timeout_ms", "3000").unwrap();
+    assert!(zenoh::Wait::wait(zenoh::open(cfg)).is_err(), "a certificate of another CA connected");
+    // the control: the lab's own master certificate connects
+    let mut cfg = client(&certs, Some("master-station"), &ep(p_re)).config().unwrap();
+    cfg.insert_json5("connect/timeout_ms", "3000").unwrap();
+    assert!(zenoh::Wait::wait(zenoh::open(cfg)).is_ok(), "the lab's master certificate did not connect");
 
     // the slave site, on an epoch 3 s ahead, for 14 s
     let config = TeleopConfig::default();
