@@ -306,7 +306,10 @@ impl StationNode {
         self.last_meas = Some((m.seq, m.t));
         self.switch_loop_b();
         let target = self.peer_target(now);
-        tick.peer_stamp = target.as_ref().map(|t| t.msg.t_send);
+        // the stamp as its sender wrote it (the shared epoch where the hosts share a clock):
+        // pose age is plumbing, measured from the stamps, not from this station's estimate
+        let to_sender = self.clock.offset_s.unwrap_or(0.0) - 1e-3 * self.channel.config().peer_clock_ms;
+        tick.peer_stamp = target.as_ref().map(|t| t.msg.t_send + to_sender);
         let x = self.station.registration.inverse().compose(&self.station.o2()).p;
         let target_p = target.as_ref().map(|t| nalgebra::Vector3::from(t.msg.p));
         self.track_err = target_p.map_or(nalgebra::Vector3::zeros(), |p| x - p);

@@ -45,6 +45,10 @@ pub const WINDOW_S: f64 = 8.0;
 pub const SLEW_S_PER_S: f64 = 0.01;
 /// A best sample further than this from the offset in force is stepped to, s (NTP's 128 ms).
 pub const STEP_S: f64 = 0.128;
+/// The shortest round trip taken, s: a round trip cannot be negative, and one of -9.6 ms (a
+/// start-up echo) won the least-queued filter and put the offset 5 ms off for 8 s; the margin
+/// is for rounding.
+pub const MIN_RTT_S: f64 = -0.001;
 
 /// One echo's figures, s.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -66,7 +70,8 @@ pub struct RoundTrip {
     pub offset_s: Option<f64>,
     /// The newest sample's round trip, s.
     pub rtt_s: Option<f64>,
-    /// Echoes refused: a round trip below minus one period (a corrupt or foreign echo).
+    /// Echoes refused: a round trip below [`MIN_RTT_S`] (a corrupt or foreign echo, or one from
+    /// a step whose stamp did not lead by a period, as a station's first can).
     pub refused: u64,
     /// Times the offset was stepped rather than slewed (the first echo is one).
     pub steps: u64,
@@ -99,7 +104,7 @@ impl RoundTrip {
         let (t1, t3, t4) = (e.t, msg.t_send, now);
         let t2 = t3 - e.held;
         let rtt = (t4 - t1) - e.held + 2.0 * self.lead;
-        if !rtt.is_finite() || rtt < -self.lead {
+        if !rtt.is_finite() || rtt < MIN_RTT_S {
             self.refused += 1;
             return;
         }

@@ -58,7 +58,8 @@ pub struct Tick {
     pub telemetry: Option<protocol::StationTelemetry>,
     /// One trace row (columns: [`StationNode::columns`]) when the station stepped.
     pub row: Option<Vec<f64>>,
-    /// The stamp (`t_send`) of the peer pose loop a followed in this step, if it did.
+    /// The stamp (`t_send`) of the peer pose loop a followed in this step, if it did, as its
+    /// sender wrote it (the pose-age figures are measured from it).
     pub peer_stamp: Option<f64>,
 }
 
