@@ -158,6 +158,18 @@ impl ProcessGroup {
         Ok(())
     }
 
+    /// Start `program` (not one of the workspace's binaries: `python3`) as `name` with `args`,
+    /// its log in the folder, dying with this process.
+    pub fn spawn_program(&mut self, name: &str, program: &Path, args: &[String]) -> Result<()> {
+        let log = std::fs::File::create(self.dir.join(format!("{name}.log")))?;
+        let mut cmd = Command::new(program);
+        cmd.args(args).arg("--die-with-parent");
+        cmd.stdin(Stdio::null()).stdout(log.try_clone()?).stderr(log);
+        let child = cmd.spawn().with_context(|| format!("starting {} ({})", program.display(), name))?;
+        self.procs.push(Proc { name: name.into(), child });
+        Ok(())
+    }
+
     /// The first process that has exited, with its status.
     pub fn exited(&mut self) -> Option<(String, ExitStatus)> {
         self.exited_except(None)

@@ -13,6 +13,7 @@ pub mod faults;
 pub mod fleet;
 pub mod group;
 pub mod images;
+pub mod mujoco;
 pub mod processes;
 pub mod run;
 pub mod soak;

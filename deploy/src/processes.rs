@@ -27,6 +27,8 @@ pub const LIVE_DEFAULT: &str = "127.0.0.1:8765";
 
 /// From launching the processes to the run's t = 0: time for them to start and connect.
 pub const START_MARGIN_S: f64 = 2.0;
+/// The same with a MuJoCo arm among them (Python imports MuJoCo and compiles its model first).
+pub const MUJOCO_START_MARGIN_S: f64 = 6.0;
 
 /// Set by Ctrl-C while the launcher runs processes (one handler per launcher process).
 pub(crate) fn interrupt_flag() -> Arc<AtomicBool> {
@@ -65,16 +67,38 @@ pub(crate) fn launch(
     for name in ["sim-arm", "master-station", "slave-station"] {
         binary(name)?;
     }
-    let epoch = teleop_zenoh::unix_now() + START_MARGIN_S;
+    use setup::config::ArmHardware;
+    let hw = cfg.hardware;
+    // a MuJoCo arm is a Python process that imports MuJoCo and builds its model first
+    let margin =
+        if [hw.master, hw.slave].contains(&ArmHardware::Mujoco) { MUJOCO_START_MARGIN_S } else { START_MARGIN_S };
+    let epoch = teleop_zenoh::unix_now() + margin;
     let session = format!("{kind}-{}-{}", std::process::id(), epoch as u64);
-    let files = plan(sc, cfg, rig, &session, duration_s, epoch)?.files(sc)?;
+    let p = plan(sc, cfg, rig, &session, duration_s, epoch)?;
+    let files = p.files(sc)?;
     let mut group = ProcessGroup::new(dir)?;
     group.traces = traces;
     group.realtime = cfg.realtime;
     group.common_args.extend(["--timing-window".into(), window_s.to_string()]);
-    let ports: Vec<u16> = files.iter().map(|_| free_port()).collect::<Result<_>>()?;
-    for (i, (name, text)) in files.iter().enumerate() {
-        group.spawn(name, binary_of(name), text, ports[i], &ports[..i])?;
+    let mut ports: Vec<u16> = Vec::new();
+    for (name, text) in &files {
+        let (hardware, arm, station) = match name.as_str() {
+            "sim-arm-left" => (hw.master, &p.left, &p.master),
+            "sim-arm-right" => (hw.slave, &p.right, &p.slave),
+            _ => (ArmHardware::SimArm, &p.left, &p.master),
+        };
+        let port = free_port()?;
+        match hardware {
+            ArmHardware::SimArm => group.spawn(name, binary_of(name), text, port, &ports)?,
+            ArmHardware::Mujoco => {
+                let m = crate::mujoco::process_name(name);
+                let plan = crate::mujoco::plan(arm, &station.arm.driver, &group.dir, &m, true)?;
+                crate::mujoco::spawn(&mut group, &m, &plan, port, &ports)?;
+            }
+            // a real robot: nothing to start, and nobody listens on its port
+            ArmHardware::Robot => continue,
+        }
+        ports.push(port);
     }
     Ok(Launched { group, session, ports, clock: teleop_zenoh::RunClock { epoch_unix: epoch } })
 }
@@ -272,11 +296,13 @@ pub fn collect_shifted(
         Ok(tr)
     };
     let (m, mr): (Trace, StationReport) = (trace_of("master-station")?, report(dir, "master-station")?);
-    let (l, lr): (Trace, ArmReport) = (trace_of("sim-arm-left")?, report(dir, "sim-arm-left")?);
+    let (left, right) =
+        (crate::mujoco::record_name(dir, "sim-arm-left"), crate::mujoco::record_name(dir, "sim-arm-right"));
+    let (l, lr): (Trace, ArmReport) = (trace_of(&left)?, report(dir, &left)?);
     let mut arms = vec![lr];
     let (trace, slave) = if sc.has_slave() {
         let (s, sr): (Trace, StationReport) = (slave_trace_of("slave-station")?, report(dir, "slave-station")?);
-        let (r, rr): (Trace, ArmReport) = (slave_trace_of("sim-arm-right")?, report(dir, "sim-arm-right")?);
+        let (r, rr): (Trace, ArmReport) = (slave_trace_of(&right)?, report(dir, &right)?);
         arms.push(rr);
         (merge(&time_base(&m, Some(&s)), &[(&m, ""), (&l, "m"), (&s, ""), (&r, "s")]), Some(sr))
     } else {

@@ -18,6 +18,14 @@ pub fn run(req: &RunRequest) -> Result<RunOutput> {
         return crate::console::local::run(req);
     }
     if req.in_process {
+        let hw = req.config()?.hardware;
+        anyhow::ensure!(
+            hw == setup::config::Hardware::default(),
+            "hardware.master = {}, hardware.slave = {}: an arm other than sim-arm needs the processes (leave out --in-process): \
+             it runs in real time, beside the stations",
+            hw.master.name(),
+            hw.slave.name()
+        );
         anyhow::ensure!(
             req.live.is_none() && req.ros2_port.is_none() && req.ros2_router.is_none(),
             "--live, --ros2 and --ros2-router need the processes (leave out --in-process): virtual time runs faster than real time"

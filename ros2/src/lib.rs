@@ -5,6 +5,7 @@
 //! checked against PyPI `rosbags` (`ros2/tests/golden.py`), an independent implementation.
 
 pub mod cdr;
+pub mod control;
 pub mod foxglove;
 pub mod keys;
 pub mod msgs;

@@ -64,6 +64,24 @@ CASES = {
     ])),
     "string": ("std_msgs/msg/String", T["std_msgs/msg/String"](data='<robot name="pr2_arm"/>')),
     "bool": ("std_msgs/msg/Bool", T["std_msgs/msg/Bool"](data=True)),
+    # a JointGroupPositionController's command as a client sends it (empty layout), and one
+    # with a labelled dimension (the station reads past it)
+    "float64_multi_array": ("std_msgs/msg/Float64MultiArray", T["std_msgs/msg/Float64MultiArray"](
+        layout=T["std_msgs/msg/MultiArrayLayout"](dim=[], data_offset=0),
+        data=np.array([0.1 * i - 0.3 for i in range(7)], dtype=np.float64),
+    )),
+    "float64_multi_array_dim": ("std_msgs/msg/Float64MultiArray", T["std_msgs/msg/Float64MultiArray"](
+        layout=T["std_msgs/msg/MultiArrayLayout"](
+            dim=[T["std_msgs/msg/MultiArrayDimension"](label="joints", size=7, stride=7)], data_offset=0),
+        data=np.array([0.1 * i - 0.3 for i in range(7)], dtype=np.float64),
+    )),
+    "joint_state_effort": ("sensor_msgs/msg/JointState", T["sensor_msgs/msg/JointState"](
+        header=header("torso_lift_link"),
+        name=list(reversed(JOINTS)) + ["r_gripper_joint"],
+        position=np.array([0.1 * i - 0.3 for i in range(8)], dtype=np.float64),
+        velocity=np.array([0.01 * i for i in range(8)], dtype=np.float64),
+        effort=np.array([1.5 * i - 4.0 for i in range(8)], dtype=np.float64),
+    )),
 }
 
 

@@ -72,3 +72,24 @@ fn type_names_and_times() {
     assert_eq!(Time::from_secs(12.345678901), Time { sec: 12, nanosec: 345_678_901 });
     assert_eq!(Time::from_secs(-1.0), Time::default());
 }
+
+/// ros2_control's two messages: the command as the station writes it, and what a robot's
+/// broadcaster sends, read back (rosbags wrote both).
+#[test]
+fn ros2_control_payloads_equal_rosbags_bytes() {
+    use teleop_ros2::control::Float64MultiArray;
+    let data: Vec<f64> = (0..7).map(|i| 0.1 * i as f64 - 0.3).collect();
+    let cmd = Float64MultiArray { data: data.clone() };
+    assert_eq!(cmd.to_cdr(), golden("float64_multi_array"), "Float64MultiArray");
+    assert_eq!(Float64MultiArray::from_cdr(&golden("float64_multi_array")), Ok(cmd.clone()));
+    assert_eq!(Float64MultiArray::from_cdr(&golden("float64_multi_array_dim")), Ok(cmd), "a labelled dimension");
+    let js = JointState::from_cdr(&golden("joint_state_effort")).expect("rosbags' JointState reads");
+    assert_eq!(js.header, header("torso_lift_link"));
+    let mut names: Vec<String> = JOINTS.iter().rev().map(|s| s.to_string()).collect();
+    names.push("r_gripper_joint".into());
+    assert_eq!(js.name, names);
+    assert_eq!(js.position, (0..8).map(|i| 0.1 * i as f64 - 0.3).collect::<Vec<_>>());
+    assert_eq!(js.effort, (0..8).map(|i| 1.5 * i as f64 - 4.0).collect::<Vec<_>>());
+    let empty = JointState::from_cdr(&golden("joint_state")).expect("no effort");
+    assert!(empty.effort.is_empty() && empty.position.len() == 7);
+}

@@ -8,6 +8,9 @@ use serde::{Deserialize, Serialize};
 use sim_arm::Object;
 use station::config::{Loops, Solver, StationArm};
 
+mod hardware;
+pub use hardware::{ArmHardware, Hardware};
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TeleopConfig {
@@ -37,6 +40,8 @@ pub struct TeleopConfig {
     pub teleop: station::config::TeleopSettings,
     /// How the processes schedule their loops (`realtime.priority`).
     pub realtime: RealtimeSettings,
+    /// What stands in for each arm's hardware as processes (`sim-arm`, `mujoco`, `robot`).
+    pub hardware: Hardware,
 }
 
 /// How the processes schedule themselves. `priority` > 0 runs each process's loop thread under
@@ -120,6 +125,7 @@ impl Default for TeleopConfig {
             supervision: station::Supervision::default(),
             teleop: Default::default(),
             realtime: RealtimeSettings::default(),
+            hardware: Hardware::default(),
         }
     }
 }
@@ -156,6 +162,8 @@ impl TeleopConfig {
         for s in sets {
             cfg = cfg.with_set(s)?;
         }
+        let hw = cfg.hardware;
+        hw.apply(&mut cfg.master, &mut cfg.slave);
         cfg.validate()?;
         Ok(cfg)
     }
@@ -220,6 +228,7 @@ impl TeleopConfig {
         self.loops.observer.validate(self.rate_hz)?;
         self.master.validate().map_err(|e| e.within("master"))?;
         self.slave.validate().map_err(|e| e.within("slave"))?;
+        self.hardware.validate(&self.master, &self.slave)?;
         if self.master.side == self.slave.side {
             let side = self.master.side.name();
             return Err(Invalid::new("slave.side", format!("master and slave are both the {side} arm")).into());

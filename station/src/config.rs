@@ -8,9 +8,11 @@ use itasc::Invalid;
 use serde::{Deserialize, Serialize};
 
 mod arm;
+mod driver;
 mod observer;
 mod teleop;
 pub use arm::{pose_from, Frame, StationArm, RIGHT_Q0};
+pub use driver::{ArmDriver, DriverReport, Effort};
 pub use observer::ObserverSettings;
 pub use teleop::{Registration, TeleopSettings};
 

@@ -7,6 +7,7 @@
 pub mod channel;
 pub mod config;
 pub mod files;
+pub mod guard;
 pub mod mapping;
 pub mod mediation;
 pub mod mode;

@@ -40,3 +40,82 @@ impl JointInterface for ZenohJoints {
         self.setpoints.put(setpoint)
     }
 }
+
+/// A station's arm, whatever carries its joint interface (`arm.driver`).
+pub enum ArmJoints {
+    SimArm(ZenohJoints),
+    Ros2(crate::ros2_joints::Ros2Joints),
+}
+
+impl ArmJoints {
+    /// The joint interface `cfg.arm.driver` names: `sim-arm`'s keys in `z`'s session, or a
+    /// ros2_control robot (which must answer at start: a missing joint or effort is an error).
+    pub fn open(
+        z: &zenoh::Session,
+        cfg: &station::StationProcessConfig,
+        node_name: &str,
+        clock: RunClock,
+    ) -> anyhow::Result<Self> {
+        use station::config::ArmDriver;
+        match &cfg.arm.driver {
+            ArmDriver::SimArm => Ok(Self::SimArm(ZenohJoints::declare(z, &cfg.session, cfg.arm.side.name(), clock)?)),
+            d @ ArmDriver::Ros2Control { .. } => {
+                let p = cfg.arm.profile()?;
+                let chain = p.model.joints.iter().map(|j| j.name.clone()).collect();
+                let velocity = p.model.joints.iter().map(|j| j.velocity).collect();
+                let j = crate::ros2_joints::Ros2Joints::declare(
+                    z,
+                    d,
+                    node_name,
+                    chain,
+                    velocity,
+                    p.kq,
+                    cfg.rate_hz,
+                    clock,
+                )?;
+                Ok(Self::Ros2(j))
+            }
+        }
+    }
+
+    pub fn arrivals(&self) -> &net::Signal {
+        match self {
+            Self::SimArm(j) => &j.arrivals,
+            Self::Ros2(j) => &j.arrivals,
+        }
+    }
+
+    /// Measurement payloads refused so far.
+    pub fn rejected(&self) -> u64 {
+        match self {
+            Self::SimArm(j) => j.measurements.rejected(),
+            Self::Ros2(j) => j.rejected(),
+        }
+    }
+
+    /// A ros2_control driver's report.
+    pub fn driver_report(&self) -> Option<station::config::DriverReport> {
+        match self {
+            Self::SimArm(_) => None,
+            Self::Ros2(j) => Some(j.report()),
+        }
+    }
+}
+
+impl JointInterface for ArmJoints {
+    type Error = NetError;
+
+    fn read(&mut self) -> Option<(JointMeasurement, f64)> {
+        match self {
+            Self::SimArm(j) => j.read(),
+            Self::Ros2(j) => j.read(),
+        }
+    }
+
+    fn write(&mut self, setpoint: &JointSetpoint) -> Result<(), NetError> {
+        match self {
+            Self::SimArm(j) => j.write(setpoint),
+            Self::Ros2(j) => j.write(setpoint),
+        }
+    }
+}

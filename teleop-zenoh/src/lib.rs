@@ -14,6 +14,7 @@ pub mod idle;
 pub mod joints;
 pub mod net;
 pub mod ports;
+pub mod ros2_joints;
 pub mod router;
 pub mod station_loop;
 pub mod time;

@@ -154,7 +154,7 @@ pub fn latest<M: Message + Send + 'static>(
 pub struct Signal(Arc<(Mutex<u64>, Condvar)>);
 
 impl Signal {
-    fn raise(&self) {
+    pub(crate) fn raise(&self) {
         if let Ok(mut n) = self.0 .0.lock() {
             *n += 1;
             self.0 .1.notify_all();

@@ -6,8 +6,7 @@
 //! [`crate::net::Signal`]), not on a polling sleep, and measures its period jitter, the
 //! measurements it missed, and the age of the peer poses it used ([`crate::timing`]).
 
-use crate::joints::ZenohJoints;
-use crate::net::NetError;
+use crate::joints::ArmJoints;
 use crate::ports::ZenohPorts;
 use crate::time::RunClock;
 use crate::timing::{Histogram, PeriodMeter};
@@ -27,9 +26,9 @@ pub fn run(
     shutdown: &Arc<AtomicBool>,
     mut file: Option<TraceFile>,
     window_s: f64,
-) -> Result<StationReport, NetError> {
+) -> anyhow::Result<StationReport> {
     let role = node.station.role;
-    let mut joints = ZenohJoints::declare(z, &cfg.session, cfg.arm.side.name(), clock)?;
+    let mut joints = ArmJoints::open(z, cfg, &format!("teleop_{}_station", role.name()), clock)?;
     let mut ports = ZenohPorts::declare(z, &cfg.session, role, clock)?;
     clock.sleep_until(0.0);
     crate::timing::tight_timer_slack();
@@ -50,7 +49,7 @@ pub fn run(
     let (mut overloaded, mut overloaded_cycles) = (false, 0u64);
     let end = cfg.run.duration_s;
     while !shutdown.load(Ordering::Relaxed) && (end <= 0.0 || clock.now() < end) {
-        seen = joints.arrivals.wait_past(seen, wait);
+        seen = joints.arrivals().wait_past(seen, wait);
         let now = clock.now();
         let meas = joints.read();
         inbox.fill(&mut ports);
@@ -125,7 +124,8 @@ pub fn run(
     let trace_rows_dropped = file.as_mut().map_or(0, TraceFile::finish);
     let mut report = node.report();
     report.poses_rejected = ports.poses_rejected();
-    report.measurements_rejected = joints.measurements.rejected();
+    report.measurements_rejected = joints.rejected();
+    report.arm_driver = joints.driver_report();
     report.step_us_p50 = step_us.percentile(0.5);
     report.step_us_p99 = step_us.percentile(0.99);
     report.timing = meter.figures(None, Some(&pose_age));

@@ -47,6 +47,8 @@ pub struct StationArm {
     pub robot: String,
     pub q0: Vec<f64>,
     pub registration: Frame,
+    /// What carries the joint interface (`sim-arm`, the default, or `ros2_control`).
+    pub driver: super::ArmDriver,
 }
 
 /// A station's arm as written: the profile's values where `q0` or `registration` is left out.
@@ -60,6 +62,8 @@ struct ArmFile {
     q0: Option<Vec<f64>>,
     #[serde(default)]
     registration: Option<Frame>,
+    #[serde(default)]
+    driver: super::ArmDriver,
 }
 
 impl TryFrom<ArmFile> for StationArm {
@@ -73,13 +77,19 @@ impl TryFrom<ArmFile> for StationArm {
                 (q0.unwrap_or(p.rest), r.unwrap_or(Frame { xyz: p.teleop_frame.0, rpy: p.teleop_frame.1 }))
             }
         };
-        Ok(Self { side: f.side, robot, q0, registration })
+        Ok(Self { side: f.side, robot, q0, registration, driver: f.driver })
     }
 }
 
 impl From<StationArm> for ArmFile {
     fn from(a: StationArm) -> Self {
-        Self { side: a.side, robot: Some(a.robot), q0: Some(a.q0), registration: Some(a.registration) }
+        Self {
+            side: a.side,
+            robot: Some(a.robot),
+            q0: Some(a.q0),
+            registration: Some(a.registration),
+            driver: a.driver,
+        }
     }
 }
 
@@ -91,7 +101,7 @@ impl StationArm {
     /// The arm of a profile, at its rest pose and teleoperation frame.
     pub fn of(side: Side, p: &Profile, robot: &str) -> Self {
         let registration = Frame { xyz: p.teleop_frame.0, rpy: p.teleop_frame.1 };
-        Self { side, robot: robot.into(), q0: p.rest.clone(), registration }
+        Self { side, robot: robot.into(), q0: p.rest.clone(), registration, driver: Default::default() }
     }
 
     /// The arm's profile (keys named without the table: `robot`).
@@ -116,7 +126,7 @@ impl StationArm {
                 format!("xyz and rpy must be finite, got {:?} {:?}", r.xyz, r.rpy),
             ));
         }
-        Ok(())
+        self.driver.validate()
     }
 
     /// The paper's layout: left arm master, right arm slave, the PR2 profiles, each registered

@@ -88,6 +88,9 @@ pub struct StationReport {
     /// Filled in by the driver: payloads its decoders refused.
     pub poses_rejected: u64,
     pub measurements_rejected: u64,
+    /// Filled in by a ros2_control driver: its topics, what it took and what it withheld.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub arm_driver: Option<crate::config::DriverReport>,
     pub channel: ChannelStats,
     /// Filled in by the driver: wall time of a tick that stepped, µs.
     pub step_us_p50: f64,

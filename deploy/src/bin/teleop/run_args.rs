@@ -46,14 +46,29 @@ pub struct RunArgs {
     /// (default 127.0.0.1:8765; no authentication, so loopback unless you say otherwise).
     #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = deploy::processes::LIVE_DEFAULT)]
     pub live: Option<String>,
+    /// What stands in for the arms' hardware: `mujoco` (both arms in MuJoCo, as ros2_control
+    /// robots), `slave=mujoco`, `master=sim-arm,slave=mujoco`; `robot` for a real ros2_control
+    /// arm the launcher does not start (`[hardware]`; README "Arms it did not write").
+    #[arg(long, value_name = "ARMS", value_parser = arms_sets)]
+    pub arms: Option<ArmsSets>,
     /// Print the whole summary.json at the end (default: a short summary, the folder and the
     /// plot to open first; summary.json is written either way).
     #[arg(long)]
     pub json: bool,
 }
 
+/// `--arms` as the `--set` arguments it stands for.
+#[derive(Debug, Clone)]
+pub struct ArmsSets(Vec<String>);
+
+fn arms_sets(arg: &str) -> Result<ArmsSets, String> {
+    setup::config::Hardware::sets_of(arg).map(ArmsSets)
+}
+
 impl RunArgs {
     pub fn request(self) -> RunRequest {
+        let mut sets = self.cfg.sets;
+        sets.extend(self.arms.map(|a| a.0).unwrap_or_default());
         RunRequest {
             scenario: self.scenario,
             in_process: self.in_process,
@@ -64,7 +79,7 @@ impl RunArgs {
             loss: self.channel_loss,
             seed: self.seed,
             config: self.cfg.config,
-            sets: self.cfg.sets,
+            sets,
             out: self.out,
             progress: true,
             ros2_port: self.ros2,
@@ -94,5 +109,13 @@ mod tests {
         assert_eq!(on.live.as_deref(), Some("127.0.0.1:8765"));
         let there = Wrap::parse_from(["teleop", "teleop", "--live", "0.0.0.0:9000"]).run.request();
         assert_eq!(there.live.as_deref(), Some("0.0.0.0:9000"));
+    }
+
+    #[test]
+    fn arms_become_sets_after_the_others_and_a_bad_one_is_refused() {
+        let r = Wrap::parse_from(["teleop", "teleop", "--set", "rate_hz=100", "--arms", "slave=mujoco"]).run.request();
+        assert_eq!(r.sets, ["rate_hz=100", "hardware.slave=mujoco"]);
+        let e = Wrap::try_parse_from(["teleop", "teleop", "--arms", "gazebo"]).err().expect("refused").to_string();
+        assert!(e.contains("--arms gazebo"), "{e}");
     }
 }

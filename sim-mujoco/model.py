@@ -1,0 +1,146 @@
+"""A robot profile's arm in MuJoCo, from the plan the launcher writes: the URDF (loaded by
+MuJoCo's own importer, fixed links kept), a site at the profile's tool frame with a small
+sphere for contact, the object as a static MuJoCo box with MuJoCo's contact (friction on), one
+motor per joint of the chain that the position servo drives, and gravity as the profile says:
+`off` (the PR2's counterbalance) sets MuJoCo's gravity to zero; `compensated` keeps it and
+compensates every link exactly with MuJoCo's `gravcomp`."""
+import re
+
+import mujoco
+import numpy as np
+
+# the tool's contact sphere, m: small, so the contact point is close to the tool point
+TOOL_RADIUS = 0.01
+
+
+def rpy_quat(rpy):
+    """URDF roll-pitch-yaw (fixed axes x, y, z) as a MuJoCo quaternion (w, x, y, z)."""
+    r, p, y = rpy
+    cr, sr, cp, sp, cy, sy = np.cos(r / 2), np.sin(r / 2), np.cos(p / 2), np.sin(p / 2), np.cos(y / 2), np.sin(y / 2)
+    return np.array([cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy])
+
+
+def frame_quat(x_axis):
+    """A rotation whose x axis is `x_axis` (unit)."""
+    x = np.asarray(x_axis, dtype=float) / np.linalg.norm(x_axis)
+    helper = np.array([0.0, 0.0, 1.0]) if abs(x[2]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    y = np.cross(helper, x)
+    y /= np.linalg.norm(y)
+    z = np.cross(x, y)
+    q = np.zeros(4)
+    mujoco.mju_mat2Quat(q, np.column_stack([x, y, z]).reshape(9))
+    return q
+
+
+class Arm:
+    """The compiled model and the indices the loop uses."""
+
+    def __init__(self, plan):
+        urdf = open(plan["urdf"]).read()
+        # MuJoCo's URDF options: keep the fixed links (the tool frame is one), no visuals
+        opts = '<mujoco><compiler fusestatic="false" discardvisual="true" balanceinertia="true" strippath="false"/></mujoco>'
+        urdf = re.sub(r"(<robot\b[^>]*>)", r"\1" + opts, urdf, count=1)
+        if plan.get("meshdir"):
+            urdf = urdf.replace("package://", plan["meshdir"].rstrip("/") + "/")
+        spec = mujoco.MjSpec.from_string(urdf)
+        spec.option.timestep = 1.0 / plan["physics_hz"]
+        spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+        compensated = plan["gravity"] == "compensated"
+        spec.option.gravity = [0.0, 0.0, -9.81] if compensated else [0.0, 0.0, 0.0]
+        for b in spec.bodies:
+            if b.name != "world" and compensated:
+                b.gravcomp = 1.0
+        # the robot's own geoms touch the object, not each other
+        for g in spec.geoms:
+            g.contype, g.conaffinity = 1, 0
+        tip = spec.body(plan["tip_link"])
+        if tip is None:
+            raise SystemExit(f"sim-mujoco: the URDF has no link '{plan['tip_link']}' (the profile's tip_link)")
+        tool = plan["tool"]
+        tip.add_site(name="tool", pos=tool["xyz"], quat=rpy_quat(tool["rpy"]))
+        tip.add_geom(
+            name="tool_geom", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[TOOL_RADIUS, 0, 0], pos=tool["xyz"],
+            contype=1, conaffinity=0, mass=1e-6, friction=[1.0, 0.005, 0.0001],
+        )
+        self.object = plan.get("object")
+        if self.object:
+            o = self.object
+            n = np.asarray(o["normal"], dtype=float)
+            n /= np.linalg.norm(n)
+            half = 0.2
+            # the face at the plane, less the sphere's radius: the tool point touches where the
+            # half-space would have begun
+            centre = np.asarray(o["point"]) - n * (TOOL_RADIUS + half)
+            base = spec.body(plan["base_link"])
+            body = (base or spec.worldbody).add_body(name="object", pos=centre, quat=frame_quat(n))
+            body.add_geom(
+                name="object_geom", type=mujoco.mjtGeom.mjGEOM_BOX, size=[half, 0.5, 0.5],
+                contype=0, conaffinity=1, friction=[1.0, 0.005, 0.0001],
+                solref=plan["contact"]["solref"], solimp=plan["contact"]["solimp"],
+            )
+        self.joints = plan["joints"]
+        for j in self.joints:
+            spec.add_actuator(name=f"servo_{j}", target=j, trntype=mujoco.mjtTrn.mjTRN_JOINT, gainprm=[1.0] + [0] * 9)
+        self.m = spec.compile()
+        self.d = mujoco.MjData(self.m)
+        m = self.m
+        self.qadr = np.array([m.jnt_qposadr[m.joint(j).id] for j in self.joints])
+        self.vadr = np.array([m.jnt_dofadr[m.joint(j).id] for j in self.joints])
+        self.site = m.site("tool").id
+        self.tip = m.body(plan["tip_link"]).id
+        self.base = m.body(plan["base_link"]).id if plan["base_link"] in [m.body(i).name for i in range(m.nbody)] else 0
+        self.tool_geom = m.geom("tool_geom").id
+        self.object_geom = m.geom("object_geom").id if self.object else -1
+        self.robot_geoms = {i for i in range(m.ngeom) if i != self.object_geom}
+        self.effort = np.array(plan["effort_limit"], dtype=float)
+
+    def set_q(self, q):
+        self.d.qpos[self.qadr] = q
+        self.d.qvel[:] = 0.0
+        mujoco.mj_forward(self.m, self.d)
+
+    def q(self):
+        return self.d.qpos[self.qadr].copy()
+
+    def qd(self):
+        return self.d.qvel[self.vadr].copy()
+
+    def base_frame(self):
+        """The base link's rotation and position in MuJoCo's world."""
+        return self.d.xmat[self.base].reshape(3, 3), self.d.xpos[self.base]
+
+    def tool(self):
+        """The tool's position, rotation, linear and angular velocity, in the base frame."""
+        rb, pb = self.base_frame()
+        p = rb.T @ (self.d.site_xpos[self.site] - pb)
+        r = rb.T @ self.d.site_xmat[self.site].reshape(3, 3)
+        vel = np.zeros(6)
+        mujoco.mj_objectVelocity(self.m, self.d, mujoco.mjtObj.mjOBJ_SITE, self.site, vel, 0)
+        return p, r, rb.T @ vel[3:], rb.T @ vel[:3]
+
+    def contact_wrench(self):
+        """The object's force and moment on the robot about the tool point (base frame), and the
+        largest penetration (m), from MuJoCo's contacts."""
+        f_tot, m_tot, depth = np.zeros(3), np.zeros(3), 0.0
+        rb, pb = self.base_frame()
+        p_tool = self.d.site_xpos[self.site]
+        f6 = np.zeros(6)
+        for i in range(self.d.ncon):
+            c = self.d.contact[i]
+            g1, g2 = c.geom1, c.geom2
+            if self.object_geom not in (g1, g2):
+                continue
+            mujoco.mj_contactForce(self.m, self.d, i, f6)
+            frame = c.frame.reshape(3, 3)
+            # the force geom1 exerts on geom2, along the normal from geom1 to geom2
+            f = frame.T @ f6[:3]
+            f_on_robot = f if g2 != self.object_geom else -f
+            f_tot += f_on_robot
+            m_tot += np.cross(c.pos - p_tool, f_on_robot)
+            depth = max(depth, -c.dist)
+        return rb.T @ f_tot, rb.T @ m_tot, depth
+
+    def kinetic(self):
+        res = np.zeros(self.m.nv)
+        mujoco.mj_mulM(self.m, self.d, res, self.d.qvel)
+        return 0.5 * float(self.d.qvel @ res)

@@ -1,0 +1,255 @@
+#!/usr/bin/env python3
+"""`sim-mujoco`: a robot arm in MuJoCo that behaves like a ros2_control robot over rmw_zenoh.
+
+It publishes `/joint_states` (positions, velocities and the servo's efforts) at the plan's
+interface rate, applies `/<controller>/commands` (`std_msgs/Float64MultiArray`, one entry per
+joint, as a `JointGroupPositionController` takes them: a command of another length is refused
+and counted; the last good command stays, as the controller keeps it), and runs a position
+servo `τ = Kq (q_cmd − q) − Kd q̇` within the joints' effort limits. The operator's hand is a
+spring-damper on the tool, the object a MuJoCo body with MuJoCo's contact.
+
+Its record is the arm's ground truth, read from MuJoCo: the same columns `sim-arm` writes
+(`sim_arm::node::COLUMNS`), so that the launcher's analysis is the same, and a report with
+`sim-arm`'s fields and a `mujoco` section (what the wire carried, MuJoCo's contact stiffness).
+
+    python3 sim-mujoco/sim_mujoco.py --plan P.json --trace T.csv --report R.json \\
+        --listen tcp/127.0.0.1:7001 --connect tcp/127.0.0.1:7000
+"""
+import argparse
+import json
+import os
+import signal
+import sys
+import threading
+import time
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+
+COLUMNS = ["t", "hand_x", "hand_y", "hand_z", "contact_x", "contact_y", "contact_z", "tool_x", "tool_y", "tool_z",
+           "held", "tool_vx", "tool_vy", "tool_vz", "stored", "hand_impulse_x", "hand_impulse_y", "hand_impulse_z",
+           "grasp", "hand_work", "contact_work", "driven", "sp_stale", "sp_limited"]
+
+
+def parse():
+    a = argparse.ArgumentParser(prog="sim-mujoco", description=__doc__.split("\n\n")[0])
+    a.add_argument("--plan", required=True, help="the arm's plan (JSON, written by the launcher)")
+    a.add_argument("--trace", help="the arm's record, CSV (sim-arm's columns)")
+    a.add_argument("--report", help="the run's report, JSON")
+    a.add_argument("--listen", action="append", default=[])
+    a.add_argument("--connect", action="append", default=[])
+    a.add_argument("--die-with-parent", action="store_true")
+    return a.parse_known_args()[0]
+
+
+def fail(msg):
+    print(f"sim-mujoco: {msg}", file=sys.stderr)
+    sys.exit(2)
+
+
+class Commands:
+    """The controller's command input: the newest good command, and what the wire carried."""
+
+    def __init__(self, n, q0):
+        self.lock = threading.Lock()
+        self.n, self.q_cmd, self.fresh = n, np.array(q0, dtype=float), False
+        self.received = self.decoded = self.refused_length = self.undecodable = self.no_attachment = 0
+
+    def on_sample(self, sample):
+        import ros
+        with self.lock:
+            self.received += 1
+            if not ros.attachment_ok(sample):
+                self.no_attachment += 1
+                return
+            try:
+                data = np.asarray(ros.command(bytes(sample.payload.to_bytes())), dtype=float)
+            except Exception:
+                self.undecodable += 1
+                return
+            self.decoded += 1
+            if len(data) != self.n or not np.all(np.isfinite(data)):
+                self.refused_length += 1
+                return
+            self.q_cmd, self.fresh = data, True
+
+    def take(self):
+        with self.lock:
+            fresh, self.fresh = self.fresh, False
+            return self.q_cmd.copy(), fresh
+
+
+def main():
+    args = parse()
+    try:
+        import mujoco  # noqa: F401
+        import zenoh
+        import ros
+        from hand import Hand
+        from model import Arm
+    except ImportError as e:
+        fail(f"{e}: needs python3 modules mujoco, eclipse-zenoh, rosbags, xxhash (deploy/install-test-tools.sh --python)")
+    try:
+        plan = json.load(open(args.plan))
+    except (OSError, ValueError) as e:
+        fail(f"plan {args.plan}: {e}")
+    if args.die_with_parent:
+        try:
+            import ctypes
+            ctypes.CDLL("libc.so.6").prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+        except OSError:
+            pass
+    stop = threading.Event()
+    signal.signal(signal.SIGINT, lambda *_: stop.set())
+    signal.signal(signal.SIGTERM, lambda *_: stop.set())
+
+    arm = Arm(plan)
+    n = len(arm.joints)
+    q0 = np.array(plan["q0"], dtype=float)
+    arm.set_q(q0)
+    kq, kd = np.array(plan["kq"], dtype=float), np.array(plan["kd"], dtype=float)
+    p0, r0, _, _ = arm.tool()
+    hand = Hand(plan["hand"], p0, r0) if plan.get("hand") else None
+    cmds = Commands(n, plan.get("setpoint0") or q0)
+
+    conf = zenoh.Config()
+    conf.insert_json5("mode", '"peer"')
+    conf.insert_json5("scouting/multicast/enabled", "false")
+    conf.insert_json5("listen/endpoints", json.dumps(args.listen))
+    conf.insert_json5("connect/endpoints", json.dumps(args.connect))
+    z = zenoh.open(conf)
+    r = plan["ros"]
+    states_topic = r["namespace"].rstrip("/") + "/joint_states"
+    command_topic = f"{r['namespace'].rstrip('/')}/{r['controller']}/commands"
+    graph = ros.Graph(z, r["domain"], r["namespace"], f"mujoco_{plan['side']}")
+    states = ros.Publisher(z, graph, 1, states_topic, ros.JOINT_STATE)
+    command_key = ros.data_key(r["domain"], command_topic, ros.COMMAND)
+    graph.entity(2, "MS", command_topic, ros.COMMAND)
+    _sub = z.declare_subscriber(command_key, cmds.on_sample)
+
+    epoch, duration = plan["run"]["epoch_unix"], plan["run"]["duration_s"]
+    dt, period = 1.0 / plan["physics_hz"], 1.0 / plan["interface_hz"]
+    per = int(round(plan["physics_hz"] / plan["interface_hz"]))
+    effort_on_wire = plan.get("publish_effort", True)
+    trace = open(args.trace, "w") if args.trace else None
+    if trace:
+        trace.write(",".join(COLUMNS) + "\n")
+    ts = 0.0
+    impulse, hand_work, contact_work = np.zeros(3), 0.0, 0.0
+    driven, samples, faults, applied = False, 0, 0, 0
+    depth_force = []  # (penetration, normal force) in contact, for MuJoCo's contact stiffness
+    seen_station = []
+    tau = np.zeros(n)
+    q_cmd = cmds.q_cmd.copy()
+    hand_f, hand_m = np.zeros(3), np.zeros(3)
+
+    def publish(t):
+        nonlocal samples
+        samples += 1
+        states.put(ros.joint_state(max(t, 0.0) + epoch, arm.joints, arm.q(), arm.qd(), tau if effort_on_wire else []))
+
+    # before t = 0 the arm holds at its start and answers the station's start (its first
+    # /joint_states maps the joints)
+    while not stop.is_set() and time.time() - epoch < 0.0:
+        publish(time.time() - epoch)
+        time.sleep(period)
+    next_t = period
+    while not stop.is_set():
+        now = time.time() - epoch
+        if duration > 0 and now >= duration + 1.0:
+            break
+        if now < next_t:
+            time.sleep(min(next_t - now, period))
+            continue
+        q_new, fresh = cmds.take()
+        if fresh:
+            q_cmd, driven = q_new, True
+            applied += 1
+        f_c = np.zeros(3)
+        for _ in range(per):
+            q, qd = arm.q(), arm.qd()
+            tau = np.clip(kq * (q_cmd - q) - kd * qd, -arm.effort, arm.effort)
+            arm.d.ctrl[:n] = tau
+            p, rot, v, w = arm.tool()
+            arm.d.qfrc_applied[:] = 0.0
+            if hand is not None:
+                hand_f, hand_m = hand.wrench(ts, p, rot, v, w)
+                rb, pb = arm.base_frame()
+                mujoco_apply(arm, rb @ hand_f, rb @ hand_m)
+            f_c, m_c, depth = arm.contact_wrench()
+            mujoco_step(arm)
+            if not np.all(np.isfinite(arm.d.qpos)):
+                faults += 1
+                arm.set_q(q0)
+            impulse += hand_f * dt
+            hand_work += float(hand_f @ v + hand_m @ w) * dt
+            contact_work += float(f_c @ v + m_c @ w) * dt
+            if depth > 1e-4 and arm.object:
+                nrm = np.asarray(arm.object["normal"], dtype=float)
+                depth_force.append((depth, float(f_c @ (nrm / np.linalg.norm(nrm)))))
+            ts += dt
+        publish(ts)
+        if trace:
+            p, rot, v, w = arm.tool()
+            spring = 0.5 * float(np.sum(kq * (q_cmd - arm.q()) ** 2))
+            grasp = 0.0 if hand is not None and hand.released(ts) else 1.0
+            row = [ts, *hand_f, *f_c, *p, 0.0, *v, arm.kinetic() + spring, *impulse, grasp, hand_work, contact_work,
+                   1.0 if driven else 0.0, 0.0, 0.0]
+            trace.write(",".join(f"{x:.9g}" for x in row) + "\n")
+            if samples % 50 == 0:
+                trace.flush()
+        if not seen_station and ts > 1.0:
+            seen_station = graph.entities("MP", command_topic, ros.COMMAND)
+        next_t += period
+    if trace:
+        trace.close()
+    stiffness = contact_stiffness(depth_force)
+    want_hash = ros.TS.hash_rihs01(ros.COMMAND)
+    report = {
+        "samples": samples, "setpoints_received": cmds.received, "setpoints_rejected": cmds.undecodable + cmds.no_attachment,
+        "setpoints_refused": cmds.refused_length, "physics_faults": faults, "interrupted": False,
+        "watchdog_holds": 0, "setpoints_stale": 0, "setpoints_limited": 0,
+        "mujoco": {
+            "mujoco_version": __import__("mujoco").__version__, "command_key": command_key,
+            "commands_received": cmds.received, "commands_decoded": cmds.decoded, "commands_applied": applied,
+            "commands_wrong_length": cmds.refused_length, "commands_undecodable": cmds.undecodable,
+            "commands_without_attachment": cmds.no_attachment,
+            "station_publishers_seen": [k for k, _ in seen_station],
+            "station_publisher_hash_ok": bool(seen_station) and all(h == want_hash for _, h in seen_station),
+            "contact_stiffness_n_per_m": stiffness, "contact_samples": len(depth_force),
+        },
+    }
+    if args.report:
+        with open(args.report, "w") as f:
+            json.dump(report, f, indent=1)
+    z.close()
+
+
+def mujoco_apply(arm, f, m):
+    import mujoco
+    mujoco.mj_applyFT(arm.m, arm.d, f, m, arm.d.site_xpos[arm.site], arm.tip, arm.d.qfrc_applied)
+
+
+def mujoco_step(arm):
+    import mujoco
+    mujoco.mj_step(arm.m, arm.d)
+
+
+def contact_stiffness(pairs):
+    """MuJoCo's contact stiffness as the arm met it: the slope of the normal force over the
+    penetration, least squares over the samples in contact past the first 0.2 mm (N/m)."""
+    if len(pairs) < 20:
+        return None
+    d = np.array([p[0] for p in pairs])
+    f = np.array([p[1] for p in pairs])
+    keep = d > 2e-4
+    if keep.sum() < 20:
+        return None
+    a = np.vstack([d[keep], np.ones(keep.sum())]).T
+    k, _ = np.linalg.lstsq(a, f[keep], rcond=None)[0]
+    return float(k)
+
+
+if __name__ == "__main__":
+    main()
