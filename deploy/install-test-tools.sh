@@ -24,7 +24,9 @@ fi
 if [ "$part" != --system ]; then
   # the independent oracles: rigid-body dynamics (numpy, pin), rmw_zenoh's wire (eclipse-zenoh,
   # rosbags, xxhash), run.mcap (mcap, zstandard, jsonschema), the live view's and the console's
-  # clients (websockets, selenium)
+  # clients (websockets, selenium); an arm nobody here wrote (mujoco) and the Panda's collision
+  # meshes for it (example-robot-data)
   python3 -m pip install --quiet --disable-pip-version-check \
-    numpy pin eclipse-zenoh==1.10.2 rosbags xxhash mcap zstandard jsonschema websockets selenium
+    numpy pin eclipse-zenoh==1.10.2 rosbags xxhash mcap zstandard jsonschema websockets selenium \
+    mujoco example-robot-data
 fi

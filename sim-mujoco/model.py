@@ -4,6 +4,7 @@ sphere for contact, the object as a static MuJoCo box with MuJoCo's contact (fri
 motor per joint of the chain that the position servo drives, and gravity as the profile says:
 `off` (the PR2's counterbalance) sets MuJoCo's gravity to zero; `compensated` keeps it and
 compensates every link exactly with MuJoCo's `gravcomp`."""
+import os
 import re
 
 import mujoco
@@ -32,6 +33,20 @@ def frame_quat(x_axis):
     return q
 
 
+def package_share(urdf):
+    """Where the `package://` paths of a URDF are: the `share/` of an installed package that
+    has them (PyPI `example-robot-data` installs under `cmeel.prefix/share`)."""
+    import site
+    import sys
+
+    first = re.search(r'package://([^"\']+)', urdf).group(1)
+    for base in site.getsitepackages() + sys.path:
+        for share in (os.path.join(base, "cmeel.prefix", "share"), os.path.join(base, "share")):
+            if os.path.exists(os.path.join(share, first)):
+                return share
+    raise SystemExit(f"sim-mujoco: the URDF names package://{first}, found in no installed package (pip install example-robot-data)")
+
+
 class Arm:
     """The compiled model and the indices the loop uses."""
 
@@ -40,8 +55,8 @@ class Arm:
         # MuJoCo's URDF options: keep the fixed links (the tool frame is one), no visuals
         opts = '<mujoco><compiler fusestatic="false" discardvisual="true" balanceinertia="true" strippath="false"/></mujoco>'
         urdf = re.sub(r"(<robot\b[^>]*>)", r"\1" + opts, urdf, count=1)
-        if plan.get("meshdir"):
-            urdf = urdf.replace("package://", plan["meshdir"].rstrip("/") + "/")
+        if "package://" in urdf:
+            urdf = urdf.replace("package://", package_share(urdf) + "/")
         spec = mujoco.MjSpec.from_string(urdf)
         spec.option.timestep = 1.0 / plan["physics_hz"]
         spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
@@ -60,7 +75,7 @@ class Arm:
         tip.add_site(name="tool", pos=tool["xyz"], quat=rpy_quat(tool["rpy"]))
         tip.add_geom(
             name="tool_geom", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[TOOL_RADIUS, 0, 0], pos=tool["xyz"],
-            contype=1, conaffinity=0, mass=1e-6, friction=[1.0, 0.005, 0.0001],
+            contype=1, conaffinity=0, mass=1e-6, friction=[plan["contact"]["friction"], 0.005, 0.0001],
         )
         self.object = plan.get("object")
         if self.object:
@@ -75,7 +90,7 @@ class Arm:
             body = (base or spec.worldbody).add_body(name="object", pos=centre, quat=frame_quat(n))
             body.add_geom(
                 name="object_geom", type=mujoco.mjtGeom.mjGEOM_BOX, size=[half, 0.5, 0.5],
-                contype=0, conaffinity=1, friction=[1.0, 0.005, 0.0001],
+                contype=0, conaffinity=1, friction=[plan["contact"]["friction"], 0.005, 0.0001],
                 solref=plan["contact"]["solref"], solimp=plan["contact"]["solimp"],
             )
         self.joints = plan["joints"]

@@ -40,6 +40,7 @@ def parse():
     a.add_argument("--listen", action="append", default=[])
     a.add_argument("--connect", action="append", default=[])
     a.add_argument("--die-with-parent", action="store_true")
+    a.add_argument("--rt-priority", type=int, default=0, help="SCHED_FIFO priority of the loop (0: the normal scheduler)")
     return a.parse_known_args()[0]
 
 
@@ -85,10 +86,11 @@ def main():
     try:
         import mujoco  # noqa: F401
         import zenoh
+        import calibrate
         import ros
         from hand import Hand
         from model import Arm
-    except ImportError as e:
+    except ImportError as e:  # noqa: F841
         fail(f"{e}: needs python3 modules mujoco, eclipse-zenoh, rosbags, xxhash (deploy/install-test-tools.sh --python)")
     try:
         plan = json.load(open(args.plan))
@@ -128,6 +130,14 @@ def main():
     graph.entity(2, "MS", command_topic, ros.COMMAND)
     _sub = z.declare_subscriber(command_key, cmds.on_sample)
 
+    rt = 0
+    if args.rt_priority > 0:
+        # the loop's thread only (zenoh's threads started above keep the normal scheduler)
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(args.rt_priority))
+            rt = args.rt_priority
+        except (OSError, AttributeError) as e:
+            print(f"sim-mujoco: --rt-priority {args.rt_priority}: SCHED_FIFO refused ({e}); the normal scheduler", file=sys.stderr)
     epoch, duration = plan["run"]["epoch_unix"], plan["run"]["duration_s"]
     dt, period = 1.0 / plan["physics_hz"], 1.0 / plan["interface_hz"]
     per = int(round(plan["physics_hz"] / plan["interface_hz"]))
@@ -137,7 +147,8 @@ def main():
         trace.write(",".join(COLUMNS) + "\n")
     ts = 0.0
     impulse, hand_work, contact_work = np.zeros(3), 0.0, 0.0
-    driven, samples, faults, applied = False, 0, 0, 0
+    driven, samples, faults, applied, cycles = False, 0, 0, 0, 0
+    jitter = []
     depth_force = []  # (penetration, normal force) in contact, for MuJoCo's contact stiffness
     seen_station = []
     tau = np.zeros(n)
@@ -162,6 +173,9 @@ def main():
         if now < next_t:
             time.sleep(min(next_t - now, period))
             continue
+        # how late this period's sample is taken (the arm's own timing, reported like sim-arm's)
+        jitter.append((now - next_t) * 1e6)
+        cycles += 1
         q_new, fresh = cmds.take()
         if fresh:
             q_cmd, driven = q_new, True
@@ -205,11 +219,14 @@ def main():
     if trace:
         trace.close()
     stiffness = contact_stiffness(depth_force)
+    bench = calibrate.press(plan)
     want_hash = ros.TS.hash_rihs01(ros.COMMAND)
     report = {
         "samples": samples, "setpoints_received": cmds.received, "setpoints_rejected": cmds.undecodable + cmds.no_attachment,
         "setpoints_refused": cmds.refused_length, "physics_faults": faults, "interrupted": False,
-        "watchdog_holds": 0, "setpoints_stale": 0, "setpoints_limited": 0,
+        "watchdog_holds": 0, "setpoints_stale": 0, "setpoints_limited": 0, "rt_priority": rt,
+        "timing": {"cycles": cycles, "period_jitter_us_p50": pct(jitter, 0.5), "period_jitter_us_p99": pct(jitter, 0.99),
+                   "period_jitter_us_max": max(jitter, default=0.0)},
         "mujoco": {
             "mujoco_version": __import__("mujoco").__version__, "command_key": command_key,
             "commands_received": cmds.received, "commands_decoded": cmds.decoded, "commands_applied": applied,
@@ -217,7 +234,8 @@ def main():
             "commands_without_attachment": cmds.no_attachment,
             "station_publishers_seen": [k for k, _ in seen_station],
             "station_publisher_hash_ok": bool(seen_station) and all(h == want_hash for _, h in seen_station),
-            "contact_stiffness_n_per_m": stiffness, "contact_samples": len(depth_force),
+            "contact_stiffness_n_per_m": bench["stiffness_n_per_m"] if bench else None, "contact_press": bench,
+            "contact_in_run_n_per_m": stiffness, "contact_samples": len(depth_force), "friction": plan["contact"]["friction"],
         },
     }
     if args.report:
@@ -234,6 +252,13 @@ def mujoco_apply(arm, f, m):
 def mujoco_step(arm):
     import mujoco
     mujoco.mj_step(arm.m, arm.d)
+
+
+def pct(xs, p):
+    if not xs:
+        return 0.0
+    s = sorted(xs)
+    return float(s[int(round((len(s) - 1) * p))])
 
 
 def contact_stiffness(pairs):

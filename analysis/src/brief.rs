@@ -73,9 +73,13 @@ pub fn brief(s: &Summary, folder: &str, plots: &[&str]) -> String {
         mm(m.teleop_error_rms_m),
         mm(m.slave_real_error_rms_m)
     );
+    let k = match (m.slave_contact_stiffness_n_per_m, m.slave_contact_stiffness_r2) {
+        (Some(k), Some(r2)) => format!(" (force over depth: {k:.0} N/m, R² {r2:.2})"),
+        _ => String::new(),
+    };
     let _ = writeln!(
         o,
-        "forces: master peak {}, slave peak {}, slave's contact peak {}",
+        "forces: master peak {}, slave peak {}, slave's contact peak {}{k}",
         n(Some(m.master_force_peak_n)),
         n(m.slave_force_peak_n),
         n(m.slave_contact_force_peak_n)

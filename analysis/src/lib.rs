@@ -12,6 +12,7 @@
 //!   [`sweep`]: a sweep's rows; [`brief`]: the summary a person reads at a glance.
 
 pub mod brief;
+pub mod contact;
 pub mod delay;
 pub mod fault_matrix;
 pub mod faults;

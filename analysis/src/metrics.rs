@@ -127,6 +127,13 @@ pub struct Metrics {
     /// The largest contact force on the slave's tool (the arm simulator's object force, not
     /// the estimate loop f acts on), N.
     pub slave_contact_force_peak_n: Option<f64>,
+    /// The contact stiffness the slave met, from the arm's own record ([`crate::contact`]):
+    /// the object's (`sim-arm`) or MuJoCo's, measured, not configured.
+    #[serde(default)]
+    pub slave_contact_stiffness_n_per_m: Option<f64>,
+    /// That fit's R² (near 1: the contact is a spring; MuJoCo's soft contact is not one).
+    #[serde(default)]
+    pub slave_contact_stiffness_r2: Option<f64>,
 }
 
 /// Details behind the admittance and stiffness figures.
@@ -212,6 +219,15 @@ pub fn compute(scenario: Scenario, cfg: &TeleopConfig, tr: &Trace) -> (Metrics, 
                 (pairs.len(), (!pairs.is_empty()).then(|| err / rms(pairs.iter().map(|(c, _)| c.norm()))))
             };
             m.slave_contact_force_peak_n = Some(peak(&contact));
+            if tr.has("s_tool_vx") {
+                let (vx, vy, vz) = (tr.col("s_tool_vx"), tr.col("s_tool_vy"), tr.col("s_tool_vz"));
+                let v: Vec<Vector3<f64>> = (0..vx.len()).map(|k| Vector3::new(vx[k], vy[k], vz[k])).collect();
+                // the object's normal in the slave's base frame (it is given in its teleoperation frame)
+                let normal = cfg.slave.registration.pose().r * Vector3::from(cfg.object.normal);
+                let fit = crate::contact::stiffness(&v3(tr, "s_contact"), &v3(tr, "s_tool"), &v, &normal);
+                m.slave_contact_stiffness_n_per_m = fit.map(|f| f.stiffness_n_per_m);
+                m.slave_contact_stiffness_r2 = fit.map(|f| f.r2);
+            }
             let (n, rel) = fidelity(&shown);
             m.contact_samples = Some(n);
             m.force_fidelity_rel_error = rel;

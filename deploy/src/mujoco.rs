@@ -13,11 +13,16 @@ use station::config::ArmDriver;
 use std::path::{Path, PathBuf};
 
 /// MuJoCo's contact parameters for the object (`solref` as direct stiffness and damping,
-/// `solimp` constant): chosen to give a few kN/m at the PR2's tool. The stiffness the arm met is
-/// measured from MuJoCo's contact forces and reported (`mujoco.contact_stiffness_n_per_m`), not
-/// taken from these.
-pub const SOLREF: [f64; 2] = [-150.0, -15.0];
+/// `solimp` constant): chosen to come near `sim-arm`'s 5 kN/m object at the PR2's tool. MuJoCo
+/// scales them by the contact's effective mass, so the stiffness the arm met is measured on
+/// MuJoCo's contact forces (a bench press, `sim-mujoco/calibrate.py`) and reported
+/// (`mujoco.contact_stiffness_n_per_m`: 7.9 kN/m at the PR2's rest pose, R² 0.999), not taken
+/// from these.
+pub const SOLREF: [f64; 2] = [-10.0, -6.0];
 pub const SOLIMP: [f64; 5] = [0.95, 0.95, 0.001, 0.5, 2.0];
+/// The tool's sliding friction on the object (MuJoCo's Coulomb coefficient; a steel tool on a
+/// plastic or wooden surface is 0.2–0.4). `sim-arm`'s object is frictionless.
+pub const FRICTION: f64 = 0.3;
 
 /// The process's script: `sim-mujoco/sim_mujoco.py` of this workspace (or `TELEOP_SIM_MUJOCO`).
 pub fn script() -> Result<PathBuf> {
@@ -69,7 +74,6 @@ pub fn plan(
         "side": arm.side.name(),
         "robot": p.name,
         "urdf": urdf,
-        "meshdir": mesh_dir(&p.urdf),
         "base_link": p.model.base,
         "tip_link": p.model.tip,
         "tool": { "xyz": [p.tool.p.x, p.tool.p.y, p.tool.p.z], "rpy": [r, pi, y] },
@@ -84,28 +88,11 @@ pub fn plan(
         "setpoint0": arm.setpoint0,
         "hand": arm.hand,
         "object": arm.object,
-        "contact": { "solref": SOLREF, "solimp": SOLIMP },
+        "contact": { "solref": SOLREF, "solimp": SOLIMP, "friction": FRICTION },
         "run": { "epoch_unix": arm.run.epoch_unix, "duration_s": arm.run.duration_s },
         "ros": { "domain": domain, "namespace": namespace, "controller": controller },
         "publish_effort": publish_effort,
     }))
-}
-
-/// Where the meshes of a URDF that names `package://example-robot-data/...` are: PyPI
-/// `example-robot-data`'s `share/` (None: the URDF names no package, or it is not installed and
-/// MuJoCo will say which mesh it could not read).
-fn mesh_dir(urdf: &str) -> Option<String> {
-    if !urdf.contains("package://") {
-        return None;
-    }
-    let out = std::process::Command::new("python3")
-        .args(["-c", "import example_robot_data, pathlib; print(pathlib.Path(example_robot_data.getModelPath('panda_description/urdf/panda.urdf')).parent)"])
-        .output()
-        .ok()?;
-    let robots = String::from_utf8_lossy(&out.stdout).trim().to_string();
-    // .../share/example-robot-data/robots → .../share
-    let share = Path::new(&robots).parent()?.parent()?;
-    out.status.success().then(|| share.display().to_string())
 }
 
 /// Start the MuJoCo arm `name` (`mujoco-right`) with `plan`, listening on `listen` and
@@ -129,5 +116,7 @@ pub fn spawn(
         args.extend(["--trace".into(), group.dir.join(format!("{name}.csv")).display().to_string()]);
     }
     args.extend(["--report".into(), group.dir.join(format!("{name}.json")).display().to_string()]);
+    // the arm's loop at the arms' priority, as sim-arm's (the real robot's control loop is real time)
+    args.extend(["--rt-priority".into(), group.realtime.loop_priority(true).to_string()]);
     group.spawn_program(name, Path::new("python3"), &args)
 }

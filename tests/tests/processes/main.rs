@@ -12,6 +12,7 @@ mod fleet;
 mod freeze;
 mod hosts;
 mod launch;
+mod mujoco;
 mod protocol_client;
 mod robots_processes;
 mod ros2;

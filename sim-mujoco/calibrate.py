@@ -1,0 +1,52 @@
+"""MuJoCo's contact stiffness, measured the way one would on a bench: the arm held at its start
+by its own servo, the object moved so that its face passes through the tool, and the tool
+pressed into it with 2, 4, 6 and 8 N along the object's normal, 1.5 s each; the slope of the
+contact's normal force (from MuJoCo's contact forces) over the penetration (from MuJoCo's
+contact distance), least squares. MuJoCo's soft contact is not a linear spring: the fit's R² and
+the secant at each force are reported with it."""
+import copy
+
+import mujoco
+import numpy as np
+
+from model import Arm
+
+FORCES_N = (2.0, 4.0, 6.0, 8.0)
+
+
+def press(plan):
+    if not plan.get("object"):
+        return None
+    p = copy.deepcopy(plan)
+    arm0 = Arm({**p, "object": None})
+    arm0.set_q(np.array(p["q0"], dtype=float))
+    tool0, _, _, _ = arm0.tool()
+    p["object"] = {**p["object"], "point": list(tool0)}
+    arm = Arm(p)
+    q0 = np.array(p["q0"], dtype=float)
+    arm.set_q(q0)
+    kq, kd = np.array(p["kq"], dtype=float), np.array(p["kd"], dtype=float)
+    n = np.asarray(p["object"]["normal"], dtype=float)
+    n /= np.linalg.norm(n)
+    steps = int(1.5 * p["physics_hz"])
+    points = []
+    for f in FORCES_N:
+        for _ in range(steps):
+            arm.d.ctrl[: len(q0)] = np.clip(kq * (q0 - arm.q()) - kd * arm.qd(), -arm.effort, arm.effort)
+            arm.d.qfrc_applied[:] = 0.0
+            rb, _ = arm.base_frame()
+            mujoco.mj_applyFT(arm.m, arm.d, rb @ (-f * n), np.zeros(3), arm.d.site_xpos[arm.site], arm.tip, arm.d.qfrc_applied)
+            mujoco.mj_step(arm.m, arm.d)
+        fc, _, depth = arm.contact_wrench()
+        points.append((depth, float(fc @ n)))
+    d = np.array([x for x, _ in points])
+    fn = np.array([y for _, y in points])
+    if np.ptp(d) <= 0.0:
+        return None
+    k, b = np.polyfit(d, fn, 1)
+    r2 = 1.0 - np.sum((fn - (k * d + b)) ** 2) / np.sum((fn - fn.mean()) ** 2)
+    return {
+        "stiffness_n_per_m": float(k), "r2": float(r2),
+        "pressed_n": list(FORCES_N), "contact_force_n": fn.tolist(), "depth_m": d.tolist(),
+        "secant_n_per_m": (fn / np.maximum(d, 1e-12)).tolist(),
+    }
