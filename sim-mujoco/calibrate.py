@@ -25,14 +25,13 @@ def press(plan):
     arm = Arm(p)
     q0 = np.array(p["q0"], dtype=float)
     arm.set_q(q0)
-    kq, kd = np.array(p["kq"], dtype=float), np.array(p["kd"], dtype=float)
     n = np.asarray(p["object"]["normal"], dtype=float)
     n /= np.linalg.norm(n)
     steps = int(1.5 * p["physics_hz"])
     points = []
     for f in FORCES_N:
         for _ in range(steps):
-            arm.d.ctrl[: len(q0)] = np.clip(kq * (q0 - arm.q()) - kd * arm.qd(), -arm.effort, arm.effort)
+            arm.d.ctrl[: len(q0)] = q0
             arm.d.qfrc_applied[:] = 0.0
             rb, _ = arm.base_frame()
             mujoco.mj_applyFT(arm.m, arm.d, rb @ (-f * n), np.zeros(3), arm.d.site_xpos[arm.site], arm.tip, arm.d.qfrc_applied)

@@ -3,7 +3,8 @@ MuJoCo's own importer, fixed links kept), a site at the profile's tool frame wit
 sphere for contact, the object as a static MuJoCo box with MuJoCo's contact (friction on), one
 motor per joint of the chain that the position servo drives, and gravity as the profile says:
 `off` (the PR2's counterbalance) sets MuJoCo's gravity to zero; `compensated` keeps it and
-compensates every link exactly with MuJoCo's `gravcomp`."""
+compensates every link exactly with MuJoCo's `gravcomp`. The servo is MuJoCo's position
+actuator with the profile's `Kq` and `Kd`: the arm's `ctrl` is the commanded joints."""
 import os
 import re
 
@@ -94,8 +95,16 @@ class Arm:
                 solref=plan["contact"]["solref"], solimp=plan["contact"]["solimp"],
             )
         self.joints = plan["joints"]
-        for j in self.joints:
-            spec.add_actuator(name=f"servo_{j}", target=j, trntype=mujoco.mjtTrn.mjTRN_JOINT, gainprm=[1.0] + [0] * 9)
+        # the position servo as MuJoCo's own position actuator, τ = Kq (ctrl − q) − Kd q̇ within the
+        # effort limits: its velocity term is integrated implicitly (implicitfast), as sim-arm's D
+        # term is; computed outside the integrator, Kd = 15 on the Panda's wrist rang at 500 Hz
+        for k, j in enumerate(self.joints):
+            kq, kd, e = plan["kq"][k], plan["kd"][k], plan["effort_limit"][k]
+            spec.add_actuator(
+                name=f"servo_{j}", target=j, trntype=mujoco.mjtTrn.mjTRN_JOINT,
+                gainprm=[kq] + [0] * 9, biasprm=[0.0, -kq, -kd] + [0] * 7, biastype=mujoco.mjtBias.mjBIAS_AFFINE,
+                forcelimited=True, forcerange=[-e, e],
+            )
         self.m = spec.compile()
         self.d = mujoco.MjData(self.m)
         m = self.m

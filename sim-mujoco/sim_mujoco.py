@@ -5,7 +5,7 @@ It publishes `/joint_states` (positions, velocities and the servo's efforts) at 
 interface rate, applies `/<controller>/commands` (`std_msgs/Float64MultiArray`, one entry per
 joint, as a `JointGroupPositionController` takes them: a command of another length is refused
 and counted; the last good command stays, as the controller keeps it), and runs a position
-servo `τ = Kq (q_cmd − q) − Kd q̇` within the joints' effort limits. The operator's hand is a
+servo `τ = Kq (q_cmd − q) − Kd q̇` within the joints' effort limits (MuJoCo's position actuator). The operator's hand is a
 spring-damper on the tool, the object a MuJoCo body with MuJoCo's contact.
 
 Its record is the arm's ground truth, read from MuJoCo: the same columns `sim-arm` writes
@@ -182,9 +182,7 @@ def main():
             applied += 1
         f_c = np.zeros(3)
         for _ in range(per):
-            q, qd = arm.q(), arm.qd()
-            tau = np.clip(kq * (q_cmd - q) - kd * qd, -arm.effort, arm.effort)
-            arm.d.ctrl[:n] = tau
+            arm.d.ctrl[:n] = q_cmd
             p, rot, v, w = arm.tool()
             arm.d.qfrc_applied[:] = 0.0
             if hand is not None:
@@ -193,6 +191,7 @@ def main():
                 mujoco_apply(arm, rb @ hand_f, rb @ hand_m)
             f_c, m_c, depth = arm.contact_wrench()
             mujoco_step(arm)
+            tau = arm.d.actuator_force[:n].copy()
             if not np.all(np.isfinite(arm.d.qpos)):
                 faults += 1
                 arm.set_q(q0)

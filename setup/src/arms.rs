@@ -42,7 +42,7 @@ pub struct ArmSettings {
 }
 
 /// The keys of `arm` that are absent unless set (`--set` may still set them).
-pub const OPTIONAL_KEYS: [&str; 3] = ["arm.kq", "arm.kd", "arm.gravity"];
+pub const OPTIONAL_KEYS: [&str; 5] = ["arm.kq", "arm.kd", "arm.gravity", "master.driver.router", "slave.driver.router"];
 
 impl Default for ArmSettings {
     fn default() -> Self {

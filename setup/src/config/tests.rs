@@ -175,3 +175,25 @@ fn shipped_configs_parse() {
     }
     assert!(n > 0, "no configs in {}", dir.display());
 }
+
+/// The README's real-arm command: the driver set key by key (the router is optional), the
+/// hardware a robot the launcher does not start; a robot with the sim-arm driver is refused.
+#[test]
+fn a_real_ros2_control_arm_is_configured_from_the_command_line() {
+    let sets: Vec<String> = [
+        "slave.driver.kind=ros2_control",
+        "slave.driver.router=tcp/127.0.0.1:7447",
+        "slave.driver.namespace=/",
+        "hardware.slave=robot",
+    ]
+    .map(String::from)
+    .to_vec();
+    let cfg = TeleopConfig::load(None, &sets).unwrap();
+    let station::config::ArmDriver::Ros2Control { router, namespace, controller, .. } = &cfg.slave.driver else {
+        panic!("{:?}", cfg.slave.driver)
+    };
+    assert_eq!((router.as_deref(), namespace.as_str(), controller.as_str()), (Some("tcp/127.0.0.1:7447"), "/", "forward_position_controller"));
+    assert_eq!(cfg.slave.driver.topics().unwrap().1, "/forward_position_controller/commands");
+    let e = TeleopConfig::load(None, &["hardware.slave=robot".to_string()]).unwrap_err().to_string();
+    assert!(e.contains("hardware.slave") && e.contains("ros2_control"), "{e}");
+}
