@@ -103,8 +103,16 @@ def main():
         except OSError:
             pass
     stop = threading.Event()
-    signal.signal(signal.SIGINT, lambda *_: stop.set())
-    signal.signal(signal.SIGTERM, lambda *_: stop.set())
+
+    def on_signal(*_):
+        # the first signal ends the run (the record and the report are written); a second one
+        # leaves at once
+        if stop.is_set():
+            os._exit(130)
+        stop.set()
+
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
 
     arm = Arm(plan)
     n = len(arm.joints)
@@ -180,7 +188,10 @@ def main():
         if fresh:
             q_cmd, driven = q_new, True
             applied += 1
-        f_c = np.zeros(3)
+        # the period's mean of the hand's and the contact's force (their impulse over the period):
+        # the record is at the interface rate, the physics at 1 kHz, and an impact's few-ms spike
+        # sampled once would alias
+        f_c, f_c_sum, f_h_sum = np.zeros(3), np.zeros(3), np.zeros(3)
         for _ in range(per):
             arm.d.ctrl[:n] = q_cmd
             p, rot, v, w = arm.tool()
@@ -190,6 +201,8 @@ def main():
                 rb, pb = arm.base_frame()
                 mujoco_apply(arm, rb @ hand_f, rb @ hand_m)
             f_c, m_c, depth = arm.contact_wrench()
+            f_c_sum += f_c
+            f_h_sum += hand_f
             mujoco_step(arm)
             tau = arm.d.actuator_force[:n].copy()
             if not np.all(np.isfinite(arm.d.qpos)):
@@ -207,7 +220,7 @@ def main():
             p, rot, v, w = arm.tool()
             spring = 0.5 * float(np.sum(kq * (q_cmd - arm.q()) ** 2))
             grasp = 0.0 if hand is not None and hand.released(ts) else 1.0
-            row = [ts, *hand_f, *f_c, *p, 0.0, *v, arm.kinetic() + spring, *impulse, grasp, hand_work, contact_work,
+            row = [ts, *(f_h_sum / per), *(f_c_sum / per), *p, 0.0, *v, arm.kinetic() + spring, *impulse, grasp, hand_work, contact_work,
                    1.0 if driven else 0.0, 0.0, 0.0]
             trace.write(",".join(f"{x:.9g}" for x in row) + "\n")
             if samples % 50 == 0:
@@ -240,7 +253,11 @@ def main():
     if args.report:
         with open(args.report, "w") as f:
             json.dump(report, f, indent=1)
-    z.close()
+    # everything is written: leave without waiting on zenoh's threads (a close to peers that
+    # are gone can wait on them)
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(0)
 
 
 def mujoco_apply(arm, f, m):
