@@ -13,6 +13,8 @@ import numpy as np
 
 # the tool's contact sphere, m: small, so the contact point is close to the tool point
 TOOL_RADIUS = 0.01
+# the hold of a joint outside the chain: N/m or N·m/rad, and its damping
+HOLD_KP, HOLD_KV = 2000.0, 50.0
 
 
 def rpy_quat(rpy):
@@ -89,8 +91,12 @@ class Arm:
             centre = np.asarray(o["point"]) - n * (TOOL_RADIUS + half)
             base = spec.body(plan["base_link"])
             body = (base or spec.worldbody).add_body(name="object", pos=centre, quat=frame_quat(n))
+            # a block, its face `face` wide and high (m) about the contact point: what a tool meets
+            # on a table, not a wall an arm's wrist runs into first (the Panda's at its rest pose is
+            # 3.4 cm nearer the object than its tool)
+            w, h = plan["contact"]["face_m"]
             body.add_geom(
-                name="object_geom", type=mujoco.mjtGeom.mjGEOM_BOX, size=[half, 0.5, 0.5],
+                name="object_geom", type=mujoco.mjtGeom.mjGEOM_BOX, size=[half, w / 2, h / 2],
                 contype=0, conaffinity=1, friction=[plan["contact"]["friction"], 0.005, 0.0001],
                 solref=plan["contact"]["solref"], solimp=plan["contact"]["solimp"],
             )
@@ -105,6 +111,16 @@ class Arm:
                 gainprm=[kq] + [0] * 9, biasprm=[0.0, -kq, -kd] + [0] * 7, biastype=mujoco.mjtBias.mjBIAS_AFFINE,
                 forcelimited=True, forcerange=[-e, e],
             )
+        # the joints outside the chain (the Panda's fingers) held where they start, stiffly, as
+        # their own controller (the gripper's) would hold them
+        chain = set(self.joints)
+        for j in spec.joints:
+            if j.name and j.name not in chain:
+                spec.add_actuator(
+                    name=f"hold_{j.name}", target=j.name, trntype=mujoco.mjtTrn.mjTRN_JOINT,
+                    gainprm=[HOLD_KP] + [0] * 9, biasprm=[0.0, -HOLD_KP, -HOLD_KV] + [0] * 7,
+                    biastype=mujoco.mjtBias.mjBIAS_AFFINE,
+                )
         self.m = spec.compile()
         self.d = mujoco.MjData(self.m)
         m = self.m
@@ -117,6 +133,17 @@ class Arm:
         self.object_geom = m.geom("object_geom").id if self.object else -1
         self.robot_geoms = {i for i in range(m.ngeom) if i != self.object_geom}
         self.effort = np.array(plan["effort_limit"], dtype=float)
+
+    def gap(self):
+        """The smallest signed distance from any of the robot's geoms to the object's (m), and
+        the robot geom that has it."""
+        if self.object_geom < 0:
+            return None, None
+        best = (np.inf, None)
+        for g in self.robot_geoms:
+            dist = mujoco.mj_geomDistance(self.m, self.d, g, self.object_geom, 1.0, None)
+            best = min(best, (dist, g), key=lambda x: x[0])
+        return best
 
     def set_q(self, q):
         self.d.qpos[self.qadr] = q

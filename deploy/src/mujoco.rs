@@ -23,6 +23,10 @@ pub const SOLIMP: [f64; 5] = [0.95, 0.95, 0.001, 0.5, 2.0];
 /// The tool's sliding friction on the object (MuJoCo's Coulomb coefficient; a steel tool on a
 /// plastic or wooden surface is 0.2–0.4). `sim-arm`'s object is frictionless.
 pub const FRICTION: f64 = 0.3;
+/// The object's face, width and height (m), about the scenario's contact point: a block, so that
+/// the tool meets it before an arm's wrist does (a 1 m wall met the Panda's wrist 3.4 cm before its
+/// tool: 52 N on the link, 0.33 J handed back, not stable).
+pub const FACE_M: [f64; 2] = [0.30, 0.08];
 
 /// The process's script: `sim-mujoco/sim_mujoco.py` of this workspace (or `TELEOP_SIM_MUJOCO`).
 pub fn script() -> Result<PathBuf> {
@@ -88,7 +92,7 @@ pub fn plan(
         "setpoint0": arm.setpoint0,
         "hand": arm.hand,
         "object": arm.object,
-        "contact": { "solref": SOLREF, "solimp": SOLIMP, "friction": FRICTION },
+        "contact": { "solref": SOLREF, "solimp": SOLIMP, "friction": FRICTION, "face_m": FACE_M },
         "run": { "epoch_unix": arm.run.epoch_unix, "duration_s": arm.run.duration_s },
         "ros": { "domain": domain, "namespace": namespace, "controller": controller },
         "publish_effort": publish_effort,
