@@ -192,7 +192,10 @@ fn a_real_ros2_control_arm_is_configured_from_the_command_line() {
     let station::config::ArmDriver::Ros2Control { router, namespace, controller, .. } = &cfg.slave.driver else {
         panic!("{:?}", cfg.slave.driver)
     };
-    assert_eq!((router.as_deref(), namespace.as_str(), controller.as_str()), (Some("tcp/127.0.0.1:7447"), "/", "forward_position_controller"));
+    assert_eq!(
+        (router.as_deref(), namespace.as_str(), controller.as_str()),
+        (Some("tcp/127.0.0.1:7447"), "/", "forward_position_controller")
+    );
     assert_eq!(cfg.slave.driver.topics().unwrap().1, "/forward_position_controller/commands");
     let e = TeleopConfig::load(None, &["hardware.slave=robot".to_string()]).unwrap_err().to_string();
     assert!(e.contains("hardware.slave") && e.contains("ros2_control"), "{e}");
