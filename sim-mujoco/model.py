@@ -132,7 +132,6 @@ class Arm:
         self.tool_geom = m.geom("tool_geom").id
         self.object_geom = m.geom("object_geom").id if self.object else -1
         self.robot_geoms = {i for i in range(m.ngeom) if i != self.object_geom}
-        self.effort = np.array(plan["effort_limit"], dtype=float)
 
     def gap(self):
         """The smallest signed distance from any of the robot's geoms to the object's (m), and

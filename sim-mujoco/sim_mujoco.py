@@ -52,20 +52,19 @@ def fail(msg):
 class Commands:
     """The controller's command input: the newest good command, and what the wire carried."""
 
-    def __init__(self, n, q0):
-        self.lock = threading.Lock()
+    def __init__(self, n, q0, decode):
+        self.lock, self.decode = threading.Lock(), decode
         self.n, self.q_cmd, self.fresh = n, np.array(q0, dtype=float), False
         self.received = self.decoded = self.refused_length = self.undecodable = self.no_attachment = 0
 
     def on_sample(self, sample):
-        import ros
         with self.lock:
             self.received += 1
-            if not ros.attachment_ok(sample):
+            if not self.decode.attachment_ok(sample):
                 self.no_attachment += 1
                 return
             try:
-                data = np.asarray(ros.command(bytes(sample.payload.to_bytes())), dtype=float)
+                data = np.asarray(self.decode.command(bytes(sample.payload.to_bytes())), dtype=float)
             except Exception:
                 self.undecodable += 1
                 return
@@ -118,10 +117,10 @@ def main():
     n = len(arm.joints)
     q0 = np.array(plan["q0"], dtype=float)
     arm.set_q(q0)
-    kq, kd = np.array(plan["kq"], dtype=float), np.array(plan["kd"], dtype=float)
+    kq = np.array(plan["kq"], dtype=float)
     p0, r0, _, _ = arm.tool()
     hand = Hand(plan["hand"], p0, r0) if plan.get("hand") else None
-    cmds = Commands(n, plan.get("setpoint0") or q0)
+    cmds = Commands(n, plan.get("setpoint0") or q0, ros)
 
     conf = zenoh.Config()
     conf.insert_json5("mode", '"peer"')
@@ -157,7 +156,6 @@ def main():
     impulse, hand_work, contact_work = np.zeros(3), 0.0, 0.0
     driven, samples, faults, applied, cycles = False, 0, 0, 0, 0
     jitter = []
-    depth_force = []  # (penetration, normal force) in contact, for MuJoCo's contact stiffness
     seen_station = []
     tau = np.zeros(n)
     q_cmd = cmds.q_cmd.copy()
@@ -200,21 +198,18 @@ def main():
                 hand_f, hand_m = hand.wrench(ts, p, rot, v, w)
                 rb, pb = arm.base_frame()
                 mujoco_apply(arm, rb @ hand_f, rb @ hand_m)
-            f_c, m_c, depth = arm.contact_wrench()
+            f_c, m_c, _ = arm.contact_wrench()
             f_c_sum += f_c
             f_h_sum += hand_f
             mujoco_step(arm)
-            tau = arm.d.actuator_force[:n].copy()
             if not np.all(np.isfinite(arm.d.qpos)):
                 faults += 1
                 arm.set_q(q0)
             impulse += hand_f * dt
             hand_work += float(hand_f @ v + hand_m @ w) * dt
             contact_work += float(f_c @ v + m_c @ w) * dt
-            if depth > 1e-4 and arm.object:
-                nrm = np.asarray(arm.object["normal"], dtype=float)
-                depth_force.append((depth, float(f_c @ (nrm / np.linalg.norm(nrm)))))
             ts += dt
+        tau = arm.d.actuator_force[:n].copy()
         publish(ts)
         if trace:
             p, rot, v, w = arm.tool()
@@ -230,7 +225,6 @@ def main():
         next_t += period
     if trace:
         trace.close()
-    stiffness = contact_stiffness(depth_force)
     bench = calibrate.press(plan)
     want_hash = ros.TS.hash_rihs01(ros.COMMAND)
     report = {
@@ -247,7 +241,7 @@ def main():
             "station_publishers_seen": [k for k, _ in seen_station],
             "station_publisher_hash_ok": bool(seen_station) and all(h == want_hash for _, h in seen_station),
             "contact_stiffness_n_per_m": bench["stiffness_n_per_m"] if bench else None, "contact_press": bench,
-            "contact_in_run_n_per_m": stiffness, "contact_samples": len(depth_force), "friction": plan["contact"]["friction"],
+            "friction": plan["contact"]["friction"],
         },
     }
     if args.report:
@@ -275,21 +269,6 @@ def pct(xs, p):
         return 0.0
     s = sorted(xs)
     return float(s[int(round((len(s) - 1) * p))])
-
-
-def contact_stiffness(pairs):
-    """MuJoCo's contact stiffness as the arm met it: the slope of the normal force over the
-    penetration, least squares over the samples in contact past the first 0.2 mm (N/m)."""
-    if len(pairs) < 20:
-        return None
-    d = np.array([p[0] for p in pairs])
-    f = np.array([p[1] for p in pairs])
-    keep = d > 2e-4
-    if keep.sum() < 20:
-        return None
-    a = np.vstack([d[keep], np.ones(keep.sum())]).T
-    k, _ = np.linalg.lstsq(a, f[keep], rcond=None)[0]
-    return float(k)
 
 
 if __name__ == "__main__":

@@ -37,19 +37,23 @@ pub struct CommandGuard {
     velocity: Vec<f64>,
     period_s: f64,
     max_age_s: f64,
-    last: Option<(Vec<f64>, f64)>,
+    /// The last command sent (empty before the first) and the measurement time it answered:
+    /// the next command is written over it (no allocation per command).
+    last: Vec<f64>,
+    last_t: Option<f64>,
     pub counts: GuardCounts,
 }
 
 impl CommandGuard {
     /// `velocity`: each joint's limit (rad/s; not finite or not positive: not limited).
     pub fn new(velocity: Vec<f64>, period_s: f64, max_age_s: f64) -> Self {
-        Self { velocity, period_s, max_age_s, last: None, counts: GuardCounts::default() }
+        let last = Vec::with_capacity(velocity.len());
+        Self { velocity, period_s, max_age_s, last, last_t: None, counts: GuardCounts::default() }
     }
 
     /// The last command sent.
     pub fn last(&self) -> Option<&[f64]> {
-        self.last.as_ref().map(|(q, _)| q.as_slice())
+        self.last_t.map(|_| self.last.as_slice())
     }
 
     /// The command to send at `now` for the setpoint `q` computed from the measurement of
@@ -65,27 +69,32 @@ impl CommandGuard {
             self.counts.stale += 1;
             return Err(Withheld::Stale { age_ms: age * 1e3, max_ms: self.max_age_s * 1e3 });
         }
-        let mut out = q.to_vec();
-        if let Some((from, t_prev)) = &self.last {
-            let t = self.period_s;
-            let span = (t_meas - t_prev).clamp(t, 2.0 * t);
-            let mut limited = false;
-            for (i, v) in self.velocity.iter().enumerate() {
-                if !(v.is_finite() && *v > 0.0) {
-                    continue;
-                }
-                let max = v * span;
-                let step = out[i] - from[i];
-                if step.abs() > max * (1.0 + 1e-9) {
-                    out[i] = from[i] + max.copysign(step);
-                    limited = true;
-                }
+        match self.last_t {
+            None => {
+                self.last.clear();
+                self.last.extend_from_slice(q);
             }
-            self.counts.limited += u64::from(limited);
+            Some(t_prev) => {
+                let t = self.period_s;
+                let span = (t_meas - t_prev).clamp(t, 2.0 * t);
+                let mut limited = false;
+                for (i, v) in self.velocity.iter().enumerate() {
+                    let step = q[i] - self.last[i];
+                    let max = v * span;
+                    // a joint without a finite, positive limit is not limited
+                    if v.is_finite() && *v > 0.0 && step.abs() > max * (1.0 + 1e-9) {
+                        self.last[i] += max.copysign(step);
+                        limited = true;
+                    } else {
+                        self.last[i] = q[i];
+                    }
+                }
+                self.counts.limited += u64::from(limited);
+            }
         }
         self.counts.sent += 1;
-        self.last = Some((out, t_meas));
-        Ok(&self.last.as_ref().expect("just set").0)
+        self.last_t = Some(t_meas);
+        Ok(&self.last)
     }
 }
 

@@ -15,6 +15,7 @@ pub mod joints;
 pub mod net;
 pub mod ports;
 pub mod ros2_joints;
+pub mod ros_publisher;
 pub mod router;
 pub mod station_loop;
 pub mod time;

@@ -10,6 +10,7 @@
 //! once per period (the others are counted); the measurements' `seq` counts the ones taken.
 
 use crate::net::{NetError, Signal};
+use crate::ros_publisher::RosPublisher;
 use crate::time::RunClock;
 use protocol::{JointInterface, JointMeasurement, JointSetpoint};
 use station::config::{ArmDriver, DriverReport, Effort};
@@ -17,8 +18,8 @@ use station::guard::CommandGuard;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 use teleop_ros2::control::{BadJoints, Float64MultiArray, JointMap};
-use teleop_ros2::msgs::{JointState, RosMessage};
-use teleop_ros2::rmw::{gid, Attachment, Kind, Node, Qos, Topic};
+use teleop_ros2::msgs::JointState;
+use teleop_ros2::rmw::{Kind, Node, Qos, Topic};
 use zenoh::Wait;
 
 /// Why a ros2_control arm cannot be driven (each names what was wrong, at start).
@@ -85,10 +86,8 @@ pub struct Ros2Joints {
     shared: Arc<Mutex<Shared>>,
     guard: CommandGuard,
     clock: RunClock,
-    publisher: zenoh::pubsub::Publisher<'static>,
-    key: String,
-    gid: [u8; 16],
-    seq: i64,
+    /// The controller's command topic (its token, key and attachments: rmw_zenoh's).
+    commands: RosPublisher,
     withheld_logged: u64,
     _sub: zenoh::pubsub::Subscriber<()>,
     _tokens: Vec<zenoh::liveliness::LivelinessToken>,
@@ -212,22 +211,16 @@ impl Ros2Joints {
         if let Ok(mut g) = shared.lock() {
             g.map = Some(map);
         }
-        let key = teleop_ros2::keys::data_key::<Float64MultiArray>(*domain, &command_topic);
-        let publisher = zs
-            .declare_publisher(key.clone())
-            .congestion_control(zenoh::qos::CongestionControl::Drop)
-            .wait()
-            .map_err(|e| declare_err("publisher", &key, e))?;
         // the graph: the node, its subscription and its publisher (rmw_zenoh's tokens)
         let mut node = Node::new(*domain, &zs.zid().to_string(), 0, node_name);
         if !namespace.trim_matches('/').is_empty() {
             node.namespace = format!("/{}", namespace.trim_matches('/'));
         }
         let sub_topic = Topic::of::<JointState>(&states_topic, Qos::DEFAULT);
-        let pub_topic = Topic::of::<Float64MultiArray>(&command_topic, Qos::DEFAULT);
-        let pub_token = node.entity_token(2, Kind::Publisher, &pub_topic);
+        let commands = RosPublisher::declare::<Float64MultiArray>(zs, &node, 2, &command_topic, Qos::DEFAULT)
+            .map_err(|e| NetError::Declare { what: "publisher", key: command_topic.clone(), message: e.to_string() })?;
         let mut tokens = Vec::new();
-        for k in [node.token(), node.entity_token(1, Kind::Subscription, &sub_topic), pub_token.clone()] {
+        for k in [node.token(), node.entity_token(1, Kind::Subscription, &sub_topic)] {
             tokens.push(
                 zs.liveliness().declare_token(k.clone()).wait().map_err(|e| declare_err("liveliness token", &k, e))?,
             );
@@ -238,10 +231,7 @@ impl Ros2Joints {
             shared,
             guard: CommandGuard::new(velocity, period_s, max_age_ms / 1e3),
             clock,
-            publisher,
-            key,
-            gid: gid(&pub_token),
-            seq: 0,
+            commands,
             withheld_logged: 0,
             _sub: sub,
             _tokens: tokens,
@@ -274,7 +264,7 @@ impl JointInterface for Ros2Joints {
     fn write(&mut self, sp: &JointSetpoint) -> Result<(), NetError> {
         let now = self.clock.now();
         let q = match self.guard.check(now, sp.t_meas, &sp.q) {
-            Ok(q) => q.to_vec(),
+            Ok(q) => q,
             Err(w) => {
                 self.withheld_logged += 1;
                 if self.withheld_logged <= 5 || self.withheld_logged.is_power_of_two() {
@@ -283,16 +273,12 @@ impl JointInterface for Ros2Joints {
                 return Ok(());
             }
         };
-        self.seq += 1;
-        let att = Attachment { seq: self.seq, timestamp_ns: (crate::time::unix_now() * 1e9) as i64, gid: self.gid };
-        let payload = Float64MultiArray { data: q.clone() }.to_cdr();
-        self.publisher
-            .put(payload)
-            .attachment(att.encode().to_vec())
-            .wait()
-            .map_err(|e| NetError::Put { key: self.key.clone(), message: e.to_string() })?;
+        let cmd = Float64MultiArray { data: q.to_vec() };
+        self.commands
+            .put(&cmd)
+            .map_err(|e| NetError::Put { key: self.commands.topic.clone(), message: e.to_string() })?;
         if let Ok(mut g) = self.shared.lock() {
-            g.q_cmd = Some(q);
+            g.q_cmd = Some(cmd.data);
         }
         Ok(())
     }

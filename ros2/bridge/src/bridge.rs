@@ -2,7 +2,6 @@
 //! queue, and the loop that converts and publishes each message as it comes.
 
 use crate::convert::Arm;
-use crate::publish::RosPublisher;
 use crate::Args;
 use anyhow::{bail, Context, Result};
 use protocol::{keys, ArmTruth, JointMeasurement, JointSetpoint, Role, StationStatus, StationTelemetry};
@@ -14,6 +13,7 @@ use std::time::{Duration, Instant};
 use teleop_ros2::msgs::{Bool, JointState, PoseStamped, StringMsg, TfMessage, WrenchStamped};
 use teleop_ros2::rmw::{Attachment, Kind, Node, Qos, Topic};
 use teleop_zenoh::net::Inbox;
+use teleop_zenoh::ros_publisher::RosPublisher;
 use zenoh::Wait;
 
 /// The distributions whose wire format is built.

@@ -8,7 +8,6 @@
 mod bridge;
 mod convert;
 mod live;
-mod publish;
 mod view;
 
 use clap::Parser;
