@@ -21,7 +21,8 @@ point() { # mode rate n duration [flags]
   name="$mode-${rate}hz-n$n"
   echo "[fleet-study] $name: $n pairs, $mode, $rate Hz, $dur s" >&2
   rm -rf "$RUNS/$name"
-  if $T fleet teleop --pairs "$n" --mode "$mode" --rate-hz "$rate" --duration "$dur" --out "$RUNS/$name" "$@" \
+  driver=$mode; [ "$mode" = loopback ] && driver=processes
+  if $T fleet teleop --pairs "$n" --driver "$driver" --rate-hz "$rate" --duration "$dur" --out "$RUNS/$name" "$@" \
       > "$RUNS/$name.log" 2>&1; then
     mkdir -p "$OUT/$name"
     cp "$RUNS/$name/fleet.json" "$RUNS/$name/fleet.md" "$OUT/$name/"

@@ -25,7 +25,7 @@ def load(root):
 def series(rows):
     out = {}
     for r in rows:
-        out.setdefault((r["mode"], int(r["rate_hz"])), []).append(r)
+        out.setdefault((r.get("driver") or r["mode"], int(r["rate_hz"])), []).append(r)
     for v in out.values():
         v.sort(key=lambda r: r["pairs"])
     return out

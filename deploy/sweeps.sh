@@ -3,9 +3,9 @@
 # under runs/map/ with sweep.csv, sweep.md, sweep.png and one folder per point.
 set -e
 T=${T:-"cargo run -q -p deploy --bin teleop --"}
-# the map as it was measured: plain position-position under delay (`teleop.delay.mode=direct`,
+# the map as it was measured: plain position-position under delay (`teleop.delay.strategy=direct`,
 # without the range guard that hands it to the local model past 20 ms)
-D="--set teleop.delay.mode=direct --set teleop.delay.guard=false"
+D="--set teleop.delay.strategy=direct --set teleop.delay.guard=false"
 L=0,10,20,30,40,50,75,100,150,200
 P="--vary teleop.passivity=off,tdpa"
 $T sweep teleop --latencies-ms $L $P $D --out runs/map/base

@@ -63,7 +63,7 @@ pub fn brief(s: &Summary, folder: &str, plots: &[&str]) -> String {
     let _ = writeln!(
         o,
         "{} ({}), {:.1} s at {:.0} Hz, channel {} ms ± {} ms, loss {}: {verdict}",
-        s.scenario, s.mode, s.duration_s, s.rate_hz, s.latency_ms, s.jitter_ms, s.loss
+        s.scenario, s.driver, s.duration_s, s.rate_hz, s.latency_ms, s.jitter_ms, s.loss
     );
     let _ = writeln!(o, "{}", why(s));
     let m = &s.metrics;
@@ -188,7 +188,7 @@ mod tests {
         };
         Summary {
             scenario: "teleop".into(),
-            mode: "processes".into(),
+            driver: setup::Driver::Processes,
             duration_s: 60.0,
             rate_hz: 100.0,
             latency_ms: 0.0,

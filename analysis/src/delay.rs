@@ -30,7 +30,7 @@ pub struct DelayFigures {
     /// The master's local model of the slave (models, not truth): the share of rows it was on,
     /// its own measurement of the one-way delay at the end (ms), the work its planes' motion did
     /// on the operator (J), and its drag model at the end (N·s/m).
-    pub mediation_on_share: f64,
+    pub delay_on_share: f64,
     pub master_delay_estimate_ms: Option<f64>,
     pub model_work_j: f64,
     pub model_damping_n_s_per_m: Option<f64>,
@@ -123,9 +123,9 @@ pub fn figures(tr: &Trace, cfg: &TeleopConfig, lag_s: f64, releases: &[[f64; 2]]
         f.cap_share_after_two_ramps =
             late.iter().filter(|k| on(&mc, **k) || on(&sc, **k)).count() as f64 / late.len() as f64;
     }
-    if tr.has("m_mediation_on") {
-        let on = tr.col("m_mediation_on");
-        f.mediation_on_share = on.iter().filter(|x| **x > 0.5).count() as f64 / on.len() as f64;
+    if tr.has("m_delay_on") {
+        let on = tr.col("m_delay_on");
+        f.delay_on_share = on.iter().filter(|x| **x > 0.5).count() as f64 / on.len() as f64;
         f.master_delay_estimate_ms = last(tr, "m_delay_ms").filter(|d| *d >= 0.0);
         f.model_work_j = last(tr, "m_model_work").unwrap_or(0.0);
         f.model_damping_n_s_per_m = last(tr, "m_model_damping");

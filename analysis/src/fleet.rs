@@ -130,7 +130,8 @@ pub struct Shared {
 /// fleet.json.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct FleetSummary {
-    pub mode: String,
+    /// `processes` (one router on loopback) or `compose` (the two sites).
+    pub driver: setup::Driver,
     pub scenario: String,
     pub pairs: usize,
     pub rate_hz: f64,
@@ -164,7 +165,7 @@ pub struct FleetSummary {
 
 impl FleetSummary {
     pub fn of(
-        mode: &str,
+        driver: setup::Driver,
         scenario: &str,
         rate_hz: f64,
         duration_s: f64,
@@ -177,7 +178,7 @@ impl FleetSummary {
         let pose_age_us_p99 = spread(|p| Some(p.pose_age_us_p99));
         let stable = pairs.iter().filter(|p| p.stable && !p.interrupted).count();
         Self {
-            mode: mode.into(),
+            driver,
             scenario: scenario.into(),
             pairs: n,
             rate_hz,
@@ -209,7 +210,7 @@ impl FleetSummary {
             "# {} pairs, {} ({}), {} Hz, {} s, link delay {} ms\n\n\
              | pair | stable | teleop error [mm] | aligned error [mm] | pose age p50 / p99 / max [ms] | jitter p99 [µs] | overruns | held [s] (times) | slave moved while held [mm] | CPU [cores] |\n\
              |---|---|---|---|---|---|---|---|---|---|\n",
-            self.pairs, self.mode, self.scenario, self.rate_hz, self.duration_s, self.link_delay_ms
+            self.pairs, self.driver, self.scenario, self.rate_hz, self.duration_s, self.link_delay_ms
         );
         for p in &self.pair {
             s += &format!(
@@ -309,7 +310,7 @@ mod tests {
     fn the_fleet_is_its_worst_pair() {
         let shared = Shared { link_bytes_per_s: Some(9000.0), ..Default::default() };
         let f = FleetSummary::of(
-            "compose",
+            setup::Driver::Compose,
             "teleop",
             100.0,
             60.0,
@@ -330,7 +331,7 @@ mod tests {
 
     #[test]
     fn no_pairs_is_not_all_stable() {
-        let f = FleetSummary::of("loopback", "teleop", 100.0, 60.0, 0.0, vec![], Shared::default());
+        let f = FleetSummary::of(setup::Driver::Processes, "teleop", 100.0, 60.0, 0.0, vec![], Shared::default());
         assert!(!f.all_stable);
         assert!(f.pose_age_us_p99.is_none() && f.pose_age_p99_over_link_ms.is_none());
         assert_eq!(Spread::of([f64::NAN]), None);

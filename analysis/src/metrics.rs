@@ -209,7 +209,7 @@ pub fn compute(scenario: Scenario, cfg: &TeleopConfig, tr: &Trace) -> (Metrics, 
             // the master's force as loop b estimates it (the quasi-static controller force, or
             // minus the observer's external force) and, from the arm simulator, minus the hand's
             let shown = match (cfg.loops.b.wrench, crate::series::v3_if(tr, "m_west_obs")) {
-                (station::config::WrenchMode::Observer, Some(w)) => w.iter().map(|w| -w).collect(),
+                (station::config::WrenchEstimate::Observer, Some(w)) => w.iter().map(|w| -w).collect(),
                 _ => m_force.clone(),
             };
             let fidelity = |f: &[Vector3<f64>]| {

@@ -192,7 +192,8 @@ pub struct Network {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Summary {
     pub scenario: String,
-    pub mode: String,
+    /// What ran it.
+    pub driver: setup::Driver,
     pub duration_s: f64,
     pub rate_hz: f64,
     pub latency_ms: f64,
@@ -240,7 +241,7 @@ pub fn summarize(
     duration_s: f64,
     tr: &Trace,
     stats: &RunStats,
-    mode: &'static str,
+    driver: setup::Driver,
 ) -> Summary {
     let (metrics, checks) = metrics::compute(scenario, cfg, tr);
     let stability = verdict::assess(tr, cfg);
@@ -249,7 +250,7 @@ pub fn summarize(
     let slave = stats.slave.as_ref().unwrap_or(&none);
     Summary {
         scenario: scenario.name().to_string(),
-        mode: mode.to_string(),
+        driver,
         duration_s,
         rate_hz: cfg.rate_hz,
         latency_ms: cfg.channel.to_slave.latency_ms,
@@ -272,7 +273,7 @@ pub fn summarize(
         stability,
         checks,
         loop_b: LoopBReport {
-            wrench: cfg.loops.b.wrench.core().name().to_string(),
+            wrench: cfg.loops.b.wrench.name().to_string(),
             clip: cfg.loops.b.clip,
             master_clip_cycles: stats.master.clip_cycles,
             slave_clip_cycles: stats.slave.as_ref().map(|s| s.clip_cycles),

@@ -6,10 +6,10 @@
 //! also on Ctrl-C or an error.
 
 use crate::images;
-use crate::processes::{collect, interrupt_flag};
+use crate::processes::collect;
 use crate::watch::{Ended, Poll, Watch};
 use analysis::faults::{self, Fault};
-use analysis::summary::{summarize, Summary};
+use analysis::summary::summarize;
 use anyhow::{bail, Context, Result};
 use link::lane::LinkSettings;
 use setup::plan::plan;
@@ -17,7 +17,6 @@ use setup::progress::Progress;
 use setup::request::RunRequest;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
-use std::sync::atomic::Ordering;
 use std::time::Duration;
 
 /// The compose file, carried in the binary and written into each run's folder.
@@ -34,13 +33,8 @@ pub struct ComposeRequest {
     pub run: RunRequest,
     pub link: LinkSettings,
     pub link_seed: u64,
-    /// `(at, for)`: the link is cut at `at` for `for` seconds.
-    pub partition: Option<(f64, f64)>,
-    /// `(service, at)`: killed (SIGKILL) at `at`, started again `down_for_s` later.
-    pub kills: Vec<(String, f64)>,
-    pub down_for_s: f64,
-    /// `(router service, at)`: restarted (killed and started at once) at `at`.
-    pub restart_router: Option<(String, f64)>,
+    /// The faults, each with its times.
+    pub faults: Vec<ComposeFault>,
     /// Serve the operator console on this address, a client of router-operator (`teleop
     /// console --compose`): see [`CONSOLE_YAML`].
     pub console: Option<String>,
@@ -60,45 +54,13 @@ networks:
   console: {}
 ";
 
-/// `SERVICE@SECONDS`.
-pub fn parse_at(s: &str) -> Result<(String, f64)> {
-    let (svc, at) =
-        s.split_once('@').with_context(|| format!("'{s}': expected SERVICE@SECONDS, e.g. slave-station@20"))?;
-    if !SERVICES.contains(&svc) {
-        bail!("'{s}': no service '{svc}' (one of {})", SERVICES.join(", "));
-    }
-    let at: f64 = at.parse().map_err(|_| anyhow::anyhow!("'{s}': '{at}' is not a number of seconds"))?;
-    Ok((svc.to_string(), at))
-}
+mod fault;
+pub use fault::{parse_at, Action, ComposeFault};
 
 impl ComposeRequest {
     fn check(&self, duration_s: f64) -> Result<()> {
         self.link.validate()?;
-        let within = |what: &str, at: f64| {
-            if !(at.is_finite() && at > 0.0 && at < duration_s) {
-                bail!("{what} at {at} s: must be inside the run (0, {duration_s}) s");
-            }
-            Ok(())
-        };
-        if let Some((at, len)) = self.partition {
-            within("--partition-at", at)?;
-            if !(len.is_finite() && len > 0.0) {
-                bail!("--partition-for {len}: must be > 0 s");
-            }
-        }
-        for (svc, at) in &self.kills {
-            within(&format!("--kill {svc}"), *at)?;
-        }
-        if let Some((svc, at)) = &self.restart_router {
-            if !svc.starts_with("router-") {
-                bail!("--router {svc}: router-operator or router-remote");
-            }
-            within("--restart-router-at", *at)?;
-        }
-        if !(self.down_for_s.is_finite() && self.down_for_s >= 0.0) {
-            bail!("--down-for {}: must be >= 0 s", self.down_for_s);
-        }
-        Ok(())
+        self.faults.iter().try_for_each(|f| f.check(duration_s))
     }
 }
 
@@ -192,8 +154,8 @@ pub(crate) fn uid_gid() -> (u32, u32) {
     unsafe { (libc::getuid(), libc::getgid()) }
 }
 
-/// Run one compose experiment into `dir`; its summary.
-pub fn run(req: &ComposeRequest, dir: &Path) -> Result<Summary> {
+/// Run one compose experiment into `dir`: its summary and merged trace.
+pub fn run(req: &ComposeRequest, dir: &Path) -> Result<crate::run::RunOutput> {
     let sc = req.run.scenario;
     if !sc.has_slave() {
         bail!("teleop compose runs both sites: {} has no slave (use teleop, fixture or stiffness)", sc.name());
@@ -214,8 +176,8 @@ pub fn run(req: &ComposeRequest, dir: &Path) -> Result<Summary> {
         std::fs::write(&overrides[0], CONSOLE_YAML)?;
     }
     let mut schedule = String::from("# the link's schedule, run time\n");
-    if let Some((at, len)) = req.partition {
-        schedule += &format!("{at}:cut\n{}:heal\n", at + len);
+    for line in req.faults.iter().flat_map(|f| f.link_schedule()) {
+        schedule += &format!("{line}\n");
     }
     std::fs::write(procs.join("link.schedule"), schedule)?;
     let epoch = teleop_zenoh::unix_now() + START_MARGIN_S;
@@ -250,8 +212,7 @@ pub fn run(req: &ComposeRequest, dir: &Path) -> Result<Summary> {
         services: SERVICES.iter().map(|s| s.to_string()).collect(),
         up: true,
     };
-    let stop = interrupt_flag();
-    stop.store(false, Ordering::Relaxed);
+    let stop = crate::watch::interrupt();
     stack.run(&["up", "-d", "--no-build"])?;
     let clock = teleop_zenoh::RunClock { epoch_unix: epoch };
     warn_late(clock.now(), START_MARGIN_S);
@@ -259,44 +220,43 @@ pub fn run(req: &ComposeRequest, dir: &Path) -> Result<Summary> {
         Some(bind) => Some(console_on(&stack, bind, sc, &cfg, &session, &dir.join("certs"), clock)?),
         None => None,
     };
-    let mut faults: Vec<Fault> =
-        req.partition.map(|(at, len)| Fault::new("partition of the link", at, at + len)).into_iter().collect();
-    let mut pending: Vec<(f64, String, &'static str)> = Vec::new();
-    for (svc, at) in &req.kills {
-        pending.push((*at, svc.clone(), "kill"));
-        pending.push((at + req.down_for_s, svc.clone(), "start"));
-    }
-    if let Some((svc, at)) = &req.restart_router {
-        pending.push((*at, svc.clone(), "restart"));
-    }
+    // each fault's window, as it is found: the link's from its schedule, the launcher's when
+    // its actions ran
+    let mut faults: Vec<(&ComposeFault, Fault)> = req
+        .faults
+        .iter()
+        .filter_map(|f| f.scheduled_window().map(|(a, b)| (f, Fault::new(&f.label(), a, b))))
+        .collect();
+    let mut pending: Vec<(f64, Action, &ComposeFault)> =
+        req.faults.iter().flat_map(|f| f.actions().into_iter().map(move |(at, a)| (at, a, f))).collect();
     pending.sort_by(|a, b| a.0.total_cmp(&b.0));
     let mut progress = Progress::new(&format!("compose {}", sc.name()), duration_s, "real time", req.run.progress);
     let mut killed_at = std::collections::HashMap::new();
     let watch = Watch { clock, duration_s, grace_s: 2.0, every: Duration::from_millis(50), progress: &mut progress };
     let ended = watch.run(&stop, |now| {
         while pending.first().is_some_and(|p| now >= p.0) {
-            let (_, svc, what) = pending.remove(0);
+            let (_, action, fault) = pending.remove(0);
             let t0 = clock.now();
-            match what {
-                "kill" => {
-                    stack.run(&["kill", "-s", "SIGKILL", &svc])?;
+            match &action {
+                Action::Kill(svc) => {
+                    stack.run(&["kill", "-s", "SIGKILL", svc])?;
                     killed_at.insert(svc.clone(), t0);
                 }
-                "start" => {
+                Action::Start(svc) => {
                     // the fault ends when the start is issued: the new process may run before
                     // `docker-compose start` returns
-                    let from = killed_at.get(&svc).copied().unwrap_or(t0);
-                    faults.push(Fault::new(&format!("{svc} killed and started again"), from, t0));
-                    stack.run(&["start", &svc])?;
+                    let from = killed_at.get(svc).copied().unwrap_or(t0);
+                    faults.push((fault, Fault::new(&fault.label(), from, t0)));
+                    stack.run(&["start", svc])?;
                 }
-                _ => {
-                    stack.run(&["restart", "-t", "0", &svc])?;
+                Action::Restart(svc) => {
+                    stack.run(&["restart", "-t", "0", svc])?;
                     // until the restarted router's site is back: the slave station holds its arm
                     // again (its first row after the gap)
-                    faults.push(Fault::new(&format!("{svc} restarted"), t0, clock.now()));
+                    faults.push((fault, Fault::new(&fault.label(), t0, clock.now())));
                 }
             }
-            tracing::info!(service = %svc, what, t_s = t0, "fault");
+            tracing::info!(?action, t_s = t0, "fault");
         }
         Ok(Poll::Go)
     })?;
@@ -314,7 +274,7 @@ pub fn run(req: &ComposeRequest, dir: &Path) -> Result<Summary> {
     let wall_s = clock.now().min(duration_s).max(0.0);
     let (trace, stats) = collect(&procs, sc, wall_s, interrupted, false)
         .with_context(|| format!("collecting the run from {} (the containers' logs are there)", procs.display()))?;
-    let mut summary = summarize(sc, &cfg, duration_s, &trace, &stats, "compose");
+    let mut summary = summarize(sc, &cfg, duration_s, &trace, &stats, setup::Driver::Compose);
     summary.timing.realtime_factor = 1.0;
     // the delay is on the link here, not in the channel: the aligned error shifts by both
     summary.delay = analysis::delay::figures(
@@ -329,21 +289,25 @@ pub fn run(req: &ComposeRequest, dir: &Path) -> Result<Summary> {
         .unwrap_or(serde_json::Value::Null);
     summary.link = Some(link);
     let slave = crate::group::read_csv(&procs.join("slave-station.csv"))?;
-    for f in faults.iter_mut().filter(|f| !f.kind.starts_with("partition")) {
+    for (kind, f) in faults.iter_mut() {
+        let (from_the_arm, until_heard) = kind.measured_at_the_arm();
         // from when it acted, not when docker-compose was asked; a router's restart lasts until
         // the slave station hears its arm again
-        if let Some(t) = faults::arm_left_alone(&trace, f.start_s, cfg.arm.setpoint_timeout_ms / 1000.0) {
-            f.start_s = t.min(f.end_s);
+        if from_the_arm {
+            if let Some(t) = faults::arm_left_alone(&trace, f.start_s, cfg.arm.setpoint_timeout_ms / 1000.0) {
+                f.start_s = t.min(f.end_s);
+            }
         }
-        if let (Some((_, b)), true) = (faults::gap(&slave, f.start_s), f.kind.ends_with("restarted")) {
+        if let (Some((_, b)), true) = (faults::gap(&slave, f.start_s), until_heard) {
             f.end_s = f.end_s.max(b);
         }
     }
+    let faults: Vec<Fault> = faults.into_iter().map(|(_, f)| f).collect();
     summary.faults = Some(faults::figures(&faults, &trace, &slave, &cfg, duration_s));
     report::outputs::write_outputs(dir, sc, &cfg, &trace, &summary)?;
     report::fault_plot::plot(&trace, &slave, &faults, &cfg.supervision, &dir.join("faults.png"))?;
     report::window::write_all(&req.run, &cfg, &trace, &stats, &recordings, dir);
-    Ok(summary)
+    Ok(crate::run::RunOutput { dir: dir.to_path_buf(), summary, trace })
 }
 
 /// The console as a client of router-operator through its published port (see

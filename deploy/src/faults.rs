@@ -12,7 +12,6 @@ use report::fault_matrix_plot::Curve;
 use setup::request::RunRequest;
 use setup::rig::Scenario;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::Ordering;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Set {
@@ -77,7 +76,7 @@ fn one(
     dir: &Path,
 ) -> Result<(Vec<Row>, RunRow, Vec<Curve>)> {
     let mut req = RunRequest::new(Scenario::Teleop);
-    req.in_process = false;
+    req.driver = setup::Driver::Processes;
     req.duration_s = Some(s.duration_s);
     req.rate_hz = Some(rate_hz);
     req.sets = sets.to_vec();
@@ -95,7 +94,7 @@ fn one(
     let faults = ex.faults();
     let notes = std::mem::take(&mut ex.notes);
     drop(ex);
-    let out = report::run::finish(&req, &cfg, duration_s, dir.clone(), trace, &stats, "processes", None)?;
+    let out = report::run::finish(&req, &cfg, duration_s, dir.clone(), trace, &stats, None)?;
     let slave = crate::group::read_csv(&dir.join("processes/slave-station.csv"))?;
     let arm = crate::group::read_csv(&dir.join("processes/sim-arm-right.csv"))?;
     let traces = fault_matrix::Traces { merged: &out.trace, slave: &slave, arm: &arm };
@@ -221,7 +220,7 @@ pub fn run(args: &FaultsArgs) -> Result<PathBuf> {
         rows.extend(r);
         run_rows.push(rr);
         curves.extend(c);
-        if crate::processes::interrupt_flag().load(Ordering::Relaxed) {
+        if crate::watch::interrupted() {
             eprintln!("[faults] interrupted: writing what ran");
             break;
         }

@@ -10,34 +10,17 @@ mod cpu;
 mod launch;
 pub mod stack;
 
-use crate::processes::{collect, interrupt_flag};
+use crate::processes::collect;
 use crate::watch::{Ended, Poll, Watch};
 use analysis::fleet::{FleetSummary, PairFigures, ProcessCpu, Shared};
 use anyhow::{bail, Context, Result};
 use setup::progress::Progress;
 use setup::request::RunRequest;
 use setup::rig::Scenario;
+use setup::Driver;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::Ordering;
 use std::time::Duration;
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum FleetMode {
-    /// One zenoh router on 127.0.0.1, every process its client over TCP.
-    Loopback,
-    /// The two-site docker-compose stack: each site's router, the link between them.
-    Compose,
-}
-
-impl FleetMode {
-    fn name(self) -> &'static str {
-        match self {
-            FleetMode::Loopback => "loopback",
-            FleetMode::Compose => "compose",
-        }
-    }
-}
 
 /// At most this many pairs (4 processes each; a 2-core host saturates long before).
 pub const MAX_PAIRS: usize = 64;
@@ -49,8 +32,10 @@ pub struct FleetArgs {
     /// How many pairs.
     #[arg(long, default_value_t = 2)]
     pub pairs: usize,
-    #[arg(long, value_enum, default_value = "loopback")]
-    pub mode: FleetMode,
+    /// `processes`: one zenoh router on 127.0.0.1, every process its client over TCP;
+    /// `compose`: the two-site docker-compose stack, each site's router, the link between them.
+    #[arg(long, value_name = "DRIVER", default_value = "processes")]
+    pub driver: Driver,
     #[arg(long, value_name = "S")]
     pub duration: Option<f64>,
     #[arg(long, value_name = "R")]
@@ -78,9 +63,12 @@ impl FleetArgs {
         if self.pairs == 0 || self.pairs > MAX_PAIRS {
             bail!("--pairs {}: must be 1..={MAX_PAIRS}", self.pairs);
         }
-        if self.mode == FleetMode::Loopback && (self.link_delay_ms != 0.0 || self.link_jitter_ms != 0.0) {
+        if !self.driver.processes() {
+            bail!("--driver {}: a fleet runs processes (processes or compose)", self.driver);
+        }
+        if self.driver == Driver::Processes && (self.link_delay_ms != 0.0 || self.link_jitter_ms != 0.0) {
             bail!(
-                "--link-delay-ms/--link-jitter-ms: only --mode compose has a link (on loopback use --set channel...)"
+                "--link-delay-ms/--link-jitter-ms: only --driver compose has a link (on loopback use --set channel...)"
             );
         }
         Ok(())
@@ -109,7 +97,7 @@ pub fn run(args: &FleetArgs) -> Result<(FleetSummary, PathBuf)> {
     let sc = args.scenario;
     args.check(sc)?;
     let mut req = RunRequest::new(sc);
-    req.in_process = false;
+    req.driver = args.driver;
     req.duration_s = args.duration;
     req.rate_hz = args.rate_hz;
     req.config = args.config.clone();
@@ -120,19 +108,19 @@ pub fn run(args: &FleetArgs) -> Result<(FleetSummary, PathBuf)> {
         bail!("--duration {duration_s}: a fleet samples its CPU from 5 s to the end less 2 s: at least 10 s");
     }
     let rig = setup::rig::build(sc, &cfg).context("building the scenario")?;
-    let dir = crate::commands::out_dir(args.out.clone(), &format!("fleet-{}-{}", args.mode.name(), args.pairs))?;
+    let dir = crate::commands::out_dir(args.out.clone(), &format!("fleet-{}-{}", args.driver.name(), args.pairs))?;
     let procs = dir.join("processes");
     std::fs::create_dir_all(&procs).with_context(|| format!("creating {}", procs.display()))?;
     let n = args.pairs;
     // before the epoch: a build (or the images) can take minutes
-    match args.mode {
-        FleetMode::Loopback => launch::prepare_loopback()?,
-        FleetMode::Compose => launch::prepare_compose(&dir)?,
+    match args.driver {
+        Driver::Compose => launch::prepare_compose(&dir)?,
+        _ => launch::prepare_loopback()?,
     }
     // starting 4N processes (or containers) on a small host takes time: t = 0 comes after
-    let margin_s = match args.mode {
-        FleetMode::Loopback => 2.0 + 0.4 * n as f64,
-        FleetMode::Compose => 10.0 + 1.5 * n as f64,
+    let margin_s = match args.driver {
+        Driver::Compose => 10.0 + 1.5 * n as f64,
+        _ => 2.0 + 0.4 * n as f64,
     };
     let epoch = teleop_zenoh::unix_now() + margin_s;
     let window = [5.0, duration_s - 2.0];
@@ -141,15 +129,14 @@ pub fn run(args: &FleetArgs) -> Result<(FleetSummary, PathBuf)> {
         .iter()
         .map(|s| setup::plan::plan(sc, &cfg, &rig, s, duration_s, epoch)?.files(sc))
         .collect::<Result<Vec<_>>>()?;
-    let stop = interrupt_flag();
-    stop.store(false, Ordering::Relaxed);
-    let mut running: Box<dyn Running> = match args.mode {
-        FleetMode::Loopback => Box::new(launch::loopback(&cfg, &procs, &plans)?),
-        FleetMode::Compose => Box::new(launch::compose(args, &cfg, &dir, &procs, &plans, epoch, window)?),
+    let stop = crate::watch::interrupt();
+    let mut running: Box<dyn Running> = match args.driver {
+        Driver::Compose => Box::new(launch::compose(args, &cfg, &dir, &procs, &plans, epoch, window)?),
+        _ => Box::new(launch::loopback(&cfg, &procs, &plans)?),
     };
     let clock = teleop_zenoh::RunClock { epoch_unix: epoch };
     crate::compose::warn_late(clock.now(), margin_s);
-    let label = format!("fleet {} × {} {}", n, sc.name(), args.mode.name());
+    let label = format!("fleet {} × {} {}", n, sc.name(), args.driver.name());
     let mut progress = Progress::new(&label, duration_s, "real time", true);
     let (mut first, mut last) = (None, None);
     // before t = 0: asking docker for them costs a CPU burst (docker-compose is Python) that
@@ -180,7 +167,7 @@ pub fn run(args: &FleetArgs) -> Result<(FleetSummary, PathBuf)> {
         let pd = pair_dir(&procs, i);
         let (trace, stats) = collect(&pd, sc, wall_s, interrupted, false)
             .with_context(|| format!("collecting pair {i} from {}", pd.display()))?;
-        let mut s = analysis::summarize(sc, &cfg, duration_s, &trace, &stats, "fleet");
+        let mut s = analysis::summarize(sc, &cfg, duration_s, &trace, &stats, args.driver);
         s.timing.realtime_factor = 1.0;
         s.delay =
             analysis::delay::figures(&trace, &cfg, analysis::delay::configured_lag_s(&cfg, args.link_delay_ms), &[]);
@@ -210,7 +197,7 @@ pub fn run(args: &FleetArgs) -> Result<(FleetSummary, PathBuf)> {
         link_bytes_per_s: running.link_bytes_per_s(),
     };
     let rate = cfg.rate_hz;
-    let f = FleetSummary::of(args.mode.name(), sc.name(), rate, duration_s, args.link_delay_ms, pairs, shared);
+    let f = FleetSummary::of(args.driver, sc.name(), rate, duration_s, args.link_delay_ms, pairs, shared);
     std::fs::write(dir.join("fleet.json"), serde_json::to_string_pretty(&f)? + "\n")?;
     std::fs::write(dir.join("fleet.md"), f.table())?;
     report::fleet_plot::plot(&f, &dir.join("fleet.png"))?;

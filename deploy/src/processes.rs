@@ -17,8 +17,6 @@ use sim_arm::ArmReport;
 use station::trace::Trace;
 use station::StationReport;
 use std::path::Path;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
 use std::time::Duration;
 
 /// Where `teleop run --live` serves the live view when no address is given: loopback only (the
@@ -29,18 +27,6 @@ pub const LIVE_DEFAULT: &str = "127.0.0.1:8765";
 pub const START_MARGIN_S: f64 = 2.0;
 /// The same with a MuJoCo arm among them (Python imports MuJoCo and compiles its model first).
 pub const MUJOCO_START_MARGIN_S: f64 = 6.0;
-
-/// Set by Ctrl-C while the launcher runs processes (one handler per launcher process).
-pub(crate) fn interrupt_flag() -> Arc<AtomicBool> {
-    static FLAG: std::sync::OnceLock<Arc<AtomicBool>> = std::sync::OnceLock::new();
-    FLAG.get_or_init(|| {
-        let f = Arc::new(AtomicBool::new(false));
-        let g = f.clone();
-        let _ = ctrlc::set_handler(move || g.store(true, Ordering::Relaxed));
-        f
-    })
-    .clone()
-}
 
 /// The four processes started on one plan, their session and ports, and the run's clock.
 pub(crate) struct Launched {
@@ -118,8 +104,7 @@ pub fn run_with(
     act: &mut dyn FnMut(f64, &mut ProcessGroup) -> Result<()>,
 ) -> Result<(Trace, RunStats)> {
     let sc = req.scenario;
-    let stop = interrupt_flag();
-    stop.store(false, Ordering::Relaxed);
+    let stop = crate::watch::interrupt();
     let Launched { mut group, session, ports, clock } =
         launch(sc, cfg, rig, "run", duration_s, &dir.join("processes"), 10.0, true)?;
     tracing::info!(scenario = sc.name(), duration_s, session = %session, "running the processes");

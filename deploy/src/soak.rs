@@ -52,7 +52,7 @@ pub fn run(req: &SoakRequest) -> Result<Vec<ProcessSoak>> {
     let rig = setup::rig::build(sc, &cfg)?;
     std::fs::create_dir_all(&req.out).with_context(|| format!("creating {}", req.out.display()))?;
     let dir = req.out.join("processes");
-    let stop = crate::processes::interrupt_flag();
+    let stop = crate::watch::interrupt();
     let crate::processes::Launched { mut group, clock, .. } =
         crate::processes::launch(sc, &cfg, &rig, "soak", duration_s, &dir, req.window_s, false)?;
     let mut progress = Progress::new("soak", duration_s, "real time", true);

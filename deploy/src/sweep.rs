@@ -7,15 +7,16 @@ use crate::compose::ComposeRequest;
 use analysis::summary::Summary;
 use analysis::sweep::Row;
 use anyhow::{bail, Context, Result};
-use setup::grid::{point_dir, points, run_request, Mode, Point, SweepRequest};
+use setup::grid::{point_dir, points, run_request, Point, SweepRequest};
+use setup::Driver;
 use std::path::Path;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
 fn run_point(req: &SweepRequest, p: &Point, dir: &Path) -> Result<Summary> {
     let run = run_request(req, p, dir);
-    match req.mode {
-        Mode::Compose => {
+    match req.driver {
+        Driver::Compose => {
             std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
             let c = ComposeRequest {
                 run,
@@ -25,15 +26,13 @@ fn run_point(req: &SweepRequest, p: &Point, dir: &Path) -> Result<Summary> {
                     loss: p.loss,
                     rate_kbps: 0.0,
                     cut: false,
+                    frozen: false,
                 },
                 link_seed: p.seed,
-                partition: None,
-                kills: Vec::new(),
-                down_for_s: 2.0,
+                faults: Vec::new(),
                 console: None,
-                restart_router: None,
             };
-            crate::compose::run(&c, dir)
+            Ok(crate::compose::run(&c, dir)?.summary)
         }
         _ => Ok(crate::run::run(&run)?.summary),
     }
@@ -61,11 +60,11 @@ pub fn run(req: &SweepRequest) -> Result<Vec<Row>> {
     }
     std::fs::create_dir_all(&req.out).with_context(|| format!("creating {}", req.out.display()))?;
     let n = pts.len();
-    let jobs = if req.mode == Mode::InProcess { req.jobs.max(1).min(n) } else { 1 };
+    let jobs = if req.driver == Driver::InProcess { req.jobs.max(1).min(n) } else { 1 };
     eprintln!(
         "[sweep] {} {}: {n} points, {jobs} at a time, into {}",
         req.base.scenario.name(),
-        req.mode.name(),
+        req.driver.name(),
         req.out.display()
     );
     let next = AtomicUsize::new(0);

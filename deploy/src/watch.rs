@@ -6,8 +6,33 @@ use crate::group::ProcessGroup;
 use anyhow::Result;
 use setup::progress::Progress;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::Duration;
 use teleop_zenoh::RunClock;
+
+/// The Ctrl-C flag (one handler per launcher process), armed again for a new experiment: every
+/// experiment's watch, and any loop of its own, reads this one.
+pub(crate) fn interrupt() -> Arc<AtomicBool> {
+    let f = flag();
+    f.store(false, Ordering::Relaxed);
+    f
+}
+
+/// Whether Ctrl-C was pressed since the experiment armed the flag.
+pub(crate) fn interrupted() -> bool {
+    flag().load(Ordering::Relaxed)
+}
+
+fn flag() -> Arc<AtomicBool> {
+    static FLAG: std::sync::OnceLock<Arc<AtomicBool>> = std::sync::OnceLock::new();
+    FLAG.get_or_init(|| {
+        let f = Arc::new(AtomicBool::new(false));
+        let g = f.clone();
+        let _ = ctrlc::set_handler(move || g.store(true, Ordering::Relaxed));
+        f
+    })
+    .clone()
+}
 
 /// What one poll of the experiment found.
 pub enum Poll {

@@ -12,7 +12,7 @@ protocol; PyPI websockets), then checked against the run's trace (the arms' grou
    3 s later stops it;
 4. waits for the run's folder (RUN_DIR/summary.json) and asserts: the master's real tool moved
    at least 4 cm and the slave's at least 3.5 cm; exactly that one refusal; both stations'
-   pc_mode was 0 before the pick and 1 from 1 s after it; the page showed both statuses' tdpa;
+   pc_scheme was 0 before the pick and 1 from 1 s after it; the page showed both statuses' tdpa;
    the recording holds exactly the run's rows in its window."""
 import asyncio
 import csv
@@ -60,15 +60,15 @@ async def drive(addr):
         await read(0.1)
     await read(3.0)
     steps["passivity"] = state["t"]
-    await ws.send(json.dumps({"op": "passivity", "mode": "tdpa_channel"}))
+    await ws.send(json.dumps({"op": "passivity", "scheme": "tdpa_channel"}))
     await read(0.3)
-    await ws.send(json.dumps({"op": "passivity", "mode": "tdpa"}))
+    await ws.send(json.dumps({"op": "passivity", "scheme": "tdpa"}))
     await ws.send(json.dumps({"op": "record", "on": True}))
     await read(3.0)
     await ws.send(json.dumps({"op": "record", "on": False}))
     await read(1.0)
     await ws.close()
-    assert len(refused) == 1 and "tdpa_channel cannot run with teleop.delay.mode=mediated" in refused[0], refused
+    assert len(refused) == 1 and "tdpa_channel cannot run with teleop.delay.strategy=mediated" in refused[0], refused
     print("refused:", refused[0])
     return steps, state
 
@@ -91,7 +91,7 @@ def main():
         time.sleep(1)
     time.sleep(2)
     s = json.load(open(os.path.join(run, "summary.json")))
-    assert s["mode"] == "compose" and s["stable"] is True, s["stability"]
+    assert s["driver"] == "compose" and s["stable"] is True, s["stability"]
     tr = columns(os.path.join(run, "trace.csv"))
     t = tr["t"]
 
@@ -104,11 +104,11 @@ def main():
     print(f"target 5 cm in 2 s: master real tool {m * 1e3:.1f} mm, slave real tool {sl * 1e3:.1f} mm")
     assert m >= 0.04 and sl >= 0.035, (m, sl)
     for side in ("m", "s"):
-        mode = tr[f"{side}_pc_mode"]
+        mode = tr[f"{side}_pc_scheme"]
         before = [v for x, v in zip(t, mode) if x < t1]
         after = [v for x, v in zip(t, mode) if x > t1 + 1.0]
         since = next((x - t1 for x, v in zip(t, mode) if x >= t1 and v == 1.0), None)
-        print(f"tdpa across the sites: {side}_pc_mode 1 from {since} s after the pick")
+        print(f"tdpa across the sites: {side}_pc_scheme 1 from {since} s after the pick")
         assert before and all(v == 0.0 for v in before) and after and all(v == 1.0 for v in after), side
     (folder,) = os.listdir(os.path.join(run, "recordings"))
     rec = os.path.join(run, "recordings", folder)

@@ -50,8 +50,10 @@ pub enum Source {
     Fixture { line: Pose, hold: Rotation3<f64> },
 }
 
-/// How loop b estimates the wrench the joint controller balances (equations.md §4).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// How loop b (and loop f) estimates the wrench the joint controller balances (equations.md §4;
+/// the key `loops.b.wrench`, `loops.f.wrench`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum WrenchEstimate {
     /// The paper's eq. 17: `Kp,b · chi_b`, a first-order guess from the pose difference.
     Pose,

@@ -1,5 +1,5 @@
 //! The link's commands, the same text on its control port and in its schedule:
-//! `cut`, `heal`, `set key=value ...` (keys of [`LinkSettings`]), `show`, and `mark` (changes
+//! `cut`, `heal`, `freeze`, `thaw`, `set key=value ...` (keys of [`LinkSettings`]), `show`, and `mark` (changes
 //! nothing; logged with the bytes each way so far, to measure a window's traffic).
 //! A schedule entry is `SECONDS:COMMAND`, in the run's time (`20:cut`, `22:heal`,
 //! `30:set delay_ms=50 jitter_ms=5`).
@@ -10,6 +10,8 @@ use crate::lane::{BadSetting, LinkSettings};
 pub enum Command {
     Cut,
     Heal,
+    Freeze,
+    Thaw,
     Set(Vec<(String, String)>),
     Show,
     Mark,
@@ -17,7 +19,7 @@ pub enum Command {
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum BadCommand {
-    #[error("link command '{0}': expected cut, heal, show, mark or set key=value ...")]
+    #[error("link command '{0}': expected cut, heal, freeze, thaw, show, mark or set key=value ...")]
     Unknown(String),
     #[error("link command '{0}': '{1}' is not key=value")]
     NotKeyValue(String, String),
@@ -33,6 +35,8 @@ impl Command {
         let cmd = match words.next() {
             Some("cut") => Command::Cut,
             Some("heal") => Command::Heal,
+            Some("freeze") => Command::Freeze,
+            Some("thaw") => Command::Thaw,
             Some("show") => Command::Show,
             Some("mark") => Command::Mark,
             Some("set") => {
@@ -64,6 +68,8 @@ impl LinkSettings {
         match cmd {
             Command::Cut => next.cut = true,
             Command::Heal => next.cut = false,
+            Command::Freeze => next.frozen = true,
+            Command::Thaw => next.frozen = false,
             Command::Show | Command::Mark => {}
             Command::Set(kv) => {
                 for (k, v) in kv {
@@ -112,6 +118,10 @@ mod tests {
         assert!(s.cut);
         s.apply(&Command::Heal).unwrap();
         assert!(!s.cut);
+        s.apply(&"21:freeze".parse::<Entry>().unwrap().cmd).unwrap();
+        assert!(s.frozen && !s.cut);
+        s.apply(&Command::parse("thaw").unwrap()).unwrap();
+        assert!(!s.frozen);
         let before = s;
         let m: Entry = "30:mark".parse().unwrap();
         assert_eq!(m.cmd, Command::Mark);

@@ -16,6 +16,9 @@
 //!
 //! Over UDP ([`Lane::datagram`], for zenoh's QUIC links) loss is real: the datagram is dropped
 //! (QUIC retransmits), jitter may reorder, and a cut drops what arrives or is due during it.
+//!
+//! A frozen link (a stalled path: a queue somewhere that stops and then drains) drops nothing:
+//! what arrives or is due meanwhile waits, and leaves at once, in order, when it thaws.
 
 use protocol::rng::SplitMix64;
 use serde::{Deserialize, Serialize};
@@ -37,11 +40,14 @@ pub struct LinkSettings {
     pub rate_kbps: f64,
     /// The link is cut: nothing leaves until it is healed.
     pub cut: bool,
+    /// The link is frozen: nothing leaves and nothing is dropped until it thaws.
+    #[serde(default)]
+    pub frozen: bool,
 }
 
 impl Default for LinkSettings {
     fn default() -> Self {
-        Self { delay_ms: 0.0, jitter_ms: 0.0, loss: 0.0, rate_kbps: 0.0, cut: false }
+        Self { delay_ms: 0.0, jitter_ms: 0.0, loss: 0.0, rate_kbps: 0.0, cut: false, frozen: false }
     }
 }
 
@@ -79,16 +85,21 @@ impl LinkSettings {
             "jitter_ms" => next.jitter_ms = num()?,
             "loss" => next.loss = num()?,
             "rate_kbps" => next.rate_kbps = num()?,
-            "cut" => {
-                next.cut = value.parse().map_err(|_| BadSetting {
+            "cut" | "frozen" => {
+                let on = value.parse().map_err(|_| BadSetting {
                     key: key.into(),
                     problem: format!("expected true or false, got '{value}'"),
-                })?
+                })?;
+                if key == "cut" {
+                    next.cut = on;
+                } else {
+                    next.frozen = on;
+                }
             }
             _ => {
                 return Err(BadSetting {
                     key: key.into(),
-                    problem: "unknown (delay_ms, jitter_ms, loss, rate_kbps, cut)".into(),
+                    problem: "unknown (delay_ms, jitter_ms, loss, rate_kbps, cut, frozen)".into(),
                 })
             }
         }
@@ -112,6 +123,9 @@ pub struct LaneStats {
     pub lost: u64,
     #[serde(default)]
     pub cut_dropped: u64,
+    /// UDP: datagrams a freeze held (due while frozen; they left at the thaw).
+    #[serde(default)]
+    pub frozen_held: u64,
 }
 
 #[derive(Debug, Clone)]

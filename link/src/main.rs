@@ -93,8 +93,13 @@ fn main() -> Result<()> {
 }
 
 fn run(a: RunArgs) -> Result<()> {
-    let settings =
-        LinkSettings { delay_ms: a.delay_ms, jitter_ms: a.jitter_ms, loss: a.loss, rate_kbps: a.rate_kbps, cut: false };
+    let settings = LinkSettings {
+        delay_ms: a.delay_ms,
+        jitter_ms: a.jitter_ms,
+        loss: a.loss,
+        rate_kbps: a.rate_kbps,
+        ..Default::default()
+    };
     settings.validate()?;
     let mut at = a.at;
     if let Some(p) = &a.schedule {

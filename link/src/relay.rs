@@ -114,10 +114,10 @@ impl Link {
         }
     }
 
-    /// Block until the link is not cut.
+    /// Block until the link is neither cut nor frozen.
     fn wait_open(&self) {
         let mut st = self.lock();
-        while st.settings.cut {
+        while st.settings.cut || st.settings.frozen {
             st = self.healed.wait_timeout(st, Duration::from_millis(50)).unwrap_or_else(|p| p.into_inner()).0;
         }
     }

@@ -1,7 +1,7 @@
 //! The UDP relay (for QUIC between the routers): each client address gets its own socket to
 //! upstream; every datagram, either way, goes through its direction's lane and a delay line
 //! (a heap of due times, one thread per direction). Loss drops it; a cut drops what arrives, and
-//! what is due, during it.
+//! what is due, during it; a freeze holds what is due and lets it all go, in order, at the thaw.
 
 use crate::lane::LinkSettings;
 use crate::relay::{Dir, Link};
@@ -43,14 +43,31 @@ impl Ord for Due {
 }
 
 fn delay_line(rx: Receiver<Due>, link: Arc<Link>, dir: Dir) {
-    let mut heap = BinaryHeap::new();
+    let mut heap: BinaryHeap<Due> = BinaryHeap::new();
+    let mut held = 0usize;
     loop {
-        let wait = heap.peek().map(|d: &Due| (d.leave - link.now()).max(0.0)).unwrap_or(0.05);
+        let frozen = link.lock().settings.frozen;
+        let wait = match heap.peek() {
+            // frozen: look again soon, whatever is due
+            Some(_) if frozen => 0.005,
+            Some(d) => (d.leave - link.now()).max(0.0),
+            None => 0.05,
+        };
         match rx.recv_timeout(Duration::from_secs_f64(wait.min(0.05))) {
             Ok(d) => heap.push(d),
             Err(RecvTimeoutError::Timeout) => {}
             Err(RecvTimeoutError::Disconnected) => return,
         }
+        if frozen {
+            // counted once each: what is due now and waits for the thaw
+            let due = heap.iter().filter(|d| d.leave <= link.now()).count();
+            if due > held {
+                link.lock().lanes[dir as usize].stats.frozen_held += (due - held) as u64;
+                held = due;
+            }
+            continue;
+        }
+        held = 0;
         while heap.peek().is_some_and(|d| d.leave <= link.now()) {
             let d = heap.pop().expect("peeked");
             let cut = link.lock().settings.cut;

@@ -94,8 +94,9 @@ fn bad_commands_are_refused_by_name() {
     assert_eq!(link.settings(), LinkSettings::default(), "nothing changed");
 }
 
-#[test]
-fn udp_datagrams_are_delayed_dropped_by_loss_and_by_a_cut() {
+/// The UDP relay on loopback, `delay_ms` each way, in front of an echo server: a client
+/// connected to it (reads time out after `timeout`), and the link.
+fn udp_relay(delay_ms: f64, timeout: Duration) -> (std::net::UdpSocket, std::sync::Arc<Link>) {
     use std::net::UdpSocket;
     let echo = UdpSocket::bind("127.0.0.1:0").unwrap();
     let upstream = echo.local_addr().unwrap().to_string();
@@ -107,12 +108,42 @@ fn udp_datagrams_are_delayed_dropped_by_loss_and_by_a_cut() {
     });
     let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
     let addr = sock.local_addr().unwrap();
-    let link = Link::new(LinkSettings { delay_ms: 30.0, ..Default::default() }, 3, None);
+    let link = Link::new(LinkSettings { delay_ms, ..Default::default() }, 3, None);
     let l = link.clone();
     std::thread::spawn(move || link::udp::serve(sock, upstream, l));
     let c = UdpSocket::bind("127.0.0.1:0").unwrap();
     c.connect(addr).unwrap();
-    c.set_read_timeout(Some(Duration::from_millis(500))).unwrap();
+    c.set_read_timeout(Some(timeout)).unwrap();
+    (c, link)
+}
+
+/// A freeze drops nothing: what was sent meanwhile arrives at the thaw, all of it, in order.
+#[test]
+fn udp_datagrams_held_by_a_freeze_leave_in_order_at_the_thaw() {
+    let (c, link) = udp_relay(5.0, Duration::from_millis(200));
+    let mut b = [0u8; 8];
+    c.send(&[0]).unwrap();
+    assert_eq!(c.recv(&mut b).unwrap(), 1, "the control: it crosses before the freeze");
+    link.command(&Command::Freeze, "freeze", "test").unwrap();
+    for k in 1..=20u8 {
+        c.send(&[k]).unwrap();
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    assert!(c.recv(&mut b).is_err(), "nothing crosses a frozen link");
+    let thawed = Instant::now();
+    link.command(&Command::Thaw, "thaw", "test").unwrap();
+    let got: Vec<u8> = (0..20).map(|_| c.recv(&mut b).map(|_| b[0]).unwrap_or(0)).collect();
+    assert_eq!(got, (1..=20).collect::<Vec<u8>>(), "all of it, in order");
+    assert!(thawed.elapsed() < Duration::from_millis(150), "at once: {:?}", thawed.elapsed());
+    let r = link.report();
+    assert_eq!((r.to_upstream.cut_dropped, r.to_upstream.lost), (0, 0), "nothing dropped");
+    assert_eq!(r.to_upstream.frozen_held, 20, "{:?}", r.to_upstream);
+    assert!(r.to_upstream.max_hold_s >= 0.2, "held for the freeze: {}", r.to_upstream.max_hold_s);
+}
+
+#[test]
+fn udp_datagrams_are_delayed_dropped_by_loss_and_by_a_cut() {
+    let (c, link) = udp_relay(30.0, Duration::from_millis(500));
     let mut b = [0u8; 8];
     let t = Instant::now();
     c.send(&[1]).unwrap();

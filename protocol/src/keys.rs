@@ -11,7 +11,7 @@
 //! | `teleop/<s>/<left\|right>/truth` | sim-arm → observers (simulation's ground truth) | [`crate::ArmTruth`] |
 //! | `teleop/<s>/<left\|right>/hand` | a console → sim-arm (a live hand's target) | [`crate::HandTarget`] |
 //! | `teleop/<s>/cmd/channel` | a console → both stations (the injected channel's setting) | [`crate::ChannelCmd`] |
-//! | `teleop/<s>/cmd/passivity` | a console → both stations (the passivity layer's mode) | [`crate::PassivityCmd`] |
+//! | `teleop/<s>/cmd/passivity` | a console → both stations (the passivity scheme) | [`crate::PassivityCmd`] |
 //! | `teleop/<s>/cmd/clutch` | any client (`teleop clutch`, a scenario's script) → both stations | [`crate::ClutchCmd`] |
 //! | `teleop/<s>/alive/<name>` | liveliness token of each process | — |
 //! | `teleop/<s>/clock/<name>/<start_ms>` | liveliness token: a process waiting for the run's epoch | — |

@@ -11,7 +11,7 @@ pub mod rng;
 pub mod telemetry;
 
 pub use codec::{decode, encode, DecodeError, Delivery, Message, MAX_MESSAGE_BYTES, PROTOCOL_VERSION};
-pub use telemetry::{ArmTruth, ChannelCmd, HandTarget, PassivityCmd, PassivityMode, StationTelemetry};
+pub use telemetry::{ArmTruth, ChannelCmd, HandTarget, PassivityCmd, PassivityScheme, StationTelemetry};
 
 use serde::{Deserialize, Serialize};
 
@@ -66,10 +66,10 @@ pub struct PoseMsg {
     pub holding: bool,
     /// The sender's simulated tool less the target its loop a pulled toward at this step (m,
     /// teleoperation frame; zeros without a target): what a Smith-style predictor at the peer
-    /// corrects its local model with (`station::mediation`).
+    /// corrects its local model with (`station::delay`).
     pub track_err: [f64; 3],
     /// The sender's model of what holds its simulated tool (the slave's contact and fixture,
-    /// `station::mediation`): what the master renders locally under delay.
+    /// `station::delay`): what the master renders locally under delay.
     pub model: [Constraint; 3],
     /// The round trip's half from this side: the newest peer pose this station had received
     /// when it sent this one (`None` before the first). The receiver measures the round trip
@@ -231,8 +231,8 @@ pub struct StationStatus {
     pub arm_present: bool,
     /// The clutch is pressed (this station's own command state).
     pub clutched: bool,
-    /// The passivity layer's mode the station runs (its configuration's, or a console's since).
-    pub passivity: PassivityMode,
+    /// The passivity scheme the station runs (its configuration's, or a console's since).
+    pub passivity: PassivityScheme,
     pub cycles: u64,
     pub clip_cycles: u64,
     /// Pose messages from the peer: received, dropped as stale, rejected by the decoder,

@@ -1,7 +1,7 @@
 //! What observers of a run (the ROS 2 bridge, a console) take beside the control traffic; no
 //! loop reads these. A station's force estimate ([`StationTelemetry`]), and, in simulation
 //! only, the arm simulator's ground truth of the forces on the tool ([`ArmTruth`]); and what an
-//! operator console sends a simulated arm: its hand's target ([`HandTarget`]), and the stations their injected channel ([`ChannelCmd`]) and their passivity mode ([`PassivityCmd`]).
+//! operator console sends a simulated arm: its hand's target ([`HandTarget`]), and the stations their injected channel ([`ChannelCmd`]) and their passivity scheme ([`PassivityCmd`]).
 
 use crate::codec::Delivery;
 use crate::codec::{DecodeError, Message};
@@ -91,11 +91,11 @@ impl Message for ChannelCmd {
     }
 }
 
-/// The passivity layer's mode (`teleop.passivity`; docs/delay-and-passivity.md): the one type
+/// The passivity scheme (`teleop.passivity`; docs/delay-and-passivity.md): the one type
 /// for the configuration, the stations, their status and the console's command.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
-pub enum PassivityMode {
+pub enum PassivityScheme {
     /// Observe only.
     #[default]
     Off,
@@ -106,29 +106,29 @@ pub enum PassivityMode {
     TdpaChannel,
 }
 
-impl PassivityMode {
+impl PassivityScheme {
     /// The station-port controller acts.
     pub fn stations(self) -> bool {
-        self != PassivityMode::Off
+        self != PassivityScheme::Off
     }
 
     /// The channel controller acts.
     pub fn channel(self) -> bool {
-        self == PassivityMode::TdpaChannel
+        self == PassivityScheme::TdpaChannel
     }
 
-    /// The trace's number for it (`pc_mode`): 0 off, 1 tdpa, 2 tdpa_channel.
+    /// The trace's number for it (`pc_scheme`): 0 off, 1 tdpa, 2 tdpa_channel.
     pub fn index(self) -> u8 {
         self as u8
     }
 }
 
-/// An operator's choice of the passivity layer's mode on both stations (the console's list),
-/// applied from their next step.
+/// An operator's choice of the passivity scheme on both stations (the console's list), applied
+/// from their next step.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct PassivityCmd {
     pub seq: u64,
-    pub mode: PassivityMode,
+    pub scheme: PassivityScheme,
 }
 
 impl Message for PassivityCmd {
@@ -203,8 +203,8 @@ mod tests {
         assert!(e.to_string().contains("loss 1.5"), "{e}");
         let far = HandTarget { seq: 2, offset: [2.0, 0.0, 0.0] };
         assert!(matches!(decode::<HandTarget>(&encode(&far)), Err(DecodeError::Invalid { .. })));
-        for mode in [PassivityMode::Off, PassivityMode::Tdpa, PassivityMode::TdpaChannel] {
-            let p = PassivityCmd { seq: 4, mode };
+        for mode in [PassivityScheme::Off, PassivityScheme::Tdpa, PassivityScheme::TdpaChannel] {
+            let p = PassivityCmd { seq: 4, scheme: mode };
             let b = encode(&p);
             assert_eq!(decode::<PassivityCmd>(&b), Ok(p));
             // version, kind, seq, then the mode's index

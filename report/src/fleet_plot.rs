@@ -55,7 +55,7 @@ pub fn plot(f: &FleetSummary, path: &Path) -> Result<(), PlotError> {
     ];
     let title = format!(
         "{} pairs, {} ({}), {} Hz: {}/{} stable",
-        f.pairs, f.mode, f.scenario, f.rate_hz, f.pairs_stable, f.pairs
+        f.pairs, f.driver, f.scenario, f.rate_hz, f.pairs_stable, f.pairs
     );
     panels(path, &title, 2, &all)?;
     Ok(())

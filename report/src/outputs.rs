@@ -26,7 +26,7 @@ pub fn write_outputs(
     let title = format!(
         "{} ({}), {} Hz, latency {} ms: stable = {}{}",
         scenario.name(),
-        summary.mode,
+        summary.driver,
         cfg.rate_hz,
         cfg.channel.to_slave.latency_ms,
         summary.stable,

@@ -58,7 +58,7 @@ pub fn in_process(req: &RunRequest) -> Result<RunOutput> {
     } else {
         Vec::new()
     };
-    let out = finish(req, &cfg, duration_s, dir, trace, &stats, "in-process", None)?;
+    let out = finish(req, &cfg, duration_s, dir, trace, &stats, None)?;
     if partitions.is_empty() {
         return Ok(out);
     }
@@ -80,11 +80,10 @@ pub fn finish(
     dir: PathBuf,
     trace: Trace,
     stats: &RunStats,
-    mode: &'static str,
     slave: Option<&Trace>,
 ) -> Result<RunOutput> {
-    let mut summary = summarize(req.scenario, cfg, duration_s, &trace, stats, mode);
-    if mode == "processes" {
+    let mut summary = summarize(req.scenario, cfg, duration_s, &trace, stats, req.driver);
+    if req.driver.processes() {
         summary.timing.realtime_factor = 1.0;
     }
     if !cfg.scenario.clutch.is_empty() && req.scenario.has_slave() {

@@ -49,7 +49,7 @@ pub fn csv(rows: &[Row]) -> String {
     for f in FIGURES {
         let _ = write!(s, ",{}", f.key);
     }
-    s.push_str(",free_hand_force_rms_n,free_aligned_error_rms_m,cap_share_after_two_ramps,mediation_on_share,releases_at_rest,release_rest_max_s");
+    s.push_str(",free_hand_force_rms_n,free_aligned_error_rms_m,cap_share_after_two_ramps,delay_on_share,releases_at_rest,release_rest_max_s");
     s.push_str(",master_delay_estimate_ms,master_rtt_ms,m2s_received_hz,m2s_delivered,m2s_pose_age_p50_ms,m2s_pose_age_p99_ms,m2s_pose_age_max_ms,s2m_pose_age_p99_ms");
     s.push_str(",dir\n");
     for r in rows {
@@ -74,7 +74,7 @@ pub fn csv(rows: &[Row]) -> String {
             opt(d.free_hand_force_rms_n),
             opt(d.free_aligned_error_rms_m),
             d.cap_share_after_two_ramps,
-            d.mediation_on_share,
+            d.delay_on_share,
             releases_at_rest(r).map_or("".into(), |b| b.to_string()),
             opt(release_rest_max(r)),
         );
@@ -97,7 +97,7 @@ pub fn csv(rows: &[Row]) -> String {
 }
 
 pub fn markdown(req: &SweepRequest, rows: &[Row]) -> String {
-    let mut s = format!("# sweep: {} ({}), {}\n\n", req.base.scenario.name(), req.mode.name(), grid_label(req));
+    let mut s = format!("# sweep: {} ({}), {}\n\n", req.base.scenario.name(), req.driver.name(), grid_label(req));
     s.push_str(
         "| latency ms | jitter ms | loss | seed | settings | stable | returned J | channel J | oscillation mm |",
     );
@@ -194,7 +194,7 @@ pub fn plot(req: &SweepRequest, rows: &[Row], path: &std::path::Path) -> Result<
         panels.push((f.label.to_string(), x, f.unit.to_string(), metric(&get)));
     }
     let title =
-        format!("sweep: {} ({}), {}; crosses: unstable", req.base.scenario.name(), req.mode.name(), grid_label(req));
+        format!("sweep: {} ({}), {}; crosses: unstable", req.base.scenario.name(), req.driver.name(), grid_label(req));
     crate::plot::panels(path, &title, 2, &panels)
 }
 

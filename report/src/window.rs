@@ -50,7 +50,7 @@ pub fn write(
     ensure!(rows.len() >= 2, "recording {k}: {from:.2}..{to:.2} s holds {} rows of the run", rows.len());
     let dir = run_dir.join("recordings").join(format!("{k:02}-t{from:.2}-{to:.2}s"));
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-    let summary = summarize(req.scenario, cfg, to - from, &rows, stats, "processes");
+    let summary = summarize(req.scenario, cfg, to - from, &rows, stats, req.driver);
     write_outputs(&dir, req.scenario, cfg, &rows, &summary)?;
     let scene = crate::scene::RecordingScene::of(req.scenario, cfg)?;
     crate::recording::write(&dir.join("run.mcap"), &rows, &summary, Some(&scene))?;

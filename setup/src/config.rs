@@ -1,14 +1,15 @@
 //! The effective configuration of a run: Table I defaults, then a TOML file (`--config`), then
 //! `--set KEY=VALUE` overrides. Unknown keys are errors that name the key.
 
-use crate::arms::{ArmSettings, OPTIONAL_KEYS};
 use crate::settings::{Channels, HandSettings, ScenarioSettings};
 use itasc::Invalid;
 use serde::{Deserialize, Serialize};
 use sim_arm::Object;
 use station::config::{Loops, Solver, StationArm};
 
+mod arm;
 mod hardware;
+pub use arm::{ArmSettings, OPTIONAL_KEYS};
 pub use hardware::{ArmHardware, Hardware};
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -2,26 +2,9 @@
 //! whole run ([`run_request`]). Pure: what runs where, not the running (the launcher's).
 
 use crate::request::RunRequest;
+use crate::Driver;
 use anyhow::{bail, Result};
 use std::path::{Path, PathBuf};
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Mode {
-    InProcess,
-    Processes,
-    /// The delay in the link service between the two docker-compose sites.
-    Compose,
-}
-
-impl Mode {
-    pub fn name(self) -> &'static str {
-        match self {
-            Mode::InProcess => "in-process",
-            Mode::Processes => "processes",
-            Mode::Compose => "compose",
-        }
-    }
-}
 
 /// One `--vary KEY=V1,V2,...`.
 #[derive(Debug, Clone, PartialEq)]
@@ -47,9 +30,10 @@ impl std::str::FromStr for Vary {
 #[derive(Debug, Clone)]
 pub struct SweepRequest {
     /// What every point shares: scenario, duration, rate, configuration file and `--set`s (its
-    /// channel, seed, output and mode are the sweep's per point).
+    /// channel, seed, output and driver are the sweep's per point).
     pub base: RunRequest,
-    pub mode: Mode,
+    /// Its points' driver: with `compose` the latency is the link service's, not the channel's.
+    pub driver: Driver,
     pub latencies_ms: Vec<f64>,
     /// Jitter per point: each of `jitter_ms` (ms), or with `jitter_frac` given, each fraction of
     /// the point's latency instead.
@@ -119,10 +103,10 @@ pub fn point_dir(req: &SweepRequest, k: usize, p: &Point) -> PathBuf {
 
 pub fn run_request(req: &SweepRequest, p: &Point, dir: &Path) -> RunRequest {
     let mut r = req.base.clone();
-    r.in_process = req.mode == Mode::InProcess;
+    r.driver = req.driver;
     r.sets.extend(p.vary.iter().map(|(k, v)| format!("{k}={v}")));
     r.seed = Some(p.seed);
-    if req.mode != Mode::Compose {
+    if req.driver != Driver::Compose {
         r.latency_ms = Some(p.latency_ms);
         r.jitter_ms = Some(p.jitter_ms);
         r.loss = Some(p.loss);

@@ -1,8 +1,9 @@
 //! Pure set-up: what a run is before anything runs. No processes, no network, no plots.
 //!
-//! - [`config`] (with [`settings`], and [`arms`]: each arm's profile and simulation): the
+//! - [`config`] (with [`settings`]; [`arms`] resolves each arm's profile and simulation from it): the
 //!   effective configuration; [`request`]: what a run was
 //!   asked for; [`clutch`]: the scripted clutch; [`grid`]: a sweep's points.
+//! - [`driver`]: what runs an experiment's pair (in-process, real-time, processes, compose).
 //! - [`rig`]: the paper's experiments as rigs of station and arm nodes.
 //! - [`harness`]: the virtual-time driver (the pair's tick loop, once, over the in-memory ports);
 //!   [`stats`]: what a run produced besides its trace.
@@ -12,6 +13,7 @@
 pub mod arms;
 pub mod clutch;
 pub mod config;
+pub mod driver;
 pub mod grid;
 pub mod harness;
 pub mod plan;
@@ -22,6 +24,7 @@ pub mod settings;
 pub mod stats;
 
 pub use config::TeleopConfig;
+pub use driver::Driver;
 pub use request::RunRequest;
 pub use rig::Scenario;
 pub use stats::RunStats;

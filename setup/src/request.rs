@@ -10,7 +10,8 @@ use std::path::PathBuf;
 #[derive(Debug, Clone)]
 pub struct RunRequest {
     pub scenario: Scenario,
-    pub in_process: bool,
+    /// What runs it (`--in-process`, the default of `teleop run` the processes).
+    pub driver: crate::Driver,
     pub duration_s: Option<f64>,
     pub rate_hz: Option<f64>,
     pub latency_ms: Option<f64>,
@@ -37,7 +38,7 @@ impl RunRequest {
     pub fn new(scenario: Scenario) -> Self {
         Self {
             scenario,
-            in_process: true,
+            driver: crate::Driver::InProcess,
             duration_s: None,
             rate_hz: None,
             latency_ms: None,

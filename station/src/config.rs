@@ -1,7 +1,7 @@
 //! Station configuration: the loops (Table I defaults), the solver, the arm a station drives and
 //! where its teleoperation frame sits. Every struct rejects unknown keys.
 
-use itasc::loops::{Gain, LoopSpec, Selection, Source, WrenchEstimate};
+use itasc::loops::{Gain, LoopSpec, Selection, Source};
 use itasc::pose::Pose;
 use itasc::solver::SolverConfig;
 use itasc::Invalid;
@@ -53,26 +53,8 @@ impl Default for LoopA {
     }
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum WrenchMode {
-    /// Exact quasi-static wrench from the joint torque (equations.md §4 fix).
-    Torque,
-    /// The printed eq. 17, from the pose difference.
-    Pose,
-    /// The momentum observer's external wrench (`loops.observer`), exact in motion as well.
-    Observer,
-}
-
-impl WrenchMode {
-    pub fn core(self) -> WrenchEstimate {
-        match self {
-            WrenchMode::Torque => WrenchEstimate::Torque,
-            WrenchMode::Pose => WrenchEstimate::Pose,
-            WrenchMode::Observer => WrenchEstimate::Observer,
-        }
-    }
-}
+/// `loops.b.wrench`, `loops.f.wrench`: the wrench estimate, as the controller takes it.
+pub use itasc::WrenchEstimate;
 
 /// Loop b, backdrivability: `o2` ↔ the real tool, with the on-line gain of eq. 17.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -83,7 +65,7 @@ pub struct LoopB {
     pub admittance_rot: f64,
     /// `w_b` (Table I: 1).
     pub weight: f64,
-    pub wrench: WrenchMode,
+    pub wrench: WrenchEstimate,
     /// With `wrench = observer`: loop b reads the quasi-static estimate plus the observer's
     /// correction for the arm's own dynamics, low-passed at this bandwidth (1/s), so that it is
     /// exact below it and keeps the quasi-static, lag-free stiffness above it; 0 reads the
@@ -111,7 +93,7 @@ impl Default for LoopB {
             admittance_lin: 0.05,
             admittance_rot: 0.1,
             weight: 1.0,
-            wrench: WrenchMode::Torque,
+            wrench: WrenchEstimate::Torque,
             correction_bandwidth: 5.0,
             damping_compensation: 0.7,
             clip: 1.0,
@@ -167,12 +149,12 @@ pub struct LoopF {
     /// The row fades in over `[(1 - band) F_max, F_max]`.
     pub band: f64,
     /// The force it reads: `torque` (quasi-static) or `observer`.
-    pub wrench: WrenchMode,
+    pub wrench: WrenchEstimate,
 }
 
 impl Default for LoopF {
     fn default() -> Self {
-        Self { threshold_n: 0.0, admittance: 0.05, weight: 35.0, band: 0.2, wrench: WrenchMode::Torque }
+        Self { threshold_n: 0.0, admittance: 0.05, weight: 35.0, band: 0.2, wrench: WrenchEstimate::Torque }
     }
 }
 
@@ -183,7 +165,7 @@ impl LoopF {
             admittance: self.admittance,
             weight: self.weight,
             band: self.band,
-            estimate: self.wrench.core(),
+            estimate: self.wrench,
         })
     }
 }
@@ -278,7 +260,7 @@ impl Loops {
         itasc::invalid::non_negative("loops.f.threshold_n", self.f.threshold_n)?;
         itasc::invalid::positive("loops.f.admittance", self.f.admittance)?;
         itasc::invalid::positive("loops.f.weight", self.f.weight)?;
-        if self.f.wrench == WrenchMode::Pose {
+        if self.f.wrench == WrenchEstimate::Pose {
             return Err(Invalid::new(
                 "loops.f.wrench",
                 "must be torque or observer (the pose estimate has no force limit)",
@@ -310,12 +292,7 @@ impl Loops {
             name: "b".into(),
             source: Source::Real,
             selection: Selection::ALL,
-            gain: Gain::Admittance {
-                lin: b.admittance_lin,
-                rot: b.admittance_rot,
-                wrench: b.wrench.core(),
-                clip: b.clip,
-            },
+            gain: Gain::Admittance { lin: b.admittance_lin, rot: b.admittance_rot, wrench: b.wrench, clip: b.clip },
             weight: b.weight,
             feed_forward: b.feed_forward,
         }

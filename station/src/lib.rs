@@ -1,20 +1,20 @@
 //! The station, sans-IO: the station node that does everything a station does per cycle
 //! ([`node`]), the step it runs ([`station`]), link supervision ([`supervise`]), the injected
 //! latency/jitter channel ([`channel`]), the configuration ([`config`], [`files`]) and the trace
-//! columns ([`record`], [`trace`]). No transport, no clock: drivers live in `realtime` and in
-//! `deploy`'s virtual-time harness.
+//! columns ([`record`], [`trace`]). No transport, no clock: the drivers are `teleop-zenoh`'s
+//! station loop (the processes) and `teleop-setup`'s virtual-time harness.
 
 pub mod channel;
 pub mod config;
+pub mod delay;
 pub mod files;
 pub mod guard;
+pub mod loop_b;
 pub mod mapping;
-pub mod mediation;
 pub mod mode;
 pub mod node;
 pub mod overload;
 pub mod passivity;
-pub mod playout;
 pub mod ports;
 pub mod record;
 pub mod roles;

@@ -42,7 +42,7 @@ use nalgebra::Vector3;
 /// feed-forward fades while the station's observed energy is negative) or `tdpa_channel` (and
 /// loop a's target shaped, see above). The wire's type, so that a console can set it live
 /// (`protocol::PassivityCmd`).
-pub use protocol::PassivityMode as Mode;
+pub use protocol::PassivityScheme as Scheme;
 
 /// Loop a as a spring: its stiffness per translational axis (N/m) and the lead of its fed-forward
 /// twist (s): loop a pulls the simulated tool toward `p + lead · v` as a spring of stiffness `ke`.
@@ -89,14 +89,14 @@ pub struct Tdpa {
 }
 
 impl Tdpa {
-    /// The mode it runs.
-    pub fn mode(&self) -> Mode {
+    /// The scheme it runs.
+    pub fn scheme(&self) -> Scheme {
         self.cfg.passivity
     }
 
-    /// Switch the mode from the next step on (a console's command); the observers run on.
-    pub fn set_mode(&mut self, mode: Mode) {
-        self.cfg.passivity = mode;
+    /// Switch the scheme from the next step on (a console's command); the observers run on.
+    pub fn set_scheme(&mut self, scheme: Scheme) {
+        self.cfg.passivity = scheme;
     }
 
     pub fn new(cfg: TeleopSettings, coupling: Coupling) -> Self {
@@ -177,8 +177,8 @@ impl Tdpa {
         self.peer_prev = Some(p);
         let h0 = self.h(&t0, &x);
         let mut target = match self.cfg.passivity {
-            Mode::Off | Mode::Tdpa => p,
-            Mode::TdpaChannel => self.shape(t0, p - p0, (p0 - t0) * (dt / self.cfg.drift_tau_s).min(1.0), x, h0),
+            Scheme::Off | Scheme::Tdpa => p,
+            Scheme::TdpaChannel => self.shape(t0, p - p0, (p0 - t0) * (dt / self.cfg.drift_tau_s).min(1.0), x, h0),
         };
         self.gave(h0 - self.h(&target, &x));
         if self.cfg.passivity.channel() && self.margin < 0.0 {

@@ -25,7 +25,7 @@ pub trait Ports {
     fn recv_channel(&mut self) -> Option<ChannelCmd> {
         None
     }
-    /// The newest choice of the passivity layer's mode since the last call (a console's).
+    /// The newest choice of the passivity scheme since the last call (a console's).
     fn recv_passivity(&mut self) -> Option<PassivityCmd> {
         None
     }
@@ -99,7 +99,7 @@ pub struct Bus {
     /// The link between the stations is cut: poses sent now are lost (a partition).
     pub cut: bool,
     clutch: [Option<ClutchCmd>; 2],
-    /// A console's channel setting and passivity mode, for both stations (the in-process console).
+    /// A console's channel setting and passivity scheme, for both stations (the in-process console).
     channel: [Option<ChannelCmd>; 2],
     passivity: [Option<PassivityCmd>; 2],
     /// Statuses each station sent (index: `Role as usize`).
@@ -122,7 +122,7 @@ impl Bus {
         self.channel = [Some(cmd); 2];
     }
 
-    /// A console's choice of the passivity mode, for both stations.
+    /// A console's choice of the passivity scheme, for both stations.
     pub fn passivity(&mut self, cmd: PassivityCmd) {
         self.passivity = [Some(cmd); 2];
     }

@@ -56,7 +56,7 @@ pub fn record_passivity(
     pc: &crate::passivity::Tdpa,
     port: &crate::passivity::StationPort,
 ) {
-    row.put(prefix, "pc_mode", f64::from(pc.mode().index()));
+    row.put(prefix, "pc_scheme", f64::from(pc.scheme().index()));
     row.put(prefix, "pc_sent", pc.sent);
     row.put(prefix, "pc_received", pc.received);
     row.put(prefix, "pc_peer_sent", pc.peer_sent);
@@ -90,7 +90,7 @@ pub fn record(row: &mut RowBuilder, prefix: &str, st: &Station, step: &StationSt
     let out = &step.out;
     let rot =
         |w: Option<nalgebra::Vector6<f64>>| w.map_or(Vector3::zeros(), |w| reg_inv.r * Vector3::new(w[0], w[1], w[2]));
-    let b = out.loops.iter().find(|l| l.name == "b");
+    let b = st.loop_b.map(|b| b.report(out));
     row.put(prefix, "meas_t", m.t);
     row.put3(prefix, "real", &to_tele(&out.o1b));
     row.put3(prefix, "sim", &to_tele(&out.o2));
@@ -103,7 +103,7 @@ pub fn record(row: &mut RowBuilder, prefix: &str, st: &Station, step: &StationSt
     row.put(prefix, "clip", flag(out.loops.iter().any(|l| l.clipped)));
     row.put(prefix, "kb_max_rate", b.map_or(0.0, |l| l.max_rate));
     // the peer's pose drove loop a
-    row.put(prefix, "peer_active", flag(out.loops.iter().any(|l| l.name == "a" && l.active)));
+    row.put(prefix, "peer_active", flag(crate::station::peer_active(&st.controller, out)));
     row.put(prefix, "holding", flag(st.holding()));
     row.put(prefix, "engage_capped", flag(matches!(mode, Mode::Engaging { .. })));
     // the state machine's mode after the step: 0 alone, 1 engaging, 2 engaged, 3 clutched
@@ -123,26 +123,6 @@ pub fn record(row: &mut RowBuilder, prefix: &str, st: &Station, step: &StationSt
     row.put_joints(prefix, "qr_dot", m.qr_dot.as_slice());
     row.put_joints(prefix, "tau", m.tau.as_slice());
     row.put_joints(prefix, "q", step.setpoint.as_slice());
-}
-
-/// The delay's local model: the master's delay estimate, blend and penetration of the rendered
-/// model and the work its planes' motion did; the slave's contact flag (`crate::mediation`).
-pub fn record_mediation(
-    row: &mut RowBuilder,
-    prefix: &str,
-    m: &crate::mediation::Mediator,
-    env: Option<&crate::mediation::Environment>,
-) {
-    // -1 before the first pose arrived (the verdict reads a NaN as a failure)
-    row.put(prefix, "delay_ms", m.delay.ms.unwrap_or(-1.0));
-    row.put(prefix, "mediation_blend", m.blend);
-    row.put(prefix, "model_penetration", m.penetration);
-    row.put(prefix, "model_work", m.model_work_j);
-    row.put(prefix, "model_damping", m.damping);
-    row.put(prefix, "mediation_on", flag(m.on));
-    // the range guard has handed `direct` or `predicted` to the mediated model
-    row.put(prefix, "delay_guard", flag(m.guarding()));
-    row.put(prefix, "model_contact", flag(env.is_some_and(|e| e.in_contact())));
 }
 
 /// The round trip to the peer (`crate::round_trip`) and the peer clock's offset, ms (-1 and 0

@@ -57,7 +57,7 @@ fn with_observer(st: &mut Station, cfg: &Loops) {
         itasc::observer::ArmObserver::new(&st.controller.model, o.scales(), o.k_o).with_joint_gains(&st.controller.kq);
     st.correction_bandwidth = cfg.b.correction_bandwidth;
     st.damping_compensation = cfg.b.damping_compensation;
-    let observer = crate::config::WrenchMode::Observer;
+    let observer = crate::config::WrenchEstimate::Observer;
     st.blend_read = cfg.b.wrench == observer || cfg.f.wrench == observer;
 }
 

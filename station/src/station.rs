@@ -15,6 +15,8 @@ use protocol::{PoseMsg, Role};
 pub struct Station {
     pub role: Role,
     pub controller: Controller,
+    /// Which of the controller's loops is loop b, and the only calls that change it.
+    pub loop_b: Option<crate::loop_b::LoopB>,
     pub robot: SimRobot,
     /// The teleoperation frame in this arm's base.
     pub registration: Pose,
@@ -130,6 +132,7 @@ impl Station {
             setpoint_step: DVector::zeros(n),
             blend: Blend { correction: DVector::zeros(n), tau_b: DVector::zeros(n), started: false },
             role,
+            loop_b: crate::loop_b::LoopB::of(&controller),
             controller,
             robot,
             registration,
@@ -296,6 +299,11 @@ fn tool_speeds(jac: &nalgebra::DMatrix<f64>, qdot: &DVector<f64>) -> (f64, f64) 
         t += jac.fixed_view::<6, 1>(0, c) * *q;
     }
     (t.fixed_rows::<3>(0).norm(), t.fixed_rows::<3>(3).norm())
+}
+
+/// Whether the peer's pose drove loop a in this step (loop a: the loop on the peer's tool).
+pub fn peer_active(controller: &Controller, out: &ControllerOutput) -> bool {
+    controller.loops.iter().zip(&out.loops).any(|(spec, rep)| spec.source == itasc::Source::Peer && rep.active)
 }
 
 /// Loop a's pull on the simulated tool, `Kp,a |p_error|` (m/s), while it is active.

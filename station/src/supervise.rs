@@ -30,7 +30,7 @@ pub struct Supervision {
     /// A peer pose older than this when it arrives (from its stamp, on this station's clock
     /// through the round trip's offset) is treated as absent, s: a queue that delivers poses
     /// seconds late makes the station hold, not render a model seconds old. Above the longest
-    /// delay the delay mode is meant for (docs/delay-and-passivity.md).
+    /// delay the delay strategy is meant for (docs/delay-and-passivity.md).
     pub pose_max_age_s: f64,
     /// The arm is gone when its newest measurement is older than this, s.
     pub arm_timeout_s: f64,
@@ -171,7 +171,7 @@ impl PeerLink {
         self.last.map_or(f64::INFINITY, |(_, tr)| t - tr)
     }
 
-    /// How late a playout of the peer's poses runs behind their stamps (`crate::playout`): the
+    /// How late a playout of the peer's poses runs behind their stamps (`crate::delay::playout`): the
     /// poses' mean age plus two mean absolute deviations (a uniform jitter's half-width), s.
     pub fn playout_lag(&self) -> f64 {
         self.age_mean.unwrap_or(0.0) + 2.0 * self.age_dev

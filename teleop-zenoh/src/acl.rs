@@ -10,7 +10,7 @@
 //! | `sim-arm-left` | `teleop/*/<master arm>/measurement`, `teleop/*/<master arm>/truth` |
 //! | `slave-station`, `sim-arm-right` | the same on the slave's side |
 //! | the other site's router | the other station's `teleop/*/<role>/**` only; into the remote site, also the clutch |
-//! | `operator-console` (operator site only) | `teleop/*/cmd/clutch`, `teleop/*/cmd/channel`, `teleop/*/cmd/passivity`: the operator's clutch, channel setting and passivity mode, to both stations; `teleop/*/<master arm>/hand`: the operator's hand target |
+//! | `operator-console` (operator site only) | `teleop/*/cmd/clutch`, `teleop/*/cmd/channel`, `teleop/*/cmd/passivity`: the operator's clutch, channel setting and passivity scheme, to both stations; `teleop/*/<master arm>/hand`: the operator's hand target |
 
 use protocol::{keys, Role};
 use serde_json::{json, Value};

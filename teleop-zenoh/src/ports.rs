@@ -15,7 +15,7 @@ pub struct ZenohPorts {
     // the injected channel's setting from a console (the newest wins)
     _channel_sub: crate::net::Inbox,
     channel: Latest<ChannelCmd>,
-    // the passivity layer's mode from a console (the newest wins)
+    // the passivity scheme from a console (the newest wins)
     _passivity_sub: crate::net::Inbox,
     passivity: Latest<PassivityCmd>,
     pose_out: Outbox<PoseMsg>,

@@ -31,13 +31,6 @@ struct ConfigArgs {
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
-enum SweepMode {
-    InProcess,
-    Processes,
-    Compose,
-}
-
-#[derive(Clone, Copy, clap::ValueEnum)]
 enum ClutchState {
     On,
     Off,
@@ -72,7 +65,7 @@ enum Cmd {
     },
     /// Run a scenario on the two-site docker-compose stack (deploy/compose.yaml): each site's
     /// arm, station and router on its own network, the routers joined through the link service,
-    /// mutual TLS and access control; faults on a schedule. Writes summary.json ("mode":
+    /// mutual TLS and access control; faults on a schedule. Writes summary.json ("driver":
     /// "compose", the link's report, what each fault did), trace.csv, positions_forces.png,
     /// faults.png and the containers' files and logs under processes/.
     Compose(compose_args::ComposeArgs),
@@ -80,8 +73,8 @@ enum Cmd {
     /// per point, each with its folder and summary.json, then sweep.csv, sweep.md and sweep.png.
     Sweep {
         scenario: Scenario,
-        /// One-way latencies, ms, both directions: of the application channel (`--mode
-        /// in-process`, `processes`) or of the link service (`--mode compose`), as `sweep.csv`'s
+        /// One-way latencies, ms, both directions: of the application channel (`--driver
+        /// in-process`, `processes`) or of the link service (`--driver compose`), as `sweep.csv`'s
         /// `latency_ms` says.
         #[arg(long, value_delimiter = ',', default_value = "0,5,10,20,50,100,200")]
         latencies_ms: Vec<f64>,
@@ -106,8 +99,8 @@ enum Cmd {
         /// in-process: virtual time, points in parallel; processes: the four processes over
         /// Zenoh on loopback, one point after the other; compose: the docker-compose stack, the
         /// delay in the link service.
-        #[arg(long, value_enum, default_value = "in-process")]
-        mode: SweepMode,
+        #[arg(long, value_name = "DRIVER", default_value = "in-process")]
+        driver: setup::Driver,
         /// In-process points at once (default: the machine's cores).
         #[arg(long, value_name = "N")]
         jobs: Option<usize>,
@@ -197,27 +190,9 @@ enum Cmd {
 fn main() -> Result<()> {
     teleop_zenoh::cli::init_logging();
     match Cli::parse().cmd {
-        Cmd::Console(args) if args.compose => {
-            let (name, out) = (format!("console-compose-{}", args.scenario.name()), args.out.clone());
-            let run = args.request();
-            let console = run.console.clone();
-            let req = deploy::compose::ComposeRequest {
-                run: deploy::RunRequest { out: None, console: None, ..run },
-                link: Default::default(),
-                link_seed: 1,
-                partition: None,
-                kills: vec![],
-                down_for_s: 2.0,
-                restart_router: None,
-                console,
-            };
-            let dir = out_dir(out, &name)?;
-            let summary = deploy::compose::run(&req, &dir)?;
-            eprintln!("[teleop] wrote {} (stable: {})", dir.display(), summary.stable);
-        }
         Cmd::Console(args) => {
             let out = deploy::run(&args.request())?;
-            eprintln!("[teleop] wrote {}", out.dir.display());
+            eprintln!("[teleop] wrote {} (stable: {})", out.dir.display(), out.summary.stable);
         }
         Cmd::Run(args) => {
             let json = args.json;
@@ -249,7 +224,7 @@ fn main() -> Result<()> {
             let (json, out, stem) = (args.json, args.out.clone(), format!("compose-{}", args.scenario.name()));
             let req = args.request()?;
             let dir = out_dir(out, &stem)?;
-            let summary = deploy::compose::run(&req, &dir)?;
+            let summary = deploy::compose::run(&req, &dir)?.summary;
             commands::report(&summary, &dir, json)?;
             if summary.interrupted {
                 std::process::exit(130);
@@ -265,16 +240,11 @@ fn main() -> Result<()> {
             vary,
             duration,
             rate_hz,
-            mode,
+            driver,
             jobs,
             cfg,
             out,
         } => {
-            let mode = match mode {
-                SweepMode::InProcess => setup::grid::Mode::InProcess,
-                SweepMode::Processes => setup::grid::Mode::Processes,
-                SweepMode::Compose => setup::grid::Mode::Compose,
-            };
             let mut base = RunRequest::new(scenario);
             base.duration_s = duration;
             base.rate_hz = rate_hz;
@@ -284,7 +254,7 @@ fn main() -> Result<()> {
             let jobs = jobs.unwrap_or_else(commands::cores);
             let req = setup::grid::SweepRequest {
                 base,
-                mode,
+                driver,
                 latencies_ms,
                 jitter_ms,
                 jitter_frac,

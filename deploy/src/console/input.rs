@@ -1,5 +1,5 @@
 //! What a console page may send, read and checked (pure): a hand target, the clutch, the
-//! injected channel, the passivity mode, a recording's start and stop, a reset, a ping. Every refusal names what was wrong; a target outside the
+//! injected channel, the passivity scheme, a recording's start and stop, a reset, a ping. Every refusal names what was wrong; a target outside the
 //! workspace is clamped, and the clamp said.
 
 use serde_json::Value;
@@ -24,9 +24,9 @@ pub enum Input {
         jitter_ms: f64,
         loss: f64,
     },
-    /// The passivity layer's mode on both stations.
+    /// The passivity scheme on both stations.
     Passivity {
-        mode: protocol::PassivityMode,
+        scheme: protocol::PassivityScheme,
     },
     /// Start or stop a recording (its folder is written when the run ends).
     Record {
@@ -73,10 +73,10 @@ pub fn parse(text: &str) -> Result<Input, String> {
             loss: number(&v, "loss", 0.0, 1.0)?,
         }),
         Some("passivity") => {
-            let m = v["mode"].as_str().ok_or("'mode' must be off, tdpa or tdpa_channel")?;
-            let mode = serde_json::from_value(Value::String(m.into()))
-                .map_err(|_| format!("'mode' {m} is not one of off, tdpa, tdpa_channel"))?;
-            Ok(Input::Passivity { mode })
+            let m = v["scheme"].as_str().ok_or("'scheme' must be off, tdpa or tdpa_channel")?;
+            let scheme = serde_json::from_value(Value::String(m.into()))
+                .map_err(|_| format!("'scheme' {m} is not one of off, tdpa, tdpa_channel"))?;
+            Ok(Input::Passivity { scheme })
         }
         Some("record") => Ok(Input::Record { on: v["on"].as_bool().ok_or("'on' must be true or false")? }),
         Some("reset") => Ok(Input::Reset),
@@ -107,8 +107,8 @@ mod tests {
             Ok(Input::Channel { latency_ms: 200.0, jitter_ms: 0.0, loss: 0.0 })
         );
         assert_eq!(
-            parse(r#"{"op":"passivity","mode":"tdpa_channel"}"#),
-            Ok(Input::Passivity { mode: protocol::PassivityMode::TdpaChannel })
+            parse(r#"{"op":"passivity","scheme":"tdpa_channel"}"#),
+            Ok(Input::Passivity { scheme: protocol::PassivityScheme::TdpaChannel })
         );
         for (bad, says) in [
             ("{nope", "not JSON"),
@@ -117,8 +117,8 @@ mod tests {
             (r#"{"op":"clutch"}"#, "'on'"),
             (r#"{"op":"channel","latency_ms":-5,"jitter_ms":0,"loss":0}"#, "'latency_ms' -5"),
             (r#"{"op":"channel","latency_ms":5,"jitter_ms":0,"loss":2}"#, "'loss' 2"),
-            (r#"{"op":"passivity"}"#, "'mode' must be"),
-            (r#"{"op":"passivity","mode":"max"}"#, "'mode' max is not one of"),
+            (r#"{"op":"passivity"}"#, "'scheme' must be"),
+            (r#"{"op":"passivity","scheme":"max"}"#, "'scheme' max is not one of"),
             (r#"{"op":"record","on":1}"#, "'on' must be"),
             (r#"{"op":"fly"}"#, "op 'fly'"),
             (r#"{"x":1}"#, "without 'op'"),

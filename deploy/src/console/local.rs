@@ -52,8 +52,7 @@ pub fn run(req: &RunRequest) -> Result<RunOutput> {
     let console = super::serve(bind, req.scenario, &cfg, Sink::Local(tx))?;
     let open = if console.addr.ip().is_loopback() { "" } else { " (beyond loopback: the page has no authentication)" };
     eprintln!("[teleop] console (in-process, real time): open http://{}/{open}", console.addr);
-    let stop = crate::processes::interrupt_flag();
-    stop.store(false, Ordering::Relaxed);
+    let stop = crate::watch::interrupt();
     let dt = 1.0 / cfg.rate_hz;
     let n = (duration_s * cfg.rate_hz).round() as u64;
     let mut pair = Pair::new(rig, cfg.scenario.slave_phase_s);
@@ -98,5 +97,5 @@ pub fn run(req: &RunRequest) -> Result<RunOutput> {
     drop(console);
     let (trace, stats) = rec.finish(&pair, start.elapsed().as_secs_f64(), ran < n);
     report::window::write_all(req, &cfg, &trace, &stats, &recordings, &dir);
-    report::run::finish(req, &cfg, ran_s.max(dt), dir, trace, &stats, "in-process (real time)", None)
+    report::run::finish(req, &cfg, ran_s.max(dt), dir, trace, &stats, None)
 }

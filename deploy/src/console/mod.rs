@@ -2,7 +2,7 @@
 //! processes run as `teleop run` starts them, the master arm's hand live (`hand.live`); the
 //! console is a client of the same session: it reads what the page shows from the session's
 //! keys ([`view`]) and sends the page's inputs on them ([`Commands`]: the hand target, the
-//! clutch, the injected channel, the passivity mode), through the same seam as every other process. [`server`]
+//! clutch, the injected channel, the passivity scheme), through the same seam as every other process. [`server`]
 //! serves the page and its WebSocket; [`input`] reads what the page sends.
 
 pub mod input;
@@ -95,10 +95,10 @@ impl Commands {
     }
 
     /// The page shows what the stations' statuses then say, not what was asked.
-    fn passivity(&mut self, mode: protocol::PassivityMode) -> Result<()> {
-        self.teleop.allows(mode).map_err(|e| anyhow::anyhow!("{e}"))?;
+    fn passivity(&mut self, scheme: protocol::PassivityScheme) -> Result<()> {
+        self.teleop.allows(scheme).map_err(|e| anyhow::anyhow!("{e}"))?;
         self.seq += 1;
-        self.sink.send(Command::Passivity(PassivityCmd { seq: self.seq, mode }))
+        self.sink.send(Command::Passivity(PassivityCmd { seq: self.seq, scheme }))
     }
 
     fn channel(&mut self, seen: &Shared, latency_ms: f64, jitter_ms: f64, loss: f64) -> Result<()> {

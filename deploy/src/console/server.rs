@@ -157,7 +157,7 @@ fn apply(hub: &Hub, id: u64, text: &str) -> Option<serde_json::Value> {
         Input::Reset => c.target(&hub.seen, [0.0; 3], false),
         Input::Clutch { on } => c.clutch(&hub.seen, on),
         Input::Channel { latency_ms, jitter_ms, loss } => c.channel(&hub.seen, latency_ms, jitter_ms, loss),
-        Input::Passivity { mode } => c.passivity(mode),
+        Input::Passivity { scheme } => c.passivity(scheme),
         Input::Record { on } => match hub.seen.lock().map(|mut s| s.record(on)) {
             Ok(true) => Ok(()),
             Ok(false) => Err(anyhow::anyhow!("a recording is {} already", if on { "running" } else { "stopped" })),

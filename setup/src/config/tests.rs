@@ -46,7 +46,7 @@ fn set_changes_values_and_coerces() {
     assert_eq!(c.loops.a.kp.axes(), [10.0; 6]);
     let c = c.with_set("loops.b.weight=2").unwrap().with_set("loops.b.wrench=pose").unwrap();
     assert_eq!(c.loops.b.weight, 2.0);
-    assert_eq!(c.loops.b.wrench, station::config::WrenchMode::Pose);
+    assert_eq!(c.loops.b.wrench, station::config::WrenchEstimate::Pose);
     let c = c.with_set("arm.kq=[200,100,100,70,30,30,30]").unwrap();
     assert_eq!(c.arms().unwrap().1.sim.kq[0], 200.0);
     let c = c.with_set("arm.gravity=compensated").unwrap();

@@ -63,7 +63,7 @@ impl Registration {
 #[serde(deny_unknown_fields, default)]
 pub struct TeleopSettings {
     /// `off`, `tdpa` or `tdpa_channel` (`crate::passivity`).
-    pub passivity: crate::passivity::Mode,
+    pub passivity: crate::passivity::Scheme,
     /// Drift compensation time constant of the channel controller, s.
     pub drift_tau_s: f64,
     /// Largest margin the passivity controllers may spend, J.
@@ -75,14 +75,14 @@ pub struct TeleopSettings {
     pub scale: f64,
     /// The master's teleoperation frame in the slave's (`crate::mapping`).
     pub registration: Registration,
-    /// What the master's loop a follows under delay (`crate::mediation`).
-    pub delay: crate::mediation::DelaySettings,
+    /// What the master's loop a follows under delay (`crate::delay`).
+    pub delay: crate::delay::DelaySettings,
 }
 
 impl Default for TeleopSettings {
     fn default() -> Self {
         Self {
-            passivity: crate::passivity::Mode::Off,
+            passivity: crate::passivity::Scheme::Off,
             drift_tau_s: 1.0,
             reservoir_j: 0.005,
             scale: 1.0,
@@ -112,30 +112,30 @@ impl TeleopSettings {
     /// With `direct` it sat on the verdict's bounds (a growing oscillation at 0 ms that one
     /// engagement tick decides, 0.089 J handed back at 200 ms): refused too, except for the
     /// stability study (`teleop.delay.guard=false`, the plain scheme).
-    pub fn allows(&self, passivity: crate::passivity::Mode) -> Result<(), Invalid> {
-        use crate::mediation::Transparency;
-        if passivity != crate::passivity::Mode::TdpaChannel {
+    pub fn allows(&self, passivity: crate::passivity::Scheme) -> Result<(), Invalid> {
+        use crate::delay::Strategy;
+        if passivity != crate::passivity::Scheme::TdpaChannel {
             return Ok(());
         }
-        if self.delay.mode == Transparency::Direct {
+        if self.delay.strategy == Strategy::Direct {
             if !self.delay.guard {
                 return Ok(());
             }
             return Err(Invalid::new(
                 "teleop.passivity",
-                "tdpa_channel with teleop.delay.mode=direct is not safe at every delay: at 0 ms its oscillation grew (3.3-3.8 mm against the verdict's 3 mm, decided by when the pair engaged), at 200 ms +- 40 ms with 5 % loss it handed back 0.089 J (bound 0.05 J); use tdpa (or teleop.delay.guard=false, the plain scheme, for the stability study only)",
+                "tdpa_channel with teleop.delay.strategy=direct is not safe at every delay: at 0 ms its oscillation grew (3.3-3.8 mm against the verdict's 3 mm, decided by when the pair engaged), at 200 ms +- 40 ms with 5 % loss it handed back 0.089 J (bound 0.05 J); use tdpa (or teleop.delay.guard=false, the plain scheme, for the stability study only)",
             ));
         }
-        let measured = match self.delay.mode {
-            Transparency::Mediated => "0.59-0.64 J handed back at 50, 200 and 500 ms",
+        let measured = match self.delay.strategy {
+            Strategy::Mediated => "0.59-0.64 J handed back at 50, 200 and 500 ms",
             _ => "0.22 J handed back at 500 ms",
         };
         Err(Invalid::new(
             "teleop.passivity",
             format!(
-                "tdpa_channel cannot run with teleop.delay.mode={}: it shapes loop a's target from the slave's pose, which the delay's local model replaces, and the two were unstable together ({measured}, 20 % jitter, 5 % loss); use tdpa, or tdpa_channel with teleop.delay.mode=direct",
-                match self.delay.mode {
-                    Transparency::Mediated => "mediated",
+                "tdpa_channel cannot run with teleop.delay.strategy={}: it shapes loop a's target from the slave's pose, which the delay's local model replaces, and the two were unstable together ({measured}, 20 % jitter, 5 % loss); use tdpa, or tdpa_channel with teleop.delay.strategy=direct",
+                match self.delay.strategy {
+                    Strategy::Mediated => "mediated",
                     _ => "predicted",
                 }
             ),

@@ -2,27 +2,21 @@
 //! (`Overloaded`), and what the node does when it begins and ends.
 
 use super::StationNode;
-use crate::mode::Event;
 
 impl StationNode {
     /// The driver's verdict on the host this tick: every tick while overloaded (a clutch
-    /// released meanwhile must not engage), and once when it is over.
+    /// released meanwhile must not engage), and once when it is over. The host was away: the
+    /// arm's watchdog may have held or yielded the arm meanwhile (a master's moves on in the
+    /// operator's hand), so the simulated robot starts again from the arm, as at the start: else
+    /// its joint controller pulls the arm back to where the simulated robot was (17 N at the
+    /// master after a 1 s freeze of its station).
     pub(super) fn host(&mut self, overloaded: bool) {
-        if !(overloaded || self.overloaded) {
-            return;
-        }
-        // the host was away: the arm's watchdog may have held or yielded it meanwhile (a
-        // master's moves on in the operator's hand), so the simulated robot starts again from
-        // the arm, as at the start: else its joint controller pulls the arm back to where the
-        // simulated robot was (17 N at the master after a 1 s freeze of its station)
-        self.resync |= overloaded && !self.overloaded;
+        let Some(event) = self.supervisor.host(overloaded) else { return };
         if !overloaded {
             // over: what the station measured of the link meanwhile was its own absence
-            self.link.restart_age();
-            self.mediator.restart();
-            self.playout.clear();
+            self.peer.link.restart_age();
+            self.delay.restart();
         }
-        self.overloaded = overloaded;
-        self.event(Event::Host { overloaded });
+        self.event(event);
     }
 }

@@ -41,7 +41,7 @@ pub struct Inputs<'a> {
     pub clutch: Option<ClutchCmd>,
     /// The newest setting of the injected channel since the last tick (a console's).
     pub channel: Option<protocol::ChannelCmd>,
-    /// The newest choice of the passivity layer's mode since the last tick (a console's).
+    /// The newest choice of the passivity scheme since the last tick (a console's).
     pub passivity: Option<protocol::PassivityCmd>,
     /// The driver finds the host not keeping up ([`crate::overload::OverloadMeter`]; always
     /// false in virtual time).
@@ -118,20 +118,21 @@ pub struct StationReport {
 impl super::StationNode {
     /// The status message: the mode, the link and the channel's counters at `now`.
     pub(super) fn status(&mut self, now: f64, arm_present: bool, rejected: u64, changed: bool) -> StationStatus {
-        self.status_seq += 1;
-        let c = self.channel.stats;
+        self.cadence.status_seq += 1;
+        let c = self.peer.channel.stats;
+        let mode = self.supervisor.mode;
         StationStatus {
             station: self.station.role,
-            seq: self.status_seq,
+            seq: self.cadence.status_seq,
             t: now,
-            mode: self.mode.wire(),
+            mode: mode.wire(),
             changed,
             holding: self.station.holding(),
-            peer_engaged: self.link.present(now),
-            engage_ramp: self.mode.ramp_progress(now, self.mode_cfg.ramp_s),
+            peer_engaged: self.peer.link.present(now),
+            engage_ramp: mode.ramp_progress(now, self.supervisor.cfg.ramp_s),
             arm_present,
-            clutched: self.mode.own_clutch(),
-            passivity: self.tdpa.mode(),
+            clutched: mode.own_clutch(),
+            passivity: self.passivity.tdpa.scheme(),
             cycles: self.station.cycles,
             clip_cycles: self.station.clip_cycles,
             received: c.received,

@@ -3,6 +3,8 @@ use crate::config::{Loops, StationArm};
 use crate::{ChannelConfig, Supervision};
 use itasc::controller::Controller;
 use itasc::pr2::Side;
+use nalgebra::DVector;
+use protocol::PoseMsg;
 use protocol::Role;
 
 fn slave() -> StationNode {
@@ -272,11 +274,11 @@ fn a_holding_peer_is_absent_and_a_holding_station_says_so() {
 }
 
 /// A console's passivity command: the station runs the mode from that tick (its trace's
-/// `pc_mode` and its status say so, the status at once), and loop b's feed-forward is whole
+/// `pc_scheme` and its status say so, the status at once), and loop b's feed-forward is whole
 /// again when it is switched off.
 #[test]
 fn a_passivity_command_switches_the_mode_and_is_reported() {
-    use protocol::{PassivityCmd, PassivityMode as P};
+    use protocol::{PassivityCmd, PassivityScheme as P};
     let mut n = slave();
     let q0 = StationArm::paper(Side::Right).q0;
     let mut k = 0u64;
@@ -284,12 +286,12 @@ fn a_passivity_command_switches_the_mode_and_is_reported() {
         k += 1;
         let t = k as f64 * 0.01;
         let m = meas(k, t, &q0);
-        let passivity = cmd.map(|mode| PassivityCmd { seq: k, mode });
+        let passivity = cmd.map(|mode| PassivityCmd { seq: k, scheme: mode });
         let peer = [(peer_at(k, t, 0.0), t)];
         n.tick(t, Inputs { measurement: Some((&m, t)), peer_poses: &peer, passivity, ..Default::default() })
     };
     let first = tick(&mut n, None);
-    let i = n.columns().iter().position(|c| c == "s_pc_mode").unwrap();
+    let i = n.columns().iter().position(|c| c == "s_pc_scheme").unwrap();
     assert_eq!(first.row.as_ref().unwrap()[i], 0.0);
     assert_eq!(first.status.unwrap().passivity, P::Off);
     // tdpa_channel with the delay's local model (the default, mediated) is refused: the mode
@@ -302,13 +304,13 @@ fn a_passivity_command_switches_the_mode_and_is_reported() {
         assert_eq!((t.row.unwrap()[i], t.status.is_none()), (index, true), "{mode:?}: it stays, no new status");
     }
     assert_eq!(n.report().passivity_refused, 1);
-    if let Some((b, ff)) = n.ff_b {
-        assert_eq!(n.station.controller.loops[b].feed_forward, ff, "off: loop b's feed-forward whole");
-    }
+    let b = n.station.loop_b.expect("loop b");
+    // the node's stack is [a, b]
+    assert_eq!(n.station.controller.loops[1].feed_forward, b.feed_forward(), "off: loop b's feed-forward whole");
     // the control: with the slave's pose as loop a's target (direct) and the guard off (the
     // stability study's plain scheme) it runs
     let mut n = slave();
-    n.cfg.teleop.delay.mode = crate::mediation::Transparency::Direct;
+    n.cfg.teleop.delay.strategy = crate::delay::Strategy::Direct;
     n.cfg.teleop.delay.guard = false;
     tick(&mut n, None);
     let t = tick(&mut n, Some(P::TdpaChannel));

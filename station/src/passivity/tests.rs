@@ -9,8 +9,8 @@ use protocol::{PoseMsg, Role};
 
 const KE: f64 = 400.0;
 
-fn tdpa(mode: Mode) -> Tdpa {
-    let cfg = TeleopSettings { passivity: mode, reservoir_j: 1.0, drift_tau_s: 1.0, ..Default::default() };
+fn tdpa(scheme: Scheme) -> Tdpa {
+    let cfg = TeleopSettings { passivity: scheme, reservoir_j: 1.0, drift_tau_s: 1.0, ..Default::default() };
     Tdpa::new(cfg, Coupling { ke: Vector3::repeat(KE), lead: Vector3::zeros() })
 }
 
@@ -30,7 +30,7 @@ fn close(a: f64, b: f64) -> bool {
 /// Observe only: what the spring handed this station and what the peer said it sent.
 #[test]
 fn the_observer_counts_the_spring_energy_by_hand() {
-    let mut t = tdpa(Mode::Off);
+    let mut t = tdpa(Scheme::Off);
     // engagement: the spring starts stretched by 1 cm, ½·400·0.01² = 0.02 J that nobody sent
     let out = t.filter(peer(0.01, 0.0), x(0.0), 0.01).unwrap();
     assert!(close(t.engagement, 0.02) && close(t.sent, 0.0) && close(t.received, 0.0));
@@ -62,7 +62,7 @@ fn the_observer_counts_the_spring_energy_by_hand() {
 /// The channel controller lets the target stretch the spring only by the margin the peer sent.
 #[test]
 fn the_channel_controller_scales_the_target_to_the_margin() {
-    let mut t = tdpa(Mode::TdpaChannel);
+    let mut t = tdpa(Scheme::TdpaChannel);
     t.filter(peer(0.01, 0.0), x(0.0), 0.01);
     // the peer moves 1 cm further having sent 0.01 J; the spring holds 0.02 J and may reach
     // 0.03 J: ½·400·d² = 0.03, d = √0.00015 = 12.247 mm, so the target takes 22.47 % of the step
@@ -78,7 +78,7 @@ fn the_channel_controller_scales_the_target_to_the_margin() {
 /// A deficit is burnt from the spring's stored energy, never more than it holds.
 #[test]
 fn a_deficit_is_dissipated_from_the_spring() {
-    let mut t = tdpa(Mode::TdpaChannel);
+    let mut t = tdpa(Scheme::TdpaChannel);
     t.filter(peer(0.01, 0.0), x(0.0), 0.01);
     // the station moves 5 mm: a deficit of 0.015 J; the target stays; the spring holds
     // 0.005 J, all of which is burnt (target pulled onto the tool)

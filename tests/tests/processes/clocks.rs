@@ -18,11 +18,11 @@ use test_support::*;
 fn at(name: &str, latency_ms: f64, slave_clock_ms: f64) -> Summary {
     let set = format!("channel.slave_clock_ms={slave_clock_ms}");
     let (_, j) = run(Scenario::Teleop, name, &[&set], |r| {
-        r.in_process = false;
+        r.driver = setup::Driver::Processes;
         r.duration_s = Some(12.0);
         r.latency_ms = Some(latency_ms);
     });
-    assert_eq!(j.mode, "processes");
+    assert_eq!(j.driver, setup::Driver::Processes);
     j
 }
 
@@ -32,7 +32,7 @@ fn the_delay_is_measured_whatever_the_hosts_clocks_say() {
     for (lat, shifts) in [(150.0, [150.0, -150.0]), (0.0, [1000.0, -1000.0])] {
         let agree = at(&format!("p-clocks-{lat}-0"), lat, 0.0);
         let truth = fig!(agree.delay.master_delay_estimate_ms);
-        let on = agree.delay.mediation_on_share;
+        let on = agree.delay.delay_on_share;
         eprintln!("{lat} ms, clocks agreeing: measured {truth:.1} ms, model on {on:.3}");
         assert!(agree.stable, "{lat} ms, agreeing: {:?}", agree.stability);
         assert!(if lat > 0.0 { on > 0.5 } else { on == 0.0 }, "{lat} ms, agreeing: model on {on}");
@@ -40,7 +40,7 @@ fn the_delay_is_measured_whatever_the_hosts_clocks_say() {
             let j = at(&format!("p-clocks-{lat}-{theta}"), lat, theta);
             let est = fig!(j.delay.master_delay_estimate_ms);
             let off = fig!(j.delay.master_clock_offset_ms);
-            let share = j.delay.mediation_on_share;
+            let share = j.delay.delay_on_share;
             eprintln!(
                 "{lat} ms, slave clock {theta:+} ms: measured {est:.1} ms, offset {off:.1} ms, rtt {:?} ms, \
                  model on {share:.3}, stable {}",

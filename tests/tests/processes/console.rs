@@ -4,7 +4,7 @@
 //! the arms' ground truth: the master's real tool follows the dragged hand target, the slave's
 //! follows the master, the clutch holds the slave while the target moves on, the release
 //! re-engages through the speed cap, and the latency slider's 200 ms shows in the delay the
-//! master measures, and the passivity list switches both stations (their traces' `pc_mode`).
+//! master measures, and the passivity list switches both stations (their traces' `pc_scheme`).
 
 use std::process::Command;
 
@@ -24,7 +24,7 @@ fn a_browser_drives_the_master_clutches_and_sets_the_delay_and_passivity() {
     let url = format!("http://{bind}/");
     let runner = std::thread::spawn(move || {
         crate::run(setup::Scenario::Teleop, "console", &["hand.live=true"], |r| {
-            r.in_process = false;
+            r.driver = setup::Driver::Processes;
             r.duration_s = Some(40.0);
             r.console = Some(bind);
         })
@@ -99,16 +99,16 @@ fn a_browser_drives_the_master_clutches_and_sets_the_delay_and_passivity() {
     let age = b["pose_age_ms"]["master"].as_f64().unwrap();
     assert!((age - 210.0).abs() < 60.0, "the page showed a pose age of {age} ms");
 
-    // tdpa from the passivity list: both stations run it (their traces' `pc_mode`, 0 off,
+    // tdpa from the passivity list: both stations run it (their traces' `pc_scheme`, 0 off,
     // 1 tdpa) within 1 s, and the page shows what their statuses say
     let p0 = step("passivity");
     for side in ["m", "s"] {
-        let mode = col(tr, &format!("{side}_pc_mode"));
+        let mode = col(tr, &format!("{side}_pc_scheme"));
         let before = t.iter().zip(&mode).filter(|(&x, _)| x < p0).all(|(_, m)| *m == 0.0);
         let after: Vec<f64> = t.iter().zip(&mode).filter(|(&x, _)| x > p0 + 1.0).map(|(_, m)| *m).collect();
         let since = t.iter().zip(&mode).find(|(&x, &m)| x >= p0 && m == 1.0).map(|(x, _)| x - p0);
-        eprintln!("passivity list to tdpa: {side}_pc_mode 1 from {since:?} s after the pick");
-        assert!(before && !after.is_empty() && after.iter().all(|m| *m == 1.0), "{side}: pc_mode {before} {after:?}");
+        eprintln!("passivity list to tdpa: {side}_pc_scheme 1 from {since:?} s after the pick");
+        assert!(before && !after.is_empty() && after.iter().all(|m| *m == 1.0), "{side}: pc_scheme {before} {after:?}");
     }
     assert_eq!(b["passivity"], serde_json::json!({"master": "tdpa", "slave": "tdpa"}), "the page shows the statuses'");
 

@@ -54,9 +54,9 @@ fn operate(addr: &str) -> Vec<(&'static str, f64)> {
     }
     read_for(&mut ws, 3.0, &mut t);
     steps.push(("passivity", t));
-    ws.send(Message::text(r#"{"op":"passivity","mode":"tdpa_channel"}"#)).unwrap();
+    ws.send(Message::text(r#"{"op":"passivity","scheme":"tdpa_channel"}"#)).unwrap();
     read_for(&mut ws, 0.3, &mut t);
-    ws.send(Message::text(r#"{"op":"passivity","mode":"tdpa"}"#)).unwrap();
+    ws.send(Message::text(r#"{"op":"passivity","scheme":"tdpa"}"#)).unwrap();
     ws.send(Message::text(r#"{"op":"record","on":true}"#)).unwrap();
     read_for(&mut ws, 3.0, &mut t);
     ws.send(Message::text(r#"{"op":"record","on":false}"#)).unwrap();
@@ -66,7 +66,7 @@ fn operate(addr: &str) -> Vec<(&'static str, f64)> {
     drop(read_for);
     // one refusal, the channel layer's, naming why
     assert!(
-        refused.len() == 1 && refused[0].contains("tdpa_channel cannot run with teleop.delay.mode=mediated"),
+        refused.len() == 1 && refused[0].contains("tdpa_channel cannot run with teleop.delay.strategy=mediated"),
         "the console refused: {refused:?}"
     );
     steps
@@ -80,7 +80,7 @@ fn the_console_runs_in_process_in_real_time() {
     let page = std::thread::spawn(move || operate(&a));
     let duration = 14.0;
     let (run, summary) = crate::run(setup::Scenario::Teleop, "console-local", &["hand.live=true"], |r| {
-        r.in_process = true;
+        r.driver = setup::Driver::RealTime;
         r.duration_s = Some(duration);
         r.console = Some(addr);
     });
@@ -88,7 +88,7 @@ fn the_console_runs_in_process_in_real_time() {
     let step = |k: &str| steps.iter().find(|(n, _)| *n == k).unwrap().1;
     eprintln!("steps (run time, s): {steps:?}");
     assert!(summary.stable, "{:?}", summary.stability);
-    assert_eq!(summary.mode, "in-process (real time)");
+    assert_eq!(summary.driver, setup::Driver::RealTime);
     // paced by the wall clock: not faster than real time (the loop's own wall time)
     let f = summary.timing.realtime_factor;
     eprintln!("{duration} s of run in {:.2} s of wall time (factor {f:.3})", summary.timing.wall_s);
@@ -102,10 +102,10 @@ fn the_console_runs_in_process_in_real_time() {
     assert!(m >= 0.04 && s >= 0.035, "the master followed the hand and the slave the master: {m} m, {s} m");
     // the passivity pick reached both stations through the bus
     for side in ["m", "s"] {
-        let mode = col(tr, &format!("{side}_pc_mode"));
+        let mode = col(tr, &format!("{side}_pc_scheme"));
         let after: Vec<f64> = t.iter().zip(&mode).filter(|(&x, _)| x > t1 + 0.5).map(|(_, m)| *m).collect();
-        assert!(!after.is_empty() && after.iter().all(|m| *m == 1.0), "{side}_pc_mode after the pick (tdpa)");
-        assert!(t.iter().zip(&mode).all(|(&x, m)| x >= t1 || *m == 0.0), "{side}_pc_mode 0 before it");
+        assert!(!after.is_empty() && after.iter().all(|m| *m == 1.0), "{side}_pc_scheme after the pick (tdpa)");
+        assert!(t.iter().zip(&mode).all(|(&x, m)| x >= t1 || *m == 0.0), "{side}_pc_scheme 0 before it");
     }
     // the recording: exactly the run's rows in its window
     let dirs: Vec<_> = std::fs::read_dir(run.dir.join("recordings")).unwrap().map(|e| e.unwrap().path()).collect();

@@ -5,7 +5,7 @@
 //! Where the transport's timing could differ, the test pins it: the peer poses carry no twist,
 //! so loop a's carry-to-now (the one place the step reads the clock) adds nothing, and the run
 //! stays inside the first engagement's 2 s ramp in both (its end is measured on the clock), and
-//! the delay's local model stays out (`teleop.delay.mode = direct`, no range guard: the poses' ages, which it
+//! the delay's local model stays out (`teleop.delay.strategy = direct`, no range guard: the poses' ages, which it
 //! measures, are the transport's). The setpoints' `t_send` stamps are the drivers' clocks and
 //! differ; their joints must not.
 
@@ -29,7 +29,7 @@ fn peer(k: u64, t: f64) -> PoseMsg {
 fn in_memory_and_zenoh_drivers_give_the_same_setpoints() {
     let _serial = crate::serial();
     let mut cfg = TeleopConfig::default();
-    cfg.teleop.delay.mode = station::mediation::Transparency::Direct;
+    cfg.teleop.delay.strategy = station::delay::Strategy::Direct;
     cfg.teleop.delay.guard = false;
     // in memory: the slave node and its arm node, ticked on the virtual clock
     let rig = setup::rig::build(Scenario::Teleop, &cfg).unwrap();

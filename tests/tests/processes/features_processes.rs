@@ -10,10 +10,10 @@ use test_support::*;
 fn processes(scenario: Scenario, name: &str, sets: &[&str], duration_s: f64) -> Summary {
     let _serial = crate::serial();
     let (_, j) = run(scenario, name, sets, |r| {
-        r.in_process = false;
+        r.driver = setup::Driver::Processes;
         r.duration_s = Some(duration_s);
     });
-    assert_eq!(j.mode, "processes");
+    assert_eq!(j.driver, setup::Driver::Processes);
     j
 }
 

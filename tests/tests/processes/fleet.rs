@@ -1,6 +1,6 @@
 //! `teleop fleet` on loopback: two pairs through one router, each its own session.
 
-use deploy::fleet::{run, FleetArgs, FleetMode};
+use deploy::fleet::{run, FleetArgs};
 use deploy::Scenario;
 
 /// Two pairs, 12 s: both stable, each pair's summary written, every process's CPU sampled (the
@@ -14,7 +14,7 @@ fn two_pairs_on_loopback_run_apart_and_leave_nothing_behind() {
     let args = FleetArgs {
         scenario: Scenario::Teleop,
         pairs: 2,
-        mode: FleetMode::Loopback,
+        driver: setup::Driver::Processes,
         duration: Some(12.0),
         rate_hz: None,
         link_delay_ms: 0.0,

@@ -53,11 +53,11 @@ fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
 fn processes_match_virtual_time() {
     let _serial = serial();
     let (out, real) = run(Scenario::Teleop, "proc-teleop", &[], |r| {
-        r.in_process = false;
+        r.driver = setup::Driver::Processes;
         r.duration_s = Some(12.0);
     });
     let (_, virt) = run(Scenario::Teleop, "proc-teleop-virt", &[], |r| r.duration_s = Some(12.0));
-    assert_eq!(real.mode, "processes");
+    assert_eq!(real.driver, setup::Driver::Processes);
     // the arms' world forces were merged into the stations' rows by name
     assert!(out.trace.col("m_hand_x").iter().all(|v| v.is_finite()), "hand force merged");
     assert!(out.trace.col("s_contact_x").iter().all(|v| v.is_finite()), "contact force merged");

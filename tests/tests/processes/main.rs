@@ -21,7 +21,7 @@ mod sweep;
 
 use setup::{RunRequest, Scenario};
 
-/// [`test_support::run_by`] through the launcher (processes when `in_process` is false).
+/// [`test_support::run_by`] through the launcher (processes when its driver says so).
 pub fn run(
     scenario: Scenario,
     name: &str,

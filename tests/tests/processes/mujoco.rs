@@ -24,7 +24,7 @@ fn the_slave_on_mujoco_is_stable_tracks_and_every_command_decodes() {
     let _serial = crate::serial();
     let sets = ["scenario.teleop_contact_s=10", "hardware.slave=mujoco"];
     let (out, j) = run(Scenario::Teleop, "mujoco-slave", &sets, |r| {
-        r.in_process = false;
+        r.driver = setup::Driver::Processes;
         r.duration_s = Some(20.0);
     });
     let teleop = fig!(j.metrics.teleop_error_rms_m);

@@ -21,11 +21,11 @@ const PANDA_PAIR: [&str; 5] = [
 fn panda_processes(sc: Scenario, rate_hz: f64, duration_s: f64) -> Option<Summary> {
     let _serial = crate::serial();
     let (_, j) = run(sc, &format!("p-panda-{}-{rate_hz}", sc.name()), &PANDA_PAIR, |r| {
-        r.in_process = false;
+        r.driver = setup::Driver::Processes;
         r.duration_s = Some(duration_s);
         r.rate_hz = Some(rate_hz);
     });
-    assert_eq!(j.mode, "processes");
+    assert_eq!(j.driver, setup::Driver::Processes);
     let t = &j.timing;
     let overloaded = [&t.master, &t.slave].iter().flat_map(|s| s.as_ref()).map(|s| s.overloaded_cycles).sum::<u64>();
     if overloaded > 0 {
@@ -97,7 +97,7 @@ fn the_panda_pair_as_processes_at_1_khz() {
 fn the_mixed_pair_as_processes() {
     let _serial = crate::serial();
     let (_, j) = run(Scenario::Teleop, "p-mixed", &["master.robot=panda", "teleop.scale=reach"], |r| {
-        r.in_process = false;
+        r.driver = setup::Driver::Processes;
         r.duration_s = Some(10.0);
     });
     assert!(j.stable, "the mixed pair as processes: {:?}", j.stability);

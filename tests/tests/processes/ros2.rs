@@ -29,7 +29,7 @@ fn a_ros2_subscriber_decodes_the_joint_states_and_presses_the_clutch() {
     let addr = live.clone();
     let runner = std::thread::spawn(move || {
         crate::run(setup::Scenario::Teleop, "ros2", &[], |r| {
-            r.in_process = false;
+            r.driver = setup::Driver::Processes;
             r.duration_s = Some(22.0);
             r.ros2_port = Some(port);
             r.live = Some(addr);

@@ -3,14 +3,15 @@
 
 use deploy::sweep::run;
 use deploy::Scenario;
-use setup::grid::{Mode, SweepRequest, Vary};
+use setup::grid::{SweepRequest, Vary};
+use setup::Driver;
 
-fn request(mode: Mode, latencies: &[f64], name: &str) -> SweepRequest {
+fn request(driver: Driver, latencies: &[f64], name: &str) -> SweepRequest {
     let out = std::env::temp_dir().join(format!("teleop-test-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
     SweepRequest {
         base: deploy::RunRequest::new(Scenario::Teleop),
-        mode,
+        driver,
         latencies_ms: latencies.to_vec(),
         jitter_ms: vec![0.0],
         jitter_frac: Vec::new(),
@@ -27,10 +28,10 @@ fn request(mode: Mode, latencies: &[f64], name: &str) -> SweepRequest {
 #[test]
 fn virtual_time_sweep_catches_the_unstable_point_and_tdpa_recovers_it() {
     let _serial = crate::serial();
-    let mut req = request(Mode::InProcess, &[0.0, 50.0], "sweep-vt");
+    let mut req = request(Driver::InProcess, &[0.0, 50.0], "sweep-vt");
     req.base.duration_s = Some(40.0);
     // plain position-position under delay, not the default's local model
-    req.base.sets = vec!["teleop.delay.mode=direct".into(), "teleop.delay.guard=false".into()];
+    req.base.sets = vec!["teleop.delay.strategy=direct".into(), "teleop.delay.guard=false".into()];
     req.vary = vec!["teleop.passivity=off,tdpa".parse::<Vary>().unwrap()];
     let rows = run(&req).expect("sweep runs");
     assert_eq!(rows.len(), 4);
@@ -60,13 +61,13 @@ fn virtual_time_sweep_catches_the_unstable_point_and_tdpa_recovers_it() {
 #[test]
 fn processes_sweep_at_0_50_and_200_ms() {
     let _serial = crate::serial();
-    let mut plain = request(Mode::Processes, &[50.0], "sweep-proc-plain");
+    let mut plain = request(Driver::Processes, &[50.0], "sweep-proc-plain");
     plain.base.duration_s = Some(30.0);
-    plain.base.sets = vec!["teleop.delay.mode=direct".into(), "teleop.delay.guard=false".into()];
+    plain.base.sets = vec!["teleop.delay.strategy=direct".into(), "teleop.delay.guard=false".into()];
     let rows = run(&plain).expect("sweep runs");
     eprintln!("plain 50 ms: {:?}", rows[0]);
     assert!(!rows[0].stable, "{:?}", rows[0]);
-    let mut req = request(Mode::Processes, &[0.0, 200.0], "sweep-proc");
+    let mut req = request(Driver::Processes, &[0.0, 200.0], "sweep-proc");
     req.base.duration_s = Some(60.0);
     req.jitter_frac = vec![0.2];
     req.losses = vec![0.05];
@@ -74,7 +75,7 @@ fn processes_sweep_at_0_50_and_200_ms() {
     assert_eq!(rows.len(), 2);
     for r in &rows {
         let s = test_support::read_summary(&req.out.join(&r.dir).join("summary.json"));
-        assert_eq!(s.mode, "processes");
+        assert_eq!(s.driver, Driver::Processes);
         assert_eq!(s.latency_ms, r.latency_ms);
         let net = &s.network.master_to_slave;
         // what crossed the link (`received`); with 40 ms of jitter the channel reorders and the

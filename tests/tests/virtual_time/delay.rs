@@ -1,5 +1,5 @@
 //! Issue 20 in virtual time: the default under delay (the master's local model of the slave,
-//! `teleop.delay.mode = mediated`) against plain position-position and the passivity layer of
+//! `teleop.delay.strategy = mediated`) against plain position-position and the passivity layer of
 //! before, on the arm simulators' ground truth (the hand's force on the master, the real tools,
 //! the object's force on the slave). The figures are docs/delay-and-passivity.md's; the whole
 //! grid is `deploy/delay-grid.sh`'s.
@@ -8,7 +8,7 @@ use setup::Scenario;
 use test_support::*;
 
 /// Plain position-position under any delay: `direct` without its range guard.
-const PLAIN: &[&str] = &["teleop.delay.mode=direct", "teleop.delay.guard=false"];
+const PLAIN: &[&str] = &["teleop.delay.strategy=direct", "teleop.delay.guard=false"];
 
 fn at(latency_ms: f64, jitter_ms: f64, loss: f64) -> impl FnOnce(&mut setup::RunRequest) {
     move |r| {
@@ -25,7 +25,10 @@ fn free(j: &analysis::Summary) -> (f64, f64) {
 
 /// Where plain position-position is stable in every scenario of the grid (0 ms; at 20 ms it is
 /// unstable in `stiffness` and `release`), with and without loss, the default is plain
-/// position-position, bit for bit: its local model never switches in.
+/// position-position, bit for bit: its local model never switches in. The one column apart is
+/// the slave's contact flag (`s_model_contact`): the default's slave models its environment
+/// for a master that may switch its model in, plain position-position builds no model at all
+/// (its flag is 0 throughout, the default's is not: the contact is there).
 #[test]
 fn the_default_costs_nothing_where_plain_is_stable() {
     for (lat, jit, loss) in [(0.0, 0.0, 0.0), (0.0, 0.0, 0.1)] {
@@ -33,10 +36,24 @@ fn the_default_costs_nothing_where_plain_is_stable() {
         let (a, ja) = run(Scenario::Teleop, &format!("delay-default-{name}"), &[], at(lat, jit, loss));
         let (b, jb) = run(Scenario::Teleop, &format!("delay-plain-{name}"), PLAIN, at(lat, jit, loss));
         assert!(ja.stable && jb.stable);
-        assert_eq!(ja.delay.mediation_on_share, 0.0, "{lat} ms: the model stayed out");
-        let (ta, tb) =
-            (std::fs::read(a.dir.join("trace.csv")).unwrap(), std::fs::read(b.dir.join("trace.csv")).unwrap());
-        assert!(ta == tb, "{lat} ms: the traces differ");
+        assert_eq!(ja.delay.delay_on_share, 0.0, "{lat} ms: the model stayed out");
+        let read = |d: &std::path::Path| std::fs::read_to_string(d.join("trace.csv")).unwrap();
+        let (ta, tb) = (read(&a.dir), read(&b.dir));
+        let header: Vec<&str> = ta.lines().next().unwrap().split(',').collect();
+        assert_eq!(header, tb.lines().next().unwrap().split(',').collect::<Vec<_>>(), "the same columns");
+        let flag = header.iter().position(|c| *c == "s_model_contact").expect("the slave's contact flag");
+        let cells = |t: &str, want_flag: bool| -> Vec<Vec<String>> {
+            t.lines()
+                .skip(1)
+                .map(|l| {
+                    l.split(',').enumerate().filter(|(i, _)| (*i == flag) == want_flag).map(|(_, c)| c.into()).collect()
+                })
+                .collect()
+        };
+        assert!(cells(&ta, false) == cells(&tb, false), "{lat} ms: the traces differ");
+        let contact = |t: &str| cells(t, true).iter().filter(|c| c[0].parse::<f64>().unwrap() > 0.5).count();
+        assert_eq!(contact(&tb), 0, "plain position-position models no environment");
+        assert!(contact(&ta) > 100, "the default's slave models its contact: {} rows", contact(&ta));
     }
 }
 
@@ -61,7 +78,7 @@ fn the_default_is_stable_and_transparent_at_200_and_500_ms() {
         assert!(j.stable, "{lat} ms: {:?}", j.stability);
         assert!(j.stability.energy.ports_returned_max_j <= 0.05, "{lat} ms: {:?}", j.stability.energy);
         assert!(j.delay.cap_share_after_two_ramps <= 0.05, "{lat} ms: {:?}", j.delay);
-        assert!(j.delay.mediation_on_share > 0.95, "the model is on: {:?}", j.delay);
+        assert!(j.delay.delay_on_share > 0.95, "the model is on: {:?}", j.delay);
         assert!(h <= hand_bound * h0, "{lat} ms: hand {h} vs {h0} at 0 ms");
         if lat == 200.0 {
             assert!(e <= 2.0 * e0, "{lat} ms: aligned error {e} vs {e0} at 0 ms");
@@ -100,7 +117,7 @@ fn a_released_master_comes_to_rest() {
         assert_eq!(j.delay.releases.len(), 2);
         assert!(j.delay.releases.iter().all(|r| r.at_rest_in_time), "{lat} ms: {:?}", j.delay.releases);
     }
-    let tdpa = &["teleop.delay.mode=direct", "teleop.delay.guard=false", "teleop.passivity=tdpa"];
+    let tdpa = &["teleop.delay.strategy=direct", "teleop.delay.guard=false", "teleop.passivity=tdpa"];
     let (_, j) = run(Scenario::Release, "delay-release-tdpa", tdpa, at(200.0, 0.0, 0.0));
     assert!(j.delay.releases.iter().any(|r| !r.at_rest_in_time), "{:?}", j.delay.releases);
 }
@@ -201,16 +218,16 @@ fn the_delay_is_measured_whatever_the_clocks_say() {
             let off = fig!(j.delay.master_clock_offset_ms);
             eprintln!(
                 "{lat} ms, slave clock {theta:+} ms: delay {est:.1} ms, offset {off:.1} ms, rtt {:?} ms, model on {:.3} (agreeing {:.3})",
-                j.delay.master_rtt_ms, j.delay.mediation_on_share, agree.delay.mediation_on_share
+                j.delay.master_rtt_ms, j.delay.delay_on_share, agree.delay.delay_on_share
             );
             assert!(j.stable, "{lat} ms, {theta} ms: {:?}", j.stability);
             assert!((est - lat).abs() <= 10.0, "{lat} ms, {theta} ms: measured {est} ms");
             assert!((off - theta).abs() <= 10.0, "{lat} ms, {theta} ms: offset {off} ms");
             assert!(
-                (j.delay.mediation_on_share - agree.delay.mediation_on_share).abs() <= 0.02,
+                (j.delay.delay_on_share - agree.delay.delay_on_share).abs() <= 0.02,
                 "{lat} ms, {theta} ms: model on {} vs {} with agreeing clocks",
-                j.delay.mediation_on_share,
-                agree.delay.mediation_on_share
+                j.delay.delay_on_share,
+                agree.delay.delay_on_share
             );
         }
     }

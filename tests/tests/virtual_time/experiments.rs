@@ -17,7 +17,7 @@ fn assert_contract(dir: &std::path::Path, scenario: &str) {
     let text = std::fs::read_to_string(dir.join("summary.json")).unwrap();
     let j: serde_json::Value = serde_json::from_str(&text).unwrap();
     assert_eq!(j["scenario"], scenario);
-    assert_eq!(j["mode"], "in-process");
+    assert_eq!(j["driver"], "in-process");
     for k in ["duration_s", "rate_hz", "latency_ms", "jitter_ms", "loss", "seed"] {
         assert!(j[k].is_number(), "{k}");
     }

@@ -1,4 +1,4 @@
-//! Issue 36: the slave's constraints hold under delay, in the default delay mode (`mediated`,
+//! Issue 36: the slave's constraints hold under delay, in the default delay strategy (`mediated`,
 //! the local model on above 10 ms). `force-limit` (a 3 N limit, the operator pushing 6 N) and
 //! `fixture` at 0, 20, 50, 100 and 200 ms, with 20 % jitter and 5 % loss above 0, judged on the
 //! arm simulator's contact force and the fixture's deviation (ground truth). Before the fix the
@@ -49,14 +49,14 @@ fn the_fixture_holds_at_every_delay() {
     }
 }
 
-/// The same constraints in the other delay modes (`direct`, `predicted`, with their range guard,
+/// The same constraints in the other delay strategies (`direct`, `predicted`, with their range guard,
 /// which hands them to the mediated model past 20 and 50 ms): the force limit's end within 1 %
 /// and its peak within 1.1× (1.25× at 0 ms, as above), the fixture within 5 mm.
 #[test]
 fn the_constraints_hold_in_every_delay_mode() {
     for mode in ["direct", "predicted"] {
         for ms in [0.0, 20.0, 50.0, 200.0] {
-            let set = format!("teleop.delay.mode={mode}");
+            let set = format!("teleop.delay.strategy={mode}");
             let (_, s) = run(Scenario::ForceLimit, &format!("flimit-{mode}-{ms}"), &[set.as_str()], at(ms));
             let (end, peak) =
                 (fig!(s.checks.force_limit_slave_contact_end_n), fig!(s.metrics.slave_contact_force_peak_n));

@@ -1,4 +1,4 @@
-//! Issue 36: the passivity layer × the delay mode (`teleop.passivity` × `teleop.delay.mode`),
+//! Issue 36: the passivity layer × the delay strategy (`teleop.passivity` × `teleop.delay.strategy`),
 //! each pair either stable on the delay grid or refused at start with the reason. `teleop`, 60 s
 //! in virtual time, at 0, 50, 200 and 500 ms with 20 % jitter and 5 % loss above 0, seed 1,
 //! judged by the verdict on the arm simulators' record. `direct` and `predicted` with `off` or
@@ -11,7 +11,7 @@ use test_support::*;
 
 /// `teleop` with `passivity` × `mode` at `ms` one way (20 % jitter, 5 % loss above 0), seed 1.
 fn at(passivity: &str, mode: &str, ms: f64, label: &str) -> analysis::Summary {
-    let sets = [format!("teleop.passivity={passivity}"), format!("teleop.delay.mode={mode}")];
+    let sets = [format!("teleop.passivity={passivity}"), format!("teleop.delay.strategy={mode}")];
     let sets: Vec<&str> = sets.iter().map(String::as_str).collect();
     let (_, s) = run(Scenario::Teleop, &format!("{label}-{passivity}-{mode}-{ms}"), &sets, |r| {
         let noisy = ms > 0.0;
@@ -26,14 +26,14 @@ fn at(passivity: &str, mode: &str, ms: f64, label: &str) -> analysis::Summary {
 #[test]
 fn the_channel_layer_is_refused_with_the_local_model_and_says_why() {
     for mode in ["mediated", "predicted"] {
-        let sets = ["teleop.passivity=tdpa_channel".to_string(), format!("teleop.delay.mode={mode}")];
+        let sets = ["teleop.passivity=tdpa_channel".to_string(), format!("teleop.delay.strategy={mode}")];
         let e = setup::TeleopConfig::load(None, &sets).map(|_| ()).unwrap_err().to_string();
         eprintln!("{mode}: {e}");
         assert!(e.contains("teleop.passivity") && e.contains("unstable") && e.contains("use tdpa"), "{e}");
     }
     // with the slave's pose as the target it sat on the verdict's bounds: refused too, with
     // the figures
-    let sets = ["teleop.passivity=tdpa_channel".to_string(), "teleop.delay.mode=direct".to_string()];
+    let sets = ["teleop.passivity=tdpa_channel".to_string(), "teleop.delay.strategy=direct".to_string()];
     let e = setup::TeleopConfig::load(None, &sets).map(|_| ()).unwrap_err().to_string();
     assert!(e.contains("not safe at every delay") && e.contains("0.089 J") && e.contains("use tdpa"), "{e}");
     // the control: the stability study's plain scheme runs it

@@ -70,8 +70,8 @@ fn variants() -> Vec<(&'static str, Vec<String>)> {
         | StationMode::Overloaded
         | StationMode::Aligning => m,
     };
-    let pm = |m: PassivityMode| match m {
-        PassivityMode::Off | PassivityMode::Tdpa | PassivityMode::TdpaChannel => m,
+    let pm = |m: PassivityScheme| match m {
+        PassivityScheme::Off | PassivityScheme::Tdpa | PassivityScheme::TdpaChannel => m,
     };
     let ck = |k: ConstraintKind| match k {
         ConstraintKind::None | ConstraintKind::Unilateral | ConstraintKind::Bilateral => k,
@@ -93,8 +93,8 @@ fn variants() -> Vec<(&'static str, Vec<String>)> {
             .to_vec(),
         ),
         (
-            "PassivityMode",
-            [PassivityMode::Off, PassivityMode::Tdpa, PassivityMode::TdpaChannel].map(pm).map(name).to_vec(),
+            "PassivityScheme",
+            [PassivityScheme::Off, PassivityScheme::Tdpa, PassivityScheme::TdpaChannel].map(pm).map(name).to_vec(),
         ),
         (
             "ConstraintKind",
@@ -171,7 +171,7 @@ fn samples() -> Vec<(String, Vec<u8>, serde_json::Value)> {
         engage_ramp: 0.75,
         arm_present: true,
         clutched: false,
-        passivity: PassivityMode::TdpaChannel,
+        passivity: PassivityScheme::TdpaChannel,
         cycles: 100_000,
         clip_cycles: 3,
         received: 99_000,
@@ -231,7 +231,7 @@ fn samples() -> Vec<(String, Vec<u8>, serde_json::Value)> {
         ),
         one(keys::hand(s, "left"), HandTarget { seq: 7, offset: [0.05, -0.01, 0.02] }),
         one(keys::channel(s), ChannelCmd { seq: 8, latency_ms: 200.0, jitter_ms: 20.0, loss: 0.05 }),
-        one(keys::passivity(s), PassivityCmd { seq: 9, mode: PassivityMode::Tdpa }),
+        one(keys::passivity(s), PassivityCmd { seq: 9, scheme: PassivityScheme::Tdpa }),
     ]
 }
 

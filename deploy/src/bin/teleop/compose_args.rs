@@ -2,6 +2,7 @@
 
 use super::ConfigArgs;
 use anyhow::Result;
+use deploy::compose::ComposeFault;
 use setup::{RunRequest, Scenario};
 use std::path::PathBuf;
 
@@ -35,6 +36,12 @@ pub struct ComposeArgs {
     /// ... for S seconds.
     #[arg(long, value_name = "S", requires = "partition_at")]
     pub partition_for: Option<f64>,
+    /// Freeze the link at S (run time): nothing leaves, nothing is dropped ...
+    #[arg(long, value_name = "S", requires = "freeze_for")]
+    pub freeze_at: Option<f64>,
+    /// ... for S seconds; then what waited leaves at once, in order.
+    #[arg(long, value_name = "S", requires = "freeze_at")]
+    pub freeze_for: Option<f64>,
     /// Kill SERVICE (SIGKILL) at S and start it again --down-for later (repeatable).
     #[arg(long, value_name = "SERVICE@S")]
     pub kill: Vec<String>,
@@ -55,9 +62,29 @@ pub struct ComposeArgs {
 }
 
 impl ComposeArgs {
+    /// The faults the flags ask for.
+    fn faults(&self) -> Result<Vec<ComposeFault>> {
+        let mut v = Vec::new();
+        if let (Some(at), Some(len)) = (self.partition_at, self.partition_for) {
+            v.push(ComposeFault::Partition { at, len });
+        }
+        if let (Some(at), Some(len)) = (self.freeze_at, self.freeze_for) {
+            v.push(ComposeFault::Freeze { at, len });
+        }
+        for k in &self.kill {
+            let (service, at) = deploy::compose::parse_at(k)?;
+            v.push(ComposeFault::Kill { service, at, down_for: self.down_for });
+        }
+        if let Some(at) = self.restart_router_at {
+            v.push(ComposeFault::RestartRouter { router: self.router.clone(), at });
+        }
+        Ok(v)
+    }
+
     pub fn request(self) -> Result<deploy::compose::ComposeRequest> {
+        let faults = self.faults()?;
         let mut run = RunRequest::new(self.scenario);
-        run.in_process = false;
+        run.driver = setup::Driver::Compose;
         run.duration_s = self.duration;
         run.config = self.cfg.config;
         run.sets = self.cfg.sets;
@@ -70,12 +97,10 @@ impl ComposeArgs {
                 loss: self.link_loss,
                 rate_kbps: self.link_rate_kbps,
                 cut: false,
+                frozen: false,
             },
             link_seed: self.link_seed,
-            partition: self.partition_at.zip(self.partition_for),
-            kills: self.kill.iter().map(|k| deploy::compose::parse_at(k)).collect::<Result<_>>()?,
-            down_for_s: self.down_for,
-            restart_router: self.restart_router_at.map(|at| (self.router.clone(), at)),
+            faults,
             console: None,
         })
     }

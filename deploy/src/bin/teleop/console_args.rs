@@ -36,7 +36,11 @@ impl ConsoleArgs {
         let mut sets = self.cfg.sets;
         sets.push("hand.live=true".into());
         let mut r = RunRequest::new(self.scenario);
-        r.in_process = self.in_process;
+        r.driver = match (self.in_process, self.compose) {
+            (true, _) => setup::Driver::RealTime,
+            (false, true) => setup::Driver::Compose,
+            (false, false) => setup::Driver::Processes,
+        };
         r.duration_s = Some(self.duration);
         r.config = self.cfg.config;
         r.sets = sets;
@@ -63,10 +67,11 @@ mod tests {
         let r = Wrap::parse_from(["teleop"]).console.request();
         let bind: std::net::SocketAddr = r.console.as_deref().unwrap().parse().unwrap();
         assert!(bind.ip().is_loopback(), "{bind}");
-        assert!(r.sets.contains(&"hand.live=true".to_string()) && !r.in_process);
+        assert!(r.sets.contains(&"hand.live=true".to_string()) && r.driver == setup::Driver::Processes);
         let there = Wrap::parse_from(["teleop", "teleop", "--bind", "0.0.0.0:9000"]).console.request();
         assert_eq!(there.console.as_deref(), Some("0.0.0.0:9000"));
-        assert!(Wrap::parse_from(["teleop", "--in-process"]).console.request().in_process);
+        assert_eq!(Wrap::parse_from(["teleop", "--in-process"]).console.request().driver, setup::Driver::RealTime);
+        assert_eq!(Wrap::parse_from(["teleop", "--compose"]).console.request().driver, setup::Driver::Compose);
         assert!(Wrap::try_parse_from(["teleop", "--in-process", "--compose"]).is_err());
     }
 }

@@ -71,7 +71,7 @@ impl RunArgs {
         sets.extend(self.arms.map(|a| a.0).unwrap_or_default());
         RunRequest {
             scenario: self.scenario,
-            in_process: self.in_process,
+            driver: if self.in_process { setup::Driver::InProcess } else { setup::Driver::Processes },
             duration_s: self.duration,
             rate_hz: self.rate_hz,
             latency_ms: self.channel_latency_ms,

@@ -1,5 +1,4 @@
-//! The delay layer's settings (`teleop.delay.*`) and the choice of local model
-//! (`crate::mediation`).
+//! The delay layer's settings (`teleop.delay.*`) and the choice of local model (`crate::delay`).
 
 use itasc::Invalid;
 use serde::{Deserialize, Serialize};
@@ -7,7 +6,7 @@ use serde::{Deserialize, Serialize};
 /// What replaces the slave's delayed pose in the master's loop a.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
-pub enum Transparency {
+pub enum Strategy {
     /// The slave's pose at any delay (plain position-position).
     Direct,
     /// The master's own tool plus the slave's tracking error.
@@ -20,7 +19,7 @@ pub enum Transparency {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DelaySettings {
-    pub mode: Transparency,
+    pub strategy: Strategy,
     /// The local model blends in above this measured one-way delay, and out below `release_ms`.
     pub engage_ms: f64,
     pub release_ms: f64,
@@ -43,8 +42,8 @@ pub struct DelaySettings {
     pub damping_prior_n_s_per_m: f64,
     pub damping_tau_s: f64,
     pub damping_max_n_s_per_m: f64,
-    /// While the local model is on, loop b reads the observer's blend (`crate::node`), and loop
-    /// a follows the peer's poses played out at a steady lag (`crate::playout`).
+    /// While the local model is on, loop b reads the observer's blend (`crate::loop_b`), and loop
+    /// a follows the peer's poses played out at a steady lag (`crate::delay::playout`).
     pub loop_b_observer: bool,
     pub playout: bool,
     /// A remembered plane is forgotten when the slave's simulated tool is this far behind it
@@ -61,7 +60,7 @@ pub struct DelaySettings {
 impl Default for DelaySettings {
     fn default() -> Self {
         Self {
-            mode: Transparency::Mediated,
+            strategy: Strategy::Mediated,
             engage_ms: 15.0,
             release_ms: 10.0,
             blend_s: 1.0,
@@ -120,16 +119,22 @@ impl DelaySettings {
         above(("predicted_range_ms", self.predicted_range_ms), ("release_ms", self.release_ms))
     }
 
+    /// Whether the local model can ever be switched in: not in `direct` without its guard, where
+    /// the layer is the identity (no environment model, no switch of loop b, no playout).
+    pub fn may_switch_in(&self) -> bool {
+        self.strategy != Strategy::Direct || self.guard
+    }
+
     /// The delay past which the range guard hands `mode` to the `mediated` model, if it does
     /// (`tdpa_channel`: not, see the module's text).
-    pub fn range_ms(&self, passivity: crate::passivity::Mode) -> Option<f64> {
-        if !self.guard || passivity == crate::passivity::Mode::TdpaChannel {
+    pub fn range_ms(&self, passivity: crate::passivity::Scheme) -> Option<f64> {
+        if !self.guard || passivity == crate::passivity::Scheme::TdpaChannel {
             return None;
         }
-        match self.mode {
-            Transparency::Direct => Some(self.direct_range_ms),
-            Transparency::Predicted => Some(self.predicted_range_ms),
-            Transparency::Mediated => None,
+        match self.strategy {
+            Strategy::Direct => Some(self.direct_range_ms),
+            Strategy::Predicted => Some(self.predicted_range_ms),
+            Strategy::Mediated => None,
         }
     }
 }

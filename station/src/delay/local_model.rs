@@ -1,39 +1,8 @@
-//! Transparency under delay (`teleop.delay.*`): what the master's loop a pulls toward once the
-//! link's delay is measured to be long. Pure; time is an input.
-//!
-//! Plain position-position pulls the master toward the slave's pose as it arrives, a delay late:
-//! in free motion the operator drags the whole round trip (`Ke · v · 2L`), and in contact the
-//! spring closes around the round trip, which is what goes unstable. Two local models replace
-//! the delayed pose, both built from what the slave's pose messages carry
-//! (`PoseMsg::track_err`, `PoseMsg::model`):
-//! - **`predicted`** (Smith-style): the master's own simulated tool plus the slave's reported
-//!   tracking error. A perfect slave reports no error, so free motion costs nothing; in contact
-//!   the error is the contact, a round trip late, so the spring still closes around the delay.
-//! - **`mediated`** (model-mediated): the master's own simulated tool projected onto the slave's
-//!   environment model (a contact plane from the slave's observed force and its simulated tool,
-//!   and the fixture's planes). The spring is rendered here, with no delay: the master in contact
-//!   is pulled by eq. 20's `Ke` toward the plane through the slave's simulated tool, which is
-//!   where plain position-position pulls it at rest. The model's plane moves with the slave's
-//!   penetration only, a loop gain `Ke / (Ke + k_object) < 1` whatever the delay. A plane that
-//!   moves *into* the master (it pushes the operator: energy out of the model) may move by at most
-//!   `teleop.delay.model_budget_j` of work per contact, a budget that comes back at
-//!   `drift_power_w` (2 mW: the drift compensation, not strictly passive but bounded in power
-//!   and in what one contact can spend at once); a plane that releases moves freely. The
-//!   slave keeps a plane it touched after it leaves it (the object is still there), so the next
-//!   touch is rendered at the master with no delay at all; it forgets the plane when its tool is
-//!   found behind it with no force.
-//!
-//! Either is switched in by the measured one-way delay ([`DelayEstimate`]): above
-//! `engage_ms` the target blends from the slave's pose to the local model over `blend_s`, below
-//! `release_ms` back. Below the switch the target is the slave's pose untouched, bit for bit.
-//!
-//! **The range guard** (`teleop.delay.guard`). `direct` and `predicted` are stable only up to a
-//! measured delay (`direct_range_ms`, `predicted_range_ms`: the option grid's and the stability
-//! map's, docs/delay-and-passivity.md). Past it the target blends to the `mediated` model, which
-//! is stable at every delay measured, and stays there until the delay is below `release_ms` and
-//! the blend is out again ([`Mediator::guarding`]). Not with the channel's layer
-//! (`tdpa_channel`), with which `direct` is stable at every delay and `mediated` is not.
+//! The delay layer's local model at both stations: the measured delay, the switch in and out
+//! with the range guard, and at the master the blend of loop a's target toward the model
+//! (`predicted` or `mediated`, [`super`]'s text). Pure; time is an input.
 
+use super::{DelaySettings, Strategy};
 use crate::passivity::Coupling;
 use nalgebra::{UnitQuaternion, Vector3};
 use protocol::{Constraint, ConstraintKind, PoseMsg};
@@ -55,7 +24,7 @@ impl DelayEstimate {
 
 /// The master's side: the delay estimate, the blend, and the plane it renders.
 #[derive(Debug, Clone)]
-pub struct Mediator {
+pub struct LocalModel {
     cfg: DelaySettings,
     coupling: Coupling,
     pub delay: DelayEstimate,
@@ -79,7 +48,7 @@ pub struct Mediator {
     guarding: bool,
 }
 
-impl Mediator {
+impl LocalModel {
     pub fn new(cfg: DelaySettings, coupling: Coupling) -> Self {
         Self {
             cfg,
@@ -92,14 +61,14 @@ impl Mediator {
             model_work_j: 0.0,
             penetration: 0.0,
             damping: cfg.damping_prior_n_s_per_m,
-            range_ms: cfg.range_ms(crate::passivity::Mode::Off),
+            range_ms: cfg.range_ms(crate::passivity::Scheme::Off),
             guarding: false,
         }
     }
 
     /// The passivity layer in force (at start and when it is switched live): it decides whether
     /// the range guard acts.
-    pub fn set_passivity(&mut self, passivity: crate::passivity::Mode) {
+    pub fn set_passivity(&mut self, passivity: crate::passivity::Scheme) {
         self.range_ms = self.cfg.range_ms(passivity);
     }
 
@@ -109,11 +78,11 @@ impl Mediator {
     }
 
     /// The model loop a's target comes from now.
-    fn mode(&self) -> Transparency {
+    fn strategy(&self) -> Strategy {
         if self.guarding {
-            Transparency::Mediated
+            Strategy::Mediated
         } else {
-            self.cfg.mode
+            self.cfg.strategy
         }
     }
 
@@ -135,7 +104,7 @@ impl Mediator {
             // the guard no longer applies (switched live to the channel's layer, with which the
             // mediated model is unstable): the blend goes out, then the mode is back
             self.on = false;
-        } else if self.mode() != Transparency::Direct {
+        } else if self.strategy() != Strategy::Direct {
             if ms > self.cfg.engage_ms {
                 if first {
                     // long from the first pose on: the slave's delayed pose is never followed
@@ -150,8 +119,9 @@ impl Mediator {
     }
 
     /// Loop a's target this step: the slave's pose `peer` (own frame, carried to now), blended
-    /// toward the local model of it around `own` (this station's simulated tool and twist).
-    pub fn target(&mut self, mut peer: PoseMsg, own: &PoseMsg, dt: f64) -> PoseMsg {
+    /// toward the local model of it around `own` (this station's simulated tool and twist,
+    /// computed only while the model is in).
+    pub fn target(&mut self, mut peer: PoseMsg, own: impl FnOnce() -> PoseMsg, dt: f64) -> PoseMsg {
         let rate = dt / self.cfg.blend_s;
         self.blend = if self.on { (self.blend + rate).min(1.0) } else { (self.blend - rate).max(0.0) };
         self.penetration = 0.0;
@@ -163,18 +133,18 @@ impl Mediator {
             // out (plain position-position, and always in `direct`): nothing to render
             return peer;
         }
+        let own = own();
         let x = Vector3::from(own.p);
         self.render(&peer.model, &x, dt);
         self.identify(&peer, dt);
-        let (p, v) = match self.mode() {
-            Transparency::Direct => return peer,
-            Transparency::Predicted => (x + Vector3::from(peer.track_err), Vector3::from(own.v)),
-            Transparency::Mediated => {
-                // the slave's drag, rendered here: loop a pulls back by `b v / Ke`
-                let v = Vector3::from(own.v);
-                let ke = self.coupling.ke.mean().max(1e-9);
-                self.project(x - v * (self.damping / ke), v)
-            }
+        // `direct` is never in here but through the guard, which hands it to `mediated`
+        let (p, v) = if self.strategy() == Strategy::Predicted {
+            (x + Vector3::from(peer.track_err), Vector3::from(own.v))
+        } else {
+            // the slave's drag, rendered here: loop a pulls back by `b v / Ke`
+            let v = Vector3::from(own.v);
+            let ke = self.coupling.ke.mean().max(1e-9);
+            self.project(x - v * (self.damping / ke), v)
         };
         let b = self.blend;
         let mix = |a: [f64; 3], l: Vector3<f64>| (Vector3::from(a) * (1.0 - b) + l * b).into();
@@ -281,12 +251,3 @@ fn stiffness(k: f64, ke: f64) -> f64 {
         ke
     }
 }
-
-pub use environment::{fixture_planes, station_fixture, Environment};
-pub use settings::{DelaySettings, Transparency};
-
-mod environment;
-mod settings;
-
-#[cfg(test)]
-mod tests;

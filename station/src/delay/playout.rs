@@ -7,7 +7,7 @@
 //! loss on top). Played out at `now − lag`, the poses are interpolated between their stamps, so
 //! the target moves as the peer did, `lag` late; past the newest pose it is carried with its
 //! twist for at most `extrapolate_s`, then held. The node plays out only while the delay's local
-//! model is on (`crate::mediation`), with `lag` the poses' mean age plus two mean absolute
+//! model is on (`crate::delay`), with `lag` the poses' mean age plus two mean absolute
 //! deviations ([`crate::supervise::PeerLink::playout_lag`]); below it the newest pose is followed
 //! as before.
 
