@@ -204,6 +204,7 @@ mod tests {
             loop_b: Default::default(),
             forces: vec![],
             delay: Default::default(),
+            contact: None,
             network: crate::summary::Network { master_to_slave: dir, slave_to_master: dir },
             arms: vec![],
             physics_faults: 0,

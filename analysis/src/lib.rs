@@ -26,6 +26,7 @@ pub mod series;
 pub mod soak;
 pub mod summary;
 pub mod sweep;
+pub mod transparency;
 pub mod verdict;
 
 pub use summary::{summarize, Summary};

@@ -222,8 +222,9 @@ pub fn compute(scenario: Scenario, cfg: &TeleopConfig, tr: &Trace) -> (Metrics, 
             if tr.has("s_tool_vx") {
                 let (vx, vy, vz) = (tr.col("s_tool_vx"), tr.col("s_tool_vy"), tr.col("s_tool_vz"));
                 let v: Vec<Vector3<f64>> = (0..vx.len()).map(|k| Vector3::new(vx[k], vy[k], vz[k])).collect();
-                // the object's normal in the slave's base frame (it is given in its teleoperation frame)
-                let normal = cfg.slave.registration.pose().r * Vector3::from(cfg.object.normal);
+                // the object's normal in the slave's base frame, as the rig placed it (a zero normal, which
+                // a validated configuration cannot give, fits nothing)
+                let normal = setup::rig::slave_object_normal(scenario, cfg).unwrap_or_else(|_| Vector3::zeros());
                 let fit = crate::contact::stiffness(&v3(tr, "s_contact"), &v3(tr, "s_tool"), &v, &normal);
                 m.slave_contact_stiffness_n_per_m = fit.map(|f| f.stiffness_n_per_m);
                 m.slave_contact_stiffness_r2 = fit.map(|f| f.r2);

@@ -214,6 +214,10 @@ pub struct Summary {
     /// What the delay does to the operator (ground truth), and the master's local model.
     #[serde(default)]
     pub delay: crate::delay::DelayFigures,
+    /// Contact transparency (ground truth): the operator's force against the object's, along
+    /// its normal, and the first contact's peak; `None` without an object and a hand.
+    #[serde(default)]
+    pub contact: Option<crate::transparency::ContactFigures>,
     pub network: Network,
     /// Each arm's refused, stale and limited setpoints and its watchdog's holds.
     #[serde(default)]
@@ -304,6 +308,7 @@ pub fn summarize(
         link: None,
         faults: None,
         clutch: None,
+        contact: crate::transparency::from_trace(tr, scenario, cfg, crate::delay::configured_lag_s(cfg, 0.0)),
         delay: crate::delay::figures(
             tr,
             cfg,

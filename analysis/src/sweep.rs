@@ -23,6 +23,9 @@ pub struct Row {
     /// What the delay does to the operator (ground truth) and the master's local model.
     #[serde(default)]
     pub delay: crate::delay::DelayFigures,
+    /// Contact transparency (ground truth; `None` without an object).
+    #[serde(default)]
+    pub contact: Option<crate::transparency::ContactFigures>,
     /// Both directions of the pose stream: counts, receive rate, pose age.
     #[serde(default)]
     pub network: crate::summary::Network,
@@ -43,6 +46,7 @@ impl Row {
             oscillation_max_m: s.stability.oscillation_max_m,
             metrics: s.metrics.clone(),
             delay: s.delay.clone(),
+            contact: s.contact.clone(),
             network: s.network.clone(),
             dir: dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default(),
         }

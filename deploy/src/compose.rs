@@ -283,6 +283,12 @@ pub fn run(req: &ComposeRequest, dir: &Path) -> Result<crate::run::RunOutput> {
         analysis::delay::configured_lag_s(&cfg, req.link.delay_ms),
         if sc == setup::rig::Scenario::Release { &cfg.scenario.release_windows } else { &[] },
     );
+    summary.contact = analysis::transparency::from_trace(
+        &trace,
+        sc,
+        &cfg,
+        analysis::delay::configured_lag_s(&cfg, req.link.delay_ms),
+    );
     let link: serde_json::Value = std::fs::read_to_string(procs.join("link.json"))
         .ok()
         .and_then(|t| serde_json::from_str(&t).ok())

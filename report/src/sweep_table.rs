@@ -50,6 +50,7 @@ pub fn csv(rows: &[Row]) -> String {
         let _ = write!(s, ",{}", f.key);
     }
     s.push_str(",free_hand_force_rms_n,free_aligned_error_rms_m,cap_share_after_two_ramps,delay_on_share,releases_at_rest,release_rest_max_s");
+    s.push_str(",contact_rms_error_rel,contact_felt_over_applied,contact_aligned_rms_error_rel,contact_aligned_felt_over_applied,contact_first_peak_over_steady,contact_settle_s");
     s.push_str(",master_delay_estimate_ms,master_rtt_ms,m2s_received_hz,m2s_delivered,m2s_pose_age_p50_ms,m2s_pose_age_p99_ms,m2s_pose_age_max_ms,s2m_pose_age_p99_ms");
     s.push_str(",dir\n");
     for r in rows {
@@ -77,6 +78,17 @@ pub fn csv(rows: &[Row]) -> String {
             d.delay_on_share,
             releases_at_rest(r).map_or("".into(), |b| b.to_string()),
             opt(release_rest_max(r)),
+        );
+        let c = r.contact.clone().unwrap_or_default();
+        let _ = write!(
+            s,
+            ",{},{},{},{},{},{}",
+            opt(c.rms_error_rel),
+            opt(c.felt_over_applied),
+            opt(c.aligned_rms_error_rel),
+            opt(c.aligned_felt_over_applied),
+            opt(c.first_peak_over_steady),
+            opt(c.settle_s)
         );
         let (m2s, s2m) = (&r.network.master_to_slave, &r.network.slave_to_master);
         let _ = write!(
@@ -108,7 +120,8 @@ pub fn markdown(req: &SweepRequest, rows: &[Row]) -> String {
     s.push_str(
         " measured delay (ms) | m→s received (Hz) | m→s pose age p50 / p99 / max (ms) | s→m pose age p99 (ms) |",
     );
-    s.push_str("\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    s.push_str(" contact: error / felt÷applied / first peak÷steady / settled (s) |");
+    s.push_str("\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     s.push_str(&"---|".repeat(FIGURES.len()));
     s.push('\n');
     for r in rows {
@@ -147,6 +160,16 @@ pub fn markdown(req: &SweepRequest, rows: &[Row]) -> String {
             num(m2s.pose_age_ms_p99, 0),
             num(m2s.pose_age_ms_max, 0),
             num(s2m.pose_age_ms_p99, 0),
+        );
+        let c = r.contact.clone().unwrap_or_default();
+        let f = |v: Option<f64>, d: usize| num(v.unwrap_or(f64::NAN), d);
+        let _ = write!(
+            s,
+            " {} / {} / {} / {} |",
+            f(c.rms_error_rel, 2),
+            f(c.felt_over_applied, 2),
+            f(c.first_peak_over_steady, 2),
+            f(c.settle_s, 1)
         );
         s.push('\n');
     }
@@ -192,6 +215,21 @@ pub fn plot(req: &SweepRequest, rows: &[Row], path: &std::path::Path) -> Result<
     for f in FIGURES.iter().filter(|f| f.plot) {
         let get = |r: &Row| (f.get)(&r.metrics).unwrap_or(f64::NAN) * f.scale;
         panels.push((f.label.to_string(), x, f.unit.to_string(), metric(&get)));
+    }
+    if rows.iter().any(|r| r.contact.as_ref().is_some_and(|c| c.samples > 0)) {
+        let c = |r: &Row| r.contact.clone().unwrap_or_default();
+        panels.push((
+            "in contact: mean felt / mean applied (1: transparent)".to_string(),
+            x,
+            "ratio".to_string(),
+            metric(&|r| c(r).felt_over_applied.unwrap_or(f64::NAN)),
+        ));
+        panels.push((
+            "in contact: RMS(felt − applied) / RMS applied".to_string(),
+            x,
+            "ratio".to_string(),
+            metric(&|r| c(r).rms_error_rel.unwrap_or(f64::NAN)),
+        ));
     }
     let title =
         format!("sweep: {} ({}), {}; crosses: unstable", req.base.scenario.name(), req.driver.name(), grid_label(req));

@@ -88,6 +88,18 @@ pub struct Rig {
     pub slave: Option<(StationNode, ArmNode)>,
 }
 
+/// The outward normal of the object on the slave's side in `scenario`, in its arm's base
+/// frame: the configured one, or for the stiffness and force-limit pushes against the push.
+pub fn slave_object_normal(scenario: Scenario, cfg: &TeleopConfig) -> Result<Vector3<f64>, Invalid> {
+    let r = cfg.slave.registration.pose().r;
+    Ok(match scenario {
+        Scenario::Stiffness | Scenario::ForceLimit => {
+            -(r * axis("scenario.stiffness_axis", &cfg.scenario.stiffness_axis)?)
+        }
+        _ => r * Vector3::from(cfg.object.normal),
+    })
+}
+
 /// The object on the slave's side in `scenario`, in its arm's base frame: the configured one
 /// (given in the slave's teleoperation frame), or for the stiffness and force-limit pushes one
 /// placed a gap ahead of the slave's start along the push.
@@ -95,10 +107,9 @@ pub fn slave_object(scenario: Scenario, cfg: &TeleopConfig, s_model: &itasc::Arm
     let sc = &cfg.scenario;
     Ok(match scenario {
         Scenario::Stiffness | Scenario::ForceLimit => {
-            let reg = cfg.slave.registration.pose();
-            let a = reg.r * axis("scenario.stiffness_axis", &sc.stiffness_axis)?;
-            let p = s_model.fk(&DVector::from_column_slice(&cfg.slave.q0)).p + a * sc.stiffness_object_gap_m;
-            Object { point: p.into(), normal: (-a).into(), ..cfg.object }
+            let n = slave_object_normal(scenario, cfg)?;
+            let p = s_model.fk(&DVector::from_column_slice(&cfg.slave.q0)).p - n * sc.stiffness_object_gap_m;
+            Object { point: p.into(), normal: n.into(), ..cfg.object }
         }
         _ => {
             let reg = cfg.slave.registration.pose();

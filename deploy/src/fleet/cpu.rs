@@ -140,19 +140,36 @@ mod tests {
 
     #[test]
     fn this_process_burns_what_it_burns() {
+        // the kernel's own count of this thread's time on a CPU (ns), the reference: a busy host
+        // gives the spinning thread less than a core, so the test spins for 300 ms of CPU, not
+        // of wall time (spun for 300 ms of wall time it got 0.46 of a core beside a build)
+        let on_cpu = || -> Option<f64> {
+            let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+            Some(s.split_whitespace().next()?.parse::<f64>().ok()? * 1e-9)
+        };
         let me = vec![("me".to_string(), std::process::id())];
         let a = Sample::take(&me);
-        let t = Instant::now();
+        let (t, c0) = (Instant::now(), on_cpu());
         let mut x = 0u64;
-        while t.elapsed().as_millis() < 300 {
-            x = x.wrapping_mul(6364136223846793005).wrapping_add(1);
+        let spun = |c0: Option<f64>| match (c0, on_cpu()) {
+            (Some(c0), Some(c)) => c - c0,
+            _ => t.elapsed().as_secs_f64(),
+        };
+        while spun(c0) < 0.3 {
+            for _ in 0..1000 {
+                x = x.wrapping_mul(6364136223846793005).wrapping_add(1);
+            }
         }
         std::hint::black_box(x);
+        let reference = spun(c0);
         let b = Sample::take(&me);
         let cpu = &a.until(&b)["me"];
-        // one thread spinning: close to one core (the tick is 10 ms: 300 ms is ±2 ticks)
-        assert!(cpu.cores > 0.6 && cpu.cores < 1.3, "{cpu:?}");
-        assert!(cpu.busiest_thread_cores > 0.6, "{cpu:?}");
+        let wall = b.at.duration_since(a.at).as_secs_f64();
+        // the accounting's CPU seconds against the kernel's (the tick is 10 ms: ±2 ticks, and the
+        // test harness's other threads)
+        let counted = cpu.cores * wall;
+        assert!((counted - reference).abs() < 0.05, "{counted} s counted, {reference} s on a CPU: {cpu:?}");
+        assert!((cpu.busiest_thread_cores * wall - reference).abs() < 0.05, "{cpu:?}");
         // the test runs under the normal scheduler
         assert_eq!(cpu.rt_priority, [0, 0], "{cpu:?}");
         let host = a.host_busy_cores(&b);

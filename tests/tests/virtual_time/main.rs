@@ -1,6 +1,7 @@
 //! The integration tests in virtual time: one binary, no Zenoh linked (setup, analysis and
 //! report only; the processes' tests are the `processes` binary).
 
+mod contact;
 mod delay;
 mod docs;
 mod engagement;

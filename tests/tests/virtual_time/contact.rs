@@ -1,0 +1,38 @@
+//! Issue 40's contact transparency figures (`summary.contact`, analysis::transparency) on the
+//! arm simulators' record, where the scheme is transparent by the paper (0 ms): the baseline
+//! docs/results.md reports. The figure's arithmetic is analysis::transparency's unit tests; here
+//! it meets a run.
+
+use setup::Scenario;
+use test_support::*;
+
+/// `teleop` at 0 ms, no loss: the slave touches the object on each circle from about 40 s. Along the
+/// normal the operator feels 1.25× what the slave applies (the master's free-motion drag adds to
+/// the contact), an RMS error of 0.35 of the object's RMS force; with no delay the aligned pair
+/// is the same pair. Both within 0.05 of the documented figure.
+#[test]
+fn teleop_at_0_ms_has_the_documented_contact_figures() {
+    let (_, j) = run(Scenario::Teleop, "contact-teleop-0", &[], |_| {});
+    let c = j.contact.expect("an object and a hand: contact figures");
+    eprintln!("{c:?}");
+    assert!(c.samples > 300, "{c:?}");
+    assert!((fig!(c.felt_over_applied) - 1.25).abs() < 0.05, "{c:?}");
+    assert!((fig!(c.rms_error_rel) - 0.35).abs() < 0.05, "{c:?}");
+    assert_eq!(c.lag_s, 0.0);
+    assert_eq!(c.aligned_felt_over_applied, c.felt_over_applied);
+}
+
+/// `stiffness` at 0 ms: the 2 N push on the master is the steady force the slave applies (eq. 20
+/// at rest, 2.00 N), the first touch overshoots to 1.8× of it and is within 5 % 0.8 s after the
+/// touch; the object is the rig's, placed along the push (`setup::rig::slave_object_normal`),
+/// not the configured one.
+#[test]
+fn stiffness_at_0_ms_settles_at_the_push() {
+    let (_, j) = run(Scenario::Stiffness, "contact-stiffness-0", &[], |_| {});
+    let c = j.contact.expect("contact figures");
+    eprintln!("{c:?}");
+    assert!((fig!(c.steady_n) - 2.0).abs() < 0.02, "{c:?}");
+    assert!((fig!(c.felt_over_applied) - 1.0).abs() < 0.02, "{c:?}");
+    assert!((fig!(c.first_peak_over_steady) - 1.78).abs() < 0.1, "{c:?}");
+    assert!(fig!(c.settle_s) < 1.5, "{c:?}");
+}
