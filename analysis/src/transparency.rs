@@ -16,7 +16,6 @@
 //! the applied force is within [`SETTLE_FRAC`] of the steady force and stays there.
 
 use crate::series::v3;
-use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use setup::config::TeleopConfig;
 use setup::rig::Scenario;
