@@ -276,19 +276,15 @@ pub fn run(req: &ComposeRequest, dir: &Path) -> Result<crate::run::RunOutput> {
         .with_context(|| format!("collecting the run from {} (the containers' logs are there)", procs.display()))?;
     let mut summary = summarize(sc, &cfg, duration_s, &trace, &stats, setup::Driver::Compose);
     summary.timing.realtime_factor = 1.0;
-    // the delay is on the link here, not in the channel: the aligned error shifts by both
+    // the delay is on the link here, not in the channel: the aligned figures shift by both
+    let lag_s = analysis::delay::configured_lag_s(&cfg, req.link.delay_ms);
     summary.delay = analysis::delay::figures(
         &trace,
         &cfg,
-        analysis::delay::configured_lag_s(&cfg, req.link.delay_ms),
+        lag_s,
         if sc == setup::rig::Scenario::Release { &cfg.scenario.release_windows } else { &[] },
     );
-    summary.contact = analysis::transparency::from_trace(
-        &trace,
-        sc,
-        &cfg,
-        analysis::delay::configured_lag_s(&cfg, req.link.delay_ms),
-    );
+    summary.contact = analysis::transparency::from_trace(&trace, sc, &cfg, lag_s);
     let link: serde_json::Value = std::fs::read_to_string(procs.join("link.json"))
         .ok()
         .and_then(|t| serde_json::from_str(&t).ok())

@@ -113,8 +113,8 @@ pub fn slave_object(scenario: Scenario, cfg: &TeleopConfig, s_model: &itasc::Arm
         }
         _ => {
             let reg = cfg.slave.registration.pose();
-            let (p, n) = (Vector3::from(cfg.object.point), Vector3::from(cfg.object.normal));
-            Object { point: (reg.r * p + reg.p).into(), normal: (reg.r * n).into(), ..cfg.object }
+            let p = reg.r * Vector3::from(cfg.object.point) + reg.p;
+            Object { point: p.into(), normal: slave_object_normal(scenario, cfg)?.into(), ..cfg.object }
         }
     })
 }
