@@ -4,6 +4,6 @@
 fn main() -> anyhow::Result<()> {
     teleop_zenoh::cli::station_main("master-station", |cfg| {
         let model = cfg.arm.profile()?.model;
-        Ok(station::roles::master(model, &cfg.arm, &cfg.kq, &cfg.loops, cfg.solver.to_core(), cfg.teleop))
+        Ok(station::roles::master(model, &cfg.arm, (&cfg.kq, &cfg.kd), &cfg.loops, cfg.solver.to_core(), cfg.teleop))
     })
 }

@@ -34,25 +34,31 @@ pub fn plan(
 ) -> Result<Plan> {
     let (m, s) = cfg.arms()?;
     let run = RunTiming { epoch_unix, duration_s, processes: process_names(scenario) };
-    let station =
-        |arm: &station::config::StationArm, kq: &[f64], q_sim: &[f64], channel, teleop, fixture, peer_fixture| {
-            StationProcessConfig {
-                session: session.into(),
-                rate_hz: cfg.rate_hz,
-                arm: station::config::StationArm { q0: q_sim.to_vec(), ..arm.clone() },
-                kq: kq.to_vec(),
-                loops: cfg.loops.clone(),
-                solver: cfg.solver.clone(),
-                supervision: cfg.supervision,
-                channel,
-                teleop,
-                fixture,
-                peer_fixture,
-                start_from_arm: scenario != Scenario::Admittance,
-                run: run.clone(),
-                teleop_settings: cfg.teleop,
-            }
-        };
+    let station = |arm: &station::config::StationArm,
+                   (kq, kd): (&[f64], &[f64]),
+                   q_sim: &[f64],
+                   channel,
+                   teleop,
+                   fixture,
+                   peer_fixture| {
+        StationProcessConfig {
+            session: session.into(),
+            rate_hz: cfg.rate_hz,
+            arm: station::config::StationArm { q0: q_sim.to_vec(), ..arm.clone() },
+            kq: kq.to_vec(),
+            kd: if kd.iter().all(|d| *d == 0.0) { Vec::new() } else { kd.to_vec() },
+            loops: cfg.loops.clone(),
+            solver: cfg.solver.clone(),
+            supervision: cfg.supervision,
+            channel,
+            teleop,
+            fixture,
+            peer_fixture,
+            start_from_arm: scenario != Scenario::Admittance,
+            run: run.clone(),
+            teleop_settings: cfg.teleop,
+        }
+    };
     // the slave host's clock, ahead by `channel.slave_clock_ms`: its processes' run time is
     // that much ahead, as their epoch that much earlier on the common clock would make it
     let slave_run = RunTiming { epoch_unix: epoch_unix - 1e-3 * cfg.channel.slave_clock_ms, ..run.clone() };
@@ -65,8 +71,10 @@ pub fn plan(
     }
     let m_q = rig.master.station.robot.q.as_slice().to_vec();
     let fixture = scenario == Scenario::Fixture;
-    let master = station(&cfg.master, &m.sim.kq, &m_q, cfg.channel.to_master, scenario.has_slave(), false, fixture);
-    let mut slave = station(&cfg.slave, &s.sim.kq, &cfg.slave.q0, cfg.channel.to_slave, true, fixture, false);
+    let master =
+        station(&cfg.master, (&m.sim.kq, &m.sim.kd), &m_q, cfg.channel.to_master, scenario.has_slave(), false, fixture);
+    let mut slave =
+        station(&cfg.slave, (&s.sim.kq, &s.sim.kd), &cfg.slave.q0, cfg.channel.to_slave, true, fixture, false);
     slave.run = slave_run.clone();
     let hand = rig.m_arm.sim.world.hand.as_ref().map(|h| HandSpec {
         grasp: h.grasp,

@@ -212,7 +212,7 @@ pub fn build(scenario: Scenario, cfg: &TeleopConfig) -> Result<Rig, RigError> {
     let mut m_arm_cfg = cfg.master.clone();
     m_arm_cfg.q0 = sim_q0.as_slice().to_vec();
     let master: Station =
-        station::roles::master(m_model, &m_arm_cfg, &m.sim.kq, &cfg.loops, solver, scenario.has_slave());
+        station::roles::master(m_model, &m_arm_cfg, (&m.sim.kq, &m.sim.kd), &cfg.loops, solver, scenario.has_slave());
     let master = StationNode::new(master, node_settings(scenario, cfg, &m.sim.kq, cfg.channel.for_master()));
 
     let slave = if scenario.has_slave() {
@@ -220,8 +220,14 @@ pub fn build(scenario: Scenario, cfg: &TeleopConfig) -> Result<Rig, RigError> {
         let object = slave_object(scenario, cfg, &s_model)?;
         let world = World { hand: None, object: Some(object) };
         let s_arm = ArmSim::new(s_model.clone(), s.sim.clone(), s_q0, world)?;
-        let st =
-            station::roles::slave(s_model, &cfg.slave, &s.sim.kq, &cfg.loops, solver, scenario == Scenario::Fixture);
+        let st = station::roles::slave(
+            s_model,
+            &cfg.slave,
+            (&s.sim.kq, &s.sim.kd),
+            &cfg.loops,
+            solver,
+            scenario == Scenario::Fixture,
+        );
         let settings = node_settings(scenario, cfg, &s.sim.kq, cfg.channel.for_slave());
         Some((StationNode::new(st, settings), ArmNode::new(s_arm)))
     } else {

@@ -79,6 +79,11 @@ pub struct LoopB {
     /// velocity back positively (the `stiffness` scenario oscillated with the model's damping
     /// 30 % high); 0.7 stays below the arm's own damping for a model up to 1/0.7 = 43 % high.
     pub damping_compensation: f64,
+    /// The share of the arm's joint controller D term cancelled through the setpoint, in [0, 1]:
+    /// the setpoint leads the simulated robot by `share · Kq⁻¹ Kd q̇` ([`crate::Station::
+    /// setpoint_lead`]), so that the D term damps the arm's lag behind it instead of dragging
+    /// the operator's hand. No effect on an arm without a D term (the PR2).
+    pub d_compensation: f64,
     /// Upper bound on each eigenvalue of `Kp,b · dt`.
     pub clip: f64,
     /// Share of the real tool's twist fed forward (`t_u` of eq. 16; the printed method: 1.0).
@@ -96,6 +101,7 @@ impl Default for LoopB {
             wrench: WrenchEstimate::Torque,
             correction_bandwidth: 5.0,
             damping_compensation: 0.7,
+            d_compensation: 0.9,
             clip: 1.0,
             feed_forward: 1.0,
         }
@@ -256,6 +262,9 @@ impl Loops {
                 "loops.b.damping_compensation",
                 format!("must be in [0, 1], got {}", b.damping_compensation),
             ));
+        }
+        if !(0.0..=1.0).contains(&b.d_compensation) {
+            return Err(Invalid::new("loops.b.d_compensation", format!("must be in [0, 1], got {}", b.d_compensation)));
         }
         itasc::invalid::non_negative("loops.f.threshold_n", self.f.threshold_n)?;
         itasc::invalid::positive("loops.f.admittance", self.f.admittance)?;

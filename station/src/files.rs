@@ -19,6 +19,10 @@ pub struct StationProcessConfig {
     pub arm: StationArm,
     /// The arm's joint position gains (loop b needs them for `Ko`).
     pub kq: Vec<f64>,
+    /// The arm's joint velocity gains, where its joint controller has a D term (empty: none;
+    /// `loops.b.d_compensation` leads the setpoint by `Kq⁻¹ Kd q̇`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub kd: Vec<f64>,
     pub loops: Loops,
     pub solver: Solver,
     pub supervision: Supervision,
@@ -57,6 +61,15 @@ impl StationProcessConfig {
         if self.kq.len() != self.arm.q0.len() || self.kq.iter().any(|k| !(k.is_finite() && *k > 0.0)) {
             let n = self.arm.q0.len();
             return Err(Invalid::new("kq", format!("must have one positive entry per joint ({n}), got {:?}", self.kq)));
+        }
+        if !self.kd.is_empty()
+            && (self.kd.len() != self.kq.len() || self.kd.iter().any(|k| !(k.is_finite() && *k >= 0.0)))
+        {
+            let n = self.kq.len();
+            return Err(Invalid::new(
+                "kd",
+                format!("must be empty or have one finite entry >= 0 per joint ({n}), got {:?}", self.kd),
+            ));
         }
         self.loops.validate()?;
         self.loops.observer.validate(self.rate_hz)?;

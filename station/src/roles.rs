@@ -33,7 +33,7 @@ pub fn slave_loops(cfg: &Loops, registration: &itasc::Pose, fixture: bool) -> Ve
 pub fn master(
     model: ArmModel,
     arm: &StationArm,
-    kq: &[f64],
+    (kq, kd): (&[f64], &[f64]),
     cfg: &Loops,
     solver: SolverConfig,
     teleop: bool,
@@ -46,12 +46,15 @@ pub fn master(
         force_limit: None,
     };
     let mut st = Station::new(Role::Master, controller, DVector::from_column_slice(&arm.q0), arm.registration.pose());
-    with_observer(&mut st, cfg);
+    with_observer(&mut st, cfg, kd);
     st
 }
 
 /// The station's momentum observer as `loops.observer` configures it.
-fn with_observer(st: &mut Station, cfg: &Loops) {
+fn with_observer(st: &mut Station, cfg: &Loops, kd: &[f64]) {
+    for (i, d) in kd.iter().enumerate() {
+        st.setpoint_lead[i] = cfg.b.d_compensation * d / st.controller.kq[i];
+    }
     let o = &cfg.observer;
     st.observer =
         itasc::observer::ArmObserver::new(&st.controller.model, o.scales(), o.k_o).with_joint_gains(&st.controller.kq);
@@ -64,7 +67,7 @@ fn with_observer(st: &mut Station, cfg: &Loops) {
 pub fn slave(
     model: ArmModel,
     arm: &StationArm,
-    kq: &[f64],
+    (kq, kd): (&[f64], &[f64]),
     cfg: &Loops,
     solver: SolverConfig,
     fixture: bool,
@@ -78,7 +81,7 @@ pub fn slave(
         force_limit: cfg.f.to_core(),
     };
     let mut st = Station::new(Role::Slave, controller, DVector::from_column_slice(&arm.q0), reg);
-    with_observer(&mut st, cfg);
+    with_observer(&mut st, cfg, kd);
     // without its master the slave holds its pose (the master falls back to backdrivability)
     st.hold_on_loss = true;
     st

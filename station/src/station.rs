@@ -43,6 +43,12 @@ pub struct Station {
     pub damping_compensation: f64,
     /// Whether loop b or loop f reads the blend (else it is not computed).
     pub blend_read: bool,
+    /// The setpoint's lead on the simulated robot, per joint (s): the setpoint is
+    /// `q + lead ∘ q̇`, so that the arm's joint controller `Kq (q_set - qr) - Kd q̇r` becomes
+    /// `Kq (q - qr) + Kd (q̇ - q̇r)` for `lead = Kq⁻¹ Kd` (`loops.b.d_compensation` of it): its D
+    /// term then damps the arm's lag behind the simulated robot, not the arm's motion, and the
+    /// operator does not drag it. Zero without a D term (the PR2).
+    pub setpoint_lead: DVector<f64>,
     blend: Blend,
     /// The setpoint before the last one (the observer needs the last step of the setpoint).
     prev_setpoint: DVector<f64>,
@@ -60,8 +66,11 @@ pub struct Station {
 /// Everything one step produced.
 #[derive(Debug, Clone)]
 pub struct StationStep {
-    /// The new simulated-robot joints: the arm's next setpoint.
+    /// The arm's next setpoint: the new simulated-robot joints, plus the lead
+    /// ([`Station::setpoint_lead`]) or the hold's damping offset.
     pub setpoint: DVector<f64>,
+    /// The simulated robot's joints after the step.
+    pub q_sim: DVector<f64>,
     /// The joint velocity applied to the simulated robot.
     pub qdot: DVector<f64>,
     /// This station's simulated tool after the step and its twist, arm base frame.
@@ -113,7 +122,8 @@ impl Station {
         let q0_copy = q0.clone();
         let robot = SimRobot::new(q0.clone(), m.lower_limits(), m.upper_limits(), m.velocity_limits());
         let last = StationStep {
-            setpoint: q0,
+            setpoint: q0.clone(),
+            q_sim: q0,
             qdot: DVector::zeros(n),
             o2_next: Pose::identity(),
             twist: Twist::zero(),
@@ -128,6 +138,7 @@ impl Station {
             correction_bandwidth: 0.0,
             damping_compensation: 1.0,
             blend_read: true,
+            setpoint_lead: DVector::zeros(n),
             prev_setpoint: q0_copy,
             setpoint_step: DVector::zeros(n),
             blend: Blend { correction: DVector::zeros(n), tau_b: DVector::zeros(n), started: false },
@@ -153,7 +164,7 @@ impl Station {
     /// simulated robot is where that step left it (the node reads it once per step, before
     /// stepping), else its FK.
     pub fn o2(&self) -> Pose {
-        if self.last.setpoint == self.robot.q && self.cycles > 0 && !self.holding {
+        if self.last.q_sim == self.robot.q && self.cycles > 0 && !self.holding {
             return self.last.o2_next;
         }
         self.controller.model.fk(&self.robot.q)
@@ -215,6 +226,7 @@ impl Station {
             for (c, v) in qr_dot.iter().enumerate() {
                 v_tool += jv.column(c) * *v;
             }
+            last.q_sim.copy_from(&self.robot.q);
             let c = self.hold_damping_n_s_per_m;
             for (i, sp) in last.setpoint.iter_mut().enumerate() {
                 *sp = self.robot.q[i] - c * jv.column(i).dot(&v_tool) / self.controller.kq[i];
@@ -250,7 +262,10 @@ impl Station {
         }
         last.twist = Twist::from_stacked(tw.as_slice());
         last.o2_next = self.controller.model.fk(&self.robot.q);
-        last.setpoint.copy_from(&self.robot.q);
+        last.q_sim.copy_from(&self.robot.q);
+        for i in 0..last.setpoint.len() {
+            last.setpoint[i] = self.robot.q[i] + self.setpoint_lead[i] * qr_dot[i];
+        }
     }
 
     /// What the last [`Station::step`] produced.

@@ -50,11 +50,24 @@ fn the_panda_runs_the_paper_s_five_scenarios() {
         assert!(fig!(j.metrics.slave_contact_force_peak_n) > 1.0, "{}: the slave touched the object", sc.name());
     }
     // eq. 16 against the spring torque Kq (q_set − q) (the D term's share taken out), and the
-    // whole PD torque's figure beside it
-    let a = run_p(Scenario::Admittance);
+    // whole PD torque's figure beside it, on the arm as printed: without the setpoint's lead
+    // (`loops.b.d_compensation = 0`) the spring torque is `Kq (q − qr)`, the law's own
+    let no_lead = [&PANDA_PAIR[..], &["loops.b.d_compensation=0"]].concat();
+    let (_, a) = run(Scenario::Admittance, "panda-admittance-no-lead", &no_lead, at(RATE_HZ, 0.0));
+    assert!(a.stable, "panda admittance without the lead: {:?}", a.stability);
     eq16_within(&a, 0.01, "panda eq. 16");
     eprintln!(
         "panda eq. 16 on the whole PD torque: {:.6}; against the hand's impulse: {:.5} m/(s·N)",
+        fig!(a.checks.admittance_pd_torque),
+        fig!(a.metrics.measured_admittance_hand_m_per_s_per_n)
+    );
+    // with the lead (the default) the law still acts on `Kq (q − qr)`, but the arm's reported
+    // torque on its light wrist (its D term integrated implicitly) is not the explicit PD that
+    // takes the lead out again: the figure from the torques is reported, not asserted
+    let a = run_p(Scenario::Admittance);
+    eprintln!(
+        "panda eq. 16 with the setpoint's lead: {:.6} from the spring torque, {:.6} on the whole PD torque, {:.5} against the hand's impulse",
+        fig!(a.metrics.measured_admittance_m_per_s_per_n),
         fig!(a.checks.admittance_pd_torque),
         fig!(a.metrics.measured_admittance_hand_m_per_s_per_n)
     );
@@ -139,4 +152,27 @@ fn scaled_up_for_a_master_that_reaches_less_without_delay() {
 #[test]
 fn scaled_up_for_a_master_that_reaches_less_at_100_ms() {
     scaled_up(100.0);
+}
+
+/// Issue 40: the operator's free-motion push on a Panda master (the RMS of the hand's force on
+/// the master's real tool over the circles' free stretch, the simulator's), `teleop` at 1 kHz
+/// against the PR2 master's, with the setpoint's lead (`loops.b.d_compensation`, 0.9 by default)
+/// and without it (the D term dragged by the hand).
+#[test]
+fn a_panda_master_is_pushed_within_twice_the_pr2_s_force() {
+    let push = |name: &str, sets: &[&str]| {
+        let (_, j) = run(Scenario::Teleop, name, sets, at(RATE_HZ, 0.0));
+        assert!(j.stable, "{name}: {:?}", j.stability);
+        fig!(j.delay.free_hand_force_rms_n)
+    };
+    let pr2 = push("push-pr2", &[]);
+    let lead = push("push-panda", &MIXED_PAIR);
+    let dragged = push("push-panda-no-lead", &[&MIXED_PAIR[..], &["loops.b.d_compensation=0"]].concat());
+    eprintln!(
+        "free-motion push, RMS: PR2 master {pr2:.3} N; Panda master {lead:.3} N with the lead ({:.2}x), {dragged:.3} N without ({:.2}x)",
+        lead / pr2,
+        dragged / pr2
+    );
+    assert!(lead <= 2.0 * pr2, "the Panda master with the lead: {lead:.3} N against the PR2's {pr2:.3} N");
+    assert!(dragged > 2.0 * pr2, "without the lead the D term is what the hand drags: {dragged:.3} N");
 }
