@@ -47,6 +47,8 @@ pub fn master(
     };
     let mut st = Station::new(Role::Master, controller, DVector::from_column_slice(&arm.q0), arm.registration.pose());
     with_observer(&mut st, cfg, kd);
+    // a master of a pair holds until its first engagement (alone for good, `backdrive`, it is free)
+    st.hold_until_paired = teleop;
     st
 }
 

@@ -23,6 +23,14 @@ pub struct Station {
     /// The role's policy: hold still rather than backdrive alone while loop a is out (the
     /// slave). Whether loop a is out is the state machine's decision ([`crate::mode`]).
     pub hold_on_loss: bool,
+    /// Hold still as `hold_on_loss` does until loop a has run once (the master of a teleoperation
+    /// pair): before the first engagement the operator's push would carry a backdrivable master
+    /// anywhere (a 2 N push, 375 mm in the first second at 500 ms of delay), and that first
+    /// engagement takes no position offset, so the slave was then pulled as deep into the object.
+    /// After a loss the master is backdrivable alone, as before.
+    pub hold_until_paired: bool,
+    /// Loop a has run (a peer target was given to a step).
+    paired: bool,
     /// While holding, Cartesian damping `c` (N·s/m) through the setpoint: the setpoint is offset
     /// from the hold point by the joint displacements whose P torques brake the real tool,
     /// `q_hold - c Kq⁻¹ J_vᵀ v_tool`. The arm's own joint controller then brakes like a PD one
@@ -148,6 +156,8 @@ impl Station {
             robot,
             registration,
             hold_on_loss: false,
+            hold_until_paired: false,
+            paired: false,
             hold_damping_n_s_per_m: 0.0,
             holding: false,
             cycles: 0,
@@ -155,7 +165,8 @@ impl Station {
         }
     }
 
-    /// Whether the station is holding still (peer gone, `hold_on_loss`).
+    /// Whether the station is holding still (peer gone, `hold_on_loss`, or not yet paired,
+    /// `hold_until_paired`).
     pub fn holding(&self) -> bool {
         self.holding
     }
@@ -193,7 +204,8 @@ impl Station {
     /// joint controller cannot.) The controller still runs, for the trace, but is not applied.
     pub fn step(&mut self, dt: f64, qr: &DVector<f64>, qr_dot: &DVector<f64>, peer: Option<&PeerTarget>) {
         self.prev_setpoint.copy_from(&self.last.setpoint);
-        let hold = peer.is_none() && self.hold_on_loss;
+        self.paired |= peer.is_some();
+        let hold = peer.is_none() && (self.hold_on_loss || (self.hold_until_paired && !self.paired));
         if hold && !self.holding {
             self.robot.q.copy_from(qr);
         }

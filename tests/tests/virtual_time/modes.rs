@@ -76,11 +76,14 @@ fn a_status_on_every_transition_and_at_1_hz() {
         assert!(periodic as f64 <= seconds.ceil() && seen.statuses.len() as f64 >= seconds.ceil(), "{who}: 1 Hz");
         assert!(seen.statuses.windows(2).all(|w| w[1].seq == w[0].seq + 1), "{who}: sequence numbers");
     }
-    // the status says when the station holds still: the slave alone or clutched, never the master
+    // the status says when the station holds still: the slave alone or clutched
     let last = s.statuses.last().unwrap();
     assert!(last.holding && last.mode == M::Alone, "the slave alone holds: {last:?}");
     assert!(s.statuses.iter().any(|st| st.mode == M::Clutched && st.holding), "the slave holds while clutched");
-    assert!(m.statuses.iter().all(|st| !st.holding), "the master never holds");
+    // the master holds only before its first engagement (`Station::hold_until_paired`)
+    let paired = m.statuses.iter().position(|st| st.mode != M::Alone).expect("the master engaged");
+    assert!(m.statuses[paired..].iter().all(|st| !st.holding), "the master never holds once paired");
+    assert!(m.statuses[..paired].iter().all(|st| st.holding), "the master holds until it is paired");
     let s_report = pair.rig.slave.as_ref().unwrap().0.report();
     assert_eq!(s_report.statuses_sent as usize, s.statuses.len());
     // every status went out through the ports (the in-memory adapter counted them)
