@@ -12,7 +12,9 @@
 //! ```
 //!
 //! - **Alone**: no peer pose within `peer_timeout_s`. Loop a is out; the master is backdrivable
-//!   alone, a station that holds on loss (the slave) holds still at its arm's joints.
+//!   alone, a station that holds on loss (the slave) holds still at its arm's joints, and so does
+//!   a master of a pair before its first engagement (`Station::hold_until_paired`: a push
+//!   before the peer came carried it 375 mm at 500 ms of delay, and the slave then as deep).
 //! - **Engaging { since }**: the peer is present and loop a pulls, the simulated tool's speed
 //!   capped at `ramp_max_speed` for `ramp_s` since `since`. Then the cap rises, doubling every
 //!   tenth of the ramp ([`Mode::speed_cap`]), and lifts as soon as loop a's own pull

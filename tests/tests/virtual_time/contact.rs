@@ -36,3 +36,33 @@ fn stiffness_at_0_ms_settles_at_the_push() {
     assert!((fig!(c.first_peak_over_steady) - 1.78).abs() < 0.1, "{c:?}");
     assert!(fig!(c.settle_s) < 1.5, "{c:?}");
 }
+
+/// `stiffness` at 500 ms (the 2 N push from the start, 20 s): the master holds until its first
+/// engagement (`Station::hold_until_paired`), so the push no longer carries it 375 mm before the
+/// slave's first pose, and the slave is not pulled that deep into the object. The master's real
+/// tool (the simulator's) moves less than 10 mm while it holds, and the slave's steady force is
+/// within 2.5× the push: 4.1 N on this tree, where the master that free-flew made the slave press
+/// 45 N (docs/results.md). The verdict is reported, not asserted: 0.10 J handed back against
+/// the bound of 0.1 J, a miss.
+#[test]
+fn stiffness_at_500_ms_the_master_holds_until_it_is_paired() {
+    let (out, j) = run(Scenario::Stiffness, "contact-stiffness-500", &[], |r| r.latency_ms = Some(500.0));
+    let tr = &out.trace;
+    let (t, held) = (tr.col("t"), tr.col("m_holding"));
+    let x = [tr.col("m_real_x"), tr.col("m_real_y"), tr.col("m_real_z")];
+    let at = |k: usize| nalgebra::Vector3::new(x[0][k], x[1][k], x[2][k]);
+    let rows: Vec<usize> = (0..t.len()).take_while(|k| held[*k] > 0.5).collect();
+    assert!(rows.len() > 10, "the master held before it engaged at 500 ms: {} rows", rows.len());
+    let moved = rows.iter().map(|k| (at(*k) - at(0)).norm()).fold(0.0, f64::max);
+    assert!(held.iter().skip(rows.len()).all(|h| *h < 0.5), "the master never holds once paired");
+    let c = j.contact.expect("contact figures");
+    eprintln!(
+        "stiffness at 500 ms: held {:.2} s, moved {:.1} mm meanwhile; {c:?}; stable {} ({:.3} J handed back)",
+        t[rows.len()],
+        moved * 1e3,
+        j.stable,
+        j.stability.energy.ports_returned_max_j
+    );
+    assert!(moved < 0.010, "the master moved {moved} m while it held");
+    assert!(fig!(c.steady_n) < 2.5 * 2.0, "{c:?}");
+}
