@@ -22,6 +22,23 @@ fn teleop_at_0_ms_has_the_documented_contact_figures() {
     assert_eq!(c.aligned_felt_over_applied, c.felt_over_applied);
 }
 
+/// A scaled pair keeps the contact figures, in the master's coordinates: `teleop.scale = 0.8`
+/// with the object moved in by the scale (6.4 cm, so that the slave's circles meet it as the
+/// unscaled pair's meet it at 8 cm) reads the unscaled pair's figures within 0.05. The
+/// slave's force is divided by the scale (position-position renders `f_s = s f_m`); a figure
+/// that did not divide it would read 0.8× the ratio (about 1.0 for 1.25).
+#[test]
+fn a_scaled_pair_keeps_the_contact_figures_at_0_ms() {
+    let (_, plain) = run(Scenario::Teleop, "contact-teleop-0-plain", &[], |_| {});
+    let (_, scaled) =
+        run(Scenario::Teleop, "contact-teleop-0-scaled", &["teleop.scale=0.8", "object.point=[0.064, 0, 0]"], |_| {});
+    let (p, s) = (plain.contact.expect("contact figures"), scaled.contact.expect("contact figures"));
+    eprintln!("plain {p:?}\nscaled {s:?}");
+    assert!(scaled.stable && s.samples > 300, "{s:?}");
+    assert!((fig!(s.felt_over_applied) - fig!(p.felt_over_applied)).abs() < 0.05, "{s:?} against {p:?}");
+    assert!((fig!(s.rms_error_rel) - fig!(p.rms_error_rel)).abs() < 0.05, "{s:?} against {p:?}");
+}
+
 /// `stiffness` at 0 ms: the 2 N push on the master is the steady force the slave applies (eq. 20
 /// at rest, 2.00 N), the first touch overshoots to 1.8× of it and is within 5 % 0.8 s after the
 /// touch; the object is the rig's, placed along the push (`setup::rig::slave_object_normal`),
