@@ -15,12 +15,13 @@ const PANDA_PAIR: [&str; 5] = [
     "scenario.fixture_contact_s=15",
 ];
 
-/// One scenario of the Panda pair as processes; `None` when the host did not keep the rate
-/// during the run (a station `Overloaded`: it held the pair, so the run's figures are the hold's,
-/// not the arm's), said by name.
-fn panda_processes(sc: Scenario, rate_hz: f64, duration_s: f64) -> Option<Summary> {
+/// One scenario of the Panda pair as processes, with `extra` settings; `None` when the host did
+/// not keep the rate during the run (a station `Overloaded`: it held the pair, so the run's
+/// figures are the hold's, not the arm's), said by name.
+fn panda_processes(sc: Scenario, rate_hz: f64, duration_s: f64, extra: &[&str]) -> Option<Summary> {
     let _serial = crate::serial();
-    let (_, j) = run(sc, &format!("p-panda-{}-{rate_hz}", sc.name()), &PANDA_PAIR, |r| {
+    let sets = [&PANDA_PAIR[..], extra].concat();
+    let (_, j) = run(sc, &format!("p-panda-{}-{rate_hz}", sc.name()), &sets, |r| {
         r.driver = setup::Driver::Processes;
         r.duration_s = Some(duration_s);
         r.rate_hz = Some(rate_hz);
@@ -59,10 +60,10 @@ fn panda_five(rate_hz: f64) {
         }
     }
     drop(serial);
-    panda_processes(Scenario::Backdrive, rate_hz, 10.0);
+    panda_processes(Scenario::Backdrive, rate_hz, 10.0, &[]);
     // contact from 15 s, not 30 and 50 (the circles have reached their radius by 3 s)
     for (sc, d) in [(Scenario::Teleop, 25.0), (Scenario::Fixture, 25.0)] {
-        if let Some(j) = panda_processes(sc, rate_hz, d) {
+        if let Some(j) = panda_processes(sc, rate_hz, d, &[]) {
             eprintln!(
                 "panda {} as processes: teleop error {:.2} mm",
                 sc.name(),
@@ -71,10 +72,13 @@ fn panda_five(rate_hz: f64) {
             assert!(fig!(j.metrics.slave_contact_force_peak_n) > 1.0, "{}: the slave touched the object", sc.name());
         }
     }
-    if let Some(a) = panda_processes(Scenario::Admittance, rate_hz, 1.0) {
-        eq16_within(&a, 0.01, &format!("panda eq. 16, processes at {rate_hz} Hz"));
+    // eq. 16 on the arm's explicit PD torque: without the setpoint's lead (issue 40,
+    // `loops.b.d_compensation`), as `virtual_time::robots` asserts it; with the lead the figure
+    // from the torques misses the wrist's implicit D (docs/robot-profiles.md)
+    if let Some(a) = panda_processes(Scenario::Admittance, rate_hz, 1.0, &["loops.b.d_compensation=0"]) {
+        eq16_within(&a, 0.01, &format!("panda eq. 16 without the lead, processes at {rate_hz} Hz"));
     }
-    if let Some(s) = panda_processes(Scenario::Stiffness, rate_hz, 20.0) {
+    if let Some(s) = panda_processes(Scenario::Stiffness, rate_hz, 20.0, &[]) {
         eq20_within(&s, 0.01, &format!("panda eq. 20, processes at {rate_hz} Hz"));
     }
 }
