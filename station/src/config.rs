@@ -80,9 +80,9 @@ pub struct LoopB {
     /// 30 % high); 0.7 stays below the arm's own damping for a model up to 1/0.7 = 43 % high.
     pub damping_compensation: f64,
     /// The share of the arm's joint controller D term cancelled through the setpoint, in [0, 1]:
-    /// the setpoint leads the simulated robot by `share · Kq⁻¹ Kd q̇` ([`crate::Station::
-    /// setpoint_lead`]), so that the D term damps the arm's lag behind it instead of dragging
-    /// the operator's hand. No effect on an arm without a D term (the PR2).
+    /// the setpoint leads the simulated robot by `share · Kq⁻¹ Kd q̇r`, the arm's measured joint
+    /// velocity ([`crate::Station::setpoint_lead`]), so that the operator's hand drags only
+    /// `1 − share` of the D term. No effect on an arm without a D term (the PR2).
     pub d_compensation: f64,
     /// Upper bound on each eigenvalue of `Kp,b · dt`.
     pub clip: f64,

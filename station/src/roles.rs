@@ -46,17 +46,23 @@ pub fn master(
         force_limit: None,
     };
     let mut st = Station::new(Role::Master, controller, DVector::from_column_slice(&arm.q0), arm.registration.pose());
-    with_observer(&mut st, cfg, kd);
+    with_observer(&mut st, cfg);
+    with_setpoint_lead(&mut st, cfg, kd);
     // a master of a pair holds until its first engagement (alone for good, `backdrive`, it is free)
     st.hold_until_paired = teleop;
     st
 }
 
-/// The station's momentum observer as `loops.observer` configures it.
-fn with_observer(st: &mut Station, cfg: &Loops, kd: &[f64]) {
+/// The setpoint's lead on a PD arm, `loops.b.d_compensation` of `Kq⁻¹ Kd` per joint (`kd`
+/// empty: no D term, no lead).
+fn with_setpoint_lead(st: &mut Station, cfg: &Loops, kd: &[f64]) {
     for (i, d) in kd.iter().enumerate() {
         st.setpoint_lead[i] = cfg.b.d_compensation * d / st.controller.kq[i];
     }
+}
+
+/// The station's momentum observer as `loops.observer` configures it.
+fn with_observer(st: &mut Station, cfg: &Loops) {
     let o = &cfg.observer;
     st.observer =
         itasc::observer::ArmObserver::new(&st.controller.model, o.scales(), o.k_o).with_joint_gains(&st.controller.kq);
@@ -83,7 +89,8 @@ pub fn slave(
         force_limit: cfg.f.to_core(),
     };
     let mut st = Station::new(Role::Slave, controller, DVector::from_column_slice(&arm.q0), reg);
-    with_observer(&mut st, cfg, kd);
+    with_observer(&mut st, cfg);
+    with_setpoint_lead(&mut st, cfg, kd);
     // without its master the slave holds its pose (the master falls back to backdrivability)
     st.hold_on_loss = true;
     st

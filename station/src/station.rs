@@ -52,10 +52,11 @@ pub struct Station {
     /// Whether loop b or loop f reads the blend (else it is not computed).
     pub blend_read: bool,
     /// The setpoint's lead on the simulated robot, per joint (s): the setpoint is
-    /// `q + lead ∘ q̇`, so that the arm's joint controller `Kq (q_set - qr) - Kd q̇r` becomes
-    /// `Kq (q - qr) + Kd (q̇ - q̇r)` for `lead = Kq⁻¹ Kd` (`loops.b.d_compensation` of it): its D
-    /// term then damps the arm's lag behind the simulated robot, not the arm's motion, and the
-    /// operator does not drag it. Zero without a D term (the PR2).
+    /// `q + lead ∘ q̇r` (`q̇r` the arm's measured joint velocity), so that the arm's joint
+    /// controller `Kq (q_set - qr) - Kd q̇r` becomes `Kq (q - qr) - (1 - s) Kd q̇r` for
+    /// `lead = s Kq⁻¹ Kd` (`s` = `loops.b.d_compensation`): the operator drags only the share
+    /// `1 - s` of the D term. Zero without a D term (the PR2). Led by the simulated robot's
+    /// `q̇` instead, `s = 1` was unstable on the Panda (docs/robot-profiles.md).
     pub setpoint_lead: DVector<f64>,
     blend: Blend,
     /// The setpoint before the last one (the observer needs the last step of the setpoint).
